@@ -1,0 +1,216 @@
+"""Physical parameters of the DE-AFM cantilever and the nondimensional groups of Eq. 18.
+
+All fields of :class:`Params` are SI; the symbols follow the paper (Sections 2 and 4):
+
+====== ==================================================== ==========
+field  meaning                                              unit
+====== ==================================================== ==========
+L      cantilever length                                    m
+b      width                                                m
+d      thickness (electrode gap)                            m
+mu     shear modulus; bending stiffness is 52 mu I (Eq. 7)  Pa
+ell    internal length scale (modified couple stress)       m
+eps    permittivity of the elastomer (the paper's eps_0)    F/m
+H      Hamaker constant                                     J
+R      tip radius                                           m
+Z      initial tip-sample separation (Eq. 10)               m
+rho    mass density -- not given in the paper (assumption)  kg/m^3
+c      nondimensional viscous damping (Eq. 18)              --
+phi_dc DC voltage                                           V
+phi_ac AC voltage amplitude                                 V
+Omega  nondimensional excitation frequency (Eq. 41)         --
+====== ==================================================== ==========
+
+``stretching`` switches the von Karman stretching term (the 51 mu A / 2 w'^4 energy of
+Eq. 7, beta1 of Eq. 18) on or off; the Section 7 linear-cantilever check sets it off.
+
+The nondimensional voltage is V(t) = (eps/mu) ((phi_dc + phi_ac cos(Omega t)) / d)^2, which is
+V_DC (1 + V_AC cos(Omega t))^2 of Eq. 40-41 and stays defined at phi_dc = 0.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Params", "Nondim"]
+
+# Allowed ranges: (lower bound, inclusive?) per field; None means any finite real.
+_POSITIVE = ("L", "b", "d", "mu", "R", "Z", "rho")
+_NONNEG = ("ell", "eps", "H", "c", "Omega")
+_REAL = ("phi_dc", "phi_ac")
+
+
+@dataclass(frozen=True)
+class Nondim:
+    """The dimensionless groups of Eq. 18 (and Eq. 41 for the voltage split).
+
+    ``V`` is the DC voltage group (Eq. 34), ``V_DC``/``V_AC`` those of Eq. 41 (``V_AC`` is
+    ``nan``-free: it is 0 when phi_dc = 0 and phi_ac = 0, and ``inf`` is never produced --
+    use :meth:`voltage` for V(t), which needs neither).
+    """
+
+    eta1: float
+    eta2: float
+    beta1: float
+    beta2: float
+    eta3: float
+    V: float
+    Z: float
+    c: float
+    Omega: float
+    V_DC: float
+    V_AC: float
+    # (eps/mu)/d^2 * phi^2 split into its DC and AC voltages, for V(t)
+    _v_scale: float = field(repr=False, default=0.0)
+    _phi_dc: float = field(repr=False, default=0.0)
+    _phi_ac: float = field(repr=False, default=0.0)
+
+    @property
+    def eta(self) -> float:
+        """eta1 + eta2, the nondimensional bending stiffness (Eq. 19)."""
+        return self.eta1 + self.eta2
+
+    def voltage(self, t):
+        """V(t) = (eps/mu) ((phi_dc + phi_ac cos(Omega t))/d)^2 (Eq. 40), nondimensional time t."""
+        phi = self._phi_dc + self._phi_ac * np.cos(self.Omega * np.asarray(t, dtype=float))
+        return self._v_scale * phi * phi
+
+    def voltage_rate(self, t):
+        """dV/dt of :meth:`voltage` (nondimensional time)."""
+        t = np.asarray(t, dtype=float)
+        phi = self._phi_dc + self._phi_ac * np.cos(self.Omega * t)
+        return -2.0 * self._v_scale * phi * self._phi_ac * self.Omega * np.sin(self.Omega * t)
+
+    @property
+    def steady_voltage(self) -> bool:
+        """True when V(t) is constant (no AC part, or Omega = 0)."""
+        return self._phi_ac == 0.0 or self.Omega == 0.0
+
+
+@dataclass(frozen=True)
+class Params:
+    """Parameters of the DE-AFM cantilever in SI units (paper symbols; see module docstring).
+
+    Construct directly, from :mod:`deafm_rom.presets`, or by ``p.replace(field=value)``.
+    Every value is validated: a bad one raises ``ValueError`` naming the field, its value and
+    the allowed range.
+    """
+
+    L: float
+    b: float
+    d: float
+    mu: float
+    ell: float
+    eps: float
+    H: float
+    R: float
+    Z: float
+    rho: float = 1000.0
+    c: float = 0.0
+    phi_dc: float = 0.0
+    phi_ac: float = 0.0
+    Omega: float = 0.0
+    stretching: bool = True
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            name, value = f.name, getattr(self, f.name)
+            if name == "stretching":
+                if not isinstance(value, (bool, np.bool_)):
+                    raise ValueError(f"stretching must be True or False, got {value!r}")
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ValueError(f"{name} must be a real number, got {value!r}")
+            v = float(value)
+            if not math.isfinite(v):
+                raise ValueError(f"{name} must be finite, got {value!r}")
+            if name in _POSITIVE and not v > 0:
+                raise ValueError(f"{name} must be > 0, got {value!r}")
+            if name in _NONNEG and not v >= 0:
+                raise ValueError(f"{name} must be >= 0, got {value!r}")
+            object.__setattr__(self, name, v)
+
+    # -- construction -------------------------------------------------------------------------
+    def replace(self, **changes) -> "Params":
+        """A new validated Params with ``changes`` applied; unknown names raise ValueError."""
+        names = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise ValueError(
+                f"unknown parameter(s) {', '.join(map(repr, unknown))}; allowed: {', '.join(sorted(names))}"
+            )
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    # -- section properties -------------------------------------------------------------------
+    @property
+    def A(self) -> float:
+        """Cross-section area A = b d (m^2)."""
+        return self.b * self.d
+
+    @property
+    def I(self) -> float:  # noqa: E743 -- the paper's symbol
+        """Second moment of area I = b d^3 / 12 (m^4)."""
+        return self.b * self.d**3 / 12.0
+
+    @property
+    def EI(self) -> float:
+        """Effective bending stiffness 52 mu I + 2 mu A ell^2 (Eq. 16), N m^2."""
+        return 52.0 * self.mu * self.I + 2.0 * self.mu * self.A * self.ell**2
+
+    # -- Eq. 18 -------------------------------------------------------------------------------
+    @property
+    def nondim(self) -> Nondim:
+        """The nondimensional groups of Eq. 18 (x* = x/L, w* = w/L, t* = t / time_scale)."""
+        A, I, L = self.A, self.I, self.L
+        v_scale = (self.eps / self.mu) / self.d**2
+        V_DC = v_scale * self.phi_dc**2
+        V_AC = self.phi_ac / self.phi_dc if self.phi_dc != 0.0 else 0.0
+        return Nondim(
+            eta1=52.0,
+            eta2=2.0 * A * self.ell**2 / I,
+            beta1=(306.0 * A * L**2 / I) if self.stretching else 0.0,
+            beta2=A * L**2 / I,
+            eta3=self.H * self.R / (6.0 * self.mu * I),
+            V=V_DC,
+            Z=self.Z / L,
+            c=self.c,
+            Omega=self.Omega,
+            V_DC=V_DC,
+            V_AC=V_AC,
+            _v_scale=v_scale,
+            _phi_dc=self.phi_dc,
+            _phi_ac=self.phi_ac,
+        )
+
+    # -- conversions --------------------------------------------------------------------------
+    @property
+    def time_scale(self) -> float:
+        """Seconds per unit nondimensional time: sqrt(rho A L^4 / (mu I)) (Eq. 18). Uses rho."""
+        return math.sqrt(self.rho * self.A * self.L**4 / (self.mu * self.I))
+
+    def to_seconds(self, t):
+        """Nondimensional time -> seconds."""
+        return np.asarray(t, dtype=float) * self.time_scale
+
+    def to_rad_per_s(self, omega):
+        """Nondimensional circular frequency -> rad/s."""
+        return np.asarray(omega, dtype=float) / self.time_scale
+
+    def to_hz(self, omega):
+        """Nondimensional circular frequency -> Hz."""
+        return self.to_rad_per_s(omega) / (2.0 * math.pi)
+
+    def to_metres(self, w):
+        """Nondimensional deflection (w/L) -> metres."""
+        return np.asarray(w, dtype=float) * self.L
+
+    def damping_from_si(self, c_d: float) -> float:
+        """Nondimensional c of Eq. 18 from the dimensional c_d (N s/m^2): c_d L^2 / sqrt(mu I rho A)."""
+        return c_d * self.L**2 / math.sqrt(self.mu * self.I * self.rho * self.A)

@@ -1,0 +1,93 @@
+"""Result types shared by the ROM and the FE, so that the verification suite compares them as they are.
+
+Conventions: times and modal amplitudes nondimensional (the paper's), lengths in metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .params import Params
+
+__all__ = ["Event", "Trajectory", "StaticCurve", "Equilibrium"]
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that ended a run early. ``kind`` is 'contact' (gap fell to the contact distance)."""
+
+    kind: str
+    t: float  # nondimensional time
+    gap: float  # metres, at the event
+    message: str
+
+
+@dataclass
+class Trajectory:
+    """A time history: ROM (``simulate``) and FE (``simulate``) both return this.
+
+    ``t`` nondimensional; ``W``/``Wdot`` the first-mode amplitude in the paper's coordinate
+    (w = phi_1 W + f g for the ROM; the projection of w - f g on phi_1 for the FE); ``tip`` the tip
+    deflection w(L) and ``gap`` = Z - w(L), both in metres. ``status``: 0 reached ``t_end``,
+    1 stopped by ``event``, -1 solver failure (``message`` says why; arrays hold what was computed).
+    ``Q``/``Qdot``: all generalised coordinates (n_dof, n_t), where the model has more than W.
+    ``info``: solver counters (nfev, njev, nlu, n_steps, newton_iterations, ...).
+    """
+
+    t: np.ndarray
+    W: np.ndarray
+    Wdot: np.ndarray
+    tip: np.ndarray
+    gap: np.ndarray
+    event: Event | None
+    params: Params
+    status: int = 0
+    message: str = ""
+    info: dict = field(default_factory=dict)
+    Q: np.ndarray | None = None
+    Qdot: np.ndarray | None = None
+    energy: dict[str, np.ndarray] | None = None
+    snapshots: Any = None
+
+    @property
+    def success(self) -> bool:
+        return self.status >= 0
+
+    @property
+    def t_seconds(self) -> np.ndarray:
+        return self.params.to_seconds(self.t)
+
+
+@dataclass
+class StaticCurve:
+    """Equilibrium gap Delta versus initial separation Z (Section 7, Fig. 12), metres.
+
+    Points are ordered along the traced branch (continuation order, so Z is not monotone past a
+    fold). ``stable`` flags each point; ``folds`` lists (Z, Delta) where the branch turns
+    (jump to contact), located to solver precision.
+    """
+
+    Z: np.ndarray
+    delta: np.ndarray
+    stable: np.ndarray
+    folds: list[tuple[float, float]]
+    info: dict = field(default_factory=dict)
+
+    @property
+    def tip(self) -> np.ndarray:
+        """Tip deflection Z - Delta (m)."""
+        return self.Z - self.delta
+
+
+@dataclass
+class Equilibrium:
+    """One static equilibrium: ``W`` (ROM modal amplitudes or FE coefficient vector), tip (m), gap (m)."""
+
+    u: np.ndarray
+    tip: float
+    gap: float
+    stable: bool
+    info: dict = field(default_factory=dict)
