@@ -1,0 +1,181 @@
+"""The reduced-order model: ``ROM(params, n_modes=1, formulation="paper")``.
+
+The n-mode extended-Galerkin model (Eq. 21-28, Eq. 27/35/42 for one mode) is
+
+    M(W) W'' + c M(W) W' + Y1 f''(w1) (p . W')^2 + R(W, V(t)) = 0,
+    M(W) = I + f'(w1) Y1 p^T,   w1 = p . W,   p_n = phi_n(1),
+
+with f(w1) = -eta3 / (eta (Z - w1)^2) exact (Eq. 22) and the generalised restoring force
+
+    R(W, V) = Y2 W + Y3 f + Y4 f^3 + f^2 Y56 W + f Y78(W, W) + Y9(W, W, W) + V (Y10 W + Y11 f).
+
+(The Y1 f'' and c Y1 f' terms of Eq. 27 become the state-dependent mass M(W) and the
+velocity-squared term, since f'' (time) = f'(w1) p.W'' + f''(w1) (p.W')^2.)
+
+The verbs delegate to one module each: :mod:`.integrate` (``simulate``), :mod:`.static`
+(``equilibrium``, ``frequencies``, ``static_curve``), :mod:`.multiple_scales` (``free_vibration``,
+``backbone``, ``frequency_response``). Coefficients (:mod:`.coefficients`) are built once here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .coefficients import FORMULATIONS, Coefficients, build_coefficients
+from .params import Params
+from .shapes import Modes, g
+
+__all__ = ["ROM"]
+
+
+class ROM:
+    """Extended-Galerkin reduced-order model of the DE-AFM cantilever (Sections 2.7-6).
+
+    Parameters
+    ----------
+    params : Params
+        SI parameters (see :mod:`deafm_rom.presets`).
+    n_modes : int
+        Number of cantilever modes (the paper uses 1).
+    formulation : {"paper", "variational"}
+        "paper": Galerkin on the strong form Eq. 19-20 as printed (Eq. 28); "variational": Galerkin
+        on the weak form of Hamilton's principle (NOTES.md).
+    n_quad : int, optional
+        Gauss-Legendre points for the coefficients (default
+        :func:`deafm_rom.coefficients.default_n_quad`).
+    """
+
+    def __init__(self, params: Params, n_modes: int = 1, formulation: str = "paper",
+                 n_quad: int | None = None):
+        if not isinstance(params, Params):
+            raise ValueError(f"params must be a deafm_rom.Params, got {type(params).__name__}")
+        if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
+            raise ValueError(f"n_modes must be an integer >= 1, got {n_modes!r}")
+        if formulation not in FORMULATIONS:
+            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+        if n_quad is not None and (isinstance(n_quad, bool) or not isinstance(n_quad, (int, np.integer))
+                                   or n_quad < 16):
+            raise ValueError(f"n_quad must be None or an integer >= 16, got {n_quad!r}")
+        self.params = params
+        self.nd = params.nondim
+        self.n_modes = int(n_modes)
+        self.formulation = formulation
+        self.modes = Modes(self.n_modes)
+        self.coefficients: Coefficients = build_coefficients(
+            params, self.n_modes, formulation, n_quad, modes=self.modes)
+        self.p = self.coefficients.phi_tip
+
+    def __repr__(self) -> str:
+        return f"ROM(n_modes={self.n_modes}, formulation={self.formulation!r})"
+
+    # -- kinematics ---------------------------------------------------------------------------
+    def tip(self, W):
+        """Nondimensional tip deflection w(1) = sum_n phi_n(1) W_n (g(1) = 0, Eq. 24). W: (n,) or (n, m)."""
+        return self.p @ np.asarray(W, dtype=float)
+
+    def deflection(self, x, W):
+        """w(x) = sum phi_n(x) W_n + f(w(1)) g(x) (Eq. 21), nondimensional; W of shape (n,)."""
+        W = np.asarray(W, dtype=float)
+        f = self.lift(self.tip(W))[0]
+        return W @ self.modes(x) + f * g(x)
+
+    def lift(self, w1, Z=None, floor=None):
+        """f(w1) of Eq. 22 and its first three w1-derivatives, as floats.
+
+        ``Z`` (nondimensional) defaults to the parameter's. With ``floor`` the gap is clipped at
+        ``floor`` (derivatives then 0): used inside the time integrator only, where the contact
+        event stops the run first. Without it a gap <= 0 raises ValueError.
+        """
+        Z = self.nd.Z if Z is None else Z
+        z = Z - float(w1)
+        if floor is not None and z < floor:
+            k = -self.nd.eta3 / self.nd.eta
+            return k / floor**2, 0.0, 0.0, 0.0
+        if not z > 0:
+            raise ValueError(f"tip-sample gap must be > 0, got Z - w(1) = {z!r} (nondimensional); "
+                             "the van der Waals law (Eq. 9) is singular at contact")
+        k = -self.nd.eta3 / self.nd.eta
+        iz = 1.0 / z
+        iz2 = iz * iz
+        return k * iz2, 2.0 * k * iz2 * iz, 6.0 * k * iz2 * iz2, 24.0 * k * iz2 * iz2 * iz
+
+    # -- generalised forces -------------------------------------------------------------------
+    def force(self, W, V, f):
+        """R(W, V) of the module docstring for a given f (Eq. 27 without inertia and damping)."""
+        c = self.coefficients
+        W = np.asarray(W, dtype=float)
+        Y78W = np.einsum("mnk,k->mn", c.Y78s, W)
+        Y9WW = np.einsum("mnkl,k,l->mn", c.Y9s, W, W)
+        return (c.Y2 @ W + (c.Y3 + V * c.Y11) * f + c.Y4 * f**3 + f * f * (c.Y56 @ W)
+                + f * (Y78W @ W) + Y9WW @ W + V * (c.Y10 @ W))
+
+    def force_jacobian(self, W, V, f, f1):
+        """(dR/dW at fixed f, dR/df): the total derivative is dR/dW + outer(dR/df, f1 p)."""
+        c = self.coefficients
+        W = np.asarray(W, dtype=float)
+        Y78W = np.einsum("mnk,k->mn", c.Y78s, W)
+        Y9WW = np.einsum("mnkl,k,l->mn", c.Y9s, W, W)
+        dRdW = c.Y2 + f * f * c.Y56 + 2.0 * f * Y78W + 3.0 * Y9WW + V * c.Y10
+        dRdf = c.Y3 + V * c.Y11 + 3.0 * c.Y4 * f * f + 2.0 * f * (c.Y56 @ W) + Y78W @ W
+        return dRdW, dRdf
+
+    def static_residual(self, W, V=None, Z=None):
+        """Static residual R(W, V) with f = f(p.W) (Eq. 27 at rest) and its exact Jacobian."""
+        V = self.nd.V_DC if V is None else V
+        W = np.asarray(W, dtype=float)
+        f, f1, _, _ = self.lift(self.tip(W), Z)
+        dRdW, dRdf = self.force_jacobian(W, V, f, f1)
+        return self.force(W, V, f), dRdW + np.outer(dRdf, f1 * self.p)
+
+    def mass(self, W, floor=None):
+        """M(W) = I + f'(w1) Y1 p^T (the Y1 f'' term of Eq. 27)."""
+        f1 = self.lift(self.tip(W), floor=floor)[1]
+        return np.eye(self.n_modes) + f1 * np.outer(self.coefficients.Y1, self.p)
+
+    # -- verbs --------------------------------------------------------------------------------
+    def simulate(self, t_end, W0, Wdot0=0.0, **options):
+        """Time integration of the full (Eq. 27/35/42) or cubic (Eq. 37/45) model; see
+        :func:`deafm_rom.integrate.simulate`."""
+        from .integrate import simulate
+
+        return simulate(self, t_end, W0, Wdot0, **options)
+
+    def equilibrium(self, W0=None, **options):
+        """Static equilibrium under the DC voltage (Newton); see :func:`deafm_rom.static.equilibrium`."""
+        from .static import equilibrium
+
+        return equilibrium(self, W0, **options)
+
+    def frequencies(self, k=None, **options):
+        """Linearised circular frequencies about the static equilibrium; see :func:`deafm_rom.static.frequencies`."""
+        from .static import frequencies
+
+        return frequencies(self, k, **options)
+
+    def static_curve(self, Z, **options):
+        """Delta(Z) by continuation through the fold; see :func:`deafm_rom.static.static_curve`."""
+        from .static import static_curve
+
+        return static_curve(self, Z, **options)
+
+    def free_vibration(self, t, a0, beta0=0.0):
+        """Eq. 38 with this model's omega0, alpha_q (first mode)."""
+        from .multiple_scales import free_vibration
+
+        c = self.coefficients
+        return free_vibration(t, a0, beta0, c.omega0, c.alpha_q, c.alpha_c)
+
+    def backbone(self, a):
+        """Eq. 39: omega(a) with this model's omega0, alpha_q, alpha_c."""
+        from .multiple_scales import backbone
+
+        c = self.coefficients
+        return backbone(a, c.omega0, c.alpha_q, c.alpha_c)
+
+    def frequency_response(self, a=None, printed=False, **options):
+        """Eq. 46 (corrected, or as printed); see :func:`deafm_rom.multiple_scales.frequency_response`."""
+        from .multiple_scales import frequency_response
+
+        c = self.coefficients
+        return frequency_response(c.omega0, c.alpha_q, c.alpha_c, c.C_bar, c.F1, a=a,
+                                  printed=printed, **options)
