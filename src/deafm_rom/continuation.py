@@ -1,0 +1,397 @@
+"""Pseudo-arclength continuation (Keller) of equilibria R(u, lam) = 0, with fold location.
+
+Used for the static curves of Section 7 (Fig. 12, the gap Delta versus the separation Z of
+Eq. 10, with the tip force of Eq. 9/20) by both the ROM (a few unknowns, dense Jacobians) and the
+FE (hundreds to thousands of unknowns, ``scipy.sparse`` Jacobians).
+
+The branch is parametrised by the arclength s of the curve in *scaled* coordinates
+ũ = u / scale_u, λ̃ = lam / scale_lam, so that unknowns of very different size (FE coefficients of
+order 1e-8 next to lam of order 1e-3) weigh alike. Each step:
+
+1. predictor  x_p = x_k + ds τ_k, τ_k the unit tangent, oriented like the previous one;
+2. corrector  Newton on the bordered system ::
+
+       [ J_u · S_u   J_lam · s_lam ] [dũ]     [ R(u, lam)                 ]
+       [ τ_u^T       τ_λ           ] [dλ̃] = - [ τ_k · (x̃ - x̃_k) - ds     ]
+
+   with the caller's exact Jacobians (so convergence is quadratic);
+3. step control on the number of Newton iterations; halving on failure down to ``ds_min``.
+
+A fold is a point where d lam / ds changes sign between two accepted points. It is located by
+root finding (Brent) on the lam-component of the tangent as a function of the arclength from the
+point before it, each evaluation a fully converged corrector; the result is accurate to the
+corrector tolerance (lam to ~1e-12 relative: lam is quadratic in s at a fold).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.optimize import brentq
+
+__all__ = ["trace_branch", "Branch", "FoldPoint", "default_stability", "solve_at", "ContinuationError"]
+
+_EPS = np.finfo(float).eps
+
+
+class ContinuationError(RuntimeError):
+    """A corrector or tangent solve failed (singular matrix, non-finite values, no convergence)."""
+
+
+@dataclass(frozen=True)
+class FoldPoint:
+    """A turning point of the branch: ``u`` and ``lam`` to solver precision. ``index``: the fold
+    lies between branch points ``index`` and ``index + 1``."""
+
+    u: np.ndarray
+    lam: float
+    index: int
+
+
+@dataclass
+class Branch:
+    """A traced branch. ``u`` (n_pts, n), ``lam`` (n_pts,), ``stable`` (n_pts,) in continuation
+    order; ``folds`` the turning points found; ``info``: ``n_steps`` (accepted), ``n_rejected``,
+    ``newton_iterations`` (total), ``reason`` (why the trace ended), ``residual_history`` (per
+    accepted step, the list of ||R||_inf over the corrector iterations), ``scale_u``, ``scale_lam``."""
+
+    u: np.ndarray
+    lam: np.ndarray
+    stable: np.ndarray
+    folds: list[FoldPoint]
+    info: dict = field(default_factory=dict)
+
+
+def default_stability(u, lam, J) -> bool:
+    """Stable when no eigenvalue of J = dR/du has a negative real part.
+
+    This is the static test for R = (internal force) - (load): J must be positive (semi)definite.
+    A negative real part is counted only beyond rounding, Re(mu) < -1e-12 max|mu|, so the
+    zero eigenvalue at a fold itself does not flip the flag at random. Dense J: all eigenvalues
+    (``numpy.linalg.eigvals``). Sparse J with more than 400 unknowns: the 6 eigenvalues nearest 0
+    (shift-invert ``scipy.sparse.linalg.eigs``) -- the ones that cross at a fold; pass your own
+    ``stability`` when a different criterion is needed (e.g. flutter of a follower load, which a
+    static Jacobian cannot show).
+    """
+    if sp.issparse(J):
+        n = J.shape[0]
+        if n > 400:
+            k = min(6, n - 2)
+            mu = spla.eigs(sp.csc_matrix(J, dtype=float), k=k, sigma=0.0, which="LM",
+                           return_eigenvectors=False)
+            scale = abs(spla.norm(J, ord=np.inf))
+            return bool(np.all(mu.real >= -1e-12 * scale))
+        J = J.toarray()
+    mu = np.linalg.eigvals(np.atleast_2d(np.asarray(J, dtype=float)))
+    scale = np.max(np.abs(mu)) if mu.size else 0.0
+    return bool(np.all(mu.real >= -1e-12 * scale))
+
+
+# --------------------------------------------------------------------------------------------
+# linear algebra of the bordered system
+
+def _bordered_solve(Ju, Jl, row_u, row_l, rhs_top, rhs_bot, su, sl):
+    """Solve [[Ju diag(su), Jl sl], [row_u^T, row_l]] [a; b] = [rhs_top; rhs_bot]."""
+    n = Jl.shape[0]
+    if sp.issparse(Ju):
+        A = sp.csc_matrix(Ju, dtype=float) @ sp.diags(np.broadcast_to(su, (n,)).astype(float))
+        M = sp.bmat([[A, sp.csc_matrix((Jl * sl).reshape(n, 1))],
+                     [sp.csr_matrix(np.asarray(row_u).reshape(1, n)), sp.csr_matrix([[row_l]])]],
+                    format="csc")
+        try:
+            lu = spla.splu(M)
+        except RuntimeError as exc:  # "Factor is exactly singular"
+            raise ContinuationError(f"bordered matrix is singular ({exc})") from exc
+        x = lu.solve(np.concatenate([rhs_top, [rhs_bot]]))
+    else:
+        Ju = np.asarray(Ju, dtype=float).reshape(n, n)
+        M = np.empty((n + 1, n + 1))
+        M[:n, :n] = Ju * su
+        M[:n, n] = Jl * sl
+        M[n, :n] = row_u
+        M[n, n] = row_l
+        try:
+            x = np.linalg.solve(M, np.concatenate([rhs_top, [rhs_bot]]))
+        except np.linalg.LinAlgError as exc:
+            raise ContinuationError(f"bordered matrix is singular ({exc})") from exc
+    if not np.all(np.isfinite(x)):
+        raise ContinuationError("bordered solve gave non-finite values")
+    return x[:n], x[n]
+
+
+class _Problem:
+    """The caller's functions with shape checks and failures turned into ContinuationError."""
+
+    def __init__(self, residual, jac_u, jac_lam, n):
+        self._r, self._ju, self._jl, self.n = residual, jac_u, jac_lam, n
+        self.nfev = self.njev = 0
+
+    def _call(self, f, *args):
+        try:
+            with np.errstate(all="raise"):
+                return f(*args)
+        except (ValueError, FloatingPointError, ZeroDivisionError, OverflowError) as exc:
+            raise ContinuationError(f"{getattr(f, '__name__', 'callback')} failed: {exc}") from exc
+
+    def R(self, u, lam):
+        self.nfev += 1
+        r = np.asarray(self._call(self._r, u, lam), dtype=float).reshape(-1)
+        if r.shape != (self.n,):
+            raise ValueError(f"residual must return shape ({self.n},), got {r.shape}")
+        if not np.all(np.isfinite(r)):
+            raise ContinuationError(f"residual is not finite at lam={lam!r}")
+        return r
+
+    def J(self, u, lam):
+        self.njev += 1
+        Ju = self._call(self._ju, u, lam)
+        if not sp.issparse(Ju):
+            Ju = np.atleast_2d(np.asarray(Ju, dtype=float))
+        if Ju.shape != (self.n, self.n):
+            raise ValueError(f"jac_u must return shape ({self.n}, {self.n}), got {Ju.shape}")
+        Jl = np.asarray(self._call(self._jl, u, lam), dtype=float).reshape(-1)
+        if Jl.shape != (self.n,):
+            raise ValueError(f"jac_lam must return shape ({self.n},), got {Jl.shape}")
+        return Ju, Jl
+
+
+def _corrector(prob, u, lam, su, sl, row_u, row_l, target, tol, max_iter, anchor):
+    """Newton on R = 0 plus the linear constraint row · (x̃ - anchor~) = target.
+
+    Returns (u, lam, n_iter, residual_norms). Raises ContinuationError on failure.
+    Convergence: scaled Newton update ||dx̃||_inf <= tol; if rounding stalls the updates above tol
+    (update not halving) while they are below sqrt(tol), the point is accepted as well.
+    """
+    ua, la = anchor
+    hist = []
+    prev = np.inf
+    for it in range(1, max_iter + 1):
+        r = prob.R(u, lam)
+        hist.append(float(np.max(np.abs(r))))
+        Ju, Jl = prob.J(u, lam)
+        c = row_u @ ((u - ua) / su) + row_l * (lam - la) / sl - target
+        du, dl = _bordered_solve(Ju, Jl, row_u, row_l, -r, -c, su, sl)
+        u = u + du * su
+        lam = lam + dl * sl
+        step = max(float(np.max(np.abs(du))) if du.size else 0.0, abs(dl))
+        if step <= tol or (it > 2 and step > 0.5 * prev and step <= np.sqrt(tol)):
+            hist.append(float(np.max(np.abs(prob.R(u, lam)))))
+            return u, lam, it, hist
+        prev = step
+    raise ContinuationError(f"corrector did not converge in {max_iter} iterations "
+                            f"(last scaled update {step:.3e}, tol {tol:.1e})")
+
+
+def _tangent(prob, u, lam, su, sl, ref_u, ref_l):
+    """Unit tangent in scaled coordinates, oriented so that ref · τ > 0."""
+    Ju, Jl = prob.J(u, lam)
+    tu, tl = _bordered_solve(Ju, Jl, ref_u, ref_l, np.zeros(prob.n), 1.0, su, sl)
+    nrm = np.sqrt(tu @ tu + tl * tl)
+    return tu / nrm, tl / nrm, Ju
+
+
+def solve_at(residual, jac_u, u0, lam, *, tol=1e-12, max_iter=30, scale_u=None):
+    """Newton for R(u, lam) = 0 at fixed ``lam`` (a single equilibrium), exact Jacobian ``jac_u``.
+
+    Returns ``(u, info)``; ``info`` holds ``iterations`` and ``residual_norms`` (||R||_inf per
+    iteration, for convergence checks). Converged when the update is below ``tol`` in the units of
+    ``scale_u`` (default max(|u0|_inf, tiny)). Raises :class:`ContinuationError` on failure.
+    """
+    u0 = np.atleast_1d(np.asarray(u0, dtype=float))
+    n = u0.size
+    su = _default_scale_u(u0, scale_u)
+    prob = _Problem(residual, jac_u, lambda u, lam: np.zeros(n), n)
+    # the constraint row fixes lam: [0 ... 0, 1] (dλ̃ = 0)
+    u, lam_out, it, hist = _corrector(prob, u0.copy(), float(lam), su, 1.0, np.zeros(n), 1.0, 0.0,
+                                      tol, max_iter, (u0, float(lam)))
+    return u, {"iterations": it, "residual_norms": hist, "nfev": prob.nfev, "njev": prob.njev}
+
+
+def _default_scale_u(u0, scale_u):
+    if scale_u is None:
+        m = float(np.max(np.abs(u0))) if u0.size else 0.0
+        return m if m > 0 else 1.0
+    su = np.asarray(scale_u, dtype=float)
+    if not (su.ndim == 0 or su.shape == u0.shape) or not np.all(np.isfinite(su)) or np.any(su <= 0):
+        raise ValueError(f"scale_u must be a positive finite scalar or an array of shape {u0.shape}, "
+                         f"got {scale_u!r}")
+    return su if su.ndim else float(su)
+
+
+# --------------------------------------------------------------------------------------------
+
+def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam0: float, *,
+                 lam_bounds=(-np.inf, np.inf), ds: float = 0.02, ds_min: float = 1e-9,
+                 ds_max: float = 0.2, direction: int = -1, max_steps: int = 2000,
+                 tol: float = 1e-12, stop: Callable | None = None, stability: Callable | None = None,
+                 scale_u=None, scale_lam: float | None = None, max_newton: int = 12,
+                 newton_target: int = 4, locate_folds: bool = True) -> Branch:
+    """Trace the equilibrium branch R(u, lam) = 0 from (u0, lam0) by pseudo-arclength continuation.
+
+    Parameters
+    ----------
+    residual, jac_u, jac_lam : callables ``(u, lam)`` returning R (n,), dR/du ((n, n) ndarray or
+        scipy.sparse) and dR/dlam (n,). Exact Jacobians: the corrector relies on them. A callback
+        that raises ``ValueError`` (e.g. gap <= 0 in :mod:`deafm_rom.model`) counts as a failed step.
+    u0, lam0 : starting guess; u0 is first corrected at fixed lam0.
+    lam_bounds : the trace ends when lam leaves (lo, hi); the last point is put exactly on the bound.
+    ds, ds_min, ds_max : initial, smallest and largest step in scaled arclength.
+    direction : +1 or -1, the initial sign of d lam.
+    stop : ``stop(u, lam) -> bool``; True ends the trace (that point is not kept).
+    stability : ``stability(u, lam, J) -> bool``; default :func:`default_stability`.
+    scale_u : scalar or (n,) array; default adaptive: max(|u|_inf, |u0|_inf) at each point
+        (or, when u0 = 0, the size of the initial tangent du/dlam times scale_lam).
+    scale_lam : default |lam0| (1 when lam0 = 0).
+
+    Returns
+    -------
+    Branch. ``info['reason']`` says why it ended: 'lam_bounds', 'stop', 'max_steps' or
+    'ds_min: ...' (the corrector failed at the smallest step; the message gives the cause).
+    """
+    u0 = np.atleast_1d(np.asarray(u0, dtype=float)).copy()
+    if u0.ndim != 1 or u0.size == 0 or not np.all(np.isfinite(u0)):
+        raise ValueError(f"u0 must be a non-empty finite 1-d array, got {u0!r}")
+    lam0 = float(lam0)
+    lo, hi = (float(b) for b in lam_bounds)
+    if not np.isfinite(lam0) or not lo <= lam0 <= hi or not lo < hi:
+        raise ValueError(f"lam0 = {lam0!r} must be finite and inside lam_bounds = {lam_bounds!r} (lo < hi)")
+    if direction not in (-1, 1):
+        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
+    if not (0 < ds_min <= ds <= ds_max) or not np.isfinite(ds_max):
+        raise ValueError(f"need 0 < ds_min <= ds <= ds_max < inf, got ds_min={ds_min!r}, ds={ds!r}, "
+                         f"ds_max={ds_max!r}")
+    if not (0 < tol < 1e-2):
+        raise ValueError(f"tol must be in (0, 1e-2), got {tol!r}")
+    if int(max_steps) != max_steps or max_steps < 1:
+        raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+    stability = default_stability if stability is None else stability
+    n = u0.size
+    prob = _Problem(residual, jac_u, jac_lam, n)
+
+    sl = abs(lam0) if scale_lam is None and lam0 != 0 else (1.0 if scale_lam is None else float(scale_lam))
+    if not (np.isfinite(sl) and sl > 0):
+        raise ValueError(f"scale_lam must be positive and finite, got {scale_lam!r}")
+    adaptive = scale_u is None
+
+    # first point: correct u0 at fixed lam0
+    su0 = _default_scale_u(u0, scale_u)
+    try:
+        u, lam, _, _ = _corrector(prob, u0, lam0, su0, sl, np.zeros(n), 1.0, 0.0, tol, 4 * max_newton,
+                                  (u0, lam0))
+    except ContinuationError as exc:
+        raise ContinuationError(f"could not correct the starting point at lam0 = {lam0!r}: {exc}") from exc
+
+    # initial tangent: du/dlam from J_u du = -J_lam, sign from `direction`
+    Ju, Jl = prob.J(u, lam)
+    tu, tl, _ = _tangent(prob, u, lam, 1.0, 1.0, np.zeros(n), 1.0)  # unscaled, tl > 0
+    dudl = tu / tl
+    if adaptive:
+        floor_u = float(np.max(np.abs(u)))
+        if floor_u == 0.0:
+            floor_u = float(np.max(np.abs(dudl))) * sl or 1.0
+        su = max(floor_u, float(np.max(np.abs(u))))
+    else:
+        floor_u = None
+        su = _default_scale_u(u, scale_u)
+    tu = direction * dudl * sl / su
+    tl = float(direction)
+    nrm = np.sqrt(tu @ tu + tl * tl)
+    tu, tl = tu / nrm, tl / nrm
+
+    U, LAM, STAB = [u.copy()], [lam], [bool(stability(u, lam, Ju))]
+    TAN = [(tu * su, tl * sl)]  # tangents stored unscaled (direction only), for fold location
+    folds: list[FoldPoint] = []
+    hist_all, n_newton, n_rejected = [], 0, 0
+    reason = "max_steps"
+    h = float(ds)
+
+    for _ in range(int(max_steps)):
+        # --- one step with halving on failure
+        while True:
+            try:
+                un, ln, it, hist = _corrector(prob, u + h * tu * su, lam + h * tl * sl, su, sl, tu, tl,
+                                              h, tol, max_newton, (u, lam))
+                tun, tln, Jn = _tangent(prob, un, ln, su, sl, tu, tl)
+                if tun @ tu + tln * tl < 0.8:  # turned by > ~37 degrees: the step was too long
+                    raise ContinuationError("tangent turned too much in one step")
+                break
+            except ContinuationError as exc:
+                n_rejected += 1
+                h *= 0.5
+                if h < ds_min:
+                    reason = f"ds_min: step fell below ds_min = {ds_min:g} at lam = {lam!r} ({exc})"
+                    break
+        if reason.startswith("ds_min"):
+            break
+        n_newton += it
+
+        if not lo <= ln <= hi:  # land exactly on the bound and end
+            bound = lo if ln < lo else hi
+            try:
+                ub, lb, it2, _ = _corrector(prob, u + (un - u) * (bound - lam) / (ln - lam), bound, su, sl,
+                                            np.zeros(n), 1.0, 0.0, tol, max_newton, (u, bound))
+                if stop is None or not stop(ub, lb):
+                    U.append(ub)
+                    LAM.append(lb)
+                    STAB.append(bool(stability(ub, lb, prob.J(ub, lb)[0])))
+                n_newton += it2
+            except ContinuationError:
+                pass
+            reason = "lam_bounds"
+            break
+        if stop is not None and stop(un, ln):
+            reason = "stop"
+            break
+
+        # fold between (u, lam) and (un, ln)?
+        if locate_folds and tl * tln < 0:
+            try:
+                folds.append(_locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, len(U) - 1))
+            except ContinuationError:
+                pass  # fold bracketed but not refined: skip rather than report a rough value
+
+        u, lam, tu, tl = un, ln, tun, tln
+        U.append(u.copy())
+        LAM.append(lam)
+        STAB.append(bool(stability(u, lam, Jn)))
+        TAN.append((tu * su, tl * sl))
+        hist_all.append(hist)
+
+        # step control on Newton iterations
+        h = float(np.clip(h * np.clip(newton_target / max(it, 1), 0.5, 2.0), ds_min, ds_max))
+        if adaptive:  # rescale, keeping the physical direction of the tangent
+            su_new = max(floor_u, float(np.max(np.abs(u))))
+            tu = tu * su / su_new
+            nrm = np.sqrt(tu @ tu + tl * tl)
+            tu, tl, su = tu / nrm, tl / nrm, su_new
+
+    info = {"n_steps": len(U) - 1, "n_rejected": n_rejected, "newton_iterations": n_newton,
+            "reason": reason, "residual_history": hist_all, "scale_u": su, "scale_lam": sl,
+            "ds_final": h, "nfev": prob.nfev, "njev": prob.njev}
+    return Branch(u=np.array(U), lam=np.array(LAM), stable=np.array(STAB, dtype=bool), folds=folds,
+                  info=info)
+
+
+def _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index):
+    """Arclength s* in (0, h) from (u, lam) along the chord of τ where the tangent's lam-component
+    vanishes, by Brent's method; each evaluation is a converged corrector."""
+    cache = {}
+
+    def point(s):
+        if s not in cache:
+            us, ls, _, _ = _corrector(prob, u + s * tu * su, lam + s * tl * sl, su, sl, tu, tl, s, tol,
+                                      max_newton, (u, lam))
+            t_u, t_l, _ = _tangent(prob, us, ls, su, sl, tu, tl)
+            cache[s] = (us, ls, t_l)
+        return cache[s]
+
+    f = lambda s: tl if s == 0.0 else point(s)[2]
+    if f(0.0) * f(h) > 0:
+        raise ContinuationError("fold not bracketed")
+    s_star = brentq(f, 0.0, h, xtol=1e-15 * max(h, 1e-300), rtol=4 * _EPS, maxiter=200)
+    us, ls, _ = point(s_star)
+    return FoldPoint(u=us, lam=float(ls), index=index)

@@ -1,0 +1,220 @@
+"""Pseudo-arclength continuation against closed forms (Section 7 tip-force problem, a cubic fold
+pair) and, for sparse input, against the dense path and the continuum Bratu fold."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from deafm_rom import presets
+from deafm_rom.continuation import ContinuationError, default_stability, solve_at, trace_branch
+
+
+# ---------------------------------------------------------------------------------------------
+# 1. Linear cantilever with a van der Waals tip load (ref42, nondimensional): u = w1, lam = Z.
+#    Tip stiffness of a clamped-free beam: F = 3 eta w1, with F = eta3 / (Z - w1)^2, so
+#    Z = Delta + eta3 / (3 eta Delta^2); dZ/dDelta = 0 at Delta* = (2 eta3 / (3 eta))^(1/3),
+#    Z* = 1.5 Delta*. Stable (dR/dw1 > 0) exactly when Delta > Delta*.
+
+@pytest.fixture(scope="module")
+def tip_problem():
+    nd = presets.ref42().nondim
+    eta, eta3 = nd.eta, nd.eta3
+    R = lambda u, Z: np.array([3 * eta * u[0] - eta3 / (Z - u[0]) ** 2])
+    Ju = lambda u, Z: np.array([[3 * eta - 2 * eta3 / (Z - u[0]) ** 3]])
+    Jl = lambda u, Z: np.array([2 * eta3 / (Z - u[0]) ** 3])
+    d_star = (2 * eta3 / (3 * eta)) ** (1 / 3)
+    branch = trace_branch(R, Ju, Jl, np.array([0.0]), nd.Z, direction=-1,
+                          stop=lambda u, Z: Z - u[0] < 0.2 * d_star)
+    return dict(eta=eta, eta3=eta3, d_star=d_star, branch=branch, R=R, Ju=Ju, Jl=Jl, Z0=nd.Z)
+
+
+def test_tip_problem_curve_matches_closed_form(tip_problem):
+    b, eta, eta3 = tip_problem["branch"], tip_problem["eta"], tip_problem["eta3"]
+    assert b.info["reason"] == "stop"
+    delta = b.lam - b.u[:, 0]
+    z_exact = delta + eta3 / (3 * eta * delta**2)
+    # corrector tolerance 1e-12 in scaled units -> the curve is exact to rounding; 1e-10 leaves room
+    assert np.max(np.abs(z_exact - b.lam) / b.lam) < 1e-10
+    # the trace went round the fold: it reaches gaps well below Delta*
+    assert delta.min() < 0.25 * tip_problem["d_star"] and delta.max() > 10 * tip_problem["d_star"]
+
+
+def test_tip_problem_fold_located(tip_problem):
+    b, d_star = tip_problem["branch"], tip_problem["d_star"]
+    assert len(b.folds) == 1
+    f = b.folds[0]
+    # fold located to solver precision: 1e-10 relative (brief), observed ~1e-15
+    assert abs(f.lam / (1.5 * d_star) - 1) < 1e-10
+    assert abs((f.lam - f.u[0]) / d_star - 1) < 1e-10
+    # it is the extreme Z of the traced points
+    assert f.lam <= b.lam.min() * (1 + 1e-14)
+
+
+def test_tip_problem_stability_flags(tip_problem):
+    b, d_star = tip_problem["branch"], tip_problem["d_star"]
+    delta = b.lam - b.u[:, 0]
+    away = np.abs(delta / d_star - 1) > 1e-6  # the flag at the fold itself is a rounding coin-toss
+    assert np.array_equal(b.stable[away], (delta > d_star)[away])
+    assert b.stable[0] and not b.stable[-1]
+
+
+def test_corrector_converges_quadratically(tip_problem):
+    # Newton at fixed Z far from the fold: residual ratios r_{k+1} / r_k^2 stay bounded.
+    # In units of the load scale eta3/Z^2 the Newton constant |R''/(2 R'^2)| * scale is O(1)
+    # here, so a bound of 10 could be false for linear (or worse) convergence, which gives
+    # r_{k+1}/r_k^2 ~ 1/r_k -> 1e6 and beyond.
+    p = tip_problem
+    Z = 4 * p["d_star"]
+    load = p["eta3"] / Z**2
+    u, info = solve_at(p["R"], p["Ju"], np.array([0.0]), Z)
+    r = np.array(info["residual_norms"]) / load
+    assert r[-1] < 1e-14
+    big = r[:-1] > 1e-7  # above rounding, where the ratio means something
+    ratios = r[1:][big[: len(r) - 1]] / r[:-1][big] ** 2
+    assert len(ratios) >= 2 and np.all(ratios < 10)
+    # and the same in the arclength corrector: every accepted step converged in <= 6 iterations
+    hist = p["branch"].info["residual_history"]
+    assert max(len(h) for h in hist) <= 7
+
+
+# ---------------------------------------------------------------------------------------------
+# 2. Two unknowns, two folds: R = (x^2 + y + 1 - lam, y - x^3) -> lam = 1 + x^2 + x^3,
+#    dlam/dx = 2x + 3x^2 = 0 at x = 0 (lam = 1) and x = -2/3 (lam = 1 + 4/27).
+#    J_u = [[2x, 1], [-3x^2, 1]], det = 2x + 3x^2, trace = 1 + 2x: all eigenvalues have positive
+#    real part for x > 0, a negative one for x < 0.
+
+def _cubic():
+    R = lambda u, lam: np.array([u[0] ** 2 + u[1] + 1 - lam, u[1] - u[0] ** 3])
+    Ju = lambda u, lam: np.array([[2 * u[0], 1.0], [-3 * u[0] ** 2, 1.0]])
+    Jl = lambda u, lam: np.array([-1.0, 0.0])
+    return R, Ju, Jl
+
+
+def test_two_unknowns_two_folds():
+    R, Ju, Jl = _cubic()
+    b = trace_branch(R, Ju, Jl, np.array([1.0, 1.0]), 3.0, lam_bounds=(0.0, 4.0), direction=-1,
+                     scale_u=1.0, scale_lam=1.0, ds=0.05, ds_max=0.1)
+    assert b.info["reason"] == "lam_bounds"
+    assert b.lam[-1] == 0.0  # lands exactly on the bound
+    x = b.u[:, 0]
+    np.testing.assert_allclose(b.lam, 1 + x**2 + x**3, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(b.u[:, 1], x**3, rtol=0, atol=1e-12)
+    assert len(b.folds) == 2
+    f1, f2 = b.folds
+    # 1e-10: the brief's fold precision; observed at rounding level
+    assert abs(f1.lam - 1.0) < 1e-10 and abs(f1.u[0]) < 1e-5  # x = 0 is a double root of lam - 1
+    assert abs(f2.lam - (1 + 4 / 27)) < 1e-10 and abs(f2.u[0] + 2 / 3) < 1e-5
+    away = np.abs(x) > 1e-6
+    assert np.array_equal(b.stable[away], (x > 0)[away])
+
+
+def test_fold_x_precision():
+    # lam - lam* ~ (x - x*)^2 near a fold, so x* is only good to sqrt(solver precision):
+    # 1e-5 above is that bound. Here check the lam extremum property directly instead.
+    R, Ju, Jl = _cubic()
+    b = trace_branch(R, Ju, Jl, np.array([1.0, 1.0]), 3.0, lam_bounds=(0.0, 4.0), direction=-1,
+                     scale_u=1.0, scale_lam=1.0)
+    f2 = b.folds[1]
+    near = np.abs(b.u[:, 0] + 2 / 3) < 0.2
+    assert np.all(b.lam[near] <= f2.lam + 1e-14)
+
+
+# ---------------------------------------------------------------------------------------------
+# 3. Sparse Jacobian: 1-d Bratu problem -u'' = lam exp(u), u(0) = u(1) = 0, central differences.
+#    Continuum fold lam_c = 3.513830719125162 (from 8 cosh^-2(theta/4) = lam with theta the root of
+#    theta = sqrt(2 lam) cosh(theta/4)); the O(h^2) discretisation error at N = 60 is ~1e-4.
+
+def _bratu(N, sparse):
+    h = 1.0 / (N + 1)
+    A = sp.diags([-np.ones(N - 1), 2 * np.ones(N), -np.ones(N - 1)], [-1, 0, 1]) / h**2
+    A = A.tocsr()
+    R = lambda u, lam: A @ u - lam * np.exp(u)
+    if sparse:
+        Ju = lambda u, lam: (A - sp.diags(lam * np.exp(u))).tocsc()
+    else:
+        Ad = A.toarray()
+        Ju = lambda u, lam: Ad - np.diag(lam * np.exp(u))
+    Jl = lambda u, lam: -np.exp(u)
+    return R, Ju, Jl
+
+
+def _bratu_fold(N, sparse, **kw):
+    R, Ju, Jl = _bratu(N, sparse)
+    return trace_branch(R, Ju, Jl, np.zeros(N), 0.5, lam_bounds=(0.2, 4.0), direction=1,
+                        stop=lambda u, lam: u.max() > 3.0, ds=0.05, ds_max=0.3, **kw)
+
+
+def test_sparse_matches_dense_and_continuum():
+    N = 60
+    bs, bd = _bratu_fold(N, True), _bratu_fold(N, False)
+    assert bs.info["reason"] == "stop" and len(bs.folds) == 1 and len(bd.folds) == 1
+    # the same discrete problem: folds agree to solver precision
+    assert abs(bs.folds[0].lam - bd.folds[0].lam) < 1e-10 * bd.folds[0].lam
+    # and approach the continuum value within the O(h^2) discretisation error (h^2 = 2.7e-4)
+    lam_c = 3.513830719125162
+    e1 = lam_c - bs.folds[0].lam
+    assert 0 < e1 < 1e-3  # central differences under-estimate (sign could be false)
+    # halving h divides the error by 4: observed order log2(e(h)/e(h/2)) in a window around 2
+    e2 = lam_c - _bratu_fold(2 * N + 1, True, stability=lambda u, l, J: True).folds[0].lam
+    assert 1.9 < np.log2(e1 / e2) < 2.1
+    # lower branch stable, upper unstable
+    assert bs.stable[0] and not bs.stable[-1]
+    # the fold is where J_u is singular: its smallest singular value vanishes relative to ||J||
+    Jf = bd.folds[0]
+    s = np.linalg.svd(_bratu(N, False)[1](Jf.u, Jf.lam), compute_uv=False)
+    assert s[-1] / s[0] < 1e-9
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. Edge cases
+
+def test_failure_reports_reason_not_nan():
+    # R = u^2 + lam has no solution for lam > 0; traced with direction +1 from lam = -1 the branch
+    # turns at lam = 0 and comes back; with lam_bounds=(-1, 0.5) and stop at u < -0.9 it ends cleanly.
+    R = lambda u, lam: np.array([u[0] ** 2 + lam])
+    Ju = lambda u, lam: np.array([[2 * u[0]]])
+    Jl = lambda u, lam: np.array([1.0])
+    b = trace_branch(R, Ju, Jl, np.array([1.0]), -1.0, lam_bounds=(-1.0, 0.5), direction=1,
+                     scale_u=1.0, scale_lam=1.0)
+    assert b.info["reason"] == "lam_bounds" and np.all(np.isfinite(b.u))
+    assert abs(b.folds[0].lam) < 1e-12 and abs(b.u[-1, 0] + 1) < 1e-12
+
+    # a residual that raises past some point: the trace stops with a 'ds_min' reason, all finite
+    def R2(u, lam):
+        if lam > 0.5:
+            raise ValueError("gap <= 0")
+        return np.array([u[0] - lam])
+
+    b2 = trace_branch(R2, lambda u, l: np.eye(1), lambda u, l: np.array([-1.0]), np.zeros(1), 0.0,
+                      direction=1, scale_u=1.0, scale_lam=1.0)
+    assert b2.info["reason"].startswith("ds_min") and "gap" in b2.info["reason"]
+    assert np.all(np.isfinite(b2.lam)) and b2.lam.max() <= 0.5
+
+
+def test_bad_input_raises():
+    R, Ju, Jl = _cubic()
+    with pytest.raises(ValueError, match="direction"):
+        trace_branch(R, Ju, Jl, np.ones(2), 3.0, direction=0)
+    with pytest.raises(ValueError, match="lam0"):
+        trace_branch(R, Ju, Jl, np.ones(2), 3.0, lam_bounds=(0, 1))
+    with pytest.raises(ValueError, match="ds_min"):
+        trace_branch(R, Ju, Jl, np.ones(2), 3.0, ds=1.0, ds_max=0.1)
+    with pytest.raises(ValueError, match="shape"):
+        trace_branch(lambda u, l: np.zeros(3), Ju, Jl, np.ones(2), 3.0)
+    with pytest.raises(ValueError, match="scale_u"):
+        trace_branch(R, Ju, Jl, np.ones(2), 3.0, scale_u=-1.0)
+    with pytest.raises(ContinuationError):  # no solution at lam0 = -5 (lam >= 1 + x^2 + x^3 ...)
+        solve_at(lambda u, l: np.array([u[0] ** 2 + 1.0]), lambda u, l: np.array([[2 * u[0]]]),
+                 np.array([0.5]), 0.0, max_iter=20)
+
+
+def test_default_stability_sparse_and_dense_agree():
+    rng = np.random.default_rng(0)
+    Q = np.linalg.qr(rng.standard_normal((500, 500)))[0]
+    for shift in (-0.5, 0.5):  # eigenvalues 1 + shift .. (all positive) or one negative
+        d = np.linspace(0.5, 10, 500) + (shift if shift > 0 else 0.0)
+        d[0] = shift if shift < 0 else d[0]
+        J = (Q * d) @ Q.T
+        Js = sp.csc_matrix(np.where(np.abs(J) > 0, J, 0.0))
+        assert default_stability(None, 0.0, J) == (shift > 0)
+        assert default_stability(None, 0.0, Js) == (shift > 0)
