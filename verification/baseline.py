@@ -1,0 +1,63 @@
+"""Regression against an earlier results.json (``deafm verify --baseline FILE``).
+
+For every check present in both runs (same case id and check name, numeric value) the drift
+|value - value_baseline| is compared with the check's own tolerance expressed absolutely
+(``rel``: tolerance * |reference|; ``abs``: tolerance). A drift beyond it is flagged. Range and
+bound checks have no tolerance of their own; their drift is reported, and flagged only when the
+check flipped from passed to failed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+__all__ = ["load_baseline", "compare"]
+
+
+def load_baseline(path) -> dict:
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"--baseline: file {str(path)!r} does not exist") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"--baseline: {str(path)!r} is not JSON ({exc})") from None
+    if not isinstance(data, dict) or "cases" not in data:
+        raise ValueError(f"--baseline: {str(path)!r} is not a deafm verify results.json (no 'cases')")
+    return data
+
+
+def _checks(data) -> dict:
+    out = {}
+    for case in data.get("cases", []):
+        for c in case.get("checks", []):
+            out[(case["id"], c["name"])] = c
+    return out
+
+
+def compare(current: dict, baseline: dict) -> dict:
+    """Drift table ``{"compared": n, "flagged": [...], "rows": [...]}`` of current vs baseline."""
+    now, old = _checks(current), _checks(baseline)
+    rows, flagged = [], []
+    for key in sorted(set(now) & set(old)):
+        c, b = now[key], old[key]
+        v, vb = c.get("value"), b.get("value")
+        if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (v, vb)):
+            continue
+        drift = abs(v - vb)
+        if c["kind"] == "rel" and isinstance(c["reference"], (int, float)):
+            allowed = c["tolerance"] * abs(c["reference"])
+        elif c["kind"] == "abs":
+            allowed = c["tolerance"]
+        else:
+            allowed = math.inf
+        bad = drift > allowed or (b.get("passed") and not c.get("passed"))
+        row = {"case": key[0], "check": key[1], "value": v, "baseline": vb, "drift": drift,
+               "allowed": allowed if math.isfinite(allowed) else None, "flagged": bool(bad)}
+        rows.append(row)
+        if bad:
+            flagged.append(row)
+    missing = sorted(f"{k[0]}/{k[1]}" for k in set(old) - set(now))
+    return {"compared": len(rows), "flagged": flagged, "rows": rows, "missing": missing}

@@ -1,0 +1,76 @@
+"""``deafm verify [--quick] [--only ID ...] [--out DIR] [--jobs N] [--baseline FILE]``.
+
+Runs the verification cases, writes ``DIR/index.html``, ``DIR/results.json`` and the figures, prints
+progress on stderr and returns a non-zero exit code when a check fails, a case raises, or (with
+``--baseline``) a value drifted beyond its tolerance from the earlier results.json.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+__all__ = ["register", "main"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "verify", help="run the verification suite and write an HTML/JSON report",
+        description="Reproduce the paper's results with the ROM and the FE, check them against "
+                    "independent references, and write DIR/index.html and DIR/results.json.")
+    p.add_argument("--quick", action="store_true", help="fast variant (coarser meshes, shorter runs)")
+    p.add_argument("--only", nargs="+", metavar="ID", default=None, help="run only these case ids")
+    p.add_argument("--out", metavar="DIR", default="verification-report", help="output folder "
+                   "(default: ./verification-report)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N", help="run cases in N processes (default 1)")
+    p.add_argument("--baseline", metavar="FILE", default=None,
+                   help="earlier results.json: flag checks whose value drifted beyond tolerance")
+    p.add_argument("--list", action="store_true", help="list the case ids and exit")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from . import baseline as bl
+    from .registry import case_ids, load_case, run_cases
+    from .report import build_results, failed, write_report
+
+    if args.list:
+        for cid in case_ids():
+            print(f"{cid:<20s} {getattr(load_case(cid), 'TITLE', '')}")
+        return 0
+    if args.jobs < 1:
+        raise ValueError(f"--jobs must be an integer >= 1, got {args.jobs}")
+    ids = case_ids() if not args.only else list(dict.fromkeys(args.only))
+    for cid in ids:
+        load_case(cid)  # ValueError naming the unknown id and the known ones
+    base = bl.load_baseline(args.baseline) if args.baseline else None
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"deafm verify: {len(ids)} cases, {'quick' if args.quick else 'full'} variant, "
+          f"{args.jobs} job(s), output in {out}", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    cases = run_cases(ids, out, quick=args.quick, jobs=args.jobs)
+    wall = time.perf_counter() - t0
+    results = build_results(cases, quick=args.quick, wall_time=wall, jobs=args.jobs)
+    if base is not None:
+        cmp = bl.compare(results, base)
+        cmp["file"] = str(args.baseline)
+        results["baseline"] = cmp
+    js, page = write_report(results, out)
+    s = results["summary"]
+    print(f"deafm verify: {s['n_passed']}/{s['n_checks']} checks passed, {s['n_errors']} errors, "
+          f"{s['n_skipped']} skipped, {wall:.1f} s; report {page}", file=sys.stderr)
+    for c in cases:
+        if c["status"] == "error":
+            print(f"  {c['id']}: ERROR {c['error'].strip().splitlines()[-1]}", file=sys.stderr)
+        if c["status"] == "skipped":
+            print(f"  {c['id']}: skipped ({c['error']})", file=sys.stderr)
+        for k in c["checks"]:
+            if not k["passed"]:
+                print(f"  {c['id']}: FAILED {k['name']}", file=sys.stderr)
+    if results.get("baseline"):
+        for r in results["baseline"]["flagged"]:
+            print(f"  drift {r['case']}/{r['check']}: {r['value']:.6g} vs baseline {r['baseline']:.6g}",
+                  file=sys.stderr)
+    return 1 if failed(results) else 0

@@ -1,0 +1,251 @@
+r"""Independent references, derived here (not taken from the code under test).
+
+All quantities are nondimensional (Eq. 18): x in [0, 1], eta = eta1 + eta2, P = beta2 V the
+compressive voltage load, k the linearised tip spring.
+
+1. Linear frequencies of the clamped-free beam (:func:`characteristic_determinant`,
+   :func:`beam_frequencies`) and its critical loads (:func:`euler_critical_load`,
+   :func:`beck_flutter_load`).
+2. The ref42 static curve (:func:`ref42_Z`, :func:`ref42_fold`).
+3. The exact period of the single-mode cubic oscillator (:func:`cubic_oscillator_frequency`) and the
+   second-order Lindstedt backbone (:func:`lindstedt_backbone`), Eq. 37 and 39.
+
+Derivation of 1.  Linearising Eq. 19 about w = 0 (the cubic beta1 term drops) gives
+``w_tt + eta w'''' + P w'' = 0``. The tip force F(w1) = eta3 / (Z - w1)^2 (towards the sample, +w)
+is F0 + k w1 + O(w1^2) with ``k = dF/dw1 = 2 eta3 / Z^3 > 0``: an attraction that grows as the tip
+approaches, i.e. a *negative* spring. The end conditions follow from the weak forms of NOTES.md by
+integrating by parts (``eta int w'' v'' = eta [w'' v' - w''' v]_0^1 + eta int w'''' v`` and
+``-P int w' v' = -P [w' v]_0^1 + P int w'' v``):
+
+* "paper" (Eq. 20): ``w''(1) = 0`` and ``eta w'''(1) = -F`` -- the voltage term appears only in the
+  field equation, so at the free end it acts along the deformed tangent: a follower load (Beck's
+  column, non-conservative);
+* "variational": ``w''(1) = 0`` and ``eta w'''(1) + P w'(1) = -F`` -- the end shear balances the
+  transverse component of a load of fixed direction (Euler's column, conservative).
+
+With the dynamic part ``F - F0 = k w(1)``, separating ``w = X(x) e^{i omega t}`` and writing
+``lam = omega^2``: ``eta X'''' + P X'' - lam X = 0``, ``X(0) = X'(0) = 0``, ``X''(1) = 0`` and
+``eta X'''(1) + k X(1) = 0`` (paper) or ``eta X'''(1) + P X'(1) + k X(1) = 0`` (variational).
+As a first-order system y = (X, X', X'', X'''), ``y' = A y`` with the companion matrix
+``A = [[0,1,0,0],[0,0,1,0],[0,0,0,1],[lam/eta, 0, -P/eta, 0]]``, so ``y(1) = expm(A) y(0)`` with
+``y(0) = (0, 0, a, b)``. The two end conditions are a 2x2 linear system in (a, b); its
+determinant ``D(lam; P)`` is the exact characteristic function (entire in lam, real for real lam,
+valid for lam < 0 and complex lam too, with no degenerate case at lam = 0 or P = 0 -- which is why
+the transfer matrix is used rather than the cos/cosh closed form). At P = k = 0 its roots are
+``lam = eta b_n^4`` with cos b_n cosh b_n = -1 (tested against the classical values).
+
+Divergence (static buckling) is ``D(0; P) = 0``. For the variational conditions with k = 0 the
+static problem ``X'''' + (P/eta) X'' = 0`` with X(0) = X'(0) = X''(1) = 0, ``X'''(1) + (P/eta)
+X'(1) = 0`` gives ``X' = C sin(sqrt(P/eta) x)`` ... and ``cos(sqrt(P/eta)) = 0``, i.e. Euler's
+``P/eta = pi^2/4``. For the paper's (follower) conditions D(0; P) never vanishes: the cantilever
+under a follower load has no divergence; it loses stability by flutter, where the first two
+eigenvalues lam_1 < lam_2 meet (a double root of D) and become a complex pair. Beck (1952,
+Z. angew. Math. Phys. 3:225) and Timoshenko & Gere (Theory of Elastic Stability, 2nd ed., 1961,
+Sec. 2.18) print ``P/eta = 20.05`` (2.031 pi^2) for k = 0; :func:`beck_flutter_load` computes it.
+
+Derivation of 2 (Section 7, Fig. 12).  No voltage, no stretching: the static beam
+``eta w'''' = 0`` with w(0) = w'(0) = w''(1) = 0, ``eta w'''(1) = -F`` is the cubic
+``w = F (3 x^2 - x^3) / (6 eta)``, tip ``w(1) = F / (3 eta)``. With F = eta3 / Delta^2 and
+Delta = Z - w(1): ``Z = Delta + eta3 / (3 eta Delta^2)``. dZ/dDelta = 1 - 2 eta3 / (3 eta Delta^3)
+vanishes at ``Delta* = (2 eta3 / (3 eta))^(1/3)`` where ``Z* = Delta* + Delta*/2 = 1.5 Delta*``; for
+Delta < Delta* the equilibrium is unstable (jump to contact). Both formulations agree here (P = 0,
+beta1 = 0).
+
+Derivation of 3.  ``W'' + omega0^2 W + alpha_q W^2 + alpha_c W^3 = 0`` (Eq. 37, C = 0) conserves
+``E = W'^2/2 + U(W)``, ``U = omega0^2 W^2/2 + alpha_q W^3/3 + alpha_c W^4/4``. Released from rest
+at W0 it oscillates between the turning points W0 and W1 (the other root of U(W) = U(W0) next to
+0) with period ``T = 2 int_{W1}^{W0} dW / sqrt(2 (E - U))``. Writing ``E - U(W) = (W0 - W)(W - W1) Q(W)``
+(Q a quadratic, positive on the interval) and ``W = c - h cos(theta)``, c = (W0 + W1)/2,
+h = (W0 - W1)/2, the singularities cancel: ``T = 2 int_0^pi dtheta / sqrt(2 Q(W(theta)))``, a
+smooth periodic integrand for which the trapezoidal rule converges exponentially. The second-order
+Lindstedt-Poincare expansion of the same frequency is Eq. 39,
+``omega = omega0 + (9 alpha_c omega0^2 - 10 alpha_q^2) a^2 / (24 omega0^3)`` (Nayfeh & Mook,
+Nonlinear Oscillations, 1979, Sec. 4.1), with a the amplitude of the first harmonic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import expm
+from scipy.optimize import brentq, fsolve
+
+__all__ = [
+    "FORMULATIONS", "tip_spring", "characteristic_determinant", "beam_frequencies", "euler_critical_load",
+    "beck_flutter_load", "BECK_PRINTED", "ref42_Z", "ref42_fold", "cubic_oscillator_frequency",
+    "lindstedt_backbone", "cantilever_tip_deflection",
+]
+
+FORMULATIONS = ("paper", "variational")
+
+#: Beck's flutter load of the cantilever under a tangential follower load, P/eta, as printed by
+#: Beck (1952) and Timoshenko & Gere (1961, Sec. 2.18).
+BECK_PRINTED = 20.05
+
+
+def _check_formulation(formulation):
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+
+
+def tip_spring(eta3: float, Z: float) -> float:
+    """Linearised van der Waals tip stiffness k = dF/dw1 at w1 = 0: 2 eta3 / Z^3 (a negative spring)."""
+    return 2.0 * eta3 / Z**3
+
+
+def characteristic_determinant(lam, P: float, eta: float, k: float = 0.0, formulation: str = "paper"):
+    """Exact characteristic function D(lam; P) of the linear clamped-free beam (module docstring, 1).
+
+    ``lam = omega^2`` (real or complex); roots of D are the eigenvalues. Scaled to be O(1) in size
+    near the roots (divided by the norm of the transfer block) so that sign-change bracketing and
+    double-root location work over a wide range of lam.
+    """
+    _check_formulation(formulation)
+    A = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [lam / eta, 0, -P / eta, 0]],
+                 dtype=complex if np.iscomplexobj(lam) else float)
+    T = expm(A)[:, 2:]  # y(1) for y(0) = (0, 0, 1, 0) and (0, 0, 0, 1)
+    row1 = T[2]  # X''(1)
+    row2 = eta * T[3] + k * T[0]  # eta X'''(1) + k X(1)
+    if formulation == "variational":
+        row2 = row2 + P * T[1]
+    scale = np.abs(T).max()
+    return (row1[0] * row2[1] - row1[1] * row2[0]) / (scale * scale)
+
+
+def _lam_roots(P, eta, k, formulation, lam_max, n_grid=4000):
+    """All real roots of D(lam) in (lam_lo, lam_max) by sign changes on a grid in sqrt(|lam|)."""
+    # grid uniform in omega = sqrt(lam) (the roots are ~ evenly spaced in sqrt(omega)); include lam < 0
+    s = np.linspace(-math.sqrt(lam_max), math.sqrt(lam_max), 2 * n_grid + 1)
+    lams = np.sign(s) * s * s
+    d = np.array([characteristic_determinant(x, P, eta, k, formulation) for x in lams])
+    roots = []
+    f = lambda x: characteristic_determinant(x, P, eta, k, formulation)
+    for i in range(len(lams) - 1):
+        if d[i] == 0.0:
+            roots.append(lams[i])
+        elif d[i] * d[i + 1] < 0:
+            roots.append(brentq(f, lams[i], lams[i + 1], xtol=1e-14 * max(1.0, abs(lams[i])), rtol=1e-15))
+    return np.array(roots)
+
+
+def beam_frequencies(n: int, P: float, eta: float, k: float = 0.0, formulation: str = "paper") -> np.ndarray:
+    """First ``n`` eigenvalues as circular frequencies omega = sqrt(lam), ascending (module docstring, 1).
+
+    A negative eigenvalue (past divergence) is returned as ``-sqrt(-lam)``'s magnitude with a minus
+    sign, i.e. ``sign(lam) sqrt(|lam|)``. Raises ValueError when fewer than ``n`` real eigenvalues exist
+    below the search bound (e.g. past flutter, where the first pair is complex).
+    """
+    if int(n) != n or n < 1:
+        raise ValueError(f"n must be an integer >= 1, got {n!r}")
+    if not eta > 0:
+        raise ValueError(f"eta must be > 0, got {eta!r}")
+    # the bare beam's n-th eigenvalue is eta b_n^4, b_n < n pi; leave room for the load shifting them
+    lam_max = eta * ((n + 1.5) * math.pi) ** 4 + 4 * abs(P) ** 2 / eta + 10 * abs(k)
+    roots = _lam_roots(P, eta, k, formulation, lam_max, n_grid=400 * (n + 2))
+    if len(roots) < n:
+        raise ValueError(f"only {len(roots)} real eigenvalues below lam = {lam_max:.3g} for P = {P!r} "
+                         f"({formulation}); the others are complex (past flutter) or out of range")
+    lam = roots[:n]
+    return np.sign(lam) * np.sqrt(np.abs(lam))
+
+
+def euler_critical_load(eta: float, k: float = 0.0) -> float:
+    """Divergence load of the variational (conservative) cantilever: the smallest P > 0 with
+    D(0; P) = 0. With k = 0 this is pi^2 eta / 4 (module docstring, 1)."""
+    f = lambda P: characteristic_determinant(0.0, P, eta, k, "variational")
+    lo, hi = 0.05 * eta, 0.05 * eta
+    while f(lo) * f(hi + 0.05 * eta) > 0:
+        hi += 0.05 * eta
+        if hi > 10 * eta:
+            raise ValueError(f"no divergence load below P = 10 eta for k = {k!r}")
+    return brentq(f, hi, hi + 0.05 * eta, xtol=1e-14 * eta, rtol=1e-15)
+
+
+def beck_flutter_load(eta: float, k: float = 0.0) -> tuple[float, float]:
+    """Flutter load of the paper-formulation (follower-load) cantilever and the frequency there.
+
+    Returns ``(P_f, omega_f)``: the load where the first two eigenvalues merge, located as a double
+    root of D (D = dD/dlam = 0, solved by Newton from a bisection estimate on the number of real
+    eigenvalues). With k = 0, P_f / eta ~= 20.05 (Beck 1952). Module docstring, 1.
+    """
+    def n_low(P):
+        lam2_bare = eta * (4.694091) ** 4  # second bare-beam eigenvalue, an upper bound for the pair
+        r = _lam_roots(P, eta, k, "paper", 1.5 * lam2_bare, n_grid=600)
+        return np.sum(r < 1.2 * lam2_bare)
+
+    lo, hi = 0.0, 40.0 * eta  # two real eigenvalues at lo, fewer at hi
+    if n_low(hi) >= 2:
+        raise ValueError("no flutter below P = 40 eta")
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if n_low(mid) >= 2:
+            lo = mid
+        else:
+            hi = mid
+    r = _lam_roots(lo, eta, k, "paper", 1.5 * eta * 4.694091**4, n_grid=600)
+    lam0 = 0.5 * (r[0] + r[1]) if len(r) >= 2 else r[0]
+    # refine the double root: D(lam; P) = 0 and dD/dlam = 0
+    h = 1e-6 * lam0
+
+    def eqs(z):
+        lam, P = z
+        D = lambda x: characteristic_determinant(x, P, eta, k, "paper")
+        return [D(lam), (D(lam + h) - D(lam - h)) / (2 * h)]
+
+    sol, info, ier, _ = fsolve(eqs, [lam0, lo], full_output=True, xtol=1e-13)
+    P_f = sol[1] if ier == 1 and abs(sol[1] - lo) < 1e-3 * eta else 0.5 * (lo + hi)
+    return float(P_f), float(math.sqrt(abs(sol[0] if ier == 1 else lam0)))
+
+
+def cantilever_tip_deflection(F: float, eta: float) -> float:
+    """Tip deflection F / (3 eta) of the linear cantilever under a tip load F (module docstring, 2)."""
+    return F / (3.0 * eta)
+
+
+def ref42_Z(delta, eta: float, eta3: float):
+    """Initial separation Z for an equilibrium gap Delta: Z = Delta + eta3 / (3 eta Delta^2)
+    (nondimensional, or any consistent length unit with eta3 scaled accordingly). Module docstring, 2."""
+    delta = np.asarray(delta, dtype=float)
+    return delta + eta3 / (3.0 * eta * delta**2)
+
+
+def ref42_fold(eta: float, eta3: float) -> tuple[float, float]:
+    """Fold (jump to contact) of the ref42 curve: (Z*, Delta*) = (1.5 Delta*, (2 eta3 / (3 eta))^(1/3))."""
+    d = (2.0 * eta3 / (3.0 * eta)) ** (1.0 / 3.0)
+    return 1.5 * d, d
+
+
+def cubic_oscillator_frequency(omega0: float, alpha_q: float, alpha_c: float, W0: float,
+                               n: int = 256) -> float:
+    """Exact circular frequency 2 pi / T of Eq. 37 (C = 0) released from rest at W = W0 (module
+    docstring, 3). Raises ValueError when the motion is not a bounded oscillation about 0."""
+    if W0 == 0:
+        return float(omega0)
+    U = np.polynomial.Polynomial([0.0, 0.0, omega0**2 / 2, alpha_q / 3, alpha_c / 4])
+    E = U(W0)
+    rest = E - U  # E - U(W) >= 0 inside the orbit, vanishes at W0
+    r = rest.roots()
+    real = np.sort(r[np.abs(r.imag) <= 1e-9 * abs(W0)].real)
+    others = real[np.abs(real - W0) > 1e-9 * abs(W0)]
+    side = others[np.sign(others) == -np.sign(W0)]
+    if side.size == 0:
+        raise ValueError(f"W0 = {W0!r} gives no bounded oscillation about 0")
+    W1 = side[np.argmin(np.abs(side))]
+    # any root between 0 and W0 other than W0 would mean escape over the potential barrier
+    if np.any((others - 0) * (others - W0) < 0):
+        raise ValueError(f"W0 = {W0!r} lies beyond the potential barrier")
+    Q, remainder = divmod(rest, np.polynomial.Polynomial([-W0 * W1, W0 + W1, -1.0]))  # (W0 - W)(W - W1)
+    c, h = 0.5 * (W0 + W1), 0.5 * (W0 - W1)
+    theta = (np.arange(n) + 0.5) * math.pi / n  # midpoint rule = trapezoid on the periodic extension
+    q = Q(c - h * np.cos(theta))
+    if np.any(q <= 0):
+        raise ValueError("inner factor not positive: W0 is not inside a potential well")
+    T = 2.0 * np.sum(1.0 / np.sqrt(2.0 * q)) * math.pi / n
+    return float(2.0 * math.pi / T)
+
+
+def lindstedt_backbone(omega0: float, alpha_q: float, alpha_c: float, a):
+    """Eq. 39: omega = omega0 [1 + (9 omega0^2 alpha_c - 10 alpha_q^2) a^2 / (24 omega0^4)]."""
+    a = np.asarray(a, dtype=float)
+    return omega0 * (1.0 + (9.0 * omega0**2 * alpha_c - 10.0 * alpha_q**2) * a**2 / (24.0 * omega0**4))

@@ -1,0 +1,190 @@
+"""The case registry and the runner.
+
+A case is a module in :mod:`verification.cases` with
+
+* ``ID`` -- the stable case id (``"sec5-coefficients"``, ``"fig02"``, ...); the module name is the
+  id with ``-`` replaced by ``_`` (Python module names cannot hold hyphens);
+* ``TITLE`` -- one line;
+* ``ORDER`` -- an integer, the position in the report (optional, default 100);
+* ``run(ctx) -> CaseResult`` -- the full computation; ``ctx.quick`` asks for the fast variant
+  (coarser meshes, shorter runs, fewer points), or the module defines ``quick(ctx)`` for it.
+
+Adding a case is adding a file. :func:`run_cases` runs the selection in this process or in a process
+pool (``jobs > 1``), catches what a case raises (status 'error', traceback kept) and times each case.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+import sys
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
+from pathlib import Path
+
+from .checks import CaseResult
+
+__all__ = ["Unavailable", "Context", "case_ids", "load_case", "run_case", "run_cases"]
+
+
+class Unavailable(Exception):
+    """A model a case needs (the ROM, the FE) is not installed or lacks the API used."""
+
+
+class Context:
+    """What a case gets: the output folder, the quick flag, figure saving and timers."""
+
+    def __init__(self, case_id: str, out_dir, quick: bool = False):
+        self.case_id = case_id
+        self.out_dir = Path(out_dir)
+        self.quick = bool(quick)
+        self.result = CaseResult(id=case_id, quick=self.quick)
+
+    # models, imported lazily so that a missing one skips the case instead of breaking the suite
+    def rom_class(self):
+        try:
+            from deafm_rom.rom import ROM
+        except ModuleNotFoundError as exc:
+            raise Unavailable(f"deafm_rom.rom is not available ({exc})") from None
+        return ROM
+
+    def fe_class(self):
+        try:
+            from deafm_fe import BeamFE
+        except (ModuleNotFoundError, ImportError) as exc:
+            raise Unavailable(f"deafm_fe.BeamFE is not available ({exc})") from None
+        return BeamFE
+
+    def has(self, what: str) -> bool:
+        try:
+            (self.rom_class if what == "rom" else self.fe_class)()
+        except Unavailable:
+            return False
+        return True
+
+    def save_figure(self, fig, name: str) -> str:
+        """Save ``fig`` as ``<case>-<name>.png`` in the output folder (atomically) and record it."""
+        import io
+
+        import matplotlib.pyplot as plt
+
+        from deafm_rom.io import atomic_write_bytes
+
+        fname = f"{self.case_id}-{name}.png"
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=90)
+        plt.close(fig)
+        atomic_write_bytes(self.out_dir / fname, buf.getvalue())
+        self.result.figures.append(fname)
+        return fname
+
+    @contextmanager
+    def timer(self, label: str):
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.result.timings[label] = self.result.timings.get(label, 0.0) + time.perf_counter() - t0
+
+    def record_params(self, label: str, params) -> None:
+        from deafm_rom.io import to_jsonable
+
+        self.result.params[label] = to_jsonable(params.as_dict())
+
+
+def _cases_package():
+    from . import cases
+
+    return cases
+
+
+def _all_modules():
+    pkg = _cases_package()
+    mods = []
+    for info in pkgutil.iter_modules(pkg.__path__):
+        if info.name.startswith("_"):
+            continue
+        mods.append(importlib.import_module(f"{pkg.__name__}.{info.name}"))
+    return mods
+
+
+def case_ids() -> list[str]:
+    """Every registered case id, in report order."""
+    mods = [m for m in _all_modules() if hasattr(m, "ID") and hasattr(m, "run")]
+    mods.sort(key=lambda m: (getattr(m, "ORDER", 100), m.ID))
+    return [m.ID for m in mods]
+
+
+def load_case(case_id: str):
+    """The module of case ``case_id``; ValueError listing the known ids when it does not exist."""
+    name = case_id.replace("-", "_")
+    try:
+        mod = importlib.import_module(f"{_cases_package().__name__}.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name and exc.name.endswith(name):
+            raise ValueError(f"unknown case id {case_id!r}; known: {', '.join(case_ids())}") from None
+        raise
+    if getattr(mod, "ID", None) != case_id:
+        raise ValueError(f"unknown case id {case_id!r}; known: {', '.join(case_ids())}")
+    return mod
+
+
+def run_case(case_id: str, out_dir, quick: bool = False) -> dict:
+    """Run one case and return its CaseResult as a dict (picklable, for the process pool)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    mod = load_case(case_id)
+    ctx = Context(case_id, out_dir, quick)
+    ctx.result.title = getattr(mod, "TITLE", "")
+    t0 = time.perf_counter()
+    try:
+        fn = getattr(mod, "quick", None) if quick else None
+        res = (fn or mod.run)(ctx)
+        if res is None:
+            res = ctx.result
+        if not isinstance(res, CaseResult):
+            raise TypeError(f"case {case_id!r}: run() must return a CaseResult, got {type(res).__name__}")
+    except Unavailable as exc:
+        res = ctx.result
+        res.status, res.error = "skipped", str(exc)
+    except Exception:  # a failing case is a result, not the end of the suite
+        res = ctx.result
+        res.status, res.error = "error", traceback.format_exc()
+    res.elapsed = time.perf_counter() - t0
+    res.quick = bool(quick)
+    if not res.title:
+        res.title = getattr(mod, "TITLE", "")
+    return res.as_dict()
+
+
+def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None) -> list[dict]:
+    """Run the cases ``ids`` (in that order in the result), ``jobs`` processes at a time.
+
+    ``progress(i, n, result_dict)`` is called as each case finishes (default: a line on stderr).
+    """
+    ids = list(ids)
+    for cid in ids:
+        load_case(cid)  # unknown ids fail before anything runs
+    if progress is None:
+        def progress(i, n, r):
+            ok = f"{r['n_passed']}/{r['n_checks']} checks" if r["status"] == "ok" else r["status"].upper()
+            print(f"[{i}/{n}] {r['id']:<20s} {ok:<16s} {r['elapsed']:6.2f} s", file=sys.stderr, flush=True)
+    results: dict[str, dict] = {}
+    n = len(ids)
+    if jobs <= 1 or n <= 1:
+        for i, cid in enumerate(ids, 1):
+            results[cid] = run_case(cid, out_dir, quick)
+            progress(i, n, results[cid])
+    else:
+        with ProcessPoolExecutor(max_workers=int(jobs)) as pool:
+            futures = {pool.submit(run_case, cid, str(out_dir), quick): cid for cid in ids}
+            from concurrent.futures import as_completed
+
+            for i, fut in enumerate(as_completed(futures), 1):
+                cid = futures[fut]
+                results[cid] = fut.result()
+                progress(i, n, results[cid])
+    return [results[cid] for cid in ids]
