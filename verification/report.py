@@ -171,8 +171,8 @@ def render_html(results: dict) -> str:
                "<tr><th>id</th><th>departure</th><th>what the numbers say</th></tr>")
     for key, text in results["departures"].items():
         said = [f"<b>{_e(c['id'])}</b>: {_e(c['departures'][key])}" for c in cases if key in c["departures"]]
-        out.append(f"<tr><td>{_e(key)}</td><td>{_e(text)}</td><td>{'<br>'.join(said) or '(no case in this run '
-                   'computes a number for it)'}</td></tr>")
+        said_html = "<br>".join(said) or "(no case in this run computes a number for it)"
+        out.append(f"<tr><td>{_e(key)}</td><td>{_e(text)}</td><td>{said_html}</td></tr>")
     out.append("</table>")
     if results.get("baseline"):
         b = results["baseline"]

@@ -1,0 +1,59 @@
+"""The check/report machinery: passed is computed, bad input is refused, baseline drift is flagged."""
+
+import json
+import math
+
+import pytest
+
+from deafm_rom.cli import main
+from verification import baseline
+from verification.checks import Check, at_least, at_most, close, holds, within
+
+
+def test_check_kinds_compute_passed():
+    assert close("a", 1.0 + 1e-7, 1.0, rtol=1e-6).passed
+    assert not close("a", 1.0 + 1e-5, 1.0, rtol=1e-6).passed
+    assert close("b", 0.1, 0.0, atol=0.2).passed and not close("b", 0.3, 0.0, atol=0.2).passed
+    assert within("o", 4.0, 3.7, 4.3).passed and not within("o", 3.6, 3.7, 4.3).passed
+    assert at_most("m", 1.0, 2.0).passed and not at_most("m", 3.0, 2.0).passed
+    assert at_least("m", 3.0, 2.0).passed and not at_least("m", 1.0, 2.0).passed
+    assert holds("h", True).passed and not holds("h", False).passed
+    assert not close("nan", math.nan, 1.0, rtol=1.0).passed
+    assert not close("inf", math.inf, math.inf, rtol=1.0).passed
+
+
+def test_check_refuses_bad_input():
+    with pytest.raises(ValueError, match="kind"):
+        Check("x", 1.0, 1.0, kind="nearly")
+    with pytest.raises(ValueError, match="tolerance"):
+        Check("x", 1.0, 1.0, tolerance=-1.0)
+    with pytest.raises(ValueError, match="exactly one of rtol, atol"):
+        close("x", 1.0, 1.0)
+
+
+def test_unknown_case_and_bad_jobs(tmp_path, capsys):
+    assert main(["verify", "--only", "no-such-case", "--out", str(tmp_path)]) == 2
+    assert "unknown case id 'no-such-case'" in capsys.readouterr().err
+    assert main(["verify", "--jobs", "0", "--out", str(tmp_path)]) == 2
+
+
+def test_baseline_drift_flagged(tmp_path):
+    out = tmp_path / "a"
+    assert main(["verify", "--only", "sec5-coefficients", "--out", str(out)]) == 0
+    data = json.loads((out / "results.json").read_text())
+    # a baseline whose alpha_q differs by 10x the check's tolerance must be flagged
+    case = next(c for c in data["cases"] if c["id"] == "sec5-coefficients")
+    chk = next(k for k in case["checks"] if k["name"] == "alpha_q vs printed")
+    chk["value"] = chk["value"] * (1 + 10 * chk["tolerance"])
+    base = tmp_path / "base.json"
+    base.write_text(json.dumps(data))
+    code = main(["verify", "--only", "sec5-coefficients", "--out", str(tmp_path / "b"),
+                 "--baseline", str(base)])
+    assert code == 1
+    new = json.loads((tmp_path / "b" / "results.json").read_text())
+    assert [r["check"] for r in new["baseline"]["flagged"]] == ["alpha_q vs printed"]
+    # and an unchanged baseline flags nothing
+    clean = json.loads((out / "results.json").read_text())
+    assert baseline.compare(clean, clean)["flagged"] == []
+    with pytest.raises(ValueError, match="does not exist"):
+        baseline.load_baseline(tmp_path / "missing.json")

@@ -1,0 +1,57 @@
+"""`deafm verify --quick` end to end: exit code, results.json schema, every check passes."""
+
+import json
+
+import pytest
+
+from deafm_rom.cli import main
+from verification.checks import KINDS
+from verification.registry import case_ids
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("verify")
+    code = main(["verify", "--quick", "--out", str(out), "--jobs", "2"])
+    return code, out, json.loads((out / "results.json").read_text())
+
+
+def test_quick_exit_code_and_files(quick_run):
+    code, out, data = quick_run
+    failed = [(c["id"], k["name"]) for c in data["cases"] for k in c["checks"] if not k["passed"]]
+    errors = [(c["id"], c["error"][-300:]) for c in data["cases"] if c["status"] == "error"]
+    assert not errors
+    assert not failed
+    assert code == 0
+    html = (out / "index.html").read_text()
+    assert "Headline" in html and "Departures from the printed paper" in html
+    for c in data["cases"]:
+        for f in c["figures"]:
+            assert (out / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_results_schema(quick_run):
+    _, _, data = quick_run
+    assert data["schema"] == "deafm-verify/1"
+    assert data["quick"] is True
+    assert {"deafm", "python", "numpy", "scipy"} <= set(data["versions"])
+    assert {"paper", "ref42"} <= set(data["parameters"])
+    assert set(data["departures"]) == {f"E{i}" for i in range(1, 11)} | {"BC"}
+    assert [c["id"] for c in data["cases"]] == case_ids()
+    s = data["summary"]
+    assert s["n_checks"] == sum(len(c["checks"]) for c in data["cases"]) > 0
+    assert s["n_passed"] == sum(k["passed"] for c in data["cases"] for k in c["checks"])
+    for c in data["cases"]:
+        assert c["status"] in ("ok", "error", "skipped")
+        assert isinstance(c["elapsed"], float) and c["elapsed"] >= 0
+        assert c["status"] != "ok" or c["checks"], f"{c['id']} ran but made no check"
+        for k in c["checks"]:
+            assert set(k) >= {"name", "value", "reference", "kind", "tolerance", "units", "passed",
+                              "source", "note"}
+            assert k["kind"] in KINDS and k["source"] and k["note"], (c["id"], k["name"])
+
+
+def test_quick_budget(quick_run):
+    _, _, data = quick_run
+    # the issue's budget for the quick variant is 30 s on this 2-core machine
+    assert data["summary"]["wall_time"] < 30.0
