@@ -104,8 +104,8 @@ class ROM:
         """R(W, V) of the module docstring for a given f (Eq. 27 without inertia and damping)."""
         c = self.coefficients
         W = np.asarray(W, dtype=float)
-        Y78W = np.einsum("mnk,k->mn", c.Y78s, W)
-        Y9WW = np.einsum("mnkl,k,l->mn", c.Y9s, W, W)
+        Y78W = c.Y78s @ W
+        Y9WW = (c.Y9s @ W) @ W
         return (c.Y2 @ W + (c.Y3 + V * c.Y11) * f + c.Y4 * f**3 + f * f * (c.Y56 @ W)
                 + f * (Y78W @ W) + Y9WW @ W + V * (c.Y10 @ W))
 
@@ -113,8 +113,8 @@ class ROM:
         """(dR/dW at fixed f, dR/df): the total derivative is dR/dW + outer(dR/df, f1 p)."""
         c = self.coefficients
         W = np.asarray(W, dtype=float)
-        Y78W = np.einsum("mnk,k->mn", c.Y78s, W)
-        Y9WW = np.einsum("mnkl,k,l->mn", c.Y9s, W, W)
+        Y78W = c.Y78s @ W
+        Y9WW = (c.Y9s @ W) @ W
         dRdW = c.Y2 + f * f * c.Y56 + 2.0 * f * Y78W + 3.0 * Y9WW + V * c.Y10
         dRdf = c.Y3 + V * c.Y11 + 3.0 * c.Y4 * f * f + 2.0 * f * (c.Y56 @ W) + Y78W @ W
         return dRdW, dRdf

@@ -1,0 +1,244 @@
+"""Time integration of the ROM: the full model (Eq. 27/35/42) and the cubic model (Eq. 37/45).
+
+``model="full"`` integrates, as a first-order system y = (W, W'),
+
+    W'' = -c W' - M(W)^{-1} [ Y1 f''(w1) (p . W')^2 + R(W, V(t)) ]
+
+(see :mod:`deafm_rom.rom`), with f of Eq. 22 exact and V(t) of Eq. 40 exact (V_AC^2 kept,
+NOTES.md erratum 8). M(W) = I + f' Y1 p^T is inverted by the Sherman-Morrison formula, and the
+Jacobian handed to BDF/Radau/LSODA is the exact derivative of this right-hand side.
+
+``model="cubic"`` (one mode) integrates the Taylor-expanded Eq. 45 (Eq. 37 when phi_ac = 0):
+
+    W'' + C_bar W' + omega0^2 W + alpha_q W^2 + alpha_c W^3 = F1 cos(Omega t) + (F2 + F3) cos(Omega t) W,
+
+i.e. f = A + B W (Eq. 30) in every term, constant mass M, and by default exactly what Eq. 44-45
+keep: V = V_DC (1 + 2 V_AC cos(Omega t)) (the V_AC^2 term of Eq. 43 dropped) and no constant term
+(Y3 A + Y4 A^3 + A V_DC Y11 dropped, erratum 3). ``keep_vac2=True`` uses the exact V(t) of Eq. 40
+in Gamma and in the forcing; ``keep_constant=True`` keeps the constant (static) load.
+
+Contact (NOTES.md erratum 10): a terminal event stops the run when the gap Z - w(L) falls to
+``contact_gap`` metres (default 0.165 nm); the Trajectory then has status 1 and an Event of kind
+'contact'. Inside the right-hand side the gap is clipped at half the contact distance, so a trial
+step of the implicit solver that overshoots the sample never evaluates the singular law (no NaN);
+accepted steps are unaffected down to that distance, and the event ends the run before it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .results import Event, Trajectory
+
+__all__ = ["simulate", "METHODS", "MODELS", "DEFAULT_CONTACT_GAP"]
+
+METHODS = ("BDF", "Radau", "LSODA")
+MODELS = ("full", "cubic")
+DEFAULT_CONTACT_GAP = 0.165e-9  # m (NOTES.md, 10)
+
+
+def _positive(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(value) or not value > 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def _state(name, value, n):
+    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if arr.shape == (1,) and n > 1:
+        arr = np.concatenate([arr, np.zeros(n - 1)])  # a scalar sets the first mode
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be a finite scalar or an array of {n} modal values, got {value!r}")
+    return arr
+
+
+def _full_system(rom, z_floor, counter):
+    """Right-hand side and exact Jacobian of the full model (module docstring)."""
+    c, nd, p, n = rom.coefficients, rom.nd, rom.p, rom.n_modes
+    Y1, damp = c.Y1, nd.c
+    if nd.steady_voltage:
+        V_const = float(nd.voltage(0.0))
+        voltage = lambda t: V_const  # noqa: E731
+    else:
+        v_scale = (rom.params.eps / rom.params.mu) / rom.params.d**2
+        phi_dc, phi_ac, Om = rom.params.phi_dc, rom.params.phi_ac, rom.params.Omega
+
+        def voltage(t):  # Eq. 40, scalar form of Nondim.voltage
+            phi = phi_dc + phi_ac * math.cos(Om * t)
+            return v_scale * phi * phi
+    eye = np.eye(n)
+
+    def parts(t, y):
+        W, Wd = y[:n], y[n:]
+        w1 = p @ W
+        if nd.Z - w1 < z_floor:
+            counter[0] += 1
+        f, f1, f2, f3 = rom.lift(w1, floor=z_floor)
+        V = voltage(t)
+        s = p @ Wd
+        u = f1 * Y1
+        denom = 1.0 + p @ u
+        r = Y1 * (f2 * s * s) + rom.force(W, V, f)
+        a = r - u * ((p @ r) / denom)  # M^{-1} r (Sherman-Morrison)
+        return W, Wd, f, f1, f2, f3, V, s, u, denom, a
+
+    def fun(t, y):
+        W, Wd, *_, a = parts(t, y)
+        return np.concatenate([Wd, -damp * Wd - a])
+
+    def jac(t, y):
+        W, Wd, f, f1, f2, f3, V, s, u, denom, a = parts(t, y)
+        dRdW, dRdf = rom.force_jacobian(W, V, f, f1)
+        Y1p = np.outer(Y1, p)
+        dr_dW = (f3 * s * s) * Y1p + dRdW + np.outer(dRdf, f1 * p) - (f2 * (p @ a)) * Y1p
+        dr_dWd = (2.0 * f2 * s) * Y1p
+
+        def minv(X):
+            return X - np.outer(u, p @ X) / denom
+
+        J = np.zeros((2 * n, 2 * n))
+        J[:n, n:] = eye
+        J[n:, :n] = -minv(dr_dW)
+        J[n:, n:] = -damp * eye - minv(dr_dWd)
+        return J
+
+    return fun, jac
+
+
+def _cubic_system(rom, keep_constant, keep_vac2):
+    """Eq. 45 (module docstring); one mode."""
+    c, nd, prm = rom.coefficients, rom.nd, rom.params
+    y = c.Y
+    G = y["Y10"] + c.B * y["Y11"]
+    v_scale = (prm.eps / prm.mu) / prm.d**2
+    phi_dc, phi_ac, Om = prm.phi_dc, prm.phi_ac, prm.Omega
+    V_DC = v_scale * phi_dc**2
+    const0 = (c.K0_vdw + c.K1) if keep_constant else 0.0
+    M = c.M
+
+    def dV(t):  # V(t) - V_DC, linearised in V_AC (Eq. 43-44) or exact (Eq. 40)
+        cs = math.cos(Om * t)
+        lin = 2.0 * v_scale * phi_dc * phi_ac * cs
+        return lin + v_scale * (phi_ac * cs) ** 2 if keep_vac2 else lin
+
+    def fun(t, yv):
+        W, Wd = yv
+        dv = dV(t)
+        force = ((c.K + c.Gamma + dv * G) * W + c.Knq * W * W + c.Knc * W**3
+                 + const0 + c.A * y["Y11"] * dv)
+        return np.array([Wd, -(c.C * Wd + force) / M])
+
+    def jac(t, yv):
+        W = yv[0]
+        dv = dV(t)
+        k = c.K + c.Gamma + dv * G + 2.0 * c.Knq * W + 3.0 * c.Knc * W * W
+        return np.array([[0.0, 1.0], [-k / M, -c.C / M]])
+
+    return fun, jac
+
+
+def simulate(rom, t_end, W0, Wdot0=0.0, *, model="full", method="BDF", rtol=1e-10, atol=1e-14,
+             t_eval=None, max_step=np.inf, contact_gap=DEFAULT_CONTACT_GAP, keep_constant=False,
+             keep_vac2=False) -> Trajectory:
+    """Integrate the ROM from W(0) = W0, W'(0) = Wdot0 to nondimensional time ``t_end``.
+
+    Parameters
+    ----------
+    W0, Wdot0 : float or array (n_modes,)
+        Initial modal amplitude and velocity (the paper's coordinates; a scalar sets mode 1).
+    model : {"full", "cubic"}
+        Eq. 27/35/42 with f exact, or the Taylor-expanded Eq. 37/45 (one mode only).
+    method : {"BDF", "Radau", "LSODA"}
+        scipy solver; the exact Jacobian is supplied.
+    rtol, atol : float
+        Tolerances (W is about 1e-4 in the paper's runs, hence atol = 1e-14).
+    t_eval : None, int or array
+        Output times: the solver's steps (None), that many uniform points, or the given times.
+    contact_gap : float
+        Contact distance in metres at which the run stops (terminal event); must be in (0, Z).
+    keep_constant, keep_vac2 : bool
+        Cubic model only: keep the constant load / the V_AC^2 term (module docstring).
+
+    Returns
+    -------
+    Trajectory
+        ``status`` 0 (reached t_end), 1 (contact event) or -1 (solver failure); ``Q``/``Qdot``
+        all modes; ``info`` with nfev, njev, nlu, n_steps and the settings used.
+    """
+    n = rom.n_modes
+    prm = rom.params
+    t_end = _positive("t_end", t_end)
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if model == "cubic" and n != 1:
+        raise ValueError(f"model='cubic' (Eq. 37/45) is single-mode; this ROM has n_modes={n}")
+    rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
+    if not (isinstance(max_step, (int, float, np.integer, np.floating)) and max_step > 0):
+        raise ValueError(f"max_step must be > 0, got {max_step!r}")
+    contact_gap = _positive("contact_gap", contact_gap)
+    if contact_gap >= prm.Z:
+        raise ValueError(f"contact_gap must be < Z = {prm.Z!r} m, got {contact_gap!r}")
+    W0 = _state("W0", W0, n)
+    Wd0 = _state("Wdot0", Wdot0, n)
+    gap0 = (rom.nd.Z - rom.p @ W0) * prm.L
+    if not gap0 > contact_gap:
+        raise ValueError(f"W0 puts the tip within the contact distance: gap {gap0!r} m <= "
+                         f"contact_gap {contact_gap!r} m")
+    if t_eval is not None:
+        if isinstance(t_eval, (int, np.integer)) and not isinstance(t_eval, bool):
+            if t_eval < 2:
+                raise ValueError(f"t_eval as a point count must be >= 2, got {t_eval!r}")
+            t_eval = np.linspace(0.0, t_end, int(t_eval))
+        else:
+            t_eval = np.asarray(t_eval, dtype=float)
+            if t_eval.ndim != 1 or np.any(np.diff(t_eval) <= 0) or t_eval[0] < 0 or t_eval[-1] > t_end:
+                raise ValueError("t_eval must be an increasing 1-d array inside [0, t_end]")
+
+    counter = [0]
+    if model == "full":
+        z_floor = 0.5 * contact_gap / prm.L
+        fun, jac = _full_system(rom, z_floor, counter)
+    else:
+        fun, jac = _cubic_system(rom, keep_constant, keep_vac2)
+
+    Z_nd, L, p = rom.nd.Z, prm.L, rom.p
+
+    def contact(t, y):
+        return (Z_nd - p @ y[:n]) * L - contact_gap
+
+    contact.terminal = True
+    contact.direction = -1
+
+    # scipy's own step-size arithmetic may underflow harmlessly (nextafter at t = 0)
+    with np.errstate(under="ignore"):
+        sol = solve_ivp(fun, (0.0, t_end), np.concatenate([W0, Wd0]), method=method, jac=jac,
+                        rtol=rtol, atol=atol, t_eval=t_eval, max_step=max_step, events=[contact])
+
+    t, Y = sol.t, sol.y
+    event = None
+    status = {0: 0, 1: 1}.get(sol.status, -1)
+    if sol.status == 1 and sol.t_events[0].size:
+        te, ye = float(sol.t_events[0][0]), sol.y_events[0][0]
+        if t.size == 0 or t[-1] < te:  # t_eval grid: append the event state
+            t = np.append(t, te)
+            Y = np.column_stack([Y, ye]) if Y.size else ye[:, None]
+        gap_e = float((Z_nd - p @ ye[:n]) * L)
+        event = Event("contact", te, gap_e,
+                      f"tip reached the contact distance {contact_gap:.6g} m at t = {te:.9g} "
+                      f"(nondimensional; {prm.to_seconds(te):.6g} s), gap {gap_e:.6g} m")
+    Q, Qd = Y[:n], Y[n:]
+    w1 = p @ Q
+    info = dict(nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_steps=int(sol.t.size), method=method,
+                model=model, formulation=rom.formulation, n_modes=n, rtol=rtol, atol=atol,
+                contact_gap=contact_gap, n_clipped_rhs=counter[0],
+                keep_constant=keep_constant, keep_vac2=keep_vac2)
+    return Trajectory(t=t, W=Q[0].copy(), Wdot=Qd[0].copy(), tip=w1 * L, gap=(Z_nd - w1) * L,
+                      event=event, params=prm, status=status,
+                      message=sol.message if event is None else event.message, info=info,
+                      Q=Q, Qdot=Qd)
