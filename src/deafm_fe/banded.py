@@ -1,0 +1,106 @@
+"""Band storage for the Hermite beam matrices and LAPACK banded LU (dgbsv / dgbtrf / dgbtrs).
+
+With DOFs (w, w') interleaved node by node, an element couples free DOFs i, j with |i - j| <= 3,
+so every matrix here (mass, bending, both voltage operators, the nonlinear tangent) has
+``kl = ku = 3``. Storage follows LAPACK's ``dgbtrf``: ``ab`` has ``2 kl + ku + 1 = 10`` rows and
+A[i, j] sits at ``ab[kl + ku + i - j, j]``; the top ``kl`` rows are workspace for the LU fill-in.
+Element matrices are summed into that array through precomputed flat indices and ``np.bincount``,
+so an assembly is one vectorised call whatever the mesh size.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.linalg import lapack
+
+__all__ = ["BandLayout", "banded_solve", "BandedLU"]
+
+KL = KU = 3
+
+
+class BandLayout:
+    """Flat band-storage indices for element matrices on ``n`` free DOFs.
+
+    ``edofs`` (n_el, 4) maps local to free DOFs, with -1 for DOFs removed by the clamp.
+    """
+
+    def __init__(self, n: int, edofs: np.ndarray):
+        self.n = int(n)
+        self.kl, self.ku = KL, KU
+        self.ldab = 2 * KL + KU + 1
+        gi = edofs[:, :, None]
+        gj = edofs[:, None, :]
+        keep = (gi >= 0) & (gj >= 0)
+        keep = np.broadcast_to(keep, (edofs.shape[0], 4, 4))
+        flat = (KL + KU + gi - gj) * self.n + gj
+        self._keep = keep.reshape(-1)
+        self._flat = np.broadcast_to(flat, keep.shape).reshape(-1)[self._keep]
+        self._size = self.ldab * self.n
+
+    def zeros(self) -> np.ndarray:
+        return np.zeros((self.ldab, self.n))
+
+    def from_elements(self, Ke: np.ndarray) -> np.ndarray:
+        """Band array of the sum of element matrices ``Ke`` (n_el, 4, 4) (row = test function)."""
+        w = Ke.reshape(-1)[self._keep]
+        return np.bincount(self._flat, weights=w, minlength=self._size).reshape(self.ldab, self.n)
+
+    def from_sparse(self, A) -> np.ndarray:
+        """Band array of a sparse (n, n) matrix whose bandwidth is at most 3."""
+        A = sp.coo_matrix(A)
+        if A.nnz and np.max(np.abs(A.row - A.col)) > KL:
+            raise ValueError("matrix bandwidth exceeds 3; not a Hermite beam matrix on this layout")
+        ab = self.zeros()
+        np.add.at(ab, (KL + KU + A.row - A.col, A.col), A.data)
+        return ab
+
+    def to_dense(self, ab: np.ndarray) -> np.ndarray:
+        """Dense (n, n) matrix of a band array (for eigenvalue problems on small meshes)."""
+        n = self.n
+        A = np.zeros((n, n))
+        for off in range(-KU, KL + 1):  # off = i - j
+            j = np.arange(max(0, -off), min(n, n - off))
+            A[j + off, j] = ab[KL + KU + off, j]
+        return A
+
+    def to_sparse(self, ab: np.ndarray) -> sp.csc_matrix:
+        n = self.n
+        diags, offsets = [], []
+        for off in range(-KU, KL + 1):
+            j = np.arange(max(0, -off), min(n, n - off))
+            diags.append(ab[KL + KU + off, j])
+            offsets.append(-off)
+        return sp.diags(diags, offsets, shape=(n, n), format="csc")
+
+    def matvec(self, ab: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """A @ x for a band array (vectorised over the 7 diagonals)."""
+        n = self.n
+        y = np.zeros(n)
+        for off in range(-KU, KL + 1):  # y[j + off] += A[j + off, j] x[j]
+            lo, hi = max(0, -off), min(n, n - off)
+            y[lo + off:hi + off] += ab[KL + KU + off, lo:hi] * x[lo:hi]
+        return y
+
+
+def banded_solve(ab: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve A x = b with LAPACK dgbsv (LU with partial pivoting); ``ab`` is not modified."""
+    _, _, x, info = lapack.dgbsv(KL, KU, ab, b, overwrite_ab=False, overwrite_b=False)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"banded LU failed: matrix singular (dgbsv info = {info})")
+    return x
+
+
+class BandedLU:
+    """A banded LU factorisation kept for repeated solves (dgbtrf once, dgbtrs per right-hand side)."""
+
+    def __init__(self, ab: np.ndarray):
+        self.lu, self.piv, info = lapack.dgbtrf(ab, KL, KU, overwrite_ab=False)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"banded LU failed: matrix singular (dgbtrf info = {info})")
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        x, info = lapack.dgbtrs(self.lu, KL, KU, b, self.piv)
+        if info != 0:  # pragma: no cover - only for malformed input
+            raise np.linalg.LinAlgError(f"dgbtrs failed (info = {info})")
+        return x

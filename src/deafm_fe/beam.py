@@ -1,0 +1,187 @@
+"""``BeamFE``: the finite-element model of the DE-AFM cantilever, with the ROM's verbs.
+
+The full nonlinear PDE Eq. 19 with the tip condition Eq. 20 (``formulation="paper"``) or the
+natural condition of Hamilton's principle (``"variational"``, NOTES.md), on cubic Hermite elements;
+no Taylor expansion, no modal truncation. Verbs and result types match :class:`deafm_rom.ROM`:
+``equilibrium``, ``frequencies``, ``static_curve``, ``simulate``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from deafm_rom.continuation import trace_branch
+from deafm_rom.params import Params
+from deafm_rom.results import Equilibrium, StaticCurve
+
+from .modal import eigen, omega_from_lambda
+from .stability import classify, critical_voltage
+from .static import solve_static
+from .system import BeamSystem
+
+__all__ = ["BeamFE", "ModalResult"]
+
+
+@dataclass
+class ModalResult:
+    """Linearised modes about an equilibrium: omega (ascending by Re omega^2), lambda = omega^2,
+    coefficient vectors (n_dof, k), and the deflection shapes w(x) at ``x`` (k, len(x)), each
+    scaled to int w^2 dx = 1 (the consistent mass) with a positive tip value where it is real."""
+
+    omega: np.ndarray
+    lam: np.ndarray
+    vectors: np.ndarray
+    x: np.ndarray
+    shapes: np.ndarray
+
+
+class BeamFE:
+    """FE model of the DE-AFM cantilever (Eq. 19-20) on ``n_elements`` cubic Hermite elements.
+
+    Parameters
+    ----------
+    params : deafm_rom.Params (SI; nondimensionalised by Eq. 18)
+    n_elements : int, uniform mesh (default 32); ignored if ``mesh`` is given
+    formulation : "paper" (Eq. 19-20 as printed) or "variational" (NOTES.md)
+    mesh : node coordinates in [0, 1] (graded meshes)
+    load : s(x, t), distributed load (nondimensional, positive towards the sample) -- MMS hook
+    tip_load : P(t), extra tip force (positive towards the sample) -- MMS hook. With it the natural
+        condition reads (eta1 + eta2) w'''(1) = ... - eta3/(Z - w(1))^2 - P(t) (:mod:`deafm_fe.system`).
+
+    ``fe.system`` is the semi-discrete :class:`~deafm_fe.system.BeamSystem` (residual and exact
+    tangents as functions of (u, u_t, u_tt, t)) on which every analysis here is built.
+    """
+
+    def __init__(self, params: Params, n_elements=32, formulation: str = "paper", mesh=None,
+                 load=None, tip_load=None):
+        self.system = BeamSystem(params, n_elements, formulation, mesh, load, tip_load)
+        self.params = params
+        self.formulation = formulation
+
+    def __repr__(self) -> str:
+        return (f"BeamFE(n_elements={self.n_elements}, formulation={self.formulation!r}, "
+                f"n_dof={self.system.n})")
+
+    @property
+    def n_elements(self) -> int:
+        return self.system.ops.n_elements
+
+    @property
+    def nodes(self) -> np.ndarray:
+        return self.system.nodes
+
+    def deflection(self, u, x, k: int = 0) -> np.ndarray:
+        """k-th x-derivative of the nondimensional deflection w at x (k = 0, 1, 2)."""
+        return self.system.field(u, x, k)
+
+    # -- static ---------------------------------------------------------------------------------
+    def equilibrium(self, u0=None, t: float = 0.0, tol: float = 1e-12, max_iter: int = 60) -> Equilibrium:
+        """Static equilibrium under V(t) (the DC voltage at t = 0) by line-search Newton.
+
+        Returns :class:`deafm_rom.results.Equilibrium` with ``u`` the free coefficient vector,
+        ``tip``/``gap`` in metres, ``stable`` from the linearised spectrum, and ``info`` holding
+        the Newton residual history, the lowest eigenvalues and the stability verdict.
+        """
+        u, info = solve_static(self.system, u0, t, tol, max_iter)
+        verdict, lam = classify(self.system, u)
+        L = self.params.L
+        w1 = float(u[self.system.tip])
+        info.update(stability=verdict, lam=lam)
+        return Equilibrium(u=u, tip=w1 * L, gap=(self.system.Z - w1) * L, stable=verdict == "stable", info=info)
+
+    def static_curve(self, Z, contact_gap: float = 0.165e-9, ds: float = 0.02, ds_max: float = 0.1,
+                     tol: float = 1e-12, max_steps: int = 2000) -> StaticCurve:
+        """Delta(Z): equilibrium gap versus initial separation, by pseudo-arclength continuation.
+
+        ``Z`` (metres): the separations to cover -- an array or (Z_min, Z_max); the branch is
+        traced from max(Z) downward through the jump-to-contact fold and ends where it leaves
+        [min(Z), max(Z)] or the gap reaches ``contact_gap`` (m). Stability at each point from the
+        spectrum of the exact tangent (:func:`deafm_fe.stability.classify`); folds located by
+        :func:`deafm_rom.continuation.trace_branch`. Result in metres.
+        """
+        Z = np.asarray(Z, dtype=float).ravel()
+        L = self.params.L
+        if Z.size < 2 or not np.all(np.isfinite(Z)) or Z.min() <= 0 or Z.min() == Z.max():
+            raise ValueError(f"Z must hold >= 2 distinct positive separations in metres, got {Z!r}")
+        if not contact_gap > 0:
+            raise ValueError(f"contact_gap must be > 0 (metres), got {contact_gap!r}")
+        s = self.system
+        lo, hi = Z.min() / L, Z.max() / L
+        g_c = contact_gap / L
+        F = s.external_force(0.0) if s.has_loads else 0.0
+        tip = s.tip
+
+        def residual(u, z):
+            return s.force_and_tangent_band(u, 0.0, z)[0] - F
+
+        def jac_u(u, z):
+            return s.layout.to_sparse(s.force_and_tangent_band(u, 0.0, z)[1])
+
+        def jac_lam(u, z):
+            r = np.zeros(s.n)
+            g = s.gap(u, z)
+            r[tip] = 2.0 * s.eta3 / g**3  # d/dZ of -eta3/(Z - w1)^2
+            return r
+
+        def stop(u, z):
+            return z - u[tip] <= g_c
+
+        def stability(u, z, J):
+            return classify(s.with_params(self.params.replace(Z=z * L)), u)[0] == "stable"
+
+        u0, _ = solve_static(s.with_params(self.params.replace(Z=hi * L)))
+        br = trace_branch(residual, jac_u, jac_lam, u0, hi, lam_bounds=(lo, hi), ds=ds, ds_max=ds_max,
+                          direction=-1, max_steps=max_steps, tol=tol, stop=stop, stability=stability)
+        Zb = br.lam * L
+        delta = (br.lam - br.u[:, tip]) * L
+        folds = [(f.lam * L, (f.lam - f.u[tip]) * L) for f in br.folds]
+        return StaticCurve(Z=Zb, delta=delta, stable=np.asarray(br.stable, bool), folds=folds,
+                           info=dict(br.info, formulation=self.formulation, n_elements=self.n_elements,
+                                     contact_gap=contact_gap))
+
+    # -- modal ----------------------------------------------------------------------------------
+    def _u_eq(self, u_eq):
+        return self.equilibrium().u if u_eq is None else np.asarray(u_eq, dtype=float)
+
+    def frequencies(self, k: int = 1, u_eq=None) -> np.ndarray:
+        """First k nondimensional circular frequencies about the static equilibrium (ascending).
+
+        Complex where lambda = omega^2 is (flutter, "paper" formulation) or negative (divergence).
+        """
+        lam, _ = eigen(self.system, self._u_eq(u_eq), k)
+        return omega_from_lambda(lam)
+
+    def modes(self, k: int = 1, u_eq=None, x=None) -> ModalResult:
+        """First k linearised modes: frequencies and mode shapes (see :class:`ModalResult`)."""
+        lam, Q = eigen(self.system, self._u_eq(u_eq), k, vectors=True)
+        x = self.nodes if x is None else np.asarray(x, dtype=float)
+        shapes = []
+        for j in range(Q.shape[1]):
+            q = Q[:, j]
+            if np.iscomplexobj(q):
+                q = q / (q[self.system.tip] / abs(q[self.system.tip])) if q[self.system.tip] != 0 else q
+                if np.all(np.abs(q.imag) <= 1e-12 * np.max(np.abs(q))):
+                    q = q.real
+            elif q[self.system.tip] < 0:
+                q = -q
+            Q[:, j] = q if np.iscomplexobj(Q) else q.real
+            if np.iscomplexobj(q):
+                shapes.append(self.deflection(q.real, x) + 1j * self.deflection(q.imag, x))
+            else:
+                shapes.append(self.deflection(q, x))
+        return ModalResult(omega=omega_from_lambda(lam), lam=lam, vectors=Q, x=x, shapes=np.array(shapes))
+
+    def critical_voltage(self, **options):
+        """DC voltage at which the linearised system loses stability; see
+        :func:`deafm_fe.stability.critical_voltage` (kind "divergence" or "flutter")."""
+        return critical_voltage(self.system, **options)
+
+    # -- transient ------------------------------------------------------------------------------
+    def simulate(self, t_end, dt=None, W0=None, w0=None, w0dot=None, scheme: str = "generalized-alpha",
+                 **options):
+        """Time history from W0 (ROM amplitude) or w0(x), see :func:`deafm_fe.transient.simulate`."""
+        from .transient import simulate
+
+        return simulate(self, t_end, dt=dt, W0=W0, w0=w0, w0dot=w0dot, scheme=scheme, **options)

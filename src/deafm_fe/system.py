@@ -1,0 +1,228 @@
+"""The semi-discrete beam: residual and exact tangents of the weak forms of Eq. 19-20 (NOTES.md).
+
+For free Hermite coefficients u (see :mod:`deafm_fe.operators`), the residual is
+
+    R(u, u_t, u_tt, t) = M u_tt + c M u_t + f(u, t) - F(t),
+
+    f(u, t) = eta K_b u + beta2 V(t) K_V u + N(u) - eta3 / (Z - w(1))^2 e_tip,
+    F(t)    = int s(x, t) v dx + P(t) e_tip,
+
+with, per formulation (NOTES.md, "The boundary condition at the free end"),
+
+* ``"paper"`` (Eq. 19-20 as printed): K_V = int v w'',  N(u) = -beta1 int w'^2 w'' v;
+  natural condition (eta1 + eta2) w'''(1) = -eta3/(Z - w(1))^2 - P(t);
+* ``"variational"`` (Hamilton's principle, Eq. 12-15): K_V = -int v' w',  N(u) = (beta1/3) int w'^3 v';
+  natural condition (eta1 + eta2) w'''(1) = (beta1/3) w'(1)^3 - beta2 V w'(1) - eta3/(Z - w(1))^2 - P(t).
+
+Both have w''(1) = 0. ``load`` s(x, t) (distributed, positive towards the sample) and ``tip_load``
+P(t) (a point force at x = 1, positive towards the sample) are the hooks for manufactured
+solutions: for a chosen w_m(x, t) take s from the strong form Eq. 19 and P from the natural
+condition above, each solved for the unknown load. The exact tangent is
+df/du = eta K_b + beta2 V K_V + dN/du - 2 eta3 / (Z - w(1))^3 e_tip e_tip^T.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import scipy.sparse as sp
+
+from deafm_rom.params import Params
+
+from .banded import KL, KU
+from .operators import Operators, make_nodes
+
+__all__ = ["BeamSystem", "FORMULATIONS"]
+
+FORMULATIONS = ("paper", "variational")
+
+
+def _check_callable(name, value):
+    if value is not None and not callable(value):
+        raise ValueError(f"{name} must be a callable or None, got {value!r}")
+
+
+class BeamSystem:
+    """Semi-discrete system of the DE-AFM cantilever (module docstring for the equations).
+
+    Parameters
+    ----------
+    params : deafm_rom.Params
+    n_elements : int, uniform mesh size (ignored when ``mesh`` is given)
+    formulation : "paper" or "variational"
+    mesh : node coordinates in [0, 1] (optional, graded meshes allowed)
+    load : callable s(x, t) -> array like x, or None
+    tip_load : callable P(t) -> float, or None
+    """
+
+    def __init__(self, params: Params, n_elements=32, formulation="paper", mesh=None, load=None,
+                 tip_load=None):
+        if not isinstance(params, Params):
+            raise ValueError(f"params must be a deafm_rom.Params, got {type(params).__name__}")
+        if formulation not in FORMULATIONS:
+            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+        _check_callable("load", load)
+        _check_callable("tip_load", tip_load)
+        self.formulation = formulation
+        self.ops = Operators(make_nodes(n_elements, mesh))
+        self.load = load
+        self.tip_load = tip_load
+        self.n = self.ops.n
+        self.tip = self.ops.tip
+        self.layout = self.ops.layout
+        self.M = self.ops.M
+        self.M_band = self.ops.M_band
+        self._tip_band = (KL + KU, self.tip)  # position of the (tip, tip) entry in band storage
+        self._set_params(params)
+
+    def _set_params(self, params: Params) -> None:
+        self.params = params
+        self.nd = nd = params.nondim
+        self.eta, self.beta1, self.beta2, self.eta3, self.Z, self.c = (
+            nd.eta, nd.beta1, nd.beta2, nd.eta3, nd.Z, nd.c)
+        ops = self.ops
+        self.K_bend = (self.eta * ops.Kb).tocsr()
+        self.K_bend_abs = abs(self.K_bend)
+        self.K_volt = (self.beta2 * ops.KV[self.formulation]).tocsr()  # times V(t)
+        self.K_bend_band = self.eta * ops.Kb_band
+        self.K_volt_band = self.beta2 * ops.KV_band[self.formulation]
+        self._steady_V = float(nd.voltage(0.0)) if nd.steady_voltage else None
+
+    def with_params(self, params: Params) -> "BeamSystem":
+        """The same mesh, formulation and load hooks with other parameters (no reassembly)."""
+        if not isinstance(params, Params):
+            raise ValueError(f"params must be a deafm_rom.Params, got {type(params).__name__}")
+        other = copy.copy(self)
+        other._set_params(params)
+        return other
+
+    # -- pieces -------------------------------------------------------------------------------
+    def voltage(self, t: float) -> float:
+        """V(t) of Eq. 40 (nondimensional)."""
+        return self._steady_V if self._steady_V is not None else float(self.nd.voltage(t))
+
+    def tip_value(self, u: np.ndarray) -> float:
+        return float(u[self.tip])
+
+    def gap(self, u: np.ndarray, Z: float | None = None) -> float:
+        """Nondimensional gap Z - w(1) (``Z`` overrides the parameter); ValueError at or past contact."""
+        g = (self.Z if Z is None else Z) - float(u[self.tip])
+        if not g > 0:
+            raise ValueError(
+                f"tip-sample gap must be > 0 (tip deflection w(1) = {float(u[self.tip])!r} reaches "
+                f"Z = {(self.Z if Z is None else Z)!r}); the van der Waals law (Eq. 9) is singular at contact"
+            )
+        return g
+
+    def _nonlinear(self, u, tangent: bool):
+        """Element force vectors and (optionally) element tangents of the stretching term."""
+        ops = self.ops
+        ue = ops.local(u)
+        w1 = np.einsum("ea,eaq->eq", ue, ops.B1)
+        b1dx = self.beta1 * ops.dx
+        if self.formulation == "paper":
+            w2 = np.einsum("ea,eaq->eq", ue, ops.B2)
+            fe = -np.einsum("eq,eaq->ea", b1dx * w1 * w1 * w2, ops.B0)
+            if not tangent:
+                return fe, None
+            Ke = -(np.einsum("eaq,ebq->eab", ops.B0 * (2.0 * b1dx * w1 * w2)[:, None, :], ops.B1)
+                   + np.einsum("eaq,ebq->eab", ops.B0 * (b1dx * w1 * w1)[:, None, :], ops.B2))
+        else:
+            fe = np.einsum("eq,eaq->ea", b1dx * w1**3 / 3.0, ops.B1)
+            if not tangent:
+                return fe, None
+            Ke = np.einsum("eaq,ebq->eab", ops.B1 * (b1dx * w1 * w1)[:, None, :], ops.B1)
+        return fe, Ke
+
+    def internal_force(self, u: np.ndarray, t: float = 0.0, Z: float | None = None) -> np.ndarray:
+        """f(u, t): bending + voltage + stretching + van der Waals tip force (module docstring)."""
+        u = np.asarray(u, dtype=float)
+        f = self.K_bend @ u
+        V = self.voltage(t)
+        if V != 0.0:
+            f += V * (self.K_volt @ u)
+        if self.beta1 != 0.0:
+            fe, _ = self._nonlinear(u, tangent=False)
+            f += self.ops.scatter_vector(fe)
+        if self.eta3 != 0.0:
+            g = self.gap(u, Z)
+            f[self.tip] -= self.eta3 / (g * g)
+        return f
+
+    def force_and_tangent_band(self, u: np.ndarray, t: float = 0.0, Z: float | None = None):
+        """(f(u, t), df/du in band storage) -- the exact tangent, for Newton.
+
+        ``Z`` (nondimensional) overrides the tip-sample separation, for continuation in Z.
+        """
+        u = np.asarray(u, dtype=float)
+        V = self.voltage(t)
+        f = self.K_bend @ u
+        ab = self.K_bend_band.copy()
+        if V != 0.0:
+            f += V * (self.K_volt @ u)
+            ab += V * self.K_volt_band
+        if self.beta1 != 0.0:
+            fe, Ke = self._nonlinear(u, tangent=True)
+            f += self.ops.scatter_vector(fe)
+            ab += self.layout.from_elements(Ke)
+        if self.eta3 != 0.0:
+            g = self.gap(u, Z)
+            f[self.tip] -= self.eta3 / (g * g)
+            ab[self._tip_band] -= 2.0 * self.eta3 / (g * g * g)
+        return f, ab
+
+    def stiffness_tangent(self, u: np.ndarray, t: float = 0.0, fmt: str = "csc"):
+        """Exact df/du as scipy.sparse ("csc"), dense ("dense") or band array ("band")."""
+        _, ab = self.force_and_tangent_band(u, t)
+        if fmt == "band":
+            return ab
+        if fmt == "dense":
+            return self.layout.to_dense(ab)
+        if fmt == "csc":
+            return self.layout.to_sparse(ab)
+        raise ValueError(f"fmt must be 'csc', 'dense' or 'band', got {fmt!r}")
+
+    def external_force(self, t: float = 0.0) -> np.ndarray:
+        """F(t) = int s(x, t) v dx + P(t) e_tip (zero without hooks)."""
+        F = np.zeros(self.n)
+        if self.load is not None:
+            ops = self.ops
+            s = np.broadcast_to(np.asarray(self.load(ops.xq, t), dtype=float), ops.xq.shape)
+            F += ops.scatter_vector(np.einsum("eq,eaq->ea", s * ops.dx, ops.B0))
+        if self.tip_load is not None:
+            F[self.tip] += float(self.tip_load(t))
+        return F
+
+    @property
+    def has_loads(self) -> bool:
+        return self.load is not None or self.tip_load is not None
+
+    def static_residual(self, u: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """f(u, t) - F(t): the residual of an equilibrium at time t."""
+        r = self.internal_force(u, t)
+        if self.has_loads:
+            r -= self.external_force(t)
+        return r
+
+    # -- the semi-discrete system, public form --------------------------------------------------
+    def residual(self, u, u_t, u_tt, t: float = 0.0) -> np.ndarray:
+        """R(u, u_t, u_tt, t) = M u_tt + c M u_t + f(u, t) - F(t)."""
+        r = self.M @ (np.asarray(u_tt, dtype=float) + self.c * np.asarray(u_t, dtype=float))
+        return r + self.static_residual(u, t)
+
+    def tangents(self, u, u_t=None, u_tt=None, t: float = 0.0):
+        """Exact (dR/du, dR/du_t, dR/du_tt) = (df/du, c M, M) as scipy.sparse matrices."""
+        return self.stiffness_tangent(u, t), (self.c * self.M).tocsc(), self.M.tocsc()
+
+    # -- fields ---------------------------------------------------------------------------------
+    def field(self, u, x, k: int = 0) -> np.ndarray:
+        """k-th x-derivative of w at points x (k = 0, 1, 2)."""
+        return self.ops.evaluate(np.asarray(u, dtype=float), x, k)
+
+    @property
+    def nodes(self) -> np.ndarray:
+        return self.ops.nodes
+
+    def dense(self, A) -> np.ndarray:
+        return A.toarray() if sp.issparse(A) else np.asarray(A)
