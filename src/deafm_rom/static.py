@@ -1,0 +1,156 @@
+"""Statics of the ROM: equilibrium under the DC voltage, linearised frequencies, Delta(Z) curve.
+
+The static equations are Eq. 27 at rest, R(W, V_DC) = 0 with f = f(p . W) exact (Eq. 22); see
+:mod:`deafm_rom.rom` for R. Their exact Jacobian is
+
+    K_t = dR/dW + (dR/df) f'(w1) p^T.
+
+Linearising the full model about an equilibrium W* gives M(W*) dW'' + c M dW' + K_t dW = 0 (the
+velocity-squared term is second order), so the undamped circular frequencies are the square roots of
+the eigenvalues of M(W*)^{-1} K_t. In the "paper" formulation K_t is not symmetric (follower-type
+voltage load, NOTES.md), so a general eigensolver is used: complex eigenvalues (flutter) and
+negative ones (divergence) are reported, not hidden. An equilibrium is called stable when every
+eigenvalue is real and positive.
+
+The Section 7 curve (Fig. 12) is traced in the separation Z by pseudo-arclength continuation
+(:func:`deafm_rom.continuation.trace_branch`), through the fold where the tip jumps to contact.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .continuation import trace_branch
+from .integrate import DEFAULT_CONTACT_GAP
+from .results import Equilibrium, StaticCurve
+
+__all__ = ["equilibrium", "frequencies", "linear_eigenvalues", "static_curve"]
+
+_IMAG_TOL = 1e-10  # |Im lam| below this fraction of max|lam| counts as real (rounding)
+
+
+def linear_eigenvalues(rom, W, Z=None):
+    """Eigenvalues of M(W)^{-1} K_t(W) (squared circular frequencies), sorted by real part."""
+    W = np.asarray(W, dtype=float)
+    _, K = rom.static_residual(W, Z=Z)
+    M = np.eye(rom.n_modes) + rom.lift(rom.tip(W), Z)[1] * np.outer(rom.coefficients.Y1, rom.p)
+    lam = np.linalg.eigvals(np.linalg.solve(M, K))
+    return lam[np.argsort(lam.real)]
+
+
+def _is_stable(lam) -> bool:
+    scale = float(np.max(np.abs(lam))) if lam.size else 0.0
+    return bool(np.all(np.abs(lam.imag) <= _IMAG_TOL * scale) and np.all(lam.real > 0))
+
+
+def equilibrium(rom, W0=None, *, tol=1e-14, max_iter=50) -> Equilibrium:
+    """Static equilibrium under the DC voltage by Newton's method with the exact Jacobian K_t.
+
+    Starts from ``W0`` (default 0, the undeflected beam) and converges to the nearest equilibrium.
+    ``info``: ``iterations``, ``residual_norms`` and ``step_norms`` (inf-norms per iteration, for
+    checking the quadratic convergence), ``eigenvalues`` (of M^{-1} K_t). A step that would put the
+    tip through the sample is halved. Raises RuntimeError when Newton does not converge.
+    """
+    n = rom.n_modes
+    W = np.zeros(n) if W0 is None else np.atleast_1d(np.asarray(W0, dtype=float)).copy()
+    if W.shape != (n,) or not np.all(np.isfinite(W)):
+        raise ValueError(f"W0 must be None or a finite array of {n} modal values, got {W0!r}")
+    Z = rom.nd.Z
+    scale = Z / max(float(np.max(np.abs(rom.p))), 1.0)  # W that moves the tip by Z
+    res, steps = [], []
+    for it in range(1, max_iter + 1):
+        R, K = rom.static_residual(W)
+        res.append(float(np.max(np.abs(R))))
+        dW = -np.linalg.solve(K, R)
+        step = 1.0
+        while not Z - rom.tip(W + step * dW) > 0:
+            step *= 0.5
+            if step < 1e-12:
+                raise RuntimeError("equilibrium: Newton step keeps crossing the sample (no equilibrium "
+                                   "with a positive gap near W0)")
+        W = W + step * dW
+        steps.append(float(np.max(np.abs(step * dW))))
+        if steps[-1] <= tol * scale:
+            res.append(float(np.max(np.abs(rom.static_residual(W)[0]))))
+            break
+    else:
+        raise RuntimeError(f"equilibrium: Newton did not converge in {max_iter} iterations "
+                           f"(last step {steps[-1]:.3e}, residual {res[-1]:.3e})")
+    lam = linear_eigenvalues(rom, W)
+    w1 = rom.tip(W)
+    L = rom.params.L
+    return Equilibrium(u=W, tip=float(w1 * L), gap=float((Z - w1) * L), stable=_is_stable(lam),
+                       info={"iterations": it, "residual_norms": res, "step_norms": steps,
+                             "eigenvalues": lam})
+
+
+def frequencies(rom, k=None, W=None):
+    """Undamped linearised circular frequencies (nondimensional) about the static equilibrium.
+
+    ``k`` (default all ``n_modes``) lowest, ascending by real part. Returns a float array when
+    every eigenvalue of M^{-1} K_t is real and positive; otherwise a complex array (omega = sqrt of
+    the eigenvalue: a complex pair means flutter, an imaginary omega divergence). ``W``: the state to
+    linearise about (default :func:`equilibrium`).
+    """
+    n = rom.n_modes
+    if k is None:
+        k = n
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
+        raise ValueError(f"k must be an integer in [1, n_modes={n}], got {k!r}")
+    W = equilibrium(rom).u if W is None else np.asarray(W, dtype=float)
+    lam = linear_eigenvalues(rom, W)
+    if _is_stable(lam):
+        return np.sqrt(lam.real)[:k]
+    om = np.sqrt(lam.astype(complex))
+    return om[np.argsort(om.real, kind="stable")][:k]
+
+
+def static_curve(rom, Z, *, contact_gap=DEFAULT_CONTACT_GAP, ds=0.02, ds_max=0.2, max_steps=2000,
+                 tol=1e-12) -> StaticCurve:
+    """Equilibrium gap Delta versus separation Z (Section 7, Fig. 12), traced through the fold.
+
+    ``Z``: separations in metres; the branch is traced from max(Z) towards smaller Z, through the
+    fold (jump to contact) and back along the unstable branch until Z leaves [min(Z), max(Z)] or the
+    gap reaches ``contact_gap``. Returns a :class:`StaticCurve` in continuation order (metres),
+    ``folds`` as (Z, Delta) pairs located to solver precision; ``info['W']`` the modal amplitudes.
+    """
+    Zm = np.atleast_1d(np.asarray(Z, dtype=float))
+    if Zm.ndim != 1 or Zm.size < 2 or not np.all(np.isfinite(Zm)) or np.any(Zm <= 0):
+        raise ValueError(f"Z must be an array of at least 2 finite separations > 0 (metres), got {Z!r}")
+    if not (isinstance(contact_gap, (int, float)) and math.isfinite(contact_gap) and contact_gap > 0):
+        raise ValueError(f"contact_gap must be a finite number > 0 (metres), got {contact_gap!r}")
+    L = rom.params.L
+    lo, hi = float(Zm.min()) / L, float(Zm.max()) / L
+    if not lo < hi:
+        raise ValueError(f"Z must span an interval (min < max), got min = max = {Zm.min()!r}")
+    p, n = rom.p, rom.n_modes
+
+    def residual(u, lam):
+        return rom.static_residual(u, Z=lam)[0]
+
+    def jac_u(u, lam):
+        return rom.static_residual(u, Z=lam)[1]
+
+    def jac_lam(u, lam):  # df/dZ = -f'(w1)
+        f, f1, _, _ = rom.lift(p @ u, lam)
+        _, dRdf = rom.force_jacobian(u, rom.nd.V_DC, f, f1)
+        return -dRdf * f1
+
+    def stop(u, lam):
+        return (lam - p @ u) * L <= contact_gap
+
+    def stability(u, lam, J):
+        return _is_stable(linear_eigenvalues(rom, u, lam))
+
+    branch = trace_branch(residual, jac_u, jac_lam, np.zeros(n), hi, lam_bounds=(lo, hi), ds=ds,
+                          ds_max=ds_max, direction=-1, max_steps=max_steps, tol=tol, stop=stop,
+                          stability=stability)
+    w1 = branch.u @ p
+    folds = [(float(fp.lam * L), float((fp.lam - p @ fp.u) * L)) for fp in branch.folds]
+    info = dict(branch.info)
+    info.update(W=branch.u, folds_W=[fp.u for fp in branch.folds], contact_gap=contact_gap,
+                formulation=rom.formulation, n_modes=n)
+    return StaticCurve(Z=branch.lam * L, delta=(branch.lam - w1) * L, stable=branch.stable,
+                       folds=folds, info=info)
