@@ -170,4 +170,3 @@ def test_bad_input():
         spectrum(t, y, t_min=0.99)
     with pytest.raises(ValueError, match="constant"):
         spectral_peaks(t, np.ones_like(t))
-
