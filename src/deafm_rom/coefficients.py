@@ -34,6 +34,7 @@ reported as ``K0_vdw`` and ``K1``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -118,6 +119,21 @@ class Coefficients:
         return {k: float(getattr(self, k)) for k in keys}
 
 
+@lru_cache(maxsize=32)
+def _rule(n_quad: int):
+    """Cached Gauss-Legendre rule on [0, 1] (numpy's leggauss costs an eigensolve per call)."""
+    x, w = gauss_legendre(n_quad)
+    x.flags.writeable = False
+    w.flags.writeable = False
+    return x, w
+
+
+@lru_cache(maxsize=32)
+def cached_modes(n_modes: int) -> Modes:
+    """A shared :class:`Modes` instance per mode count (its construction needs a quadrature)."""
+    return Modes(n_modes)
+
+
 def _sym2(T):
     return 0.5 * (T + T.transpose(0, 2, 1))
 
@@ -183,8 +199,8 @@ def build_coefficients(params: Params, n_modes: int = 1, formulation: str = "pap
     n_quad = int(n_quad)
 
     nd = params.nondim
-    modes = modes if modes is not None else Modes(n_modes)
-    x, wq = gauss_legendre(n_quad)
+    modes = modes if modes is not None else cached_modes(n_modes)
+    x, wq = _rule(n_quad)
     P = np.stack([modes(x, k) for k in range(5)])  # (5, n, q)
     G = [g(x, k) for k in range(5)]
     phi_tip, dphi_tip = modes.tip(0), modes.tip(1)

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .coefficients import FORMULATIONS, Coefficients, build_coefficients
+from .coefficients import FORMULATIONS, Coefficients, build_coefficients, cached_modes
 from .params import Params
 from .shapes import Modes, g
 
@@ -60,7 +60,7 @@ class ROM:
         self.nd = params.nondim
         self.n_modes = int(n_modes)
         self.formulation = formulation
-        self.modes = Modes(self.n_modes)
+        self.modes: Modes = cached_modes(self.n_modes)
         self.coefficients: Coefficients = build_coefficients(
             params, self.n_modes, formulation, n_quad, modes=self.modes)
         self.p = self.coefficients.phi_tip
