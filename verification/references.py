@@ -66,6 +66,7 @@ Nonlinear Oscillations, 1979, Sec. 4.1), with a the amplitude of the first harmo
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import expm
@@ -97,30 +98,35 @@ def tip_spring(eta3: float, Z: float) -> float:
 def characteristic_determinant(lam, P: float, eta: float, k: float = 0.0, formulation: str = "paper"):
     """Exact characteristic function D(lam; P) of the linear clamped-free beam (module docstring, 1).
 
-    ``lam = omega^2`` (real or complex); roots of D are the eigenvalues. Scaled to be O(1) in size
-    near the roots (divided by the norm of the transfer block) so that sign-change bracketing and
-    double-root location work over a wide range of lam.
+    ``lam = omega^2`` (real or complex, scalar or array); roots of D are the eigenvalues. Scaled to
+    be O(1) near the roots (divided by the squared norm of the transfer block) so that sign-change
+    bracketing and double-root location work over a wide range of lam.
     """
     _check_formulation(formulation)
-    A = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [lam / eta, 0, -P / eta, 0]],
-                 dtype=complex if np.iscomplexobj(lam) else float)
-    T = expm(A)[:, 2:]  # y(1) for y(0) = (0, 0, 1, 0) and (0, 0, 0, 1)
-    row1 = T[2]  # X''(1)
-    row2 = eta * T[3] + k * T[0]  # eta X'''(1) + k X(1)
+    lam_arr = np.asarray(lam)
+    flat = lam_arr.reshape(-1)
+    A = np.zeros((flat.size, 4, 4), dtype=complex if np.iscomplexobj(flat) else float)
+    A[:, 0, 1] = A[:, 1, 2] = A[:, 2, 3] = 1.0
+    A[:, 3, 0] = flat / eta
+    A[:, 3, 2] = -P / eta
+    T = expm(A)[:, :, 2:]  # y(1) for y(0) = (0, 0, 1, 0) and (0, 0, 0, 1)
+    row1 = T[:, 2]  # X''(1)
+    row2 = eta * T[:, 3] + k * T[:, 0]  # eta X'''(1) + k X(1)
     if formulation == "variational":
-        row2 = row2 + P * T[1]
-    scale = np.abs(T).max()
-    return (row1[0] * row2[1] - row1[1] * row2[0]) / (scale * scale)
+        row2 = row2 + P * T[:, 1]
+    scale = np.abs(T).max(axis=(1, 2))
+    D = (row1[:, 0] * row2[:, 1] - row1[:, 1] * row2[:, 0]) / (scale * scale)
+    return D.reshape(lam_arr.shape) if lam_arr.ndim else D[0]
 
 
-def _lam_roots(P, eta, k, formulation, lam_max, n_grid=4000):
-    """All real roots of D(lam) in (lam_lo, lam_max) by sign changes on a grid in sqrt(|lam|)."""
-    # grid uniform in omega = sqrt(lam) (the roots are ~ evenly spaced in sqrt(omega)); include lam < 0
-    s = np.linspace(-math.sqrt(lam_max), math.sqrt(lam_max), 2 * n_grid + 1)
+def _lam_roots(P, eta, k, formulation, lam_max, n_grid=4000, positive_only=False):
+    """All real roots of D(lam) in (-lam_max, lam_max): sign changes on a grid uniform in
+    sign(lam) sqrt(|lam|) (the roots are roughly evenly spaced in sqrt(omega)), refined by Brent."""
+    s = np.linspace(0.0 if positive_only else -math.sqrt(lam_max), math.sqrt(lam_max), 2 * n_grid + 1)
     lams = np.sign(s) * s * s
-    d = np.array([characteristic_determinant(x, P, eta, k, formulation) for x in lams])
+    d = characteristic_determinant(lams, P, eta, k, formulation)
     roots = []
-    f = lambda x: characteristic_determinant(x, P, eta, k, formulation)
+    f = lambda x: float(characteristic_determinant(x, P, eta, k, formulation))
     for i in range(len(lams) - 1):
         if d[i] == 0.0:
             roots.append(lams[i])
@@ -142,7 +148,7 @@ def beam_frequencies(n: int, P: float, eta: float, k: float = 0.0, formulation: 
         raise ValueError(f"eta must be > 0, got {eta!r}")
     # the bare beam's n-th eigenvalue is eta b_n^4, b_n < n pi; leave room for the load shifting them
     lam_max = eta * ((n + 1.5) * math.pi) ** 4 + 4 * abs(P) ** 2 / eta + 10 * abs(k)
-    roots = _lam_roots(P, eta, k, formulation, lam_max, n_grid=400 * (n + 2))
+    roots = _lam_roots(P, eta, k, formulation, lam_max, n_grid=100 * (n + 2))
     if len(roots) < n:
         raise ValueError(f"only {len(roots)} real eigenvalues below lam = {lam_max:.3g} for P = {P!r} "
                          f"({formulation}); the others are complex (past flutter) or out of range")
@@ -162,40 +168,43 @@ def euler_critical_load(eta: float, k: float = 0.0) -> float:
     return brentq(f, hi, hi + 0.05 * eta, xtol=1e-14 * eta, rtol=1e-15)
 
 
+@lru_cache(maxsize=32)
 def beck_flutter_load(eta: float, k: float = 0.0) -> tuple[float, float]:
     """Flutter load of the paper-formulation (follower-load) cantilever and the frequency there.
 
     Returns ``(P_f, omega_f)``: the load where the first two eigenvalues merge, located as a double
     root of D (D = dD/dlam = 0, solved by Newton from a bisection estimate on the number of real
-    eigenvalues). With k = 0, P_f / eta ~= 20.05 (Beck 1952). Module docstring, 1.
+    eigenvalues, complex-step derivative). With k = 0, P_f / eta ~= 20.05 (Beck 1952). Module docstring, 1.
     """
-    def n_low(P):
-        lam2_bare = eta * (4.694091) ** 4  # second bare-beam eigenvalue, an upper bound for the pair
-        r = _lam_roots(P, eta, k, "paper", 1.5 * lam2_bare, n_grid=600)
-        return np.sum(r < 1.2 * lam2_bare)
+    lam_top = 1.5 * eta * 4.694091**4  # above the second bare-beam eigenvalue eta b_2^4
+
+    def n_low(P):  # number of real eigenvalues of the first pair (coarse grid)
+        r = _lam_roots(P, eta, k, "paper", lam_top, n_grid=80, positive_only=True)
+        return np.sum(r < lam_top / 1.25)
 
     lo, hi = 0.0, 40.0 * eta  # two real eigenvalues at lo, fewer at hi
     if n_low(hi) >= 2:
         raise ValueError("no flutter below P = 40 eta")
-    for _ in range(40):
+    for _ in range(16):  # to ~6e-4 eta; Newton on the double root does the rest
         mid = 0.5 * (lo + hi)
         if n_low(mid) >= 2:
             lo = mid
         else:
             hi = mid
-    r = _lam_roots(lo, eta, k, "paper", 1.5 * eta * 4.694091**4, n_grid=600)
+    r = _lam_roots(lo, eta, k, "paper", lam_top, n_grid=400, positive_only=True)
     lam0 = 0.5 * (r[0] + r[1]) if len(r) >= 2 else r[0]
-    # refine the double root: D(lam; P) = 0 and dD/dlam = 0
-    h = 1e-6 * lam0
+    h = 1e-20 * lam0  # complex-step derivative: D is real-analytic in lam
 
     def eqs(z):
         lam, P = z
-        D = lambda x: characteristic_determinant(x, P, eta, k, "paper")
-        return [D(lam), (D(lam + h) - D(lam - h)) / (2 * h)]
+        D = characteristic_determinant(complex(lam, h), P, eta, k, "paper")
+        return [D.real, D.imag / h]
 
-    sol, info, ier, _ = fsolve(eqs, [lam0, lo], full_output=True, xtol=1e-13)
-    P_f = sol[1] if ier == 1 and abs(sol[1] - lo) < 1e-3 * eta else 0.5 * (lo + hi)
-    return float(P_f), float(math.sqrt(abs(sol[0] if ier == 1 else lam0)))
+    sol, _, ier, msg = fsolve(eqs, [lam0, 0.5 * (lo + hi)], full_output=True, xtol=1e-13)
+    # "xtol too small" (ier 2) means it stalled at round-off: accept when the bracket agrees
+    if ier not in (1, 2) or not (lo - 0.01 * eta <= sol[1] <= hi + 0.01 * eta):
+        raise ValueError(f"flutter load not located (Newton on the double root failed: {msg})")
+    return float(sol[1]), float(math.sqrt(sol[0]))
 
 
 def cantilever_tip_deflection(F: float, eta: float) -> float:

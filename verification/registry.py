@@ -64,6 +64,19 @@ class Context:
             return False
         return True
 
+    @contextmanager
+    def optional(self, label: str):
+        """Run an optional part (e.g. the FE beside the ROM): if a model or one of its modules is
+        missing, note it in the case text ("... omitted: reason") instead of failing the case."""
+        try:
+            yield
+        except Unavailable as exc:
+            self.result.text.append(f"{label} omitted: {exc}")
+        except ModuleNotFoundError as exc:
+            if not (exc.name or "").startswith(("deafm_fe", "deafm_rom")):
+                raise
+            self.result.text.append(f"{label} omitted: module {exc.name} is not available")
+
     def save_figure(self, fig, name: str) -> str:
         """Save ``fig`` as ``<case>-<name>.png`` in the output folder (atomically) and record it."""
         import io

@@ -1,0 +1,84 @@
+"""Fig. 2: free vibration at Phi_dc = 100 V, c = 0, W(0) = 1e-4 -- ROM numerical (BDF, Eq. 35) vs the
+multiple-scales solution Eq. 38, and the FE when available.
+
+References: Eq. 38/39 (the paper's analytic solution) for the waveform; the exact period of the
+cubic oscillator Eq. 37 by quadrature (:func:`verification.references.cubic_oscillator_frequency`)
+for the frequency.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deafm_rom import presets
+
+from .. import measure
+from ..checks import close
+from ..references import cubic_oscillator_frequency
+
+ID = "fig02"
+TITLE = "Fig. 2: free vibration, ROM (BDF) vs multiple scales (Eq. 38), FE"
+ORDER = 20
+
+A0 = 1e-4
+
+
+def run(ctx):
+    res = ctx.result
+    ROM = ctx.rom_class()
+    p = presets.paper()
+    ctx.record_params("paper", p)
+    rom = ROM(p)
+    c = rom.coefficients
+    t_end = 10.0
+    t = np.linspace(0.0, t_end, 2001 if ctx.quick else 4001)
+    rtol = 1e-8 if ctx.quick else 1e-10
+    with ctx.timer("ROM full model BDF"):
+        tr = rom.simulate(t_end, A0, 0.0, method="BDF", rtol=rtol, atol=1e-14, t_eval=t)
+    W_ms = np.asarray(rom.free_vibration(tr.t, A0))
+    err = float(np.max(np.abs(tr.W - W_ms)) / A0)
+    om_num = measure.crossing_frequency(tr.t, tr.W)
+    om_exact = cubic_oscillator_frequency(c.omega0, c.alpha_q, c.alpha_c, A0)
+    om_39 = float(rom.backbone(A0))
+    res.add(
+        close("status: reached t_end", tr.status, 0, atol=0, source="solver contract (Trajectory.status)",
+              note="no contact is expected: the tip moves 12 nm of the 60 nm gap"),
+        close("max |W_BDF - W_Eq38| / a0", err, 0.0, atol=1e-3,
+              source="Eq. 38 with Eq. 39 frequency (paper, Section 4.1)",
+              note="Eq. 38 drops the Taylor remainder of f (Eq. 30) and the constants of erratum 3 "
+                   "(2.5e-5 a0); measured ~2e-4 a0 over 10 time units; 1e-3 a0 is invisible on Fig. 2"),
+        close("frequency from BDF run vs exact cubic-oscillator frequency", om_num, om_exact, rtol=1e-5,
+              source="exact period of Eq. 37 by quadrature (references.cubic_oscillator_frequency)",
+              note="full model vs its cubic Taylor model differ by the f remainder (~1e-5 relative at "
+                   "a0 = 1e-4); crossing-time interpolation error < 1e-7"),
+        close("Eq. 39 frequency vs exact cubic-oscillator frequency", om_39, om_exact, rtol=1e-6,
+              source="exact period of Eq. 37 by quadrature",
+              note="Eq. 39 is second order in a0; the next term is O((kappa a0^2/omega0)^2) ~ 1e-8"),
+    )
+    tf = None
+    with ctx.optional("FE comparison"):
+        BeamFE = ctx.fe_class()
+        fe = BeamFE(p, n_elements=8 if ctx.quick else 16)
+        with ctx.timer("FE generalized-alpha"):
+            tf = fe.simulate(t_end, W0=A0)
+        om_fe = measure.crossing_frequency(tf.t, tf.W)
+        res.add(close("FE frequency vs ROM frequency (BDF runs)", om_fe, om_num, rtol=1e-3,
+                      source="the other model (FE of the PDE, Eq. 19-20)",
+                      note="single-mode truncation: the ROM omega0 is 1.5e-4 above the exact beam frequency"))
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.plot(tr.t, tr.W, label="ROM, BDF (Eq. 35)")
+    ax.plot(tr.t, W_ms, "--", label="multiple scales (Eq. 38)")
+    if tf is not None:
+        ax.plot(tf.t, tf.W, ":", label="FE")
+    ax.set_xlabel("t (nondimensional)")
+    ax.set_ylabel("W")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    ctx.save_figure(fig, "time-history")
+    res.text.append(
+        f"Over 10 time units the BDF solution of the full single-mode model and Eq. 38 differ by at most "
+        f"{err:.2e} a0, confirming the paper's 'perfect agreement'. Measured frequency {om_num:.7f}, exact "
+        f"cubic-model frequency {om_exact:.7f}, Eq. 39 {om_39:.7f}, linear omega0 {c.omega0:.7f}.")
+    return res
