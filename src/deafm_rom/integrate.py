@@ -56,20 +56,65 @@ def _state(name, value, n):
     return arr
 
 
+def _voltage_function(rom):
+    """V(t) of Eq. 40 as a scalar function of nondimensional time (constant when steady)."""
+    nd = rom.nd
+    if nd.steady_voltage:
+        V_const = float(nd.voltage(0.0))
+        return lambda t: V_const
+    v_scale = (rom.params.eps / rom.params.mu) / rom.params.d**2
+    phi_dc, phi_ac, Om = rom.params.phi_dc, rom.params.phi_ac, rom.params.Omega
+
+    def voltage(t):  # scalar form of Nondim.voltage
+        phi = phi_dc + phi_ac * math.cos(Om * t)
+        return v_scale * phi * phi
+
+    return voltage
+
+
+def _full_system_1(rom, z_floor, counter):
+    """One-mode full model in scalar arithmetic (same equations as :func:`_full_system`)."""
+    c, nd = rom.coefficients, rom.nd
+    y = c.Y
+    p = float(rom.p[0])
+    Y1, Y2, Y3, Y4, Y10, Y11 = y["Y1"], y["Y2"], y["Y3"], y["Y4"], y["Y10"], y["Y11"]
+    Y56, Y78, Y9 = float(c.Y56[0, 0]), float(c.Y78s[0, 0, 0]), float(c.Y9s[0, 0, 0, 0])
+    damp, Z, lift = nd.c, nd.Z, rom.lift
+    voltage = _voltage_function(rom)
+
+    def parts(t, yv):
+        W, Wd = float(yv[0]), float(yv[1])
+        w1 = p * W
+        if Z - w1 < z_floor:
+            counter[0] += 1
+        f, f1, f2, f3 = lift(w1, floor=z_floor)
+        V = voltage(t)
+        s = p * Wd
+        m = 1.0 + f1 * Y1 * p
+        R = (Y2 * W + (Y3 + V * Y11) * f + Y4 * f**3 + f * f * Y56 * W + f * Y78 * W * W
+             + Y9 * W**3 + V * Y10 * W)
+        a = (Y1 * f2 * s * s + R) / m
+        return W, Wd, f, f1, f2, f3, V, s, m, a
+
+    def fun(t, yv):
+        W, Wd, *_, a = parts(t, yv)
+        return np.array([Wd, -damp * Wd - a])
+
+    def jac(t, yv):
+        W, Wd, f, f1, f2, f3, V, s, m, a = parts(t, yv)
+        dRdW = Y2 + f * f * Y56 + 2.0 * f * Y78 * W + 3.0 * Y9 * W * W + V * Y10
+        dRdf = Y3 + V * Y11 + 3.0 * Y4 * f * f + 2.0 * f * Y56 * W + Y78 * W * W
+        dr_dW = f3 * s * s * Y1 * p + dRdW + dRdf * f1 * p - f2 * p * a * Y1 * p
+        return np.array([[0.0, 1.0], [-dr_dW / m, -damp - 2.0 * f2 * s * Y1 * p / m]])
+
+    return fun, jac
+
+
 def _full_system(rom, z_floor, counter):
     """Right-hand side and exact Jacobian of the full model (module docstring)."""
     c, nd, p, n = rom.coefficients, rom.nd, rom.p, rom.n_modes
     Y1, damp = c.Y1, nd.c
-    if nd.steady_voltage:
-        V_const = float(nd.voltage(0.0))
-        voltage = lambda t: V_const  # noqa: E731
-    else:
-        v_scale = (rom.params.eps / rom.params.mu) / rom.params.d**2
-        phi_dc, phi_ac, Om = rom.params.phi_dc, rom.params.phi_ac, rom.params.Omega
-
-        def voltage(t):  # Eq. 40, scalar form of Nondim.voltage
-            phi = phi_dc + phi_ac * math.cos(Om * t)
-            return v_scale * phi * phi
+    voltage = _voltage_function(rom)
     eye = np.eye(n)
 
     def parts(t, y):
@@ -203,7 +248,8 @@ def simulate(rom, t_end, W0, Wdot0=0.0, *, model="full", method="BDF", rtol=1e-1
     counter = [0]
     if model == "full":
         z_floor = 0.5 * contact_gap / prm.L
-        fun, jac = _full_system(rom, z_floor, counter)
+        system = _full_system_1 if n == 1 else _full_system
+        fun, jac = system(rom, z_floor, counter)
     else:
         fun, jac = _cubic_system(rom, keep_constant, keep_vac2)
 
