@@ -1,0 +1,69 @@
+"""Fig. 3: free vibration at Phi_dc = 100 V, c = 0, W(0) = 1e-4 over 10 time units: time history
+and phase plane, with the periodicity the paper sees stated as numbers.
+
+References: conservation (c = 0) -- successive maxima are equal and the orbit closes after one
+period; the period itself against the exact period of the cubic oscillator Eq. 37
+(:func:`verification.references.cubic_oscillator_frequency`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from deafm_rom import presets
+
+from .. import measure
+from ..checks import at_most, close
+from ..references import cubic_oscillator_frequency
+from ._common import free_run, phase_figure
+
+ID = "fig03"
+TITLE = "Fig. 3: free vibration, c = 0 (time history, phase plane, periodicity)"
+ORDER = 30
+A0 = 1e-4
+
+
+def run(ctx):
+    res = ctx.result
+    ROM = ctx.rom_class()
+    p = presets.paper(c=0.0)
+    ctx.record_params("paper", p)
+    rom = ROM(p)
+    co = rom.coefficients
+    tr = free_run(ctx, rom, A0, 10.0, 2001 if ctx.quick else 4001)
+    tp, yp = measure.peaks(tr.t, tr.W)
+    spread = float((yp.max() - yp.min()) / A0)
+    om = measure.crossing_frequency(tr.t, tr.W)
+    T = 2 * math.pi / om
+    # orbit closure: state one period after t = 1 against the state at t = 1 (spline interpolation)
+    from scipy.interpolate import CubicSpline
+
+    sW, sV = CubicSpline(tr.t, tr.W), CubicSpline(tr.t, tr.Wdot)
+    t1 = np.linspace(1.0, 10.0 - T, 50)
+    gapW = np.max(np.abs(sW(t1 + T) - sW(t1))) / A0
+    gapV = np.max(np.abs(sV(t1 + T) - sV(t1))) / (co.omega0 * A0)
+    om_ex = cubic_oscillator_frequency(co.omega0, co.alpha_q, co.alpha_c, A0)
+    tol_int = 1e-4 if ctx.quick else 1e-5
+    res.add(
+        at_most("spread of successive maxima / a0", spread, tol_int,
+                source="energy conservation of the undamped model (c = 0)",
+                note="time-integration error at rtol 1e-8 (quick) / 1e-10 (full), measured ~1e-6"),
+        at_most("orbit closure after one period, |dW| / a0", gapW, tol_int,
+                source="periodic orbit of a conservative one-degree-of-freedom system",
+                note="same integration error; spline interpolation error ~1e-8"),
+        at_most("orbit closure after one period, |dW'| / (omega0 a0)", gapV, tol_int,
+                source="periodic orbit of a conservative one-degree-of-freedom system",
+                note="same integration error"),
+        close("period-averaged frequency vs exact cubic-oscillator frequency", om, om_ex, rtol=1e-5,
+              source="exact period of Eq. 37 by quadrature",
+              note="the full model's f remainder beyond the cubic Taylor model is ~1e-6 relative at a0 = 1e-4"),
+    )
+    phase_figure(ctx, "history-phase", [("ROM, BDF", tr.t, tr.W, tr.Wdot)],
+                 "Phi_dc = 100 V, c = 0, W(0) = 1e-4")
+    res.text.append(
+        f"{len(yp)} maxima over 10 time units, equal to {spread:.1e} a0; the orbit closes to {gapW:.1e} a0 "
+        f"after one period T = {T:.6f}: a periodic motion, as the paper says. Frequency {om:.6f} "
+        f"(exact cubic model {om_ex:.6f}, linear omega0 {co.omega0:.6f}).")
+    return res

@@ -1,0 +1,60 @@
+"""Fig. 4: free vibration with damping c = 0.1 (and c = 0 beside it), Phi_dc = 100 V, W(0) = 1e-4.
+
+Reference: the envelope of W'' + C W' + omega^2 W = 0 decays as exp(-C t / 2), and for the ROM
+C = C/M = c exactly (Eq. 33: C = c M), so the slope of log(maxima) against time must be -c/2; the
+weak nonlinearity at a0 = 1e-4 changes the frequency by 3e-4 relative and the decay not at first
+order. The FE (uniform viscous damping, every mode decays at c/2) is compared when available.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deafm_rom import presets
+
+from .. import measure
+from ..checks import close
+from ._common import free_run, phase_figure
+
+ID = "fig04"
+TITLE = "Fig. 4: free vibration with damping c = 0.1: decay rate against c/2"
+ORDER = 40
+A0 = 1e-4
+C = 0.1
+
+
+def run(ctx):
+    res = ctx.result
+    ROM = ctx.rom_class()
+    p = presets.paper(c=C)
+    ctx.record_params("paper c=0.1", p)
+    rom = ROM(p)
+    n = 2001 if ctx.quick else 4001
+    tr = free_run(ctx, rom, A0, 10.0, n)
+    t0 = free_run(ctx, ROM(p.replace(c=0.0)), A0, 10.0, n, label="ROM full model BDF, c = 0")
+    rate = measure.decay_rate(tr.t, tr.W)
+    res.add(
+        close("ROM C/M vs c", rom.coefficients.C_bar, C, rtol=1e-12, source="Eq. 33: C = c (1 + B Y1) = c M",
+              note="identity up to round-off"),
+        close("envelope decay rate of the ROM run vs -c/2", rate, -C / 2, rtol=2e-3,
+              source="closed form exp(-c t/2) of the linear damped oscillator",
+              note="the quadratic term's mean offset (~a0^2 alpha_q / omega0^2 = 3e-12) and the frequency's "
+                   "amplitude dependence perturb the fitted slope at the 1e-4 level; integration error 1e-6"),
+    )
+    with ctx.optional("FE comparison"):
+        BeamFE = ctx.fe_class()
+        with ctx.timer("FE generalized-alpha"):
+            tf = BeamFE(p, n_elements=8 if ctx.quick else 16).simulate(10.0, W0=A0)
+        rate_fe = measure.decay_rate(tf.t, tf.W)
+        res.add(close("envelope decay rate of the FE run vs -c/2", rate_fe, -C / 2, rtol=5e-3,
+                      source="closed form exp(-c t/2): uniform viscous damping decays every mode at c/2",
+                      note="generalized-alpha numerical damping at rho_inf = 1 is zero; 5e-3 covers the "
+                           "fit over ~65 maxima with the higher-mode content of w0 = phi W0 + f g"))
+    phase_figure(ctx, "history-phase", [("c = 0.1", tr.t, tr.W, tr.Wdot), ("c = 0", t0.t, t0.W, t0.Wdot)],
+                 "Phi_dc = 100 V, W(0) = 1e-4")
+    tp, yp = measure.peaks(tr.t, tr.W)
+    res.text.append(
+        f"With c = 0.1 the maxima fall from {yp[0]:.3e} to {yp[-1]:.3e} over 10 time units; the fitted "
+        f"envelope exponent is {rate:.6f} against -c/2 = {-C / 2}. The paper's 'decreasing trend' is the "
+        f"linear viscous decay exp(-c t/2) (factor {np.exp(-C * 5):.3f} over 10 time units).")
+    return res
