@@ -1,0 +1,97 @@
+"""Fig. 12 (Section 7): equilibrium gap Delta versus initial separation Z for the ref42 cantilever --
+closed form, FE, ROM with 1, 2 and 4 modes.
+
+Reference: the closed form of the same problem (a linear cantilever with the van der Waals tip
+load; NOTES.md erratum 9: bending stiffness E I), Z = Delta + eta3 / (3 eta Delta^2), fold at
+Delta* = (2 eta3 / (3 eta))^(1/3), Z* = 1.5 Delta* (:func:`verification.references.ref42_Z`,
+:func:`~verification.references.ref42_fold`). The paper's own Fig. 12 data are not available.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deafm_rom import presets
+
+from ..checks import at_most, close, holds
+from ..references import ref42_fold, ref42_Z
+
+ID = "fig12"
+TITLE = "Fig. 12: static Delta-Z for ref42, closed form vs FE and ROM (1, 2, 4 modes)"
+ORDER = 60
+
+
+def run(ctx):
+    res = ctx.result
+    ROM = ctx.rom_class()
+    p = presets.ref42()
+    ctx.record_params("ref42", p)
+    nd, L = p.nondim, p.L
+    Zs, Ds = (v * L for v in ref42_fold(nd.eta, nd.eta3))
+    Zr = np.array([0.8 * Zs, 10e-9])
+    exactZ = lambda delta: ref42_Z(np.asarray(delta) / L, nd.eta, nd.eta3) * L
+    curves = {}
+    modes = (1, 2, 4)
+    fold_err = []
+    for n in modes:
+        with ctx.timer(f"ROM {n} mode(s)"):
+            sc = ROM(p, n_modes=n).static_curve(Zr)
+        curves[f"ROM, {n} mode(s)"] = sc
+        if len(sc.folds) != 1:
+            res.add(holds(f"ROM {n} mode(s): exactly one fold", False, source="closed form: one fold",
+                          note=f"found {len(sc.folds)}"))
+            continue
+        zf, df = sc.folds[0]
+        fold_err.append(abs(zf / Zs - 1))
+        res.tables.append({"title": f"ROM {n} mode(s) fold", "columns": ["Z* (m)", "Delta* (m)", "rel. error Z*"],
+                           "rows": [[zf, df, fold_err[-1]]]})
+    if len(fold_err) == len(modes):
+        res.add(
+            at_most("ROM 1-mode fold Z* rel. error", fold_err[0], 2e-2, source="closed form Z* = 1.5 Delta*",
+                    note="single-mode Galerkin with the lifting g: the clamped-free mode is not the static "
+                         "tip-load shape; measured 1.3e-2 -- the size of the 'good agreement' of Fig. 12"),
+            holds("ROM fold error decreases with the number of modes (1, 2, 4)",
+                  bool(np.all(np.diff(fold_err) < 0)), source="closed form Z*",
+                  note="Galerkin convergence towards the exact static solution"),
+            at_most("ROM 4-mode fold Z* rel. error", fold_err[-1], 2e-4, source="closed form Z*",
+                    note="measured 5.5e-5; modal convergence of a point-load static response is algebraic (~n^-3)"),
+        )
+    with ctx.optional("FE curve"):
+        fe = ctx.fe_class()(p, n_elements=4 if ctx.quick else 8)
+        with ctx.timer("FE static curve"):
+            sc = fe.static_curve(Zr)
+        curves["FE"] = sc
+        zf, df = sc.folds[0]
+        dev = float(np.max(np.abs(sc.Z - exactZ(sc.delta))) / Zs)
+        far = np.abs(sc.delta / Ds - 1) > 1e-6
+        wrong = int(np.sum(sc.stable[far] != (sc.delta[far] > Ds)))
+        res.add(
+            close("FE fold Z*", zf, Zs, rtol=1e-9, units="m", source="closed form Z* = 1.5 Delta*",
+                  note="Hermite cubics are exact for a tip point load; the fold is located to solver precision"),
+            close("FE fold Delta*", df, Ds, rtol=1e-6, units="m", source="closed form (2 eta3/(3 eta))^(1/3)",
+                  note="Delta is flat-topped in Z at the fold (dZ/dDelta = 0): an error e in Z* allows sqrt(e) in Delta*"),
+            at_most("FE curve: max |Z - Z_exact(Delta)| / Z*", dev, 1e-9, source="closed form Z(Delta)",
+                    note="exact discretisation; Newton tolerance 1e-12"),
+            close("FE stability flags wrong (away from the fold)", wrong, 0, atol=0,
+                  source="closed form: stable iff Delta > Delta*", note="qualitative, must be exact"),
+        )
+    import matplotlib.pyplot as plt
+
+    d = np.linspace(0.6 * Ds, 10e-9, 400)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(exactZ(d) * 1e9, d * 1e9, "k-", lw=2, label="closed form")
+    for label, sc in curves.items():
+        ax.plot(sc.Z * 1e9, sc.delta * 1e9, "--" if label != "FE" else ":", label=label)
+    ax.plot([Zs * 1e9], [Ds * 1e9], "ko", mfc="none")
+    ax.set_xlim(0, 10)
+    ax.set_xlabel("Z (nm)")
+    ax.set_ylabel("Delta (nm)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    ctx.save_figure(fig, "delta-z")
+    res.text.append(f"Closed-form fold (jump to contact): Z* = {Zs * 1e9:.6f} nm, Delta* = {Ds * 1e9:.6f} nm.")
+    res.departures["E9"] = (
+        f"With E I as bending stiffness the FE reproduces the closed form to round-off and the fold at "
+        f"Z* = {Zs * 1e9:.4f} nm; with 52 mu I and mu = E/3 (17.3 E I) the fold would move to "
+        f"{Zs * 1e9 * (3 / 52) ** (1 / 3):.4f} nm (Z* scales as eta^(-1/3)), visibly off the paper's comparison.")
+    return res
