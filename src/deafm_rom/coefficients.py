@@ -237,9 +237,9 @@ def build_coefficients(params: Params, n_modes: int = 1, formulation: str = "pap
     else:
         omega0 = float(np.sqrt(omega0_sq))
     VdVa = (params.eps / params.mu) / params.d**2 * params.phi_dc * params.phi_ac  # V_DC V_AC
-    F1b = -2.0 * VdVa * y["Y11"] * A
-    F2b = -2.0 * VdVa * y["Y10"]
-    F3b = -2.0 * VdVa * y["Y11"] * B
+    F1b = -2.0 * VdVa * y["Y11"] * A + 0.0  # + 0.0: no negative zero when phi_ac = 0
+    F2b = -2.0 * VdVa * y["Y10"] + 0.0
+    F3b = -2.0 * VdVa * y["Y11"] * B + 0.0
 
     return Coefficients(
         formulation=formulation, n_modes=n_modes, n_quad=n_quad,

@@ -1,0 +1,223 @@
+"""``deafm rom ...``: the reduced-order model from the command line.
+
+Subcommands (all take --preset, --set KEY=VALUE, --json, --plot FILE, --n-modes, --formulation):
+
+* ``coefficients`` -- Y1..Y11 (Eq. 28) and the groups of Eq. 31-45 (omega0, alpha_q, alpha_c, F1..F3).
+* ``simulate``     -- time integration (Eq. 27/35/42, or the cubic Eq. 37/45); contact event.
+* ``static``       -- equilibrium, linearised frequencies and the Delta(Z) curve with its folds.
+* ``backbone``     -- Eq. 39, frequency versus amplitude.
+* ``frc``          -- Eq. 46 frequency response (corrected, or ``--printed``), jumps.
+
+``--json`` prints SI values (metres, seconds, Hz) beside the nondimensional ones.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .cli_common import add_params_args, emit, params_from_args
+from .rom import ROM
+
+__all__ = ["register"]
+
+
+def _rom(args) -> ROM:
+    return ROM(params_from_args(args), n_modes=args.n_modes, formulation=args.formulation)
+
+
+def _header(rom: ROM) -> dict:
+    nd = rom.nd
+    return {"params": dataclasses.asdict(rom.params),
+            "nondim": {k: getattr(nd, k) for k in ("eta1", "eta2", "beta1", "beta2", "eta3", "V", "Z",
+                                                    "c", "Omega", "V_DC", "V_AC")},
+            "n_modes": rom.n_modes, "formulation": rom.formulation,
+            "time_scale_s": rom.params.time_scale}
+
+
+def _plot(args, draw) -> None:
+    if not args.plot:
+        return
+    from .plots import new_figure, save_figure
+
+    fig, ax = new_figure()
+    draw(ax)
+    save_figure(fig, args.plot)
+
+
+# -- subcommands ------------------------------------------------------------------------------
+
+def _coefficients(args) -> int:
+    rom = _rom(args)
+    c = rom.coefficients
+    s = c.summary()
+    payload = _header(rom)
+    payload["Y"] = c.Y
+    payload["groups"] = s
+    payload["omega0_hz"] = float(rom.params.to_hz(c.omega0)) if np.isfinite(c.omega0) else None
+    lines = [f"ROM coefficients ({rom.formulation}, {rom.n_modes} mode(s), {c.n_quad} Gauss points)"]
+    if rom.n_modes == 1:
+        lines += [f"  {k:4s} = {v: .8g}" for k, v in c.Y.items()]
+    else:
+        lines += [f"  {k:4s} shape {np.shape(v)}" for k, v in c.Y.items()]
+    lines += ["Eq. 31-45 (first mode):"] + [f"  {k:7s} = {v: .8g}" for k, v in s.items()]
+    if payload["omega0_hz"] is not None:
+        lines.append(f"  omega0 = {c.omega0:.8g} (nondimensional) = {payload['omega0_hz']:.6g} Hz")
+    emit(args, payload, "\n".join(lines))
+    return 0
+
+
+def _simulate(args) -> int:
+    rom = _rom(args)
+    traj = rom.simulate(args.t_end, args.W0, args.Wdot0, model=args.model, method=args.method,
+                        rtol=args.rtol, atol=args.atol, t_eval=args.n_points,
+                        contact_gap=args.contact_gap)
+    payload = _header(rom)
+    payload.update(status=traj.status, message=traj.message, info=traj.info,
+                   event=dataclasses.asdict(traj.event) if traj.event else None,
+                   t=traj.t, t_s=traj.t_seconds, W=traj.W, Wdot=traj.Wdot, tip_m=traj.tip,
+                   gap_m=traj.gap)
+    ev = traj.event.message if traj.event else "none"
+    text = (f"simulate ({args.model}, {args.method}): t in [0, {traj.t[-1]:.6g}], status {traj.status}\n"
+            f"  W in [{traj.W.min():.6g}, {traj.W.max():.6g}], min gap {traj.gap.min():.6g} m\n"
+            f"  event: {ev}\n  nfev {traj.info['nfev']}, njev {traj.info['njev']}, nlu {traj.info['nlu']}")
+    emit(args, payload, text)
+
+    def draw(ax):
+        from .plots import plot_time_history
+
+        plot_time_history(ax, traj)
+
+    _plot(args, draw)
+    return 0
+
+
+def _static(args) -> int:
+    rom = _rom(args)
+    p = rom.params
+    z_max = args.z_max if args.z_max is not None else p.Z
+    eq = rom.equilibrium()
+    om = rom.frequencies()
+    curve = rom.static_curve(np.array([args.z_min, z_max]), contact_gap=args.contact_gap)
+    om_list = [complex(w) if np.iscomplexobj(om) else float(w) for w in om]
+    payload = _header(rom)
+    payload.update(equilibrium={"W": eq.u, "tip_m": eq.tip, "gap_m": eq.gap, "stable": eq.stable,
+                                "iterations": eq.info["iterations"]},
+                   frequencies=om_list,
+                   frequencies_hz=[float(p.to_hz(abs(w))) for w in om_list] if not np.iscomplexobj(om) else None,
+                   curve={"Z_m": curve.Z, "delta_m": curve.delta, "stable": curve.stable,
+                          "folds_m": curve.folds, "reason": curve.info["reason"]})
+    folds = ", ".join(f"Z = {z:.6g} m, Delta = {d:.6g} m" for z, d in curve.folds) or "none"
+    text = (f"static ({rom.formulation}, {rom.n_modes} mode(s)) at Z = {p.Z:.6g} m:\n"
+            f"  equilibrium tip {eq.tip:.6g} m, gap {eq.gap:.6g} m, stable {eq.stable}\n"
+            f"  frequencies (nondimensional): {', '.join(f'{w:.8g}' for w in om_list)}\n"
+            f"  Delta(Z) on [{args.z_min:.3g}, {z_max:.3g}] m: {curve.Z.size} points, folds: {folds}")
+    emit(args, payload, text)
+
+    def draw(ax):
+        from .plots import plot_static_curve
+
+        plot_static_curve(ax, curve)
+
+    _plot(args, draw)
+    return 0
+
+
+def _backbone(args) -> int:
+    rom = _rom(args)
+    c = rom.coefficients
+    a = np.linspace(0.0, args.a_max, args.n)
+    om = rom.backbone(a)
+    payload = _header(rom)
+    payload.update(a=a, omega=om, omega_hz=rom.params.to_hz(om), omega0=c.omega0,
+                   alpha_q=c.alpha_q, alpha_c=c.alpha_c,
+                   kind="softening" if om[-1] < om[0] else "hardening")
+    text = (f"backbone Eq. 39: omega0 = {c.omega0:.8g}, alpha_q = {c.alpha_q:.8g}, alpha_c = {c.alpha_c:.8g}\n"
+            f"  omega({args.a_max:.3g}) = {om[-1]:.8g} ({payload['kind']})")
+    emit(args, payload, text)
+
+    def draw(ax):
+        from .plots import plot_backbone
+
+        plot_backbone(ax, a, om)
+
+    _plot(args, draw)
+    return 0
+
+
+def _frc(args) -> int:
+    rom = _rom(args)
+    fr = rom.frequency_response(printed=args.printed, n=args.n)
+    payload = _header(rom)
+    payload.update(a=fr.a, sigma=fr.sigma, Omega=fr.Omega, stable=fr.stable, jumps=fr.jumps,
+                   kappa=fr.kappa, mu=fr.mu, G=fr.G, printed=fr.printed, a_max=fr.info["a_max"],
+                   tip_amplitude_m=rom.params.to_metres(fr.a * abs(rom.p[0])))
+    jumps = ", ".join(f"Omega = {o:.10g} (a = {a:.4g})" for o, a in fr.jumps) or "none"
+    text = (f"frequency response Eq. 46 ({'as printed' if fr.printed else 'corrected'}): "
+            f"kappa = {fr.kappa:.6g}, mu = {fr.mu:.4g}, F1/(2 omega0) = {fr.G:.4g}\n"
+            f"  peak amplitude {fr.info['a_max']:.6g}; jumps: {jumps}")
+    emit(args, payload, text)
+
+    def draw(ax):
+        from .plots import plot_frc
+
+        x = np.concatenate([fr.sigma[0], fr.sigma[1][::-1]])
+        y = np.concatenate([fr.a, fr.a[::-1]])
+        st = np.concatenate([fr.stable[0], fr.stable[1][::-1]])
+        plot_frc(ax, x, y, st)
+
+    _plot(args, draw)
+    return 0
+
+
+# -- registration -----------------------------------------------------------------------------
+
+def _common(p):
+    add_params_args(p)
+    p.add_argument("--n-modes", type=int, default=1, help="number of cantilever modes (default 1)")
+    p.add_argument("--formulation", default="paper", choices=("paper", "variational"),
+                   help="Galerkin on Eq. 19-20 as printed, or on Hamilton's weak form")
+
+
+def register(subparsers) -> None:
+    rom = subparsers.add_parser("rom", help="reduced-order model (Sections 2-7)",
+                                description="The paper's extended-Galerkin reduced-order model.")
+    sub = rom.add_subparsers(dest="rom_command", metavar="SUBCOMMAND")
+    rom.set_defaults(func=lambda args: (rom.print_help(), 2)[1])
+
+    p = sub.add_parser("coefficients", help="Y1..Y11 and the groups of Eq. 31-45")
+    _common(p)
+    p.set_defaults(func=_coefficients)
+
+    p = sub.add_parser("simulate", help="time integration with contact detection")
+    _common(p)
+    p.add_argument("--t-end", type=float, default=10.0, help="nondimensional end time (default 10)")
+    p.add_argument("--W0", type=float, default=1e-4, help="initial W (default 1e-4, Fig. 2)")
+    p.add_argument("--Wdot0", type=float, default=0.0)
+    p.add_argument("--model", default="full", choices=("full", "cubic"))
+    p.add_argument("--method", default="BDF", choices=("BDF", "Radau", "LSODA"))
+    p.add_argument("--rtol", type=float, default=1e-10)
+    p.add_argument("--atol", type=float, default=1e-14)
+    p.add_argument("--n-points", type=int, default=2001, help="uniform output points")
+    p.add_argument("--contact-gap", type=float, default=0.165e-9, help="contact distance, m")
+    p.set_defaults(func=_simulate)
+
+    p = sub.add_parser("static", help="equilibrium, frequencies and the Delta(Z) curve")
+    _common(p)
+    p.add_argument("--z-min", type=float, default=0.5e-9, help="smallest Z, m (default 0.5 nm)")
+    p.add_argument("--z-max", type=float, default=None, help="largest Z, m (default: the preset's Z)")
+    p.add_argument("--contact-gap", type=float, default=0.165e-9, help="contact distance, m")
+    p.set_defaults(func=_static)
+
+    p = sub.add_parser("backbone", help="Eq. 39 frequency versus amplitude")
+    _common(p)
+    p.add_argument("--a-max", type=float, default=2e-4, help="largest amplitude a0 (default 2e-4)")
+    p.add_argument("--n", type=int, default=51)
+    p.set_defaults(func=_backbone)
+
+    p = sub.add_parser("frc", help="Eq. 46 frequency response with jumps")
+    _common(p)
+    p.add_argument("--printed", action="store_true", help="evaluate Eq. 46 exactly as printed")
+    p.add_argument("--n", type=int, default=400)
+    p.set_defaults(func=_frc)
