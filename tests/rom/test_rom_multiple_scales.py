@@ -6,8 +6,8 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from deafm_rom import ROM, presets
-from deafm_rom.multiple_scales import (backbone, frequency_response, jump_points, kappa,
-                                       slow_flow, slow_flow_jacobian)
+from deafm_rom.multiple_scales import (backbone, free_vibration, frequency_response, jump_points,
+                                       kappa, slow_flow, slow_flow_jacobian)
 
 # a synthetic Eq. 45 (no parametric term) with a visibly nonlinear, multi-valued resonance
 W0, AQ, AC, CB, F1 = 1.0, 0.3, 0.4, 0.01, 0.003
@@ -29,14 +29,14 @@ def test_fig5_backbone_paper_softening_variational_hardening():
 
 def test_free_vibration_initial_state():
     # Eq. 38 at t = 0, beta0 = 0: W = a0 - a0^2 alpha_q / (3 omega0^2), W' = 0
-    w = backbone(0.1, W0, AQ, AC)
-    W = ROM(presets.paper()).free_vibration
-    from deafm_rom.multiple_scales import free_vibration
     t = np.array([0.0, 1e-7])
     x = free_vibration(t, 0.1, 0.0, W0, AQ, AC)
     assert x[0] == pytest.approx(0.1 - 0.01 * AQ / 3, rel=1e-14)
-    assert abs(x[1] - x[0]) / 1e-7 < 1e-6 * w  # zero slope (to the O(dt) of the difference)
-    assert callable(W)
+    # zero slope: the difference quotient is O(dt) = 1e-7 times W'' ~ 0.1
+    assert abs(x[1] - x[0]) / 1e-7 < 1e-6
+    # and the frequency is the backbone's: after one period of Eq. 39 the state repeats
+    T = 2 * np.pi / backbone(0.1, W0, AQ, AC)
+    assert free_vibration(np.array([T]), 0.1, 0.0, W0, AQ, AC)[0] == pytest.approx(x[0], rel=1e-12)
 
 
 def test_curve_satisfies_eq46_both_forms():
