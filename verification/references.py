@@ -26,12 +26,11 @@ integrating by parts (``eta int w'' v'' = eta [w'' v' - w''' v]_0^1 + eta int w'
 With the dynamic part ``F - F0 = k w(1)``, separating ``w = X(x) e^{i omega t}`` and writing
 ``lam = omega^2``: ``eta X'''' + P X'' - lam X = 0``, ``X(0) = X'(0) = 0``, ``X''(1) = 0`` and
 ``eta X'''(1) + k X(1) = 0`` (paper) or ``eta X'''(1) + P X'(1) + k X(1) = 0`` (variational).
-As a first-order system y = (X, X', X'', X'''), ``y' = A y`` with the companion matrix
-``A = [[0,1,0,0],[0,0,1,0],[0,0,0,1],[lam/eta, 0, -P/eta, 0]]``, so ``y(1) = expm(A) y(0)`` with
-``y(0) = (0, 0, a, b)``. The two end conditions are a 2x2 linear system in (a, b); its
-determinant ``D(lam; P)`` is the exact characteristic function (entire in lam, real for real lam,
-valid for lam < 0 and complex lam too, with no degenerate case at lam = 0 or P = 0 -- which is why
-the transfer matrix is used rather than the cos/cosh closed form). At P = k = 0 its roots are
+The clamped end leaves y(0) = (X, X', X'', X''')(0) = (0, 0, a, b); the transfer matrix
+y(1) = T y(0) is written in closed form in :func:`_transfer` (cosh/sinh of the two roots of the
+characteristic quadratic, entire in lam, so valid for lam < 0 and complex lam alike). The two end
+conditions are a 2x2 linear system in (a, b); its determinant ``D(lam; P)`` is the exact
+characteristic function. At P = k = 0 its roots are
 ``lam = eta b_n^4`` with cos b_n cosh b_n = -1 (tested against the classical values).
 
 Divergence (static buckling) is ``D(0; P) = 0``. For the variational conditions with k = 0 the
@@ -75,7 +74,7 @@ from scipy.optimize import brentq, fsolve
 __all__ = [
     "FORMULATIONS", "tip_spring", "characteristic_determinant", "beam_frequencies", "euler_critical_load",
     "beck_flutter_load", "BECK_PRINTED", "ref42_Z", "ref42_fold", "cubic_oscillator_frequency",
-    "lindstedt_backbone", "cantilever_tip_deflection",
+    "lindstedt_backbone", "cantilever_tip_deflection", "static_tip_deflection",
 ]
 
 FORMULATIONS = ("paper", "variational")
@@ -95,6 +94,41 @@ def tip_spring(eta3: float, Z: float) -> float:
     return 2.0 * eta3 / Z**3
 
 
+def _transfer(lam, P, eta):
+    """Columns y(1) = (X, X', X'', X''')(1) of the solutions with y(0) = (0, 0, 1, 0) and (0, 0, 0, 1).
+
+    Closed form: eta X'''' + P X'' - lam X = 0 factorises as (D^2 - m1)(D^2 - m2) X = 0 with
+    m1,2 = (-p +- sqrt(p^2 + 4 q)) / 2, p = P/eta, q = lam/eta. With c_i = cosh(sqrt(m_i) x) and
+    s_i = sinh(sqrt(m_i) x) / sqrt(m_i) (entire in m_i), the two solutions are
+    (c1 - c2)/(m1 - m2) and (s1 - s2)/(m1 - m2); their derivatives follow from c' = m s, s' = c.
+    Where m1 ~= m2 (a double root, lam = -P^2/(4 eta)) the matrix exponential is used instead.
+    Returns an array (n, 4, 2).
+    """
+    lam = np.asarray(lam).reshape(-1)
+    cplx = np.iscomplexobj(lam)
+    p, q = P / eta, lam.astype(complex) / eta
+    disc = np.sqrt(p * p + 4 * q)
+    m1, m2 = (-p + disc) / 2, (-p - disc) / 2
+    out = np.empty((lam.size, 4, 2), dtype=complex)
+    d = m1 - m2
+    bad = np.abs(d) <= 1e-6 * (np.abs(m1) + np.abs(m2) + 1.0)
+    good = ~bad
+    if np.any(good):
+        a1, a2, dd = m1[good], m2[good], d[good]
+        z1, z2 = np.sqrt(a1), np.sqrt(a2)
+        c1, c2 = np.cosh(z1), np.cosh(z2)
+        sz = lambda z: np.where(np.abs(z) < 1e-8, 1.0 + z * z / 6.0, np.sinh(z) / np.where(z == 0, 1, z))
+        s1, s2 = sz(z1), sz(z2)
+        out[good, :, 0] = np.stack([(c1 - c2), (a1 * s1 - a2 * s2), (a1 * c1 - a2 * c2),
+                                    (a1 * a1 * s1 - a2 * a2 * s2)], axis=1) / dd[:, None]
+        out[good, :, 1] = np.stack([(s1 - s2), (c1 - c2), (a1 * s1 - a2 * s2), (a1 * c1 - a2 * c2)],
+                                   axis=1) / dd[:, None]
+    for i in np.flatnonzero(bad):
+        A = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [lam[i] / eta, 0, -P / eta, 0]], dtype=complex)
+        out[i] = expm(A)[:, 2:]
+    return out if cplx else out.real
+
+
 def characteristic_determinant(lam, P: float, eta: float, k: float = 0.0, formulation: str = "paper"):
     """Exact characteristic function D(lam; P) of the linear clamped-free beam (module docstring, 1).
 
@@ -104,12 +138,7 @@ def characteristic_determinant(lam, P: float, eta: float, k: float = 0.0, formul
     """
     _check_formulation(formulation)
     lam_arr = np.asarray(lam)
-    flat = lam_arr.reshape(-1)
-    A = np.zeros((flat.size, 4, 4), dtype=complex if np.iscomplexobj(flat) else float)
-    A[:, 0, 1] = A[:, 1, 2] = A[:, 2, 3] = 1.0
-    A[:, 3, 0] = flat / eta
-    A[:, 3, 2] = -P / eta
-    T = expm(A)[:, :, 2:]  # y(1) for y(0) = (0, 0, 1, 0) and (0, 0, 0, 1)
+    T = _transfer(lam_arr, P, eta)
     row1 = T[:, 2]  # X''(1)
     row2 = eta * T[:, 3] + k * T[:, 0]  # eta X'''(1) + k X(1)
     if formulation == "variational":
@@ -258,3 +287,16 @@ def lindstedt_backbone(omega0: float, alpha_q: float, alpha_c: float, a):
     """Eq. 39: omega = omega0 [1 + (9 omega0^2 alpha_c - 10 alpha_q^2) a^2 / (24 omega0^4)]."""
     a = np.asarray(a, dtype=float)
     return omega0 * (1.0 + (9.0 * omega0**2 * alpha_c - 10.0 * alpha_q**2) * a**2 / (24.0 * omega0**4))
+
+
+def static_tip_deflection(F0: float, P: float, eta: float, k: float = 0.0, formulation: str = "paper") -> float:
+    """Tip deflection of the linear beam eta w'''' + P w'' = 0 under the linearised tip load
+    F0 + k w(1) (module docstring, 1 with lam = 0 and the end force kept):
+    w(0) = w'(0) = w''(1) = 0 and eta w'''(1) + k w(1) [+ P w'(1), variational] = -F0.
+    With P = k = 0 this is F0 / (3 eta)."""
+    _check_formulation(formulation)
+    A = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [0, 0, -P / eta, 0]], dtype=float)
+    T = expm(A)[:, 2:]
+    row2 = eta * T[3] + k * T[0] + (P * T[1] if formulation == "variational" else 0.0)
+    ab = np.linalg.solve(np.array([T[2], row2]), np.array([0.0, -F0]))
+    return float(T[0] @ ab)

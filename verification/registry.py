@@ -9,8 +9,8 @@ A case is a module in :mod:`verification.cases` with
 * ``run(ctx) -> CaseResult`` -- the full computation; ``ctx.quick`` asks for the fast variant
   (coarser meshes, shorter runs, fewer points), or the module defines ``quick(ctx)`` for it.
 
-Adding a case is adding a file. :func:`run_cases` runs the selection in this process or in a process
-pool (``jobs > 1``), catches what a case raises (status 'error', traceback kept) and times each case.
+Adding a case is adding a file. :func:`run_cases` runs the selection in a pool of ``jobs`` spawned
+worker processes (single-threaded BLAS), catches what a case raises (status 'error', traceback kept) and times each case.
 """
 
 from __future__ import annotations
@@ -25,6 +25,8 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from .checks import CaseResult
+
+_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 __all__ = ["Unavailable", "Context", "case_ids", "load_case", "run_case", "run_cases"]
 
@@ -173,8 +175,9 @@ def run_case(case_id: str, out_dir, quick: bool = False) -> dict:
     return res.as_dict()
 
 
-def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None) -> list[dict]:
-    """Run the cases ``ids`` (in that order in the result), ``jobs`` processes at a time.
+def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, isolate: bool = True) -> list[dict]:
+    """Run the cases ``ids`` (in that order in the result), ``jobs`` worker processes at a time
+    (``isolate=False``: all in this process, one after the other).
 
     ``progress(i, n, result_dict)`` is called as each case finishes (default: a line on stderr).
     """
@@ -187,17 +190,34 @@ def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None) -
             print(f"[{i}/{n}] {r['id']:<20s} {ok:<16s} {r['elapsed']:6.2f} s", file=sys.stderr, flush=True)
     results: dict[str, dict] = {}
     n = len(ids)
-    if jobs <= 1 or n <= 1:
+    if jobs < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    if not isolate:
         for i, cid in enumerate(ids, 1):
             results[cid] = run_case(cid, out_dir, quick)
             progress(i, n, results[cid])
-    else:
-        with ProcessPoolExecutor(max_workers=int(jobs)) as pool:
-            futures = {pool.submit(run_case, cid, str(out_dir), quick): cid for cid in ids}
-            from concurrent.futures import as_completed
+        return [results[cid] for cid in ids]
+    # Worker processes are spawned with single-threaded BLAS: the models make many tiny dense
+    # solves, for which OpenBLAS threads only contend (a FE static curve: 4.9 s threaded vs
+    # 0.65 s single-threaded on this 2-core machine under load).
+    import multiprocessing as mp
+    import os
 
+    saved = {k: os.environ.get(k) for k in _THREAD_VARS}
+    os.environ.update({k: "1" for k in _THREAD_VARS})  # inherited by the workers (started lazily)
+    try:
+        from concurrent.futures import as_completed
+
+        with ProcessPoolExecutor(max_workers=min(int(jobs), n) or 1, mp_context=mp.get_context("spawn")) as pool:
+            futures = {pool.submit(run_case, cid, str(out_dir), quick): cid for cid in ids}
             for i, fut in enumerate(as_completed(futures), 1):
                 cid = futures[fut]
                 results[cid] = fut.result()
                 progress(i, n, results[cid])
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
     return [results[cid] for cid in ids]

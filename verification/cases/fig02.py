@@ -30,8 +30,8 @@ def run(ctx):
     ctx.record_params("paper", p)
     rom = ROM(p)
     c = rom.coefficients
-    t_end = 10.0
-    t = np.linspace(0.0, t_end, 2001 if ctx.quick else 4001)
+    t_end = 3.0 if ctx.quick else 10.0  # the paper's figure spans 10 time units
+    t = np.linspace(0.0, t_end, 801 if ctx.quick else 4001)
     rtol = 1e-8 if ctx.quick else 1e-10
     with ctx.timer("ROM full model BDF"):
         tr = rom.simulate(t_end, A0, 0.0, method="BDF", rtol=rtol, atol=1e-14, t_eval=t)
@@ -78,7 +78,7 @@ def run(ctx):
     fig.tight_layout()
     ctx.save_figure(fig, "time-history")
     res.text.append(
-        f"Over 10 time units the BDF solution of the full single-mode model and Eq. 38 differ by at most "
+        f"Over {t_end:g} time units the BDF solution of the full single-mode model and Eq. 38 differ by at most "
         f"{err:.2e} a0, confirming the paper's 'perfect agreement'. Measured frequency {om_num:.7f}, exact "
         f"cubic-model frequency {om_exact:.7f}, Eq. 39 {om_39:.7f}, linear omega0 {c.omega0:.7f}.")
     return res

@@ -32,7 +32,8 @@ def run(ctx):
     ctx.record_params("paper", p)
     rom = ROM(p)
     co = rom.coefficients
-    tr = free_run(ctx, rom, A0, 10.0, 2001 if ctx.quick else 4001)
+    t_end = 4.0 if ctx.quick else 10.0  # the paper's figure spans 10 time units
+    tr = free_run(ctx, rom, A0, t_end, 1001 if ctx.quick else 4001)
     tp, yp = measure.peaks(tr.t, tr.W)
     spread = float((yp.max() - yp.min()) / A0)
     om = measure.crossing_frequency(tr.t, tr.W)
@@ -41,7 +42,7 @@ def run(ctx):
     from scipy.interpolate import CubicSpline
 
     sW, sV = CubicSpline(tr.t, tr.W), CubicSpline(tr.t, tr.Wdot)
-    t1 = np.linspace(1.0, 10.0 - T, 50)
+    t1 = np.linspace(1.0, t_end - T, 50)
     gapW = np.max(np.abs(sW(t1 + T) - sW(t1))) / A0
     gapV = np.max(np.abs(sV(t1 + T) - sV(t1))) / (co.omega0 * A0)
     om_ex = cubic_oscillator_frequency(co.omega0, co.alpha_q, co.alpha_c, A0)
@@ -63,7 +64,7 @@ def run(ctx):
     phase_figure(ctx, "history-phase", [("ROM, BDF", tr.t, tr.W, tr.Wdot)],
                  "Phi_dc = 100 V, c = 0, W(0) = 1e-4")
     res.text.append(
-        f"{len(yp)} maxima over 10 time units, equal to {spread:.1e} a0; the orbit closes to {gapW:.1e} a0 "
+        f"{len(yp)} maxima over {t_end:g} time units, equal to {spread:.1e} a0; the orbit closes to {gapW:.1e} a0 "
         f"after one period T = {T:.6f}: a periodic motion, as the paper says. Frequency {om:.6f} "
         f"(exact cubic model {om_ex:.6f}, linear omega0 {co.omega0:.6f}).")
     return res

@@ -29,9 +29,13 @@ def run(ctx):
     p = presets.paper(c=C)
     ctx.record_params("paper c=0.1", p)
     rom = ROM(p)
-    n = 2001 if ctx.quick else 4001
-    tr = free_run(ctx, rom, A0, 10.0, n)
-    t0 = free_run(ctx, ROM(p.replace(c=0.0)), A0, 10.0, n, label="ROM full model BDF, c = 0")
+    t_end = 4.0 if ctx.quick else 10.0  # the paper's figure spans 10 time units
+    n = 1001 if ctx.quick else 4001
+    tr = free_run(ctx, rom, A0, t_end, n)
+    runs = [("c = 0.1", tr.t, tr.W, tr.Wdot)]
+    if not ctx.quick:
+        t0 = free_run(ctx, ROM(p.replace(c=0.0)), A0, t_end, n, label="ROM full model BDF, c = 0")
+        runs.append(("c = 0", t0.t, t0.W, t0.Wdot))
     rate = measure.decay_rate(tr.t, tr.W)
     res.add(
         close("ROM C/M vs c", rom.coefficients.C_bar, C, rtol=1e-12, source="Eq. 33: C = c (1 + B Y1) = c M",
@@ -44,17 +48,17 @@ def run(ctx):
     with ctx.optional("FE comparison"):
         BeamFE = ctx.fe_class()
         with ctx.timer("FE generalized-alpha"):
-            tf = BeamFE(p, n_elements=8 if ctx.quick else 16).simulate(10.0, W0=A0)
+            tf = BeamFE(p, n_elements=8 if ctx.quick else 16).simulate(t_end, W0=A0)
         rate_fe = measure.decay_rate(tf.t, tf.W)
         res.add(close("envelope decay rate of the FE run vs -c/2", rate_fe, -C / 2, rtol=5e-3,
                       source="closed form exp(-c t/2): uniform viscous damping decays every mode at c/2",
                       note="generalized-alpha numerical damping at rho_inf = 1 is zero; 5e-3 covers the "
-                           "fit over ~65 maxima with the higher-mode content of w0 = phi W0 + f g"))
-    phase_figure(ctx, "history-phase", [("c = 0.1", tr.t, tr.W, tr.Wdot), ("c = 0", t0.t, t0.W, t0.Wdot)],
+                           "fit over 26-65 maxima with the higher-mode content of w0 = phi W0 + f g"))
+    phase_figure(ctx, "history-phase", runs,
                  "Phi_dc = 100 V, W(0) = 1e-4")
     tp, yp = measure.peaks(tr.t, tr.W)
     res.text.append(
-        f"With c = 0.1 the maxima fall from {yp[0]:.3e} to {yp[-1]:.3e} over 10 time units; the fitted "
+        f"With c = 0.1 the maxima fall from {yp[0]:.3e} to {yp[-1]:.3e} over {t_end:g} time units; the fitted "
         f"envelope exponent is {rate:.6f} against -c/2 = {-C / 2}. The paper's 'decreasing trend' is the "
         f"linear viscous decay exp(-c t/2) (factor {np.exp(-C * 5):.3f} over 10 time units).")
     return res
