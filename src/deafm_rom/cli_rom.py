@@ -64,6 +64,9 @@ def _coefficients(args) -> int:
     lines += ["Eq. 31-45 (first mode):"] + [f"  {k:7s} = {v: .8g}" for k, v in s.items()]
     if payload["omega0_hz"] is not None:
         lines.append(f"  omega0 = {c.omega0:.8g} (nondimensional) = {payload['omega0_hz']:.6g} Hz")
+    if "note" in c.info:
+        payload["note"] = c.info["note"]
+        lines.append(f"  note: {c.info['note']}")
     emit(args, payload, "\n".join(lines))
     return 0
 

@@ -232,8 +232,13 @@ def build_coefficients(params: Params, n_modes: int = 1, formulation: str = "pap
     K1 = A * V * y["Y11"]
     K0_vdw = y["Y3"] * A + y["Y4"] * A**3
     omega0_sq = (K + Gamma) / M
+    info = {"omega0_squared": float(omega0_sq)}
     if not omega0_sq > 0:
-        omega0 = float("nan")  # reported; the linearised single-mode model is unstable at W = 0
+        # reported, not hidden: the single-mode linearisation at W = 0 is unstable (e.g. beyond the
+        # divergence voltage); the multiple-scales functions refuse a non-positive omega0.
+        omega0 = float("nan")
+        info["note"] = (f"omega0^2 = (K + Gamma)/M = {omega0_sq:.6g} <= 0: no oscillation about W = 0; "
+                        "omega0 is NaN")
     else:
         omega0 = float(np.sqrt(omega0_sq))
     VdVa = (params.eps / params.mu) / params.d**2 * params.phi_dc * params.phi_ac  # V_DC V_AC
@@ -247,5 +252,5 @@ def build_coefficients(params: Params, n_modes: int = 1, formulation: str = "pap
         A=A, B=B, M=M, C=C, K=K, Knq=Knq, Knc=Knc, Gamma=Gamma, K1=K1, K0_vdw=K0_vdw,
         omega0=omega0, alpha_q=Knq / M, alpha_c=Knc / M, C_bar=C / M,
         F1=F1b / M, F2=F2b / M, F3=F3b / M, F1_bar=F1b, F2_bar=F2b, F3_bar=F3b,
-        info={"omega0_squared": omega0_sq},
+        info=info,
     )

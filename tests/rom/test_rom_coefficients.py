@@ -164,3 +164,11 @@ def test_rom_rejects_bad_arguments(kw, name):
 def test_rom_rejects_non_params():
     with pytest.raises(ValueError, match="params"):
         ROM({"L": 1.0})
+
+
+def test_unstable_linearisation_is_reported_not_hidden():
+    # variational formulation beyond the Euler voltage (~278 V): omega0^2 < 0
+    c = ROM(presets.paper(phi_dc=400.0), formulation="variational").coefficients
+    assert c.info["omega0_squared"] < 0 and np.isnan(c.omega0) and "omega0" in c.info["note"]
+    with pytest.raises(ValueError, match="omega0"):
+        ROM(presets.paper(phi_dc=400.0), formulation="variational").backbone(1e-4)

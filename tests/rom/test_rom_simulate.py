@@ -140,8 +140,10 @@ def test_fig11_contact_events():
 def test_loose_tolerance_overshoot_never_gives_nan():
     # big trial steps overshoot the sample: the clipped RHS keeps values finite, the event ends it
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0))
-    tr = rom.simulate(5.0, 0.0004982, rtol=1e-3, atol=1e-8)
+    tr = rom.simulate(5.0, 0.0004982, rtol=1e-3, atol=1e-8, method="LSODA")
+    assert tr.info["n_clipped_rhs"] > 0  # the overshoot did happen (3 clipped evaluations measured)
     assert tr.status == 1 and np.all(np.isfinite(tr.W)) and np.all(np.isfinite(tr.Wdot))
+    assert tr.event.gap == pytest.approx(0.165e-9, rel=1e-6)
 
 
 def test_cubic_contact_and_options():
