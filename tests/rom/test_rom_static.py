@@ -44,7 +44,7 @@ def _critical_V(rom_factory, unstable, lo, hi):
     """V (nondimensional) where the undeflected beam first becomes unstable, by bisection."""
     def g(V):
         return 1.0 if unstable(rom_factory(V)) else -1.0
-    while hi - lo > 1e-7 * hi:
+    while hi - lo > 1e-5 * hi:  # far below the 0.5 % the Beck check needs
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if g(mid) > 0 else (mid, hi)
     return 0.5 * (lo + hi)
