@@ -34,9 +34,19 @@ def cantilever_beta(n_modes: int) -> np.ndarray:
     return np.array([_beta(n) for n in range(1, int(n_modes) + 1)])
 
 
+@lru_cache(maxsize=64)
+def _leggauss(n: int):
+    x, w = np.polynomial.legendre.leggauss(n)  # an eigenvalue problem: cached, it is not free
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
+
+
 def gauss_legendre(n: int, a: float = 0.0, b: float = 1.0):
-    """n-point Gauss-Legendre nodes and weights on [a, b]."""
-    x, w = np.polynomial.legendre.leggauss(int(n))
+    """n-point Gauss-Legendre nodes and weights on [a, b] (the reference rule is cached)."""
+    if int(n) != n or n < 1:
+        raise ValueError(f"number of Gauss points n must be an integer >= 1, got {n!r}")
+    x, w = _leggauss(int(n))
     return 0.5 * (b - a) * x + 0.5 * (b + a), 0.5 * (b - a) * w
 
 
