@@ -155,8 +155,12 @@ def test_sparse_matches_dense_and_continuum():
     e1 = lam_c - bs.folds[0].lam
     assert 0 < e1 < 1e-3  # central differences under-estimate (sign could be false)
     # halving h divides the error by 4: observed order log2(e(h)/e(h/2)) in a window around 2
-    e2 = lam_c - _bratu_fold(2 * N + 1, True, stability=lambda u, l, J: True).folds[0].lam
+    b2 = _bratu_fold(2 * N + 1, True, stability=lambda u, l, J: True)
+    e2 = lam_c - b2.folds[0].lam
     assert 1.9 < np.log2(e1 / e2) < 2.1
+    # the arclength uses the RMS of u, so the number of steps does not grow with the mesh
+    # (observed: 56 and 56; a 2-norm arclength would need ~sqrt(2) times more on the finer mesh)
+    assert abs(b2.info["n_steps"] - bs.info["n_steps"]) <= 0.1 * bs.info["n_steps"]
     # lower branch stable, upper unstable
     assert bs.stable[0] and not bs.stable[-1]
     # the fold is where J_u is singular: its smallest singular value vanishes relative to ||J||
@@ -209,12 +213,11 @@ def test_bad_input_raises():
 
 
 def test_default_stability_sparse_and_dense_agree():
-    rng = np.random.default_rng(0)
-    Q = np.linalg.qr(rng.standard_normal((500, 500)))[0]
-    for shift in (-0.5, 0.5):  # eigenvalues 1 + shift .. (all positive) or one negative
-        d = np.linspace(0.5, 10, 500) + (shift if shift > 0 else 0.0)
-        d[0] = shift if shift < 0 else d[0]
-        J = (Q * d) @ Q.T
-        Js = sp.csc_matrix(np.where(np.abs(J) > 0, J, 0.0))
-        assert default_stability(None, 0.0, J) == (shift > 0)
-        assert default_stability(None, 0.0, Js) == (shift > 0)
+    # tridiag(-1, 2 + a, -1) of size n has eigenvalues 2 + a - 2 cos(k pi / (n + 1)), k = 1..n:
+    # the smallest is a + 2 (1 - cos(pi / (n + 1))) = a + 4.9e-5 for n = 450 (sparse path: > 400),
+    # a + 9.7e-4 for the leading 100 x 100 block (dense path): the sign of the smallest follows a
+    n = 450
+    for a, expected in ((-1e-3, False), (1e-3, True), (-0.5, False)):
+        J = sp.diags([-np.ones(n - 1), (2 + a) * np.ones(n), -np.ones(n - 1)], [-1, 0, 1], format="csc")
+        assert default_stability(None, 0.0, J) is expected
+        assert default_stability(None, 0.0, J[:100, :100].toarray()) is expected  # dense path

@@ -98,10 +98,7 @@ def _bordered_solve(Ju, Jl, row_u, row_l, rhs_top, rhs_bot, su, sl):
     """Solve [[Ju diag(su), Jl sl], [row_u^T, row_l]] [a; b] = [rhs_top; rhs_bot]."""
     n = Jl.shape[0]
     if sp.issparse(Ju):
-        A = sp.csc_matrix(Ju, dtype=float) @ sp.diags(np.broadcast_to(su, (n,)).astype(float))
-        M = sp.bmat([[A, sp.csc_matrix((Jl * sl).reshape(n, 1))],
-                     [sp.csr_matrix(np.asarray(row_u).reshape(1, n)), sp.csr_matrix([[row_l]])]],
-                    format="csc")
+        M = _bordered_csc(Ju, Jl, row_u, row_l, su, sl)
         try:
             lu = spla.splu(M)
         except RuntimeError as exc:  # "Factor is exactly singular"
@@ -121,6 +118,22 @@ def _bordered_solve(Ju, Jl, row_u, row_l, rhs_top, rhs_bot, su, sl):
     if not np.all(np.isfinite(x)):
         raise ContinuationError("bordered solve gave non-finite values")
     return x[:n], x[n]
+
+
+def _bordered_csc(Ju, Jl, row_u, row_l, su, sl):
+    """The bordered matrix in CSC form, built from J_u's CSC arrays (each column gains its border-row
+    entry at row n; the last column is [J_lam sl; row_l])."""
+    n = Jl.shape[0]
+    A = sp.csc_matrix(Ju, dtype=float)
+    A.sum_duplicates()
+    A.sort_indices()
+    counts = np.diff(A.indptr)
+    data = A.data * np.repeat(np.broadcast_to(np.asarray(su, dtype=float), (n,)), counts)
+    ends = A.indptr[1:]
+    indices = np.concatenate([np.insert(A.indices, ends, n), np.arange(n + 1)])
+    data = np.concatenate([np.insert(data, ends, np.asarray(row_u, dtype=float)), Jl * sl, [row_l]])
+    indptr = np.concatenate([A.indptr + np.arange(n + 1), [A.indptr[-1] + n + n + 1]])
+    return sp.csc_matrix((data, indices.astype(np.int64), indptr.astype(np.int64)), shape=(n + 1, n + 1))
 
 
 class _Problem:
@@ -159,16 +172,20 @@ class _Problem:
         return Ju, Jl
 
 
-def _corrector(prob, u, lam, su, sl, row_u, row_l, target, tol, max_iter, anchor):
+def _corrector(prob, u, lam, su, sl, row_u, row_l, target, tol, max_iter, anchor, wu=1.0):
     """Newton on R = 0 plus the linear constraint row · (x̃ - anchor~) = target.
 
-    Returns (u, lam, n_iter, residual_norms). Raises ContinuationError on failure.
-    Convergence: scaled Newton update ||dx̃||_inf <= tol; if rounding stalls the updates above tol
-    (update not halving) while they are below sqrt(tol), the point is accepted as well.
+    Returns (u, lam, n_iter, residual_norms), n_iter the number of linear solves. Raises
+    ContinuationError on failure. Converged when the scaled Newton update ||dx̃||_inf <= tol. In
+    ill-conditioned systems (fine FE meshes) rounding can keep the updates above tol: updates that
+    stop halving (after the third) while below sqrt(tol) are accepted as the rounding floor.
+    (A residual test such as |R| <= eps |J||u| is not used: with the cancellation in K u it
+    accepts iterates far less accurate than Newton can reach.)
     """
     ua, la = anchor
     hist = []
     prev = np.inf
+    step = np.inf
     for it in range(1, max_iter + 1):
         r = prob.R(u, lam)
         hist.append(float(np.max(np.abs(r))))
@@ -177,7 +194,7 @@ def _corrector(prob, u, lam, su, sl, row_u, row_l, target, tol, max_iter, anchor
         du, dl = _bordered_solve(Ju, Jl, row_u, row_l, -r, -c, su, sl)
         u = u + du * su
         lam = lam + dl * sl
-        step = max(float(np.max(np.abs(du))) if du.size else 0.0, abs(dl))
+        step = max(wu * float(np.max(np.abs(du))) if du.size else 0.0, abs(dl))
         if step <= tol or (it > 2 and step > 0.5 * prev and step <= np.sqrt(tol)):
             hist.append(float(np.max(np.abs(prob.R(u, lam)))))
             return u, lam, it, hist
@@ -243,8 +260,9 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
     direction : +1 or -1, the initial sign of d lam.
     stop : ``stop(u, lam) -> bool``; True ends the trace (that point is not kept).
     stability : ``stability(u, lam, J) -> bool``; default :func:`default_stability`.
-    scale_u : scalar or (n,) array; default adaptive: max(|u|_inf, |u0|_inf) at each point
-        (or, when u0 = 0, the size of the initial tangent du/dlam times scale_lam).
+    scale_u : scalar or (n,) array; default adaptive: max(|u|_inf, |u_start|_inf) at each point
+        (or, when the start is u = 0, the size of the initial tangent du/dlam times scale_lam).
+        The u-part of the arclength is the RMS of u / scale_u, so ds does not depend on n.
     scale_lam : default |lam0| (1 when lam0 = 0).
 
     Returns
@@ -282,6 +300,10 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
     try:
         u, lam, _, _ = _corrector(prob, u0, lam0, su0, sl, np.zeros(n), 1.0, 0.0, tol, 4 * max_newton,
                                   (u0, lam0))
+        if scale_u is None and np.max(np.abs(u)) > 0 and not np.max(np.abs(u0)) > 0:
+            # u0 = 0 gave the unit scale: polish with the scale of the solution itself
+            u, lam, _, _ = _corrector(prob, u, lam0, float(np.max(np.abs(u))), sl, np.zeros(n), 1.0, 0.0,
+                                      tol, 4 * max_newton, (u, lam0))
     except ContinuationError as exc:
         raise ContinuationError(f"could not correct the starting point at lam0 = {lam0!r}: {exc}") from exc
 
@@ -289,21 +311,23 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
     Ju, Jl = prob.J(u, lam)
     tu, tl, _ = _tangent(prob, u, lam, 1.0, 1.0, np.zeros(n), 1.0)  # unscaled, tl > 0
     dudl = tu / tl
+    # the u-part of the arclength is the RMS (not the 2-norm) of u / scale_u, so that step sizes do
+    # not depend on the number of unknowns (FE mesh): internally su = scale_u * sqrt(n)
+    rn = np.sqrt(n)
     if adaptive:
         floor_u = float(np.max(np.abs(u)))
         if floor_u == 0.0:
             floor_u = float(np.max(np.abs(dudl))) * sl or 1.0
-        su = max(floor_u, float(np.max(np.abs(u))))
+        su = rn * max(floor_u, float(np.max(np.abs(u))))
     else:
         floor_u = None
-        su = _default_scale_u(u, scale_u)
+        su = rn * _default_scale_u(u, scale_u)
     tu = direction * dudl * sl / su
     tl = float(direction)
     nrm = np.sqrt(tu @ tu + tl * tl)
     tu, tl = tu / nrm, tl / nrm
 
     U, LAM, STAB = [u.copy()], [lam], [bool(stability(u, lam, Ju))]
-    TAN = [(tu * su, tl * sl)]  # tangents stored unscaled (direction only), for fold location
     folds: list[FoldPoint] = []
     hist_all, n_newton, n_rejected = [], 0, 0
     reason = "max_steps"
@@ -314,7 +338,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
         while True:
             try:
                 un, ln, it, hist = _corrector(prob, u + h * tu * su, lam + h * tl * sl, su, sl, tu, tl,
-                                              h, tol, max_newton, (u, lam))
+                                              h, tol, max_newton, (u, lam), rn)
                 tun, tln, Jn = _tangent(prob, un, ln, su, sl, tu, tl)
                 if tun @ tu + tln * tl < 0.8:  # turned by > ~37 degrees: the step was too long
                     raise ContinuationError("tangent turned too much in one step")
@@ -333,7 +357,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
             bound = lo if ln < lo else hi
             try:
                 ub, lb, it2, _ = _corrector(prob, u + (un - u) * (bound - lam) / (ln - lam), bound, su, sl,
-                                            np.zeros(n), 1.0, 0.0, tol, max_newton, (u, bound))
+                                            np.zeros(n), 1.0, 0.0, tol, max_newton, (u, bound), rn)
                 if stop is None or not stop(ub, lb):
                     U.append(ub)
                     LAM.append(lb)
@@ -350,7 +374,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
         # fold between (u, lam) and (un, ln)?
         if locate_folds and tl * tln < 0:
             try:
-                folds.append(_locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, len(U) - 1))
+                folds.append(_locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, len(U) - 1, rn))
             except ContinuationError:
                 pass  # fold bracketed but not refined: skip rather than report a rough value
 
@@ -358,25 +382,24 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
         U.append(u.copy())
         LAM.append(lam)
         STAB.append(bool(stability(u, lam, Jn)))
-        TAN.append((tu * su, tl * sl))
         hist_all.append(hist)
 
         # step control on Newton iterations
         h = float(np.clip(h * np.clip(newton_target / max(it, 1), 0.5, 2.0), ds_min, ds_max))
         if adaptive:  # rescale, keeping the physical direction of the tangent
-            su_new = max(floor_u, float(np.max(np.abs(u))))
+            su_new = rn * max(floor_u, float(np.max(np.abs(u))))
             tu = tu * su / su_new
             nrm = np.sqrt(tu @ tu + tl * tl)
             tu, tl, su = tu / nrm, tl / nrm, su_new
 
     info = {"n_steps": len(U) - 1, "n_rejected": n_rejected, "newton_iterations": n_newton,
-            "reason": reason, "residual_history": hist_all, "scale_u": su, "scale_lam": sl,
+            "reason": reason, "residual_history": hist_all, "scale_u": su / rn, "scale_lam": sl,
             "ds_final": h, "nfev": prob.nfev, "njev": prob.njev}
     return Branch(u=np.array(U), lam=np.array(LAM), stable=np.array(STAB, dtype=bool), folds=folds,
                   info=info)
 
 
-def _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index):
+def _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index, wu):
     """Arclength s* in (0, h) from (u, lam) along the chord of τ where the tangent's lam-component
     vanishes, by Brent's method; each evaluation is a converged corrector."""
     cache = {}
@@ -384,7 +407,7 @@ def _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index):
     def point(s):
         if s not in cache:
             us, ls, _, _ = _corrector(prob, u + s * tu * su, lam + s * tl * sl, su, sl, tu, tl, s, tol,
-                                      max_newton, (u, lam))
+                                      max_newton, (u, lam), wu)
             t_u, t_l, _ = _tangent(prob, us, ls, su, sl, tu, tl)
             cache[s] = (us, ls, t_l)
         return cache[s]
