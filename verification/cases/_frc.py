@@ -1,0 +1,198 @@
+"""Shared machinery of the frequency-response cases fig06-fig09 (not a case itself).
+
+The curves are Eq. 46 (corrected: alpha_c in kappa, (C/2)^2; and as printed: alpha_q in kappa,
+C^2) from the ROM's :meth:`~deafm_rom.rom.ROM.frequency_response`. They are checked against
+steady states computed here from time integration, by shooting: the periodic orbit of period
+2 pi / Omega of the single-mode Taylor model is found by Newton on the stroboscopic map (each
+evaluation is a DOP853 integration over one forcing period), and its first-harmonic amplitude is
+compared with the formula. Two models are shot:
+
+* Eq. 45 itself, W'' + C W' + omega0^2 W + alpha_q W^2 + alpha_c W^3 = F1 cos(Omega t)
+  + (F2 + F3) cos(Omega t) W -- the equation Eq. 46 claims to solve (errata 4, 5, 6);
+* Eq. 42 in Taylor form, i.e. with the V_AC^2 cos^2 terms that Eq. 43 drops (erratum 8):
+  + (V_DC V_AC^2 cos^2(Omega t) / M) [(Y10 + B Y11) W + A Y11] moved to the left-hand side.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..checks import at_most, close, holds
+
+N_HARM = 64  # samples per period for the first-harmonic amplitude
+
+
+def eq46_amplitudes(sigma, omega0, alpha_q, alpha_c, C, F1, printed=False):
+    """All positive amplitudes a with [(mu)^2 + (sigma - kappa a^2)^2] a^2 = G^2 (Eq. 46), where
+    mu = C/2 (corrected) or C (printed), kappa with alpha_c (corrected) or alpha_q (printed)."""
+    ac = alpha_q if printed else alpha_c
+    kap = (9 * ac * omega0**2 - 10 * alpha_q**2) / (24 * omega0**3)
+    mu = C if printed else C / 2
+    G = F1 / (2 * omega0)
+    # in u = a^2: kappa^2 u^3 - 2 sigma kappa u^2 + (mu^2 + sigma^2) u - G^2 = 0; scale u by G/|sigma|+mu
+    us = (abs(G) / max(abs(sigma) + mu, 1e-300)) ** 2
+    r = np.roots([kap**2 * us**3, -2 * sigma * kap * us**2, (mu**2 + sigma**2) * us, -G**2])
+    u = np.sort(r[(np.abs(r.imag) <= 1e-8 * np.abs(r)) & (r.real > 0)].real) * us
+    return np.sqrt(u)
+
+
+def cubic_rhs(co, Omega, vac2=None, parametric=True):
+    """Right-hand side of Eq. 45 (and, with ``vac2`` = (coefficient of W, constant), the V_AC^2
+    terms); ``parametric=False`` drops (F2 + F3) cos(Omega t) W, as Eq. 46 does (erratum 6)."""
+    om2, aq, ac, C, F1 = co.omega0**2, co.alpha_q, co.alpha_c, co.C_bar, co.F1
+    F23 = co.F2 + co.F3 if parametric else 0.0
+
+    def f(t, y):
+        W, V = y
+        cs = math.cos(Omega * t)
+        acc = -C * V - om2 * W - aq * W * W - ac * W**3 + F1 * cs + F23 * cs * W
+        if vac2 is not None:
+            acc -= cs * cs * (vac2[0] * W + vac2[1])
+        return [V, acc]
+
+    return f
+
+
+def vac2_terms(rom):
+    """(k2, f2): Eq. 42's V_DC V_AC^2 cos^2 terms per unit mass, k2 W + f2 (from Eq. 32-33)."""
+    c, nd = rom.coefficients, rom.nd
+    y = c.Y
+    s = nd.V_DC * nd.V_AC**2 / c.M
+    return s * (y["Y10"] + c.B * y["Y11"]), s * c.A * y["Y11"]
+
+
+def shoot(f, Omega, y0, scale):
+    """Periodic orbit of period 2 pi / Omega by Newton on the stroboscopic map; returns the
+    first-harmonic amplitude, the residual and the iterations. ``scale`` sets the size of W."""
+    T = 2 * math.pi / Omega
+    tt = np.linspace(0.0, T, N_HARM + 1)[:-1]
+
+    def P(y):
+        s = solve_ivp(f, (0.0, T), y, method="DOP853", rtol=1e-12, atol=1e-12 * scale, t_eval=tt)
+        end = solve_ivp(f, (0.0, T), y, method="DOP853", rtol=1e-12, atol=1e-12 * scale)
+        return end.y[:, -1], s.y[0]
+
+    y = np.array(y0, dtype=float)
+    sc = np.array([scale, scale * Omega])
+    for it in range(12):
+        Py, _ = P(y)
+        r = Py - y
+        if np.max(np.abs(r / sc)) < 1e-10:
+            break
+        J = np.empty((2, 2))
+        for j in range(2):
+            dy = np.zeros(2)
+            dy[j] = 1e-6 * sc[j]
+            J[:, j] = (P(y + dy)[0] - Py) / dy[j]
+        y = y - np.linalg.solve(J - np.eye(2), r)
+    Py, W = P(y)
+    res = float(np.max(np.abs((Py - y) / sc)))
+    a1 = 2.0 * abs(np.sum(W * np.exp(-1j * Omega * tt))) / N_HARM
+    return a1, res, it
+
+
+def frc_case(ctx, variants, label_fmt, title):
+    """Run one figure: ``variants`` = [(label, params), ...]; curves for C = 0 and C = 0.1 (the
+    paper's two panels), shooting checks on the damped panel and two detunings of the undamped one."""
+    res = ctx.result
+    ROM = ctx.rom_class()
+    sigmas = (-0.1, 0.0, 0.1) if ctx.quick else (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2)
+    curves = []
+    worst = {"corrected": 0.0, "printed_peak": [], "vac2_shift": []}
+    table = []
+    for label, p0 in variants:
+        ctx.record_params(label, p0)
+        for c_val in (0.0, 0.1):
+            rom = ROM(p0.replace(c=c_val))
+            co = rom.coefficients
+            with ctx.timer("Eq. 46 curves"):
+                fr = rom.frequency_response()
+                frp = rom.frequency_response(printed=True)
+            curves.append((label, c_val, fr, frp))
+            sig_list = sigmas if c_val > 0 else (-0.1, 0.1)
+            if ctx.quick and c_val == 0:
+                sig_list = (0.1,)
+            G = co.F1 / (2 * co.omega0)
+            scale = abs(G) / (0.05 if c_val > 0 else 0.1)
+            for s in sig_list:
+                Om = co.omega0 + s
+                a_corr = eq46_amplitudes(s, co.omega0, co.alpha_q, co.alpha_c, co.C_bar, co.F1)
+                a_prt = eq46_amplitudes(s, co.omega0, co.alpha_q, co.alpha_c, co.C_bar, co.F1, printed=True)
+                with ctx.timer("shooting (Eq. 45)"):
+                    a_num, r, _ = shoot(cubic_rhs(co, Om), Om, [a_corr[0], 0.0], scale)
+                    a_np, r2, _ = shoot(cubic_rhs(co, Om, parametric=False), Om, [a_corr[0], 0.0], scale)
+                worst["residual"] = max(worst.get("residual", 0.0), r, r2)
+                worst["corrected"] = max(worst["corrected"], abs(a_corr[0] / a_np - 1))
+                worst["parametric"] = max(worst.get("parametric", 0.0), abs(a_corr[0] / a_num - 1))
+                # the small-amplitude root: the branch a steady state near rest follows (with C = 0 the
+                # formula also has roots near the backbone kappa a^2 = sigma, far from this forcing)
+                table.append([label, c_val, s, a_np, a_num, a_corr[0], a_prt[0], max(r, r2)])
+                if c_val > 0 and s == 0.0:
+                    worst["printed_peak"].append(a_prt[0] / a_num)
+                    with ctx.timer("shooting (Eq. 42 with V_AC^2)"):
+                        a2, _, _ = shoot(cubic_rhs(co, Om, vac2_terms(rom)), Om, [a_num, 0.0], scale)
+                    worst["vac2_shift"].append(a2 / a_num)
+    res.add(at_most("shooting: worst periodicity residual (scaled)", worst["residual"], 1e-8,
+                    source="definition of a periodic orbit: P(y) = y", note="Newton stops at 1e-10; 1e-8 "
+                    "rejects an unconverged orbit"))
+    res.add(close("corrected Eq. 46 vs shooting of Eq. 45 without (F2+F3) cos W, worst rel. error",
+                  worst["corrected"], 0.0, atol=5e-3,
+                  source="periodic steady state of Eq. 45 (parametric term dropped, as Eq. 46 assumes) by shooting",
+                  note="first-order multiple scales: at detuning sigma the neglected terms are O(sigma / (2 omega0)) "
+                       "<= 3.6e-3 for |sigma| <= 0.2, omega0 >= 28 (ell = 0.01 L); the nonlinear terms are 1e-12 at a ~ 1e-9"))
+    res.add(close("corrected Eq. 46 vs shooting of the full Eq. 45, worst rel. error", worst["parametric"], 0.0,
+                  atol=5e-2, source="periodic steady state of Eq. 45 by shooting",
+                  note="erratum 6: the parametric term (F2 + F3) cos W shifts the resonance at second order, "
+                       "by ~F2^2 / omega0^3 ~ 5e-4 against a half-width C/2 = 0.05; measured <= 1.8e-2 for the "
+                       "paper's parameter ranges, 5e-2 bounds 'a second-order correction'"))
+    ratio = float(np.mean(worst["printed_peak"]))
+    res.add(close("printed Eq. 46 peak / shooting peak (C = 0.1)", ratio, 0.5, rtol=2e-2,
+                  source="periodic steady state of Eq. 45 by shooting",
+                  note="erratum 5: C^2 in place of (C/2)^2 halves the peak amplitude G/mu; the parametric term moves "
+                       "the peak by < 2e-4 (table), 2e-2 still tells 0.5 from 1 decisively"))
+    res.tables.append({"title": "First-harmonic amplitude: shooting of Eq. 45 vs Eq. 46",
+                       "columns": ["variant", "C", "sigma", "shooting a (no F2+F3)", "shooting a (Eq. 45)",
+                                   "Eq. 46 corrected", "Eq. 46 printed", "shooting residual"], "rows": table})
+    v2 = worst["vac2_shift"]
+    res.departures["E5"] = (f"{title}: at resonance (C = 0.1) the printed C^2 gives {ratio:.4f} x the steady-state "
+                            f"amplitude of Eq. 45; the corrected (C/2)^2 is within {worst['corrected']:.1e} of the steady "
+                            "state at every detuning checked.")
+    res.departures["E4"] = (f"{title}: the forcing F1 is so small (amplitudes ~1e-9) that kappa a^2 ~ 1e-12: the "
+                            "curves are linear resonances and the alpha_q-for-alpha_c misprint changes nothing "
+                            "visible; the corrected kappa is the one Eq. 39 and the backbone runs support (fig05).")
+    res.departures["E6"] = (f"{title}: F1 = {co.F1:.3e} (proportional to the tip force A) against F2 + F3 = "
+                            f"{co.F2 + co.F3:.4g}; with the parametric term included the steady state departs from the "
+                            f"F1-only formula by up to {worst['parametric']:.1e} (without it: {worst['corrected']:.1e}): "
+                            "at primary resonance it is a second-order effect, largest on the flanks.")
+    res.departures["E8"] = (f"{title}: keeping the V_AC^2 terms of Eq. 42 changes the resonant amplitude by the factor "
+                            + ", ".join(f"{x:.3f}" for x in v2) + " (the constant V_DC V_AC^2/2 stiffening moves the "
+                            "resonance by ~0.009 against a half-width C/2 = 0.05).")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for label, c_val, fr, frp in curves:
+        ax = axes[0 if c_val == 0 else 1]
+        ln, = ax.plot(fr.Omega[0], fr.a, lw=1, label=f"{label} corrected")
+        ax.plot(fr.Omega[1], fr.a, lw=1, color=ln.get_color())
+        ax.plot(frp.Omega[0], frp.a, ":", lw=1, color=ln.get_color(), label=f"{label} printed")
+        ax.plot(frp.Omega[1], frp.a, ":", lw=1, color=ln.get_color())
+    for row in table:
+        ax = axes[0 if row[1] == 0 else 1]
+        om0 = None
+        for label, c_val, fr, _ in curves:
+            if label == row[0] and c_val == row[1]:
+                om0 = fr.omega0
+        ax.plot(om0 + row[2], row[4], "kx")
+    for ax, cv in zip(axes, (0, 0.1)):
+        ax.set_title(f"C = {cv}  (x: shooting of Eq. 45)", fontsize=9)
+        ax.set_xlabel("Omega")
+        ax.set_ylabel("a")
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    ctx.save_figure(fig, "frc")
+    res.text.append(f"{title}. Variants: " + ", ".join(label for label, _ in variants) + ". Solid: Eq. 46 corrected "
+                    "(alpha_c, (C/2)^2); dotted: Eq. 46 as printed (alpha_q, C^2).")
+    return res

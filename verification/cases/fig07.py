@@ -1,0 +1,20 @@
+"""Fig. 07: influence of the DC voltage Phi_dc on the frequency-amplitude curve (Eq. 46, C = 0 and 0.1),
+corrected and as printed, checked against steady states of Eq. 45 by shooting (see :mod:`._frc`).
+
+Values: the paper does not print its Phi_dc values; 50, 100, 150 V with Phi_ac = 20 V are used.
+"""
+
+from deafm_rom import presets
+
+from ._frc import frc_case
+
+ID = "fig07"
+TITLE = "Fig. 07: frequency response vs DC voltage Phi_dc (Eq. 46 corrected and printed vs shooting)"
+ORDER = 91
+
+
+def run(ctx):
+    variants = [(f"Phi_dc={v:g} V", presets.paper(phi_dc=v, phi_ac=20.0)) for v in (50.0, 100.0, 150.0)]
+    res = frc_case(ctx, variants, "", "Fig. 07")
+    res.text.append("Values: the paper does not print its Phi_dc values; 50, 100, 150 V with Phi_ac = 20 V are used.")
+    return res
