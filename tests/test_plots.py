@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from deafm_rom import presets
-from deafm_rom.plots import (new_figure, plot_backbone, plot_fft, plot_frc, plot_phase, plot_poincare,
+from deafm_rom.plots import (new_figure, plot_backbone, response_figure, plot_fft, plot_frc, plot_phase, plot_poincare,
                              plot_static_curve, plot_time_history, save_figure)
 from deafm_rom.results import StaticCurve, Trajectory
 
@@ -77,6 +77,17 @@ def test_fft_peak_where_the_signal_is(traj):
     plot_fft(ax, traj.t, np.cos(3.0 * traj.t), log=False)
     x, y = ax.get_lines()[0].get_data()
     assert abs(x[np.argmax(y)] - 3.0) < 2 * np.pi / 60  # within one bin
+
+
+def test_response_figure(tmp_path, traj):
+    fig = response_figure(traj, period=np.pi, t_min=10.0, title="test")
+    assert len(fig.axes) == 4
+    for ax in fig.axes:
+        _assert_units(ax)
+    # panel (c) holds the stroboscopic points t = k pi >= 10 inside [0, 60]: k = 4..19
+    assert fig.axes[2].collections[0].get_offsets().shape == (16, 2)
+    assert len(response_figure(traj).axes) == 3
+    assert save_figure(fig, tmp_path / "r.png").stat().st_size > 10_000
 
 
 def test_bad_input(tmp_path, traj):

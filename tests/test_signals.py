@@ -5,8 +5,8 @@ import pytest
 
 from deafm_rom import presets
 from deafm_rom.results import Trajectory
-from deafm_rom.signals import (closed_curve_residual, dominant_frequency, integer_combination,
-                               phase_portrait, poincare_crossing, poincare_stroboscopic,
+from deafm_rom.signals import (closed_curve_residual, dominant_frequency, fit_sinusoids,
+                               integer_combination, phase_portrait, poincare_crossing, poincare_stroboscopic,
                                quasiperiodicity, spectral_peaks, spectrum, uniform_samples,
                                zero_crossing_frequency)
 
@@ -57,6 +57,21 @@ def test_two_tone_peaks_and_amplitudes():
     omega, a = spectrum(t, y)
     k = np.argsort(a)[::-1][:1]
     assert abs(omega[k[0]] - w1) <= 0.5 * (omega[1] - omega[0])
+
+
+def test_close_lines_resolved_by_least_squares():
+    # two lines 3 bins apart: the windowed peaks leak into each other (bias ~1e-4 .. 1e-3 of w);
+    # the joint least-squares fit of the sum of sinusoids is exact for this signal up to rounding
+    t = np.linspace(0, 40 * np.pi, 1201)
+    w = np.array([1.0, 1.15])
+    y = 0.1 + np.cos(w[0] * t + 0.4) + 0.5 * np.cos(w[1] * t - 1.0)
+    om, _ = spectral_peaks(t, y, n=2)
+    assert np.max(np.abs(om - w)) > 1e-5  # leakage is visible (this could be false)
+    wf, amp, ph, rms = fit_sinusoids(t, y, om)
+    np.testing.assert_allclose(wf, w, rtol=1e-10)  # rounding-level fit; 1e-10 leaves margin
+    np.testing.assert_allclose(amp, [1.0, 0.5], rtol=1e-10)
+    np.testing.assert_allclose(ph, [0.4, -1.0], atol=1e-9)
+    assert rms < 1e-12
 
 
 def test_quasiperiodic_combination_lines():
@@ -170,3 +185,5 @@ def test_bad_input():
         spectrum(t, y, t_min=0.99)
     with pytest.raises(ValueError, match="constant"):
         spectral_peaks(t, np.ones_like(t))
+    with pytest.raises(ValueError, match="omega0"):
+        fit_sinusoids(t, y, [-1.0])

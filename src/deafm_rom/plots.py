@@ -18,7 +18,7 @@ import numpy as np
 from . import signals
 from .io import atomic_write_bytes
 
-__all__ = ["new_figure", "save_figure", "plot_time_history", "plot_phase", "plot_poincare", "plot_fft",
+__all__ = ["new_figure", "save_figure", "response_figure", "plot_time_history", "plot_phase", "plot_poincare", "plot_fft",
            "plot_backbone", "plot_frc", "plot_static_curve"]
 
 NM = 1e9  # metres -> nanometres
@@ -203,3 +203,21 @@ def plot_static_curve(ax, curve, *, label=None, mark_folds: bool = True, xlabel=
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     return ax
+
+
+def response_figure(traj, *, period=None, t_min=None, seconds: bool = False, title=None):
+    """The paper's four-panel view of a response (Fig. 9-11): (a) time history of W, (b) phase plane,
+    (c) stroboscopic Poincaré map at ``period`` (e.g. 2 pi / Omega; panel left out when None),
+    (d) amplitude spectrum; panels (b)-(d) use t >= ``t_min`` (drop the transient). Returns the Figure."""
+    n = 4 if period is not None else 3
+    fig, axs = new_figure(1, n, figsize=(3.2 * n, 3.0))
+    plot_time_history(axs[0], traj, seconds=seconds, lw=0.8)
+    plot_phase(axs[1], traj, t_min=t_min, lw=0.6)
+    if period is not None:
+        plot_poincare(axs[2], traj, period=period, t_min=t_min)
+    plot_fft(axs[-1], traj, t_min=t_min, lw=0.8)
+    for ax, tag in zip(axs, "abcd"):
+        ax.set_title(f"({tag})", loc="left", fontsize=9)
+    if title:
+        fig.suptitle(title)
+    return fig

@@ -20,7 +20,7 @@ from scipy.optimize import minimize_scalar
 
 __all__ = [
     "phase_portrait", "poincare_stroboscopic", "poincare_crossing", "spectrum", "dominant_frequency",
-    "spectral_peaks", "zero_crossing_frequency", "closed_curve_residual", "integer_combination",
+    "spectral_peaks", "fit_sinusoids", "zero_crossing_frequency", "closed_curve_residual", "integer_combination",
     "quasiperiodicity", "uniform_samples",
 ]
 
@@ -237,6 +237,57 @@ def spectral_peaks(t, y, n: int = 5, t_min=None, min_rel_amplitude: float = 1e-4
     om, am = np.array(om), np.array(am)
     order = np.argsort(am)[::-1]
     return om[order], am[order]
+
+
+def fit_sinusoids(t, y, omega0, t_min=None):
+    """Least-squares fit y ~ c + sum_k [a_k cos(w_k t) + b_k sin(w_k t)], frequencies included.
+
+    ``omega0``: starting frequencies (e.g. from :func:`spectral_peaks`), each within a fraction of a
+    bin of a line. Levenberg-Marquardt with the exact Jacobian on the samples themselves (no window,
+    no resampling), so lines closer than the window's main lobe are resolved without mutual leakage;
+    for a signal that *is* a sum of sinusoids the frequencies come out to rounding.
+    Returns ``(omega, amplitude, phase, rms_residual)``: y ~ c + sum amplitude cos(omega t + phase).
+    """
+    from scipy.optimize import least_squares
+
+    t, y = _series(t, y)
+    t, y = _cut(t_min, t, y)
+    w0 = np.atleast_1d(np.asarray(omega0, dtype=float))
+    if w0.ndim != 1 or w0.size == 0 or not np.all(np.isfinite(w0)) or np.any(w0 <= 0):
+        raise ValueError(f"omega0 must be a non-empty 1-d array of positive frequencies, got {omega0!r}")
+    if 2 * w0.size + 1 > t.size:
+        raise ValueError(f"{w0.size} sinusoids need more than {t.size} samples")
+    tm = 0.5 * (t[0] + t[-1])
+    tc = t - tm  # centred time: better conditioned frequency derivatives
+    k = w0.size
+
+    def basis(w):
+        ph = np.outer(tc, w)
+        return np.cos(ph), np.sin(ph)
+
+    C, S = basis(w0)
+    lin, *_ = np.linalg.lstsq(np.column_stack([np.ones_like(tc), C, S]), y, rcond=None)
+    x0 = np.concatenate([w0, lin])
+
+    def model(x):
+        w, c0, a, b = x[:k], x[k], x[k + 1:2 * k + 1], x[2 * k + 1:]
+        C, S = basis(w)
+        return c0 + C @ a + S @ b, C, S, a, b
+
+    def fun(x):
+        return model(x)[0] - y
+
+    def jac(x):
+        _, C, S, a, b = model(x)
+        dw = tc[:, None] * (-S * a + C * b)
+        return np.column_stack([dw, np.ones_like(tc), C, S])
+
+    sol = least_squares(fun, x0, jac=jac, method="lm", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    w, a, b = sol.x[:k], sol.x[k + 1:2 * k + 1], sol.x[2 * k + 1:]
+    amp = np.hypot(a, b)
+    phase = np.arctan2(-b, a) - w * tm  # a cos + b sin about tm = amp cos(w (t - tm) + p)
+    phase = (phase + np.pi) % (2 * np.pi) - np.pi
+    return w, amp, phase, float(np.sqrt(np.mean(sol.fun**2)))
 
 
 def dominant_frequency(t, y, t_min=None) -> float:
