@@ -14,7 +14,7 @@ import math
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-__all__ = ["crossings", "crossing_frequency", "peaks", "decay_rate"]
+__all__ = ["crossings", "crossing_frequency", "peaks", "decay_rate", "harmonic_fit", "refine_frequency"]
 
 
 def _spline(t, y):
@@ -60,3 +60,27 @@ def decay_rate(t, y) -> float:
     if keep.sum() < 3:
         raise ValueError("need >= 3 positive peaks to measure a decay rate")
     return float(np.polyfit(tp[keep], np.log(yp[keep]), 1)[0])
+
+
+def harmonic_fit(t, y, freqs):
+    """Least-squares fit y ~ c0 + sum_k (a_k cos f_k t + b_k sin f_k t); returns (amplitudes, rms residual)."""
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    cols = [np.ones_like(t)] + [f(x * t) for x in freqs for f in (np.cos, np.sin)]
+    A = np.array(cols).T
+    coef = np.linalg.lstsq(A, y, rcond=None)[0]
+    r = y - A @ coef
+    return np.hypot(coef[1::2], coef[2::2]), float(np.sqrt(np.mean(r * r)))
+
+
+def refine_frequency(t, y, guess, extra=lambda w: [], span=0.1):
+    """The frequency w near ``guess`` (within +-span) that minimises the residual of
+    :func:`harmonic_fit` with the lines [w] + extra(w): grid search, then bounded Brent."""
+    from scipy.optimize import minimize_scalar
+
+    res = lambda w: harmonic_fit(t, y, [w] + list(extra(w)))[1]
+    g = np.linspace(guess - span, guess + span, 81)
+    v = [res(x) for x in g]
+    i = int(np.clip(np.argmin(v), 1, len(g) - 2))
+    m = minimize_scalar(res, bounds=(g[i - 1], g[i + 1]), method="bounded", options={"xatol": 1e-12})
+    return float(m.x)

@@ -1,0 +1,158 @@
+"""Fig. 10: forced response at Phi_dc = 100 V, Phi_ac = 20 V (erratum 7), Omega = 5, c = 0,
+W(0) = 1e-4 -- time history, phase plane, Poincare map, FFT; ROM (Eq. 42, full model) and FE.
+
+The quasi-periodicity is shown by numbers. Reference (derived here): W'' + omega^2 W = (F2 + F3)
+cos(Omega t) W + F1 cos(Omega t) with W = a cos(omega t) to first order has the response lines
+omega (free, amplitude a), omega +- Omega (parametric sidebands) with amplitude ratios
+b+-/a = (F2 + F3) / (2 (omega^2 - (omega +- Omega)^2)), and the forced line Omega of amplitude
+F1 / (omega^2 - Omega^2) ~ 1e-12 (invisible beside a = 1e-4). omega itself is the linear
+frequency with the mean voltage V_DC (1 + V_AC^2 / 2) (Eq. 42 keeps V_AC^2, erratum 8), lowered by
+the backbone shift kappa a^2 of Eq. 39. Two incommensurate base frequencies omega and Omega make
+the stroboscopic (period 2 pi / Omega) points lie on a closed curve -- an ellipse to first order.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from deafm_rom import presets
+
+from .. import measure
+from ..checks import at_least, at_most, close
+
+ID = "fig10"
+TITLE = "Fig. 10: forced response at Omega = 5 (quasi-periodic): spectral lines, Poincare points, ROM and FE"
+ORDER = 100
+OMEGA = 5.0
+A0 = 1e-4
+
+
+def _lines(w):
+    return [w + OMEGA, w - OMEGA, w + 2 * OMEGA, w - 2 * OMEGA]
+
+
+def analyse(t, W, Wdot, guess):
+    w = measure.refine_frequency(t, W, guess, _lines)
+    amps, rms = measure.harmonic_fit(t, W, [w] + _lines(w))
+    T = 2 * math.pi / OMEGA
+    from scipy.interpolate import CubicSpline
+
+    tk = np.arange(1, int(t[-1] / T) + 1) * T
+    tk = tk[tk <= t[-1]]
+    x, v = CubicSpline(t, W)(tk), CubicSpline(t, Wdot)(tk)
+    return w, amps, rms, x, v
+
+
+def run(ctx):
+    res = ctx.result
+    ROM = ctx.rom_class()
+    p = presets.paper(phi_dc=100.0, phi_ac=20.0, Omega=OMEGA, c=0.0)
+    ctx.record_params("paper, Fig. 10", p)
+    rom = ROM(p)
+    co, nd = rom.coefficients, rom.nd
+    t_end = 15.0 if ctx.quick else 40.0
+    t = np.linspace(0.0, t_end, int(t_end * 200) + 1)
+    with ctx.timer("ROM full model BDF"):
+        tr = rom.simulate(t_end, A0, 0.0, rtol=1e-8, atol=1e-15, t_eval=t)
+    y = co.Y
+    w_lin = math.sqrt((co.K + nd.V_DC * (1 + nd.V_AC**2 / 2) * (y["Y10"] + co.B * y["Y11"])) / co.M)
+    kap = (9 * co.alpha_c * co.omega0**2 - 10 * co.alpha_q**2) / (24 * co.omega0**3)
+    w_ref = w_lin + kap * A0**2
+    w, amps, rms, x, v = analyse(tr.t, tr.W, tr.Wdot, w_ref)
+    F23 = co.F2 + co.F3
+    rp, rm = F23 / (2 * (w**2 - (w + OMEGA) ** 2)), F23 / (2 * (w**2 - (w - OMEGA) ** 2))
+    # Poincare points: ellipse fit and angular coverage
+    A = np.column_stack([x * x, x * v, v * v, x, v])
+    pc = np.linalg.lstsq(A, np.ones_like(x), rcond=None)[0]
+    ell_res = float(np.sqrt(np.mean((A @ pc - 1) ** 2)))
+    ang = np.sort(np.mod(np.arctan2(-v / w, x), 2 * math.pi))
+    gaps = np.diff(np.concatenate([ang, [ang[0] + 2 * math.pi]]))
+    res.add(
+        close("free line omega vs linear frequency at mean voltage + kappa a0^2", w, w_ref, rtol=1e-4,
+              source="Eq. 33/37 with V = V_DC (1 + V_AC^2/2), Eq. 39 shift (derived in the docstring)",
+              note="second-order parametric shift ~F23^2 / (8 omega Omega^2) ~ 1e-5 relative, not modelled"),
+        close("sideband (omega + Omega) / a", amps[1] / amps[0], abs(rp), rtol=1e-2,
+              source="first-order parametric response b+/a = F23 / (2 (omega^2 - (omega+Omega)^2))",
+              note="next order is (F23 / (4 omega Omega))^2 ~ 1e-3 relative"),
+        close("sideband (omega - Omega) / a", amps[2] / amps[0], abs(rm), rtol=1e-2,
+              source="first-order parametric response b-/a = F23 / (2 (omega^2 - (omega-Omega)^2))",
+              note="next order ~1e-3 relative"),
+        at_most("residual after fitting the lines omega + k Omega (|k| <= 2), / a0", rms / A0, 1e-3,
+                source="two-frequency (quasi-periodic) motion: every line is a combination of omega and Omega",
+                note="what is left are 3 omega harmonics of the quadratic/cubic terms, O(alpha_q a0 / omega0^2) "
+                     "and O(alpha_c a0^2 / omega0^2) ~ 1e-4 of a0"),
+        at_most("Poincare points: rms residual of an ellipse fit", ell_res, 1e-3,
+                source="invariant circle of a two-frequency motion (ellipse to first order)",
+                note="same higher-harmonic content ~1e-4"),
+        at_most("Poincare points: largest angular gap (rad)", float(gaps.max()), 2 * math.pi / 3,
+                source="irrational rotation number omega / Omega: the points spread round the curve",
+                note=f"{len(x)} points; a periodic orbit would repeat a few angles with gaps of 2 pi / q"),
+        at_least("rotation number omega/Omega distance from a ratio p/q with q <= 6",
+                 min(abs(w / OMEGA - round(w / OMEGA * q) / q) for q in range(1, 7)), 1e-3,
+                 source="quasi-periodicity criterion (non-resonant frequency ratio)",
+                 note="the ratio is 8.223...; a resonance p/q, q <= 6, would give a periodic orbit"),
+    )
+    fe_data = None
+    with ctx.optional("FE comparison"):
+        fe = ctx.fe_class()(p, n_elements=8)
+        tfe_end = 6.0 if ctx.quick else 12.0
+        with ctx.timer("FE generalized-alpha"):
+            tf = fe.simulate(tfe_end, W0=A0)
+        sel = np.isfinite(tf.W)
+        wf, af, rmsf, _, _ = analyse(tf.t[sel], tf.W[sel], tf.Wdot[sel], w)
+        fe_data = (tf, wf, af)
+        res.add(close("FE free line vs ROM free line", wf, w, rtol=1e-3,
+                      source="the other model (ROM, Eq. 42)",
+                      note="single-mode truncation (omega0 1.5e-4 above the exact beam) + FE time-step error ~3e-4"),
+                close("FE sideband ratio (omega + Omega) vs ROM", af[1] / af[0], amps[1] / amps[0], rtol=5e-2,
+                      source="the other model (ROM)",
+                      note="the ROM's parametric coefficient Y10 is a one-mode projection; the PDE's "
+                           "follower-load modulation differs by the single-mode error of Y10 (~1e-2)"))
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(2, 2, figsize=(10, 6.5))
+    ax[0, 0].plot(tr.t, tr.W, lw=0.6, label="ROM")
+    if fe_data:
+        ax[0, 0].plot(fe_data[0].t, fe_data[0].W, lw=0.6, ls=":", label="FE")
+    ax[0, 0].set_xlabel("t")
+    ax[0, 0].set_ylabel("W")
+    ax[0, 0].legend(fontsize=7)
+    ax[0, 1].plot(tr.W, tr.Wdot, lw=0.3)
+    ax[0, 1].set_xlabel("W")
+    ax[0, 1].set_ylabel("dW/dt")
+    ax[1, 0].plot(x, v, "k.")
+    ax[1, 0].set_title("Poincare map (stroboscopic, period 2 pi / Omega)", fontsize=8)
+    ax[1, 0].set_xlabel("W")
+    ax[1, 0].set_ylabel("dW/dt")
+    n = len(tr.t)
+    win = np.hanning(n)
+    spec = np.abs(np.fft.rfft((tr.W - tr.W.mean()) * win)) * 2 / win.sum()
+    om_axis = 2 * math.pi * np.fft.rfftfreq(n, tr.t[1] - tr.t[0])
+    ax[1, 1].semilogy(om_axis, spec + 1e-16)
+    for f in [w] + _lines(w):
+        ax[1, 1].axvline(f, color="r", lw=0.4, ls="--")
+    ax[1, 1].set_xlim(0, 80)
+    ax[1, 1].set_xlabel("omega (nondimensional)")
+    ax[1, 1].set_ylabel("amplitude")
+    fig.tight_layout()
+    ctx.save_figure(fig, "forced")
+    res.tables.append({"title": "Spectral lines (harmonic least-squares fit of the ROM run)",
+                       "columns": ["line", "frequency", "amplitude", "amplitude / a", "first-order prediction"],
+                       "rows": [["omega", w, amps[0], 1.0, "-"], ["omega + Omega", w + OMEGA, amps[1], amps[1] / amps[0], abs(rp)],
+                                ["omega - Omega", w - OMEGA, amps[2], amps[2] / amps[0], abs(rm)],
+                                ["omega + 2 Omega", w + 2 * OMEGA, amps[3], amps[3] / amps[0], "2nd order"],
+                                ["omega - 2 Omega", w - 2 * OMEGA, amps[4], amps[4] / amps[0], "2nd order"]]})
+    res.text.append(
+        f"The response is a free oscillation at omega = {w:.6f} (it never decays, c = 0) modulated by the AC "
+        f"voltage: sidebands at omega +- Omega with {amps[1] / amps[0]:.4f} and {amps[2] / amps[0]:.4f} of the main "
+        f"line, weaker ones at omega +- 2 Omega; the line at Omega itself (the forced response to F1 = {co.F1:.2e}) "
+        f"is ~{abs(co.F1 / (w**2 - OMEGA**2)):.0e}, invisible. omega / Omega = {w / OMEGA:.5f} is not a low-order "
+        f"ratio, so the motion is quasi-periodic: the {len(x)} stroboscopic points lie on an ellipse (fit residual "
+        f"{ell_res:.1e}) with no angular gap above {gaps.max():.2f} rad -- the paper's closed loop, now with numbers.")
+    res.departures["E7"] = "Fig. 10 run with Phi_dc = 100 V, Phi_ac = 20 V (V_AC = 0.2), as the caption means."
+    res.departures["E8"] = (f"Eq. 42's V_AC^2 term raises the mean voltage by V_AC^2/2 = 2%: the free line sits at "
+                            f"{w:.5f}, against {math.sqrt(co.omega0**2) + kap * A0**2:.5f} without it; the measured line "
+                            f"agrees with the V_AC^2-corrected value to {abs(w / w_ref - 1):.1e}.")
+    return res
