@@ -221,3 +221,8 @@ def test_default_stability_sparse_and_dense_agree():
         J = sp.diags([-np.ones(n - 1), (2 + a) * np.ones(n), -np.ones(n - 1)], [-1, 0, 1], format="csc")
         assert default_stability(None, 0.0, J) is expected
         assert default_stability(None, 0.0, J[:100, :100].toarray()) is expected  # dense path
+    # exactly singular sparse J (a zero eigenvalue at the shift): falls back to the dense spectrum
+    d = np.linspace(0.0, 5.0, n)
+    assert default_stability(None, 0.0, sp.diags(d, format="csc")) is True
+    d[3] = -1.0
+    assert default_stability(None, 0.0, sp.diags(d, format="csc")) is False

@@ -57,7 +57,8 @@ class Branch:
     """A traced branch. ``u`` (n_pts, n), ``lam`` (n_pts,), ``stable`` (n_pts,) in continuation
     order; ``folds`` the turning points found; ``info``: ``n_steps`` (accepted), ``n_rejected``,
     ``newton_iterations`` (total), ``reason`` (why the trace ended), ``residual_history`` (per
-    accepted step, the list of ||R||_inf over the corrector iterations), ``scale_u``, ``scale_lam``."""
+    accepted step, the list of ||R||_inf over the corrector iterations), ``scale_u``, ``scale_lam``,
+    ``unrefined_folds`` (sign changes of d lam/ds whose refinement failed: their lam interval)."""
 
     u: np.ndarray
     lam: np.ndarray
@@ -80,11 +81,12 @@ def default_stability(u, lam, J) -> bool:
     if sp.issparse(J):
         n = J.shape[0]
         if n > 400:
-            k = min(6, n - 2)
-            mu = spla.eigs(sp.csc_matrix(J, dtype=float), k=k, sigma=0.0, which="LM",
-                           return_eigenvectors=False)
-            scale = abs(spla.norm(J, ord=np.inf))
-            return bool(np.all(mu.real >= -1e-12 * scale))
+            try:
+                mu = spla.eigs(sp.csc_matrix(J, dtype=float), k=min(6, n - 2), sigma=0.0, which="LM",
+                               return_eigenvectors=False)
+                return bool(np.all(mu.real >= -1e-12 * abs(spla.norm(J, ord=np.inf))))
+            except (RuntimeError, spla.ArpackError):  # J exactly singular at the shift: dense below
+                pass
         J = J.toarray()
     mu = np.linalg.eigvals(np.atleast_2d(np.asarray(J, dtype=float)))
     scale = np.max(np.abs(mu)) if mu.size else 0.0
@@ -329,6 +331,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
 
     U, LAM, STAB = [u.copy()], [lam], [bool(stability(u, lam, Ju))]
     folds: list[FoldPoint] = []
+    unrefined: list[dict] = []
     hist_all, n_newton, n_rejected = [], 0, 0
     reason = "max_steps"
     h = float(ds)
@@ -353,6 +356,15 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
             break
         n_newton += it
 
+        # fold between (u, lam) and (un, ln)? (kept if inside lam_bounds, even when the step ends the trace)
+        if locate_folds and tl * tln < 0:
+            try:
+                fp = _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, len(U) - 1, rn)
+                if lo <= fp.lam <= hi:
+                    folds.append(fp)
+            except ContinuationError as exc:  # bracketed but not refined: say so, report no rough value
+                unrefined.append({"lam": (lam, ln), "index": len(U) - 1, "message": str(exc)})
+
         if not lo <= ln <= hi:  # land exactly on the bound and end
             bound = lo if ln < lo else hi
             try:
@@ -371,13 +383,6 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
             reason = "stop"
             break
 
-        # fold between (u, lam) and (un, ln)?
-        if locate_folds and tl * tln < 0:
-            try:
-                folds.append(_locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, len(U) - 1, rn))
-            except ContinuationError:
-                pass  # fold bracketed but not refined: skip rather than report a rough value
-
         u, lam, tu, tl = un, ln, tun, tln
         U.append(u.copy())
         LAM.append(lam)
@@ -394,7 +399,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
 
     info = {"n_steps": len(U) - 1, "n_rejected": n_rejected, "newton_iterations": n_newton,
             "reason": reason, "residual_history": hist_all, "scale_u": su / rn, "scale_lam": sl,
-            "ds_final": h, "nfev": prob.nfev, "njev": prob.njev}
+            "ds_final": h, "nfev": prob.nfev, "njev": prob.njev, "unrefined_folds": unrefined}
     return Branch(u=np.array(U), lam=np.array(LAM), stable=np.array(STAB, dtype=bool), folds=folds,
                   info=info)
 
