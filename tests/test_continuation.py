@@ -106,6 +106,12 @@ def test_two_unknowns_two_folds():
     assert abs(f2.lam - (1 + 4 / 27)) < 1e-10 and abs(f2.u[0] + 2 / 3) < 1e-5
     away = np.abs(x) > 1e-6
     assert np.array_equal(b.stable[away], (x > 0)[away])
+    # the bordered corrector converges quadratically on every step, folds included: r_{k+1} / r_k^2
+    # (for r_k above 1e-8, i.e. above rounding after squaring) stays below 20 (observed 2.7);
+    # linear convergence would give ratios ~ 1 / r_k > 1e8
+    ratios = [h[k + 1] / h[k] ** 2 for h in b.info["residual_history"] for k in range(len(h) - 1)
+              if h[k] > 1e-8]
+    assert len(ratios) > 50 and max(ratios) < 20
 
 
 def test_fold_x_precision():
