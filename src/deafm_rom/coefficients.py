@@ -33,6 +33,7 @@ reported as ``K0_vdw`` and ``K1``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -61,6 +62,10 @@ class Coefficients:
     ``phi_tip[n]`` = phi_n(1), ``dphi_tip[n]`` = phi_n'(1).
     Symmetrised forms used by the dynamics: ``Y56 = Y5 + Y6``, ``Y78s`` (Y7 + Y8 symmetrised in
     its last two indices) and ``Y9s`` (symmetrised in its last three).
+
+    ``omega0_squared`` = (K + Gamma)/M (Eq. 37) is always reported. ``omega0`` is its square root and
+    exists only when it is positive: otherwise the linearisation about W = 0 is unstable and
+    reading ``omega0`` raises ValueError (``info['note']`` says why; ``summary()`` gives None).
     """
 
     formulation: str
@@ -93,7 +98,7 @@ class Coefficients:
     Gamma: float
     K1: float
     K0_vdw: float
-    omega0: float
+    omega0_squared: float
     alpha_q: float
     alpha_c: float
     C_bar: float
@@ -112,11 +117,59 @@ class Coefficients:
             return {k: float(np.ravel(getattr(self, k))[0]) for k in names}
         return {k: getattr(self, k) for k in names}
 
+    @property
+    def omega0_defined(self) -> bool:
+        """True when (K + Gamma)/M > 0, i.e. W = 0 is a centre of Eq. 37 and omega0 exists."""
+        return self.omega0_squared > 0
+
+    @property
+    def omega0(self) -> float:
+        """Linear circular frequency sqrt((K + Gamma)/M) of Eq. 37 (nondimensional).
+
+        Raises ValueError when (K + Gamma)/M <= 0 (``info['note']`` gives the value and the cause).
+        """
+        if not self.omega0_squared > 0:
+            raise ValueError(self.info["note"])
+        return math.sqrt(self.omega0_squared)
+
     def summary(self) -> dict:
-        """Plain dict of the single-mode groups (for JSON/CLI output)."""
-        keys = ("A", "B", "M", "C", "K", "Knq", "Knc", "Gamma", "K1", "K0_vdw", "omega0",
+        """Plain dict of the single-mode groups (for JSON/CLI output).
+
+        ``omega0`` is None when the linearisation about W = 0 is unstable; ``omega0_squared`` is
+        always given, and ``note`` (only then) explains it.
+        """
+        keys = ("A", "B", "M", "C", "K", "Knq", "Knc", "Gamma", "K1", "K0_vdw", "omega0_squared",
                 "alpha_q", "alpha_c", "C_bar", "F1", "F2", "F3", "F1_bar", "F2_bar", "F3_bar")
-        return {k: float(getattr(self, k)) for k in keys}
+        out = {k: float(getattr(self, k)) for k in keys}
+        out["omega0"] = self.omega0 if self.omega0_defined else None
+        if not self.omega0_defined:
+            out["note"] = self.info["note"]
+        return out
+
+
+def _unstable_note(omega0_sq, K, Gamma, M, params, G1) -> str:
+    """Why omega0 is undefined: the value of (K + Gamma)/M and the likely cause.
+
+    ``G1`` = Y10 + B Y11, so Gamma = V_DC G1 (Eq. 33) and K + Gamma vanishes at the single-mode
+    divergence voltage V_cr = -K / G1 (K does not depend on the voltage)."""
+    head = (f"omega0^2 = (K + Gamma)/M = {omega0_sq:.6g} <= 0 (K = {K:.6g}, Gamma = {Gamma:.6g}, "
+            f"M = {M:.6g}): the linearisation of Eq. 37 about W = 0 is unstable, so omega0 and the "
+            "multiple-scales results (Eq. 38, 39, 46) are undefined")
+    if not M > 0:
+        cause = "the modal mass M = 1 + B Y1 is not positive (tip force too large for Eq. 30)"
+    elif K > 0 and Gamma < 0:
+        V_cr = -K / G1
+        phi_cr = params.d * math.sqrt(V_cr * params.mu / params.eps)  # Eq. 40 inverted
+        cause = ("the compressive voltage term Gamma = V_DC (Y10 + B Y11) outweighs the stiffness K: "
+                 f"phi_dc = {params.phi_dc:.6g} V is beyond this model's divergence voltage "
+                 f"phi_cr = {phi_cr:.6g} V (V_cr = -K/(Y10 + B Y11) = {V_cr:.6g})")
+    elif not K > 0:
+        cause = ("the stiffness K (with the van der Waals terms B Y3 + ...) is not positive: the tip "
+                 "force gradient exceeds the beam stiffness (separation Z below the jump-to-contact "
+                 "distance)")
+    else:
+        cause = "K + Gamma <= 0"
+    return f"{head}; likely cause: {cause}"
 
 
 @lru_cache(maxsize=32)
@@ -234,13 +287,8 @@ def build_coefficients(params: Params, n_modes: int = 1, formulation: str = "pap
     omega0_sq = (K + Gamma) / M
     info = {"omega0_squared": float(omega0_sq)}
     if not omega0_sq > 0:
-        # reported, not hidden: the single-mode linearisation at W = 0 is unstable (e.g. beyond the
-        # divergence voltage); the multiple-scales functions refuse a non-positive omega0.
-        omega0 = float("nan")
-        info["note"] = (f"omega0^2 = (K + Gamma)/M = {omega0_sq:.6g} <= 0: no oscillation about W = 0; "
-                        "omega0 is NaN")
-    else:
-        omega0 = float(np.sqrt(omega0_sq))
+        # reported, not hidden: Coefficients.omega0 raises with this note
+        info["note"] = _unstable_note(omega0_sq, K, Gamma, M, params, y["Y10"] + B * y["Y11"])
     VdVa = (params.eps / params.mu) / params.d**2 * params.phi_dc * params.phi_ac  # V_DC V_AC
     F1b = -2.0 * VdVa * y["Y11"] * A + 0.0  # + 0.0: no negative zero when phi_ac = 0
     F2b = -2.0 * VdVa * y["Y10"] + 0.0
@@ -250,7 +298,7 @@ def build_coefficients(params: Params, n_modes: int = 1, formulation: str = "pap
         formulation=formulation, n_modes=n_modes, n_quad=n_quad,
         phi_tip=phi_tip, dphi_tip=dphi_tip, Y1=Y1, Y56=Y56, Y78s=Y78s, Y9s=Y9s, **T,
         A=A, B=B, M=M, C=C, K=K, Knq=Knq, Knc=Knc, Gamma=Gamma, K1=K1, K0_vdw=K0_vdw,
-        omega0=omega0, alpha_q=Knq / M, alpha_c=Knc / M, C_bar=C / M,
+        omega0_squared=float(omega0_sq), alpha_q=Knq / M, alpha_c=Knc / M, C_bar=C / M,
         F1=F1b / M, F2=F2b / M, F3=F3b / M, F1_bar=F1b, F2_bar=F2b, F3_bar=F3b,
         info=info,
     )

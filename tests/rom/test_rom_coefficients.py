@@ -167,8 +167,36 @@ def test_rom_rejects_non_params():
 
 
 def test_unstable_linearisation_is_reported_not_hidden():
-    # variational formulation beyond the Euler voltage (~278 V): omega0^2 < 0
-    c = ROM(presets.paper(phi_dc=400.0), formulation="variational").coefficients
-    assert c.info["omega0_squared"] < 0 and np.isnan(c.omega0) and "omega0" in c.info["note"]
-    with pytest.raises(ValueError, match="omega0"):
-        ROM(presets.paper(phi_dc=400.0), formulation="variational").backbone(1e-4)
+    """Beyond the divergence voltage omega0^2 < 0: reported, omega0 and Eq. 38/39/46 refuse with the
+    value and the cause, and the stated divergence voltage is the single-mode closed form."""
+    p = presets.paper(H=0.0, phi_dc=400.0)  # H = 0: K = Y2 = eta beta1^4, Gamma = -beta2 V int phi'^2
+    rom = ROM(p, formulation="variational")
+    c = rom.coefficients
+    nd = p.nondim
+    assert c.omega0_squared < 0 and not c.omega0_defined
+    assert c.omega0_squared == pytest.approx(c.info["omega0_squared"], rel=0)
+    phi = _naive_mode(cantilever_beta(1)[0])
+    # Rayleigh quotient of one mode: V_cr = eta beta1^4 / (beta2 int phi'^2), phi = d sqrt(mu V/eps)
+    V_cr = nd.eta * cantilever_beta(1)[0] ** 4 / (nd.beta2 * _q(lambda x: phi(x, 1) ** 2))
+    phi_cr = p.d * np.sqrt(V_cr * p.mu / p.eps)
+    assert 280.0 < phi_cr < 300.0  # above the exact Euler value ~278 V (Rayleigh-Ritz bound)
+    note = c.info["note"]
+    assert f"{phi_cr:.6g} V" in note and "divergence voltage" in note and "400 V" in note
+    for call in (lambda: c.omega0, lambda: rom.backbone(1e-4), lambda: rom.free_vibration([0.0], 1e-4),
+                 lambda: ROM(p.replace(phi_ac=1.0), formulation="variational").frequency_response()):
+        with pytest.raises(ValueError, match=r"omega0\^2 = \(K \+ Gamma\)/M = -"):
+            call()
+    s = c.summary()
+    assert s["omega0"] is None and s["omega0_squared"] < 0 and s["note"] == note
+    # just below / above the stated voltage the sign of omega0^2 flips (1e-6 relative bracket)
+    below = ROM(p.replace(phi_dc=phi_cr * (1 - 1e-6)), formulation="variational").coefficients
+    above = ROM(p.replace(phi_dc=phi_cr * (1 + 1e-6)), formulation="variational").coefficients
+    assert below.omega0_defined and below.omega0 > 0 and not above.omega0_defined
+    ok = ROM(presets.paper()).coefficients
+    assert "note" not in ok.info and "note" not in ok.summary() and ok.summary()["omega0"] == ok.omega0
+
+
+def test_jump_to_contact_linearisation_note():
+    # Z below the single-mode jump distance: the tip-force gradient beats the stiffness (K < 0)
+    c = ROM(presets.paper(Z=1.0e-9)).coefficients
+    assert c.K < 0 and not c.omega0_defined and "stiffness K" in c.info["note"]
