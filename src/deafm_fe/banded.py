@@ -33,18 +33,18 @@ class BandLayout:
         gj = edofs[:, None, :]
         keep = (gi >= 0) & (gj >= 0)
         keep = np.broadcast_to(keep, (edofs.shape[0], 4, 4))
-        flat = (KL + KU + gi - gj) * self.n + gj
-        self._keep = keep.reshape(-1)
-        self._flat = np.broadcast_to(flat, keep.shape).reshape(-1)[self._keep]
         self._size = self.ldab * self.n
+        flat = np.broadcast_to((KL + KU + gi - gj) * self.n + gj, keep.shape)
+        # entries of clamped DOFs go to one dummy slot past the end, dropped after the sum
+        self._flat = np.where(keep, flat, self._size).reshape(-1)
 
     def zeros(self) -> np.ndarray:
         return np.zeros((self.ldab, self.n))
 
     def from_elements(self, Ke: np.ndarray) -> np.ndarray:
         """Band array of the sum of element matrices ``Ke`` (n_el, 4, 4) (row = test function)."""
-        w = Ke.reshape(-1)[self._keep]
-        return np.bincount(self._flat, weights=w, minlength=self._size).reshape(self.ldab, self.n)
+        out = np.bincount(self._flat, weights=Ke.reshape(-1), minlength=self._size + 1)
+        return out[:self._size].reshape(self.ldab, self.n)
 
     def from_sparse(self, A) -> np.ndarray:
         """Band array of a sparse (n, n) matrix whose bandwidth is at most 3."""

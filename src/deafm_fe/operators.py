@@ -1,54 +1,42 @@
-"""Linear operators and quadrature maps of the clamped-free Hermite beam, built once per mesh.
+"""Linear operators and quadrature kernels of the clamped-free Hermite beam, built once per mesh.
 
-Nondimensional beam x in [0, 1]; DOFs (w, w') at every node (scikit-fem ``ElementLineHermite`` on a
-``MeshLine``), interleaved, so that node i carries global DOFs 2i and 2i+1. The clamp at x = 0
-(w = w' = 0, Eq. 20) removes the first two; the remaining ``n = 2 n_elements`` are the *free* DOFs
-and the tip value w(1) is the free DOF ``n - 2``.
+Nondimensional beam x in [0, 1]; DOFs (w, w') at every node, interleaved as in scikit-fem's
+``ElementLineHermite`` on a ``MeshLine`` (node i carries global DOFs 2i and 2i+1). The clamp at
+x = 0 (w = w' = 0, Eq. 20) removes the first two; the remaining ``n = 2 n_elements`` are the
+*free* DOFs and the tip value w(1) is the free DOF ``n - 2``.
 
-The bilinear forms read like the weak forms of NOTES.md (unit coefficients; the groups of Eq. 18
-multiply them in :mod:`deafm_fe.system`):
+The unit-coefficient bilinear forms (the groups of Eq. 18 multiply them in :mod:`deafm_fe.system`)
+are written as scikit-fem forms that read like NOTES.md:
 
 * ``mass``            int u v
 * ``bending``         int u'' v''                     (times eta = eta1 + eta2)
 * ``voltage_paper``   int u'' v          (row v)      (times beta2 V, "paper": non-symmetric)
 * ``voltage_var``     -int u' v'                      (times beta2 V, "variational")
 
-Nonlinear terms are evaluated without reassembly, element by element: ``B0, B1, B2`` hold the local
-shape functions and their first/second x-derivatives at the quadrature points (n_el, 4, n_q) and
-``dx`` the quadrature weights times the Jacobian (n_el, n_q). ``D0, D1, D2`` are the same maps as
-sparse matrices (all quadrature points x free DOFs) for users who want w, w', w'' at the points.
+**Why the working matrices are not skfem's assembly.** scikit-fem builds ``ElementLineHermite``
+(an ``ElementGlobal``) by inverting a Vandermonde matrix in *global* coordinates on each element;
+its conditioning grows like h^-3, and the shape-function values lose digits as the mesh is refined
+(measured: max error 2e-8 at 256 elements, 1e-6 at 1024, 2e-3 at 10^4). So the kernels here use
+the exact cubic Hermite polynomials on the reference element, mapped affinely:
+B_k[e, a, q] = s[e, a] R_k[a, q] / h_e^k with s = (1, h, 1, h) and dx = h_e w_q (5-point Gauss,
+exact for the degree-8 integrands w'^2 w'' v and w'^3 v'). :meth:`Operators.skfem_matrices`
+assembles the four forms with scikit-fem on the same mesh; tests check both agree on coarse meshes,
+where skfem's basis is accurate.
+
+Fields at the quadrature points, element force vectors and element tangents are then small dense
+products over all elements at once (BLAS), and gather/scatter are strided views: no assembly, no
+Python loop over elements inside Newton or a time step. ``D0, D1, D2`` are the same maps as sparse
+matrices (all quadrature points x free DOFs), ``weights`` the matching quadrature weights.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from skfem import Basis, BilinearForm, ElementLineHermite, MeshLine
-from skfem.helpers import dd, grad
 
 from .banded import BandLayout
 
-__all__ = ["Operators", "make_nodes"]
-
-
-@BilinearForm
-def mass(u, v, w):
-    return u * v
-
-
-@BilinearForm
-def bending(u, v, w):
-    return dd(u)[0, 0] * dd(v)[0, 0]
-
-
-@BilinearForm
-def voltage_paper(u, v, w):
-    return dd(u)[0, 0] * v
-
-
-@BilinearForm
-def voltage_var(u, v, w):
-    return -grad(u)[0] * grad(v)[0]
+__all__ = ["Operators", "make_nodes", "hermite_reference"]
 
 
 def make_nodes(n_elements=32, mesh=None) -> np.ndarray:
@@ -71,94 +59,204 @@ def make_nodes(n_elements=32, mesh=None) -> np.ndarray:
     return x
 
 
-class Operators:
-    """Mass, bending and voltage matrices plus quadrature maps on one mesh (see module docstring)."""
+def hermite_reference(s: np.ndarray, k: int) -> np.ndarray:
+    """k-th s-derivative (k = 0, 1, 2) of the cubic Hermite functions on [0, 1], (4, len(s)), in
+    the DOF order (w_0, w'_0, w_1, w'_1); the slope functions here are without their factor h."""
+    s = np.asarray(s, dtype=float)
+    if k == 0:
+        return np.stack([1 - 3 * s**2 + 2 * s**3, s - 2 * s**2 + s**3, 3 * s**2 - 2 * s**3, -s**2 + s**3])
+    if k == 1:
+        return np.stack([-6 * s + 6 * s**2, 1 - 4 * s + 3 * s**2, 6 * s - 6 * s**2, -2 * s + 3 * s**2])
+    if k == 2:
+        return np.stack([-6 + 12 * s, -4 + 6 * s, 6 - 12 * s, -2 + 6 * s])
+    raise ValueError(f"k must be 0, 1 or 2, got {k!r}")
 
-    def __init__(self, nodes: np.ndarray, intorder: int = 8):
-        # intorder 8 (5 Gauss points) integrates w'^2 w'' v and w'^3 v' (degree 8) exactly.
+
+class Operators:
+    """Mass, bending and voltage matrices plus quadrature kernels on one mesh (module docstring)."""
+
+    N_QUAD = 5
+
+    def __init__(self, nodes: np.ndarray):
         self.nodes = np.asarray(nodes, dtype=float)
-        self.n_elements = len(self.nodes) - 1
-        self.mesh = MeshLine(self.nodes)
-        self.basis = Basis(self.mesh, ElementLineHermite(), intorder=intorder)
-        N = self.basis.N
-        self.n = N - 2  # free DOFs
-        self.free = np.arange(2, N)
+        ne = self.n_elements = len(self.nodes) - 1
+        self.n = 2 * ne  # free DOFs
         self.tip = self.n - 2  # index of w(1) among the free DOFs
         self.tip_slope = self.n - 1
+        h = self.h = np.diff(self.nodes)
+        self.sa = np.stack([np.ones_like(h), h, np.ones_like(h), h], axis=1)  # (ne, 4)
 
-        def free_part(A):
+        g, w = np.polynomial.legendre.leggauss(self.N_QUAD)
+        self.sq, self.wq = 0.5 * (g + 1.0), 0.5 * w  # reference points and weights on [0, 1]
+        self.R = [hermite_reference(self.sq, k) for k in range(3)]  # (4, nq) each
+        self.xq = self.nodes[:-1, None] + h[:, None] * self.sq[None, :]  # (ne, nq)
+        self.dx = h[:, None] * self.wq[None, :]
+        self.weights = self.dx.ravel()
+        self.B0, self.B1, self.B2 = (self.sa[:, :, None] * R[None] / (h**k)[:, None, None]
+                                     for k, R in enumerate(self.R))
+
+        # element DOFs 2e .. 2e+3 (full numbering); free index = full - 2, -1/-2 for the clamp
+        self.edofs = 2 * np.arange(ne)[:, None] + np.arange(4)[None, :] - 2
+        self.layout = BandLayout(self.n, self.edofs)
+        self._P = {}
+
+        W = lambda k, l: np.einsum("q,aq,bq->ab", self.wq, self.R[k], self.R[l])  # noqa: E731
+        # linear element matrices: K_e = (s s^T) h^(1-k-l) W(k, l); stored transposed for (u s) @ W^T
+        self.Kb_ref_T = W(2, 2).T
+        self.KV_ref_T = {"paper": W(0, 2).T, "variational": -W(1, 1).T}
+        self.M_ref_T = W(0, 0).T
+        self._abs_T = {"Kb": np.abs(self.Kb_ref_T), "M": np.abs(self.M_ref_T),
+                       "paper": np.abs(self.KV_ref_T["paper"]),
+                       "variational": np.abs(self.KV_ref_T["variational"])}
+        # largest |row| sums of the reference matrices, times the h scaling: bounds of |K_e| |u_e|
+        self.absrow = {k: float(np.max(np.abs(v).sum(axis=0))) for k, v in self._abs_T.items()}
+
+        ss = self.sa[:, :, None] * self.sa[:, None, :]
+        self.M_e = ss * h[:, None, None] * W(0, 0)
+        self.Kb_e = ss * (h**-3)[:, None, None] * W(2, 2)
+        self.KV_e = {"paper": ss * (1 / h)[:, None, None] * W(0, 2),
+                     "variational": -ss * (1 / h)[:, None, None] * W(1, 1)}
+        self.M_band = self.layout.from_elements(self.M_e)
+        self.Kb_band = self.layout.from_elements(self.Kb_e)
+        self.KV_band = {k: self.layout.from_elements(v) for k, v in self.KV_e.items()}
+        self.M = self.layout.to_sparse(self.M_band).tocsr()
+        self.Kb = self.layout.to_sparse(self.Kb_band).tocsr()
+        self.KV = {k: self.layout.to_sparse(v).tocsr() for k, v in self.KV_band.items()}
+
+    # -- sparse maps to the quadrature points ----------------------------------------------------
+    def _qmap(self, B):
+        ne, nq = self.dx.shape
+        rows = np.broadcast_to((np.arange(ne)[:, None] * nq + np.arange(nq)[None, :])[:, None, :], B.shape)
+        cols = np.broadcast_to(self.edofs[:, :, None], B.shape)
+        keep = cols >= 0
+        return sp.csr_matrix((B[keep], (rows[keep], cols[keep])), shape=(ne * nq, self.n))
+
+    @property
+    def D0(self):
+        """Sparse map u -> w at all quadrature points (row e * nq + q)."""
+        return self._qmap(self.B0)
+
+    @property
+    def D1(self):
+        """Sparse map u -> w' at all quadrature points."""
+        return self._qmap(self.B1)
+
+    @property
+    def D2(self):
+        """Sparse map u -> w'' at all quadrature points."""
+        return self._qmap(self.B2)
+
+    # -- the same forms in scikit-fem (independent cross-check) ----------------------------------
+    def skfem_matrices(self) -> dict:
+        """Mass, bending and both voltage matrices assembled by scikit-fem on this mesh, free DOFs.
+
+        Accurate on coarse meshes only (module docstring); used to check the working matrices.
+        """
+        from skfem import Basis, BilinearForm, ElementLineHermite, MeshLine
+        from skfem.helpers import dd, grad
+
+        @BilinearForm
+        def mass(u, v, w):
+            return u * v
+
+        @BilinearForm
+        def bending(u, v, w):
+            return dd(u)[0, 0] * dd(v)[0, 0]
+
+        @BilinearForm
+        def voltage_paper(u, v, w):
+            return dd(u)[0, 0] * v
+
+        @BilinearForm
+        def voltage_var(u, v, w):
+            return -grad(u)[0] * grad(v)[0]
+
+        basis = Basis(MeshLine(self.nodes), ElementLineHermite(), intorder=8)
+
+        def free(A):
             return A.tocsr()[2:, :][:, 2:].tocsr()
 
-        self.M = free_part(mass.assemble(self.basis))
-        self.Kb = free_part(bending.assemble(self.basis))
-        self.KV = {
-            "paper": free_part(voltage_paper.assemble(self.basis)),
-            "variational": free_part(voltage_var.assemble(self.basis)),
-        }
+        return {"M": free(mass.assemble(basis)), "Kb": free(bending.assemble(basis)),
+                "paper": free(voltage_paper.assemble(basis)), "variational": free(voltage_var.assemble(basis))}
 
-        # element-level quadrature data
-        b = self.basis
-        self.B0 = np.stack([b.basis[a][0].value for a in range(4)], axis=1)  # (ne, 4, nq)
-        self.B1 = np.stack([b.basis[a][0].grad[0] for a in range(4)], axis=1)
-        self.B2 = np.stack([b.basis[a][0].hess[0, 0] for a in range(4)], axis=1)
-        self.dx = np.asarray(b.dx)  # (ne, nq)
-        self.xq = np.asarray(b.global_coordinates().value[0])  # (ne, nq)
-        # local -> free index, -1 for the clamped DOFs; gather from a padded vector
-        self.edofs = b.element_dofs.T - 2  # (ne, 4)
-        self._gather = b.element_dofs.T  # index into [0, 0, u]
-        self.layout = BandLayout(self.n, self.edofs)
+    # -- element kernels -------------------------------------------------------------------------
+    def pair_table(self, k: int, l: int) -> np.ndarray:
+        """(nq, 16) table R_k[a, q] R_l[b, q] for :meth:`element_matrices`."""
+        key = (k, l)
+        if key not in self._P:
+            self._P[key] = np.einsum("aq,bq->qab", self.R[k], self.R[l]).reshape(len(self.wq), 16)
+        return self._P[key]
 
-        ne, nq = self.dx.shape
-        rows = (np.arange(ne)[:, None, None] * nq + np.arange(nq)[None, None, :]) * np.ones((1, 4, 1), int)
-        cols = np.broadcast_to(self.edofs[:, :, None], rows.shape)
-        keep = cols >= 0
-        shape = (ne * nq, self.n)
+    def fields(self, ue: np.ndarray, k: int) -> np.ndarray:
+        """k-th derivative at the quadrature points, (ne, nq), from element coefficients ue."""
+        out = (ue * self.sa) @ self.R[k]
+        if k:
+            out /= (self.h**k)[:, None]
+        return out
 
-        def qmap(B):
-            return sp.csr_matrix((B[keep], (rows[keep], cols[keep])), shape=shape)
+    def element_vectors(self, Y: np.ndarray, k: int) -> np.ndarray:
+        """fe[e, a] = int Y B_k[a] dx (Y given at the quadrature points), (ne, 4)."""
+        out = (Y * self.wq) @ self.R[k].T
+        out *= self.sa * (self.h ** (1 - k))[:, None]
+        return out
 
-        self.D0, self.D1, self.D2 = qmap(self.B0), qmap(self.B1), qmap(self.B2)
-        self.weights = self.dx.ravel()
+    def element_matrices(self, X: np.ndarray, k: int, l: int) -> np.ndarray:
+        """Ke[e, a, b] = int X B_k[a] B_l[b] dx, (ne, 4, 4), for X at the quadrature points."""
+        Ke = ((X * self.wq) @ self.pair_table(k, l)).reshape(-1, 4, 4)
+        Ke *= (self.sa[:, :, None] * self.sa[:, None, :]) * (self.h ** (1 - k - l))[:, None, None]
+        return Ke
 
-        self.M_band = self.layout.from_sparse(self.M)
-        self.Kb_band = self.layout.from_sparse(self.Kb)
-        self.KV_band = {k: self.layout.from_sparse(v) for k, v in self.KV.items()}
+    def element_matrices_sum(self, terms) -> np.ndarray:
+        """sum_i int X_i B_k_i[a] B_l_i[b] dx for ``terms`` = [(X_i, k_i, l_i), ...], one product."""
+        X = np.concatenate([(X * self.wq) * (self.h ** (1 - k - l))[:, None] for X, k, l in terms], axis=1)
+        P = np.concatenate([self.pair_table(k, l) for _, k, l in terms], axis=0)
+        Ke = (X @ P).reshape(-1, 4, 4)
+        Ke *= self.sa[:, :, None] * self.sa[:, None, :]
+        return Ke
+
+    def mass_apply(self, me: np.ndarray, absolute: bool = False) -> np.ndarray:
+        """Element products M_e @ me, (ne, 4) (|M_e| |me| when ``absolute``)."""
+        if absolute:
+            return (np.abs(me) * self.sa) @ self._abs_T["M"] * (self.sa * self.h[:, None])
+        return (me * self.sa) @ self.M_ref_T * (self.sa * self.h[:, None])
 
     # -- element gather / scatter ---------------------------------------------------------------
     def local(self, u: np.ndarray) -> np.ndarray:
-        """Element coefficient arrays (ne, 4) of the free vector u (clamped DOFs are zero)."""
-        padded = np.concatenate(([0.0, 0.0], u))
-        return padded[self._gather]
+        """Element coefficient arrays (ne, 4) of the free vector u (clamped DOFs are zero); a view."""
+        padded = np.empty(self.n + 2)
+        padded[:2] = 0.0
+        padded[2:] = u
+        return np.lib.stride_tricks.as_strided(padded, shape=(self.n_elements, 4),
+                                               strides=(2 * padded.strides[0], padded.strides[0]),
+                                               writeable=False)
 
     def at_points(self, u: np.ndarray, k: int = 0) -> np.ndarray:
         """k-th x-derivative (k = 0, 1, 2) of the FE field at the quadrature points, (ne, nq)."""
-        B = (self.B0, self.B1, self.B2)[k]
-        return np.einsum("ea,eaq->eq", self.local(u), B)
+        return self.fields(self.local(u), k)
 
     def scatter_vector(self, fe: np.ndarray) -> np.ndarray:
         """Sum element vectors (ne, 4) into a free vector."""
-        padded = np.bincount(self._gather.ravel(), weights=fe.ravel(), minlength=self.n + 2)
+        padded = np.zeros(self.n + 2)
+        padded[:-2] += fe[:, :2].ravel()
+        padded[2:] += fe[:, 2:].ravel()
         return padded[2:]
 
+    def load_vector(self, s_q: np.ndarray) -> np.ndarray:
+        """int s v dx for s given at the quadrature points (ne, nq)."""
+        return self.scatter_vector(self.element_vectors(s_q, 0))
+
+    # -- point evaluation -----------------------------------------------------------------------
     def evaluate(self, u: np.ndarray, x, k: int = 0) -> np.ndarray:
         """k-th derivative of the FE field at arbitrary points x in [0, 1] (k = 0, 1, 2)."""
         x = np.atleast_1d(np.asarray(x, dtype=float))
         if np.any((x < 0) | (x > 1)):
             raise ValueError(f"x must lie in [0, 1], got min {x.min()!r}, max {x.max()!r}")
-        e = np.clip(np.searchsorted(self.nodes, x, side="right") - 1, 0, self.n_elements - 1)
-        x0, h = self.nodes[e], np.diff(self.nodes)[e]
-        s = (x - x0) / h
-        # cubic Hermite shape functions on the reference interval, and their derivatives
-        if k == 0:
-            N = np.stack([1 - 3 * s**2 + 2 * s**3, h * (s - 2 * s**2 + s**3), 3 * s**2 - 2 * s**3, h * (-s**2 + s**3)])
-        elif k == 1:
-            N = np.stack([(-6 * s + 6 * s**2) / h, 1 - 4 * s + 3 * s**2, (6 * s - 6 * s**2) / h, -2 * s + 3 * s**2])
-        elif k == 2:
-            N = np.stack([(-6 + 12 * s) / h**2, (-4 + 6 * s) / h, (6 - 12 * s) / h**2, (-2 + 6 * s) / h])
-        else:
+        if k not in (0, 1, 2):
             raise ValueError(f"k must be 0, 1 or 2, got {k!r}")
-        ue = self.local(u)[e]  # (npts, 4)
-        return np.einsum("pa,ap->p", ue, N)
+        e = np.clip(np.searchsorted(self.nodes, x, side="right") - 1, 0, self.n_elements - 1)
+        h = self.h[e]
+        N = hermite_reference((x - self.nodes[e]) / h, k) * self.sa[e].T / h**k
+        return np.einsum("pa,ap->p", self.local(u)[e], N)
 
     def interpolate(self, w, wx) -> np.ndarray:
         """Free coefficient vector of the Hermite interpolant of w(x) with slope wx(x)."""

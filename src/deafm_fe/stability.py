@@ -122,5 +122,5 @@ def critical_voltage(system, phi_max: float | None = None, n_scan: int = 40, rto
     return CriticalVoltage(
         phi_dc=phi_c, kind=kind_hi, V=nd.V, P_over_eta=nd.beta2 * nd.V / nd.eta,
         omega=omega_from_lambda(lam_lo), bracket=(lo, hi),
-        info={"evaluations": n_eval, "formulation": system.formulation, "n_dof": system.n},
+        info={"evaluations": n_eval, "formulation": system.formulation, "n_dof": int(system.n)},
     )

@@ -88,6 +88,7 @@ class BeamSystem:
         self.K_bend_band = self.eta * ops.Kb_band
         self.K_volt_band = self.beta2 * ops.KV_band[self.formulation]
         self._steady_V = float(nd.voltage(0.0)) if nd.steady_voltage else None
+        self._lin_cache = None
 
     def with_params(self, params: Params) -> "BeamSystem":
         """The same mesh, formulation and load hooks with other parameters (no reassembly)."""
@@ -115,36 +116,69 @@ class BeamSystem:
             )
         return g
 
-    def _nonlinear(self, u, tangent: bool):
-        """Element force vectors and (optionally) element tangents of the stretching term."""
+    def linear_band(self, V: float) -> np.ndarray:
+        """Band array of eta K_b + beta2 V K_V (cached for the last V; do not modify)."""
+        if self._lin_cache is None or self._lin_cache[0] != V:
+            ab = self.K_bend_band + V * self.K_volt_band if V != 0.0 else self.K_bend_band
+            self._lin_cache = (V, ab)
+        return self._lin_cache[1]
+
+    def element_forces(self, ue: np.ndarray, V: float, tangent: bool = False, cache: dict | None = None):
+        """Element force vectors of bending + voltage + stretching, (n_el, 4), and (if ``tangent``)
+        the element tangents of the stretching term alone (n_el, 4, 4) (None without stretching).
+
+        ``ue``: element coefficients, ``ops.local(u)``. The tip force is not included. A ``cache``
+        dict receives w', w'' at the points so that :meth:`element_tangent` can reuse them.
+        """
         ops = self.ops
-        ue = ops.local(u)
-        w1 = np.einsum("ea,eaq->eq", ue, ops.B1)
-        b1dx = self.beta1 * ops.dx
+        us = ue * ops.sa
+        h = ops.h
+        fe = (self.eta / h**3)[:, None] * (us @ ops.Kb_ref_T)
+        if V != 0.0:
+            fe += (self.beta2 * V / h)[:, None] * (us @ ops.KV_ref_T[self.formulation])
+        fe *= ops.sa
+        if self.beta1 == 0.0:
+            return fe, None
+        w1 = ops.fields(ue, 1)
         if self.formulation == "paper":
-            w2 = np.einsum("ea,eaq->eq", ue, ops.B2)
-            fe = -np.einsum("eq,eaq->ea", b1dx * w1 * w1 * w2, ops.B0)
-            if not tangent:
-                return fe, None
-            Ke = -(np.einsum("eaq,ebq->eab", ops.B0 * (2.0 * b1dx * w1 * w2)[:, None, :], ops.B1)
-                   + np.einsum("eaq,ebq->eab", ops.B0 * (b1dx * w1 * w1)[:, None, :], ops.B2))
+            w2 = ops.fields(ue, 2)
+            fe -= ops.element_vectors(self.beta1 * w1 * w1 * w2, 0)
         else:
-            fe = np.einsum("eq,eaq->ea", b1dx * w1**3 / 3.0, ops.B1)
-            if not tangent:
-                return fe, None
-            Ke = np.einsum("eaq,ebq->eab", ops.B1 * (b1dx * w1 * w1)[:, None, :], ops.B1)
-        return fe, Ke
+            w2 = None
+            fe += ops.element_vectors((self.beta1 / 3.0) * w1**3, 1)
+        if cache is not None:
+            cache["w1"], cache["w2"] = w1, w2
+        return fe, (self.element_tangent(ue, {"w1": w1, "w2": w2}) if tangent else None)
+
+    def force_scale(self, ue: np.ndarray, V: float) -> float:
+        """Upper bound of |K_e| |u_e| (linear part) over the element entries: the size of the
+        summands of the force, hence of its round-off (row sums times the element's largest |u|)."""
+        ops = self.ops
+        umax = np.max(np.abs(ue) * ops.sa, axis=1)
+        b = (self.eta * ops.absrow["Kb"]) / ops.h**3
+        if V != 0.0:
+            b = b + (self.beta2 * abs(V) * ops.absrow[self.formulation]) / ops.h
+        return float(np.max(b * umax * np.max(ops.sa, axis=1)))
+
+    def element_tangent(self, ue: np.ndarray, cache: dict | None = None):
+        """Element tangents (n_el, 4, 4) of the stretching term at ``ue`` (None without stretching)."""
+        if self.beta1 == 0.0:
+            return None
+        ops = self.ops
+        w1 = cache["w1"] if cache else ops.fields(ue, 1)
+        if self.formulation == "paper":
+            # d/du of -beta1 int w'^2 w'' v: -beta1 int (2 w' w'' du' + w'^2 du'') v
+            w2 = cache["w2"] if cache else ops.fields(ue, 2)
+            return ops.element_matrices_sum([(-2.0 * self.beta1 * w1 * w2, 0, 1),
+                                             (-self.beta1 * w1 * w1, 0, 2)])
+        # d/du of (beta1/3) int w'^3 v': beta1 int w'^2 du' v'
+        return ops.element_matrices(self.beta1 * w1 * w1, 1, 1)
 
     def internal_force(self, u: np.ndarray, t: float = 0.0, Z: float | None = None) -> np.ndarray:
         """f(u, t): bending + voltage + stretching + van der Waals tip force (module docstring)."""
         u = np.asarray(u, dtype=float)
-        f = self.K_bend @ u
-        V = self.voltage(t)
-        if V != 0.0:
-            f += V * (self.K_volt @ u)
-        if self.beta1 != 0.0:
-            fe, _ = self._nonlinear(u, tangent=False)
-            f += self.ops.scatter_vector(fe)
+        fe, _ = self.element_forces(self.ops.local(u), self.voltage(t), tangent=False)
+        f = self.ops.scatter_vector(fe)
         if self.eta3 != 0.0:
             g = self.gap(u, Z)
             f[self.tip] -= self.eta3 / (g * g)
@@ -157,15 +191,10 @@ class BeamSystem:
         """
         u = np.asarray(u, dtype=float)
         V = self.voltage(t)
-        f = self.K_bend @ u
-        ab = self.K_bend_band.copy()
-        if V != 0.0:
-            f += V * (self.K_volt @ u)
-            ab += V * self.K_volt_band
-        if self.beta1 != 0.0:
-            fe, Ke = self._nonlinear(u, tangent=True)
-            f += self.ops.scatter_vector(fe)
-            ab += self.layout.from_elements(Ke)
+        fe, Ke = self.element_forces(self.ops.local(u), V, tangent=True)
+        f = self.ops.scatter_vector(fe)
+        ab = self.linear_band(V)
+        ab = ab + self.layout.from_elements(Ke) if Ke is not None else ab.copy()
         if self.eta3 != 0.0:
             g = self.gap(u, Z)
             f[self.tip] -= self.eta3 / (g * g)
@@ -189,7 +218,7 @@ class BeamSystem:
         if self.load is not None:
             ops = self.ops
             s = np.broadcast_to(np.asarray(self.load(ops.xq, t), dtype=float), ops.xq.shape)
-            F += ops.scatter_vector(np.einsum("eq,eaq->ea", s * ops.dx, ops.B0))
+            F += ops.load_vector(s)
         if self.tip_load is not None:
             F[self.tip] += float(self.tip_load(t))
         return F

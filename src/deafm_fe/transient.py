@@ -1,0 +1,403 @@
+"""Transient response of the FE beam, M u_tt + c M u_t + f(u, t) = F(t) (Eq. 19-20, 40).
+
+Two integrators:
+
+* ``scheme="generalized-alpha"`` (Chung & Hulbert 1993, J. Appl. Mech. 60:371): fixed step dt,
+  spectral radius at infinity ``rho_inf`` in [0, 1],
+  alpha_m = (2 rho_inf - 1)/(rho_inf + 1), alpha_f = rho_inf/(rho_inf + 1),
+  gamma = 1/2 - alpha_m + alpha_f, beta = (1 - alpha_m + alpha_f)^2 / 4, balance
+  M a_{n+1-alpha_m} + c M v_{n+1-alpha_f} + f(u_{n+1-alpha_f}, t_{n+1-alpha_f}) = F(t_{n+1-alpha_f}),
+  solved for u_{n+1} by Newton with the exact tangent
+  (1 - alpha_m)/(beta dt^2) M + c gamma (1 - alpha_f)/(beta dt) M + (1 - alpha_f) K_t
+  in band storage (LAPACK dgbsv). rho_inf = 1 is the average-acceleration (midpoint) rule: no
+  numerical damping, energy-conserving for the linear conservative beam; rho_inf < 1 damps the
+  unresolved high modes. Second-order accurate for every rho_inf. The default dt is 1/100 of
+  the first linearised period. Use it for long runs and for the undamped beam.
+* ``scheme="Radau"`` / ``"BDF"`` / any scipy ``solve_ivp`` method: the method of lines on
+  y = (u, v), with the exact Jacobian [[0, I], [-M^{-1} K_t, -c I]] (the K_t part analytic and
+  sparse; M^{-1} K_t is dense because the consistent mass is, so this path suits meshes of up to a
+  few hundred DOFs). Error-controlled (``rtol``, ``atol``). An undamped beam has its high modes on
+  the imaginary axis: Radau (A-stable, L-stable) handles them; BDF of order > 2 is not A-stable
+  there and may need tiny steps or go unstable -- prefer Radau, or generalized-alpha.
+
+Contact (NOTES.md, item 10): the run stops when the gap Z - w(1) falls to ``contact_gap`` (m);
+the crossing is located inside the step (cubic Hermite interpolation of the tip motion for
+generalized-alpha, the solver's dense output for the method of lines) and reported as an Event
+with status 1.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.linalg import lapack
+from scipy.optimize import brentq
+
+from deafm_rom.model import lift_f
+from deafm_rom.results import Event, Trajectory
+from deafm_rom.shapes import Modes, g as g_lift
+
+from .banded import KL, KU, BandedLU
+from .energy import ENERGY_KEYS, balance, energy_terms
+
+__all__ = ["simulate", "initial_state", "GeneralizedAlpha", "first_mode_projection"]
+
+
+_MOL_METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853", "RK23")
+
+
+class _NewtonFailure(RuntimeError):
+    pass
+
+
+def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0):
+    """(u0, v0) from the ROM amplitude W0 (w0 = phi_1 W0 + f(phi_1(1) W0) g, Eq. 21-26), from a
+    callable w0(x) (L2 projection with the consistent mass), or the static equilibrium (None)."""
+    s = fe.system
+    ops = s.ops
+    if W0 is not None and w0 is not None:
+        raise ValueError("give either W0 (ROM amplitude) or w0 (shape callable), not both")
+    if W0 is not None:
+        W0 = float(W0)
+        Wd = float(Wdot0)
+        if not (math.isfinite(W0) and math.isfinite(Wd)):
+            raise ValueError(f"W0 and Wdot0 must be finite, got {W0!r}, {Wd!r}")
+        m = Modes(1)
+        w1 = float(m.tip(0)[0]) * W0
+        f0 = float(lift_f(s.nd, w1)) if s.eta3 else 0.0
+        f1 = float(lift_f(s.nd, w1, 1)) if s.eta3 else 0.0
+        u0 = ops.interpolate(lambda x: m(x, 0)[0] * W0 + f0 * g_lift(x, 0),
+                             lambda x: m(x, 1)[0] * W0 + f0 * g_lift(x, 1))
+        fd = f1 * float(m.tip(0)[0]) * Wd
+        v0 = ops.interpolate(lambda x: m(x, 0)[0] * Wd + fd * g_lift(x, 0),
+                             lambda x: m(x, 1)[0] * Wd + fd * g_lift(x, 1))
+        if w0dot is not None:
+            raise ValueError("w0dot goes with w0; with W0 give Wdot0")
+        return u0, v0
+    lu = BandedLU(s.M_band)
+
+    def project(fun, name):
+        if not callable(fun):
+            raise ValueError(f"{name} must be a callable of x in [0, 1], got {fun!r}")
+        val = np.broadcast_to(np.asarray(fun(ops.xq), dtype=float), ops.xq.shape)
+        if not np.all(np.isfinite(val)):
+            raise ValueError(f"{name}(x) must be finite on [0, 1]")
+        return lu.solve(ops.load_vector(val))
+
+    u0 = fe.equilibrium().u if w0 is None else project(w0, "w0")
+    v0 = np.zeros(s.n) if w0dot is None else project(w0dot, "w0dot")
+    return u0, v0
+
+
+def first_mode_projection(fe):
+    """(p1, Y1): W = p1 . u - f(w1) Y1 is int (w - f g) phi_1 dx (phi_1 orthonormal, Eq. 26)."""
+    ops = fe.system.ops
+    m = Modes(1)
+    phi = m(ops.xq.ravel(), 0)[0].reshape(ops.xq.shape)
+    p1 = ops.load_vector(phi)
+    Y1 = float(np.sum(ops.dx * phi * g_lift(ops.xq, 0)))
+    return p1, Y1
+
+
+class _Recorder:
+    """Collects the output series of a run (t, tip, W, Wdot, energies, snapshots)."""
+
+    def __init__(self, fe, energy: bool, snapshots, store_states: bool):
+        self.fe, self.s = fe, fe.system
+        self.p1, self.Y1 = first_mode_projection(fe)
+        self.energy = energy
+        self.snap_every = snapshots
+        self.store_states = store_states
+        self.t, self.w1, self.W, self.Wd = [], [], [], []
+        self.terms = {k: [] for k in ENERGY_KEYS}
+        self.pd, self.pv, self.pf = [], [], []
+        self.Q, self.Qd, self.snaps_t, self.snaps_u = [], [], [], []
+        self.count = 0
+
+    def add(self, t, u, v):
+        s = self.s
+        w1 = u[s.tip]
+        f0 = lift_f(s.nd, w1) if s.eta3 else 0.0
+        f1 = lift_f(s.nd, w1, 1) if s.eta3 else 0.0
+        self.t.append(t)
+        self.w1.append(w1)
+        self.W.append(self.p1 @ u - f0 * self.Y1)
+        self.Wd.append(self.p1 @ v - f1 * v[s.tip] * self.Y1)
+        if self.energy:
+            e = energy_terms(s, u, v, t)
+            for k in ENERGY_KEYS:
+                self.terms[k].append(e[k])
+            Mv = s.M @ v
+            self.pd.append(s.c * float(v @ Mv))
+            Vdot = float(s.nd.voltage_rate(t))
+            self.pv.append(-0.5 * s.beta2 * Vdot * e["_int_w1sq"])
+            self.pf.append(float(s.external_force(t) @ v) if s.has_loads else 0.0)
+        if self.store_states:
+            self.Q.append(u.copy())
+            self.Qd.append(v.copy())
+        if self.snap_every and self.count % self.snap_every == 0:
+            self.snaps_t.append(t)
+            self.snaps_u.append(u.copy())
+        self.count += 1
+
+    def result(self, event, status, message, info):
+        s, L = self.s, self.s.params.L
+        t = np.asarray(self.t)
+        w1 = np.asarray(self.w1)
+        energy = None
+        if self.energy:
+            energy = balance(s, t, self.terms, self.pd, self.pv, self.pf)
+        snaps = None
+        if self.snap_every:
+            snaps = {"t": np.asarray(self.snaps_t), "u": np.asarray(self.snaps_u), "x": s.nodes,
+                     "w": np.asarray([np.concatenate(([0.0], q[0::2])) for q in self.snaps_u])}
+        return Trajectory(
+            t=t, W=np.asarray(self.W), Wdot=np.asarray(self.Wd), tip=w1 * L, gap=(s.Z - w1) * L,
+            event=event, params=s.params, status=status, message=message, info=info,
+            Q=np.asarray(self.Q).T if self.store_states else None,
+            Qdot=np.asarray(self.Qd).T if self.store_states else None, energy=energy, snapshots=snaps)
+
+
+class GeneralizedAlpha:
+    """One-step generalized-alpha integrator on a :class:`~deafm_fe.system.BeamSystem`
+    (module docstring for the equations). ``step(t, u, v, a, dt)`` returns (u, v, a, newton_iters)."""
+
+    def __init__(self, system, rho_inf: float = 1.0, newton_tol: float = 1e-10, max_newton: int = 25):
+        if not (0.0 <= rho_inf <= 1.0):
+            raise ValueError(f"rho_inf must be in [0, 1], got {rho_inf!r}")
+        self.s = system
+        r = float(rho_inf)
+        self.am = (2.0 * r - 1.0) / (r + 1.0)
+        self.af = r / (r + 1.0)
+        self.gamma = 0.5 - self.am + self.af
+        self.beta = 0.25 * (1.0 - self.am + self.af) ** 2
+        self.newton_tol = newton_tol
+        self.max_newton = max_newton
+        self._dt = self._V = None
+        self.newton_history = []
+
+    def _coefficients(self, dt, V):
+        if dt != self._dt or V != self._V:
+            s, b, g = self.s, self.beta, self.gamma
+            self._dt, self._V = dt, V
+            ca = (1.0 - self.am) / (b * dt * dt)  # d(M-term)/du_{n+1}
+            cv = s.c * g * (1.0 - self.af) / (b * dt)  # d(c M v-term)/du_{n+1}
+            # linear part of the effective matrix: constant while dt and V are
+            self.J_lin = (ca + cv) * s.M_band + (1.0 - self.af) * s.linear_band(V)
+
+    def step(self, t, u, v, a, dt):
+        """Advance (u, v, a) from t by dt; returns (u, v, a, Newton iterations)."""
+        s = self.s
+        ops = s.ops
+        am, af, b, g = self.am, self.af, self.beta, self.gamma
+        tm = t + (1.0 - af) * dt
+        V = s.voltage(tm)
+        self._coefficients(dt, V)
+        F = s.external_force(tm) if s.has_loads else None
+        c1 = 1.0 / (b * dt * dt)
+        c2 = (0.5 - b) / b
+        base = -c1 * (u + dt * v) - c2 * a  # a_{n+1} = c1 u_{n+1} + base
+        vbase = v + dt * (1.0 - g) * a  # v_{n+1} = vbase + dt g a_{n+1}
+        mconst = am * a + (s.c * af) * v
+        u1 = u + dt * v + (0.5 * dt * dt) * a  # predictor: unchanged acceleration
+        scale = None
+        tip, eta3, Z = s.tip, s.eta3, s.Z
+        mc = (1.0 - am) + (s.c * (1.0 - af)) * dt * g  # m = mc a_{n+1} + mconst2
+        mconst2 = mconst + (s.c * (1.0 - af)) * vbase
+        cache = {}
+        for it in range(self.max_newton + 1):
+            a1 = c1 * u1 + base
+            umid = (1.0 - af) * u1 + af * u
+            ue = ops.local(umid)
+            fe, _ = s.element_forces(ue, V, cache=cache)
+            mloc = ops.local(mc * a1 + mconst2)
+            fe += ops.mass_apply(mloc)
+            r = ops.scatter_vector(fe)
+            gap = Z - umid[tip]
+            if eta3 != 0.0:
+                if not gap > 0:
+                    raise ValueError(f"Newton iterate reaches the sample (gap {gap!r} <= 0)")
+                r[tip] -= eta3 / (gap * gap)
+            if F is not None:
+                r -= F
+            if scale is None:
+                # size of the summands of the residual, hence of its round-off
+                scale = max(s.force_scale(ue, V), float(np.max(np.abs(fe))),
+                            eta3 / (gap * gap) if eta3 else 0.0, np.finfo(float).tiny)
+            rn = float(np.max(np.abs(r)))
+            if rn <= self.newton_tol * scale:
+                self.newton_history.append(it)
+                return u1, vbase + (dt * g) * a1, a1, it
+            if it == self.max_newton:
+                break
+            Ke = s.element_tangent(ue, cache)
+            J = self.J_lin + (1.0 - af) * s.layout.from_elements(Ke) if Ke is not None else self.J_lin.copy()
+            if eta3 != 0.0:
+                J[s._tip_band] -= (1.0 - af) * 2.0 * eta3 / (gap * gap * gap)
+            _, _, du, info = lapack.dgbsv(KL, KU, J, -r, overwrite_ab=True, overwrite_b=True)
+            if info != 0:
+                raise _NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
+            u1 = u1 + du
+            if float(np.max(np.abs(du))) <= self.newton_tol * float(np.max(np.abs(u1))):
+                # converged by the increment: the residual left is O(|du|^2)
+                a1 = c1 * u1 + base
+                self.newton_history.append(it + 1)
+                return u1, vbase + (dt * g) * a1, a1, it + 1
+        raise _NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "
+                             f"(||R||_inf = {rn:.3e}, tolerance {self.newton_tol * scale:.3e})")
+
+
+def _default_dt(fe, u0):
+    try:
+        om = fe.frequencies(1, u_eq=u0 if fe.system.has_loads else None)
+    except Exception:  # noqa: BLE001 - fall back to the bare beam
+        om = np.array([math.sqrt(fe.system.eta) * 1.8751040687119611**2])
+    om1 = float(np.real(om[0]))
+    if not om1 > 0:
+        om1 = math.sqrt(fe.system.eta) * 1.8751040687119611**2
+    return 2.0 * math.pi / om1 / 100.0
+
+
+def simulate(fe, t_end, dt=None, W0=None, w0=None, w0dot=None, Wdot0=0.0, scheme="generalized-alpha",
+             rho_inf=1.0, rtol=1e-8, atol=1e-14, contact_gap=0.165e-9, energy=True, snapshots=None,
+             store_states=False, newton_tol=1e-10, max_newton=25, max_step=np.inf):
+    """Integrate from t = 0 to ``t_end`` (nondimensional); returns a Trajectory (module docstring).
+
+    ``W0`` (+``Wdot0``): the ROM's initial amplitude; ``w0``/``w0dot``: callables of x; neither:
+    the static equilibrium. ``energy``: record the balance of :mod:`deafm_fe.energy`.
+    ``snapshots``: store u every that many outputs. ``store_states``: keep all u, v in Q, Qdot.
+    ``dt`` fixed step (generalized-alpha; default T1/100) or initial step (method of lines).
+    """
+    t_end = float(t_end)
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"t_end must be a finite number > 0, got {t_end!r}")
+    if dt is not None and not (math.isfinite(float(dt)) and float(dt) > 0):
+        raise ValueError(f"dt must be a finite number > 0 or None, got {dt!r}")
+    if not contact_gap > 0:
+        raise ValueError(f"contact_gap must be > 0 (metres), got {contact_gap!r}")
+    if snapshots is not None and (isinstance(snapshots, bool) or int(snapshots) != snapshots or snapshots < 1):
+        raise ValueError(f"snapshots must be a positive integer or None, got {snapshots!r}")
+    s = fe.system
+    L = s.params.L
+    gc = contact_gap / L
+    u0, v0 = initial_state(fe, W0, w0, w0dot, Wdot0)
+    if not s.Z - u0[s.tip] > gc:
+        raise ValueError(f"initial gap {(s.Z - u0[s.tip]) * L!r} m is not above contact_gap = {contact_gap!r} m")
+    if scheme not in _MOL_METHODS and scheme != "generalized-alpha":
+        raise ValueError(f"scheme must be 'generalized-alpha' or one of {sorted(_MOL_METHODS)}, got {scheme!r}")
+    rec = _Recorder(fe, energy, snapshots, store_states)
+    if scheme == "generalized-alpha":
+        return _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton)
+    return _run_mol(fe, rec, u0, v0, t_end, dt, scheme, rtol, atol, gc, max_step)
+
+
+def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton):
+    s = fe.system
+    L = s.params.L
+    if dt is None:
+        dt = _default_dt(fe, u0)
+    dt = float(dt)
+    ga = GeneralizedAlpha(s, rho_inf, newton_tol, max_newton)
+    lu = BandedLU(s.M_band)
+    t = 0.0
+    u, v = u0, v0
+    F0 = s.external_force(0.0) if s.has_loads else 0.0
+    a = lu.solve(F0 - s.c * (s.M @ v) - s.internal_force(u, 0.0))
+    rec.add(t, u, v)
+    n_steps = int(math.ceil(t_end / dt - 1e-9))
+    event, status, message = None, 0, "reached t_end"
+    for k in range(n_steps):
+        h = min(dt, t_end - t)
+        try:
+            u1, v1, a1, _ = _advance(ga, t, u, v, a, h, depth=0)
+        except (_NewtonFailure, ValueError, np.linalg.LinAlgError) as exc:
+            status, message = -1, f"step at t = {t:.6g} failed: {exc}"
+            break
+        g0, g1 = s.Z - u[s.tip], s.Z - u1[s.tip]
+        if g1 <= gc:
+            # cubic Hermite interpolation of the tip motion on [t, t + h]
+            w0_, w1_ = u[s.tip], u1[s.tip]
+            d0, d1 = v[s.tip] * h, v1[s.tip] * h
+
+            def gap_at(x):
+                h00, h10 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x
+                h01, h11 = -2 * x**3 + 3 * x**2, x**3 - x**2
+                return s.Z - (h00 * w0_ + h10 * d0 + h01 * w1_ + h11 * d1) - gc
+
+            x = brentq(gap_at, 0.0, 1.0, xtol=1e-14) if gap_at(0.0) > 0 else 0.0
+            te = t + x * h
+            ue = u + x * (u1 - u)
+            ue[s.tip] = s.Z - gc
+            ve = v + x * (v1 - v)
+            rec.add(te, ue, ve)
+            event = Event("contact", te, gc * L, f"tip reached the contact distance {gc * L:.4g} m "
+                          f"(gap = Z - w(L)) at t = {te:.8g}")
+            status, message = 1, event.message
+            break
+        t = t + h
+        u, v, a = u1, v1, a1
+        rec.add(t, u, v)
+    info = {"n_steps": len(rec.t) - 1, "dt": dt, "rho_inf": rho_inf, "scheme": "generalized-alpha",
+            "newton_iterations": int(np.sum(ga.newton_history)),
+            "max_newton_iterations": int(np.max(ga.newton_history)) if ga.newton_history else 0,
+            "n_dof": int(s.n), "formulation": s.formulation}
+    return rec.result(event, status, message, info)
+
+
+def _advance(ga, t, u, v, a, h, depth):
+    """One step, halved recursively (up to 8 times) if Newton fails (e.g. an iterate past contact)."""
+    try:
+        return ga.step(t, u, v, a, h)
+    except (_NewtonFailure, ValueError):
+        if depth >= 8:
+            raise
+        u1, v1, a1, _ = _advance(ga, t, u, v, a, 0.5 * h, depth + 1)
+        return _advance(ga, t + 0.5 * h, u1, v1, a1, 0.5 * h, depth + 1)
+
+
+def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step):
+    s = fe.system
+    L = s.params.L
+    n = s.n
+    lu = BandedLU(s.M_band)
+    nfe = {"f": 0, "j": 0}
+
+    def fun(t, y):
+        nfe["f"] += 1
+        u, v = y[:n], y[n:]
+        rhs = -s.internal_force(u, t) - s.c * (s.M @ v)
+        if s.has_loads:
+            rhs += s.external_force(t)
+        return np.concatenate((v, lu.solve(rhs)))
+
+    def jac(t, y):
+        nfe["j"] += 1
+        Kt = s.stiffness_tangent(y[:n], t, fmt="dense")
+        J = np.zeros((2 * n, 2 * n))
+        J[:n, n:] = np.eye(n)
+        J[n:, :n] = -lu.solve(Kt)
+        J[n:, n:] = -s.c * np.eye(n)
+        return J
+
+    def contact(t, y):
+        return s.Z - y[s.tip] - gc
+
+    contact.terminal = True
+    contact.direction = -1
+    options = {} if method in ("RK45", "DOP853", "RK23") else {"jac": jac}
+    sol = solve_ivp(fun, (0.0, t_end), np.concatenate((u0, v0)), method=method, rtol=rtol, atol=atol,
+                    events=contact, first_step=dt, max_step=max_step, **options)
+    for t, y in zip(sol.t, sol.y.T):
+        rec.add(float(t), y[:n], y[n:])
+    event = None
+    status = sol.status
+    message = sol.message
+    if sol.status == 1 and len(sol.t_events[0]):
+        te = float(sol.t_events[0][0])
+        event = Event("contact", te, gc * L, f"tip reached the contact distance {gc * L:.4g} m at t = {te:.8g}")
+        message = event.message
+    info = {"n_steps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "scheme": method,
+            "rtol": rtol, "atol": atol, "n_dof": int(n), "formulation": s.formulation}
+    return rec.result(event, status, message, info)
