@@ -17,8 +17,10 @@ import dataclasses
 
 import numpy as np
 
+from . import signals
 from .cli_common import add_params_args, emit, params_from_args
 from .rom import ROM
+from .shapes import g
 
 __all__ = ["register"]
 
@@ -55,44 +57,87 @@ def _coefficients(args) -> int:
     payload = _header(rom)
     payload["Y"] = c.Y
     payload["groups"] = s
-    payload["omega0_hz"] = float(rom.params.to_hz(c.omega0)) if np.isfinite(c.omega0) else None
+    payload["omega0_hz"] = float(rom.params.to_hz(c.omega0)) if c.omega0_defined else None
     lines = [f"ROM coefficients ({rom.formulation}, {rom.n_modes} mode(s), {c.n_quad} Gauss points)"]
     if rom.n_modes == 1:
         lines += [f"  {k:4s} = {v: .8g}" for k, v in c.Y.items()]
     else:
         lines += [f"  {k:4s} shape {np.shape(v)}" for k, v in c.Y.items()]
-    lines += ["Eq. 31-45 (first mode):"] + [f"  {k:7s} = {v: .8g}" for k, v in s.items()]
-    if payload["omega0_hz"] is not None:
+    lines += ["Eq. 31-45 (first mode):"]
+    lines += [f"  {k:14s} = {v: .8g}" for k, v in s.items() if isinstance(v, float)]
+    if c.omega0_defined:
         lines.append(f"  omega0 = {c.omega0:.8g} (nondimensional) = {payload['omega0_hz']:.6g} Hz")
-    if "note" in c.info:
-        payload["note"] = c.info["note"]
-        lines.append(f"  note: {c.info['note']}")
+    else:
+        payload["note"] = s["note"]
+        lines.append("  omega0 = undefined")
+        lines.append(f"  note: {s['note']}")
     emit(args, payload, "\n".join(lines))
+
+    def draw(ax):
+        x = np.linspace(0.0, 1.0, 201)
+        for n, phi in enumerate(rom.modes(x), start=1):
+            ax.plot(x, phi, label=f"phi_{n}")
+        ax.plot(x, g(x) / np.max(np.abs(g(x))), "k--", label="g / max|g| (Eq. 23)")
+        ax.set_xlabel("x / L (-)")
+        ax.set_ylabel("mode shape (-)")
+        ax.legend(fontsize=8)
+
+    _plot(args, draw)
     return 0
+
+
+def _forcing_period(rom: ROM):
+    """2 pi / Omega (Eq. 41) when the voltage has an AC part, else None."""
+    p = rom.params
+    return 2.0 * np.pi / p.Omega if p.phi_ac != 0 and p.Omega > 0 else None
+
+
+def _analysis(rom: ROM, traj, t_min, period) -> dict:
+    """Dominant frequency (signals.dominant_frequency) and, for a forced run, the stroboscopic
+    Poincare section of the trajectory; each entry None with a reason when the run is too short."""
+    out = {"t_min": t_min, "dominant_omega": None, "dominant_hz": None, "poincare": None}
+    try:
+        om = signals.dominant_frequency(traj.t, traj.W, t_min=t_min)
+        out.update(dominant_omega=om, dominant_hz=float(rom.params.to_hz(om)))
+    except ValueError as exc:
+        out["dominant_reason"] = str(exc)
+    if period is not None:
+        try:
+            tk, yk, vk = signals.poincare_stroboscopic(traj.t, traj.W, traj.Wdot, period, t_min=t_min)
+            out["poincare"] = {"period": period, "t": tk, "W": yk, "Wdot": vk}
+        except ValueError as exc:
+            out["poincare_reason"] = str(exc)
+    return out
 
 
 def _simulate(args) -> int:
     rom = _rom(args)
     traj = rom.simulate(args.t_end, args.W0, args.Wdot0, model=args.model, method=args.method,
                         rtol=args.rtol, atol=args.atol, t_eval=args.n_points,
-                        contact_gap=args.contact_gap)
+                        contact_gap=args.contact_gap, keep_constant=args.keep_constant,
+                        keep_vac2=args.keep_vac2)
+    period = _forcing_period(rom)
+    ana = _analysis(rom, traj, args.t_min, period)
     payload = _header(rom)
     payload.update(status=traj.status, message=traj.message, info=traj.info,
                    event=dataclasses.asdict(traj.event) if traj.event else None,
                    t=traj.t, t_s=traj.t_seconds, W=traj.W, Wdot=traj.Wdot, tip_m=traj.tip,
-                   gap_m=traj.gap)
+                   gap_m=traj.gap, analysis=ana)
     ev = traj.event.message if traj.event else "none"
+    dom = (f"{ana['dominant_omega']:.8g} (nondimensional) = {ana['dominant_hz']:.6g} Hz"
+           if ana["dominant_omega"] is not None else "n/a")
     text = (f"simulate ({args.model}, {args.method}): t in [0, {traj.t[-1]:.6g}], status {traj.status}\n"
             f"  W in [{traj.W.min():.6g}, {traj.W.max():.6g}], min gap {traj.gap.min():.6g} m\n"
-            f"  event: {ev}\n  nfev {traj.info['nfev']}, njev {traj.info['njev']}, nlu {traj.info['nlu']}")
+            f"  event: {ev}\n  dominant frequency: {dom}\n"
+            f"  nfev {traj.info['nfev']}, njev {traj.info['njev']}, nlu {traj.info['nlu']}")
+    if ana["poincare"] is not None:
+        text += f"\n  Poincare section: {ana['poincare']['t'].size} points at period {period:.6g}"
     emit(args, payload, text)
+    if args.plot:  # time history, phase plane, Poincare map (forced runs), FFT (Fig. 9-11)
+        from .plots import response_figure, save_figure
 
-    def draw(ax):
-        from .plots import plot_time_history
-
-        plot_time_history(ax, traj)
-
-    _plot(args, draw)
+        use_period = period if ana["poincare"] is not None else None
+        save_figure(response_figure(traj, period=use_period, t_min=args.t_min), args.plot)
     return 0
 
 
@@ -110,7 +155,9 @@ def _static(args) -> int:
                    frequencies=om_list,
                    frequencies_hz=[float(p.to_hz(abs(w))) for w in om_list] if not np.iscomplexobj(om) else None,
                    curve={"Z_m": curve.Z, "delta_m": curve.delta, "stable": curve.stable,
-                          "folds_m": curve.folds, "reason": curve.info["reason"]})
+                          "folds_m": curve.folds, "reason": curve.info["reason"],
+                          "Z": curve.Z / p.L, "delta": curve.delta / p.L,
+                          "folds": [(z / p.L, d / p.L) for z, d in curve.folds]})
     folds = ", ".join(f"Z = {z:.6g} m, Delta = {d:.6g} m" for z, d in curve.folds) or "none"
     text = (f"static ({rom.formulation}, {rom.n_modes} mode(s)) at Z = {p.Z:.6g} m:\n"
             f"  equilibrium tip {eq.tip:.6g} m, gap {eq.gap:.6g} m, stable {eq.stable}\n"
@@ -134,6 +181,8 @@ def _backbone(args) -> int:
     om = rom.backbone(a)
     payload = _header(rom)
     payload.update(a=a, omega=om, omega_hz=rom.params.to_hz(om), omega0=c.omega0,
+                   omega0_hz=float(rom.params.to_hz(c.omega0)),
+                   tip_amplitude_m=rom.params.to_metres(a * abs(rom.p[0])),
                    alpha_q=c.alpha_q, alpha_c=c.alpha_c,
                    kind="softening" if om[-1] < om[0] else "hardening")
     text = (f"backbone Eq. 39: omega0 = {c.omega0:.8g}, alpha_q = {c.alpha_q:.8g}, alpha_c = {c.alpha_c:.8g}\n"
@@ -153,7 +202,9 @@ def _frc(args) -> int:
     rom = _rom(args)
     fr = rom.frequency_response(printed=args.printed, n=args.n)
     payload = _header(rom)
-    payload.update(a=fr.a, sigma=fr.sigma, Omega=fr.Omega, stable=fr.stable, jumps=fr.jumps,
+    payload.update(a=fr.a, sigma=fr.sigma, Omega=fr.Omega, Omega_hz=rom.params.to_hz(fr.Omega),
+                   stable=fr.stable, jumps=fr.jumps,
+                   jumps_hz=[(float(rom.params.to_hz(o)), a) for o, a in fr.jumps],
                    kappa=fr.kappa, mu=fr.mu, G=fr.G, printed=fr.printed, a_max=fr.info["a_max"],
                    tip_amplitude_m=rom.params.to_metres(fr.a * abs(rom.p[0])))
     jumps = ", ".join(f"Omega = {o:.10g} (a = {a:.4g})" for o, a in fr.jumps) or "none"
@@ -204,6 +255,12 @@ def register(subparsers) -> None:
     p.add_argument("--atol", type=float, default=1e-14)
     p.add_argument("--n-points", type=int, default=2001, help="uniform output points")
     p.add_argument("--contact-gap", type=float, default=0.165e-9, help="contact distance, m")
+    p.add_argument("--keep-constant", action="store_true",
+                   help="cubic model: keep the constant load Eq. 45 drops (erratum 3)")
+    p.add_argument("--keep-vac2", action="store_true",
+                   help="cubic model: keep the V_AC^2 term Eq. 43 drops (erratum 8)")
+    p.add_argument("--t-min", type=float, default=None,
+                   help="drop t < T_MIN (transient) from the spectrum and the Poincare section")
     p.set_defaults(func=_simulate)
 
     p = sub.add_parser("static", help="equilibrium, frequencies and the Delta(Z) curve")
