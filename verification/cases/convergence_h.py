@@ -1,0 +1,83 @@
+"""FE h-refinement: first frequency, static tip and transient tip at a fixed time, with observed
+order, Richardson extrapolation and Roache's grid convergence index (:mod:`verification.gci`).
+
+References: the exact characteristic equation and the exact linear static solution of the beam
+with the linearised tip load (:mod:`verification.references`) for the first two; for the transient
+tip (no closed form) the three-grid observed order and the GCI band. Paper parameters, 100 V,
+paper formulation. Theory: cubic Hermite elements converge at order 4 in these quantities.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deafm_rom import presets
+
+from .. import gci
+from ..checks import at_most, within
+from ..references import beam_frequencies, static_tip_deflection, tip_spring
+
+ID = "convergence-h"
+TITLE = "FE h-refinement: frequency, static tip, transient tip -- observed order and GCI"
+ORDER = 130
+
+
+def run(ctx):
+    res = ctx.result
+    BeamFE = ctx.fe_class()
+    p = presets.paper()
+    ctx.record_params("paper", p)
+    nd = p.nondim
+    P, k, F0 = nd.beta2 * nd.V_DC, tip_spring(nd.eta3, nd.Z), nd.eta3 / nd.Z**2
+    om_ex = beam_frequencies(1, P, nd.eta, k, "paper")[0]
+    tip_ex = static_tip_deflection(F0, P, nd.eta, k, "paper") * p.L
+    meshes = [4, 8, 16] if ctx.quick else [2, 4, 8, 16]
+    t_fix, dt = (0.1, 1e-4) if ctx.quick else (0.2, 1e-4)
+    om, tip, ttip = [], [], []
+    for n in meshes:
+        fe = BeamFE(p, n_elements=n)
+        with ctx.timer("FE modal and static"):
+            om.append(float(np.real(fe.frequencies(1)[0])))
+            tip.append(fe.equilibrium(tol=1e-15).tip)
+        with ctx.timer("FE transient"):
+            tr = fe.simulate(t_fix, dt=dt, W0=1e-4, energy=False)
+        ttip.append(float(tr.tip[-1]))
+    h = 1.0 / np.array(meshes, float)
+    e_om = np.abs(np.array(om) / om_ex - 1)
+    e_tip = np.abs(np.array(tip) / tip_ex - 1)
+    rows = []
+    for name, vals, e, ref in (("first frequency", om, e_om, om_ex), ("static tip (m)", tip, e_tip, tip_ex)):
+        order = gci.slope(h[-2:], e[-2:])
+        res.add(within(f"{name}: observed order against the exact value", order, 3.7, 4.3,
+                       source="exact reference (references); theory: order 4 for cubic Hermite",
+                       note="slope between the two finest meshes; +-0.3 for pre-asymptotic curvature"))
+        p3 = gci.observed_order(vals[-1], vals[-2], vals[-3])
+        g = gci.gci_fine(vals[-1], vals[-2], p3)
+        res.add(at_most(f"{name}: exact error / GCI of the finest grid", abs(vals[-1] / ref - 1) / g, 1.0,
+                        source="Roache's GCI (Fs = 1.25) must bracket the exact value",
+                        note="an error band that failed to contain the exact value would make the GCI useless"))
+        rows.append([name, *vals, ref, order, p3, g])
+    p3 = gci.observed_order(ttip[-1], ttip[-2], ttip[-3])
+    g = gci.gci_fine(ttip[-1], ttip[-2], p3)
+    res.add(within(f"transient tip at t = {t_fix}: three-grid observed order", p3, 3.5, 4.5,
+                   source="theory: order 4 in space at fixed dt = 1e-4 (the time error is common to all meshes)",
+                   note="three-grid order is noisier than an error slope: +-0.5"),
+            at_most(f"transient tip at t = {t_fix}: GCI of the finest grid", g, 1e-5,
+                    source="Roache's GCI (Fs = 1.25)",
+                    note="measured ~1.6e-6 at 16 elements: the first-mode motion is well resolved"))
+    rows.append([f"transient tip at t = {t_fix} (m)", *ttip, gci.richardson(ttip[-1], ttip[-2], p3), None, p3, g])
+    res.tables.append({"title": "h-refinement (paper formulation, 100 V)",
+                       "columns": ["quantity", *[f"n = {n}" for n in meshes], "exact / extrapolated",
+                                   "error order (2 finest)", "3-grid order", "GCI fine"], "rows": rows})
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.5))
+    ax.loglog(h, e_om, "o-", label="first frequency")
+    ax.loglog(h, e_tip, "s-", label="static tip")
+    ax.loglog(h, e_om[0] * (h / h[0]) ** 4, "k:", label="slope 4")
+    ax.set_xlabel("h")
+    ax.set_ylabel("relative error")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    ctx.save_figure(fig, "orders")
+    return res

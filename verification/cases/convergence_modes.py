@@ -1,0 +1,76 @@
+"""ROM convergence with the number of modes towards the exact beam: first frequency (linearised
+about the equilibrium) and static tip at 100 V, both formulations, n_modes = 1, 2, 4, 8.
+
+References: the exact characteristic equation and the exact linear static solution
+(:mod:`verification.references`); the FE (32 elements) beside them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deafm_rom import presets
+
+from .. import gci
+from ..checks import at_most, holds
+from ..references import beam_frequencies, static_tip_deflection, tip_spring
+
+ID = "convergence-modes"
+TITLE = "ROM convergence with the number of modes (frequency, static tip) towards the exact beam and the FE"
+ORDER = 140
+
+
+def run(ctx):
+    res = ctx.result
+    ROM = ctx.rom_class()
+    p = presets.paper()
+    ctx.record_params("paper", p)
+    nd = p.nondim
+    P, k, F0 = nd.beta2 * nd.V_DC, tip_spring(nd.eta3, nd.Z), nd.eta3 / nd.Z**2
+    modes = [1, 2, 4] if ctx.quick else [1, 2, 4, 8]
+    rows = []
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.5))
+    for form in ("paper", "variational"):
+        om_ex = beam_frequencies(1, P, nd.eta, k, form)[0]
+        tip_ex = static_tip_deflection(F0, P, nd.eta, k, form) * p.L
+        e_om, e_tip = [], []
+        for n in modes:
+            rom = ROM(p, n_modes=n, formulation=form)
+            with ctx.timer("ROM frequencies and equilibria"):
+                om = float(np.real(rom.frequencies(1)[0]))
+                tip = rom.equilibrium().tip
+            e_om.append(abs(om / om_ex - 1))
+            e_tip.append(abs(tip / tip_ex - 1))
+            rows.append([form, n, om, om_ex, e_om[-1], tip, tip_ex, e_tip[-1]])
+        res.add(holds(f"first-frequency error decreases with n_modes ({form})", bool(np.all(np.diff(e_om) < 0)),
+                      source="exact characteristic equation", note="Galerkin convergence"),
+                holds(f"static-tip error decreases with n_modes ({form})", bool(np.all(np.diff(e_tip) < 0)),
+                      source="exact linear static solution", note="Galerkin convergence"),
+                at_most(f"first-frequency error with {modes[-1]} modes ({form})", e_om[-1],
+                        5e-5 if ctx.quick else 5e-6, source="exact characteristic equation",
+                        note="measured 3.4e-6 (4 modes) and 2.5e-7 (8 modes), paper formulation"),
+                at_most(f"static-tip error with {modes[-1]} modes ({form})", e_tip[-1], 2e-4 if ctx.quick else 5e-5,
+                        source="exact linear static solution",
+                        note="a point load converges slowly in modes (~n^-2): measured 4.8e-5 (4), 1.0e-5 (8)"))
+        res.text.append(f"{form}: observed rate of the frequency error between the last two n_modes: "
+                        f"{-gci.slope(modes[-2:], e_om[-2:]):.2f}; of the static tip: {-gci.slope(modes[-2:], e_tip[-2:]):.2f}.")
+        ax.loglog(modes, e_om, "o-", label=f"frequency, {form}")
+        ax.loglog(modes, e_tip, "s--", label=f"static tip, {form}")
+    with ctx.optional("FE beside the ROM"):
+        fe_om = {f: float(np.real(ctx.fe_class()(p, n_elements=32, formulation=f).frequencies(1)[0]))
+                 for f in ("paper", "variational")}
+        for r in rows:
+            r.append(fe_om[r[0]])
+        res.text.append("FE (32 elements) first frequency: " + ", ".join(f"{f} {v:.8f}" for f, v in fe_om.items()))
+    res.tables.append({"title": "ROM vs number of modes (100 V)",
+                       "columns": ["formulation", "n_modes", "omega1", "exact", "rel. error", "static tip (m)",
+                                   "exact tip (m)", "rel. error"] + (["FE omega1"] if len(rows[0]) > 8 else []),
+                       "rows": rows})
+    ax.set_xlabel("n_modes")
+    ax.set_ylabel("relative error")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    ctx.save_figure(fig, "errors")
+    return res
