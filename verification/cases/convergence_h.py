@@ -32,7 +32,7 @@ def run(ctx):
     om_ex = beam_frequencies(1, P, nd.eta, k, "paper")[0]
     tip_ex = static_tip_deflection(F0, P, nd.eta, k, "paper") * p.L
     meshes = [4, 8, 16] if ctx.quick else [2, 4, 8, 16]
-    t_fix, dt = (0.1, 1e-4) if ctx.quick else (0.2, 1e-4)
+    t_fix, dt = 0.2, 1e-4  # a fixed time where the tip is not near a turning point of the error
     om, tip, ttip = [], [], []
     for n in meshes:
         fe = BeamFE(p, n_elements=n)
