@@ -208,9 +208,10 @@ def _frc(args) -> int:
                    kappa=fr.kappa, mu=fr.mu, G=fr.G, printed=fr.printed, a_max=fr.info["a_max"],
                    tip_amplitude_m=rom.params.to_metres(fr.a * abs(rom.p[0])))
     jumps = ", ".join(f"Omega = {o:.10g} (a = {a:.4g})" for o, a in fr.jumps) or "none"
+    peak = "none (C = 0)" if fr.info["a_max"] is None else f"{fr.info['a_max']:.6g}"
     text = (f"frequency response Eq. 46 ({'as printed' if fr.printed else 'corrected'}): "
             f"kappa = {fr.kappa:.6g}, mu = {fr.mu:.4g}, F1/(2 omega0) = {fr.G:.4g}\n"
-            f"  peak amplitude {fr.info['a_max']:.6g}; jumps: {jumps}")
+            f"  peak amplitude {peak}; jumps: {jumps}")
     emit(args, payload, text)
 
     def draw(ax):

@@ -38,6 +38,7 @@ __all__ = ["simulate", "METHODS", "MODELS", "DEFAULT_CONTACT_GAP"]
 METHODS = ("BDF", "Radau", "LSODA")
 MODELS = ("full", "cubic")
 DEFAULT_CONTACT_GAP = 0.165e-9  # m (NOTES.md, 10)
+_RTOL_MIN = 100 * np.finfo(float).eps  # scipy's floor for rtol in BDF/Radau/LSODA
 
 
 def _positive(name, value):
@@ -48,7 +49,11 @@ def _positive(name, value):
 
 
 def _state(name, value, n):
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    try:
+        arr = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite scalar or an array of {n} modal values, "
+                         f"got {value!r}") from None
     if arr.shape == (1,) and n > 1:
         arr = np.concatenate([arr, np.zeros(n - 1)])  # a scalar sets the first mode
     if arr.shape != (n,) or not np.all(np.isfinite(arr)):
@@ -224,7 +229,16 @@ def simulate(rom, t_end, W0, Wdot0=0.0, *, model="full", method="BDF", rtol=1e-1
     if model == "cubic" and n != 1:
         raise ValueError(f"model='cubic' (Eq. 37/45) is single-mode; this ROM has n_modes={n}")
     rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
-    if not (isinstance(max_step, (int, float, np.integer, np.floating)) and max_step > 0):
+    if rtol < _RTOL_MIN:  # scipy would raise it silently (with a warning) to this floor
+        raise ValueError(f"rtol must be >= 100 * machine epsilon = {_RTOL_MIN:.3g}, got {rtol!r}")
+    for name, flag in (("keep_constant", keep_constant), ("keep_vac2", keep_vac2)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise ValueError(f"{name} must be True or False, got {flag!r}")
+    if model == "full" and (keep_constant or keep_vac2):
+        raise ValueError("keep_constant and keep_vac2 apply to model='cubic' only; the full model "
+                         "always keeps the constant load and the exact V(t) of Eq. 40")
+    if isinstance(max_step, bool) or not (isinstance(max_step, (int, float, np.integer, np.floating))
+                                          and max_step > 0):
         raise ValueError(f"max_step must be > 0, got {max_step!r}")
     contact_gap = _positive("contact_gap", contact_gap)
     if contact_gap >= prm.Z:
@@ -241,9 +255,15 @@ def simulate(rom, t_end, W0, Wdot0=0.0, *, model="full", method="BDF", rtol=1e-1
                 raise ValueError(f"t_eval as a point count must be >= 2, got {t_eval!r}")
             t_eval = np.linspace(0.0, t_end, int(t_eval))
         else:
-            t_eval = np.asarray(t_eval, dtype=float)
-            if t_eval.ndim != 1 or np.any(np.diff(t_eval) <= 0) or t_eval[0] < 0 or t_eval[-1] > t_end:
-                raise ValueError("t_eval must be an increasing 1-d array inside [0, t_end]")
+            try:
+                t_eval = np.asarray(t_eval, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"t_eval must be None, a point count >= 2 or an array of times, "
+                                 f"got {t_eval!r}") from None
+            if (t_eval.ndim != 1 or t_eval.size == 0 or not np.all(np.isfinite(t_eval))
+                    or np.any(np.diff(t_eval) <= 0) or t_eval[0] < 0 or t_eval[-1] > t_end):
+                raise ValueError(f"t_eval must be a non-empty, finite, strictly increasing 1-d array "
+                                 f"inside [0, t_end = {t_end!r}], got {t_eval!r}")
 
     counter = [0]
     if model == "full":

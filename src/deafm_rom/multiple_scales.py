@@ -44,6 +44,8 @@ def _check_omega0(omega0):
 def kappa(omega0, alpha_q, alpha_c, printed=False):
     """Backbone coefficient kappa of Eq. 39/46; ``printed`` uses alpha_q for alpha_c (Eq. 46 as printed)."""
     _check_omega0(omega0)
+    _check_real("alpha_q", alpha_q)
+    _check_real("alpha_c", alpha_c)
     ac = alpha_q if printed else alpha_c
     return (9.0 * ac * omega0**2 - 10.0 * alpha_q**2) / (24.0 * omega0**3)
 
@@ -51,14 +53,17 @@ def kappa(omega0, alpha_q, alpha_c, printed=False):
 def free_vibration(t, a0, beta0, omega0, alpha_q, alpha_c):
     """Eq. 38 with the frequency of Eq. 39 (nondimensional time t)."""
     _check_omega0(omega0)
+    _check_real("a0", a0)
+    _check_real("beta0", beta0)
+    t = _finite_array("t", t)
     om = backbone(a0, omega0, alpha_q, alpha_c)
-    th = om * np.asarray(t, dtype=float) + beta0
+    th = om * t + beta0
     return a0 * np.cos(th) + a0**2 * alpha_q / (6.0 * omega0**2) * (np.cos(2.0 * th) - 3.0)
 
 
 def backbone(a, omega0, alpha_q, alpha_c):
     """Eq. 39: omega = omega0 [1 + (9 omega0^2 alpha_c - 10 alpha_q^2)/(24 omega0^4) a^2]."""
-    return omega0 + kappa(omega0, alpha_q, alpha_c) * np.asarray(a, dtype=float) ** 2
+    return omega0 + kappa(omega0, alpha_q, alpha_c) * _finite_array("a", a) ** 2
 
 
 def slow_flow(a, gamma, sigma, kap, mu, G):
@@ -93,8 +98,18 @@ class FrequencyResponse:
 
 
 def _check_real(name, v):
-    if not (isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v)):
+    if isinstance(v, bool) or not (isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v)):
         raise ValueError(f"{name} must be a finite real number, got {v!r}")
+
+
+def _finite_array(name, v):
+    try:
+        arr = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite real number or array, got {v!r}") from None
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {v!r}")
+    return arr
 
 
 def jump_points(kap, mu, G):
@@ -129,10 +144,15 @@ def frequency_response(omega0, alpha_q, alpha_c, C, F1, a=None, n=400, printed=F
     """Eq. 46 solved for sigma(a) on both branches, with stability and jump frequencies.
 
     Parameters: omega0, alpha_q, alpha_c, C (= C_bar, the W' coefficient of Eq. 45), F1 (Eq. 45),
-    ``a`` amplitudes (default: ``n`` points up to the peak a_max = G/mu, clustered near it; when
-    mu = 0, up to 4x the jump amplitude), ``printed`` -- Eq. 46 exactly as printed.
+    ``a`` amplitudes in (0, a_max] (default: ``n`` >= 2 points up to the peak a_max = G/mu,
+    clustered near it; when mu = 0, up to 4x the jump amplitude), ``printed`` -- Eq. 46 exactly as
+    printed. ``info['a_max']`` is None when C = 0 (the undamped curve has no peak).
     """
     _check_omega0(omega0)
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+        raise ValueError(f"n must be an integer >= 2 (points on the curve), got {n!r}")
+    if not isinstance(printed, (bool, np.bool_)):
+        raise ValueError(f"printed must be True or False, got {printed!r}")
     for name, v in (("alpha_q", alpha_q), ("alpha_c", alpha_c), ("C", C), ("F1", F1)):
         _check_real(name, v)
     if C < 0:
@@ -150,11 +170,12 @@ def frequency_response(omega0, alpha_q, alpha_c, C, F1, a=None, n=400, printed=F
         else:
             top = 4.0 * (jumps[-1][1] if jumps else G / max(abs(omega0), 1.0))
             a = np.linspace(top / n, top, int(n))
-    a = np.asarray(a, dtype=float)
-    if a.ndim != 1 or np.any(~np.isfinite(a)) or np.any(a <= 0):
-        raise ValueError("a must be a 1-d array of finite amplitudes > 0")
+    a = _finite_array("a", a)
+    if a.ndim != 1 or a.size == 0 or np.any(a <= 0):
+        raise ValueError(f"a must be a non-empty 1-d array of finite amplitudes > 0, got {a!r}")
     if np.any(a > a_max * (1 + 1e-12)):
-        raise ValueError(f"a must be <= the peak amplitude |F1|/(2 omega0 mu) = {a_max!r}")
+        raise ValueError(f"a must be <= the peak amplitude |F1|/(2 omega0 mu) = {a_max!r}, "
+                         f"got max(a) = {a.max()!r}")
     root = np.sqrt(np.maximum((G / a) ** 2 - mu * mu, 0.0))
     sig = np.vstack([kap * a * a - root, kap * a * a + root])
     s = sig - kap * a * a
@@ -163,4 +184,4 @@ def frequency_response(omega0, alpha_q, alpha_c, C, F1, a=None, n=400, printed=F
     return FrequencyResponse(a=a, sigma=sig, Omega=omega0 + sig, stable=stable,
                              jumps=[(omega0 + sj, aj) for sj, aj in jumps], omega0=omega0,
                              kappa=kap, mu=mu, G=G, printed=printed,
-                             info={"a_max": a_max, "jump_sigma": [sj for sj, _ in jumps]})
+                             info={"a_max": a_max if mu > 0 else None, "jump_sigma": [sj for sj, _ in jumps]})

@@ -45,6 +45,17 @@ def _is_stable(lam) -> bool:
     return bool(np.all(np.abs(lam.imag) <= _IMAG_TOL * scale) and np.all(lam.real > 0))
 
 
+def _modal_vector(name, value, n):
+    """A finite (n,) array of modal amplitudes, or ValueError naming ``name``."""
+    try:
+        W = np.atleast_1d(np.asarray(value, dtype=float)).copy()
+    except (TypeError, ValueError):
+        W = None
+    if W is None or W.shape != (n,) or not np.all(np.isfinite(W)):
+        raise ValueError(f"{name} must be a finite array of {n} modal values, got {value!r}")
+    return W
+
+
 def equilibrium(rom, W0=None, *, tol=1e-14, max_iter=50) -> Equilibrium:
     """Static equilibrium under the DC voltage by Newton's method with the exact Jacobian K_t.
 
@@ -54,9 +65,11 @@ def equilibrium(rom, W0=None, *, tol=1e-14, max_iter=50) -> Equilibrium:
     tip through the sample is halved. Raises RuntimeError when Newton does not converge.
     """
     n = rom.n_modes
-    W = np.zeros(n) if W0 is None else np.atleast_1d(np.asarray(W0, dtype=float)).copy()
-    if W.shape != (n,) or not np.all(np.isfinite(W)):
-        raise ValueError(f"W0 must be None or a finite array of {n} modal values, got {W0!r}")
+    W = np.zeros(n) if W0 is None else _modal_vector("W0", W0, n)
+    if isinstance(tol, bool) or not (isinstance(tol, (int, float, np.floating)) and 0 < tol < 1):
+        raise ValueError(f"tol must be a number in (0, 1), got {tol!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
     Z = rom.nd.Z
     scale = Z / max(float(np.max(np.abs(rom.p))), 1.0)  # W that moves the tip by Z
     res, steps = [], []
@@ -99,7 +112,9 @@ def frequencies(rom, k=None, W=None):
         k = n
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
         raise ValueError(f"k must be an integer in [1, n_modes={n}], got {k!r}")
-    W = equilibrium(rom).u if W is None else np.asarray(W, dtype=float)
+    W = equilibrium(rom).u if W is None else _modal_vector("W", W, n)
+    if not rom.nd.Z - rom.tip(W) > 0:
+        raise ValueError(f"W puts the tip at or beyond the sample (gap {(rom.nd.Z - rom.tip(W)) * rom.params.L!r} m)")
     lam = linear_eigenvalues(rom, W)
     if _is_stable(lam):
         return np.sqrt(lam.real)[:k]
@@ -116,11 +131,18 @@ def static_curve(rom, Z, *, contact_gap=DEFAULT_CONTACT_GAP, ds=0.02, ds_max=0.2
     gap reaches ``contact_gap``. Returns a :class:`StaticCurve` in continuation order (metres),
     ``folds`` as (Z, Delta) pairs located to solver precision; ``info['W']`` the modal amplitudes.
     """
-    Zm = np.atleast_1d(np.asarray(Z, dtype=float))
-    if Zm.ndim != 1 or Zm.size < 2 or not np.all(np.isfinite(Zm)) or np.any(Zm <= 0):
-        raise ValueError(f"Z must be an array of at least 2 finite separations > 0 (metres), got {Z!r}")
-    if not (isinstance(contact_gap, (int, float)) and math.isfinite(contact_gap) and contact_gap > 0):
+    try:
+        Zm = np.atleast_1d(np.asarray(Z, dtype=float))
+    except (TypeError, ValueError):
+        Zm = None
+    if Zm is None or Zm.ndim != 1 or Zm.size < 2 or not np.all(np.isfinite(Zm)) or np.any(Zm <= 0):
+        raise ValueError(f"Z must be a 1-d array of at least 2 finite separations > 0 (metres), got {Z!r}")
+    if isinstance(contact_gap, bool) or not (isinstance(contact_gap, (int, float, np.floating))
+                                             and math.isfinite(contact_gap) and contact_gap > 0):
         raise ValueError(f"contact_gap must be a finite number > 0 (metres), got {contact_gap!r}")
+    if not contact_gap < float(Zm.max()):
+        raise ValueError(f"contact_gap = {contact_gap!r} m must be below max(Z) = {float(Zm.max())!r} m "
+                         "(the branch starts at max(Z) with a gap of at most max(Z))")
     L = rom.params.L
     lo, hi = float(Zm.min()) / L, float(Zm.max()) / L
     if not lo < hi:
