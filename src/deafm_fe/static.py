@@ -60,7 +60,7 @@ def solve_static(system, u0=None, t: float = 0.0, tol: float = 1e-12, max_iter: 
         rn = float(np.max(np.abs(r)))
         norms.append(rn)
         scale = force_scale(system, u, t)
-        if rn <= tol * max(scale, np.finfo(float).tiny) or rn == 0.0:
+        if rn == 0.0 or rn <= tol * scale:
             return u, {"iterations": it, "residual_norms": np.array(norms), "converged": True}
         if it == max_iter:
             break

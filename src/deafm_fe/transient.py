@@ -225,9 +225,9 @@ class GeneralizedAlpha:
             if scale is None:
                 # size of the summands of the residual, hence of its round-off
                 scale = max(s.force_scale(ue, V), float(np.max(np.abs(fe))),
-                            eta3 / (gap * gap) if eta3 else 0.0, np.finfo(float).tiny)
+                            eta3 / (gap * gap) if eta3 else 0.0)
             rn = float(np.max(np.abs(r)))
-            if rn <= self.newton_tol * scale:
+            if rn == 0.0 or rn <= self.newton_tol * scale:
                 self.newton_history.append(it)
                 return u1, vbase + (dt * g) * a1, a1, it
             if it == self.max_newton:
