@@ -9,6 +9,7 @@ from scipy.integrate import quad
 from deafm_rom import ROM, presets
 from deafm_rom.coefficients import build_coefficients, default_n_quad
 from deafm_rom.shapes import cantilever_beta
+from deafm_rom.static import linear_eigenvalues
 
 
 # --- an independent mode: the printed closed form, evaluated naively and integrated adaptively
@@ -84,7 +85,10 @@ def test_eq33_groups_are_the_taylor_coefficients_of_the_force():
     assert k2 == pytest.approx(c.Knq, rel=1e-6)  # Knq is ~1e-12 of the other terms at W = 2e-4
     assert k3 == pytest.approx(c.Knc, rel=1e-8)
     assert k0 == pytest.approx(c.K0_vdw + c.K1, rel=1e-8)
-    assert c.omega0 == pytest.approx(np.sqrt((c.K + c.Gamma) / c.M), rel=1e-15)
+    # omega0^2 = (K + Gamma)/M is the eigenvalue of M(0)^-1 K_t(0) of the exact model linearised at
+    # W = 0 (generic n-mode Jacobian of static.py, f and f' exact): f(0) = A, f'(0) p = B exactly
+    lam = linear_eigenvalues(rom, np.zeros(1))
+    assert lam.real[0] == pytest.approx(c.omega0**2, rel=1e-13) and lam.imag[0] == 0
 
 
 @pytest.mark.parametrize("n_modes", [1, 3])

@@ -146,16 +146,32 @@ def test_loose_tolerance_overshoot_never_gives_nan():
     assert tr.event.gap == pytest.approx(0.165e-9, rel=1e-6)
 
 
-def test_cubic_contact_and_options():
+def test_forced_cubic_model_against_the_full_model():
+    """Eq. 45 (cubic, forced) against the full Eq. 42: with the constant load and the V_AC^2 term
+    kept, the two differ only by the Taylor truncation of f (Eq. 30), i.e. by little; by default
+    (exactly what Eq. 44-45 keep) the dropped V_AC^2 term of Eq. 43 is visible."""
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0))
-    t = np.linspace(0, 0.2, 51)
-    base = rom.simulate(0.2, 1e-4, model="cubic", t_eval=t)
-    vac2 = rom.simulate(0.2, 1e-4, model="cubic", t_eval=t, keep_vac2=True)
-    const = rom.simulate(0.2, 1e-4, model="cubic", t_eval=t, keep_constant=True)
-    assert base.status == vac2.status == const.status == 0
-    # the options change the response by small but nonzero amounts (V_AC^2 = 0.04 of V_DC)
-    assert 0 < np.max(np.abs(vac2.W - base.W)) < 0.05 * 1e-4
-    assert 0 < np.max(np.abs(const.W - base.W)) < 1e-3 * 1e-4
+    t = np.linspace(0, 2, 801)
+    kw = dict(t_eval=t, method="LSODA", rtol=1e-11, atol=1e-16)  # integration error ~1e-9 of a0
+    full = rom.simulate(2.0, 1e-4, **kw)
+    both = rom.simulate(2.0, 1e-4, model="cubic", keep_vac2=True, keep_constant=True, **kw)
+    base = rom.simulate(2.0, 1e-4, model="cubic", **kw)
+    assert full.status == both.status == base.status == 0
+    # measured 2.8e-5 of a0 over 13 periods: the O(W^2) remainder of f shifts the frequency by
+    # ~4e-7 relative (phase 3e-5 rad at t = 2); 2e-4 bounds it with margin
+    assert np.max(np.abs(both.W - full.W)) / 1e-4 < 2e-4
+    # the V_AC^2 term raises the mean voltage by V_AC^2/2 = 2 % (omega by 2.2e-4 relative):
+    # phase drift 0.018 rad at t = 2, measured 1.8e-2 of a0 -- 100x the truncation error above
+    assert np.max(np.abs(base.W - full.W)) / 1e-4 > 5e-3
+
+
+def test_cubic_model_contact_event():
+    # the contact event belongs to the integrator, not the model: the cubic model stops at the
+    # same stated distance (it reaches it on an earlier approach than the full model, t ~ 0.23)
+    rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0))
+    tr = rom.simulate(5.0, 0.0004982, model="cubic", rtol=1e-9)
+    assert tr.status == 1 and tr.event.kind == "contact"
+    assert tr.event.gap == pytest.approx(0.165e-9, rel=1e-6) and np.all(np.isfinite(tr.W))
     with pytest.raises(ValueError, match="n_modes"):
         ROM(presets.paper(), n_modes=2).simulate(1.0, 1e-4, model="cubic")
 

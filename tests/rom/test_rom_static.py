@@ -16,11 +16,15 @@ def test_equilibrium_newton_converges_quadratically():
     assert np.max(np.abs(R)) < 1e-12 * np.max(np.abs(rom.coefficients.Y2 @ eq.u))
     e = np.array(eq.info["step_norms"]) / np.max(np.abs(eq.u))
     assert eq.info["iterations"] >= 4
-    # quadratic: e_{k+1} <= C e_k^2 once in the asymptotic range; C = 10 is generous for an O(1)
-    # scaled problem, a linearly converging Newton (inexact Jacobian) would fail it
-    for a, b in zip(e[:-1], e[1:]):
-        if a < 1e-2 and b > 1e-13:
-            assert b <= 10 * a * a
+    # quadratic: e_{k+1} <= C e_k^2 once in the asymptotic range (e_k < 0.1, e_{k+1} above the
+    # rounding floor 1e-13). Measured steps 0.91, 8.7e-2, 1.3e-3, 2.8e-7, 1.5e-14: ratios 0.17, 0.18.
+    # C = 10 is generous for an O(1) scaled problem; a linearly converging Newton (inexact
+    # Jacobian) gives e_{k+1}/e_k^2 ~ 1/e_k and fails it. At least two pairs must be checked.
+    pairs = [(a, b) for a, b in zip(e[:-1], e[1:]) if a < 0.1 and b > 1e-13]
+    assert len(pairs) >= 2 and all(b <= 10 * a * a for a, b in pairs)
+    # observed order log(e_{k+1}/e_k) / log(e_k/e_{k-1}) of the last asymptotic triple: 1.99
+    (a, b), (_, c) = pairs[-2], pairs[-1]
+    assert 1.8 < np.log(c / b) / np.log(b / a) < 2.3
     assert eq.stable and eq.gap > 0
 
 
@@ -141,6 +145,18 @@ def test_static_curve_paper_preset_has_a_fold():
     assert len(curve.folds) == 1 and curve.stable[0]
     Zf, df = curve.folds[0]
     assert 1e-9 < Zf < 60e-9 and 0 < df < Zf
+    # the fold is a singular point of the exact static tangent K_t (one mode: a scalar), an
+    # independent property of what continuation located by the sign change of dZ/ds
+    W = curve.info["folds_W"][0]
+    R, K = rom.static_residual(W, Z=Zf / rom.params.L)
+    Y2 = rom.coefficients.Y2[0, 0]
+    assert abs(R[0]) < 1e-10 * Y2 * abs(W[0])  # equilibrium to corrector precision
+    # measured 4e-16: for one mode the Z-component of the tangent that Brent zeroes is proportional
+    # to K_t itself; 1e-10 leaves room for the corrector tolerance (a fold off by a step gives ~1e-2)
+    assert abs(K[0, 0]) < 1e-10 * Y2
+    # and the stability flag flips there
+    i = int(np.argmin(np.abs(curve.Z - Zf) + np.abs(curve.delta - df)))
+    assert curve.stable[max(i - 2, 0)] and not curve.stable[min(i + 2, curve.Z.size - 1)]
 
 
 @pytest.mark.parametrize("Z", [[1e-9], [1e-9, float("nan")], [-1e-9, 1e-9], [2e-9, 2e-9]])
