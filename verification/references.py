@@ -167,15 +167,18 @@ def _lam_roots(P, eta, k, formulation, lam_max, n_grid=4000, positive_only=False
 def beam_frequencies(n: int, P: float, eta: float, k: float = 0.0, formulation: str = "paper") -> np.ndarray:
     """First ``n`` eigenvalues as circular frequencies omega = sqrt(lam), ascending (module docstring, 1).
 
-    A negative eigenvalue (past divergence) is returned as ``-sqrt(-lam)``'s magnitude with a minus
-    sign, i.e. ``sign(lam) sqrt(|lam|)``. Raises ValueError when fewer than ``n`` real eigenvalues exist
-    below the search bound (e.g. past flutter, where the first pair is complex).
+    A negative eigenvalue (past divergence) is returned as ``sign(lam) sqrt(|lam|)``. Raises
+    ValueError past the flutter load of the "paper" formulation (the first pair is complex there)
+    and when fewer than ``n`` real eigenvalues exist below the search bound.
     """
     if int(n) != n or n < 1:
         raise ValueError(f"n must be an integer >= 1, got {n!r}")
     if not eta > 0:
         raise ValueError(f"eta must be > 0, got {eta!r}")
     # the bare beam's n-th eigenvalue is eta b_n^4, b_n < n pi; leave room for the load shifting them
+    if formulation == "paper" and P > 0 and P >= beck_flutter_load(float(eta), float(k))[0]:
+        raise ValueError(f"P = {P!r} is at or past the flutter load {beck_flutter_load(float(eta), float(k))[0]!r}: "
+                         "the first two eigenvalues are a complex pair")
     lam_max = eta * ((n + 1.5) * math.pi) ** 4 + 4 * abs(P) ** 2 / eta + 10 * abs(k)
     roots = _lam_roots(P, eta, k, formulation, lam_max, n_grid=100 * (n + 2))
     if len(roots) < n:

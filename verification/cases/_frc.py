@@ -101,6 +101,8 @@ def frc_case(ctx, variants, label_fmt, title):
     ROM = ctx.rom_class()
     sigmas = (-0.1, 0.0, 0.1) if ctx.quick else (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2)
     curves = []
+    if ctx.quick and len(variants) > 2:
+        variants = [variants[0], variants[-1]]
     worst = {"corrected": 0.0, "printed_peak": [], "vac2_shift": []}
     table = []
     for label, p0 in variants:

@@ -28,8 +28,8 @@ def run(ctx):
     rom = ROM(p)
     co = rom.coefficients
     amps = [1e-4, 3e-4] if ctx.quick else [0.5e-4, 1e-4, 2e-4, 3e-4]
-    t_end = 2.0  # ~13 periods
-    t = np.linspace(0.0, t_end, 1601)
+    t_end = 1.2 if ctx.quick else 2.0  # ~8 / 13 periods
+    t = np.linspace(0.0, t_end, int(800 * t_end) + 1)
     rtol = 1e-9 if ctx.quick else 1e-11
     fe = None
     with ctx.optional("FE runs"):

@@ -52,7 +52,7 @@ def run(ctx):
     ctx.record_params("paper, Fig. 10", p)
     rom = ROM(p)
     co, nd = rom.coefficients, rom.nd
-    t_end = 15.0 if ctx.quick else 40.0
+    t_end = 10.0 if ctx.quick else 40.0
     t = np.linspace(0.0, t_end, int(t_end * 200) + 1)
     with ctx.timer("ROM full model BDF"):
         tr = rom.simulate(t_end, A0, 0.0, rtol=1e-8, atol=1e-15, t_eval=t)
@@ -97,7 +97,7 @@ def run(ctx):
     fe_data = None
     with ctx.optional("FE comparison"):
         fe = ctx.fe_class()(p, n_elements=8)
-        tfe_end = 6.0 if ctx.quick else 12.0
+        tfe_end = 4.0 if ctx.quick else 12.0
         with ctx.timer("FE generalized-alpha"):
             tf = fe.simulate(tfe_end, W0=A0)
         sel = np.isfinite(tf.W)

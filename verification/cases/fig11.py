@@ -30,10 +30,11 @@ def run(ctx):
     ctx.record_params("paper, Fig. 11", p)
     rom = ROM(p)
     t_end = 10.0
+    rtol = 1e-9 if ctx.quick else 1e-10
     runs, rows = {}, []
     for W0 in W0S:
         with ctx.timer("ROM runs"):
-            tr = rom.simulate(t_end, W0, 0.0, rtol=1e-10, atol=1e-15, contact_gap=CONTACT)
+            tr = rom.simulate(t_end, W0, 0.0, rtol=rtol, atol=1e-15, contact_gap=CONTACT)
         runs[W0] = tr
         ev = tr.event
         res.add(holds(f"ROM W0 = {W0}: run ends in a contact event", tr.status == 1 and ev is not None
@@ -46,12 +47,14 @@ def run(ctx):
             rows.append(["ROM", W0, CONTACT, ev.t, p.to_seconds(ev.t)])
     # sensitivity to the contact distance
     times = []
-    for cg in (0.3e-9, CONTACT, 0.1e-9):
+    gaps = (0.3e-9, CONTACT) if ctx.quick else (0.3e-9, CONTACT, 0.1e-9)
+    for cg in gaps:
         with ctx.timer("ROM runs"):
-            tr = rom.simulate(t_end, W0S[0], 0.0, rtol=1e-10, atol=1e-15, contact_gap=cg)
+            tr = rom.simulate(t_end, W0S[0], 0.0, rtol=rtol, atol=1e-15, contact_gap=cg)
         times.append(tr.event.t if tr.event is not None else np.inf)
         rows.append(["ROM", W0S[0], cg, times[-1], p.to_seconds(times[-1])])
-    res.add(holds("ROM: contact time increases as the contact distance decreases (0.3, 0.165, 0.1 nm)",
+    res.add(holds("ROM: contact time increases as the contact distance decreases ("
+                  + ", ".join(f"{g * 1e9:g}" for g in gaps) + " nm)",
                   bool(np.all(np.diff(times) > 0)), source="monotonicity of the approach (gap decreasing to contact)",
                   note=f"contact times {', '.join(f'{x:.6f}' for x in times)}"))
     if not ctx.quick:
@@ -106,7 +109,7 @@ def run(ctx):
     res.departures["E10"] = (
         f"Contact at {CONTACT * 1e9:.3f} nm: ROM W0 = 0.0004980 at t = {t1:.6f}, W0 = 0.0004982 at t = {t2:.6f}"
         + (f"; FE at t = {min(fe_rows):.5f} (first approach)" if fe_rows else "")
-        + ". Changing the contact distance to 0.3 / 0.1 nm moves the ROM contact time to "
-        f"{times[0]:.6f} / {times[2]:.6f}: the closest approaches of successive swings lie between 0.1 and 0.3 nm, "
+        + ". Changing the contact distance to " + " / ".join(f"{g * 1e9:g}" for g in gaps) + " nm gives ROM "
+        "contact times " + " / ".join(f"{x:.6f}" for x in times) + ": the closest approaches of successive swings lie between 0.1 and 0.3 nm, "
         "so which swing counts as 'the instability' depends on the distance chosen -- it must be stated.")
     return res

@@ -64,7 +64,7 @@ def run(ctx):
             om_runs = []
             for a0 in amps:
                 with ctx.timer("FE runs"):
-                    tr = fe.simulate(2.0, W0=a0)
+                    tr = fe.simulate(1.0 if ctx.quick else 2.0, W0=a0)
                 om_runs.append(measure.crossing_frequency(tr.t, tr.W))
             fe_verdict = "softening" if om_runs[1] < om_runs[0] else "hardening"
             res.add(holds(f"FE backbone verdict equals the ROM's sign of kappa ({form}: {fe_verdict})",

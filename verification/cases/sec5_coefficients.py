@@ -127,6 +127,11 @@ def run(ctx):
         f"Dropped constants: Y3 A + Y4 A^3 = {c.K0_vdw:.3e} and K1 = A V Y11 = {c.K1:.3e}, against "
         f"omega0^2 a0 = {c.omega0**2 * 1e-4:.3e} at a0 = 1e-4: the static offset they cause, "
         f"~{(c.K0_vdw + c.K1) / c.omega0**2:.1e} in W, is {abs(c.K0_vdw + c.K1) / c.omega0**2 / 1e-4:.1e} of a0.")
+    nd = p.nondim
+    res.departures["E1"] = (
+        f"eta2 = 2 A ell^2 / I = {nd.eta2:.6g} (Eq. 7 and 18, with the area A) enters the bending stiffness "
+        f"eta = {nd.eta:.6g}; the alpha values above, which match the printed ones, are computed with it, "
+        "so the paper's numbers were computed with Eq. 7, not with Eq. 4 as printed.")
     res.departures["E2"] = "Eq. 33 naming used (Knq quadratic, Knc cubic): the printed values are matched that way."
     res.departures["BC"] = (
         f"Single mode: the variational boundary terms change Y9 from {c.Y['Y9']:.5g} to {cv.Y['Y9']:.5g} and "
