@@ -3,7 +3,8 @@
 Newton uses the exact tangent df/du (:meth:`BeamSystem.force_and_tangent_band`) and a backtracking
 line search on ||R||_2 (Armijo, halving), which also halves any step that would put the tip at or
 past the sample (where the van der Waals law of Eq. 9 is singular). Convergence: ||R||_inf below
-``tol`` times the size of the forces in play (bending, tip force and applied loads).
+``tol`` times the size of the forces in play (bending, tip force, applied loads) plus 64 eps times
+the size of the summands that cancel in the bending force (its round-off floor).
 """
 
 from __future__ import annotations
@@ -14,22 +15,25 @@ from .banded import banded_solve
 
 __all__ = ["solve_static", "StaticSolveError", "force_scale"]
 
+_EPS = np.finfo(float).eps
+
 
 class StaticSolveError(RuntimeError):
     """Newton did not converge to an equilibrium (message says why)."""
 
 
-def force_scale(system, u, t=0.0) -> float:
-    """Size of the forces in the balance at u: || |eta K_b| |u| || (the size of the terms that
-    cancel in the bending force, hence of its round-off), tip force, applied loads (inf-norms)."""
-    s = float(np.max(system.K_bend_abs @ np.abs(u)))
+def force_scale(system, u, t=0.0):
+    """(physical, round-off) sizes of the force balance at u: the larger of ||eta K_b u||, the tip
+    force and the applied loads; and || |eta K_b| |u| ||, the size of the summands that cancel in
+    the bending force, which sets its round-off (inf-norms)."""
+    phys = float(np.max(np.abs(system.K_bend @ u)))
     if system.eta3 != 0.0:
         g = system.Z - u[system.tip]
         if g > 0:
-            s = max(s, system.eta3 / (g * g))
+            phys = max(phys, system.eta3 / (g * g))
     if system.has_loads:
-        s = max(s, float(np.max(np.abs(system.external_force(t)))))
-    return s
+        phys = max(phys, float(np.max(np.abs(system.external_force(t)))))
+    return phys, float(np.max(system.K_bend_abs @ np.abs(u)))
 
 
 def solve_static(system, u0=None, t: float = 0.0, tol: float = 1e-12, max_iter: int = 60):
@@ -59,8 +63,8 @@ def solve_static(system, u0=None, t: float = 0.0, tol: float = 1e-12, max_iter: 
     for it in range(max_iter + 1):
         rn = float(np.max(np.abs(r)))
         norms.append(rn)
-        scale = force_scale(system, u, t)
-        if rn == 0.0 or rn <= tol * scale:
+        phys, roundoff = force_scale(system, u, t)
+        if rn == 0.0 or rn <= tol * phys + 64 * _EPS * roundoff:
             return u, {"iterations": it, "residual_norms": np.array(norms), "converged": True}
         if it == max_iter:
             break

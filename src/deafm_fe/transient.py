@@ -45,6 +45,7 @@ from .energy import ENERGY_KEYS, balance, energy_terms
 __all__ = ["simulate", "initial_state", "GeneralizedAlpha", "first_mode_projection"]
 
 
+_EPS = np.finfo(float).eps
 _MOL_METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853", "RK23")
 
 
@@ -213,8 +214,10 @@ class GeneralizedAlpha:
             ue = ops.local(umid)
             fe, _ = s.element_forces(ue, V, cache=cache)
             mloc = ops.local(mc * a1 + mconst2)
-            fe += ops.mass_apply(mloc)
+            rm = ops.scatter_vector(ops.mass_apply(mloc))
             r = ops.scatter_vector(fe)
+            rf_size = float(np.max(np.abs(r)))
+            r += rm
             gap = Z - umid[tip]
             if eta3 != 0.0:
                 if not gap > 0:
@@ -223,11 +226,15 @@ class GeneralizedAlpha:
             if F is not None:
                 r -= F
             if scale is None:
-                # size of the summands of the residual, hence of its round-off
-                scale = max(s.force_scale(ue, V), float(np.max(np.abs(fe))),
-                            eta3 / (gap * gap) if eta3 else 0.0)
+                # physical size of the balance, and the size of the summands that cancel in it
+                # (bending, mass), which sets the round-off floor
+                phys = max(rf_size, float(np.max(np.abs(rm))), eta3 / (gap * gap) if eta3 else 0.0)
+                if F is not None:
+                    phys = max(phys, float(np.max(np.abs(F))))
+                roundoff = s.force_scale(ue, V) + float(np.max(ops.mass_apply(mloc, absolute=True)))
+                scale = self.newton_tol * phys + 64 * _EPS * roundoff
             rn = float(np.max(np.abs(r)))
-            if rn == 0.0 or rn <= self.newton_tol * scale:
+            if rn <= scale:
                 self.newton_history.append(it)
                 return u1, vbase + (dt * g) * a1, a1, it
             if it == self.max_newton:
@@ -246,7 +253,7 @@ class GeneralizedAlpha:
                 self.newton_history.append(it + 1)
                 return u1, vbase + (dt * g) * a1, a1, it + 1
         raise _NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "
-                             f"(||R||_inf = {rn:.3e}, tolerance {self.newton_tol * scale:.3e})")
+                             f"(||R||_inf = {rn:.3e}, tolerance {scale:.3e})")
 
 
 def _default_dt(fe, u0):
