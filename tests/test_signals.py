@@ -187,3 +187,23 @@ def test_bad_input():
         spectral_peaks(t, np.ones_like(t))
     with pytest.raises(ValueError, match="omega0"):
         fit_sinusoids(t, y, [-1.0])
+
+
+def test_bad_input_non_finite_parameters():
+    # review: non-finite scalars are refused by name instead of giving NaN results
+    t = np.linspace(0, 20, 400)
+    y, yd = np.sin(t), np.cos(t)
+    with pytest.raises(ValueError, match="phase"):
+        poincare_stroboscopic(t, y, yd, period=2 * np.pi, phase=float("nan"))
+    with pytest.raises(ValueError, match="level"):
+        poincare_crossing(t, y, yd, level=float("inf"))
+    with pytest.raises(ValueError, match="level"):
+        zero_crossing_frequency(t, y, level=float("nan"))
+    with pytest.raises(ValueError, match="omega"):
+        integer_combination(float("nan"), 1.0, 0.37)
+    with pytest.raises(ValueError, match="max_order"):
+        integer_combination(1.0, 1.0, 0.37, max_order=0)
+    with pytest.raises(ValueError, match="non-finite"):
+        closed_curve_residual(np.r_[np.nan, np.ones(20)], np.arange(21.0))
+    with pytest.raises(ValueError, match="min_rel_amplitude"):
+        spectral_peaks(t, y, min_rel_amplitude=float("nan"))

@@ -104,6 +104,8 @@ def poincare_stroboscopic(t, y, ydot, period, t_min=None, phase: float = 0.0):
     t, y, yd = _series(t, y, ydot)
     if not (np.isfinite(period) and period > 0):
         raise ValueError(f"period must be positive and finite, got {period!r}")
+    if not np.isfinite(phase):
+        raise ValueError(f"phase must be finite, got {phase!r}")
     start = t[0] if t_min is None else max(t[0], float(t_min))
     k0 = np.ceil((start - phase) / period - 1e-12)
     k1 = np.floor((t[-1] - phase) / period + 1e-12)
@@ -127,6 +129,8 @@ def poincare_crossing(t, y, ydot, level: float = 0.0, direction: int = +1):
     t, y, yd = _series(t, y, ydot)
     if direction not in (-1, 1):
         raise ValueError(f"direction must be +1 or -1, got {direction!r}")
+    if not np.isfinite(level):
+        raise ValueError(f"level must be finite, got {level!r}")
     z = y - level
     s = np.sign(z)
     # sign changes between samples (a sample exactly on the level counts with the next interval)
@@ -212,6 +216,8 @@ def spectral_peaks(t, y, n: int = 5, t_min=None, min_rel_amplitude: float = 1e-4
     """
     if int(n) != n or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
+    if not (np.isfinite(min_rel_amplitude) and 0 <= min_rel_amplitude < 1):
+        raise ValueError(f"min_rel_amplitude must be in [0, 1), got {min_rel_amplitude!r}")
     t, y = _series(t, y)
     t, y = _cut(t_min, t, y)
     tu, yu, dt = uniform_samples(t, y)
@@ -301,6 +307,8 @@ def zero_crossing_frequency(t, y, level=None) -> float:
     (default: mean of y). Crossings by roots of the cubic spline of y. Needs >= 2 crossings."""
     t, y = _series(t, y)
     lev = float(np.mean(y)) if level is None else float(level)
+    if not np.isfinite(lev):
+        raise ValueError(f"level must be None or finite, got {level!r}")
     cs = CubicSpline(t, y - lev)
     r = cs.roots(extrapolate=False)
     r = np.unique(r[np.isfinite(r)])
@@ -327,6 +335,8 @@ def closed_curve_residual(x, v, n_harmonics: int | None = None):
     v = np.asarray(v, dtype=float)
     if x.shape != v.shape or x.ndim != 1 or x.size < 12:
         raise ValueError(f"x and v must be 1-d arrays of equal length >= 12, got {x.shape} and {v.shape}")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(v))):
+        raise ValueError("x and v contain non-finite values")
     sx, sv = np.std(x), np.std(v)
     if not (sx > 0 and sv > 0):
         raise ValueError("points do not span two dimensions (zero spread): not a closed curve")
@@ -348,7 +358,12 @@ def integer_combination(omega, omega1, omega2, max_order: int = 6):
     Returns ``(m1, m2, error)``, error = |omega - m1 omega1 - m2 omega2| (same units as omega). Ties are
     broken towards the smallest |m1| + |m2|.
     """
-    m = np.arange(-max_order, max_order + 1)
+    for name, val in (("omega", omega), ("omega1", omega1), ("omega2", omega2)):
+        if not np.isfinite(val):
+            raise ValueError(f"{name} must be finite, got {val!r}")
+    if isinstance(max_order, bool) or int(max_order) != max_order or max_order < 1:
+        raise ValueError(f"max_order must be a positive integer, got {max_order!r}")
+    m = np.arange(-int(max_order), int(max_order) + 1)
     M1, M2 = np.meshgrid(m, m, indexing="ij")
     err = np.abs(omega - M1 * omega1 - M2 * omega2)
     cost = err + 1e-12 * max(abs(omega1), abs(omega2)) * (np.abs(M1) + np.abs(M2))
