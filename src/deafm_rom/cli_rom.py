@@ -8,7 +8,13 @@ Subcommands (all take --preset, --set KEY=VALUE, --json, --plot FILE, --n-modes,
 * ``backbone``     -- Eq. 39, frequency versus amplitude.
 * ``frc``          -- Eq. 46 frequency response (corrected, or ``--printed``), jumps.
 
-``--json`` prints SI values (metres, seconds, Hz) beside the nondimensional ones.
+``--json`` prints SI values (metres, seconds, Hz) beside the nondimensional ones. ``--plot FILE``
+works on every subcommand: the mode shapes phi_n and g of Eq. 23 (coefficients), the four-panel
+response of Fig. 9-11 -- time history, phase plane, stroboscopic Poincare map when phi_ac != 0, FFT
+(simulate), Delta(Z) (static, Fig. 12), Eq. 39 (backbone, Fig. 5), Eq. 46 (frc, Fig. 6-8).
+``simulate`` also reports the dominant frequency of W (:mod:`deafm_rom.signals`) and, for a forced
+run, the stroboscopic section at 2 pi / Omega (Eq. 41). When omega0^2 <= 0 ``coefficients`` reports
+omega0 as null with the reason, and backbone/frc fail with it.
 """
 
 from __future__ import annotations

@@ -112,6 +112,7 @@ class Coefficients:
 
     @property
     def Y(self) -> dict:
+        """Y1..Y11 of Eq. 28 by name: floats for one mode, the tensors otherwise."""
         names = [f"Y{i}" for i in range(1, 12)]
         if self.n_modes == 1:
             return {k: float(np.ravel(getattr(self, k))[0]) for k in names}
@@ -133,7 +134,7 @@ class Coefficients:
         return math.sqrt(self.omega0_squared)
 
     def summary(self) -> dict:
-        """Plain dict of the single-mode groups (for JSON/CLI output).
+        """Plain dict of the single-mode groups of Eq. 31-45 (for JSON/CLI output).
 
         ``omega0`` is None when the linearisation about W = 0 is unstable; ``omega0_squared`` is
         always given, and ``note`` (only then) explains it.

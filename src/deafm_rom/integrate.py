@@ -211,7 +211,11 @@ def simulate(rom, t_end, W0, Wdot0=0.0, *, model="full", method="BDF", rtol=1e-1
     contact_gap : float
         Contact distance in metres at which the run stops (terminal event); must be in (0, Z).
     keep_constant, keep_vac2 : bool
-        Cubic model only: keep the constant load / the V_AC^2 term (module docstring).
+        Cubic model only: keep the constant load / the V_AC^2 term (module docstring). The full
+        model always keeps both; passing True with ``model="full"`` raises ValueError.
+
+    Every argument is checked before anything is computed: a bad value raises ValueError naming it
+    and what is allowed (e.g. ``rtol`` below scipy's floor 100 eps, which scipy would silently raise).
 
     Returns
     -------

@@ -67,20 +67,20 @@ def backbone(a, omega0, alpha_q, alpha_c):
 
 
 def slow_flow(a, gamma, sigma, kap, mu, G):
-    """(a', gamma') of the module docstring."""
+    """(a', gamma') of the slow flow of Eq. 45 (module docstring), whose fixed points are Eq. 46."""
     return (-mu * a + G * np.sin(gamma),
             sigma - kap * a * a + G * np.cos(gamma) / a)
 
 
 def slow_flow_jacobian(a, gamma, sigma, kap, mu, G):
-    """Exact Jacobian d(a', gamma')/d(a, gamma)."""
+    """Exact Jacobian d(a', gamma')/d(a, gamma) of :func:`slow_flow` (stability of Eq. 46 points)."""
     return np.array([[-mu, G * np.cos(gamma)],
                      [-2.0 * kap * a - G * np.cos(gamma) / a**2, -G * np.sin(gamma) / a]])
 
 
 @dataclass
 class FrequencyResponse:
-    """Frequency-response curve: for each amplitude ``a`` two detunings ``sigma[0]`` (lower,
+    """Frequency-response curve of Eq. 46: for each amplitude ``a`` two detunings ``sigma[0]`` (lower,
     sigma < kappa a^2) and ``sigma[1]`` (upper), ``Omega = omega0 + sigma``, stability of every
     point, and the jump (saddle-node) points as (Omega, a) pairs."""
 
@@ -113,7 +113,7 @@ def _finite_array(name, v):
 
 
 def jump_points(kap, mu, G):
-    """Saddle-node points (sigma, a) of the frequency response, ascending in a."""
+    """Saddle-node (jump) points (sigma, a) of the Eq. 46 frequency response, ascending in a."""
     if kap == 0.0 or G == 0.0:
         return []
     # scale u = a^2 by u_s so the quartic is O(1)

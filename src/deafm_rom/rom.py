@@ -110,7 +110,7 @@ class ROM:
                 + f * (Y78W @ W) + Y9WW @ W + V * (c.Y10 @ W))
 
     def force_jacobian(self, W, V, f, f1):
-        """(dR/dW at fixed f, dR/df): the total derivative is dR/dW + outer(dR/df, f1 p)."""
+        """(dR/dW at fixed f, dR/df) of R (Eq. 27): the total derivative is dR/dW + outer(dR/df, f1 p)."""
         c = self.coefficients
         W = np.asarray(W, dtype=float)
         Y78W = c.Y78s @ W
@@ -141,25 +141,28 @@ class ROM:
         return simulate(self, t_end, W0, Wdot0, **options)
 
     def equilibrium(self, W0=None, **options):
-        """Static equilibrium under the DC voltage (Newton); see :func:`deafm_rom.static.equilibrium`."""
+        """Static equilibrium of Eq. 27 under the DC voltage (Newton); see :func:`deafm_rom.static.equilibrium`."""
         from .static import equilibrium
 
         return equilibrium(self, W0, **options)
 
     def frequencies(self, k=None, **options):
-        """Linearised circular frequencies about the static equilibrium; see :func:`deafm_rom.static.frequencies`."""
+        """Linearised circular frequencies of Eq. 27 about the static equilibrium (omega0 of Eq. 37 for one
+        mode at W = 0); see :func:`deafm_rom.static.frequencies`."""
         from .static import frequencies
 
         return frequencies(self, k, **options)
 
     def static_curve(self, Z, **options):
-        """Delta(Z) by continuation through the fold; see :func:`deafm_rom.static.static_curve`."""
+        """Delta(Z) of Section 7 (Fig. 12) by continuation through the fold; see
+        :func:`deafm_rom.static.static_curve`."""
         from .static import static_curve
 
         return static_curve(self, Z, **options)
 
     def free_vibration(self, t, a0, beta0=0.0):
-        """Eq. 38 with this model's omega0, alpha_q (first mode)."""
+        """Eq. 38 with this model's omega0, alpha_q (first mode). Raises ValueError when omega0 is
+        undefined (omega0^2 <= 0, see :attr:`Coefficients.omega0`)."""
         from .multiple_scales import free_vibration
 
         c = self.coefficients

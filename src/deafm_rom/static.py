@@ -32,7 +32,8 @@ _IMAG_TOL = 1e-10  # |Im lam| below this fraction of max|lam| counts as real (ro
 
 
 def linear_eigenvalues(rom, W, Z=None):
-    """Eigenvalues of M(W)^{-1} K_t(W) (squared circular frequencies), sorted by real part."""
+    """Eigenvalues of M(W)^{-1} K_t(W) of Eq. 27 linearised at W (squared circular frequencies),
+    sorted by real part. ``Z`` nondimensional (default the parameter's)."""
     W = np.asarray(W, dtype=float)
     _, K = rom.static_residual(W, Z=Z)
     M = np.eye(rom.n_modes) + rom.lift(rom.tip(W), Z)[1] * np.outer(rom.coefficients.Y1, rom.p)
@@ -57,7 +58,7 @@ def _modal_vector(name, value, n):
 
 
 def equilibrium(rom, W0=None, *, tol=1e-14, max_iter=50) -> Equilibrium:
-    """Static equilibrium under the DC voltage by Newton's method with the exact Jacobian K_t.
+    """Static equilibrium (Eq. 27 at rest, f exact from Eq. 22) under the DC voltage by Newton's method with the exact Jacobian K_t.
 
     Starts from ``W0`` (default 0, the undeflected beam) and converges to the nearest equilibrium.
     ``info``: ``iterations``, ``residual_norms`` and ``step_norms`` (inf-norms per iteration, for
@@ -100,7 +101,7 @@ def equilibrium(rom, W0=None, *, tol=1e-14, max_iter=50) -> Equilibrium:
 
 
 def frequencies(rom, k=None, W=None):
-    """Undamped linearised circular frequencies (nondimensional) about the static equilibrium.
+    """Undamped linearised circular frequencies (nondimensional) of Eq. 27 about the static equilibrium.
 
     ``k`` (default all ``n_modes``) lowest, ascending by real part. Returns a float array when
     every eigenvalue of M^{-1} K_t is real and positive; otherwise a complex array (omega = sqrt of
