@@ -137,6 +137,8 @@ def frc_case(ctx, variants, label_fmt, title):
                     with ctx.timer("shooting (Eq. 42 with V_AC^2)"):
                         a2, _, _ = shoot(cubic_rhs(co, Om, vac2_terms(rom)), Om, [a_num, 0.0], scale)
                     worst["vac2_shift"].append(a2 / a_num)
+                    # the mean of cos^2 is 1/2: omega0^2 rises by k2/2, omega0 by ~k2 / (4 omega0)
+                    worst.setdefault("vac2_domega", []).append(vac2_terms(rom)[0] / (4 * co.omega0))
     res.add(at_most("shooting: worst periodicity residual (scaled)", worst["residual"], 1e-8,
                     source="definition of a periodic orbit: P(y) = y", note="Newton stops at 1e-10; 1e-8 "
                     "rejects an unconverged orbit"))
@@ -170,29 +172,36 @@ def frc_case(ctx, variants, label_fmt, title):
                             f"F1-only formula by up to {worst['parametric']:.1e} (without it: {worst['corrected']:.1e}): "
                             "at primary resonance it is a second-order effect, largest on the flanks.")
     res.departures["E8"] = (f"{title}: keeping the V_AC^2 terms of Eq. 42 changes the resonant amplitude by the factor "
-                            + ", ".join(f"{x:.3f}" for x in v2) + " (the constant V_DC V_AC^2/2 stiffening moves the "
-                            "resonance by ~0.009 against a half-width C/2 = 0.05).")
+                            + ", ".join(f"{x:.3f}" for x in v2) + " (the mean V_DC V_AC^2/2 stiffening moves the "
+                            "resonance by " + ", ".join(f"{x:.4f}" for x in worst["vac2_domega"])
+                            + " against a half-width C/2 = 0.05).")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    sg = np.linspace(-0.3, 0.3, 601)
     for label, c_val, fr, frp in curves:
         ax = axes[0 if c_val == 0 else 1]
-        ln, = ax.plot(fr.Omega[0], fr.a, lw=1, label=f"{label} corrected")
-        ax.plot(fr.Omega[1], fr.a, lw=1, color=ln.get_color())
-        ax.plot(frp.Omega[0], frp.a, ":", lw=1, color=ln.get_color(), label=f"{label} printed")
-        ax.plot(frp.Omega[1], frp.a, ":", lw=1, color=ln.get_color())
+        color = None
+        for printed, style, src in ((False, ".", fr), (True, "+", frp)):
+            pts = []
+            for s_ in sg:
+                k_, m_ = src.kappa, src.mu
+                r = np.roots([k_**2, -2 * s_ * k_, m_**2 + s_**2, -src.G**2]) if k_ != 0 else \
+                    np.array([src.G**2 / (m_**2 + s_**2)])
+                u = r[(np.abs(r.imag) <= 1e-8 * np.abs(r)) & (r.real > 0)].real
+                pts += [(s_, math.sqrt(x)) for x in u if 1e-12 < math.sqrt(x) < 1e-8]
+            if pts:
+                x_, y_ = np.array(pts).T
+                ln = ax.semilogy(x_, y_, style, ms=1.5 if style == "." else 2.5, mew=0.5, color=color,
+                                 label=f"{label}, {'printed' if printed else 'corrected'}")
+                color = ln[0].get_color()
     for row in table:
-        ax = axes[0 if row[1] == 0 else 1]
-        om0 = None
-        for label, c_val, fr, _ in curves:
-            if label == row[0] and c_val == row[1]:
-                om0 = fr.omega0
-        ax.plot(om0 + row[2], row[4], "kx")
+        axes[0 if row[1] == 0 else 1].semilogy(row[2], row[4], "kx")
     for ax, cv in zip(axes, (0, 0.1)):
-        ax.set_title(f"C = {cv}  (x: shooting of Eq. 45)", fontsize=9)
-        ax.set_xlabel("Omega")
+        ax.set_title(f"C = {cv}: Eq. 46 corrected (.) and as printed (+); x: shooting of Eq. 45", fontsize=8)
+        ax.set_xlabel("sigma = Omega - omega0")
         ax.set_ylabel("a")
-        ax.legend(fontsize=6)
+        ax.legend(fontsize=6, markerscale=4)
     fig.tight_layout()
     ctx.save_figure(fig, "frc")
     res.text.append(f"{title}. Variants: " + ", ".join(label for label, _ in variants) + ". Solid: Eq. 46 corrected "

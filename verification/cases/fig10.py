@@ -136,6 +136,8 @@ def run(ctx):
     ax[1, 1].set_xlim(0, 80)
     ax[1, 1].set_xlabel("omega (nondimensional)")
     ax[1, 1].set_ylabel("amplitude")
+    for a_ in (ax[0, 1], ax[1, 0]):
+        a_.ticklabel_format(style="sci", scilimits=(-3, 3))
     fig.tight_layout()
     ctx.save_figure(fig, "forced")
     res.tables.append({"title": "Spectral lines (harmonic least-squares fit of the ROM run)",

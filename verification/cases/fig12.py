@@ -93,5 +93,5 @@ def run(ctx):
     res.departures["E9"] = (
         f"With E I as bending stiffness the FE reproduces the closed form to round-off and the fold at "
         f"Z* = {Zs * 1e9:.4f} nm; with 52 mu I and mu = E/3 (17.3 E I) the fold would move to "
-        f"{Zs * 1e9 * (3 / 52) ** (1 / 3):.4f} nm (Z* scales as eta^(-1/3)), visibly off the paper's comparison.")
+        f"{Zs * 1e9 * (3 / 52) ** (1 / 3):.4f} nm (Z* scales as the bending stiffness to the power -1/3), visibly off the paper's comparison.")
     return res
