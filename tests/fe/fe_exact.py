@@ -67,15 +67,22 @@ def divergence_load(eta, kappa):
 
 
 def flutter_load(eta, kappa, P_lo, P_hi, lam_max, rtol=1e-10):
-    """Load P where the two lowest eigenvalues of the paper formulation merge (Beck's column)."""
-    def n_low(P):
-        return len(eigenvalues(eta, P, kappa, "paper", lam_max, 1500))
-    n0 = n_low(P_lo)
-    assert n0 >= 2 and n_low(P_hi) == n0 - 2
-    while P_hi - P_lo > rtol * P_hi:
-        mid = 0.5 * (P_lo + P_hi)
-        if n_low(mid) == n0:
-            P_lo = mid
-        else:
-            P_hi = mid
-    return 0.5 * (P_lo + P_hi)
+    """Load P where the two lowest eigenvalues of the paper formulation merge (Beck's column).
+
+    Between two simple roots det(lam) has a hump of one sign s; the pair exists while
+    max over lam of s det(lam) > 0, and merges where that maximum reaches 0. Bisection on P.
+    """
+    from scipy.optimize import minimize_scalar
+
+    lam = eigenvalues(eta, P_lo, kappa, "paper", lam_max)
+    assert len(lam) >= 2
+    lo_b, hi_b = 0.5 * lam[0], 0.5 * (lam[1] + lam[2]) if len(lam) > 2 else 1.5 * lam[1]
+    s = math.copysign(1.0, det_lam(0.5 * (lam[0] + lam[1]), eta, P_lo, kappa, "paper"))
+
+    def hump(P):
+        res = minimize_scalar(lambda x: -s * det_lam(x, eta, P, kappa, "paper"), bounds=(lo_b, hi_b),
+                              method="bounded", options={"xatol": 1e-12 * hi_b})
+        return -res.fun
+
+    assert hump(P_lo) > 0 and hump(P_hi) < 0
+    return brentq(hump, P_lo, P_hi, xtol=1e-14, rtol=rtol)
