@@ -74,10 +74,18 @@ class ROM:
         return self.p @ np.asarray(W, dtype=float)
 
     def deflection(self, x, W):
-        """w(x) = sum phi_n(x) W_n + f(w(1)) g(x) (Eq. 21), nondimensional; W of shape (n,)."""
-        W = np.asarray(W, dtype=float)
+        """w(x) = sum phi_n(x) W_n + f(w(1)) g(x) (Eq. 21, 26), nondimensional; x in [0, 1], W of shape (n,)."""
+        from .static import _modal_vector
+
+        W = _modal_vector("W", W, self.n_modes)
+        try:
+            xa = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            xa = None
+        if xa is None or not np.all(np.isfinite(xa)) or np.any(xa < 0) or np.any(xa > 1):
+            raise ValueError(f"x must be finite positions in [0, 1] (x/L), got {x!r}")
         f = self.lift(self.tip(W))[0]
-        return W @ self.modes(x) + f * g(x)
+        return W @ self.modes(xa) + f * g(xa)
 
     def lift(self, w1, Z=None, floor=None):
         """f(w1) of Eq. 22 and its first three w1-derivatives, as floats.

@@ -105,3 +105,12 @@ def test_multiple_scales_refuse_non_finite_input():
         free_vibration([0.0], float("nan"), 0.0, 41.0, 0.04, -1e8)
     with pytest.raises(ValueError, match="alpha_q"):
         kappa(41.0, float("nan"), -1e8)
+
+
+def test_deflection_checks_and_tip_value(rom):
+    # g(1) = 0 (Eq. 23), so w(1) is phi_1(1) W = -2 W exactly (NOTES.md sign)
+    assert rom.deflection([1.0], [1e-4])[0] == pytest.approx(-2e-4, rel=1e-12)
+    for x, W, name in (([0.5], [1e-4, 0.0], "W"), ([0.5], ["a"], "W"), ([1.5], [1e-4], "x"),
+                       ([float("nan")], [1e-4], "x"), (["a"], [1e-4], "x")):
+        with pytest.raises(ValueError, match=name):
+            rom.deflection(x, W)
