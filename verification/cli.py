@@ -7,6 +7,7 @@ progress on stderr and returns a non-zero exit code when a check fails, a case r
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -23,7 +24,8 @@ def register(subparsers) -> None:
     p.add_argument("--only", nargs="+", metavar="ID", default=None, help="run only these case ids")
     p.add_argument("--out", metavar="DIR", default="verification-report", help="output folder "
                    "(default: ./verification-report)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N", help="run cases in N processes (default 1)")
+    p.add_argument("--jobs", type=int, default=min(os.cpu_count() or 1, 4), metavar="N",
+                   help="run cases in N worker processes (default: the number of CPUs, at most 4)")
     p.add_argument("--baseline", metavar="FILE", default=None,
                    help="earlier results.json: flag checks whose value drifted beyond tolerance")
     p.add_argument("--list", action="store_true", help="list the case ids and exit")

@@ -9,20 +9,25 @@ A case is a module in :mod:`verification.cases` with
 * ``run(ctx) -> CaseResult`` -- the full computation; ``ctx.quick`` asks for the fast variant
   (coarser meshes, shorter runs, fewer points), or the module defines ``quick(ctx)`` for it.
 
-Adding a case is adding a file. :func:`run_cases` runs the selection in a pool of ``jobs`` spawned
+Adding a case is adding a file. With ``DEAFM_VERIFY_STRICT_FP=1`` in the environment the cases run
+under ``np.errstate(all="raise")`` with RuntimeWarning as an error (what the test suite does). :func:`run_cases` runs the selection in a pool of ``jobs`` spawned
 worker processes (single-threaded BLAS), catches what a case raises (status 'error', traceback kept) and times each case.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 import pkgutil
 import sys
 import time
 import traceback
+import warnings
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
+
+import numpy as np
 
 from .checks import CaseResult
 
@@ -153,11 +158,15 @@ def run_case(case_id: str, out_dir, quick: bool = False) -> dict:
     matplotlib.use("Agg")
     mod = load_case(case_id)
     ctx = Context(case_id, out_dir, quick)
+    strict = os.environ.get("DEAFM_VERIFY_STRICT_FP") == "1"
     ctx.result.title = getattr(mod, "TITLE", "")
     t0 = time.perf_counter()
     try:
         fn = getattr(mod, "quick", None) if quick else None
-        res = (fn or mod.run)(ctx)
+        with np.errstate(**({"all": "raise"} if strict else {})), warnings.catch_warnings():
+            if strict:  # the test suite's floating-point discipline (tests/conftest.py), in the workers too
+                warnings.simplefilter("error", RuntimeWarning)
+            res = (fn or mod.run)(ctx)
         if res is None:
             res = ctx.result
         if not isinstance(res, CaseResult):
@@ -201,7 +210,6 @@ def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, i
     # solves, for which OpenBLAS threads only contend (a FE static curve: 4.9 s threaded vs
     # 0.65 s single-threaded on this 2-core machine under load).
     import multiprocessing as mp
-    import os
 
     saved = {k: os.environ.get(k) for k in _THREAD_VARS}
     os.environ.update({k: "1" for k in _THREAD_VARS})  # inherited by the workers (started lazily)

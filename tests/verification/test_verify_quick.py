@@ -12,7 +12,12 @@ from verification.registry import case_ids
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("verify")
-    code = main(["verify", "--quick", "--out", str(out), "--jobs", "2"])
+    mp = pytest.MonkeyPatch()
+    mp.setenv("DEAFM_VERIFY_STRICT_FP", "1")  # the spawned workers raise on floating-point trouble too
+    try:
+        code = main(["verify", "--quick", "--out", str(out), "--jobs", "2"])
+    finally:
+        mp.undo()
     return code, out, json.loads((out / "results.json").read_text())
 
 

@@ -68,11 +68,13 @@ def shoot(f, Omega, y0, scale):
     """Periodic orbit of period 2 pi / Omega by Newton on the stroboscopic map; returns the
     first-harmonic amplitude, the residual and the iterations. ``scale`` sets the size of W."""
     T = 2 * math.pi / Omega
-    tt = np.linspace(0.0, T, N_HARM + 1)[:-1]
+    # the map from t = T to 2 T is the map from 0 to T (T-periodic forcing); starting at T keeps
+    # scipy's first-step logic away from denormals at t = 0
+    tt = T + np.linspace(0.0, T, N_HARM + 1)[:-1]
 
     def P(y):
-        s = solve_ivp(f, (0.0, T), y, method="DOP853", rtol=1e-12, atol=1e-12 * scale, t_eval=tt)
-        end = solve_ivp(f, (0.0, T), y, method="DOP853", rtol=1e-12, atol=1e-12 * scale)
+        s = solve_ivp(f, (T, 2 * T), y, method="DOP853", rtol=1e-12, atol=1e-12 * scale, t_eval=tt)
+        end = solve_ivp(f, (T, 2 * T), y, method="DOP853", rtol=1e-12, atol=1e-12 * scale)
         return end.y[:, -1], s.y[0]
 
     y = np.array(y0, dtype=float)
@@ -90,7 +92,7 @@ def shoot(f, Omega, y0, scale):
         y = y - np.linalg.solve(J - np.eye(2), r)
     Py, W = P(y)
     res = float(np.max(np.abs((Py - y) / sc)))
-    a1 = 2.0 * abs(np.sum(W * np.exp(-1j * Omega * tt))) / N_HARM
+    a1 = 2.0 * abs(np.sum(W * np.exp(-1j * Omega * (tt - T)))) / N_HARM
     return a1, res, it
 
 
