@@ -151,23 +151,32 @@ def _static(args) -> int:
     rom = _rom(args)
     p = rom.params
     z_max = args.z_max if args.z_max is not None else p.Z
-    eq = rom.equilibrium()
-    om = rom.frequencies()
+    try:
+        eq = rom.equilibrium()
+        eq_error = None
+    except RuntimeError as exc:  # no equilibrium near W = 0, e.g. Z below the jump-to-contact distance
+        eq, eq_error = None, str(exc)
+    if eq is not None:
+        om = rom.frequencies(W=eq.u)
+        om_list = [complex(w) if np.iscomplexobj(om) else float(w) for w in om]
+        eq_json = {"W": eq.u, "tip_m": eq.tip, "gap_m": eq.gap, "stable": eq.stable,
+                   "iterations": eq.info["iterations"]}
+        om_hz = [float(p.to_hz(w)) for w in om_list] if not np.iscomplexobj(om) else None
+        eq_text = (f"  equilibrium tip {eq.tip:.6g} m, gap {eq.gap:.6g} m, stable {eq.stable}\n"
+                   f"  frequencies (nondimensional): {', '.join(f'{w:.8g}' for w in om_list)}\n")
+    else:
+        om_list, om_hz, eq_json = None, None, None
+        eq_text = f"  no equilibrium at this Z: {eq_error}\n"
     curve = rom.static_curve(np.array([args.z_min, z_max]), contact_gap=args.contact_gap)
-    om_list = [complex(w) if np.iscomplexobj(om) else float(w) for w in om]
     payload = _header(rom)
-    payload.update(equilibrium={"W": eq.u, "tip_m": eq.tip, "gap_m": eq.gap, "stable": eq.stable,
-                                "iterations": eq.info["iterations"]},
-                   frequencies=om_list,
-                   frequencies_hz=[float(p.to_hz(abs(w))) for w in om_list] if not np.iscomplexobj(om) else None,
+    payload.update(equilibrium=eq_json, equilibrium_error=eq_error, frequencies=om_list,
+                   frequencies_hz=om_hz,
                    curve={"Z_m": curve.Z, "delta_m": curve.delta, "stable": curve.stable,
                           "folds_m": curve.folds, "reason": curve.info["reason"],
                           "Z": curve.Z / p.L, "delta": curve.delta / p.L,
                           "folds": [(z / p.L, d / p.L) for z, d in curve.folds]})
     folds = ", ".join(f"Z = {z:.6g} m, Delta = {d:.6g} m" for z, d in curve.folds) or "none"
-    text = (f"static ({rom.formulation}, {rom.n_modes} mode(s)) at Z = {p.Z:.6g} m:\n"
-            f"  equilibrium tip {eq.tip:.6g} m, gap {eq.gap:.6g} m, stable {eq.stable}\n"
-            f"  frequencies (nondimensional): {', '.join(f'{w:.8g}' for w in om_list)}\n"
+    text = (f"static ({rom.formulation}, {rom.n_modes} mode(s)) at Z = {p.Z:.6g} m:\n" + eq_text +
             f"  Delta(Z) on [{args.z_min:.3g}, {z_max:.3g}] m: {curve.Z.size} points, folds: {folds}")
     emit(args, payload, text)
 

@@ -33,13 +33,18 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import brentq
 
-__all__ = ["trace_branch", "Branch", "FoldPoint", "default_stability", "solve_at", "ContinuationError"]
+__all__ = ["trace_branch", "Branch", "FoldPoint", "default_stability", "solve_at", "ContinuationError",
+           "StartError"]
 
 _EPS = np.finfo(float).eps
 
 
 class ContinuationError(RuntimeError):
     """A corrector or tangent solve failed (singular matrix, non-finite values, no convergence)."""
+
+
+class StartError(ContinuationError):
+    """No solution could be found at the starting parameter lam0 from u0 (nothing was traced)."""
 
 
 @dataclass(frozen=True)
@@ -267,6 +272,8 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
         The u-part of the arclength is the RMS of u / scale_u, so ds does not depend on n.
     scale_lam : default |lam0| (1 when lam0 = 0).
 
+    Raises :class:`StartError` (a :class:`ContinuationError`) when u0 cannot be corrected at lam0.
+
     Returns
     -------
     Branch. ``info['reason']`` says why it ended: 'lam_bounds', 'stop', 'max_steps' or
@@ -307,7 +314,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
             u, lam, _, _ = _corrector(prob, u, lam0, float(np.max(np.abs(u))), sl, np.zeros(n), 1.0, 0.0,
                                       tol, 4 * max_newton, (u, lam0))
     except ContinuationError as exc:
-        raise ContinuationError(f"could not correct the starting point at lam0 = {lam0!r}: {exc}") from exc
+        raise StartError(f"could not correct the starting point at lam0 = {lam0!r}: {exc}") from exc
 
     # initial tangent: du/dlam from J_u du = -J_lam, sign from `direction`
     Ju, Jl = prob.J(u, lam)

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from .continuation import trace_branch
+from .continuation import StartError, trace_branch
 from .integrate import DEFAULT_CONTACT_GAP
 from .results import Equilibrium, StaticCurve
 
@@ -131,6 +131,7 @@ def static_curve(rom, Z, *, contact_gap=DEFAULT_CONTACT_GAP, ds=0.02, ds_max=0.2
     fold (jump to contact) and back along the unstable branch until Z leaves [min(Z), max(Z)] or the
     gap reaches ``contact_gap``. Returns a :class:`StaticCurve` in continuation order (metres),
     ``folds`` as (Z, Delta) pairs located to solver precision; ``info['W']`` the modal amplitudes.
+    Raises ValueError (naming Z) when there is no equilibrium at max(Z) to start from.
     """
     try:
         Zm = np.atleast_1d(np.asarray(Z, dtype=float))
@@ -167,9 +168,14 @@ def static_curve(rom, Z, *, contact_gap=DEFAULT_CONTACT_GAP, ds=0.02, ds_max=0.2
     def stability(u, lam, J):
         return _is_stable(linear_eigenvalues(rom, u, lam))
 
-    branch = trace_branch(residual, jac_u, jac_lam, np.zeros(n), hi, lam_bounds=(lo, hi), ds=ds,
-                          ds_max=ds_max, direction=-1, max_steps=max_steps, tol=tol, stop=stop,
-                          stability=stability)
+    try:
+        branch = trace_branch(residual, jac_u, jac_lam, np.zeros(n), hi, lam_bounds=(lo, hi), ds=ds,
+                              ds_max=ds_max, direction=-1, max_steps=max_steps, tol=tol, stop=stop,
+                              stability=stability)
+    except StartError as exc:
+        raise ValueError(f"Z: no equilibrium reachable from the undeflected beam at max(Z) = "
+                         f"{hi * L!r} m (below the jump-to-contact separation?); the branch must start "
+                         f"at a larger separation ({exc})") from exc
     w1 = branch.u @ p
     folds = [(float(fp.lam * L), float((fp.lam - p @ fp.u) * L)) for fp in branch.folds]
     info = dict(branch.info)

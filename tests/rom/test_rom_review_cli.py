@@ -112,3 +112,17 @@ def test_simulate_cli_cubic_options_reach_the_integrator(capsys):
     assert out["info"]["keep_vac2"] is True and out["info"]["keep_constant"] is True
     out0 = _json(capsys, base)
     assert out0["info"]["keep_vac2"] is False and out0["W"] != out["W"]
+
+
+def test_static_cli_below_the_jump_distance(capsys):
+    # Z = 1 nm is below the one-mode jump-to-contact separation (1.94 nm for the paper preset):
+    # there is no equilibrium to start the Delta(Z) curve from; a clear error, not a traceback
+    assert main(["rom", "static", "--set", "Z=1e-9"]) == 2
+    err = capsys.readouterr().err
+    assert "Z: no equilibrium" in err and "jump-to-contact" in err
+    out = _json(capsys, ["rom", "static", "--json"])
+    assert out["equilibrium"]["stable"] and out["equilibrium_error"] is None
+    # the one-mode linearised frequency about the (tiny) static deflection is omega0 (Eq. 37)
+    assert out["frequencies"][0] == pytest.approx(ROM(presets.paper()).coefficients.omega0, rel=1e-9)
+    assert out["frequencies_hz"][0] == pytest.approx(out["frequencies"][0] / (2 * np.pi * out["time_scale_s"]),
+                                                     rel=1e-12)

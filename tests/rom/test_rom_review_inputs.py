@@ -114,3 +114,10 @@ def test_deflection_checks_and_tip_value(rom):
                        ([float("nan")], [1e-4], "x"), (["a"], [1e-4], "x")):
         with pytest.raises(ValueError, match=name):
             rom.deflection(x, W)
+
+
+def test_static_curve_without_a_starting_equilibrium():
+    # paper preset, one mode: the jump-to-contact fold is at Z* = 1.94 nm; from Z <= 1 nm there is
+    # no equilibrium to start from -> ValueError naming Z (not a ContinuationError from deep inside)
+    with pytest.raises(ValueError, match="Z: no equilibrium"):
+        ROM(presets.paper()).static_curve([0.5e-9, 1e-9])
