@@ -17,10 +17,11 @@ def _json(capsys, argv):
 def test_coefficients_json_matches_api(capsys):
     out = _json(capsys, ["rom", "coefficients", "--json"])
     c = ROM(presets.paper()).coefficients
+    # JSON round trip of a float is exact (repr); 1e-15 only absorbs a last-bit difference
     assert out["groups"]["alpha_c"] == pytest.approx(c.alpha_c, rel=1e-15)
     assert out["Y"]["Y9"] == pytest.approx(c.Y["Y9"], rel=1e-15)
     assert out["params"]["L"] == 60e-6 and out["nondim"]["eta1"] == 52.0
-    # SI frequency = omega0 / (2 pi time_scale)
+    # SI frequency = omega0 / (2 pi time_scale), computed here independently; 1e-12: rounding
     assert out["omega0_hz"] == pytest.approx(c.omega0 / (2 * np.pi * out["time_scale_s"]), rel=1e-12)
 
 
@@ -35,8 +36,8 @@ def test_simulate_json_and_plot(capsys, tmp_path):
     out = _json(capsys, ["rom", "simulate", "--t-end", "0.3", "--n-points", "31", "--rtol", "1e-8",
                          "--method", "LSODA", "--json", "--plot", str(png)])
     assert out["status"] == 0 and out["event"] is None and len(out["W"]) == 31
-    assert out["W"][0] == pytest.approx(1e-4)
-    assert out["t_s"][-1] == pytest.approx(0.3 * out["time_scale_s"], rel=1e-12)
+    assert out["W"][0] == pytest.approx(1e-4, rel=1e-12)  # the initial condition itself
+    assert out["t_s"][-1] == pytest.approx(0.3 * out["time_scale_s"], rel=1e-12)  # t* scale of Eq. 18
     assert png.stat().st_size > 1000
 
 
@@ -45,7 +46,7 @@ def test_simulate_contact_reported(capsys):
                          "--t-end", "2", "--n-points", "201", "--method", "LSODA", "--rtol", "1e-9",
                          "--json"])
     assert out["status"] == 1 and out["event"]["kind"] == "contact"
-    assert out["event"]["gap"] == pytest.approx(0.165e-9, rel=1e-6)
+    assert out["event"]["gap"] == pytest.approx(0.165e-9, rel=1e-6)  # event root finder precision
 
 
 def test_static_ref42(capsys, tmp_path):
