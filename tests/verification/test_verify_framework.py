@@ -57,3 +57,26 @@ def test_baseline_drift_flagged(tmp_path):
     assert baseline.compare(clean, clean)["flagged"] == []
     with pytest.raises(ValueError, match="does not exist"):
         baseline.load_baseline(tmp_path / "missing.json")
+
+
+def test_failures_reach_the_verdict_and_the_page():
+    from verification.checks import CaseResult
+    from verification.report import build_results, failed, render_html
+
+    good = CaseResult(id="a", title="ok case", checks=[close("x", 1.0, 1.0, rtol=1e-9, source="s", note="n")])
+    bad = CaseResult(id="b", title="bad case", checks=[close("y", 2.0, 1.0, rtol=1e-9, source="s", note="n")])
+    err = CaseResult(id="c", title="raising case", status="error", error="Traceback ...\nRuntimeError: boom")
+    for cases, verdict in (([good], False), ([good, bad], True), ([good, err], True)):
+        res = build_results([c.as_dict() for c in cases], quick=True, wall_time=0.1)
+        assert failed(res) is verdict
+        page = render_html(res)
+        assert ("FAILED" in page) is verdict
+    assert "RuntimeError: boom" in page  # the traceback of a raising case is shown
+
+
+def test_list_cases(capsys):
+    assert main(["verify", "--list"]) == 0
+    out = capsys.readouterr().out
+    for cid in ("sec5-coefficients", "fig02", "fig12", "linear-frequencies", "formulations", "mms",
+                "convergence-h", "convergence-modes"):
+        assert cid in out
