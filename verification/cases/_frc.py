@@ -206,6 +206,9 @@ def frc_case(ctx, variants, label_fmt, title):
         ax.legend(fontsize=6, markerscale=4)
     fig.tight_layout()
     ctx.save_figure(fig, "frc")
-    res.text.append(f"{title}. Variants: " + ", ".join(label for label, _ in variants) + ". Solid: Eq. 46 corrected "
-                    "(alpha_c, (C/2)^2); dotted: Eq. 46 as printed (alpha_q, C^2).")
+    res.text.append(f"{title}. Variants: " + ", ".join(label for label, _ in variants) + ". '.': Eq. 46 corrected "
+                    "(alpha_c, (C/2)^2); '+': Eq. 46 as printed (alpha_q, C^2). The FE is not run here: a steady "
+                    "state at C = 0.1 needs ~200 time units (e^(-C t/2) to 1e-4), i.e. ~1e5 FE steps per frequency; "
+                    "the PDE's side of the resonance (omega0, the parametric coefficient) is checked in "
+                    "linear-frequencies, formulations and fig10.")
     return res
