@@ -33,10 +33,13 @@ conditions are a 2x2 linear system in (a, b); its determinant ``D(lam; P)`` is t
 characteristic function. At P = k = 0 its roots are
 ``lam = eta b_n^4`` with cos b_n cosh b_n = -1 (tested against the classical values).
 
-Divergence (static buckling) is ``D(0; P) = 0``. For the variational conditions with k = 0 the
-static problem ``X'''' + (P/eta) X'' = 0`` with X(0) = X'(0) = X''(1) = 0, ``X'''(1) + (P/eta)
-X'(1) = 0`` gives ``X' = C sin(sqrt(P/eta) x)`` ... and ``cos(sqrt(P/eta)) = 0``, i.e. Euler's
-``P/eta = pi^2/4``. For the paper's (follower) conditions D(0; P) never vanishes: the cantilever
+Divergence (static buckling) is ``D(0; P) = 0``. With k = 0, p = P/eta and theta = X', the static
+equation integrates once to ``X''' + p X' = const``. Variational: the end condition makes the
+constant zero, so ``theta'' + p theta = 0``, theta(0) = 0 gives ``theta = C sin(sqrt(p) x)``, and
+``X''(1) = theta'(1) = 0`` requires ``cos(sqrt(p)) = 0``: Euler's ``P/eta = pi^2/4``. Paper:
+X'''(1) = 0 makes the constant p theta(1), so ``theta = theta(1) + a cos(sqrt(p) x) + b sin(sqrt(p) x)``;
+theta(0) = 0, theta'(1) = 0 and consistency at x = 1 give ``[[cos, sin], [-sin, cos]] (a, b) = 0``
+(argument sqrt(p)), whose determinant is 1: only the trivial solution, for every P. The cantilever
 under a follower load has no divergence; it loses stability by flutter, where the first two
 eigenvalues lam_1 < lam_2 meet (a double root of D) and become a complex pair. Beck (1952,
 Z. angew. Math. Phys. 3:225) and Timoshenko & Gere (Theory of Elastic Stability, 2nd ed., 1961,
