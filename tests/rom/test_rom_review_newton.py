@@ -88,3 +88,38 @@ def test_a_perturbed_jacobian_fails_the_check():
     e = _newton_errors(fun, bad_jac, 0.37, _state(rom), 0.02)
     with pytest.raises(AssertionError):
         _assert_quadratic(e)
+
+
+@pytest.mark.parametrize("preset, n_modes, Z", [
+    ("ref42", 2, np.linspace(0.5e-9, 20e-9, 5)), ("paper", 1, np.array([1e-9, 60e-9])),
+    ("paper", 3, np.array([1e-9, 60e-9])),
+])
+def test_static_curve_corrector_order_is_two(preset, n_modes, Z):
+    """The arclength corrector on the ROM's own residual, Jacobian and dR/dZ (static.py): the
+    observed order log(r_{k+2}/r_{k+1}) / log(r_{k+1}/r_k) of every corrector run, taken where the
+    residuals are above rounding (100x the final one) and already falling, is 2. Measured
+    1.997-2.03 over 106-165 triples; an inexact dR/dZ or K_t would give order 1."""
+    rom = ROM(presets.get(preset), n_modes=n_modes)
+    cur = rom.static_curve(Z)
+    orders = []
+    for h in cur.info["residual_history"]:
+        h = np.array(h)
+        floor = 100 * (h[-1] if h[-1] > 0 else np.min(h[h > 0]))
+        for k in range(len(h) - 2):
+            if h[k + 2] > floor and h[k + 1] < 0.1 * h[k]:
+                orders.append(np.log(h[k + 2] / h[k + 1]) / np.log(h[k + 1] / h[k]))
+    assert len(orders) >= 50
+    assert 1.9 < min(orders) and max(orders) < 2.1
+
+
+def test_static_dR_dZ_matches_finite_differences():
+    # the continuation parameter derivative used by static_curve: -dR/df f'(w1) (f depends on Z - w1)
+    rom = ROM(presets.ref42(), n_modes=3)
+    W = np.array([-2e-6, 1e-7, -3e-8]) * 1e-3
+    Z = 4e-9 / rom.params.L
+    f, f1, _, _ = rom.lift(rom.tip(W), Z)
+    exact = -rom.force_jacobian(W, rom.nd.V_DC, f, f1)[1] * f1
+    h = 1e-6 * Z
+    fd = (rom.static_residual(W, Z=Z + h)[0] - rom.static_residual(W, Z=Z - h)[0]) / (2 * h)
+    # central difference: relative error ~ (h / gap)^2 ~ 1e-12 plus rounding ~1e-10 of |R|/h
+    np.testing.assert_allclose(fd, exact, rtol=1e-6, atol=1e-9 * np.abs(exact).max())
