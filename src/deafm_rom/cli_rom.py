@@ -192,6 +192,10 @@ def _static(args) -> int:
 def _backbone(args) -> int:
     rom = _rom(args)
     c = rom.coefficients
+    if not (np.isfinite(args.a_max) and args.a_max > 0):
+        raise ValueError(f"--a-max must be a finite amplitude > 0, got {args.a_max!r}")
+    if args.n < 2:
+        raise ValueError(f"--n must be >= 2 (points on the backbone), got {args.n!r}")
     a = np.linspace(0.0, args.a_max, args.n)
     om = rom.backbone(a)
     payload = _header(rom)

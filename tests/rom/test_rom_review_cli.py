@@ -126,3 +126,15 @@ def test_static_cli_below_the_jump_distance(capsys):
     assert out["frequencies"][0] == pytest.approx(ROM(presets.paper()).coefficients.omega0, rel=1e-9)
     assert out["frequencies_hz"][0] == pytest.approx(out["frequencies"][0] / (2 * np.pi * out["time_scale_s"]),
                                                      rel=1e-12)
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["backbone", "--a-max=-1e-4"], "--a-max"), (["backbone", "--a-max", "nan"], "--a-max"),
+    (["backbone", "--n", "1"], "--n"), (["frc", "--set", "phi_ac=20", "--n", "1"], "n must be"),
+    (["simulate", "--n-points", "1"], "t_eval"), (["simulate", "--t-end", "0"], "t_end"),
+    (["simulate", "--keep-vac2"], "keep_constant and keep_vac2"),
+    (["static", "--z-min=-1e-9"], "Z must be"), (["static", "--contact-gap", "1"], "contact_gap"),
+])
+def test_cli_bad_arguments_exit_2_with_the_name(capsys, argv, name):
+    assert main(["rom", *argv]) == 2
+    assert name in capsys.readouterr().err
