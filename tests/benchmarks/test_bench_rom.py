@@ -46,3 +46,18 @@ def test_bench_frequency_response(benchmark):
     rom = ROM(presets.paper(phi_ac=20.0, c=0.1))
     fr = benchmark(rom.frequency_response, n=1000)
     assert np.all(np.isfinite(fr.sigma))
+
+
+def test_bench_simulate_fig10_cubic(benchmark):
+    """10 time units of the forced cubic model Eq. 45 (Fig. 10 parameters), LSODA."""
+    rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0))
+    tr = benchmark.pedantic(rom.simulate, args=(10.0, 1e-4),
+                            kwargs=dict(t_eval=2001, model="cubic", method="LSODA"), rounds=3, iterations=1)
+    assert tr.status == 0
+
+
+def test_bench_static_curve_ref42(benchmark):
+    """Section 7 Delta(Z) curve through the fold, one mode (Fig. 12)."""
+    rom = ROM(presets.ref42())
+    curve = benchmark(rom.static_curve, np.linspace(0.3e-9, 20e-9, 40))
+    assert len(curve.folds) == 1
