@@ -103,6 +103,7 @@ def frc_case(ctx, variants, label_fmt, title):
     ROM = ctx.rom_class()
     sigmas = (-0.1, 0.0, 0.1) if ctx.quick else (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2)
     curves = []
+    trend = {}
     if ctx.quick and len(variants) > 2:
         variants = [variants[0], variants[-1]]
     worst = {"corrected": 0.0, "printed_peak": [], "vac2_shift": []}
@@ -116,6 +117,10 @@ def frc_case(ctx, variants, label_fmt, title):
                 fr = rom.frequency_response()
                 frp = rom.frequency_response(printed=True)
             curves.append((label, c_val, fr, frp))
+            trend.setdefault(label, {})["kappa"] = fr.kappa
+            trend[label]["omega0"] = co.omega0
+            trend[label][f"peak C={c_val:g}"] = float(eq46_amplitudes(0.0, co.omega0, co.alpha_q, co.alpha_c,
+                                                                     co.C_bar, co.F1)[0]) if c_val > 0 else None
             sig_list = sigmas if c_val > 0 else (-0.1, 0.1)
             if ctx.quick and c_val == 0:
                 sig_list = (0.1,)
@@ -134,6 +139,8 @@ def frc_case(ctx, variants, label_fmt, title):
                 # the small-amplitude root: the branch a steady state near rest follows (with C = 0 the
                 # formula also has roots near the backbone kappa a^2 = sigma, far from this forcing)
                 table.append([label, c_val, s, a_np, a_num, a_corr[0], a_prt[0], max(r, r2)])
+                if c_val == 0 and s == 0.1:
+                    trend[label]["a(sigma=0.1) C=0"] = a_num
                 if c_val > 0 and s == 0.0:
                     worst["printed_peak"].append(a_prt[0] / a_num)
                     with ctx.timer("shooting (Eq. 42 with V_AC^2)"):
@@ -159,6 +166,18 @@ def frc_case(ctx, variants, label_fmt, title):
                   source="periodic steady state of Eq. 45 by shooting",
                   note="erratum 5: C^2 in place of (C/2)^2 halves the peak amplitude G/mu; the parametric term moves "
                        "the peak by < 2e-4 (table), 2e-2 still tells 0.5 from 1 decisively"))
+    ctx.frc_trend = trend
+    bend = [abs(v["kappa"]) * v["peak C=0.1"] ** 2 / 0.05 for v in trend.values() if v.get("peak C=0.1")]
+    res.text.append("How much the curves bend: at the damped peak, |kappa| a^2 / (C/2) = "
+                    + ", ".join(f"{b:.1e}" for b in bend) + " -- the backbone shift is that fraction of the "
+                    "half-width, so the computed curves are symmetric linear resonances; any visible softening or "
+                    "jump in a figure drawn from Eq. 46 with these parameters would need a forcing F1 many orders "
+                    "larger than Eq. 44 gives (F1 is proportional to the tip force A, erratum 6).")
+    res.tables.append({"title": "Trends across the variants (kappa of Eq. 39/46, corrected)",
+                       "columns": ["variant", "omega0", "kappa", "peak a, C = 0.1 (Eq. 46)",
+                                   "a at sigma = 0.1, C = 0 (shooting)"],
+                       "rows": [[k, v["omega0"], v["kappa"], v.get("peak C=0.1"), v.get("a(sigma=0.1) C=0")]
+                                for k, v in trend.items()]})
     res.tables.append({"title": "First-harmonic amplitude: shooting of Eq. 45 vs Eq. 46",
                        "columns": ["variant", "C", "sigma", "shooting a (no F2+F3)", "shooting a (Eq. 45)",
                                    "Eq. 46 corrected", "Eq. 46 printed", "shooting residual"], "rows": table})

@@ -4,7 +4,11 @@ corrected and as printed, checked against steady states of Eq. 45 by shooting (s
 Values: the paper does not print its ell values; 0.01 L, 0.02 L (the default), 0.04 L at Phi_dc = 100 V, Phi_ac = 20 V are used.
 """
 
+import numpy as np
+
 from deafm_rom import presets
+
+from ..checks import close, holds
 
 from ._frc import frc_case
 
@@ -16,5 +20,21 @@ ORDER = 93
 def run(ctx):
     variants = [(f"ell={v:g} L", presets.paper(phi_dc=100.0, phi_ac=20.0, ell=v * 60e-6)) for v in (0.01, 0.02, 0.04)]
     res = frc_case(ctx, variants, "", "Fig. 09")
+    tr = list(ctx.frc_trend.values())
+    kap = [abs(v["kappa"]) for v in tr]
+    peak = [v["peak C=0.1"] for v in tr]
+    und = [v.get("a(sigma=0.1) C=0") for v in tr]
+    res.add(holds("softening weakens as ell grows (|kappa| decreases)", all(np.diff(kap) < 0),
+                  source="paper, Section 6 on Fig. 9: 'the size decreases the softening nonlinearity'",
+                  note="|kappa| = " + ", ".join(f"{x:.4g}" for x in kap)),
+            holds("damped peak amplitude falls as ell grows", all(np.diff(peak) < 0),
+                  source="paper, Section 6 on Fig. 9: 'for the damped AFM, increasing the size effects "
+                         "decrease the response amplitude'", note="peak G/mu, G = F1/(2 omega0), F1 ~ A ~ 1/eta"))
+    if all(u is not None for u in und):
+        res.text.append("Undamped panel: the paper says the length scale 'increases the response amplitude'; at "
+                        "a fixed detuning sigma = 0.1 the steady-state amplitudes are " + ", ".join(
+                            f"{u:.3e}" for u in und) + " for " + ", ".join(ctx.frc_trend) + (
+                            " -- they fall, because F1 ~ A ~ 1/eta falls as eta2 grows; only the peak's position "
+                            "moves with omega0." if und[-1] < und[0] else "."))
     res.text.append("Values: the paper does not print its ell values; 0.01 L, 0.02 L (the default), 0.04 L at Phi_dc = 100 V, Phi_ac = 20 V are used.")
     return res
