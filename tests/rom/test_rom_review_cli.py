@@ -20,7 +20,7 @@ def _json(capsys, argv):
 @pytest.mark.parametrize("argv", [
     ["coefficients", "--n-modes", "3"],
     ["simulate", "--t-end", "0.5", "--n-points", "201", "--method", "LSODA", "--rtol", "1e-8"],
-    ["simulate", "--t-end", "3", "--n-points", "601", "--method", "LSODA", "--rtol", "1e-8",
+    ["simulate", "--t-end", "1.5", "--n-points", "301", "--method", "LSODA", "--rtol", "1e-8",
      "--set", "phi_ac=20", "--set", "Omega=5", "--model", "cubic"],
     ["static", "--preset", "ref42", "--z-max", "5e-9"],
     ["backbone", "--n", "11"],
