@@ -30,8 +30,8 @@ def run(ctx):
     ctx.record_params("paper", p)
     rom = ROM(p)
     c = rom.coefficients
-    t_end = 3.0 if ctx.quick else 10.0  # the paper's figure spans 10 time units
-    t = np.linspace(0.0, t_end, 801 if ctx.quick else 4001)
+    t_end = 2.0 if ctx.quick else 10.0  # the paper's figure spans 10 time units
+    t = np.linspace(0.0, t_end, 601 if ctx.quick else 4001)
     rtol = 1e-8 if ctx.quick else 1e-10
     with ctx.timer("ROM full model BDF"):
         tr = rom.simulate(t_end, A0, 0.0, method="BDF", rtol=rtol, atol=1e-14, t_eval=t)

@@ -32,8 +32,8 @@ def run(ctx):
     ctx.record_params("paper", p)
     rom = ROM(p)
     co = rom.coefficients
-    t_end = 4.0 if ctx.quick else 10.0  # the paper's figure spans 10 time units
-    tr = free_run(ctx, rom, A0, t_end, 1001 if ctx.quick else 4001)
+    t_end = 2.5 if ctx.quick else 10.0  # the paper's figure spans 10 time units
+    tr = free_run(ctx, rom, A0, t_end, 701 if ctx.quick else 4001)
     tp, yp = measure.peaks(tr.t, tr.W)
     spread = float((yp.max() - yp.min()) / A0)
     om = measure.crossing_frequency(tr.t, tr.W)

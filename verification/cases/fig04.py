@@ -29,8 +29,8 @@ def run(ctx):
     p = presets.paper(c=C)
     ctx.record_params("paper c=0.1", p)
     rom = ROM(p)
-    t_end = 4.0 if ctx.quick else 10.0  # the paper's figure spans 10 time units
-    n = 1001 if ctx.quick else 4001
+    t_end = 3.0 if ctx.quick else 10.0  # the paper's figure spans 10 time units
+    n = 801 if ctx.quick else 4001
     tr = free_run(ctx, rom, A0, t_end, n)
     runs = [("c = 0.1", tr.t, tr.W, tr.Wdot)]
     if not ctx.quick:

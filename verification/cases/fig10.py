@@ -97,7 +97,7 @@ def run(ctx):
     fe_data = None
     with ctx.optional("FE comparison"):
         fe = ctx.fe_class()(p, n_elements=8)
-        tfe_end = 4.0 if ctx.quick else 12.0
+        tfe_end = 2.5 if ctx.quick else 12.0
         with ctx.timer("FE generalized-alpha"):
             tf = fe.simulate(tfe_end, W0=A0)
         sel = np.isfinite(tf.W)

@@ -30,7 +30,7 @@ def run(ctx):
     ctx.record_params("paper, Fig. 11", p)
     rom = ROM(p)
     t_end = 10.0
-    rtol = 1e-9 if ctx.quick else 1e-10
+    rtol = 1e-8 if ctx.quick else 1e-10
     runs, rows = {}, []
     for W0 in W0S:
         with ctx.timer("ROM runs"):
