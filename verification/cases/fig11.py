@@ -99,8 +99,9 @@ def run(ctx):
     ctx.save_figure(fig, "gap")
     t1, t2 = (runs[w].event.t if runs[w].event else np.nan for w in W0S)
     fe_txt = (f" The FE (8 elements, dt = 1e-4) reaches contact already at t = {min(fe_rows):.5f}, on the first "
-              "approach: near the sample the van der Waals force localises at the tip and excites higher modes "
-              "that the single-mode ROM cannot represent, so the ROM overestimates the margin to contact."
+              f"approach (about half a period), while the single-mode ROM's first approach stays above "
+              f"{CONTACT * 1e9:.3f} nm (it passes 0.3 nm at t = {times[0]:.5f}): the PDE's tip comes closer "
+              "than one mode allows, so the single-mode ROM overstates the margin to contact."
               if fe_rows else "")
     res.text.append(
         f"Contact distance used: {CONTACT * 1e9:.3f} nm (gap Z - w(L)). Both of the paper's initial conditions reach "
