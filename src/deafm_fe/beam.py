@@ -180,8 +180,10 @@ class BeamFE:
 
     # -- transient ------------------------------------------------------------------------------
     def simulate(self, t_end, dt=None, W0=None, w0=None, w0dot=None, scheme: str = "generalized-alpha",
-                 **options):
-        """Time history from W0 (ROM amplitude) or w0(x), see :func:`deafm_fe.transient.simulate`."""
+                 rho_inf: float = 1.0, contact_gap: float = 0.165e-9, **options):
+        """Time history from W0 (ROM amplitude), w0(x)/w0dot(x), or the equilibrium; returns a
+        :class:`deafm_rom.results.Trajectory`. See :func:`deafm_fe.transient.simulate`."""
         from .transient import simulate
 
-        return simulate(self, t_end, dt=dt, W0=W0, w0=w0, w0dot=w0dot, scheme=scheme, **options)
+        return simulate(self, t_end, dt=dt, W0=W0, w0=w0, w0dot=w0dot, scheme=scheme, rho_inf=rho_inf,
+                        contact_gap=contact_gap, **options)

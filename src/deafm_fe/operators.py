@@ -97,6 +97,7 @@ class Operators:
 
         # element DOFs 2e .. 2e+3 (full numbering); free index = full - 2, -1/-2 for the clamp
         self.edofs = 2 * np.arange(ne)[:, None] + np.arange(4)[None, :] - 2
+        self._gidx = self.edofs + 2  # into the padded vector [0, 0, u]
         self.layout = BandLayout(self.n, self.edofs)
         self._P = {}
 
@@ -222,13 +223,11 @@ class Operators:
 
     # -- element gather / scatter ---------------------------------------------------------------
     def local(self, u: np.ndarray) -> np.ndarray:
-        """Element coefficient arrays (ne, 4) of the free vector u (clamped DOFs are zero); a view."""
+        """Element coefficient arrays (ne, 4) of the free vector u (clamped DOFs are zero)."""
         padded = np.empty(self.n + 2)
         padded[:2] = 0.0
         padded[2:] = u
-        return np.lib.stride_tricks.as_strided(padded, shape=(self.n_elements, 4),
-                                               strides=(2 * padded.strides[0], padded.strides[0]),
-                                               writeable=False)
+        return padded[self._gidx]
 
     def at_points(self, u: np.ndarray, k: int = 0) -> np.ndarray:
         """k-th x-derivative (k = 0, 1, 2) of the FE field at the quadrature points, (ne, nq)."""
@@ -237,8 +236,8 @@ class Operators:
     def scatter_vector(self, fe: np.ndarray) -> np.ndarray:
         """Sum element vectors (ne, 4) into a free vector."""
         padded = np.zeros(self.n + 2)
-        padded[:-2] += fe[:, :2].ravel()
-        padded[2:] += fe[:, 2:].ravel()
+        padded[:-2].reshape(-1, 2)[...] = fe[:, :2]
+        padded[2:].reshape(-1, 2)[...] += fe[:, 2:]
         return padded[2:]
 
     def load_vector(self, s_q: np.ndarray) -> np.ndarray:

@@ -53,11 +53,25 @@ class _NewtonFailure(RuntimeError):
     pass
 
 
-def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0):
+def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None):
     """(u0, v0) from the ROM amplitude W0 (w0 = phi_1 W0 + f(phi_1(1) W0) g, Eq. 21-26), from a
-    callable w0(x) (L2 projection with the consistent mass), or the static equilibrium (None)."""
+    callable w0(x) (L2 projection with the consistent mass), or the static equilibrium (None);
+    w0dot likewise (default 0). ``state0 = (u0, v0)`` gives the coefficient vectors directly.
+
+    Note: a shape that does not satisfy the semi-discrete balance at t = 0 (the ROM shape does not
+    meet the natural tip condition of every formulation, nor the compatibility w^(4)(0) = 0 at the
+    clamp) excites the high FE modes; generalized-alpha with rho_inf < 1 damps them, the method of
+    lines resolves them down to ``atol`` (with small steps).
+    """
     s = fe.system
     ops = s.ops
+    if state0 is not None:
+        if W0 is not None or w0 is not None or w0dot is not None:
+            raise ValueError("state0 excludes W0, w0 and w0dot")
+        u0, v0 = (np.array(a, dtype=float) for a in state0)
+        if u0.shape != (s.n,) or v0.shape != (s.n,) or not (np.all(np.isfinite(u0)) and np.all(np.isfinite(v0))):
+            raise ValueError(f"state0 must be two finite vectors of length {s.n} (free DOFs)")
+        return u0, v0
     if W0 is not None and w0 is not None:
         raise ValueError("give either W0 (ROM amplitude) or w0 (shape callable), not both")
     if W0 is not None:
@@ -203,7 +217,7 @@ class GeneralizedAlpha:
         vbase = v + dt * (1.0 - g) * a  # v_{n+1} = vbase + dt g a_{n+1}
         mconst = am * a + (s.c * af) * v
         u1 = u + dt * v + (0.5 * dt * dt) * a  # predictor: unchanged acceleration
-        scale = None
+        phys = roundoff = None
         tip, eta3, Z = s.tip, s.eta3, s.Z
         mc = (1.0 - am) + (s.c * (1.0 - af)) * dt * g  # m = mc a_{n+1} + mconst2
         mconst2 = mconst + (s.c * (1.0 - af)) * vbase
@@ -216,7 +230,7 @@ class GeneralizedAlpha:
             mloc = ops.local(mc * a1 + mconst2)
             rm = ops.scatter_vector(ops.mass_apply(mloc))
             r = ops.scatter_vector(fe)
-            rf_size = float(np.max(np.abs(r)))
+            rf_size = abs(r).max()
             r += rm
             gap = Z - umid[tip]
             if eta3 != 0.0:
@@ -225,18 +239,22 @@ class GeneralizedAlpha:
                 r[tip] -= eta3 / (gap * gap)
             if F is not None:
                 r -= F
-            if scale is None:
-                # physical size of the balance, and the size of the summands that cancel in it
-                # (bending, mass), which sets the round-off floor
-                phys = max(rf_size, float(np.max(np.abs(rm))), eta3 / (gap * gap) if eta3 else 0.0)
+            if phys is None:
+                # physical size of the balance (fixed at the predictor)
+                phys = max(rf_size, abs(rm).max(), eta3 / (gap * gap) if eta3 else 0.0)
                 if F is not None:
-                    phys = max(phys, float(np.max(np.abs(F))))
-                roundoff = s.force_scale(ue, V) + float(np.max(ops.mass_apply(mloc, absolute=True)))
-                scale = self.newton_tol * phys + 64 * _EPS * roundoff
-            rn = float(np.max(np.abs(r)))
-            if rn <= scale:
+                    phys = max(phys, abs(F).max())
+            rn = abs(r).max()
+            if rn <= self.newton_tol * phys:
                 self.newton_history.append(it)
                 return u1, vbase + (dt * g) * a1, a1, it
+            if it > 0:
+                if roundoff is None:
+                    # the size of the summands that cancel (bending, mass): the round-off floor
+                    roundoff = 64 * _EPS * (s.force_scale(ue, V) + ops.mass_apply(mloc, absolute=True).max())
+                if rn <= self.newton_tol * phys + roundoff:
+                    self.newton_history.append(it)
+                    return u1, vbase + (dt * g) * a1, a1, it
             if it == self.max_newton:
                 break
             Ke = s.element_tangent(ue, cache)
@@ -247,13 +265,13 @@ class GeneralizedAlpha:
             if info != 0:
                 raise _NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
             u1 = u1 + du
-            if float(np.max(np.abs(du))) <= self.newton_tol * float(np.max(np.abs(u1))):
+            if abs(du).max() <= self.newton_tol * abs(u1).max():
                 # converged by the increment: the residual left is O(|du|^2)
                 a1 = c1 * u1 + base
                 self.newton_history.append(it + 1)
                 return u1, vbase + (dt * g) * a1, a1, it + 1
         raise _NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "
-                             f"(||R||_inf = {rn:.3e}, tolerance {scale:.3e})")
+                             f"(||R||_inf = {rn:.3e}, tolerance {self.newton_tol * phys:.3e})")
 
 
 def _default_dt(fe, u0):
@@ -267,13 +285,14 @@ def _default_dt(fe, u0):
     return 2.0 * math.pi / om1 / 100.0
 
 
-def simulate(fe, t_end, dt=None, W0=None, w0=None, w0dot=None, Wdot0=0.0, scheme="generalized-alpha",
+def simulate(fe, t_end, dt=None, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None,
+             scheme="generalized-alpha",
              rho_inf=1.0, rtol=1e-8, atol=1e-14, contact_gap=0.165e-9, energy=True, snapshots=None,
              store_states=False, newton_tol=1e-10, max_newton=25, max_step=np.inf):
     """Integrate from t = 0 to ``t_end`` (nondimensional); returns a Trajectory (module docstring).
 
     ``W0`` (+``Wdot0``): the ROM's initial amplitude; ``w0``/``w0dot``: callables of x; neither:
-    the static equilibrium. ``energy``: record the balance of :mod:`deafm_fe.energy`.
+    the static equilibrium; ``state0``: coefficient vectors (u0, v0) (see :func:`initial_state`). ``energy``: record the balance of :mod:`deafm_fe.energy`.
     ``snapshots``: store u every that many outputs. ``store_states``: keep all u, v in Q, Qdot.
     ``dt`` fixed step (generalized-alpha; default T1/100) or initial step (method of lines).
     """
@@ -289,7 +308,7 @@ def simulate(fe, t_end, dt=None, W0=None, w0=None, w0dot=None, Wdot0=0.0, scheme
     s = fe.system
     L = s.params.L
     gc = contact_gap / L
-    u0, v0 = initial_state(fe, W0, w0, w0dot, Wdot0)
+    u0, v0 = initial_state(fe, W0, w0, w0dot, Wdot0, state0)
     if not s.Z - u0[s.tip] > gc:
         raise ValueError(f"initial gap {(s.Z - u0[s.tip]) * L!r} m is not above contact_gap = {contact_gap!r} m")
     if scheme not in _MOL_METHODS and scheme != "generalized-alpha":
@@ -394,8 +413,9 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step):
     contact.terminal = True
     contact.direction = -1
     options = {} if method in ("RK45", "DOP853", "RK23") else {"jac": jac}
-    sol = solve_ivp(fun, (0.0, t_end), np.concatenate((u0, v0)), method=method, rtol=rtol, atol=atol,
-                    events=contact, first_step=dt, max_step=max_step, **options)
+    with np.errstate(under="ignore"):  # scipy's step-size logic takes nextafter(0): harmless underflow
+        sol = solve_ivp(fun, (0.0, t_end), np.concatenate((u0, v0)), method=method, rtol=rtol, atol=atol,
+                        events=contact, first_step=dt, max_step=max_step, **options)
     for t, y in zip(sol.t, sol.y.T):
         rec.add(float(t), y[:n], y[n:])
     event = None
