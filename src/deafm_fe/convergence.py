@@ -68,20 +68,21 @@ def loglog_slope(x, y) -> float:
     return float(np.polyfit(np.log(x), np.log(y), 1)[0])
 
 
-def _order_three(q1, q2, q3, r21, r32, max_iter=200):
-    """Observed order from coarse q1, medium q2, fine q3 (Celik et al. 2008), None if undefined."""
-    e21, e32 = q2 - q1, q3 - q2
+def _order_three(f1, f2, f3, r21, r32, max_iter=200):
+    """Observed order from fine f1, medium f2, coarse f3 (Celik et al. 2008 notation: r21 = h2/h1,
+    r32 = h3/h2), None if undefined (oscillatory with no solution, or a zero difference)."""
+    e21, e32 = f2 - f1, f3 - f2
     if e21 == 0 or e32 == 0:
         return None
     s = math.copysign(1.0, e32 / e21)
-    ratio = abs(e21 / e32)  # > 1 when converging
-    p = abs(math.log(ratio)) / math.log(r21)
+    lr = math.log(abs(e32 / e21))
+    p = abs(lr) / math.log(r21)
     for _ in range(max_iter):
         num, den = r21**p - s, r32**p - s
         if num <= 0 or den <= 0:
             return None
-        p_new = abs(math.log(ratio) + math.log(num / den)) / math.log(r21)
-        if abs(p_new - p) <= 1e-12 * max(1.0, p):
+        p_new = abs(lr + math.log(num / den)) / math.log(r21)
+        if abs(p_new - p) <= 1e-13 * max(1.0, p):
             return p_new
         p = p_new
     return p
@@ -100,7 +101,7 @@ def study(size, value, reference=None, n=None) -> ConvergenceTable:
     Fs = 1.25 if h.size >= 3 else 3.0
     p_obs, q_ext = None, None
     if h.size >= 3:
-        p_obs = _order_three(q[-3], q[-2], q[-1], h[-3] / h[-2], h[-2] / h[-1])
+        p_obs = _order_three(q[-1], q[-2], q[-3], h[-2] / h[-1], h[-3] / h[-2])
     r = h[-2] / h[-1]
     if p_obs is None and reference is not None:
         e1, e2 = abs(q[-2] - reference), abs(q[-1] - reference)
