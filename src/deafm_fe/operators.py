@@ -97,6 +97,7 @@ class Operators:
 
         # element DOFs 2e .. 2e+3 (full numbering); free index = full - 2, -1/-2 for the clamp
         self.edofs = 2 * np.arange(ne)[:, None] + np.arange(4)[None, :] - 2
+        self._ss = (self.sa[:, :, None] * self.sa[:, None, :]).reshape(ne, 16)
         self._gidx = self.edofs + 2  # into the padded vector [0, 0, u]
         self.layout = BandLayout(self.n, self.edofs)
         self._P = {}
@@ -201,19 +202,28 @@ class Operators:
         out *= self.sa * (self.h ** (1 - k))[:, None]
         return out
 
+    def _pair_weights(self, k: int, l: int) -> np.ndarray:
+        """(ne, nq) quadrature weights times h^(1-k-l) (cached)."""
+        key = ("w", k, l)
+        if key not in self._P:
+            self._P[key] = self.wq[None, :] * (self.h ** (1 - k - l))[:, None]
+        return self._P[key]
+
     def element_matrices(self, X: np.ndarray, k: int, l: int) -> np.ndarray:
         """Ke[e, a, b] = int X B_k[a] B_l[b] dx, (ne, 4, 4), for X at the quadrature points."""
-        Ke = ((X * self.wq) @ self.pair_table(k, l)).reshape(-1, 4, 4)
-        Ke *= (self.sa[:, :, None] * self.sa[:, None, :]) * (self.h ** (1 - k - l))[:, None, None]
-        return Ke
+        return self.element_matrices_sum([(X, k, l)])
 
     def element_matrices_sum(self, terms) -> np.ndarray:
-        """sum_i int X_i B_k_i[a] B_l_i[b] dx for ``terms`` = [(X_i, k_i, l_i), ...], one product."""
-        X = np.concatenate([(X * self.wq) * (self.h ** (1 - k - l))[:, None] for X, k, l in terms], axis=1)
-        P = np.concatenate([self.pair_table(k, l) for _, k, l in terms], axis=0)
-        Ke = (X @ P).reshape(-1, 4, 4)
-        Ke *= self.sa[:, :, None] * self.sa[:, None, :]
-        return Ke
+        """sum_i int X_i B_k_i[a] B_l_i[b] dx for ``terms`` = [(X_i, k_i, l_i), ...]."""
+        Ke = None
+        for X, k, l in terms:
+            part = (X * self._pair_weights(k, l)) @ self.pair_table(k, l)
+            if Ke is None:
+                Ke = part
+            else:
+                Ke += part
+        Ke *= self._ss
+        return Ke.reshape(-1, 4, 4)
 
     def mass_apply(self, me: np.ndarray, absolute: bool = False) -> np.ndarray:
         """Element products M_e @ me, (ne, 4) (|M_e| |me| when ``absolute``)."""

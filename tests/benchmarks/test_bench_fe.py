@@ -1,0 +1,133 @@
+"""Cost of one FE time step (run with ``pytest tests/benchmarks --benchmark-only``).
+
+* ``test_nonlinear_step``: one generalized-alpha step of the full nonlinear problem (paper()
+  parameters, "paper" formulation, stretching, van der Waals tip force, DC voltage), Newton with the
+  exact tangent and a banded LU per iteration -- the quantity of the issue's performance bar
+  (anchor: a compiled structural code, ~190 us per *linear* Newmark step at 32 elements,
+  ~1.5 ms at 256).
+* ``test_linear_newmark_baseline``: in-run baseline, one linear Newmark (average acceleration)
+  step with a prefactored banded LU (dgbtrs only) on the same mesh: the cheapest step this
+  machine can do in numpy for the same matrices.
+* ``test_opensees_linear_newmark``: the anchor itself, measured in the same run, if ``openseespy``
+  is importable (optional; not a project dependency).
+* ``test_step_cost_grows_linearly``: log-log slope of the nonlinear step cost over 1024..10^4.
+"""
+
+import time
+
+import numpy as np
+import pytest
+
+from deafm_fe import BeamFE
+from deafm_fe.banded import BandedLU
+from deafm_fe.transient import GeneralizedAlpha
+from deafm_fe.convergence import loglog_slope
+from deafm_rom import presets
+from deafm_rom.shapes import Modes
+
+SIZES = [32, 256, 1024, 4096, 10000]
+
+
+def _start(n):
+    fe = BeamFE(presets.paper(), n, "paper")
+    s = fe.system
+    m = Modes(1)
+    u = fe.equilibrium().u
+    v = s.ops.interpolate(lambda x: 1e-3 * m(x, 0)[0], lambda x: 1e-3 * m(x, 1)[0])
+    a = BandedLU(s.M_band).solve(-s.internal_force(u))
+    return fe, s, [0.0, u, v, a]
+
+
+def _stepper(n, dt=1.6e-3):
+    fe, s, state = _start(n)
+    ga = GeneralizedAlpha(s)
+
+    def step():
+        t, u, v, a = state
+        state[1], state[2], state[3], _ = ga.step(t, u, v, a, dt)
+        state[0] = t + dt
+
+    return step, ga
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_nonlinear_step(benchmark, n):
+    step, ga = _stepper(n)
+    step()
+    benchmark.extra_info["n_elements"] = n
+    benchmark(step)
+    benchmark.extra_info["mean_newton_iterations"] = float(np.mean(ga.newton_history))
+    assert np.mean(ga.newton_history) <= 2.0
+
+
+def _linear_newmark(n, dt=1.6e-3):
+    fe, s, state = _start(n)
+    K = s.layout.to_sparse(s.linear_band(s.voltage(0.0))).tocsr()
+    M = s.M
+    c0 = 4.0 / dt**2
+    lu = BandedLU(c0 * s.M_band + s.linear_band(s.voltage(0.0)))
+
+    def step():
+        _, u, v, a = state
+        rhs = M @ (c0 * u + (4.0 / dt) * v + a)
+        u1 = lu.solve(rhs)
+        a1 = c0 * (u1 - u) - (4.0 / dt) * v - a
+        state[1], state[2], state[3] = u1, v + 0.5 * dt * (a + a1), a1
+
+    del K
+    return step
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_linear_newmark_baseline(benchmark, n):
+    step = _linear_newmark(n)
+    benchmark.extra_info["n_elements"] = n
+    benchmark(step)
+
+
+@pytest.mark.parametrize("n", [32, 256])
+def test_opensees_linear_newmark(benchmark, n):
+    ops = pytest.importorskip("openseespy.opensees")
+    p = presets.paper()
+    E, A, Iz, L = 52 * p.mu, p.A, p.I, p.L
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    for i in range(n + 1):
+        ops.node(i + 1, L * i / n, 0.0, "-mass", p.rho * A * L / n, p.rho * A * L / n, 0.0)
+    ops.fix(1, 1, 1, 1)
+    ops.geomTransf("Linear", 1)
+    for i in range(n):
+        ops.element("elasticBeamColumn", i + 1, i + 1, i + 2, A, E, Iz, 1)
+    ops.timeSeries("Constant", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(n + 1, 0.0, 1e-9, 0.0)
+    ops.constraints("Plain")
+    ops.numberer("Plain")
+    ops.system("BandGeneral")
+    ops.test("NormDispIncr", 1e-12, 10)
+    ops.algorithm("Linear")
+    ops.integrator("Newmark", 0.5, 0.25)
+    ops.analysis("Transient")
+    dt = 1e-8
+    ops.analyze(1, dt)
+    benchmark.extra_info["n_elements"] = n
+    benchmark(lambda: ops.analyze(1, dt))
+
+
+def test_step_cost_grows_linearly(benchmark):
+    def best_time(n, reps=5, steps=10):
+        step, _ = _stepper(n)
+        step()
+        best = np.inf
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                step()
+            best = min(best, (time.perf_counter() - t0) / steps)
+        return best
+
+    ns = [1024, 2048, 4096, 10000]
+    times = benchmark.pedantic(lambda: [best_time(n) for n in ns], rounds=1, iterations=1)
+    slope = loglog_slope(ns, times)
+    benchmark.extra_info.update(n_elements=ns, seconds_per_step=times, loglog_slope=slope)
+    assert slope < 1.25  # linear growth: O(n) kernels and banded LU (slope 1; allow cache effects)
