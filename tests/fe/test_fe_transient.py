@@ -86,3 +86,19 @@ def test_simulate_rejects_bad_input():
         fe.simulate(1.0, rho_inf=1.5)
     with pytest.raises(ValueError, match="W0"):
         fe.simulate(1.0, W0=1e-4, w0=lambda x: x)
+
+
+@pytest.mark.parametrize("rho_inf", [0.5, 0.8, 1.0])
+def test_spectral_radius_of_an_unresolved_mode_is_rho_inf(rho_inf):
+    # the highest FE mode stepped at omega dt = 200 pi: its amplitude sqrt(omega^2 x^2 + xdot^2)
+    # shrinks per step by the scheme's spectral radius, which tends to rho_inf (Chung-Hulbert 1993)
+    fe = BeamFE(presets.paper(stretching=False, H=0.0, phi_dc=0.0), 4, "variational")
+    md = fe.modes(fe.system.n)
+    q, om = md.vectors[:, -1].real, md.omega[-1]
+    dt = 100 * 2 * np.pi / om
+    tr = fe.simulate(60 * dt, dt=dt, state0=(1e-6 * q, 0 * q), rho_inf=rho_inf, energy=False,
+                     store_states=True)
+    Mq = fe.system.M @ q
+    A = np.hypot(om * (tr.Q.T @ Mq), tr.Qdot.T @ Mq)
+    radius = (A[-1] / A[20]) ** (1 / 40)
+    assert radius == pytest.approx(rho_inf, abs=0.03)  # measured 0.505, 0.820, 1.000
