@@ -1,6 +1,5 @@
 """The linearised FE against the single-mode ROM (deafm_rom.ROM) on omega0."""
 
-import numpy as np
 import pytest
 
 from deafm_fe import BeamFE
