@@ -73,15 +73,6 @@ class BandLayout:
             offsets.append(-off)
         return sp.diags(diags, offsets, shape=(n, n), format="csc")
 
-    def matvec(self, ab: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """A @ x for a band array (vectorised over the 7 diagonals)."""
-        n = self.n
-        y = np.zeros(n)
-        for off in range(-KU, KL + 1):  # y[j + off] += A[j + off, j] x[j]
-            lo, hi = max(0, -off), min(n, n - off)
-            y[lo + off:hi + off] += ab[KL + KU + off, lo:hi] * x[lo:hi]
-        return y
-
 
 def banded_solve(ab: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Solve A x = b with LAPACK dgbsv (LU with partial pivoting); ``ab`` is not modified."""

@@ -26,7 +26,6 @@ from __future__ import annotations
 import copy
 
 import numpy as np
-import scipy.sparse as sp
 
 from deafm_rom.params import Params
 
@@ -252,6 +251,3 @@ class BeamSystem:
     @property
     def nodes(self) -> np.ndarray:
         return self.ops.nodes
-
-    def dense(self, A) -> np.ndarray:
-        return A.toarray() if sp.issparse(A) else np.asarray(A)
