@@ -13,8 +13,6 @@
 * ``test_step_cost_grows_linearly``: log-log slope of the nonlinear step cost over 1024..10^4.
 """
 
-import time
-
 import numpy as np
 import pytest
 
@@ -114,20 +112,53 @@ def test_opensees_linear_newmark(benchmark, n):
     benchmark(lambda: ops.analyze(1, dt))
 
 
+_TIMING_SCRIPT = """
+import json, sys, time
+import numpy as np
+from deafm_fe import BeamFE
+from deafm_fe.banded import BandedLU
+from deafm_fe.transient import GeneralizedAlpha
+from deafm_rom import presets
+from deafm_rom.shapes import Modes
+out = []
+for n in json.loads(sys.argv[1]):
+    fe = BeamFE(presets.paper(), n, "paper")
+    s = fe.system
+    m = Modes(1)
+    u = fe.equilibrium().u
+    v = s.ops.interpolate(lambda x: 1e-3 * m(x, 0)[0], lambda x: 1e-3 * m(x, 1)[0])
+    a = BandedLU(s.M_band).solve(-s.internal_force(u))
+    ga = GeneralizedAlpha(s)
+    t, dt, best = 0.0, 1.6e-3, np.inf
+    for _ in range(7):
+        t0 = time.perf_counter()
+        for _ in range(10):
+            u, v, a, _ = ga.step(t, u, v, a, dt)
+            t += dt
+        best = min(best, (time.perf_counter() - t0) / 10)
+    out.append(best)
+print(json.dumps(out))
+"""
+
+
 def test_step_cost_grows_linearly(benchmark):
-    def best_time(n, reps=5, steps=10):
-        step, _ = _stepper(n)
-        step()
-        best = np.inf
-        for _ in range(reps):
-            t0 = time.perf_counter()
-            for _ in range(steps):
-                step()
-            best = min(best, (time.perf_counter() - t0) / steps)
-        return best
+    # timed in a child process with single-threaded BLAS: the kernels' matrix products are
+    # (n_el x 5) @ (5 x 16), too thin to gain from threads, and on a loaded machine a threaded
+    # BLAS makes the large sizes look superlinear (measured here: slope 0.9-1.4 with threads)
+    import json
+    import os
+    import subprocess
+    import sys
 
     ns = [1024, 2048, 4096, 10000]
-    times = benchmark.pedantic(lambda: [best_time(n) for n in ns], rounds=1, iterations=1)
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+
+    def run():
+        res = subprocess.run([sys.executable, "-c", _TIMING_SCRIPT, json.dumps(ns)], env=env,
+                             capture_output=True, text=True, check=True)
+        return json.loads(res.stdout)
+
+    times = benchmark.pedantic(run, rounds=1, iterations=1)
     slope = loglog_slope(ns, times)
     benchmark.extra_info.update(n_elements=ns, seconds_per_step=times, loglog_slope=slope)
-    assert slope < 1.25  # linear growth: O(n) kernels and banded LU (slope 1; allow cache effects)
+    assert slope < 1.2  # linear growth: O(n) kernels and banded LU (slope 1, allowing cache effects)
