@@ -49,8 +49,23 @@ _EPS = np.finfo(float).eps
 _MOL_METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853", "RK23")
 
 
+# A Newton increment (or the predictor) may shrink the mid-step gap by at most this fraction of
+# itself: the van der Waals force eta3/gap^2 is singular at the sample, and its linearisation far
+# from the root sends full Newton steps past it. Near the root the increments are small, so the
+# guard is inactive and the iteration is the exact Newton method (quadratic convergence).
+_GAP_SHRINK = 0.75
+
+
 class _NewtonFailure(RuntimeError):
     pass
+
+
+def _keep_gap(d, dgap, gap):
+    """Scale the increment ``d`` (which lowers the gap by ``dgap``) so the gap keeps at least
+    1 - _GAP_SHRINK of ``gap`` (fraction-to-the-boundary rule); ``d`` unchanged if it does."""
+    if dgap > _GAP_SHRINK * gap:
+        return d * (_GAP_SHRINK * gap / dgap)
+    return d
 
 
 def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None):
@@ -216,9 +231,17 @@ class GeneralizedAlpha:
         base = -c1 * (u + dt * v) - c2 * a  # a_{n+1} = c1 u_{n+1} + base
         vbase = v + dt * (1.0 - g) * a  # v_{n+1} = vbase + dt g a_{n+1}
         mconst = am * a + (s.c * af) * v
-        u1 = u + dt * v + (0.5 * dt * dt) * a  # predictor: unchanged acceleration
-        phys = roundoff = None
         tip, eta3, Z = s.tip, s.eta3, s.Z
+        # predictor: unchanged velocity. Not the unchanged-acceleration u + dt v + dt^2 a / 2: with
+        # rho_inf near 1 the accelerations a_n keep the undamped, unresolved high modes (e.g. of an
+        # initial shape that is not in discrete balance), and extrapolating them puts the first
+        # iterate far out in the stiff stretching term (beta1 ~ 3e7): measured on the MMS problem,
+        # 4 Newton iterations per step and spurious roots at the sample instead of 2 and none.
+        d = dt * v
+        if eta3 != 0.0:
+            d = _keep_gap(d, (1.0 - af) * d[tip], Z - u[tip])
+        u1 = u + d
+        phys = roundoff = None
         mc = (1.0 - am) + (s.c * (1.0 - af)) * dt * g  # m = mc a_{n+1} + mconst2
         mconst2 = mconst + (s.c * (1.0 - af)) * vbase
         cache = {}
@@ -234,8 +257,8 @@ class GeneralizedAlpha:
             r += rm
             gap = Z - umid[tip]
             if eta3 != 0.0:
-                if not gap > 0:
-                    raise ValueError(f"Newton iterate reaches the sample (gap {gap!r} <= 0)")
+                if not gap > 0:  # unreachable with the guard below; kept against NaN
+                    raise _NewtonFailure(f"Newton iterate at the sample (mid-step gap {gap!r})")
                 r[tip] -= eta3 / (gap * gap)
             if F is not None:
                 r -= F
@@ -264,8 +287,14 @@ class GeneralizedAlpha:
             _, _, du, info = lapack.dgbsv(KL, KU, J, -r, overwrite_ab=True, overwrite_b=True)
             if info != 0:
                 raise _NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
+            damped = False
+            if eta3 != 0.0:
+                step_tip = (1.0 - af) * du[tip]  # decrease of the mid-step gap
+                if step_tip > _GAP_SHRINK * gap:
+                    du = _keep_gap(du, step_tip, gap)
+                    damped = True
             u1 = u1 + du
-            if abs(du).max() <= self.newton_tol * abs(u1).max():
+            if not damped and abs(du).max() <= self.newton_tol * abs(u1).max():
                 # converged by the increment: the residual left is O(|du|^2)
                 a1 = c1 * u1 + base
                 self.newton_history.append(it + 1)
@@ -321,66 +350,101 @@ def simulate(fe, t_end, dt=None, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0
 
 def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton):
     s = fe.system
-    L = s.params.L
     if dt is None:
         dt = _default_dt(fe, u0)
     dt = float(dt)
     ga = GeneralizedAlpha(s, rho_inf, newton_tol, max_newton)
     lu = BandedLU(s.M_band)
-    t = 0.0
     u, v = u0, v0
     F0 = s.external_force(0.0) if s.has_loads else 0.0
     a = lu.solve(F0 - s.c * (s.M @ v) - s.internal_force(u, 0.0))
-    rec.add(t, u, v)
+    rec.add(0.0, u, v)
     n_steps = int(math.ceil(t_end / dt - 1e-9))
     event, status, message = None, 0, "reached t_end"
+    cuts = {"n_cuts": 0, "dt_min": dt}
+    t = 0.0
     for k in range(n_steps):
-        h = min(dt, t_end - t)
-        try:
-            u1, v1, a1, _ = _advance(ga, t, u, v, a, h, depth=0)
-        except (_NewtonFailure, ValueError, np.linalg.LinAlgError) as exc:
-            status, message = -1, f"step at t = {t:.6g} failed: {exc}"
+        t_next = min((k + 1) * dt, t_end)
+        out = _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts)
+        if isinstance(out, str):
+            status, message = -1, out
             break
-        g0, g1 = s.Z - u[s.tip], s.Z - u1[s.tip]
-        if g1 <= gc:
-            # cubic Hermite interpolation of the tip motion on [t, t + h]
-            w0_, w1_ = u[s.tip], u1[s.tip]
-            d0, d1 = v[s.tip] * h, v1[s.tip] * h
-
-            def gap_at(x):
-                h00, h10 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x
-                h01, h11 = -2 * x**3 + 3 * x**2, x**3 - x**2
-                return s.Z - (h00 * w0_ + h10 * d0 + h01 * w1_ + h11 * d1) - gc
-
-            x = brentq(gap_at, 0.0, 1.0, xtol=1e-14) if gap_at(0.0) > 0 else 0.0
-            te = t + x * h
-            ue = u + x * (u1 - u)
-            ue[s.tip] = s.Z - gc
-            ve = v + x * (v1 - v)
-            rec.add(te, ue, ve)
-            event = Event("contact", te, gc * L, f"tip reached the contact distance {gc * L:.4g} m "
-                          f"(gap = Z - w(L)) at t = {te:.8g}")
-            status, message = 1, event.message
+        if isinstance(out, Event):
+            event = out
+            status, message = 1, out.message
+            rec.add(out.t, *cuts.pop("event_state"))
             break
-        t = t + h
-        u, v, a = u1, v1, a1
+        u, v, a = out
+        t = t_next
         rec.add(t, u, v)
-    info = {"n_steps": len(rec.t) - 1, "dt": dt, "rho_inf": rho_inf, "scheme": "generalized-alpha",
+    info = {"n_steps": len(rec.t) - 1, "dt": dt, "dt_min": cuts["dt_min"], "n_step_cuts": cuts["n_cuts"],
+            "rho_inf": rho_inf, "scheme": "generalized-alpha",
             "newton_iterations": int(np.sum(ga.newton_history)),
             "max_newton_iterations": int(np.max(ga.newton_history)) if ga.newton_history else 0,
             "n_dof": int(s.n), "formulation": s.formulation}
     return rec.result(event, status, message, info)
 
 
-def _advance(ga, t, u, v, a, h, depth):
-    """One step, halved recursively (up to 8 times) if Newton fails (e.g. an iterate past contact)."""
-    try:
-        return ga.step(t, u, v, a, h)
-    except (_NewtonFailure, ValueError):
-        if depth >= 8:
-            raise
-        u1, v1, a1, _ = _advance(ga, t, u, v, a, 0.5 * h, depth + 1)
-        return _advance(ga, t + 0.5 * h, u1, v1, a1, 0.5 * h, depth + 1)
+# step cutting: a failed Newton solve halves the sub-step down to dt / 2^_MAX_CUTS; a sub-step that
+# ends at or past the contact distance is halved until it is at most dt / 2^_EVENT_CUTS long, and
+# the crossing is then located inside it (cubic Hermite interpolation of the tip motion).
+_MAX_CUTS = 30
+_EVENT_CUTS = 12
+
+
+def _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts):
+    """Advance from t to t_next in sub-steps, halving on Newton failure or on a contact crossing.
+
+    Returns (u, v, a) at t_next, an Event (state at the event in ``cuts['event_state']``), or a
+    failure message (str) when Newton fails even at the smallest sub-step.
+    """
+    L = s.params.L
+    h = t_next - t
+    h_min, h_event = dt * 2.0**-_MAX_CUTS, dt * 2.0**-_EVENT_CUTS
+    while True:
+        try:
+            u1, v1, a1, _ = ga.step(t, u, v, a, h)
+            failure = None
+        except (_NewtonFailure, np.linalg.LinAlgError) as exc:
+            failure = str(exc)
+        crossed = failure is None and not s.Z - u1[s.tip] > gc
+        if failure is not None or (crossed and h > h_event):
+            if 0.5 * h < h_min:
+                return (f"step at t = {t:.10g} failed: Newton did not converge even at dt = {h:.3e} "
+                        f"({_MAX_CUTS} halvings of dt = {dt:.3e}): {failure}")
+            h *= 0.5
+            cuts["n_cuts"] += 1
+            cuts["dt_min"] = min(cuts["dt_min"], h)
+            continue
+        if crossed:
+            te, ue, ve = _locate_contact(s, t, u, v, u1, v1, h, gc)
+            cuts["event_state"] = (ue, ve)
+            return Event("contact", te, gc * L, f"tip reached the contact distance {gc * L:.4g} m "
+                         f"(gap = Z - w(L)) at t = {te:.10g}")
+        t, u, v, a = t + h, u1, v1, a1
+        remaining = t_next - t
+        if remaining <= 1e-9 * dt:
+            return u, v, a
+        h = min(h, remaining)
+        if remaining - h <= 1e-9 * dt:
+            h = remaining
+
+
+def _locate_contact(s, t, u, v, u1, v1, h, gc):
+    """Time and state where the gap reaches gc inside [t, t + h] (cubic Hermite tip motion)."""
+    w0_, w1_ = u[s.tip], u1[s.tip]
+    d0, d1 = v[s.tip] * h, v1[s.tip] * h
+
+    def gap_at(x):
+        h00, h10 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x
+        h01, h11 = -2 * x**3 + 3 * x**2, x**3 - x**2
+        return s.Z - (h00 * w0_ + h10 * d0 + h01 * w1_ + h11 * d1) - gc
+
+    x = brentq(gap_at, 0.0, 1.0, xtol=1e-14) if gap_at(0.0) > 0 else 0.0
+    ue = u + x * (u1 - u)
+    ue[s.tip] = s.Z - gc
+    ve = v + x * (v1 - v)
+    return t + x * h, ue, ve
 
 
 def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step):
