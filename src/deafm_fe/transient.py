@@ -207,6 +207,7 @@ class GeneralizedAlpha:
         self.max_newton = max_newton
         self._dt = self._V = None
         self.newton_history = []
+        self.last_residuals = []  # ||R||_inf per Newton iteration of the last step (for tests)
 
     def _coefficients(self, dt, V):
         if dt != self._dt or V != self._V:
@@ -245,6 +246,7 @@ class GeneralizedAlpha:
         mc = (1.0 - am) + (s.c * (1.0 - af)) * dt * g  # m = mc a_{n+1} + mconst2
         mconst2 = mconst + (s.c * (1.0 - af)) * vbase
         cache = {}
+        res = self.last_residuals = []
         for it in range(self.max_newton + 1):
             a1 = c1 * u1 + base
             umid = (1.0 - af) * u1 + af * u
@@ -268,6 +270,7 @@ class GeneralizedAlpha:
                 if F is not None:
                     phys = max(phys, abs(F).max())
             rn = abs(r).max()
+            res.append(rn)
             if rn <= self.newton_tol * phys:
                 self.newton_history.append(it)
                 return u1, vbase + (dt * g) * a1, a1, it
