@@ -73,8 +73,9 @@ def run(ctx):
         fe = ctx.fe_class()(p, n_elements=8)
         for W0 in W0S:
             with ctx.timer("FE runs"):
-                # dt fixed at 1e-4: with the default dt (T1/100) the Newton iterate overshoots the sample
-                tf = fe.simulate(1.0, W0=W0, dt=1e-4, contact_gap=CONTACT)
+                # default dt (T1/100): the step that crosses the contact distance is cut and the event
+                # located inside it (event time within 1.4e-3 relative of dt = 1e-4, tests/fe)
+                tf = fe.simulate(1.0, W0=W0, contact_gap=CONTACT)
             ev = tf.event
             res.add(holds(f"FE W0 = {W0}: run ends in a contact event", tf.status == 1 and ev is not None
                           and ev.kind == "contact", source="NOTES.md erratum 10",
@@ -82,7 +83,7 @@ def run(ctx):
             if ev is not None:
                 res.add(close(f"FE W0 = {W0}: gap at the event = contact distance", ev.gap, CONTACT, rtol=1e-6,
                               units="m", source="definition of the event", note="located within the step"))
-                rows.append(["FE (8 el., dt 1e-4)", W0, CONTACT, ev.t, p.to_seconds(ev.t)])
+                rows.append([f"FE (8 el., dt {tf.info['dt']:.3g})", W0, CONTACT, ev.t, p.to_seconds(ev.t)])
                 fe_rows.append(ev.t)
     res.tables.append({"title": "Contact events", "columns": ["model", "W0", "contact distance (m)", "t (nondim.)",
                                                             "t (s, rho = 1000 kg/m^3)"], "rows": rows})
@@ -98,7 +99,7 @@ def run(ctx):
     fig.tight_layout()
     ctx.save_figure(fig, "gap")
     t1, t2 = (runs[w].event.t if runs[w].event else np.nan for w in W0S)
-    fe_txt = (f" The FE (8 elements, dt = 1e-4) reaches contact already at t = {min(fe_rows):.5f}, on the first "
+    fe_txt = (f" The FE (8 elements, default dt = T1/100) reaches contact already at t = {min(fe_rows):.5f}, on the first "
               f"approach (about half a period), while the single-mode ROM's first approach stays above "
               f"{CONTACT * 1e9:.3f} nm (it passes 0.3 nm at t = {times[0]:.5f}): the PDE's tip comes closer "
               "than one mode allows, so the single-mode ROM overstates the margin to contact."

@@ -127,8 +127,7 @@ def run(ctx):
     # transient MMS
     pt = presets.paper(c=0.1, phi_ac=20.0, Omega=5.0)
     ndt = pt.nondim
-    # dt <= 0.004: at dt = 0.01 and 0.005 the FE returned identical trajectories (reported to the FE)
-    dts = [0.004, 0.002] if ctx.quick else [0.004, 0.002, 0.001]
+    dts = [0.01, 0.005, 0.0025] if ctx.quick else [0.01, 0.005, 0.0025, 0.00125]
     t_end = 0.5
     for form in ("paper", "variational"):
         s, P = loads(ndt, form, lambda t: float(ndt.voltage(t)), lambda t: math.cos(NU * t),
@@ -140,9 +139,11 @@ def run(ctx):
                 tr = fe.simulate(t_end, dt=dt, w0=lambda x: w_m(x), w0dot=lambda x: 0.0 * x, energy=False)
             if tr.status != 0:
                 raise RuntimeError(f"transient MMS run ({form}, dt = {dt}) ended with status {tr.status}: {tr.message}")
+            if tr.info.get("dt_min", dt) != dt:
+                raise RuntimeError(f"transient MMS run ({form}, dt = {dt}) cut its steps down to {tr.info['dt_min']}")
             tip_exact = float(w_m(1.0)) * np.cos(NU * tr.t) * pt.L
             et.append(float(np.max(np.abs(tr.tip - tip_exact))))
-        order = float(np.polyfit(np.log(dts[-2:]), np.log(et[-2:]), 1)[0])
+        order = float(np.polyfit(np.log(dts), np.log(et), 1)[0])  # fit over every dt, 0.01 included
         res.add(within(f"transient tip order in dt ({form})", order, 1.8, 2.2,
                        source="generalized-alpha (Chung & Hulbert 1993): second order",
                        note="16 elements keep the spatial error (~1e-13 m at the tip) far below the temporal one"))
