@@ -77,7 +77,7 @@ from scipy.optimize import brentq, fsolve
 __all__ = [
     "FORMULATIONS", "tip_spring", "characteristic_determinant", "beam_frequencies", "euler_critical_load",
     "beck_flutter_load", "BECK_PRINTED", "ref42_Z", "ref42_fold", "cubic_oscillator_frequency",
-    "lindstedt_backbone", "cantilever_tip_deflection", "static_tip_deflection",
+    "lindstedt_backbone", "cantilever_tip_deflection", "static_tip_deflection", "trapezoidal_frequency",
 ]
 
 FORMULATIONS = ("paper", "variational")
@@ -306,3 +306,15 @@ def static_tip_deflection(F0: float, P: float, eta: float, k: float = 0.0, formu
     row2 = eta * T[3] + k * T[0] + (P * T[1] if formulation == "variational" else 0.0)
     ab = np.linalg.solve(np.array([T[2], row2]), np.array([0.0, -F0]))
     return float(T[0] @ ab)
+
+
+def trapezoidal_frequency(omega: float, dt: float) -> float:
+    """Frequency with which the trapezoidal rule (Newmark average acceleration, i.e. generalized-alpha
+    at rho_inf = 1) reproduces the oscillation x'' + omega^2 x = 0 at the fixed step ``dt``.
+
+    The one-step map has eigenvalues (1 - (omega dt/2)^2 +- i omega dt) / (1 + (omega dt/2)^2), of unit
+    modulus and argument theta with tan(theta/2) = omega dt / 2, so the discrete frequency is
+    ``(2/dt) arctan(omega dt / 2) = omega (1 - (omega dt)^2 / 12 + ...)``: a pure period elongation."""
+    if not (dt > 0 and omega >= 0):
+        raise ValueError(f"need omega >= 0 and dt > 0, got omega = {omega!r}, dt = {dt!r}")
+    return 2.0 / dt * math.atan(0.5 * omega * dt)

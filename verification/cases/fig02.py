@@ -14,7 +14,8 @@ from deafm_rom import presets
 
 from .. import measure
 from ..checks import close
-from ..references import cubic_oscillator_frequency
+from ..references import beam_frequencies, cubic_oscillator_frequency, trapezoidal_frequency
+from ._common import finish, linear_loads, sci
 
 ID = "fig02"
 TITLE = "Fig. 2: free vibration, ROM (BDF) vs multiple scales (Eq. 38), FE"
@@ -62,21 +63,40 @@ def run(ctx):
         with ctx.timer("FE generalized-alpha"):
             tf = fe.simulate(t_end, W0=A0)
         om_fe = measure.crossing_frequency(tf.t, tf.W)
-        res.add(close("FE frequency vs ROM frequency (BDF runs)", om_fe, om_num, rtol=1e-3,
-                      source="the other model (FE of the PDE, Eq. 19-20)",
-                      note="single-mode truncation: the ROM omega0 is 1.5e-4 above the exact beam frequency"))
+        # the ROM run with its linear part corrected to the exact beam (single-mode truncation 1.5e-4),
+        # seen through the FE's trapezoidal time stepping (period elongation (omega dt)^2 / 12 = 3.3e-4)
+        P, k, _ = linear_loads(p.nondim)
+        om1 = beam_frequencies(1, P, p.nondim.eta, k, "paper")[0]
+        om_pred = trapezoidal_frequency(om_num * om1 / c.omega0, tf.info["dt"])
+        shift = abs(om_num / c.omega0 - 1)
+        res.add(close("FE run frequency vs ROM run corrected to the exact omega1 and the FE time step", om_fe,
+                      om_pred, rtol=1e-5 + 0.05 * shift,
+                      source="the other model (ROM BDF run), exact characteristic equation, trapezoidal-rule "
+                             "period error (references)",
+                      note=f"left: the single-mode error of the nonlinear shift ({shift:.1e}); allowed 5% of it "
+                           "(measured 2.5%, fig05) + 1e-5 for the FE mesh and the crossing fit"))
     import matplotlib.pyplot as plt
+    from scipy.interpolate import CubicSpline
 
-    fig, ax = plt.subplots(figsize=(7, 3.2))
-    ax.plot(tr.t, tr.W, label="ROM, BDF (Eq. 35)")
-    ax.plot(tr.t, W_ms, "--", label="multiple scales (Eq. 38)")
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.4))
+    zoom = tr.t >= t_end - 0.5  # the last three periods: the curves stay distinguishable
+    ax[0].plot(tr.t[zoom], tr.W[zoom], label="ROM, BDF (Eq. 35)")
+    ax[0].plot(tr.t[zoom], W_ms[zoom], "--", label="multiple scales (Eq. 38)")
+    ax[1].plot(tr.t, (tr.W - W_ms) / A0, lw=0.6, label="ROM BDF - Eq. 38")
     if tf is not None:
-        ax.plot(tf.t, tf.W, ":", label="FE")
-    ax.set_xlabel("t (nondimensional)")
-    ax.set_ylabel("W")
-    ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    ctx.save_figure(fig, "time-history")
+        zf = tf.t >= t_end - 0.5
+        ax[0].plot(tf.t[zf], tf.W[zf], ":", label="FE (generalized-alpha)")
+        ax[1].plot(tf.t, (tf.W - CubicSpline(tr.t, tr.W)(tf.t)) / A0, lw=0.6, label="FE - ROM BDF")
+    ax[0].set_title(f"W(t), last 0.5 of {t_end:g} time units", fontsize=8)
+    ax[0].set_ylabel("W (modal amplitude)")
+    ax[1].set_title("differences over the whole run, in units of a0", fontsize=8)
+    ax[1].set_ylabel("difference / a0")
+    ax[0].set_ylim(-1.2 * A0, 1.8 * A0)  # room for the legend above the curves
+    for a_ in ax:
+        a_.set_xlabel("t (nondimensional, Eq. 18)")
+        a_.legend(loc="upper center", fontsize=7, ncol=3)
+    sci(*ax)
+    finish(ctx, fig, "time-history", "Fig. 2: free vibration, Phi_dc = 100 V, c = 0, W(0) = 1e-4")
     res.text.append(
         f"Over {t_end:g} time units the BDF solution of the full single-mode model and Eq. 38 differ by at most "
         f"{err:.2e} a0, confirming the paper's 'perfect agreement'. Measured frequency {om_num:.7f}, exact "

@@ -62,7 +62,7 @@ def run(ctx):
               note="the full model's f remainder beyond the cubic Taylor model is ~1e-6 relative at a0 = 1e-4"),
     )
     phase_figure(ctx, "history-phase", [("ROM, BDF", tr.t, tr.W, tr.Wdot)],
-                 "Phi_dc = 100 V, c = 0, W(0) = 1e-4")
+                 "Fig. 3: ROM free vibration (BDF, Eq. 35), Phi_dc = 100 V, c = 0, W(0) = 1e-4")
     res.text.append(
         f"{len(yp)} maxima over {t_end:g} time units, equal to {spread:.1e} a0; the orbit closes to {gapW:.1e} a0 "
         f"after one period T = {T:.6f}: a periodic motion, as the paper says. Frequency {om:.6f} "

@@ -33,9 +33,9 @@ def run(ctx):
     n = 801 if ctx.quick else 4001
     tr = free_run(ctx, rom, A0, t_end, n)
     runs = [("c = 0.1", tr.t, tr.W, tr.Wdot)]
-    if not ctx.quick:
+    if not ctx.quick:  # drawn first, so that the damped run stays visible on top of it
         t0 = free_run(ctx, ROM(p.replace(c=0.0)), A0, t_end, n, label="ROM full model BDF, c = 0")
-        runs.append(("c = 0", t0.t, t0.W, t0.Wdot))
+        runs.insert(0, ("c = 0", t0.t, t0.W, t0.Wdot))
     rate = measure.decay_rate(tr.t, tr.W)
     res.add(
         close("ROM C/M vs c", rom.coefficients.C_bar, C, rtol=1e-12, source="Eq. 33: C = c (1 + B Y1) = c M",
@@ -55,7 +55,8 @@ def run(ctx):
                       note="generalized-alpha numerical damping at rho_inf = 1 is zero; 5e-3 covers the "
                            "fit over 26-65 maxima with the higher-mode content of w0 = phi W0 + f g"))
     phase_figure(ctx, "history-phase", runs,
-                 "Phi_dc = 100 V, W(0) = 1e-4")
+                 "Fig. 4: ROM free vibration (BDF, Eq. 35), Phi_dc = 100 V, W(0) = 1e-4, damped c = 0.1"
+                 + (" and undamped c = 0" if not ctx.quick else ""))
     tp, yp = measure.peaks(tr.t, tr.W)
     res.text.append(
         f"With c = 0.1 the maxima fall from {yp[0]:.3e} to {yp[-1]:.3e} over {t_end:g} time units; the fitted "

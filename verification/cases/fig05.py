@@ -13,7 +13,8 @@ from deafm_rom import presets
 
 from .. import measure
 from ..checks import at_most, close, holds
-from ..references import cubic_oscillator_frequency, lindstedt_backbone
+from ..references import beam_frequencies, cubic_oscillator_frequency, lindstedt_backbone, trapezoidal_frequency
+from ._common import finish, kappa, linear_loads, sci
 
 ID = "fig05"
 TITLE = "Fig. 5: backbone (Eq. 39) vs frequencies measured from ROM and FE time histories"
@@ -32,6 +33,8 @@ def run(ctx):
     t = np.linspace(0.0, t_end, int(800 * t_end) + 1)
     rtol = 1e-9 if ctx.quick else 1e-11
     fe = None
+    P, k, _ = linear_loads(p.nondim)
+    om_exact = beam_frequencies(1, P, p.nondim.eta, k, "paper")[0]
     with ctx.optional("FE runs"):
         fe = ctx.fe_class()(p, n_elements=8 if ctx.quick else 16)
     rows, om_full, om_fe = [], [], []
@@ -49,10 +52,11 @@ def run(ctx):
             close(f"cubic-model run vs exact period, a0 = {a0:g}", w_cub, w_ex, rtol=1e-7,
                   source="exact period of Eq. 37 by quadrature (references)",
                   note="BDF at rtol 1e-9..1e-11 and O(h^4) crossing interpolation: < 1e-8 measured"),
-            at_most(f"Eq. 39 error / frequency shift, a0 = {a0:g}", abs(w_39 - w_ex) / abs(co.omega0 - w_ex), 0.05,
-                    source="exact period of Eq. 37 by quadrature",
-                    note="Eq. 39 is the second-order term; the relative error of the shift is "
-                         "O(kappa a0^2 / omega0) < 3e-3 here, 0.05 leaves margin"),
+            at_most(f"Eq. 39 error / frequency shift, a0 = {a0:g}", abs(w_39 - w_ex) / abs(co.omega0 - w_ex),
+                    abs(co.omega0 - w_ex) / co.omega0,
+                    source="exact period of Eq. 37 by quadrature; bound: the relative shift itself",
+                    note="Eq. 39 is the O(a0^2) term; the next is O(a0^4), so error / shift = c (shift / omega0) "
+                         "with c = O(1) (5/12 for the pure Duffing oscillator; measured 0.58 here); bound c <= 1"),
             close(f"full-model run vs cubic-model run, a0 = {a0:g}", w_full, w_cub, rtol=2e-5,
                   source="the Taylor-expanded model Eq. 37 (Section 3)",
                   note="f of Eq. 22 exact vs its first-order Taylor expansion (Eq. 30): the tip swings "
@@ -64,11 +68,17 @@ def run(ctx):
                     tfe = fe.simulate(t_end, W0=a0)
                 w_fe = measure.crossing_frequency(tfe.t, tfe.W)
                 om_fe.append(w_fe)
+                # the ROM run, with its linear part corrected to the exact beam (single-mode truncation,
+                # 1.5e-4) and seen through the FE's trapezoidal time stepping (period elongation 3.3e-4)
+                w_pred = trapezoidal_frequency(w_full * om_exact / co.omega0, tfe.info["dt"])
                 row.append(w_fe)
-                res.add(close(f"FE run vs ROM full-model run, a0 = {a0:g}", w_fe, w_full, rtol=1e-3,
-                              source="the other model (FE of the PDE)",
-                              note="single-mode truncation of omega0 (1.5e-4) plus the FE time-step error "
-                                   "and the difference in the nonlinear shift (~10% of a 2.7e-3 shift)"))
+                shift = abs(w_full / co.omega0 - 1)
+                res.add(close(f"FE run vs ROM run corrected to the exact omega1 and the FE time step, a0 = {a0:g}",
+                              w_fe, w_pred, rtol=1e-5 + 0.05 * shift,
+                              source="the other model (ROM full run), exact characteristic equation, "
+                                     "trapezoidal-rule period error (references)",
+                              note=f"left: the single-mode error of the nonlinear shift ({shift:.1e} relative here); "
+                                   "allowed 5% of it (measured 2.5%) + 1e-5 for the FE mesh and the crossing fit"))
         rows.append(row)
     res.add(holds("softening: ROM frequency decreases with a0", bool(np.all(np.diff(om_full) < 0)),
                   source="paper, Section 5 (softening, alpha_c < 0)",
@@ -86,14 +96,14 @@ def run(ctx):
     ax.plot(a, lindstedt_backbone(co.omega0, co.alpha_q, co.alpha_c, a), label="Eq. 39")
     ax.plot(amps, om_full, "o", mfc="none", label="ROM full-model runs")
     if om_fe:
-        ax.plot(amps[:len(om_fe)], om_fe, "x", label="FE runs")
-    ax.set_xlabel("a0")
-    ax.set_ylabel("omega (nondimensional)")
+        ax.plot(amps[:len(om_fe)], om_fe, "x", label="FE runs (T/100 steps: period +3.3e-4)")
+    ax.set_xlabel("a0 = W(0)")
+    ax.set_ylabel("omega (nondimensional, Eq. 18)")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    ctx.save_figure(fig, "backbone")
+    sci(ax, axis="x")
+    finish(ctx, fig, "backbone", "Fig. 5: backbone omega(a0), Phi_dc = 100 V, c = 0: Eq. 39 and free runs")
     res.text.append(f"omega0 = {co.omega0:.6f}, alpha_q = {co.alpha_q:.6g}, alpha_c = {co.alpha_c:.6g}: "
-                    f"kappa = {(9 * co.alpha_c * co.omega0**2 - 10 * co.alpha_q**2) / (24 * co.omega0**3):.6g}; "
+                    f"kappa = {kappa(co):.6g}; "
                     "the alpha_c term dominates (alpha_q^2 is 1e-11 of it), so the softening is the cubic "
                     "stretching term's sign in the paper formulation (see the 'formulations' case).")
     return res

@@ -21,6 +21,8 @@ from deafm_rom import presets
 
 from .. import measure
 from ..checks import at_least, at_most, close
+from ..references import beam_frequencies, trapezoidal_frequency
+from ._common import finish, kappa, linear_loads, sci
 
 ID = "fig10"
 TITLE = "Fig. 10: forced response at Omega = 5 (quasi-periodic): spectral lines, Poincare points, ROM and FE"
@@ -58,7 +60,7 @@ def run(ctx):
         tr = rom.simulate(t_end, A0, 0.0, rtol=1e-8, atol=1e-15, t_eval=t)
     y = co.Y
     w_lin = math.sqrt((co.K + nd.V_DC * (1 + nd.V_AC**2 / 2) * (y["Y10"] + co.B * y["Y11"])) / co.M)
-    kap = (9 * co.alpha_c * co.omega0**2 - 10 * co.alpha_q**2) / (24 * co.omega0**3)
+    kap = kappa(co)
     w_ref = w_lin + kap * A0**2
     w, amps, rms, x, v = analyse(tr.t, tr.W, tr.Wdot, w_ref)
     F23 = co.F2 + co.F3
@@ -103,9 +105,16 @@ def run(ctx):
         sel = np.isfinite(tf.W)
         wf, af, rmsf, _, _ = analyse(tf.t[sel], tf.W[sel], tf.Wdot[sel], w)
         fe_data = (tf, wf, af)
-        res.add(close("FE free line vs ROM free line", wf, w, rtol=1e-3,
-                      source="the other model (ROM, Eq. 42)",
-                      note="single-mode truncation (omega0 1.5e-4 above the exact beam) + FE time-step error ~3e-4"),
+        # the ROM line with its linear part corrected to the exact beam at the mean voltage (single-mode
+        # truncation), seen through the FE's trapezoidal time stepping (period elongation 3.3e-4)
+        P, k, _ = linear_loads(nd)
+        om1 = beam_frequencies(1, P * (1 + nd.V_AC**2 / 2), nd.eta, k, "paper")[0]
+        w_pred = trapezoidal_frequency(w * om1 / w_lin, tf.info["dt"])
+        res.add(close("FE free line vs ROM line corrected to the exact omega1 and the FE time step", wf, w_pred,
+                      rtol=3e-5, source="the other model (ROM, Eq. 42), exact characteristic equation at the mean "
+                                        "voltage, trapezoidal-rule period error (references)",
+                      note="left: the single-mode error of the backbone shift (2.5% of 3e-4, fig05), the "
+                           "parametric second-order shift (~1e-5) and the line fit over a short FE run"),
                 close("FE sideband ratio (omega + Omega) vs ROM", af[1] / af[0], amps[1] / amps[0], rtol=5e-2,
                       source="the other model (ROM)",
                       note="the ROM's parametric coefficient Y10 is a one-mode projection; the PDE's "
@@ -113,33 +122,41 @@ def run(ctx):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(2, 2, figsize=(10, 6.5))
-    ax[0, 0].plot(tr.t, tr.W, lw=0.6, label="ROM")
+    t_zoom = 1.5  # ~10 periods: the ROM and FE curves stay distinguishable
+    z = tr.t <= t_zoom
+    ax[0, 0].plot(tr.t[z], tr.W[z], lw=0.9, label="ROM (Eq. 42, BDF)")
     if fe_data:
-        ax[0, 0].plot(fe_data[0].t, fe_data[0].W, lw=0.6, ls=":", label="FE")
-    ax[0, 0].set_xlabel("t")
-    ax[0, 0].set_ylabel("W")
-    ax[0, 0].legend(fontsize=7)
+        zf = fe_data[0].t <= t_zoom
+        ax[0, 0].plot(fe_data[0].t[zf], fe_data[0].W[zf], lw=0.9, ls="--", label="FE (generalized-alpha)")
+    ax[0, 0].set_title(f"time history, t in [0, {t_zoom:g}] of {t_end:g}", fontsize=8)
+    ax[0, 0].set_xlabel("t (nondimensional, Eq. 18)")
+    ax[0, 0].set_ylabel("W (modal amplitude)")
+    ax[0, 0].set_ylim(-1.3 * A0, 1.8 * A0)  # room for the legend
+    ax[0, 0].legend(fontsize=7, loc="upper center", ncol=2)
     ax[0, 1].plot(tr.W, tr.Wdot, lw=0.3)
+    ax[0, 1].set_title(f"phase plane, ROM, t in [0, {t_end:g}]", fontsize=8)
     ax[0, 1].set_xlabel("W")
     ax[0, 1].set_ylabel("dW/dt")
     ax[1, 0].plot(x, v, "k.")
-    ax[1, 0].set_title("Poincare map (stroboscopic, period 2 pi / Omega)", fontsize=8)
+    ax[1, 0].set_title(f"Poincare map (stroboscopic, period 2 pi / Omega), ROM, {len(x)} points", fontsize=8)
     ax[1, 0].set_xlabel("W")
     ax[1, 0].set_ylabel("dW/dt")
     n = len(tr.t)
     win = np.hanning(n)
     spec = np.abs(np.fft.rfft((tr.W - tr.W.mean()) * win)) * 2 / win.sum()
     om_axis = 2 * math.pi * np.fft.rfftfreq(n, tr.t[1] - tr.t[0])
-    ax[1, 1].semilogy(om_axis, spec + 1e-16)
-    for f in [w] + _lines(w):
-        ax[1, 1].axvline(f, color="r", lw=0.4, ls="--")
+    ax[1, 1].semilogy(om_axis, spec, lw=0.8, label="ROM, Hann window")
+    for i, f in enumerate([w] + _lines(w)):
+        ax[1, 1].axvline(f, color="r", lw=0.5, ls="--", label="omega + k Omega, |k| <= 2" if i == 0 else None)
     ax[1, 1].set_xlim(0, 80)
-    ax[1, 1].set_xlabel("omega (nondimensional)")
-    ax[1, 1].set_ylabel("amplitude")
-    for a_ in (ax[0, 1], ax[1, 0]):
-        a_.ticklabel_format(style="sci", scilimits=(-3, 3))
-    fig.tight_layout()
-    ctx.save_figure(fig, "forced")
+    ax[1, 1].set_ylim(1e-13, 1e-3)
+    ax[1, 1].set_title("amplitude spectrum of W", fontsize=8)
+    ax[1, 1].set_xlabel("omega (nondimensional circular frequency)")
+    ax[1, 1].set_ylabel("amplitude of W")
+    ax[1, 1].legend(fontsize=7, loc="upper right")
+    sci(ax[0, 0], ax[0, 1], ax[1, 0])
+    finish(ctx, fig, "forced", f"Fig. 10: forced response, Phi_dc = 100 V, Phi_ac = 20 V, Omega = {OMEGA:g}, c = 0, "
+                               f"W(0) = {A0:g} (quasi-periodic)")
     res.tables.append({"title": "Spectral lines (harmonic least-squares fit of the ROM run)",
                        "columns": ["line", "frequency", "amplitude", "amplitude / a", "first-order prediction"],
                        "rows": [["omega", w, amps[0], 1.0, "-"], ["omega + Omega", w + OMEGA, amps[1], amps[1] / amps[0], abs(rp)],
