@@ -15,7 +15,8 @@ from deafm_rom import presets
 
 from .. import gci
 from ..checks import at_most, within
-from ..references import beam_frequencies, static_tip_deflection, tip_spring
+from ..references import beam_frequencies, static_tip_deflection
+from ._common import finish, linear_loads
 
 ID = "convergence-h"
 TITLE = "FE h-refinement: frequency, static tip, transient tip -- observed order and GCI"
@@ -28,7 +29,7 @@ def run(ctx):
     p = presets.paper()
     ctx.record_params("paper", p)
     nd = p.nondim
-    P, k, F0 = nd.beta2 * nd.V_DC, tip_spring(nd.eta3, nd.Z), nd.eta3 / nd.Z**2
+    P, k, F0 = linear_loads(nd)
     om_ex = beam_frequencies(1, P, nd.eta, k, "paper")[0]
     tip_ex = static_tip_deflection(F0, P, nd.eta, k, "paper") * p.L
     meshes = [4, 8, 16] if ctx.quick else [2, 4, 8, 16]
@@ -75,9 +76,10 @@ def run(ctx):
     ax.loglog(h, e_om, "o-", label="first frequency")
     ax.loglog(h, e_tip, "s-", label="static tip")
     ax.loglog(h, e_om[0] * (h / h[0]) ** 4, "k:", label="slope 4")
-    ax.set_xlabel("h")
-    ax.set_ylabel("relative error")
+    ax.set_xticks(h, [f"1/{n}" for n in meshes])
+    ax.minorticks_off()
+    ax.set_xlabel("h = 1 / n_elements (nondimensional element length)")
+    ax.set_ylabel("relative error vs exact beam")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    ctx.save_figure(fig, "orders")
+    finish(ctx, fig, "orders", "FE h-refinement, paper formulation, Phi_dc = 100 V")
     return res

@@ -13,7 +13,8 @@ from deafm_rom import presets
 
 from .. import gci
 from ..checks import at_most, holds
-from ..references import beam_frequencies, static_tip_deflection, tip_spring
+from ..references import beam_frequencies, static_tip_deflection
+from ._common import finish, linear_loads
 
 ID = "convergence-modes"
 TITLE = "ROM convergence with the number of modes (frequency, static tip) towards the exact beam and the FE"
@@ -26,7 +27,7 @@ def run(ctx):
     p = presets.paper()
     ctx.record_params("paper", p)
     nd = p.nondim
-    P, k, F0 = nd.beta2 * nd.V_DC, tip_spring(nd.eta3, nd.Z), nd.eta3 / nd.Z**2
+    P, k, F0 = linear_loads(nd)
     modes = [1, 2, 4] if ctx.quick else [1, 2, 4, 8]
     rows = []
     import matplotlib.pyplot as plt
@@ -68,9 +69,10 @@ def run(ctx):
                        "columns": ["formulation", "n_modes", "omega1", "exact", "rel. error", "static tip (m)",
                                    "exact tip (m)", "rel. error"] + (["FE omega1"] if len(rows[0]) > 8 else []),
                        "rows": rows})
-    ax.set_xlabel("n_modes")
-    ax.set_ylabel("relative error")
+    ax.set_xticks(modes, [str(m) for m in modes])
+    ax.minorticks_off()
+    ax.set_xlabel("n_modes (ROM Galerkin modes)")
+    ax.set_ylabel("relative error vs exact beam")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    ctx.save_figure(fig, "errors")
+    finish(ctx, fig, "errors", "ROM convergence in modes at Phi_dc = 100 V: first frequency and static tip")
     return res

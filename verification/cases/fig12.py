@@ -15,6 +15,7 @@ from deafm_rom import presets
 
 from ..checks import at_most, close, holds
 from ..references import ref42_fold, ref42_Z
+from ._common import finish
 
 ID = "fig12"
 TITLE = "Fig. 12: static Delta-Z for ref42, closed form vs FE and ROM (1, 2, 4 modes)"
@@ -78,17 +79,26 @@ def run(ctx):
     import matplotlib.pyplot as plt
 
     d = np.linspace(0.6 * Ds, 10e-9, 400)
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
     ax.plot(exactZ(d) * 1e9, d * 1e9, "k-", lw=2, label="closed form")
     for label, sc in curves.items():
-        ax.plot(sc.Z * 1e9, sc.delta * 1e9, "--" if label != "FE" else ":", label=label)
-    ax.plot([Zs * 1e9], [Ds * 1e9], "ko", mfc="none")
+        style = ":" if label == "FE" else "--"
+        ax.plot(sc.Z * 1e9, sc.delta * 1e9, style, label=label)
+        # the curves coincide at this scale: their distance from the closed form, at equal Delta
+        err = np.abs(sc.Z - exactZ(sc.delta)) / Zs
+        ax2.semilogy(sc.delta * 1e9, np.maximum(err, 1e-16), style, label=label)
+    ax.plot([Zs * 1e9], [Ds * 1e9], "ko", mfc="none", label="fold (jump to contact)")
     ax.set_xlim(0, 10)
-    ax.set_xlabel("Z (nm)")
-    ax.set_ylabel("Delta (nm)")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    ctx.save_figure(fig, "delta-z")
+    ax.set_xlabel("Z, initial separation (nm)")
+    ax.set_ylabel("Delta, equilibrium gap (nm)")
+    ax.set_title("Delta-Z curve", fontsize=8)
+    ax.legend(fontsize=7)
+    ax2.axvline(Ds * 1e9, color="k", lw=0.5, ls="--")
+    ax2.set_xlabel("Delta, equilibrium gap (nm)")
+    ax2.set_ylabel("|Z - Z_closed form(Delta)| / Z*")
+    ax2.set_title("distance from the closed form (FE at round-off)", fontsize=8)
+    ax2.legend(fontsize=7)
+    finish(ctx, fig, "delta-z", "Fig. 12: ref42 cantilever (E I bending stiffness, erratum 9), static equilibria")
     res.text.append(f"Closed-form fold (jump to contact): Z* = {Zs * 1e9:.6f} nm, Delta* = {Ds * 1e9:.6f} nm.")
     res.departures["E9"] = (
         f"With E I as bending stiffness the FE reproduces the closed form to round-off and the fold at "

@@ -15,7 +15,8 @@ from deafm_rom import presets
 
 from .. import measure
 from ..checks import at_most, close, holds
-from ..references import beam_frequencies, static_tip_deflection, tip_spring
+from ..references import beam_frequencies, static_tip_deflection, trapezoidal_frequency
+from ._common import finish, kappa, linear_loads, sci
 
 ID = "formulations"
 TITLE = "Paper vs variational formulation: frequency, backbone, static response"
@@ -29,16 +30,17 @@ def run(ctx):
     p = presets.paper()
     ctx.record_params("paper", p)
     nd = p.nondim
-    P, k, F0 = nd.beta2 * nd.V_DC, tip_spring(nd.eta3, nd.Z), nd.eta3 / nd.Z**2
+    P, k, F0 = linear_loads(nd)
     rows = []
     fe_cls = None
     with ctx.optional("FE comparison"):
         fe_cls = ctx.fe_class()
     amps = (1e-4, 3e-4)
+    om_fe_h = {}
     for form in FORMS:
         rom = ROM(p, formulation=form)
         c = rom.coefficients
-        kap = (9 * c.alpha_c * c.omega0**2 - 10 * c.alpha_q**2) / (24 * c.omega0**3)
+        kap = kappa(c)
         tip_ref = static_tip_deflection(F0, P, nd.eta, k, form) * p.L
         om_ex = beam_frequencies(1, P, nd.eta, k, form)[0]
         with ctx.timer("ROM equilibrium"):
@@ -66,6 +68,8 @@ def run(ctx):
                 with ctx.timer("FE runs"):
                     tr = fe.simulate(1.0 if ctx.quick else 2.0, W0=a0)
                 om_runs.append(measure.crossing_frequency(tr.t, tr.W))
+            # the FE's linear frequency as its trapezoidal time stepping reproduces it (for the figure)
+            om_fe_h[form] = trapezoidal_frequency(om_fe, tr.info["dt"])
             fe_verdict = "softening" if om_runs[1] < om_runs[0] else "hardening"
             res.add(holds(f"FE backbone verdict equals the ROM's sign of kappa ({form}: {fe_verdict})",
                           fe_verdict == row[5], source="the other model (ROM, Eq. 39)",
@@ -87,14 +91,18 @@ def run(ctx):
     import matplotlib.pyplot as plt
 
     a = np.linspace(0, 3e-4, 50)
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    for r, style in zip(rows, ("-", "--")):
-        ax.plot(a, r[2] + r[4] * a**2, style, label=f"Eq. 39, {r[0]}")
+    fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    for r, style, mk in zip(rows, ("-", "--"), ("o", "s")):
+        # relative to each model's own linear frequency, so that both backbones share one axis
+        line = ax.plot(a, r[4] * a**2 / r[2], style, label=f"Eq. 39 (ROM), {r[0]}")
         if len(r) > 8:
-            ax.plot(amps, r[10:12], "o" if r[0] == "paper" else "s", mfc="none", label=f"FE runs, {r[0]}")
-    ax.set_xlabel("a0")
-    ax.set_ylabel("omega")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    ctx.save_figure(fig, "backbones")
+            ax.plot(amps, np.array(r[10:12]) / om_fe_h[r[0]] - 1, mk, mfc="none", color=line[0].get_color(),
+                    label=f"FE runs, {r[0]}")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("a0 = W(0)")
+    ax.set_ylabel("omega / omega_linear - 1")
+    ax.set_title("each relative to its model's linear frequency (FE: at its time step)", fontsize=8)
+    ax.legend(fontsize=7)
+    sci(ax)
+    finish(ctx, fig, "backbones", "Backbones at Phi_dc = 100 V: paper BC softens, variational BC hardens")
     return res

@@ -17,8 +17,8 @@ import numpy as np
 from deafm_rom import presets
 
 from ..checks import close, holds
-from ..references import (BECK_PRINTED, beam_frequencies, beck_flutter_load, euler_critical_load,
-                          tip_spring)
+from ..references import BECK_PRINTED, beam_frequencies, beck_flutter_load, euler_critical_load
+from ._common import finish, linear_loads
 
 ID = "linear-frequencies"
 TITLE = "Linear frequencies vs DC voltage: FE and ROM against the exact characteristic equations"
@@ -37,7 +37,7 @@ def run(ctx):
     p0 = presets.paper()
     ctx.record_params("paper", p0)
     nd0 = p0.nondim
-    k = tip_spring(nd0.eta3, nd0.Z)
+    _, k, _ = linear_loads(nd0)
     voltages = [0.0, 100.0, 250.0] if ctx.quick else [0.0, 50.0, 100.0, 150.0, 200.0, 250.0]
     n_el = 16 if ctx.quick else 32
     rows = []
@@ -131,9 +131,9 @@ def run(ctx):
         ax.plot([r[1] for r in sel], [r[5] for r in sel], mk, mfc="none", label=f"ROM omega0, {form}")
         if fe_ok:
             ax.plot([r[1] for r in sel], [r[6] for r in sel], "x", label=f"FE, {form}")
-    ax.set_xlabel("phi_dc (V)")
-    ax.set_ylabel("first frequency (nondim.)")
+    ax.set_xlabel("Phi_dc (V)")
+    ax.set_ylabel("omega1 (nondimensional)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    ctx.save_figure(fig, "omega1-vs-voltage")
+    finish(ctx, fig, "omega1-vs-voltage", f"First frequency vs DC voltage (FE: {n_el} elements)\n"
+                                          f"variational BC: divergence at {phi_e:.0f} V; paper BC: flutter at {phi_b:.0f} V")
     return res
