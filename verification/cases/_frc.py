@@ -20,7 +20,8 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..checks import at_most, close, holds
+from ..checks import at_most, close
+from ._common import finish
 
 N_HARM = 64  # samples per period for the first-harmonic amplitude
 
@@ -96,9 +97,17 @@ def shoot(f, Omega, y0, scale):
     return a1, res, it
 
 
-def frc_case(ctx, variants, label_fmt, title):
+def trend(ctx, key, absolute=False):
+    """The per-variant values ``key`` ('kappa', 'peak C=0.1', ...) of the last :func:`frc_case` run,
+    in variant order (``absolute``: their magnitudes)."""
+    vals = [v.get(key) for v in ctx.frc_trend.values()]
+    return [abs(x) for x in vals] if absolute else vals
+
+
+def frc_case(ctx, variants, label_fmt, title, values=""):
     """Run one figure: ``variants`` = [(label, params), ...]; curves for C = 0 and C = 0.1 (the
-    paper's two panels), shooting checks on the damped panel and two detunings of the undamped one."""
+    paper's two panels), shooting checks on the damped panel and two detunings of the undamped one.
+    ``values``: a sentence saying which parameter values were chosen where the paper prints none."""
     res = ctx.result
     ROM = ctx.rom_class()
     sigmas = (-0.1, 0.0, 0.1) if ctx.quick else (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2)
@@ -220,14 +229,15 @@ def frc_case(ctx, variants, label_fmt, title):
         axes[0 if row[1] == 0 else 1].semilogy(row[2], row[4], "kx")
     for ax, cv in zip(axes, (0, 0.1)):
         ax.set_title(f"C = {cv}: Eq. 46 corrected (.) and as printed (+); x: shooting of Eq. 45", fontsize=8)
-        ax.set_xlabel("sigma = Omega - omega0")
-        ax.set_ylabel("a")
+        ax.set_xlabel("sigma = Omega - omega0 (nondimensional detuning)")
+        ax.set_ylabel("a, first-harmonic amplitude of W")
         ax.legend(fontsize=6, markerscale=4)
-    fig.tight_layout()
-    ctx.save_figure(fig, "frc")
+    finish(ctx, fig, "frc", f"{title}: frequency response (single-mode ROM, Eq. 45-46)")
     res.text.append(f"{title}. Variants: " + ", ".join(label for label, _ in variants) + ". '.': Eq. 46 corrected "
                     "(alpha_c, (C/2)^2); '+': Eq. 46 as printed (alpha_q, C^2). The FE is not run here: a steady "
                     "state at C = 0.1 needs ~200 time units (e^(-C t/2) to 1e-4), i.e. ~1e5 FE steps per frequency; "
                     "the PDE's side of the resonance (omega0, the parametric coefficient) is checked in "
                     "linear-frequencies, formulations and fig10.")
+    if values:
+        res.text.append(values)
     return res

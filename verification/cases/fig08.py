@@ -1,4 +1,4 @@
-"""Fig. 08: influence of the AC voltage Phi_ac on the frequency-amplitude curve (Eq. 46, C = 0 and 0.1),
+"""Fig. 8: influence of the AC voltage Phi_ac on the frequency-amplitude curve (Eq. 46, C = 0 and 0.1),
 corrected and as printed, checked against steady states of Eq. 45 by shooting (see :mod:`._frc`).
 
 Values: the paper does not print its Phi_ac values; 10, 20, 30 V with Phi_dc = 100 V are used.
@@ -9,25 +9,23 @@ import numpy as np
 from deafm_rom import presets
 
 from ..checks import close, holds
-
-from ._frc import frc_case
+from ._frc import frc_case, trend
 
 ID = "fig08"
-TITLE = "Fig. 08: frequency response vs AC voltage Phi_ac (Eq. 46 corrected and printed vs shooting)"
+TITLE = "Fig. 8: frequency response vs AC voltage Phi_ac (Eq. 46 corrected and printed vs shooting)"
+VALUES = "Values: the paper does not print its Phi_ac values; 10, 20, 30 V with Phi_dc = 100 V are used."
 ORDER = 92
 
 
 def run(ctx):
     variants = [(f"Phi_ac={v:g} V", presets.paper(phi_dc=100.0, phi_ac=v)) for v in (10.0, 20.0, 30.0)]
-    res = frc_case(ctx, variants, "", "Fig. 08")
-    tr = list(ctx.frc_trend.values())
-    kap = [v["kappa"] for v in tr]
-    peak = [v["peak C=0.1"] for v in tr]
+    res = frc_case(ctx, variants, "", "Fig. 8", values=VALUES)
+    kap = trend(ctx, "kappa")
+    peak = trend(ctx, "peak C=0.1")
     res.add(close("kappa spread across Phi_ac (max/min - 1)", max(kap) / min(kap) - 1, 0.0, atol=1e-12,
                   source="paper, Section 6 on Fig. 8: the AC amplitude does not affect the softening",
                   note="kappa of Eq. 46 contains no V_AC: equal to round-off"),
             holds("damped peak amplitude grows with Phi_ac", all(np.diff(peak) > 0),
                   source="paper, Section 6 on Fig. 8: 'the amplitude of the dynamic voltage increases the "
                          "response amplitude'", note="F1 is proportional to V_AC"))
-    res.text.append("Values: the paper does not print its Phi_ac values; 10, 20, 30 V with Phi_dc = 100 V are used.")
     return res

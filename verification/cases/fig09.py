@@ -1,4 +1,4 @@
-"""Fig. 09: influence of the length scale ell on the frequency-amplitude curve (Eq. 46, C = 0 and 0.1),
+"""Fig. 9: influence of the length scale ell on the frequency-amplitude curve (Eq. 46, C = 0 and 0.1),
 corrected and as printed, checked against steady states of Eq. 45 by shooting (see :mod:`._frc`).
 
 Values: the paper does not print its ell values; 0.01 L, 0.02 L (the default), 0.04 L at Phi_dc = 100 V, Phi_ac = 20 V are used.
@@ -8,22 +8,21 @@ import numpy as np
 
 from deafm_rom import presets
 
-from ..checks import close, holds
-
-from ._frc import frc_case
+from ..checks import holds
+from ._frc import frc_case, trend
 
 ID = "fig09"
-TITLE = "Fig. 09: frequency response vs length scale ell (Eq. 46 corrected and printed vs shooting)"
+TITLE = "Fig. 9: frequency response vs length scale ell (Eq. 46 corrected and printed vs shooting)"
+VALUES = "Values: the paper does not print its ell values; 0.01 L, 0.02 L (the default), 0.04 L at Phi_dc = 100 V, Phi_ac = 20 V are used."
 ORDER = 93
 
 
 def run(ctx):
     variants = [(f"ell={v:g} L", presets.paper(phi_dc=100.0, phi_ac=20.0, ell=v * 60e-6)) for v in (0.01, 0.02, 0.04)]
-    res = frc_case(ctx, variants, "", "Fig. 09")
-    tr = list(ctx.frc_trend.values())
-    kap = [abs(v["kappa"]) for v in tr]
-    peak = [v["peak C=0.1"] for v in tr]
-    und = [v.get("a(sigma=0.1) C=0") for v in tr]
+    res = frc_case(ctx, variants, "", "Fig. 9", values=VALUES)
+    kap = trend(ctx, "kappa", absolute=True)
+    peak = trend(ctx, "peak C=0.1")
+    und = trend(ctx, "a(sigma=0.1) C=0")
     res.add(holds("softening weakens as ell grows (|kappa| decreases)", all(np.diff(kap) < 0),
                   source="paper, Section 6 on Fig. 9: 'the size decreases the softening nonlinearity'",
                   note="|kappa| = " + ", ".join(f"{x:.4g}" for x in kap)),
@@ -36,5 +35,4 @@ def run(ctx):
                             f"{u:.3e}" for u in und) + " for " + ", ".join(ctx.frc_trend) + (
                             " -- they fall, because F1 ~ A ~ 1/eta falls as eta2 grows; only the peak's position "
                             "moves with omega0." if und[-1] < und[0] else "."))
-    res.text.append("Values: the paper does not print its ell values; 0.01 L, 0.02 L (the default), 0.04 L at Phi_dc = 100 V, Phi_ac = 20 V are used.")
     return res
