@@ -4,7 +4,10 @@ For every check present in both runs (same case id and check name, numeric value
 |value - value_baseline| is compared with the check's own tolerance expressed absolutely
 (``rel``: tolerance * |reference|; ``abs``: tolerance). A drift beyond it is flagged. Range and
 bound checks have no tolerance of their own; their drift is reported, and flagged only when the
-check flipped from passed to failed.
+check flipped from passed to failed. A check of the baseline that is absent from a case that ran
+in both (renamed or dropped) is listed under ``missing`` and fails the run too: otherwise a renamed
+check would silently leave the regression comparison. Cases not run this time (``--only``) are not
+compared.
 """
 
 from __future__ import annotations
@@ -59,5 +62,6 @@ def compare(current: dict, baseline: dict) -> dict:
         rows.append(row)
         if bad:
             flagged.append(row)
-    missing = sorted(f"{k[0]}/{k[1]}" for k in set(old) - set(now))
+    ran = {c["id"] for c in current.get("cases", []) if c.get("status") == "ok"}
+    missing = sorted(f"{k[0]}/{k[1]}" for k in set(old) - set(now) if k[0] in ran)
     return {"compared": len(rows), "flagged": flagged, "rows": rows, "missing": missing}

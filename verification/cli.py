@@ -73,6 +73,10 @@ def main(args) -> int:
                 print(f"  {c['id']}: FAILED {k['name']}", file=sys.stderr)
     if results.get("baseline"):
         for r in results["baseline"]["flagged"]:
-            print(f"  drift {r['case']}/{r['check']}: {r['value']:.6g} vs baseline {r['baseline']:.6g}",
+            why = (f"allowed {r['allowed']:.2g}" if r["allowed"] is not None
+                   else "the check flipped from passed to failed")
+            print(f"  drift {r['case']}/{r['check']}: {r['value']:.6g} vs baseline {r['baseline']:.6g} ({why})",
                   file=sys.stderr)
+        for m in results["baseline"]["missing"]:
+            print(f"  missing {m}: in the baseline, not in this run (renamed or dropped)", file=sys.stderr)
     return 1 if failed(results) else 0

@@ -107,9 +107,11 @@ def build_results(cases: list[dict], *, quick: bool, wall_time: float, jobs: int
 
 
 def failed(results: dict) -> bool:
-    """True when a check failed, a case raised, or the baseline comparison flagged a drift."""
+    """True when a check failed, a case raised, or the baseline comparison flagged a drift or a
+    check that disappeared from a case."""
     s = results["summary"]
-    drift = bool(results.get("baseline") and results["baseline"].get("flagged"))
+    b = results.get("baseline") or {}
+    drift = bool(b.get("flagged") or b.get("missing"))
     return s["n_failed"] > 0 or s["n_errors"] > 0 or drift
 
 
@@ -177,7 +179,10 @@ def render_html(results: dict) -> str:
     if results.get("baseline"):
         b = results["baseline"]
         out.append(f"<h2>Baseline comparison</h2><p>{b['compared']} checks compared with "
-                   f"{_e(b.get('file', ''))}; {len(b['flagged'])} drifts beyond tolerance.</p>")
+                   f"{_e(b.get('file', ''))}; {len(b['flagged'])} drifts beyond tolerance; "
+                   f"{len(b.get('missing', []))} checks of the baseline missing from this run.</p>")
+        if b.get("missing"):
+            out.append("<p class='fail'>Missing (renamed or dropped): " + ", ".join(_e(m) for m in b["missing"]) + "</p>")
         if b["flagged"]:
             out.append("<table><tr><th>case</th><th>check</th><th>value</th><th>baseline</th><th>drift</th>"
                        "<th>allowed</th></tr>")

@@ -80,3 +80,46 @@ def test_list_cases(capsys):
     for cid in ("sec5-coefficients", "fig02", "fig12", "linear-frequencies", "formulations", "mms",
                 "convergence-h", "convergence-modes"):
         assert cid in out
+
+
+def _results(*checks, case="c", status="ok"):
+    """A minimal results.json document holding ``checks`` in one case."""
+    return {"cases": [{"id": case, "status": status, "checks": [k.as_dict() for k in checks]}]}
+
+
+def test_baseline_compare_uses_each_checks_own_tolerance():
+    # rel: allowed drift = tolerance * |reference| = 1e-3 * 2 = 2e-3; abs: allowed = tolerance
+    base = _results(close("r", 2.0, 2.0, rtol=1e-3), close("a", 0.0, 0.0, atol=1e-2))
+    inside = _results(close("r", 2.0 + 1.9e-3, 2.0, rtol=1e-3), close("a", -0.9e-2, 0.0, atol=1e-2))
+    cmp = baseline.compare(inside, base)
+    assert cmp["compared"] == 2 and cmp["flagged"] == [] and cmp["missing"] == []
+    outside = _results(close("r", 2.0 - 2.1e-3, 2.0, rtol=1e-3), close("a", 1.1e-2, 0.0, atol=1e-2))
+    flagged = baseline.compare(outside, base)["flagged"]
+    assert [r["check"] for r in flagged] == ["a", "r"]
+    r = next(r for r in flagged if r["check"] == "r")
+    assert r["drift"] == pytest.approx(2.1e-3) and r["allowed"] == pytest.approx(2e-3)
+    # a drift between two runs that both fail is still a drift (the baseline need not be passing)
+    both_bad = baseline.compare(_results(close("r", 5.0, 2.0, rtol=1e-3)), _results(close("r", 3.0, 2.0, rtol=1e-3)))
+    assert [r["check"] for r in both_bad["flagged"]] == ["r"]
+
+
+def test_baseline_range_checks_flag_a_flip_only():
+    base = _results(within("o", 4.0, 3.7, 4.3))
+    assert baseline.compare(_results(within("o", 4.25, 3.7, 4.3)), base)["flagged"] == []
+    flip = baseline.compare(_results(within("o", 4.35, 3.7, 4.3)), base)["flagged"]
+    assert [r["check"] for r in flip] == ["o"] and flip[0]["allowed"] is None
+
+
+def test_baseline_missing_check_fails_the_run():
+    from verification.report import failed
+
+    base = _results(close("x", 1.0, 1.0, rtol=1e-6), close("y", 1.0, 1.0, rtol=1e-6))
+    now = _results(close("x", 1.0, 1.0, rtol=1e-6), close("y renamed", 1.0, 1.0, rtol=1e-6))
+    cmp = baseline.compare(now, base)
+    assert cmp["missing"] == ["c/y"] and cmp["flagged"] == []
+    ok_summary = {"n_failed": 0, "n_errors": 0}
+    assert failed({"summary": ok_summary, "baseline": cmp})
+    assert not failed({"summary": ok_summary, "baseline": baseline.compare(base, base)})
+    # a case that did not run this time (--only) is not reported missing
+    other = _results(close("z", 1.0, 1.0, rtol=1e-6), case="d")
+    assert baseline.compare(other, base)["missing"] == []

@@ -36,24 +36,56 @@ def test_quick_exit_code_and_files(quick_run):
 
 
 def test_results_schema(quick_run):
-    _, _, data = quick_run
+    """Every field a regression user (``--baseline``, scripts reading results.json) relies on."""
+    import datetime
+
+    from deafm_rom import Params
+    from deafm_rom.presets import PRESETS
+    from verification.checks import Check
+
+    _, out, data = quick_run
     assert data["schema"] == "deafm-verify/1"
-    assert data["quick"] is True
-    assert {"deafm", "python", "numpy", "scipy"} <= set(data["versions"])
+    assert data["quick"] is True and data["jobs"] == 2
+    datetime.datetime.fromisoformat(data["created"])
+    v = data["versions"]
+    assert {"deafm", "python", "numpy", "scipy", "skfem", "matplotlib", "platform"} <= set(v)
+    assert all(isinstance(v[k], str) and v[k] for k in ("deafm", "python", "numpy", "scipy"))
+    # the parameters of every preset, complete enough to rebuild it
     assert {"paper", "ref42"} <= set(data["parameters"])
+    for name, par in data["parameters"].items():
+        assert Params(**par) == PRESETS[name](), name  # the preset is rebuilt exactly from the JSON
+        assert {"L", "b", "d", "mu", "ell", "eps", "H", "R", "Z", "phi_dc", "phi_ac", "Omega"} <= set(par)
     assert set(data["departures"]) == {f"E{i}" for i in range(1, 11)} | {"BC"}
     assert [c["id"] for c in data["cases"]] == case_ids()
     s = data["summary"]
     assert s["n_checks"] == sum(len(c["checks"]) for c in data["cases"]) > 0
     assert s["n_passed"] == sum(k["passed"] for c in data["cases"] for k in c["checks"])
+    assert s["n_failed"] == s["n_checks"] - s["n_passed"]
+    assert 0 < s["wall_time"] and s["n_cases"] == len(data["cases"])
     for c in data["cases"]:
+        assert set(c) >= {"id", "title", "status", "error", "elapsed", "quick", "checks", "figures", "text",
+                          "departures", "tables", "timings", "params"}, c["id"]
         assert c["status"] in ("ok", "error", "skipped")
+        assert c["title"] and c["quick"] is True
         assert isinstance(c["elapsed"], float) and c["elapsed"] >= 0
         assert c["status"] != "ok" or c["checks"], f"{c['id']} ran but made no check"
+        assert all(isinstance(t, float) and t >= 0 for t in c["timings"].values()), c["id"]
+        assert set(c["departures"]) <= set(data["departures"]), c["id"]
+        for label, par in c["params"].items():  # the parameters this case ran with
+            Params(**par)
+        for f in c["figures"]:
+            assert (out / f).is_file()
+        names = [k["name"] for k in c["checks"]]
+        assert len(set(names)) == len(names), f"{c['id']}: check names must be unique (baseline key)"
         for k in c["checks"]:
             assert set(k) >= {"name", "value", "reference", "kind", "tolerance", "units", "passed",
-                              "source", "note"}
+                              "error", "source", "note"}
             assert k["kind"] in KINDS and k["source"] and k["note"], (c["id"], k["name"])
+            assert isinstance(k["passed"], bool) and isinstance(k["units"], str)
+            assert isinstance(k["tolerance"], float) and k["tolerance"] >= 0
+            # the verdict stored in the file follows from the stored numbers (nothing given by hand)
+            again = Check(k["name"], k["value"], k["reference"], k["kind"], k["tolerance"])
+            assert again.passed == k["passed"], (c["id"], k["name"])
 
 
 def test_quick_budget(quick_run):
