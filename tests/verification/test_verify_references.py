@@ -81,3 +81,20 @@ def test_bad_input():
         R.characteristic_determinant(1.0, 0.0, 1.0, 0.0, "printed")
     with pytest.raises(ValueError, match="n must be"):
         R.beam_frequencies(0, 0.0, 1.0)
+
+
+def test_trapezoidal_frequency_against_the_stepped_oscillator():
+    # step x'' = -omega^2 x with the trapezoidal rule (Newmark average acceleration) and measure the
+    # rotation per step from the eigenvalues of the one-step matrix, built numerically
+    omega, dt = 41.0, 2 * math.pi / 41.0 / 100
+    A = np.array([[0.0, 1.0], [-omega**2, 0.0]])
+    M = np.linalg.solve(np.eye(2) - dt / 2 * A, np.eye(2) + dt / 2 * A)
+    lam = np.linalg.eigvals(M)
+    assert np.abs(lam) == pytest.approx(1.0, abs=1e-13)  # no numerical damping
+    om_h = abs(np.angle(lam[0])) / dt
+    assert R.trapezoidal_frequency(omega, dt) == pytest.approx(om_h, rel=1e-13)
+    # the leading term of the period error: -(omega dt)^2 / 12; the next, +(omega dt)^4 / 80, is
+    # 0.15 (omega dt)^2 = 6e-4 of it here
+    assert R.trapezoidal_frequency(omega, dt) / omega - 1 == pytest.approx(-(omega * dt) ** 2 / 12, rel=1e-3)
+    with pytest.raises(ValueError, match="dt"):
+        R.trapezoidal_frequency(omega, 0.0)
