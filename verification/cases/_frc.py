@@ -127,6 +127,7 @@ def frc_case(ctx, variants, label_fmt, title, values=""):
                 frp = rom.frequency_response(printed=True)
             curves.append((label, c_val, fr, frp))
             trend.setdefault(label, {})["kappa"] = fr.kappa
+            trend[label]["kappa printed"] = frp.kappa
             trend[label]["omega0"] = co.omega0
             trend[label][f"peak C={c_val:g}"] = float(eq46_amplitudes(0.0, co.omega0, co.alpha_q, co.alpha_c,
                                                                      co.C_bar, co.F1)[0]) if c_val > 0 else None
@@ -194,9 +195,14 @@ def frc_case(ctx, variants, label_fmt, title, values=""):
     res.departures["E5"] = (f"{title}: at resonance (C = 0.1) the printed C^2 gives {ratio:.4f} x the steady-state "
                             f"amplitude of Eq. 45; the corrected (C/2)^2 is within {worst['corrected']:.1e} of the steady "
                             "state at every detuning checked.")
-    res.departures["E4"] = (f"{title}: the forcing F1 is so small (amplitudes ~1e-9) that kappa a^2 ~ 1e-12: the "
-                            "curves are linear resonances and the alpha_q-for-alpha_c misprint changes nothing "
-                            "visible; the corrected kappa is the one Eq. 39 and the backbone runs support (fig05).")
+    k_c, k_p = [v["kappa"] for v in trend.values()], [v["kappa printed"] for v in trend.values()]
+    res.departures["E4"] = (f"{title}: kappa corrected (alpha_c) = " + ", ".join(f"{x:.4g}" for x in k_c)
+                            + "; as printed (alpha_q in place of alpha_c) = " + ", ".join(f"{x:.3g}" for x in k_p)
+                            + f" -- the misprint {'reverses the sign of' if k_c[0] * k_p[0] < 0 else 'keeps the sign of'} "
+                            f"the backbone and makes it {abs(k_p[0] / k_c[0]):.0e} times as strong. With "
+                            "amplitudes ~1e-9, |kappa| a^2 / (C/2) = " + ", ".join(f"{b:.1e}" for b in bend)
+                            + ": the curves are linear resonances either way and the misprint changes nothing "
+                            "visible here; the corrected kappa is the one Eq. 39 and the backbone runs support (fig05).")
     res.departures["E6"] = (f"{title}: F1 = {co.F1:.3e} (proportional to the tip force A) against F2 + F3 = "
                             f"{co.F2 + co.F3:.4g}; with the parametric term included the steady state departs from the "
                             f"F1-only formula by up to {worst['parametric']:.1e} (without it: {worst['corrected']:.1e}): "

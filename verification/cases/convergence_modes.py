@@ -50,11 +50,13 @@ def run(ctx):
                 holds(f"static-tip error decreases with n_modes ({form})", bool(np.all(np.diff(e_tip) < 0)),
                       source="exact linear static solution", note="Galerkin convergence"),
                 at_most(f"first-frequency error with {modes[-1]} modes ({form})", e_om[-1],
-                        5e-5 if ctx.quick else 5e-6, source="exact characteristic equation",
-                        note="measured 3.4e-6 (4 modes) and 2.5e-7 (8 modes), paper formulation"),
-                at_most(f"static-tip error with {modes[-1]} modes ({form})", e_tip[-1], 2e-4 if ctx.quick else 5e-5,
+                        1.5e-5 if ctx.quick else 2e-6, source="exact characteristic equation",
+                        note="measured 3.4e-6 / 7.0e-6 (4 modes) and 2.5e-7 / 9.6e-7 (8 modes), paper / "
+                             "variational; the bound is twice the larger"),
+                at_most(f"static-tip error with {modes[-1]} modes ({form})", e_tip[-1], 1e-4 if ctx.quick else 2e-5,
                         source="exact linear static solution",
-                        note="a point load converges slowly in modes (~n^-2): measured 4.8e-5 (4), 1.0e-5 (8)"))
+                        note="a point load converges slowly in modes: measured 4.8e-5 / 5.1e-5 (4 modes), "
+                             "1.0e-5 / 8.6e-6 (8 modes), paper / variational; the bound is twice the larger"))
         res.text.append(f"{form}: observed rate of the frequency error between the last two n_modes: "
                         f"{-gci.slope(modes[-2:], e_om[-2:]):.2f}; of the static tip: {-gci.slope(modes[-2:], e_tip[-2:]):.2f}.")
         ax.loglog(modes, e_om, "o-", label=f"frequency, {form}")
