@@ -40,20 +40,22 @@ def run(ctx):
     res.add(
         close("ROM C/M vs c", rom.coefficients.C_bar, C, rtol=1e-12, source="Eq. 33: C = c (1 + B Y1) = c M",
               note="identity up to round-off"),
-        close("envelope decay rate of the ROM run vs -c/2", rate, -C / 2, rtol=2e-3,
+        close("envelope decay rate of the ROM run vs -c/2", rate, -C / 2, rtol=1e-3,
               source="closed form exp(-c t/2) of the linear damped oscillator",
               note="the quadratic term's mean offset (~a0^2 alpha_q / omega0^2 = 3e-12) and the frequency's "
-                   "amplitude dependence perturb the fitted slope at the 1e-4 level; integration error 1e-6"),
+                   "amplitude dependence perturb the fitted slope at the 1e-4 level (measured 1.9e-4); "
+                   "integration error 1e-6"),
     )
     with ctx.optional("FE comparison"):
         BeamFE = ctx.fe_class()
         with ctx.timer("FE generalized-alpha"):
             tf = BeamFE(p, n_elements=8 if ctx.quick else 16).simulate(t_end, W0=A0)
         rate_fe = measure.decay_rate(tf.t, tf.W)
-        res.add(close("envelope decay rate of the FE run vs -c/2", rate_fe, -C / 2, rtol=5e-3,
+        res.add(close("envelope decay rate of the FE run vs -c/2", rate_fe, -C / 2, rtol=2e-3,
                       source="closed form exp(-c t/2): uniform viscous damping decays every mode at c/2",
-                      note="generalized-alpha numerical damping at rho_inf = 1 is zero; 5e-3 covers the "
-                           "fit over 26-65 maxima with the higher-mode content of w0 = phi W0 + f g"))
+                      note="generalized-alpha numerical damping at rho_inf = 1 is zero (references."
+                           "trapezoidal_frequency: unit-modulus step); left is the fit over 26-65 maxima with the "
+                           "higher-mode content of w0 = phi W0 + f g, measured 7.9e-4"))
     phase_figure(ctx, "history-phase", runs,
                  "Fig. 4: ROM free vibration (BDF, Eq. 35), Phi_dc = 100 V, W(0) = 1e-4, damped c = 0.1"
                  + (" and undamped c = 0" if not ctx.quick else ""))
