@@ -63,6 +63,10 @@ def main(args) -> int:
     s = results["summary"]
     print(f"deafm verify: {s['n_passed']}/{s['n_checks']} checks passed, {s['n_errors']} errors, "
           f"{s['n_skipped']} skipped, {wall:.1f} s; report {page}", file=sys.stderr)
+    if results.get("baseline"):
+        b = results["baseline"]
+        print(f"deafm verify: baseline {b['file']}: {b['compared']} checks compared, {len(b['flagged'])} drifts "
+              f"beyond tolerance, {len(b['missing'])} missing", file=sys.stderr)
     for c in cases:
         if c["status"] == "error":
             print(f"  {c['id']}: ERROR {c['error'].strip().splitlines()[-1]}", file=sys.stderr)

@@ -160,8 +160,11 @@ def render_html(results: dict) -> str:
            f"{results['jobs']}, wall time {s['wall_time']:.1f} s.</p>"]
     verdict = "FAILED" if failed(results) else "PASSED"
     cls = "fail" if verdict == "FAILED" else "pass"
+    b = results.get("baseline") or {}
+    drift = (f"; against the baseline {len(b.get('flagged', []))} drifts beyond tolerance and "
+             f"{len(b.get('missing', []))} missing checks") if b else ""
     out.append(f"<p class='{cls}'>{verdict}: {s['n_passed']}/{s['n_checks']} checks passed in "
-               f"{s['n_cases']} cases ({s['n_errors']} errors, {s['n_skipped']} skipped).</p>")
+               f"{s['n_cases']} cases ({s['n_errors']} errors, {s['n_skipped']} skipped){drift}.</p>")
     out.append("<h2>Headline</h2><table><tr><th>case</th><th>title</th><th>checks passed</th><th>time (s)</th></tr>")
     for c in cases:
         out.append(f"<tr><td><a href='#{_e(c['id'])}'>{_e(c['id'])}</a></td><td>{_e(c['title'])}</td>"
