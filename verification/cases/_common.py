@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..references import tip_spring
+from ..references import beam_frequencies, tip_spring, trapezoidal_frequency
+
+
+def paper(ctx, label="paper", **changes):
+    """The paper's parameters (Section 4) with ``changes``, recorded in the case's results as ``label``."""
+    from deafm_rom import presets
+
+    p = presets.paper(**changes)
+    ctx.record_params(label, p)
+    return p
 
 
 def linear_loads(nd):
@@ -12,6 +21,19 @@ def linear_loads(nd):
     compressive voltage load P = beta2 V_DC, the tip spring k = 2 eta3 / Z^3 and the static tip
     force F0 = eta3 / Z^2 of the van der Waals law at w(1) = 0 (Eq. 18-20)."""
     return nd.beta2 * nd.V_DC, tip_spring(nd.eta3, nd.Z), nd.eta3 / nd.Z**2
+
+
+def fe_run_frequency(nd, w_rom, om_rom, dt, load_factor=1.0, formulation="paper") -> float:
+    """The frequency an FE run at the fixed step ``dt`` should show, given the ROM run's ``w_rom``.
+
+    The ROM's linear frequency ``om_rom`` is replaced by the exact beam's (characteristic equation with
+    the load ``load_factor * P``, :func:`linear_loads`), which removes the single-mode truncation, and
+    the result is seen through the trapezoidal rule's period elongation (generalized-alpha at
+    rho_inf = 1, :func:`~verification.references.trapezoidal_frequency`). What remains between this and
+    the FE is the single-mode error of the nonlinear frequency shift."""
+    P, k, _ = linear_loads(nd)
+    om1 = beam_frequencies(1, load_factor * P, nd.eta, k, formulation)[0]
+    return trapezoidal_frequency(w_rom * om1 / om_rom, dt)
 
 
 def kappa(co) -> float:

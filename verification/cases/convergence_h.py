@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm_rom import presets
-
 from .. import gci
 from ..checks import at_most, within
 from ..references import beam_frequencies, static_tip_deflection
-from ._common import finish, linear_loads
+from ._common import finish, linear_loads, paper
 
 ID = "convergence-h"
 TITLE = "FE h-refinement: frequency, static tip, transient tip -- observed order and GCI"
@@ -26,8 +24,7 @@ ORDER = 130
 def run(ctx):
     res = ctx.result
     BeamFE = ctx.fe_class()
-    p = presets.paper()
-    ctx.record_params("paper", p)
+    p = paper(ctx)
     nd = p.nondim
     P, k, F0 = linear_loads(nd)
     om_ex = beam_frequencies(1, P, nd.eta, k, "paper")[0]

@@ -9,12 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm_rom import presets
-
 from .. import gci
 from ..checks import at_most, holds
 from ..references import beam_frequencies, static_tip_deflection
-from ._common import finish, linear_loads
+from ._common import finish, linear_loads, paper
 
 ID = "convergence-modes"
 TITLE = "ROM convergence with the number of modes (frequency, static tip) towards the exact beam and the FE"
@@ -24,8 +22,7 @@ ORDER = 140
 def run(ctx):
     res = ctx.result
     ROM = ctx.rom_class()
-    p = presets.paper()
-    ctx.record_params("paper", p)
+    p = paper(ctx)
     nd = p.nondim
     P, k, F0 = linear_loads(nd)
     modes = [1, 2, 4] if ctx.quick else [1, 2, 4, 8]

@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm_rom import presets
-
 from .. import measure
 from ..checks import close
-from ..references import beam_frequencies, cubic_oscillator_frequency, trapezoidal_frequency
-from ._common import finish, linear_loads, sci
+from ..references import cubic_oscillator_frequency
+from ._common import fe_run_frequency, finish, paper, sci
 
 ID = "fig02"
 TITLE = "Fig. 2: free vibration, ROM (BDF) vs multiple scales (Eq. 38), FE"
@@ -27,8 +25,7 @@ A0 = 1e-4
 def run(ctx):
     res = ctx.result
     ROM = ctx.rom_class()
-    p = presets.paper()
-    ctx.record_params("paper", p)
+    p = paper(ctx)
     rom = ROM(p)
     c = rom.coefficients
     t_end = 2.0 if ctx.quick else 10.0  # the paper's figure spans 10 time units
@@ -63,11 +60,8 @@ def run(ctx):
         with ctx.timer("FE generalized-alpha"):
             tf = fe.simulate(t_end, W0=A0)
         om_fe = measure.crossing_frequency(tf.t, tf.W)
-        # the ROM run with its linear part corrected to the exact beam (single-mode truncation 1.5e-4),
-        # seen through the FE's trapezoidal time stepping (period elongation (omega dt)^2 / 12 = 3.3e-4)
-        P, k, _ = linear_loads(p.nondim)
-        om1 = beam_frequencies(1, P, p.nondim.eta, k, "paper")[0]
-        om_pred = trapezoidal_frequency(om_num * om1 / c.omega0, tf.info["dt"])
+        # single-mode truncation 1.5e-4 removed, trapezoidal period elongation (omega dt)^2/12 = 3.3e-4 added
+        om_pred = fe_run_frequency(p.nondim, om_num, c.omega0, tf.info["dt"])
         shift = abs(om_num / c.omega0 - 1)
         res.add(close("FE run frequency vs ROM run corrected to the exact omega1 and the FE time step", om_fe,
                       om_pred, rtol=1e-5 + 0.05 * shift,

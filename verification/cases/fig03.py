@@ -12,12 +12,10 @@ import math
 
 import numpy as np
 
-from deafm_rom import presets
-
 from .. import measure
 from ..checks import at_most, close
 from ..references import cubic_oscillator_frequency
-from ._common import free_run, phase_figure
+from ._common import free_run, paper, phase_figure
 
 ID = "fig03"
 TITLE = "Fig. 3: free vibration, c = 0 (time history, phase plane, periodicity)"
@@ -28,8 +26,7 @@ A0 = 1e-4
 def run(ctx):
     res = ctx.result
     ROM = ctx.rom_class()
-    p = presets.paper(c=0.0)
-    ctx.record_params("paper", p)
+    p = paper(ctx, c=0.0)
     rom = ROM(p)
     co = rom.coefficients
     t_end = 2.5 if ctx.quick else 10.0  # the paper's figure spans 10 time units

@@ -10,11 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm_rom import presets
-
 from .. import measure
 from ..checks import close
-from ._common import free_run, phase_figure
+from ._common import free_run, paper, phase_figure
 
 ID = "fig04"
 TITLE = "Fig. 4: free vibration with damping c = 0.1: decay rate against c/2"
@@ -26,8 +24,7 @@ C = 0.1
 def run(ctx):
     res = ctx.result
     ROM = ctx.rom_class()
-    p = presets.paper(c=C)
-    ctx.record_params("paper c=0.1", p)
+    p = paper(ctx, "paper c=0.1", c=C)
     rom = ROM(p)
     t_end = 3.0 if ctx.quick else 10.0  # the paper's figure spans 10 time units
     n = 801 if ctx.quick else 4001

@@ -9,12 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm_rom import presets
-
 from .. import measure
 from ..checks import at_most, close, holds
-from ..references import beam_frequencies, cubic_oscillator_frequency, lindstedt_backbone, trapezoidal_frequency
-from ._common import finish, kappa, linear_loads, sci
+from ..references import cubic_oscillator_frequency, lindstedt_backbone
+from ._common import fe_run_frequency, finish, kappa, paper, sci
 
 ID = "fig05"
 TITLE = "Fig. 5: backbone (Eq. 39) vs frequencies measured from ROM and FE time histories"
@@ -24,8 +22,7 @@ ORDER = 50
 def run(ctx):
     res = ctx.result
     ROM = ctx.rom_class()
-    p = presets.paper()
-    ctx.record_params("paper", p)
+    p = paper(ctx)
     rom = ROM(p)
     co = rom.coefficients
     amps = [1e-4, 3e-4] if ctx.quick else [0.5e-4, 1e-4, 2e-4, 3e-4]
@@ -33,8 +30,6 @@ def run(ctx):
     t = np.linspace(0.0, t_end, int(800 * t_end) + 1)
     rtol = 1e-9 if ctx.quick else 1e-11
     fe = None
-    P, k, _ = linear_loads(p.nondim)
-    om_exact = beam_frequencies(1, P, p.nondim.eta, k, "paper")[0]
     with ctx.optional("FE runs"):
         fe = ctx.fe_class()(p, n_elements=8 if ctx.quick else 16)
     rows, om_full, om_fe = [], [], []
@@ -68,9 +63,8 @@ def run(ctx):
                     tfe = fe.simulate(t_end, W0=a0)
                 w_fe = measure.crossing_frequency(tfe.t, tfe.W)
                 om_fe.append(w_fe)
-                # the ROM run, with its linear part corrected to the exact beam (single-mode truncation,
-                # 1.5e-4) and seen through the FE's trapezoidal time stepping (period elongation 3.3e-4)
-                w_pred = trapezoidal_frequency(w_full * om_exact / co.omega0, tfe.info["dt"])
+                # single-mode truncation 1.5e-4 removed, trapezoidal period elongation 3.3e-4 added
+                w_pred = fe_run_frequency(p.nondim, w_full, co.omega0, tfe.info["dt"])
                 row.append(w_fe)
                 shift = abs(w_full / co.omega0 - 1)
                 res.add(close(f"FE run vs ROM run corrected to the exact omega1 and the FE time step, a0 = {a0:g}",

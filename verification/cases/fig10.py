@@ -17,12 +17,9 @@ import math
 
 import numpy as np
 
-from deafm_rom import presets
-
 from .. import measure
 from ..checks import at_least, at_most, close
-from ..references import beam_frequencies, trapezoidal_frequency
-from ._common import finish, kappa, linear_loads, sci
+from ._common import fe_run_frequency, finish, kappa, paper, sci
 
 ID = "fig10"
 TITLE = "Fig. 10: forced response at Omega = 5 (quasi-periodic): spectral lines, Poincare points, ROM and FE"
@@ -50,8 +47,7 @@ def analyse(t, W, Wdot, guess):
 def run(ctx):
     res = ctx.result
     ROM = ctx.rom_class()
-    p = presets.paper(phi_dc=100.0, phi_ac=20.0, Omega=OMEGA, c=0.0)
-    ctx.record_params("paper, Fig. 10", p)
+    p = paper(ctx, "paper, Fig. 10", phi_dc=100.0, phi_ac=20.0, Omega=OMEGA, c=0.0)
     rom = ROM(p)
     co, nd = rom.coefficients, rom.nd
     t_end = 10.0 if ctx.quick else 40.0
@@ -105,11 +101,8 @@ def run(ctx):
         sel = np.isfinite(tf.W)
         wf, af, rmsf, _, _ = analyse(tf.t[sel], tf.W[sel], tf.Wdot[sel], w)
         fe_data = (tf, wf, af)
-        # the ROM line with its linear part corrected to the exact beam at the mean voltage (single-mode
-        # truncation), seen through the FE's trapezoidal time stepping (period elongation 3.3e-4)
-        P, k, _ = linear_loads(nd)
-        om1 = beam_frequencies(1, P * (1 + nd.V_AC**2 / 2), nd.eta, k, "paper")[0]
-        w_pred = trapezoidal_frequency(w * om1 / w_lin, tf.info["dt"])
+        # exact beam at the mean voltage V_DC (1 + V_AC^2/2) in place of the ROM's linear frequency
+        w_pred = fe_run_frequency(nd, w, w_lin, tf.info["dt"], load_factor=1 + nd.V_AC**2 / 2)
         res.add(close("FE free line vs ROM line corrected to the exact omega1 and the FE time step", wf, w_pred,
                       rtol=3e-5, source="the other model (ROM, Eq. 42), exact characteristic equation at the mean "
                                         "voltage, trapezoidal-rule period error (references)",

@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm_rom import presets
-
 from .. import measure
 from ..checks import at_most, close, holds
 from ..references import beam_frequencies, static_tip_deflection, trapezoidal_frequency
-from ._common import finish, kappa, linear_loads, sci
+from ._common import finish, kappa, linear_loads, paper, sci
 
 ID = "formulations"
 TITLE = "Paper vs variational formulation: frequency, backbone, static response"
@@ -27,8 +25,7 @@ FORMS = ("paper", "variational")
 def run(ctx):
     res = ctx.result
     ROM = ctx.rom_class()
-    p = presets.paper()
-    ctx.record_params("paper", p)
+    p = paper(ctx)
     nd = p.nondim
     P, k, F0 = linear_loads(nd)
     rows = []

@@ -14,11 +14,9 @@ import math
 
 import numpy as np
 
-from deafm_rom import presets
-
 from ..checks import close, holds
 from ..references import BECK_PRINTED, beam_frequencies, beck_flutter_load, euler_critical_load
-from ._common import finish, linear_loads
+from ._common import finish, linear_loads, paper
 
 ID = "linear-frequencies"
 TITLE = "Linear frequencies vs DC voltage: FE and ROM against the exact characteristic equations"
@@ -34,8 +32,7 @@ def _phi_for_load(P, p):
 def run(ctx):
     res = ctx.result
     ROM = ctx.rom_class()
-    p0 = presets.paper()
-    ctx.record_params("paper", p0)
+    p0 = paper(ctx)
     nd0 = p0.nondim
     _, k, _ = linear_loads(nd0)
     voltages = [0.0, 100.0, 250.0] if ctx.quick else [0.0, 50.0, 100.0, 150.0, 200.0, 250.0]

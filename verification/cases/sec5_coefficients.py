@@ -14,9 +14,8 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from deafm_rom import presets
-
 from ..checks import close
+from ._common import paper
 
 ID = "sec5-coefficients"
 TITLE = "Section 5 coefficients alpha_q, alpha_c (Eq. 28-37) vs the printed values"
@@ -86,8 +85,7 @@ def independent_coefficients(p, formulation="paper"):
 def run(ctx):
     res = ctx.result
     ROM = ctx.rom_class()
-    p = presets.paper()
-    ctx.record_params("paper", p)
+    p = paper(ctx)
     with ctx.timer("ROM coefficients"):
         c = ROM(p).coefficients
         cv = ROM(p, formulation="variational").coefficients
