@@ -9,6 +9,10 @@ F1 / (omega^2 - Omega^2) ~ 1e-12 (invisible beside a = 1e-4). omega itself is th
 frequency with the mean voltage V_DC (1 + V_AC^2 / 2) (Eq. 42 keeps V_AC^2, erratum 8), lowered by
 the backbone shift kappa a^2 of Eq. 39. Two incommensurate base frequencies omega and Omega make
 the stroboscopic (period 2 pi / Omega) points lie on a closed curve -- an ellipse to first order.
+At the strobe times t_k = k T, T = 2 pi / Omega, every line omega + j Omega takes the value of the
+line omega (cos((omega + j Omega) k T) = cos(omega k T)), so W(t_k) = A cos(omega k T + phi) and
+W'(t_k) = -B sin(omega k T + phi): in the plane (W / A, -W' / B) the points turn rigidly by omega T
+(mod 2 pi) per forcing period -- the rotation number omega / Omega measured from the map itself.
 """
 
 from __future__ import annotations
@@ -65,6 +69,9 @@ def run(ctx):
     A = np.column_stack([x * x, x * v, v * v, x, v])
     pc = np.linalg.lstsq(A, np.ones_like(x), rcond=None)[0]
     ell_res = float(np.sqrt(np.mean((A @ pc - 1) ** 2)))
+    ia, ib = np.linalg.lstsq(np.column_stack([x * x, v * v]), np.ones_like(x), rcond=None)[0]  # 1/A^2, 1/B^2
+    step = np.diff(np.arctan2(-v * math.sqrt(ib), x * math.sqrt(ia)))
+    rot_dev = float(np.max(np.abs(np.remainder(step - w * 2 * math.pi / OMEGA + math.pi, 2 * math.pi) - math.pi)))
     ang = np.sort(np.mod(np.arctan2(-v / w, x), 2 * math.pi))
     gaps = np.diff(np.concatenate([ang, [ang[0] + 2 * math.pi]]))
     res.add(
@@ -87,6 +94,11 @@ def run(ctx):
         at_most("Poincare points: largest angular gap (rad)", float(gaps.max()), 2 * math.pi / 3,
                 source="irrational rotation number omega / Omega: the points spread round the curve",
                 note=f"{len(x)} points; a periodic orbit would repeat a few angles with gaps of 2 pi / q"),
+        at_most("Poincare points: largest deviation of the turn per forcing period from omega T (rad)", rot_dev,
+                1e-3, source="two-frequency motion: at t = k T all lines omega + j Omega alias onto omega "
+                             "(derived in the module docstring), omega from the harmonic fit",
+                note="what is left are the 2 omega, 3 omega harmonics (~1e-4 of a0, residual check) and the "
+                     "axes of the fitted ellipse; measured 2e-4 rad"),
         at_least("rotation number omega/Omega distance from a ratio p/q with q <= 6",
                  min(abs(w / OMEGA - round(w / OMEGA * q) / q) for q in range(1, 7)), 1e-3,
                  source="quasi-periodicity criterion (non-resonant frequency ratio)",
@@ -162,7 +174,9 @@ def run(ctx):
         f"line, weaker ones at omega +- 2 Omega; the line at Omega itself (the forced response to F1 = {co.F1:.2e}) "
         f"is ~{abs(co.F1 / (w**2 - OMEGA**2)):.0e}, invisible. omega / Omega = {w / OMEGA:.5f} is not a low-order "
         f"ratio, so the motion is quasi-periodic: the {len(x)} stroboscopic points lie on an ellipse (fit residual "
-        f"{ell_res:.1e}) with no angular gap above {gaps.max():.2f} rad -- the paper's closed loop, now with numbers.")
+        f"{ell_res:.1e}) with no angular gap above {gaps.max():.2f} rad, and each forcing period turns them by "
+        f"omega T mod 2 pi = {math.remainder(w * 2 * math.pi / OMEGA, 2 * math.pi):.5f} rad to {rot_dev:.1e} rad "
+        "-- the paper's closed loop, now with numbers.")
     res.departures["E7"] = "Fig. 10 run with Phi_dc = 100 V, Phi_ac = 20 V (V_AC = 0.2), as the caption means."
     res.departures["E8"] = (f"Eq. 42's V_AC^2 term raises the mean voltage by V_AC^2/2 = 2%: the free line sits at "
                             f"{w:.5f}, against {math.sqrt(co.omega0**2) + kap * A0**2:.5f} without it; the measured line "
