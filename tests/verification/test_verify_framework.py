@@ -123,3 +123,12 @@ def test_baseline_missing_check_fails_the_run():
     # a case that did not run this time (--only) is not reported missing
     other = _results(close("z", 1.0, 1.0, rtol=1e-6), case="d")
     assert baseline.compare(other, base)["missing"] == []
+
+
+def test_worst_keeps_a_nan():
+    # the builtin max(0.0, nan) is 0.0: a failed computation would pass an upper-bound check
+    from verification.cases._common import worst
+
+    assert worst(0.0, 3.0, 2.0) == 3.0
+    assert math.isnan(worst(0.0, math.nan, 2.0))
+    assert not at_most("bound", worst(0.0, math.nan), 1.0).passed

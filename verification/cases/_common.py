@@ -16,6 +16,13 @@ def paper(ctx, label="paper", **changes):
     return p
 
 
+def worst(*values) -> float:
+    """The largest of ``values``, NaN if any is NaN (the builtin max drops a NaN after the first
+    argument, which would let a failed computation pass an upper-bound check)."""
+    v = np.asarray(values, dtype=float)
+    return float("nan") if np.isnan(v).any() else float(v.max())
+
+
 def linear_loads(nd):
     """(P, k, F0) of the linearised beam of :mod:`verification.references` (derivation 1): the
     compressive voltage load P = beta2 V_DC, the tip spring k = 2 eta3 / Z^3 and the static tip

@@ -22,6 +22,7 @@ from scipy.integrate import solve_ivp
 
 from ..checks import at_most, close
 from ._common import finish
+from ._common import worst as _worst
 
 N_HARM = 64  # samples per period for the first-harmonic amplitude
 
@@ -143,9 +144,9 @@ def frc_case(ctx, variants, label_fmt, title, values=""):
                 with ctx.timer("shooting (Eq. 45)"):
                     a_num, r, _ = shoot(cubic_rhs(co, Om), Om, [a_corr[0], 0.0], scale)
                     a_np, r2, _ = shoot(cubic_rhs(co, Om, parametric=False), Om, [a_corr[0], 0.0], scale)
-                worst["residual"] = max(worst.get("residual", 0.0), r, r2)
-                worst["corrected"] = max(worst["corrected"], abs(a_corr[0] / a_np - 1))
-                worst["parametric"] = max(worst.get("parametric", 0.0), abs(a_corr[0] / a_num - 1))
+                worst["residual"] = _worst(worst.get("residual", 0.0), r, r2)
+                worst["corrected"] = _worst(worst["corrected"], abs(a_corr[0] / a_np - 1))
+                worst["parametric"] = _worst(worst.get("parametric", 0.0), abs(a_corr[0] / a_num - 1))
                 # the small-amplitude root: the branch a steady state near rest follows (with C = 0 the
                 # formula also has roots near the backbone kappa a^2 = sigma, far from this forcing)
                 table.append([label, c_val, s, a_np, a_num, a_corr[0], a_prt[0], max(r, r2)])

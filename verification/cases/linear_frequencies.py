@@ -17,6 +17,7 @@ import numpy as np
 from ..checks import close, holds
 from ..references import BECK_PRINTED, beam_frequencies, beck_flutter_load, euler_critical_load
 from ._common import finish, linear_loads, paper
+from ._common import worst as _worst
 
 ID = "linear-frequencies"
 TITLE = "Linear frequencies vs DC voltage: FE and ROM against the exact characteristic equations"
@@ -51,13 +52,13 @@ def run(ctx):
             row = [form, phi, *ex, om_rom]
             e_rom = abs(om_rom / ex[0] - 1)
             if phi <= 100.0:  # the paper's operating range
-                worst[(form, "rom")] = max(worst.get((form, "rom"), 0.0), e_rom)
+                worst[(form, "rom")] = _worst(worst.get((form, "rom"), 0.0), e_rom)
             if fe_ok:
                 with ctx.timer("FE frequencies"):
                     om = np.real_if_close(BeamFE(p, n_elements=n_el, formulation=form).frequencies(3))
                 row += list(np.real(om))
                 e = float(np.max(np.abs(np.real(om) / ex - 1)))
-                worst[(form, "fe")] = max(worst.get((form, "fe"), 0.0), e)
+                worst[(form, "fe")] = _worst(worst.get((form, "fe"), 0.0), e)
             rows.append(row)
     # FE at n elements: cubic Hermite frequency error ~ C (beta_n h)^4, measured 4e-5 for the third
     # mode at 16 elements (2.5e-6 at 32): the tolerance follows that order with a factor ~2 margin
