@@ -76,20 +76,24 @@ def run(ctx):
     zoom = tr.t >= t_end - 0.5  # the last three periods: the curves stay distinguishable
     ax[0].plot(tr.t[zoom], tr.W[zoom], label="ROM, BDF (Eq. 35)")
     ax[0].plot(tr.t[zoom], W_ms[zoom], "--", label="multiple scales (Eq. 38)")
-    ax[1].plot(tr.t, (tr.W - W_ms) / A0, lw=0.6, label="ROM BDF - Eq. 38")
+    # magnitudes on a log axis: the two differences are 3 decades apart
+    ax[1].semilogy(tr.t, np.maximum(np.abs(tr.W - W_ms) / A0, 1e-9), lw=0.6, label="|ROM BDF - Eq. 38|")
     if tf is not None:
         zf = tf.t >= t_end - 0.5
         ax[0].plot(tf.t[zf], tf.W[zf], ":", label="FE (generalized-alpha)")
-        ax[1].plot(tf.t, (tf.W - CubicSpline(tr.t, tr.W)(tf.t)) / A0, lw=0.6, label="FE - ROM BDF")
+        ax[1].semilogy(tf.t, np.maximum(np.abs(tf.W - CubicSpline(tr.t, tr.W)(tf.t)) / A0, 1e-9), lw=0.6,
+                       label=f"|FE - ROM BDF| (frequencies {abs(om_fe / om_num - 1):.1e} apart)")
     ax[0].set_title(f"W(t), last 0.5 of {t_end:g} time units", fontsize=8)
     ax[0].set_ylabel("W (modal amplitude)")
     ax[1].set_title("differences over the whole run, in units of a0", fontsize=8)
-    ax[1].set_ylabel("difference / a0")
-    ax[0].set_ylim(-1.2 * A0, 1.8 * A0)  # room for the legend above the curves
+    ax[1].set_ylabel("|difference| / a0")
+    ax[1].set_ylim(1e-7, 1.0)
+    ax[0].set_ylim(-1.2 * A0, 2.1 * A0)  # room for the legend above the curves
+    ax[0].legend(loc="upper center", fontsize=7, ncol=2)
+    ax[1].legend(loc="lower right", fontsize=7)
     for a_ in ax:
         a_.set_xlabel("t (nondimensional, Eq. 18)")
-        a_.legend(loc="upper center", fontsize=7, ncol=3)
-    sci(*ax)
+    sci(ax[0])
     finish(ctx, fig, "time-history", "Fig. 2: free vibration, Phi_dc = 100 V, c = 0, W(0) = 1e-4")
     res.text.append(
         f"Over {t_end:g} time units the BDF solution of the full single-mode model and Eq. 38 differ by at most "
