@@ -3,7 +3,9 @@ multiple-scales solution Eq. 38, and the FE when available.
 
 References: Eq. 38/39 (the paper's analytic solution) for the waveform; the exact period of the
 cubic oscillator Eq. 37 by quadrature (:func:`verification.references.cubic_oscillator_frequency`)
-for the frequency.
+for the frequency; for the FE run, the ROM run's frequency with the exact beam's linear frequency in
+place of the single-mode one and the trapezoidal rule's period elongation at the FE's time step
+(:func:`._common.fe_run_frequency`).
 """
 
 from __future__ import annotations

@@ -2,7 +2,10 @@
 from time histories -- the ROM's full model, its cubic model Eq. 37, and the FE.
 
 References: the exact period of Eq. 37 by quadrature (independent of Eq. 39 and of the ROM's
-integrator); the softening verdict of the paper (frequency falls with amplitude).
+integrator); for the FE runs, the ROM runs' frequencies corrected to the exact beam's linear
+frequency and to the FE's trapezoidal time stepping (:func:`._common.fe_run_frequency`), which leaves
+the single-mode error of the nonlinear shift; the softening verdict of the paper (frequency falls
+with amplitude).
 """
 
 from __future__ import annotations
