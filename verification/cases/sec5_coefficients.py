@@ -95,9 +95,12 @@ def run(ctx):
     src = "printed in the paper, Section 5"
     res.add(
         close("alpha_q vs printed", c.alpha_q, ALPHA_Q_PRINTED, rtol=2e-5, source=src,
-              note="printed to 6 digits; the paper's rounded constants move the 6th digit (~1e-5)"),
+              note="printed to 6 digits (half a unit of the last is 1.1e-6); the computed 0.04410618 is "
+                   "8.6e-6 off, i.e. the paper's rounded constants move the 6th digit by ~4 units; 2e-5 allows that"),
         close("alpha_c vs printed", c.alpha_c, ALPHA_C_PRINTED, rtol=1e-5, source=src,
-              note="printed to 6 digits (half a unit of the last digit is 4e-6 relative)"),
+              note="printed to 6 digits: half a unit of the last is 3.7e-6 relative, and the computed "
+                   "-1.3485852e8 (3.9e-6 off) would round to ...859, so the paper truncated or used constants "
+                   "rounded differently; 1e-5 allows about one unit of the 6th digit"),
     )
     note_q = "fixed Gauss-Legendre vs adaptive quadrature at 1e-11: both resolve these smooth integrands far below 1e-9"
     for name in [f"Y{i}" for i in range(1, 12)]:
