@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.linalg import lapack
+from scipy.linalg import blas, lapack
 
-__all__ = ["BandLayout", "banded_solve", "BandedLU"]
+__all__ = ["BandLayout", "banded_solve", "BandedLU", "BandMatVec"]
 
 KL = KU = 3
 
@@ -95,3 +95,24 @@ class BandedLU:
         if info != 0:  # pragma: no cover - only for malformed input
             raise np.linalg.LinAlgError(f"dgbtrs failed (info = {info})")
         return x
+
+
+class BandMatVec:
+    """y = alpha A x (+ y) for a band matrix given by its *transposed* storage ``abT`` (n, 10), a C
+    array whose ``.T`` is the Fortran-ordered LAPACK band array: BLAS ``dgbmv`` reads it in place,
+    the kl empty workspace rows on top acting as zero superdiagonals (ku + kl = 6). scipy's wrapper
+    needs n >= 10; smaller systems use a dense product. The array is referenced, not copied."""
+
+    def __init__(self, abT: np.ndarray, layout: "BandLayout"):
+        self.n = abT.shape[0]
+        self.F = abT.T
+        self._dense = layout.to_dense(np.ascontiguousarray(self.F)) if self.n < 2 * KL + KU + 1 else None
+
+    def __call__(self, x: np.ndarray, alpha: float = 1.0, y: np.ndarray | None = None) -> np.ndarray:
+        if self._dense is not None:
+            out = alpha * (self._dense @ x)
+            return out if y is None else np.add(y, out, out=y)
+        n = self.n
+        if y is None:
+            return blas.dgbmv(n, n, KL, KL + KU, alpha, self.F, x)
+        return blas.dgbmv(n, n, KL, KL + KU, alpha, self.F, x, beta=1.0, y=y, overwrite_y=1)

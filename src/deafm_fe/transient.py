@@ -32,40 +32,20 @@ import math
 
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.linalg import lapack
 from scipy.optimize import brentq
 
 from deafm_rom.model import lift_f
 from deafm_rom.results import Event, Trajectory
 from deafm_rom.shapes import Modes, g as g_lift
 
-from .banded import KL, KU, BandedLU
+from .alpha import GeneralizedAlpha, NewtonFailure, NonFiniteForce
+from .banded import BandedLU
 from .energy import ENERGY_KEYS, balance, energy_terms
 
 __all__ = ["simulate", "initial_state", "GeneralizedAlpha", "first_mode_projection"]
 
 
-_EPS = np.finfo(float).eps
 _MOL_METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853", "RK23")
-
-
-# A Newton increment (or the predictor) may shrink the mid-step gap by at most this fraction of
-# itself: the van der Waals force eta3/gap^2 is singular at the sample, and its linearisation far
-# from the root sends full Newton steps past it. Near the root the increments are small, so the
-# guard is inactive and the iteration is the exact Newton method (quadratic convergence).
-_GAP_SHRINK = 0.75
-
-
-class _NewtonFailure(RuntimeError):
-    pass
-
-
-def _keep_gap(d, dgap, gap):
-    """Scale the increment ``d`` (which lowers the gap by ``dgap``) so the gap keeps at least
-    1 - _GAP_SHRINK of ``gap`` (fraction-to-the-boundary rule); ``d`` unchanged if it does."""
-    if dgap > _GAP_SHRINK * gap:
-        return d * (_GAP_SHRINK * gap / dgap)
-    return d
 
 
 def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None):
@@ -190,122 +170,6 @@ class _Recorder:
             Qdot=np.asarray(self.Qd).T if self.store_states else None, energy=energy, snapshots=snaps)
 
 
-class GeneralizedAlpha:
-    """One-step generalized-alpha integrator on a :class:`~deafm_fe.system.BeamSystem`
-    (module docstring for the equations). ``step(t, u, v, a, dt)`` returns (u, v, a, newton_iters)."""
-
-    def __init__(self, system, rho_inf: float = 1.0, newton_tol: float = 1e-10, max_newton: int = 25):
-        if not (0.0 <= rho_inf <= 1.0):
-            raise ValueError(f"rho_inf must be in [0, 1], got {rho_inf!r}")
-        self.s = system
-        r = float(rho_inf)
-        self.am = (2.0 * r - 1.0) / (r + 1.0)
-        self.af = r / (r + 1.0)
-        self.gamma = 0.5 - self.am + self.af
-        self.beta = 0.25 * (1.0 - self.am + self.af) ** 2
-        self.newton_tol = newton_tol
-        self.max_newton = max_newton
-        self._dt = self._V = None
-        self.newton_history = []
-        self.last_residuals = []  # ||R||_inf per Newton iteration of the last step (for tests)
-
-    def _coefficients(self, dt, V):
-        if dt != self._dt or V != self._V:
-            s, b, g = self.s, self.beta, self.gamma
-            self._dt, self._V = dt, V
-            ca = (1.0 - self.am) / (b * dt * dt)  # d(M-term)/du_{n+1}
-            cv = s.c * g * (1.0 - self.af) / (b * dt)  # d(c M v-term)/du_{n+1}
-            # linear part of the effective matrix: constant while dt and V are
-            self.J_lin = (ca + cv) * s.M_band + (1.0 - self.af) * s.linear_band(V)
-
-    def step(self, t, u, v, a, dt):
-        """Advance (u, v, a) from t by dt; returns (u, v, a, Newton iterations)."""
-        s = self.s
-        ops = s.ops
-        am, af, b, g = self.am, self.af, self.beta, self.gamma
-        tm = t + (1.0 - af) * dt
-        V = s.voltage(tm)
-        self._coefficients(dt, V)
-        F = s.external_force(tm) if s.has_loads else None
-        c1 = 1.0 / (b * dt * dt)
-        c2 = (0.5 - b) / b
-        base = -c1 * (u + dt * v) - c2 * a  # a_{n+1} = c1 u_{n+1} + base
-        vbase = v + dt * (1.0 - g) * a  # v_{n+1} = vbase + dt g a_{n+1}
-        mconst = am * a + (s.c * af) * v
-        tip, eta3, Z = s.tip, s.eta3, s.Z
-        # predictor: unchanged velocity. Not the unchanged-acceleration u + dt v + dt^2 a / 2: with
-        # rho_inf near 1 the accelerations a_n keep the undamped, unresolved high modes (e.g. of an
-        # initial shape that is not in discrete balance), and extrapolating them puts the first
-        # iterate far out in the stiff stretching term (beta1 ~ 3e7): measured on the MMS problem,
-        # 4 Newton iterations per step and spurious roots at the sample instead of 2 and none.
-        d = dt * v
-        if eta3 != 0.0:
-            d = _keep_gap(d, (1.0 - af) * d[tip], Z - u[tip])
-        u1 = u + d
-        phys = roundoff = None
-        mc = (1.0 - am) + (s.c * (1.0 - af)) * dt * g  # m = mc a_{n+1} + mconst2
-        mconst2 = mconst + (s.c * (1.0 - af)) * vbase
-        cache = {}
-        res = self.last_residuals = []
-        for it in range(self.max_newton + 1):
-            a1 = c1 * u1 + base
-            umid = (1.0 - af) * u1 + af * u
-            ue = ops.local(umid)
-            fe, _ = s.element_forces(ue, V, cache=cache)
-            mloc = ops.local(mc * a1 + mconst2)
-            rm = ops.scatter_vector(ops.mass_apply(mloc))
-            r = ops.scatter_vector(fe)
-            rf_size = abs(r).max()
-            r += rm
-            gap = Z - umid[tip]
-            if eta3 != 0.0:
-                if not gap > 0:  # unreachable with the guard below; kept against NaN
-                    raise _NewtonFailure(f"Newton iterate at the sample (mid-step gap {gap!r})")
-                r[tip] -= eta3 / (gap * gap)
-            if F is not None:
-                r -= F
-            if phys is None:
-                # physical size of the balance (fixed at the predictor)
-                phys = max(rf_size, abs(rm).max(), eta3 / (gap * gap) if eta3 else 0.0)
-                if F is not None:
-                    phys = max(phys, abs(F).max())
-            rn = abs(r).max()
-            res.append(rn)
-            if rn <= self.newton_tol * phys:
-                self.newton_history.append(it)
-                return u1, vbase + (dt * g) * a1, a1, it
-            if it > 0:
-                if roundoff is None:
-                    # the size of the summands that cancel (bending, mass): the round-off floor
-                    roundoff = 64 * _EPS * (s.force_scale(ue, V) + ops.mass_apply(mloc, absolute=True).max())
-                if rn <= self.newton_tol * phys + roundoff:
-                    self.newton_history.append(it)
-                    return u1, vbase + (dt * g) * a1, a1, it
-            if it == self.max_newton:
-                break
-            Ke = s.element_tangent(ue, cache)
-            J = self.J_lin + (1.0 - af) * s.layout.from_elements(Ke) if Ke is not None else self.J_lin.copy()
-            if eta3 != 0.0:
-                J[s._tip_band] -= (1.0 - af) * 2.0 * eta3 / (gap * gap * gap)
-            _, _, du, info = lapack.dgbsv(KL, KU, J, -r, overwrite_ab=True, overwrite_b=True)
-            if info != 0:
-                raise _NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
-            damped = False
-            if eta3 != 0.0:
-                step_tip = (1.0 - af) * du[tip]  # decrease of the mid-step gap
-                if step_tip > _GAP_SHRINK * gap:
-                    du = _keep_gap(du, step_tip, gap)
-                    damped = True
-            u1 = u1 + du
-            if not damped and abs(du).max() <= self.newton_tol * abs(u1).max():
-                # converged by the increment: the residual left is O(|du|^2)
-                a1 = c1 * u1 + base
-                self.newton_history.append(it + 1)
-                return u1, vbase + (dt * g) * a1, a1, it + 1
-        raise _NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "
-                             f"(||R||_inf = {rn:.3e}, tolerance {self.newton_tol * phys:.3e})")
-
-
 def _default_dt(fe, u0):
     try:
         om = fe.frequencies(1, u_eq=u0 if fe.system.has_loads else None)
@@ -393,6 +257,7 @@ def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton):
 # the crossing is then located inside it (cubic Hermite interpolation of the tip motion).
 _MAX_CUTS = 30
 _EVENT_CUTS = 12
+_MAX_ATTEMPTS = 2000  # sub-step attempts per step of dt: a run that creeps ends as a failure
 
 
 def _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts):
@@ -404,11 +269,13 @@ def _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts):
     L = s.params.L
     h = t_next - t
     h_min, h_event = dt * 2.0**-_MAX_CUTS, dt * 2.0**-_EVENT_CUTS
-    while True:
+    for _ in range(_MAX_ATTEMPTS):
         try:
             u1, v1, a1, _ = ga.step(t, u, v, a, h)
             failure = None
-        except (_NewtonFailure, np.linalg.LinAlgError) as exc:
+        except NonFiniteForce as exc:
+            return f"step at t = {t:.10g} failed: {exc}"
+        except (NewtonFailure, np.linalg.LinAlgError) as exc:
             failure = str(exc)
         crossed = failure is None and not s.Z - u1[s.tip] > gc
         if failure is not None or (crossed and h > h_event):
@@ -428,9 +295,11 @@ def _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts):
         remaining = t_next - t
         if remaining <= 1e-9 * dt:
             return u, v, a
-        h = min(h, remaining)
+        h = min(2.0 * h, remaining)  # grow back after a cut
         if remaining - h <= 1e-9 * dt:
             h = remaining
+    return (f"step at t = {t:.10g} failed: {_MAX_ATTEMPTS} cut sub-steps did not cover the step "
+            f"of dt = {dt:.3e} (smallest {cuts['dt_min']:.3e})")
 
 
 def _locate_contact(s, t, u, v, u1, v1, h, gc):

@@ -107,8 +107,20 @@ def test_fig11_contact_at_the_default_dt(W0):
 
 
 def test_unrecoverable_newton_failure_is_status_minus_one():
-    fe = BeamFE(presets.paper(), 4)
-    tr = fe.simulate(0.01, W0=1e-4, max_newton=0, energy=False)  # no Newton iteration allowed
+    # a load hook that breaks down (NaN from t = 0.005 on): no step size can help, so after the
+    # cuts the run ends with status -1 and says why -- never a NaN state returned as a result
+    fe = BeamFE(presets.paper(), 4, tip_load=lambda t: 0.0 if t < 0.005 else float("nan"))
+    tr = fe.simulate(0.01, W0=1e-4, dt=1e-3, energy=False)
     assert tr.status == -1 and tr.event is None
-    assert "Newton did not converge" in tr.message and "halvings" in tr.message
-    assert len(tr.t) == 1  # nothing half-done: only the initial state
+    assert "non-finite" in tr.message and "t = 0.005" in tr.message, tr.message
+    assert np.all(np.isfinite(tr.tip)) and tr.t[-1] == pytest.approx(0.005)
+
+
+def test_newton_that_cannot_converge_at_any_step_is_status_minus_one():
+    # the stretching term makes the step nonlinear: with no Newton iteration allowed the step is
+    # cut until the predictor u + h v is exact to round-off (h ~ 1e-9 here), which would creep;
+    # the run must end with status -1 and a message instead
+    fe = BeamFE(presets.paper(), 4)
+    tr = fe.simulate(0.01, W0=1e-4, dt=1e-3, max_newton=0, energy=False)
+    assert tr.status == -1 and tr.event is None and len(tr.t) == 1
+    assert "cut sub-steps did not cover" in tr.message or "halvings" in tr.message, tr.message

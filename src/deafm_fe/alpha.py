@@ -1,0 +1,328 @@
+"""One generalized-alpha step of M u_tt + c M u_t + f(u, t) = F(t) (Eq. 19-20, 40) with exact Newton.
+
+Chung & Hulbert (1993), J. Appl. Mech. 60:371: spectral radius at infinity rho_inf in [0, 1],
+alpha_m = (2 rho_inf - 1)/(rho_inf + 1), alpha_f = rho_inf/(rho_inf + 1),
+gamma = 1/2 - alpha_m + alpha_f, beta = (1 - alpha_m + alpha_f)^2 / 4, and the balance
+
+    M a_{n+1-alpha_m} + c M v_{n+1-alpha_f} + f(u_{n+1-alpha_f}, t_{n+1-alpha_f}) = F(t_{n+1-alpha_f}),
+
+solved for u_{n+1}. With a_{n+1} = c1 u_{n+1} + base and v_{n+1} = vbase + dt gamma a_{n+1}
+(Newmark) the residual is
+
+    R(u_{n+1}) = J_lin u_{n+1} + b + N(u_mid) - eta3 / (Z - w_mid(1))^2 e_tip,
+
+J_lin = [(1 - alpha_m) c1 + c gamma (1 - alpha_f)/(beta dt)] M + (1 - alpha_f)(eta K_b + beta2 V K_V)
+(constant while dt and V are), b fixed within the step, N the stretching term
+(:mod:`deafm_fe.kernels`). The exact tangent is J_lin + (1 - alpha_f)(dN/du + tip term), a band
+matrix (kl = ku = 3) factorised by LAPACK ``dgbsv`` in place.
+
+:meth:`GeneralizedAlpha.step` is the fast path (band matrix-vector products by BLAS ``dgbmv``, fused
+kernels, preallocated Fortran-ordered band buffers); :meth:`GeneralizedAlpha.step_reference` is the
+same step written with the element routines of :class:`~deafm_fe.system.BeamSystem`, for reading
+and for the tests, which check that both give the same iterates to round-off.
+
+Newton details shared by both:
+
+* predictor u + dt v (unchanged velocity, see ``_PREDICTOR_NOTE``);
+* guard: an increment that would shrink the mid-step gap by more than 75 % is scaled back to that
+  (fraction-to-the-boundary rule); near the root increments are small and the guard is inactive,
+  so the iteration is exact Newton with quadratic convergence (tests/fe);
+* convergence: ||R||_inf <= newton_tol * (physical size of the balance at the predictor) + the
+  round-off floor 64 eps (|J_lin| |u_{n+1}|)_inf, or an increment below newton_tol |u|_inf.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import blas, lapack
+
+from .banded import KL, KU, BandMatVec
+from .kernels import StretchKernel
+
+__all__ = ["GeneralizedAlpha", "NewtonFailure", "NonFiniteForce"]
+
+_EPS = np.finfo(float).eps
+# A Newton increment (or the predictor) may shrink the mid-step gap by at most this fraction of
+# itself: the van der Waals force eta3/gap^2 is singular at the sample, and its linearisation far
+# from the root sends full Newton steps past it.
+_GAP_SHRINK = 0.75
+_PREDICTOR_NOTE = """Not the unchanged-acceleration predictor u + dt v + dt^2 a / 2: with rho_inf near 1
+the accelerations a_n keep the undamped, unresolved high modes (e.g. of an initial shape that is not
+in discrete balance), and extrapolating them puts the first iterate far out in the stiff stretching
+term (beta1 ~ 3e7): measured on the MMS problem, 4 Newton iterations per step and spurious roots at
+the sample, against 2 and none with u + dt v."""
+
+
+class NewtonFailure(RuntimeError):
+    """Newton did not converge in a generalized-alpha step (the caller may cut the step)."""
+
+
+class NonFiniteForce(NewtonFailure):
+    """The balance is not finite at the start of a step (a load hook or the state gave NaN/inf):
+    no step size can cure it."""
+
+
+def keep_gap(d, dgap, gap):
+    """Scale the increment ``d`` (which lowers the gap by ``dgap``) so the gap keeps at least
+    1 - _GAP_SHRINK of ``gap``; ``d`` unchanged if it does already."""
+    if dgap > _GAP_SHRINK * gap:
+        return d * (_GAP_SHRINK * gap / dgap)
+    return d
+
+
+def _band_T(ab):
+    """Transposed (n, 10) C copy of a (10, n) band array: its ``.T`` is Fortran-ordered."""
+    return np.ascontiguousarray(np.asarray(ab).T)
+
+
+class GeneralizedAlpha:
+    """One-step generalized-alpha integrator on a :class:`~deafm_fe.system.BeamSystem` (module
+    docstring). ``step(t, u, v, a, dt)`` returns (u, v, a, newton_iterations)."""
+
+    def __init__(self, system, rho_inf: float = 1.0, newton_tol: float = 1e-10, max_newton: int = 25):
+        if not (0.0 <= rho_inf <= 1.0):
+            raise ValueError(f"rho_inf must be in [0, 1], got {rho_inf!r}")
+        if not newton_tol > 0:
+            raise ValueError(f"newton_tol must be > 0, got {newton_tol!r}")
+        if int(max_newton) != max_newton or max_newton < 0:
+            raise ValueError(f"max_newton must be an integer >= 0, got {max_newton!r}")
+        self.s = s = system
+        r = float(rho_inf)
+        self.am = (2.0 * r - 1.0) / (r + 1.0)
+        self.af = r / (r + 1.0)
+        self.gamma = 0.5 - self.am + self.af
+        self.beta = 0.25 * (1.0 - self.am + self.af) ** 2
+        self.newton_tol = float(newton_tol)
+        self.max_newton = int(max_newton)
+        self.newton_history = []
+        self.last_residuals = []  # ||R||_inf per Newton iteration of the last step (for tests)
+        self._key = None
+        lay = s.layout
+        self._M_T, self._Kb_T, self._Kv_T = (_band_T(x) for x in (s.M_band, s.K_bend_band, s.K_volt_band))
+        self._Mmv, self._Kbmv, self._Kvmv = (BandMatVec(x, lay) for x in (self._M_T, self._Kb_T, self._Kv_T))
+        self._kernel = StretchKernel(s, 1.0 - self.af) if s.beta1 != 0.0 else None
+        self._J_T = np.empty_like(self._M_T)  # work array of the effective matrix (dgbsv in place)
+        self._tip_T = (s.tip, KL + KU)  # (tip, tip) entry in the transposed band
+
+    def _coefficients(self, dt, V):
+        """J_lin, K_lin and |J_lin| for this dt and V (cached while neither changes)."""
+        if self._key == (dt, V):
+            return
+        s, b, g, af = self.s, self.beta, self.gamma, self.af
+        self._key = (dt, V)
+        cj = (1.0 - self.am) / (b * dt * dt) + s.c * g * (1.0 - af) / (b * dt)
+        K = self._Kb_T + V * self._Kv_T if V != 0.0 else self._Kb_T
+        J = cj * self._M_T
+        J += (1.0 - af) * K
+        self._Jlin_T = J
+        self._Jmv = BandMatVec(J, s.layout)
+        self._Kmv = BandMatVec(K, s.layout)
+        self._Jabs_mv = BandMatVec(np.abs(J), s.layout)
+
+    def step(self, t, u, v, a, dt):
+        """Advance (u, v, a) from t by dt; returns (u, v, a, Newton iterations)."""
+        s = self.s
+        am, af, b, g, c = self.am, self.af, self.beta, self.gamma, s.c
+        tm = t + (1.0 - af) * dt
+        V = s.voltage(tm)
+        self._coefficients(dt, V)
+        c1 = 1.0 / (b * dt * dt)
+        c2 = (0.5 - b) / b
+        mc = (1.0 - am) + (c * (1.0 - af)) * dt * g
+        tip, eta3, Z, kern, Mmv = s.tip, s.eta3, s.Z, self._kernel, self._Mmv
+        # b = M (mc base + am a + c af v + c (1 - af) vbase) + af K_lin(V) u - F, with
+        # base = -c1 (u + dt v) - c2 a and vbase = v + dt (1 - g) a, as one combination of u, v, a
+        bvec = Mmv(u, -mc * c1)
+        Mmv(v, -mc * c1 * dt + c, bvec)
+        Mmv(a, -mc * c2 + am + c * (1.0 - af) * dt * (1.0 - g), bvec)
+        self._Kmv(u, af, bvec)
+        F = None
+        if s.has_loads:
+            F = s.external_force(tm)
+            bvec -= F
+        if not math.isfinite(blas.dasum(bvec)):  # idamax below skips NaN: test the inputs here
+            raise NonFiniteForce(f"non-finite state or load at t = {t!r} (load hooks at t = {tm!r})")
+        # predictor w = u + dt v (_PREDICTOR_NOTE), kept for the Newmark update in _finish
+        dpred = dt
+        if eta3 != 0.0 and (1.0 - af) * dt * v[tip] > _GAP_SHRINK * (Z - u[tip]):
+            dpred = dt * _GAP_SHRINK * (Z - u[tip]) / ((1.0 - af) * dt * v[tip])
+        w = blas.daxpy(v, u.copy(), a=dpred)
+        u1 = w.copy()
+        if kern is not None:
+            umid = kern.mid  # the kernel's evaluation point, updated in place below
+            umid[...] = u
+        else:
+            umid = u.copy()
+        blas.daxpy(v, umid, a=(1.0 - af) * dpred)  # u_mid = (1 - af) u1 + af u
+        res = self.last_residuals = []
+        phys = 0.0
+        floor = None
+        rn = np.inf
+        for it in range(self.max_newton + 1):
+            r = self._Jmv(u1, 1.0, bvec.copy())
+            if kern is not None:
+                kern.force_mid(r)
+            if eta3 != 0.0:
+                gap = Z - umid[tip]
+                if not gap > 0:  # unreachable with the guard below; kept against NaN
+                    raise NewtonFailure(f"Newton iterate at the sample (mid-step gap {gap!r})")
+                r[tip] -= eta3 / (gap * gap)
+            if it == 0:
+                phys = self._physical_size(umid, F, gap if eta3 != 0.0 else None)
+            rn = abs(r[blas.idamax(r)])  # idamax skips NaN: b is checked finite, du below
+            res.append(rn)
+            if rn <= self.newton_tol * phys:
+                return self._finish(u, v, a, w, u1, dt, c1, c2, it)
+            if it:
+                # round-off floor, only after a Newton correction: a predictor whose residual is
+                # below it may still be O(dt^2 a) off (the floor bounds the residual, not the error)
+                if floor is None:
+                    ja = self._Jabs_mv(np.abs(u1))
+                    floor = 64.0 * _EPS * ja[blas.idamax(ja)]
+                if rn <= self.newton_tol * phys + floor:
+                    return self._finish(u, v, a, w, u1, dt, c1, c2, it)
+            if it == self.max_newton:
+                break
+            J = self._J_T
+            if kern is not None:
+                np.add(self._Jlin_T, kern.tangent_band_T(), out=J)
+            else:
+                J[...] = self._Jlin_T
+            if eta3 != 0.0:
+                J[self._tip_T] -= (1.0 - af) * 2.0 * eta3 / (gap * gap * gap)
+            _, _, du, info = lapack.dgbsv(KL, KU, J.T, r, overwrite_ab=1, overwrite_b=1)
+            if info != 0:
+                raise NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
+            if not math.isfinite(blas.dasum(du)):
+                raise NewtonFailure("Newton increment is not finite")
+            damped = False
+            lam = 1.0
+            if eta3 != 0.0:
+                step_tip = -(1.0 - af) * du[tip]  # decrease of the mid-step gap (u1 -= du)
+                if step_tip > _GAP_SHRINK * gap:
+                    lam = _GAP_SHRINK * gap / step_tip
+                    du *= lam
+                    damped = True
+            blas.daxpy(du, u1, a=-1.0)
+            blas.daxpy(du, umid, a=-(1.0 - af))
+            if not damped and abs(du[blas.idamax(du)]) <= self.newton_tol * abs(u1[blas.idamax(u1)]):
+                # converged by the increment: the residual left is O(|du|^2)
+                return self._finish(u, v, a, w, u1, dt, c1, c2, it + 1)
+        raise NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "
+                            f"(||R||_inf = {rn:.3e}, tolerance {self.newton_tol * phys:.3e})")
+
+    def _physical_size(self, umid, F, gap):
+        """Size of the forces the inertia balances, at the predictor: the largest of
+        |K_lin u_mid|, |N|, the tip force and |F|."""
+        kl = self._Kmv(umid)
+        phys = abs(kl[blas.idamax(kl)])
+        if self._kernel is not None:
+            phys = max(phys, self._kernel.last_size())
+        if gap is not None:
+            phys = max(phys, self.s.eta3 / (gap * gap))
+        if F is not None:
+            phys = max(phys, float(np.abs(F).max()))
+        return phys
+
+    def _finish(self, u, v, a, w, u1, dt, c1, c2, iters):
+        """(u1, v1, a1, iters) from the converged u1 (Newmark: a1 = c1 (u1 - u - dt v) - c2 a,
+        v1 = v + dt ((1 - gamma) a + gamma a1)); ``w`` is u + dt v."""
+        g = self.gamma
+        e = u1 - w
+        a1 = blas.daxpy(a, c1 * e, a=-c2)
+        v1 = blas.daxpy(a, v.copy(), a=dt * (1.0 - g) - dt * g * c2)
+        blas.daxpy(e, v1, a=dt * g * c1)
+        self.newton_history.append(iters)
+        return u1, v1, a1, iters
+
+    def step_reference(self, t, u, v, a, dt):
+        """The same step as :meth:`step`, written with the element routines of the system
+        (element forces, mass products, element tangents assembled into the band) and the
+        convergence test of the first version; for reading and for the tests."""
+        s = self.s
+        ops = s.ops
+        am, af, b, g = self.am, self.af, self.beta, self.gamma
+        tm = t + (1.0 - af) * dt
+        V = s.voltage(tm)
+        J_lin = np.ascontiguousarray(self._reference_J(dt, V))
+        F = s.external_force(tm) if s.has_loads else None
+        c1 = 1.0 / (b * dt * dt)
+        c2 = (0.5 - b) / b
+        base = -c1 * (u + dt * v) - c2 * a  # a_{n+1} = c1 u_{n+1} + base
+        vbase = v + dt * (1.0 - g) * a  # v_{n+1} = vbase + dt g a_{n+1}
+        mconst = am * a + (s.c * af) * v
+        tip, eta3, Z = s.tip, s.eta3, s.Z
+        d = dt * v  # predictor (_PREDICTOR_NOTE)
+        if eta3 != 0.0:
+            d = keep_gap(d, (1.0 - af) * d[tip], Z - u[tip])
+        u1 = u + d
+        phys = roundoff = None
+        mc = (1.0 - am) + (s.c * (1.0 - af)) * dt * g  # m = mc a_{n+1} + mconst2
+        mconst2 = mconst + (s.c * (1.0 - af)) * vbase
+        cache = {}
+        res = self.last_residuals = []
+        for it in range(self.max_newton + 1):
+            a1 = c1 * u1 + base
+            umid = (1.0 - af) * u1 + af * u
+            ue = ops.local(umid)
+            fe, _ = s.element_forces(ue, V, cache=cache)
+            mloc = ops.local(mc * a1 + mconst2)
+            rm = ops.scatter_vector(ops.mass_apply(mloc))
+            r = ops.scatter_vector(fe)
+            rf_size = abs(r).max()
+            r += rm
+            gap = Z - umid[tip]
+            if eta3 != 0.0:
+                if not gap > 0:  # unreachable with the guard below; kept against NaN
+                    raise NewtonFailure(f"Newton iterate at the sample (mid-step gap {gap!r})")
+                r[tip] -= eta3 / (gap * gap)
+            if F is not None:
+                r -= F
+            if phys is None:
+                # physical size of the balance (fixed at the predictor)
+                phys = max(rf_size, abs(rm).max(), eta3 / (gap * gap) if eta3 else 0.0)
+                if F is not None:
+                    phys = max(phys, abs(F).max())
+            rn = abs(r).max()
+            res.append(rn)
+            if rn <= self.newton_tol * phys:
+                self.newton_history.append(it)
+                return u1, vbase + (dt * g) * a1, a1, it
+            if it > 0:
+                if roundoff is None:
+                    # the size of the summands that cancel (bending, mass): the round-off floor
+                    roundoff = 64 * _EPS * (s.force_scale(ue, V) + ops.mass_apply(mloc, absolute=True).max())
+                if rn <= self.newton_tol * phys + roundoff:
+                    self.newton_history.append(it)
+                    return u1, vbase + (dt * g) * a1, a1, it
+            if it == self.max_newton:
+                break
+            Ke = s.element_tangent(ue, cache)
+            J = J_lin + (1.0 - af) * s.layout.from_elements(Ke) if Ke is not None else J_lin.copy()
+            if eta3 != 0.0:
+                J[s._tip_band] -= (1.0 - af) * 2.0 * eta3 / (gap * gap * gap)
+            _, _, du, info = lapack.dgbsv(KL, KU, J, -r, overwrite_ab=True, overwrite_b=True)
+            if info != 0:
+                raise NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
+            damped = False
+            if eta3 != 0.0:
+                step_tip = (1.0 - af) * du[tip]  # decrease of the mid-step gap
+                if step_tip > _GAP_SHRINK * gap:
+                    du = keep_gap(du, step_tip, gap)
+                    damped = True
+            u1 = u1 + du
+            if not damped and abs(du).max() <= self.newton_tol * abs(u1).max():
+                # converged by the increment: the residual left is O(|du|^2)
+                a1 = c1 * u1 + base
+                self.newton_history.append(it + 1)
+                return u1, vbase + (dt * g) * a1, a1, it + 1
+        raise NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "
+                             f"(||R||_inf = {rn:.3e}, tolerance {self.newton_tol * phys:.3e})")
+
+    def _reference_J(self, dt, V):
+        s, b, g = self.s, self.beta, self.gamma
+        ca = (1.0 - self.am) / (b * dt * dt)  # d(M-term)/du_{n+1}
+        cv = s.c * g * (1.0 - self.af) / (b * dt)  # d(c M v-term)/du_{n+1}
+        return (ca + cv) * s.M_band + (1.0 - self.af) * s.linear_band(V)
