@@ -117,6 +117,11 @@ class GeneralizedAlpha:
         J = cj * self._M_T
         J += (1.0 - af) * K
         self._Jlin_T = J
+        # b's u-part: -mc c1 M + af K_lin, one product instead of two
+        mc = (1.0 - self.am) + (s.c * (1.0 - af)) * dt * g
+        Bu = (-mc / (b * dt * dt)) * self._M_T
+        Bu += af * K
+        self._Bumv = BandMatVec(Bu, s.layout)
         self._Jmv = BandMatVec(J, s.layout)
         self._Kmv = BandMatVec(K, s.layout)
         self._Jabs_mv = BandMatVec(np.abs(J), s.layout)
@@ -134,10 +139,9 @@ class GeneralizedAlpha:
         tip, eta3, Z, kern, Mmv = s.tip, s.eta3, s.Z, self._kernel, self._Mmv
         # b = M (mc base + am a + c af v + c (1 - af) vbase) + af K_lin(V) u - F, with
         # base = -c1 (u + dt v) - c2 a and vbase = v + dt (1 - g) a, as one combination of u, v, a
-        bvec = Mmv(u, -mc * c1)
-        Mmv(v, -mc * c1 * dt + c, bvec)
-        Mmv(a, -mc * c2 + am + c * (1.0 - af) * dt * (1.0 - g), bvec)
-        self._Kmv(u, af, bvec)
+        mva = blas.daxpy(a, (-mc * c1 * dt + c) * v, a=-mc * c2 + am + c * (1.0 - af) * dt * (1.0 - g))
+        bvec = Mmv(mva)
+        self._Bumv(u, 1.0, bvec)  # (-mc c1 M + af K_lin) u
         F = None
         if s.has_loads:
             F = s.external_force(tm)

@@ -115,4 +115,6 @@ class BandMatVec:
         n = self.n
         if y is None:
             return blas.dgbmv(n, n, KL, KL + KU, alpha, self.F, x)
-        return blas.dgbmv(n, n, KL, KL + KU, alpha, self.F, x, beta=1.0, y=y, overwrite_y=1)
+        # positional (incx, offx, beta, y, incy, offy, trans, overwrite_y): f2py parses keywords
+        # slowly (0.4 us of a 1.1 us call at n = 64)
+        return blas.dgbmv(n, n, KL, KL + KU, alpha, self.F, x, 1, 0, 1.0, y, 1, 0, 0, 1)
