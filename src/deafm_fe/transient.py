@@ -9,10 +9,18 @@ Two integrators:
   M a_{n+1-alpha_m} + c M v_{n+1-alpha_f} + f(u_{n+1-alpha_f}, t_{n+1-alpha_f}) = F(t_{n+1-alpha_f}),
   solved for u_{n+1} by Newton with the exact tangent
   (1 - alpha_m)/(beta dt^2) M + c gamma (1 - alpha_f)/(beta dt) M + (1 - alpha_f) K_t
-  in band storage (LAPACK dgbsv). rho_inf = 1 is the average-acceleration (midpoint) rule: no
-  numerical damping, energy-conserving for the linear conservative beam; rho_inf < 1 damps the
-  unresolved high modes. Second-order accurate for every rho_inf. The default dt is 1/100 of
-  the first linearised period. Use it for long runs and for the undamped beam.
+  in band storage (LAPACK dgbsv); the step itself is :class:`deafm_fe.alpha.GeneralizedAlpha`.
+  rho_inf = 1 is the average-acceleration (midpoint) rule: no numerical damping, energy-conserving
+  for the linear conservative beam; rho_inf < 1 damps the unresolved high modes. Second-order
+  accurate for every rho_inf. The default dt is 1/100 of the first linearised period. Use it for
+  long runs and for the undamped beam.
+
+  The step asked for is the step taken: output at t = k dt. Only when Newton fails in a step (or
+  the step ends past the contact distance) is that step cut in halves, locally, and the sub-steps
+  grow back to dt; ``traj.info`` reports ``dt`` (asked), ``dt_min`` (the smallest sub-step used,
+  equal to dt when nothing was cut) and ``n_step_cuts``. A Newton failure that persists down to
+  dt / 2^30, or a step that cannot be covered in 2000 sub-steps, or a non-finite load ends the run
+  with status -1 and a message saying which.
 * ``scheme="Radau"`` / ``"BDF"`` / any scipy ``solve_ivp`` method: the method of lines on
   y = (u, v), with the exact Jacobian [[0, I], [-M^{-1} K_t, -c I]] (the K_t part analytic and
   sparse; M^{-1} K_t is dense because the consistent mass is, so this path suits meshes of up to a
@@ -20,10 +28,13 @@ Two integrators:
   the imaginary axis: Radau (A-stable, L-stable) handles them; BDF of order > 2 is not A-stable
   there and may need tiny steps or go unstable -- prefer Radau, or generalized-alpha.
 
-Contact (NOTES.md, item 10): the run stops when the gap Z - w(1) falls to ``contact_gap`` (m);
-the crossing is located inside the step (cubic Hermite interpolation of the tip motion for
-generalized-alpha, the solver's dense output for the method of lines) and reported as an Event
-with status 1.
+Contact (NOTES.md, item 10): the run stops when the gap Z - w(1) falls to ``contact_gap`` (m)
+and reports an Event with status 1. Generalized-alpha cuts the step that crosses it until the
+crossing sub-step is at most dt / 2^12 and locates the crossing in it by cubic Hermite
+interpolation of the tip motion; Newton iterates never cross the sample (their increments are
+limited to 75 % of the mid-step gap), so reaching contact is never a solver failure. Measured on
+Fig. 11 (8 elements, default dt = 1.52e-3): contact time within 1.4e-3 relative of dt = 1e-4.
+The method of lines locates it on the solver's dense output.
 """
 
 from __future__ import annotations

@@ -5,6 +5,8 @@
   exact tangent and a banded LU per iteration -- the quantity of the issue's performance bar
   (anchor: a compiled structural code, ~190 us per *linear* Newmark step at 32 elements,
   ~1.5 ms at 256).
+* ``test_nonlinear_step_reference``: the same step through the readable reference implementation
+  (``GeneralizedAlpha.step_reference``), the "before" of the fast path.
 * ``test_linear_newmark_baseline``: in-run baseline, one linear Newmark (average acceleration)
   step with a prefactored banded LU (dgbtrs only) on the same mesh: the cheapest step this
   machine can do in numpy for the same matrices.
@@ -36,13 +38,14 @@ def _start(n):
     return fe, s, [0.0, u, v, a]
 
 
-def _stepper(n, dt=1.6e-3):
+def _stepper(n, dt=1.6e-3, reference=False):
     fe, s, state = _start(n)
     ga = GeneralizedAlpha(s)
+    fun = ga.step_reference if reference else ga.step
 
     def step():
         t, u, v, a = state
-        state[1], state[2], state[3], _ = ga.step(t, u, v, a, dt)
+        state[1], state[2], state[3], _ = fun(t, u, v, a, dt)
         state[0] = t + dt
 
     return step, ga
@@ -55,6 +58,17 @@ def test_nonlinear_step(benchmark, n):
     benchmark.extra_info["n_elements"] = n
     benchmark(step)
     benchmark.extra_info["mean_newton_iterations"] = float(np.mean(ga.newton_history))
+    assert np.mean(ga.newton_history) <= 2.0
+
+
+@pytest.mark.parametrize("n", [32, 256, 1024])
+def test_nonlinear_step_reference(benchmark, n):
+    # the readable reference step (element routines, the first implementation's algorithm): the
+    # "before" of the fast step, measured in the same run
+    step, ga = _stepper(n, reference=True)
+    step()
+    benchmark.extra_info["n_elements"] = n
+    benchmark(step)
     assert np.mean(ga.newton_history) <= 2.0
 
 
