@@ -68,7 +68,7 @@ def run(ctx):
         res.text.append(f"ROM threshold for contact within t = 1 (bisection, 14 steps): W0* in [{lo:.9f}, {hi:.9f}], below both of the paper's values.")
         res.tables.append({"title": "ROM contact threshold (t <= 1)", "columns": ["W0 no contact", "W0 contact"],
                            "rows": [[lo, hi]]})
-    fe_rows = []
+    fe_rows, fe_runs = [], {}
     with ctx.optional("FE comparison"):
         fe = ctx.fe_class()(p, n_elements=8)
         for W0 in W0S:
@@ -76,6 +76,7 @@ def run(ctx):
                 # default dt (T1/100): the step that crosses the contact distance is cut and the event
                 # located inside it (event time within 1.4e-3 relative of dt = 1e-4, tests/fe)
                 tf = fe.simulate(1.0, W0=W0, contact_gap=CONTACT)
+            fe_runs[W0] = tf
             ev = tf.event
             res.add(holds(f"FE W0 = {W0}: run ends in a contact event", tf.status == 1 and ev is not None
                           and ev.kind == "contact", source="NOTES.md erratum 10",
@@ -89,14 +90,24 @@ def run(ctx):
                                                             "t (s, rho = 1000 kg/m^3)"], "rows": rows})
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 3.2))
-    for W0, tr in runs.items():
-        ax.plot(tr.t, tr.gap * 1e9, lw=0.8, label=f"ROM W0 = {W0}")
-    ax.axhline(CONTACT * 1e9, color="r", lw=0.6, ls="--", label="contact distance 0.165 nm")
-    ax.set_xlabel("t (nondimensional)")
-    ax.set_ylabel("gap Z - w(L) (nm)")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
+    for ax, log in zip(axes, (False, True)):
+        for W0, tr in runs.items():
+            ax.plot(tr.t, tr.gap * 1e9, lw=0.8, label=f"ROM, W0 = {W0}")
+        for W0, tf in fe_runs.items():
+            ax.plot(tf.t, tf.gap * 1e9, lw=0.8, ls=":", label=f"FE (8 el.), W0 = {W0}")
+        ax.axhline(CONTACT * 1e9, color="r", lw=0.6, ls="--", label=f"contact distance {CONTACT * 1e9:g} nm")
+        ax.set_xlabel("t (nondimensional)")
+        ax.set_ylabel("gap Z - w(L) (nm)")
+        if log:
+            ax.set_yscale("log")
+            ax.set_title("log scale: the closest approaches", fontsize=9)
+        else:
+            ax.set_title("gap until the contact event", fontsize=9)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=5, fontsize=7, frameon=False)
+    fig.suptitle("Fig. 11: tip-sample gap for the paper's two initial conditions "
+                 "(Phi_dc = 100 V, Phi_ac = 20 V, Omega = 5, c = 0); runs end at contact", fontsize=9)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     ctx.save_figure(fig, "gap")
     t1, t2 = (runs[w].event.t if runs[w].event else np.nan for w in W0S)
     fe_txt = (f" The FE (8 elements, default dt = T1/100) reaches contact already at t = {min(fe_rows):.5f}, on the first "

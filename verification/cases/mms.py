@@ -120,9 +120,14 @@ def run(ctx):
         res.tables.append({"title": f"Static MMS errors ({form})", "columns": ["n_elements", "L2", "H1", "H2", "tip"],
                            "rows": [[n, *e] for n, e in zip(meshes, errs)]})
         for j, name in enumerate(("L2", "H1", "H2", "tip")):
-            axes[ia].loglog(h, errs[:, j], "o-", label=name)
-        axes[ia].set_title(f"static MMS, {form}", fontsize=9)
-        axes[ia].set_xlabel("h")
+            line, = axes[ia].loglog(h, errs[:, j], "o-", label=name)
+            order = (4, 3, 2, 4)[j]  # theoretical slope, drawn through the coarsest point
+            axes[ia].loglog(h, errs[0, j] * (h / h[0]) ** order, ls="--", lw=0.6, color=line.get_color())
+        axes[ia].set_title(f"static MMS, {form} (dashed: slopes 4, 3, 2, 4)", fontsize=9)
+        axes[ia].set_xlabel("h = 1 / n_elements")
+        axes[ia].set_ylabel("error norm (nondimensional)")
+        axes[ia].set_xticks(h, [f"1/{n}" for n in meshes])
+        axes[ia].minorticks_off()
         axes[ia].legend(fontsize=7)
     # transient MMS
     pt = presets.paper(c=0.1, phi_ac=20.0, Omega=5.0)
@@ -149,9 +154,14 @@ def run(ctx):
                        note="16 elements keep the spatial error (~1e-13 m at the tip) far below the temporal one"))
         res.tables.append({"title": f"Transient MMS: max tip error over 0 <= t <= {t_end} ({form}), metres",
                            "columns": ["dt", "error"], "rows": [[d, e] for d, e in zip(dts, et)]})
-        axes[2].loglog(dts, et, "o-", label=form)
-    axes[2].set_title("transient MMS tip error", fontsize=9)
-    axes[2].set_xlabel("dt")
+        line, = axes[2].loglog(dts, et, "o-", label=form)
+        d = np.array(dts)
+        axes[2].loglog(d, et[0] * (d / d[0]) ** 2, ls="--", lw=0.6, color=line.get_color())
+    axes[2].set_title("transient MMS tip error (dashed: slope 2)", fontsize=9)
+    axes[2].set_xlabel("dt (nondimensional)")
+    axes[2].set_ylabel("max tip error (m)")
+    axes[2].set_xticks(dts, [f"{d:g}" for d in dts])
+    axes[2].minorticks_off()
     axes[2].legend(fontsize=7)
     fig.tight_layout()
     ctx.save_figure(fig, "orders")
