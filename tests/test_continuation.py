@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from deafm_rom import presets
-from deafm_rom.continuation import ContinuationError, default_stability, solve_at, trace_branch
+from deafm import presets
+from deafm.continuation import ContinuationError, default_stability, solve_at, trace_branch
 
 
 # ---------------------------------------------------------------------------------------------

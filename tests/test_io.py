@@ -7,7 +7,7 @@ import stat
 import numpy as np
 import pytest
 
-from deafm_rom.io import atomic_write_text, dump_json, to_jsonable
+from deafm.io import atomic_write_text, dump_json, to_jsonable
 
 
 def test_atomic_write_replaces_and_leaves_no_temporary(tmp_path):

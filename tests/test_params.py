@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from deafm_rom import Params, presets
-from deafm_rom.cli_common import parse_set
+from deafm import Params, presets
+from deafm.cli_common import parse_set
 
 
 def test_paper_preset_matches_section4():

@@ -6,10 +6,10 @@ import struct
 import numpy as np
 import pytest
 
-from deafm_rom import presets
-from deafm_rom.plots import (new_figure, plot_backbone, response_figure, plot_fft, plot_frc, plot_phase, plot_poincare,
+from deafm import presets
+from deafm.plots import (new_figure, plot_backbone, response_figure, plot_fft, plot_frc, plot_phase, plot_poincare,
                              plot_static_curve, plot_time_history, save_figure)
-from deafm_rom.results import StaticCurve, Trajectory
+from deafm.results import StaticCurve, Trajectory
 
 UNITS = re.compile(r"\((-|s|nm|m)\)\s*$")
 

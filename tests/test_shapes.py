@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from deafm_rom import model, presets
-from deafm_rom.shapes import Modes, cantilever_beta, g, gauss_legendre
+from deafm import model, presets
+from deafm.shapes import Modes, cantilever_beta, g, gauss_legendre
 
 # Clamped-free eigenvalues, Blevins "Formulas for natural frequency and mode shape", Table 8-1
 TABULATED = [1.87510407, 4.69409113, 7.85475744, 10.99554073, 14.13716839]

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from deafm_rom import presets
-from deafm_rom.results import Trajectory
-from deafm_rom.signals import (closed_curve_residual, dominant_frequency, fit_sinusoids,
+from deafm import presets
+from deafm.results import Trajectory
+from deafm.signals import (closed_curve_residual, dominant_frequency, fit_sinusoids,
                                integer_combination, phase_portrait, poincare_crossing, poincare_stroboscopic,
                                quasiperiodicity, spectral_peaks, spectrum, uniform_samples,
                                zero_crossing_frequency)

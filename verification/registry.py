@@ -90,7 +90,7 @@ class Context:
 
         import matplotlib.pyplot as plt
 
-        from deafm_rom.io import atomic_write_bytes
+        from deafm.io import atomic_write_bytes
 
         fname = f"{self.case_id}-{name}.png"
         buf = io.BytesIO()
@@ -109,7 +109,7 @@ class Context:
             self.result.timings[label] = self.result.timings.get(label, 0.0) + time.perf_counter() - t0
 
     def record_params(self, label: str, params) -> None:
-        from deafm_rom.io import to_jsonable
+        from deafm.io import to_jsonable
 
         self.result.params[label] = to_jsonable(params.as_dict())
 

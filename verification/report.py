@@ -15,7 +15,7 @@ import platform
 import sys
 from pathlib import Path
 
-from deafm_rom.io import atomic_write_text, dump_json
+from deafm.io import atomic_write_text, dump_json
 
 __all__ = ["SCHEMA", "DEPARTURES", "build_results", "write_report", "render_html", "summary"]
 
@@ -56,12 +56,8 @@ def _versions() -> dict:
     import numpy
     import scipy
 
-    try:
-        from importlib.metadata import version
+    from deafm import __version__ as pkg
 
-        pkg = version("deafm")
-    except Exception:  # pragma: no cover - not installed as a distribution
-        from deafm_rom import __version__ as pkg
     out = {"deafm": pkg, "python": sys.version.split()[0], "numpy": numpy.__version__,
            "scipy": scipy.__version__, "platform": platform.platform()}
     for name in ("skfem", "matplotlib"):
@@ -88,7 +84,7 @@ def summary(cases: list[dict]) -> dict:
 def build_results(cases: list[dict], *, quick: bool, wall_time: float, jobs: int = 1,
                   baseline: dict | None = None) -> dict:
     """The results.json document."""
-    from deafm_rom import presets
+    from deafm import presets
 
     s = summary(cases)
     s["wall_time"] = wall_time

@@ -12,9 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from deafm_rom.continuation import trace_branch
-from deafm_rom.params import Params
-from deafm_rom.results import Equilibrium, StaticCurve
+from deafm.continuation import trace_branch
+from deafm.constants import CONTACT_GAP
+from deafm.params import Params
+from deafm.results import Equilibrium, StaticCurve
 
 from .modal import eigen, omega_from_lambda
 from .stability import classify, critical_voltage
@@ -80,7 +81,7 @@ class BeamFE:
     def equilibrium(self, u0=None, t: float = 0.0, tol: float = 1e-12, max_iter: int = 60) -> Equilibrium:
         """Static equilibrium under V(t) (the DC voltage at t = 0) by line-search Newton.
 
-        Returns :class:`deafm_rom.results.Equilibrium` with ``u`` the free coefficient vector,
+        Returns :class:`deafm.results.Equilibrium` with ``u`` the free coefficient vector,
         ``tip``/``gap`` in metres, ``stable`` from the linearised spectrum, and ``info`` holding
         the Newton residual history, the lowest eigenvalues and the stability verdict.
         """
@@ -91,7 +92,7 @@ class BeamFE:
         info.update(stability=verdict, lam=lam)
         return Equilibrium(u=u, tip=w1 * L, gap=(self.system.Z - w1) * L, stable=verdict == "stable", info=info)
 
-    def static_curve(self, Z, contact_gap: float = 0.165e-9, ds: float = 0.02, ds_max: float = 0.1,
+    def static_curve(self, Z, contact_gap: float = CONTACT_GAP, ds: float = 0.02, ds_max: float = 0.1,
                      tol: float = 1e-12, max_steps: int = 2000) -> StaticCurve:
         """Delta(Z): equilibrium gap versus initial separation, by pseudo-arclength continuation.
 
@@ -99,7 +100,7 @@ class BeamFE:
         traced from max(Z) downward through the jump-to-contact fold and ends where it leaves
         [min(Z), max(Z)] or the gap reaches ``contact_gap`` (m). Stability at each point from the
         spectrum of the exact tangent (:func:`deafm_fe.stability.classify`); folds located by
-        :func:`deafm_rom.continuation.trace_branch`. Result in metres.
+        :func:`deafm.continuation.trace_branch`. Result in metres.
         """
         Z = np.asarray(Z, dtype=float).ravel()
         L = self.params.L
@@ -180,9 +181,9 @@ class BeamFE:
 
     # -- transient ------------------------------------------------------------------------------
     def simulate(self, t_end, dt=None, W0=None, w0=None, w0dot=None, scheme: str = "generalized-alpha",
-                 rho_inf: float = 1.0, contact_gap: float = 0.165e-9, **options):
+                 rho_inf: float = 1.0, contact_gap: float = CONTACT_GAP, **options):
         """Time history from W0 (ROM amplitude), w0(x)/w0dot(x), or the equilibrium; returns a
-        :class:`deafm_rom.results.Trajectory`. See :func:`deafm_fe.transient.simulate`."""
+        :class:`deafm.results.Trajectory`. See :func:`deafm_fe.transient.simulate`."""
         from .transient import simulate
 
         return simulate(self, t_end, dt=dt, W0=W0, w0=w0, w0dot=w0dot, scheme=scheme, rho_inf=rho_inf,

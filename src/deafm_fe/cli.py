@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm_rom.cli_common import add_params_args, emit, params_from_args
+from deafm.cli_common import add_params_args, emit, params_from_args
+from deafm.constants import CONTACT_GAP
 
 from .beam import BeamFE
 from .system import FORMULATIONS
@@ -35,7 +36,7 @@ def _modes(args) -> int:
     emit(args, {"omega": [complex(o) if np.iscomplexobj(om) else float(o) for o in om], "hz": hz,
                 "formulation": fe.formulation, "n_elements": fe.n_elements}, "\n".join(lines))
     if args.plot:
-        from deafm_rom.plots import new_figure, save_figure
+        from deafm.plots import new_figure, save_figure
 
         fig, ax = new_figure()
         for j in range(len(om)):
@@ -56,7 +57,7 @@ def _static(args) -> int:
         text += [f"fold: Z* = {z * 1e9:.9g} nm, Delta* = {d * 1e9:.9g} nm" for z, d in c.folds]
         emit(args, {"Z": c.Z, "delta": c.delta, "stable": c.stable, "folds": c.folds}, "\n".join(text))
         if args.plot:
-            from deafm_rom.plots import new_figure, plot_static_curve, save_figure
+            from deafm.plots import new_figure, plot_static_curve, save_figure
 
             fig, ax = new_figure()
             plot_static_curve(ax, c)
@@ -88,7 +89,7 @@ def _simulate(args) -> int:
         payload["energy"] = tr.energy
     emit(args, payload, "\n".join(text))
     if args.plot:
-        from deafm_rom.plots import new_figure, plot_time_history, save_figure
+        from deafm.plots import new_figure, plot_time_history, save_figure
 
         fig, ax = new_figure()
         plot_time_history(ax, tr)
@@ -135,7 +136,7 @@ def register(subparsers) -> None:
     _common(p)
     p.add_argument("--curve", nargs=2, type=float, metavar=("ZMIN_NM", "ZMAX_NM"), default=None,
                    help="trace Delta(Z) between these separations (nm) through the fold")
-    p.add_argument("--contact-gap", type=float, default=0.165e-9, help="contact distance, m")
+    p.add_argument("--contact-gap", type=float, default=CONTACT_GAP, help="contact distance, m")
     p.set_defaults(func=_static)
 
     p = sub.add_parser("simulate", help="transient response (generalized-alpha or method of lines)")
@@ -146,7 +147,7 @@ def register(subparsers) -> None:
     p.add_argument("--scheme", default="generalized-alpha",
                    choices=("generalized-alpha", "Radau", "BDF", "LSODA"))
     p.add_argument("--rho-inf", type=float, default=1.0, help="generalized-alpha spectral radius")
-    p.add_argument("--contact-gap", type=float, default=0.165e-9, help="contact distance, m")
+    p.add_argument("--contact-gap", type=float, default=CONTACT_GAP, help="contact distance, m")
     p.add_argument("--no-energy", action="store_true", help="skip the energy balance")
     p.set_defaults(func=_simulate)
 

@@ -27,7 +27,7 @@ import copy
 
 import numpy as np
 
-from deafm_rom.params import Params
+from deafm.params import Params
 
 from .banded import KL, KU
 from .operators import Operators, make_nodes

@@ -45,9 +45,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from deafm_rom.model import lift_f
-from deafm_rom.results import Event, Trajectory
-from deafm_rom.shapes import Modes, g as g_lift
+from deafm.model import lift_f
+from deafm.constants import BETA_1, CONTACT_GAP
+from deafm.results import Event, Trajectory
+from deafm.shapes import Modes, g as g_lift
 
 from .alpha import GeneralizedAlpha, NewtonFailure, NonFiniteForce
 from .banded import BandedLU
@@ -185,16 +186,16 @@ def _default_dt(fe, u0):
     try:
         om = fe.frequencies(1, u_eq=u0 if fe.system.has_loads else None)
     except Exception:  # noqa: BLE001 - fall back to the bare beam
-        om = np.array([math.sqrt(fe.system.eta) * 1.8751040687119611**2])
+        om = np.array([math.sqrt(fe.system.eta) * BETA_1**2])
     om1 = float(np.real(om[0]))
     if not om1 > 0:
-        om1 = math.sqrt(fe.system.eta) * 1.8751040687119611**2
+        om1 = math.sqrt(fe.system.eta) * BETA_1**2
     return 2.0 * math.pi / om1 / 100.0
 
 
 def simulate(fe, t_end, dt=None, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None,
              scheme="generalized-alpha",
-             rho_inf=1.0, rtol=1e-8, atol=1e-14, contact_gap=0.165e-9, energy=True, snapshots=None,
+             rho_inf=1.0, rtol=1e-8, atol=1e-14, contact_gap=CONTACT_GAP, energy=True, snapshots=None,
              store_states=False, newton_tol=1e-10, max_newton=25, max_step=np.inf):
     """Integrate from t = 0 to ``t_end`` (nondimensional); returns a Trajectory (module docstring).
 

@@ -1,26 +1,18 @@
 """deafm_rom -- the paper's extended-Galerkin reduced-order model of the DE-AFM cantilever.
 
-Shared foundation (also used by :mod:`deafm_fe`): :class:`Params` and :mod:`presets`, the
-nondimensional groups of Eq. 18, the mode shapes and lifting function (:mod:`shapes`), the force
-laws (:mod:`model`) and the result types (:mod:`results`).
+``ROM(params, n_modes=1, formulation="paper")`` (:mod:`.rom`): coefficients Y1..Y11 (Eq. 28,
+:mod:`.coefficients`), time integration (:mod:`.integrate`), statics (:mod:`.static`) and the
+multiple-scales analytics (:mod:`.multiple_scales`). It stands on the shared core :mod:`deafm`;
+the core's parameters, presets and result types are re-exported here so that
+``from deafm_rom import ROM, presets`` keeps working.
 """
 
-from . import presets
-from .params import Nondim, Params
-from .results import Equilibrium, Event, StaticCurve, Trajectory
-from .shapes import Modes, cantilever_beta, g
+from deafm import Equilibrium, Event, Modes, Nondim, Params, StaticCurve, Trajectory, __version__
+from deafm import cantilever_beta, g, presets
 
-__version__ = "0.1.0"
+from .rom import ROM
 
 __all__ = [
-    "Params", "Nondim", "presets", "Modes", "cantilever_beta", "g",
+    "ROM", "Params", "Nondim", "presets", "Modes", "cantilever_beta", "g",
     "Event", "Trajectory", "StaticCurve", "Equilibrium", "__version__",
 ]
-
-try:  # the ROM proper (its own module); present once implemented
-    from .rom import ROM  # noqa: F401
-
-    __all__.append("ROM")
-except ModuleNotFoundError as _exc:  # pragma: no cover
-    if _exc.name != f"{__name__}.rom":
-        raise

@@ -12,7 +12,7 @@ Subcommands (all take --preset, --set KEY=VALUE, --json, --plot FILE, --n-modes,
 works on every subcommand: the mode shapes phi_n and g of Eq. 23 (coefficients), the four-panel
 response of Fig. 9-11 -- time history, phase plane, stroboscopic Poincare map when phi_ac != 0, FFT
 (simulate), Delta(Z) (static, Fig. 12), Eq. 39 (backbone, Fig. 5), Eq. 46 (frc, Fig. 6-8).
-``simulate`` also reports the dominant frequency of W (:mod:`deafm_rom.signals`) and, for a forced
+``simulate`` also reports the dominant frequency of W (:mod:`deafm.signals`) and, for a forced
 run, the stroboscopic section at 2 pi / Omega (Eq. 41). When omega0^2 <= 0 ``coefficients`` reports
 omega0 as null with the reason, and backbone/frc fail with it.
 """
@@ -23,10 +23,12 @@ import dataclasses
 
 import numpy as np
 
-from . import signals
-from .cli_common import add_params_args, emit, params_from_args
+from deafm import signals
+from deafm.cli_common import add_params_args, emit, params_from_args
+from deafm.constants import CONTACT_GAP
+from deafm.shapes import g
+
 from .rom import ROM
-from .shapes import g
 
 __all__ = ["register"]
 
@@ -47,7 +49,7 @@ def _header(rom: ROM) -> dict:
 def _plot(args, draw) -> None:
     if not args.plot:
         return
-    from .plots import new_figure, save_figure
+    from deafm.plots import new_figure, save_figure
 
     fig, ax = new_figure()
     draw(ax)
@@ -140,7 +142,7 @@ def _simulate(args) -> int:
         text += f"\n  Poincare section: {ana['poincare']['t'].size} points at period {period:.6g}"
     emit(args, payload, text)
     if args.plot:  # time history, phase plane, Poincare map (forced runs), FFT (Fig. 9-11)
-        from .plots import response_figure, save_figure
+        from deafm.plots import response_figure, save_figure
 
         use_period = period if ana["poincare"] is not None else None
         save_figure(response_figure(traj, period=use_period, t_min=args.t_min), args.plot)
@@ -181,7 +183,7 @@ def _static(args) -> int:
     emit(args, payload, text)
 
     def draw(ax):
-        from .plots import plot_static_curve
+        from deafm.plots import plot_static_curve
 
         plot_static_curve(ax, curve)
 
@@ -209,7 +211,7 @@ def _backbone(args) -> int:
     emit(args, payload, text)
 
     def draw(ax):
-        from .plots import plot_backbone
+        from deafm.plots import plot_backbone
 
         plot_backbone(ax, a, om)
 
@@ -234,7 +236,7 @@ def _frc(args) -> int:
     emit(args, payload, text)
 
     def draw(ax):
-        from .plots import plot_frc
+        from deafm.plots import plot_frc
 
         x = np.concatenate([fr.sigma[0], fr.sigma[1][::-1]])
         y = np.concatenate([fr.a, fr.a[::-1]])
@@ -274,7 +276,7 @@ def register(subparsers) -> None:
     p.add_argument("--rtol", type=float, default=1e-10)
     p.add_argument("--atol", type=float, default=1e-14)
     p.add_argument("--n-points", type=int, default=2001, help="uniform output points")
-    p.add_argument("--contact-gap", type=float, default=0.165e-9, help="contact distance, m")
+    p.add_argument("--contact-gap", type=float, default=CONTACT_GAP, help="contact distance, m")
     p.add_argument("--keep-constant", action="store_true",
                    help="cubic model: keep the constant load Eq. 45 drops (erratum 3)")
     p.add_argument("--keep-vac2", action="store_true",
@@ -287,7 +289,7 @@ def register(subparsers) -> None:
     _common(p)
     p.add_argument("--z-min", type=float, default=0.5e-9, help="smallest Z, m (default 0.5 nm)")
     p.add_argument("--z-max", type=float, default=None, help="largest Z, m (default: the preset's Z)")
-    p.add_argument("--contact-gap", type=float, default=0.165e-9, help="contact distance, m")
+    p.add_argument("--contact-gap", type=float, default=CONTACT_GAP, help="contact distance, m")
     p.set_defaults(func=_static)
 
     p = sub.add_parser("backbone", help="Eq. 39 frequency versus amplitude")

@@ -39,8 +39,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .params import Params
-from .shapes import Modes, g, gauss_legendre
+from deafm.params import Params
+from deafm.shapes import Modes, g, gauss_legendre
 
 __all__ = ["Coefficients", "build_coefficients", "default_n_quad", "FORMULATIONS"]
 

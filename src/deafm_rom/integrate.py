@@ -31,13 +31,13 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .results import Event, Trajectory
+from deafm.constants import CONTACT_GAP
+from deafm.results import Event, Trajectory
 
-__all__ = ["simulate", "METHODS", "MODELS", "DEFAULT_CONTACT_GAP"]
+__all__ = ["simulate", "METHODS", "MODELS"]
 
 METHODS = ("BDF", "Radau", "LSODA")
 MODELS = ("full", "cubic")
-DEFAULT_CONTACT_GAP = 0.165e-9  # m (NOTES.md, 10)
 _RTOL_MIN = 100 * np.finfo(float).eps  # scipy's floor for rtol in BDF/Radau/LSODA
 
 
@@ -192,7 +192,7 @@ def _cubic_system(rom, keep_constant, keep_vac2):
 
 
 def simulate(rom, t_end, W0, Wdot0=0.0, *, model="full", method="BDF", rtol=1e-10, atol=1e-14,
-             t_eval=None, max_step=np.inf, contact_gap=DEFAULT_CONTACT_GAP, keep_constant=False,
+             t_eval=None, max_step=np.inf, contact_gap=CONTACT_GAP, keep_constant=False,
              keep_vac2=False) -> Trajectory:
     """Integrate the ROM from W(0) = W0, W'(0) = Wdot0 to nondimensional time ``t_end``.
 

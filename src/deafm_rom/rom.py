@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 from .coefficients import FORMULATIONS, Coefficients, build_coefficients, cached_modes
-from .params import Params
-from .shapes import Modes, g
+from deafm.params import Params
+from deafm.shapes import Modes, g
 
 __all__ = ["ROM"]
 
@@ -34,7 +34,7 @@ class ROM:
     Parameters
     ----------
     params : Params
-        SI parameters (see :mod:`deafm_rom.presets`).
+        SI parameters (see :mod:`deafm.presets`).
     n_modes : int
         Number of cantilever modes (the paper uses 1).
     formulation : {"paper", "variational"}

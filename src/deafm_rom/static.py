@@ -13,7 +13,7 @@ negative ones (divergence) are reported, not hidden. An equilibrium is called st
 eigenvalue is real and positive.
 
 The Section 7 curve (Fig. 12) is traced in the separation Z by pseudo-arclength continuation
-(:func:`deafm_rom.continuation.trace_branch`), through the fold where the tip jumps to contact.
+(:func:`deafm.continuation.trace_branch`), through the fold where the tip jumps to contact.
 """
 
 from __future__ import annotations
@@ -22,9 +22,9 @@ import math
 
 import numpy as np
 
-from .continuation import StartError, trace_branch
-from .integrate import DEFAULT_CONTACT_GAP
-from .results import Equilibrium, StaticCurve
+from deafm.constants import CONTACT_GAP
+from deafm.continuation import StartError, trace_branch
+from deafm.results import Equilibrium, StaticCurve
 
 __all__ = ["equilibrium", "frequencies", "linear_eigenvalues", "static_curve"]
 
@@ -123,7 +123,7 @@ def frequencies(rom, k=None, W=None):
     return om[np.argsort(om.real, kind="stable")][:k]
 
 
-def static_curve(rom, Z, *, contact_gap=DEFAULT_CONTACT_GAP, ds=0.02, ds_max=0.2, max_steps=2000,
+def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.2, max_steps=2000,
                  tol=1e-12) -> StaticCurve:
     """Equilibrium gap Delta versus separation Z (Section 7, Fig. 12), traced through the fold.
 

@@ -22,8 +22,8 @@ from deafm_fe import BeamFE
 from deafm_fe.banded import BandedLU
 from deafm_fe.transient import GeneralizedAlpha
 from deafm_fe.convergence import loglog_slope
-from deafm_rom import presets
-from deafm_rom.shapes import Modes
+from deafm import presets
+from deafm.shapes import Modes
 
 SIZES = [32, 256, 1024, 4096, 10000]
 
@@ -132,8 +132,8 @@ import numpy as np
 from deafm_fe import BeamFE
 from deafm_fe.banded import BandedLU
 from deafm_fe.transient import GeneralizedAlpha
-from deafm_rom import presets
-from deafm_rom.shapes import Modes
+from deafm import presets
+from deafm.shapes import Modes
 out = []
 for n in json.loads(sys.argv[1]):
     fe = BeamFE(presets.paper(), n, "paper")

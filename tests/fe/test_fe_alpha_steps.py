@@ -9,7 +9,7 @@ import pytest
 
 from deafm_fe import BeamFE
 from deafm_fe.convergence import loglog_slope
-from deafm_rom import presets
+from deafm import presets
 
 A_M, K_M, NU = 2e-4, math.pi / 2, 30.0  # w_m = A (1 - cos(K x)) cos(NU t): w(0) = w'(0) = w''(1) = 0
 

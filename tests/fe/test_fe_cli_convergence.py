@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from deafm_fe.convergence import h_study, study
-from deafm_rom.cli import main
+from deafm.cli import main
 
 
 def test_cli_commands_run_and_report(capsys, tmp_path):

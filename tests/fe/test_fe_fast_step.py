@@ -9,7 +9,7 @@ from deafm_fe.alpha import GeneralizedAlpha
 from deafm_fe.banded import BandedLU
 from deafm_fe.kernels import StretchKernel
 from deafm_fe.transient import initial_state
-from deafm_rom import presets
+from deafm import presets
 
 GRADED = np.r_[0.0, np.cumsum(np.linspace(1.0, 3.0, 12))] / np.sum(np.linspace(1.0, 3.0, 12))
 

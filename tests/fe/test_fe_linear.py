@@ -8,7 +8,7 @@ from fe_exact import eigenvalues
 
 from deafm_fe import BeamFE
 from deafm_fe.convergence import loglog_slope
-from deafm_rom import presets
+from deafm import presets
 
 
 def linear(**kw):

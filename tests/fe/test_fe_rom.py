@@ -3,7 +3,8 @@
 import pytest
 
 from deafm_fe import BeamFE
-from deafm_rom import ROM, presets
+from deafm import presets
+from deafm_rom import ROM
 
 
 @pytest.mark.parametrize("formulation", ["paper", "variational"])

@@ -9,7 +9,7 @@ from fe_exact import divergence_load, flutter_load
 
 from deafm_fe import BeamFE
 from deafm_fe.convergence import loglog_slope
-from deafm_rom import presets
+from deafm import presets
 
 
 def case():

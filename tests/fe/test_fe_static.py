@@ -8,7 +8,7 @@ import pytest
 from deafm_fe import BeamFE
 from deafm_fe.convergence import loglog_slope
 from deafm_fe.static import StaticSolveError, solve_static
-from deafm_rom import presets
+from deafm import presets
 
 
 @pytest.mark.parametrize("formulation, P", [("variational", 30.0), ("paper", 0.3)])

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from deafm_fe import BeamFE, BeamSystem
-from deafm_rom import presets
+from deafm import presets
 
 
 @pytest.mark.parametrize("formulation", ["paper", "variational"])

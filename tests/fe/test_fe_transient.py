@@ -5,7 +5,7 @@ import pytest
 
 from deafm_fe import BeamFE
 from deafm_fe.convergence import dt_study
-from deafm_rom import presets
+from deafm import presets
 
 
 def first_mode_start(fe, amp=1e-2):

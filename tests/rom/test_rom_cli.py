@@ -1,12 +1,14 @@
-"""``deafm rom ...`` through deafm_rom.cli.main."""
+"""``deafm rom ...`` through deafm.cli.main."""
 
 import json
 
 import numpy as np
 import pytest
 
-from deafm_rom import ROM, presets
-from deafm_rom.cli import main
+from deafm import presets
+
+from deafm_rom import ROM
+from deafm.cli import main
 
 
 def _json(capsys, argv):

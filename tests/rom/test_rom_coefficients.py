@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from deafm_rom import ROM, presets
+from deafm import presets
+
+from deafm_rom import ROM
 from deafm_rom.coefficients import build_coefficients, default_n_quad
-from deafm_rom.shapes import cantilever_beta
+from deafm.shapes import cantilever_beta
 from deafm_rom.static import linear_eigenvalues
 
 

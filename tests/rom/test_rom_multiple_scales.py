@@ -5,7 +5,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from deafm_rom import ROM, presets
+from deafm import presets
+
+from deafm_rom import ROM
 from deafm_rom.multiple_scales import (backbone, free_vibration, frequency_response, jump_points,
                                        kappa, slow_flow, slow_flow_jacobian)
 

@@ -6,8 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from deafm_rom import ROM, presets
-from deafm_rom.cli import main
+from deafm import presets
+
+from deafm_rom import ROM
+from deafm.cli import main
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

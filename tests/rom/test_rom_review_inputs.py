@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from deafm_rom import ROM, presets
+from deafm import presets
+
+from deafm_rom import ROM
 from deafm_rom.multiple_scales import backbone, free_vibration, kappa
 
 

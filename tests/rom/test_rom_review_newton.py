@@ -10,7 +10,9 @@ a period), which makes the first iterates large enough to show the rate.
 import numpy as np
 import pytest
 
-from deafm_rom import ROM, presets
+from deafm import presets
+
+from deafm_rom import ROM
 from deafm_rom.integrate import _cubic_system, _full_system, _full_system_1
 
 

@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from deafm_rom import ROM, presets
-from deafm_rom.shapes import gauss_legendre
-from deafm_rom.signals import (dominant_frequency, fit_sinusoids, poincare_crossing, poincare_stroboscopic, spectral_peaks,
+from deafm import presets
+
+from deafm_rom import ROM
+from deafm.shapes import gauss_legendre
+from deafm.signals import (dominant_frequency, fit_sinusoids, poincare_crossing, poincare_stroboscopic, spectral_peaks,
                                zero_crossing_frequency)
 
 A0 = 1e-4

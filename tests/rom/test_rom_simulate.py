@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from deafm_rom import ROM, presets
+from deafm import presets
+
+from deafm_rom import ROM
 from deafm_rom.integrate import _full_system, _full_system_1
 
 

@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from deafm_rom import ROM, presets
-from deafm_rom.shapes import cantilever_beta
+from deafm import presets
+
+from deafm_rom import ROM
+from deafm.shapes import cantilever_beta
 
 
 def test_equilibrium_newton_converges_quadratically():

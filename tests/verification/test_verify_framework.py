@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from deafm_rom.cli import main
+from deafm.cli import main
 from verification import baseline
 from verification.checks import Check, at_least, at_most, close, holds, within
 

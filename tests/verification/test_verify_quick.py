@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from deafm_rom.cli import main
+from deafm.cli import main
 from verification.checks import KINDS
 from verification.registry import case_ids
 
@@ -39,8 +39,8 @@ def test_results_schema(quick_run):
     """Every field a regression user (``--baseline``, scripts reading results.json) relies on."""
     import datetime
 
-    from deafm_rom import Params
-    from deafm_rom.presets import PRESETS
+    from deafm import Params
+    from deafm.presets import PRESETS
     from verification.checks import Check
 
     _, out, data = quick_run

@@ -9,7 +9,7 @@ from ..references import beam_frequencies, tip_spring, trapezoidal_frequency
 
 def paper(ctx, label="paper", **changes):
     """The paper's parameters (Section 4) with ``changes``, recorded in the case's results as ``label``."""
-    from deafm_rom import presets
+    from deafm import presets
 
     p = presets.paper(**changes)
     ctx.record_params(label, p)

@@ -1,7 +1,7 @@
 """Fig. 6: frequency-amplitude curve (Eq. 46) at Phi_dc = 100 V, Phi_ac = 20 V for C = 0 and C = 0.1,
 corrected and as printed, checked against steady states of Eq. 45 by shooting (see :mod:`._frc`)."""
 
-from deafm_rom import presets
+from deafm import presets
 
 from ._frc import frc_case
 

@@ -6,7 +6,7 @@ Values: the paper does not print its Phi_dc values; 50, 100, 150 V with Phi_ac =
 
 import numpy as np
 
-from deafm_rom import presets
+from deafm import presets
 
 from ..checks import holds
 from ._frc import frc_case, trend

@@ -6,7 +6,7 @@ Values: the paper does not print its Phi_ac values; 10, 20, 30 V with Phi_dc = 1
 
 import numpy as np
 
-from deafm_rom import presets
+from deafm import presets
 
 from ..checks import close, holds
 from ._frc import frc_case, trend

@@ -6,7 +6,7 @@ Values: the paper does not print its ell values; 0.01 L, 0.02 L (the default), 0
 
 import numpy as np
 
-from deafm_rom import presets
+from deafm import presets
 
 from ..checks import holds
 from ._frc import frc_case, trend

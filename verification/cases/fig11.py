@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm_rom import presets
+from deafm import presets
 
 from ..checks import close, holds
 

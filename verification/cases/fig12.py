@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm_rom import presets
+from deafm import presets
 
 from ..checks import at_most, close, holds
 from ..references import ref42_fold, ref42_Z

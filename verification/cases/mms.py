@@ -27,8 +27,8 @@ import math
 
 import numpy as np
 
-from deafm_rom import presets
-from deafm_rom.shapes import gauss_legendre
+from deafm import presets
+from deafm.shapes import gauss_legendre
 
 from ..checks import at_least, within
 

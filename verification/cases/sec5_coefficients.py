@@ -26,7 +26,7 @@ ALPHA_C_PRINTED = -1.34858e8
 
 
 def _mode1():
-    """phi_1 and its derivatives as plain closures (independent of deafm_rom.shapes)."""
+    """phi_1 and its derivatives as plain closures (independent of deafm.shapes)."""
     b = brentq(lambda x: math.cos(x) * math.cosh(x) + 1.0, 1.0, 3.0, xtol=1e-15)
     s = (math.cosh(b) + math.cos(b)) / (math.sinh(b) + math.sin(b))
 

@@ -1,6 +1,6 @@
 """Signal analysis of time histories: phase portraits, Poincaré sections, spectra, frequencies.
 
-Arrays in, numbers out; shared by the ROM and the FE (both return :class:`~deafm_rom.results.Trajectory`)
+Arrays in, numbers out; shared by the ROM and the FE (both return :class:`~deafm.results.Trajectory`)
 and used by the verification suite for the paper's free vibration (Fig. 2-5, the amplitude-dependent
 frequency of Eq. 39) and forced vibration (Fig. 9-11: periodic or quasi-periodic responses to the
 voltage of Eq. 40, judged from time histories, phase planes, Poincaré maps and FFTs).

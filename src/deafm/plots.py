@@ -5,7 +5,7 @@ and FFTs (Fig. 9-11), the backbone of Eq. 39 (Fig. 5), frequency-response curves
 Every ``plot_*`` function draws on a given matplotlib ``Axes`` and returns it, with axis labels
 that carry units ("(-)" for the paper's nondimensional quantities). Nothing here calls
 ``pyplot.show``; :func:`new_figure` makes a pyplot-free Figure and :func:`save_figure` writes it
-atomically. Inputs are either a :class:`~deafm_rom.results.Trajectory` / ``StaticCurve`` or raw arrays.
+atomically. Inputs are either a :class:`~deafm.results.Trajectory` / ``StaticCurve`` or raw arrays.
 """
 
 from __future__ import annotations
@@ -106,7 +106,7 @@ def plot_phase(ax, traj, ydot=None, *, t_min=None, xlabel="W (-)", ylabel="dW/dt
 def plot_poincare(ax, traj, ydot=None, *, period=None, t_min=None, xlabel="W (-)", ylabel="dW/dt (-)",
                   **scatter_kw):
     """Poincaré map as points. ``traj`` a Trajectory with ``period`` (stroboscopic, e.g. 2 pi / Omega
-    of Eq. 41), or the section points y with ``ydot`` (e.g. from :mod:`deafm_rom.signals`)."""
+    of Eq. 41), or the section points y with ``ydot`` (e.g. from :mod:`deafm.signals`)."""
     if _is_traj(traj):
         if period is None:
             raise ValueError("period is required to take a stroboscopic section of a Trajectory")
@@ -125,7 +125,7 @@ def plot_poincare(ax, traj, ydot=None, *, period=None, t_min=None, xlabel="W (-)
 
 def plot_fft(ax, traj, y=None, *, t_min=None, quantity: str = "W", log: bool = True,
              xlabel="frequency ω (-)", ylabel=None, **line_kw):
-    """Amplitude spectrum (Fig. 9-11 d) via :func:`deafm_rom.signals.spectrum` (Hann window,
+    """Amplitude spectrum (Fig. 9-11 d) via :func:`deafm.signals.spectrum` (Hann window,
     amplitudes normalised to a sinusoid's), against circular frequency in nondimensional units."""
     if _is_traj(traj):
         if quantity not in _QUANTITIES:
@@ -193,7 +193,7 @@ def plot_frc(ax, x, a, stable=None, *, label=None, xlabel="detuning σ (-)", yla
 def plot_static_curve(ax, curve, *, label=None, mark_folds: bool = True, xlabel="separation Z (nm)",
                       ylabel="equilibrium gap Δ (nm)", **line_kw):
     """Equilibrium gap against separation (Section 7, Fig. 12) in nm from a
-    :class:`~deafm_rom.results.StaticCurve`: stable solid, unstable dashed, folds (jump to contact)
+    :class:`~deafm.results.StaticCurve`: stable solid, unstable dashed, folds (jump to contact)
     marked."""
     Z, d = _check_xy(curve.Z, curve.delta, "curve.Z", "curve.delta")
     _split_plot(ax, Z * NM, d * NM, curve.stable, label=label, **line_kw)

@@ -260,7 +260,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
     ----------
     residual, jac_u, jac_lam : callables ``(u, lam)`` returning R (n,), dR/du ((n, n) ndarray or
         scipy.sparse) and dR/dlam (n,). Exact Jacobians: the corrector relies on them. A callback
-        that raises ``ValueError`` (e.g. gap <= 0 in :mod:`deafm_rom.model`) counts as a failed step.
+        that raises ``ValueError`` (e.g. gap <= 0 in :mod:`deafm.model`) counts as a failed step.
     u0, lam0 : starting guess; u0 is first corrected at fixed lam0.
     lam_bounds : the trace ends when lam leaves (lo, hi); the last point is put exactly on the bound.
     ds, ds_min, ds_max : initial, smallest and largest step in scaled arclength.

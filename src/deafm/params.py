@@ -95,7 +95,7 @@ class Nondim:
 class Params:
     """Parameters of the DE-AFM cantilever in SI units (paper symbols; see module docstring).
 
-    Construct directly, from :mod:`deafm_rom.presets`, or by ``p.replace(field=value)``.
+    Construct directly, from :mod:`deafm.presets`, or by ``p.replace(field=value)``.
     Every value is validated: a bad one raises ``ValueError`` naming the field, its value and
     the allowed range.
     """

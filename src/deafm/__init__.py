@@ -1,0 +1,27 @@
+"""deafm -- the shared core beneath the DE-AFM models.
+
+The floors of the project are
+
+* :mod:`deafm` (this package): parameters and presets (:mod:`.params`, :mod:`.presets`), the
+  mode shapes and lifting function (:mod:`.shapes`), the force laws (:mod:`.model`), the result
+  types (:mod:`.results`), atomic I/O (:mod:`.io`), pseudo-arclength continuation
+  (:mod:`.continuation`), signal analysis (:mod:`.signals`), plotting (:mod:`.plots`), the model
+  contract both models satisfy (:mod:`.api`) and the ``deafm`` command dispatcher (:mod:`.cli`);
+* :mod:`deafm_rom` (the paper's reduced-order model) and :mod:`deafm_fe` (the finite-element
+  reference), which import from here and never from each other;
+* :mod:`verification`, which compares the two.
+
+No module here imports a floor above it (``tests/test_layers.py`` scans the imports).
+"""
+
+from . import presets
+from ._version import __version__
+from .constants import BETA_1, CONTACT_GAP
+from .params import Nondim, Params
+from .results import Equilibrium, Event, StaticCurve, Trajectory
+from .shapes import Modes, cantilever_beta, g
+
+__all__ = [
+    "Params", "Nondim", "presets", "Modes", "cantilever_beta", "g", "CONTACT_GAP", "BETA_1",
+    "Event", "Trajectory", "StaticCurve", "Equilibrium", "__version__",
+]
