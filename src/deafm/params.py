@@ -133,6 +133,39 @@ class Params:
             if name in _NONNEG and not v >= 0:
                 raise ValueError(f"{name} must be >= 0, got {value!r}")
             object.__setattr__(self, name, v)
+        self._check_groups()
+
+    def _check_groups(self) -> None:
+        """Every derived group (section, Eq. 18, time scale, the tip force at rest) finite and of
+        its sign, or a ValueError naming the fields it comes from: per-field bounds alone admit
+        L = 1e308 or d = 1e-300, whose groups overflow or underflow to 0 and would poison every
+        result downstream. Each group is formed as :attr:`nondim` forms it, on its own, so the
+        message names the group that fails."""
+        groups = (
+            ("A = b d", ("b", "d"), lambda: self.A, True),
+            ("I = b d^3 / 12", ("b", "d"), lambda: self.I, True),
+            ("bending stiffness 52 mu I + 2 mu A ell^2 (Eq. 16)", ("mu", "b", "d", "ell"), lambda: self.EI, True),
+            ("eta2 = 2 A ell^2 / I (Eq. 18)", ("ell", "d"), lambda: 24.0 * self.ell**2 / self.d**2, False),
+            ("beta1, beta2 = A L^2 / I (Eq. 18)", ("L", "d"), lambda: 306.0 * 12.0 * self.L**2 / self.d**2, True),
+            ("eta3 = H R / (6 mu I) (Eq. 18)", ("H", "R", "mu", "b", "d"), lambda: self.H * self.R / (6.0 * self.mu * self.I), False),
+            ("V = (eps / mu) ((|phi_dc| + |phi_ac|) / d)^2 (Eq. 18, 40)", ("eps", "mu", "phi_dc", "phi_ac", "d"),
+             lambda: (self.eps / self.mu) / self.d**2 * (abs(self.phi_dc) + abs(self.phi_ac)) ** 2, False),
+            ("V_AC = phi_ac / phi_dc (Eq. 41)", ("phi_ac", "phi_dc"), lambda: self.phi_ac / self.phi_dc if self.phi_dc != 0.0 else 0.0, False),
+            ("Z / L (Eq. 18)", ("Z", "L"), lambda: self.Z / self.L, True),
+            ("tip force at rest eta3 / (Z/L)^2 (Eq. 20)", ("H", "R", "Z", "L", "mu", "b", "d"),
+             lambda: self.H * self.R / (6.0 * self.mu * self.I) / (self.Z / self.L) ** 2, False),
+            ("time scale sqrt(rho A L^4 / (mu I)) (Eq. 18)", ("rho", "L", "mu", "d"), lambda: self.time_scale, True),
+        )
+        for label, fields, compute, positive in groups:
+            try:
+                value = float(compute())
+            except (OverflowError, ZeroDivisionError):
+                value = math.inf
+            if not math.isfinite(value) or (positive and not value > 0):
+                values = ", ".join(f"{f} = {getattr(self, f)!r}" for f in fields)
+                what = "overflows" if not math.isfinite(value) else "underflows to 0"
+                raise ValueError(f"parameters {values}: the group {label} {what}; "
+                                 "choose values whose derived groups are finite and nonzero")
 
     # -- construction -------------------------------------------------------------------------
     def replace(self, **changes) -> "Params":
@@ -168,16 +201,17 @@ class Params:
     @property
     def nondim(self) -> Nondim:
         """The nondimensional groups of Eq. 18 (x* = x/L, w* = w/L, t* = t / time_scale)."""
-        A, I, L = self.A, self.I, self.L
-        v_scale = (self.eps / self.mu) / self.d**2
+        L, d = self.L, self.d
+        a_over_i = 12.0 / d**2  # A / I = b d / (b d^3 / 12), formed without b d^3 (no overflow)
+        v_scale = (self.eps / self.mu) / d**2
         V_DC = v_scale * self.phi_dc**2
         V_AC = self.phi_ac / self.phi_dc if self.phi_dc != 0.0 else 0.0
         return Nondim(
             eta1=52.0,
-            eta2=2.0 * A * self.ell**2 / I,
-            beta1=(306.0 * A * L**2 / I) if self.stretching else 0.0,
-            beta2=A * L**2 / I,
-            eta3=self.H * self.R / (6.0 * self.mu * I),
+            eta2=2.0 * a_over_i * self.ell**2,
+            beta1=(306.0 * a_over_i * L**2) if self.stretching else 0.0,
+            beta2=a_over_i * L**2,
+            eta3=self.H * self.R / (6.0 * self.mu * self.I),
             V=V_DC,
             Z=self.Z / L,
             c=self.c,
@@ -193,7 +227,7 @@ class Params:
     @property
     def time_scale(self) -> float:
         """Seconds per unit nondimensional time: sqrt(rho A L^4 / (mu I)) (Eq. 18). Uses rho."""
-        return math.sqrt(self.rho * self.A * self.L**4 / (self.mu * self.I))
+        return math.sqrt(12.0 * self.rho / self.mu) * self.L**2 / self.d  # = sqrt(rho A L^4 / (mu I))
 
     def to_seconds(self, t):
         """Nondimensional time -> seconds."""

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import check_finite
 from .params import Params
 
 __all__ = ["Event", "Trajectory", "StaticCurve", "Equilibrium"]
@@ -52,6 +53,10 @@ class Trajectory:
     energy: dict[str, np.ndarray] | None = None
     snapshots: Any = None
 
+    def __post_init__(self):
+        check_finite("Trajectory", t=self.t, W=self.W, Wdot=self.Wdot, tip=self.tip, gap=self.gap,
+                     Q=self.Q, Qdot=self.Qdot)
+
     @property
     def success(self) -> bool:
         return self.status >= 0
@@ -76,6 +81,9 @@ class StaticCurve:
     folds: list[tuple[float, float]]
     info: dict = field(default_factory=dict)
 
+    def __post_init__(self):
+        check_finite("StaticCurve", Z=self.Z, delta=self.delta)
+
     @property
     def tip(self) -> np.ndarray:
         """Tip deflection Z - Delta (m)."""
@@ -91,3 +99,6 @@ class Equilibrium:
     gap: float
     stable: bool
     info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        check_finite("Equilibrium", u=self.u, tip=self.tip, gap=self.gap)
