@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from deafm import presets
+from deafm import presets, signals
 from deafm.results import Trajectory
 from deafm.signals import (closed_curve_residual, dominant_frequency, fit_sinusoids,
                                integer_combination, phase_portrait, poincare_crossing, poincare_stroboscopic,
@@ -207,3 +207,30 @@ def test_bad_input_non_finite_parameters():
         closed_curve_residual(np.r_[np.nan, np.ones(20)], np.arange(21.0))
     with pytest.raises(ValueError, match="min_rel_amplitude"):
         spectral_peaks(t, y, min_rel_amplitude=float("nan"))
+
+
+# -- sampling that cannot lie (issue 9, item 1) -----------------------------------------------
+
+@pytest.mark.parametrize("n", [201, 501, 2001, 8001])
+def test_planted_frequency_is_found_or_refused(n):
+    """A line at omega = 41.12 over t in [0, 50]: with enough samples dominant_frequency finds it
+    to 1e-6; with too few (the old CLI default aliased it to 9.158) it raises, naming the limit."""
+    omega = 41.12
+    t = np.linspace(0.0, 50.0, n)
+    y = 1e-4 * np.cos(omega * t + 0.3)
+    nyquist = np.pi / (t[1] - t[0])
+    if nyquist > omega:
+        assert signals.dominant_frequency(t, y, omega_max=omega) == pytest.approx(omega, rel=1e-6)
+    else:
+        with pytest.raises(ValueError, match="Nyquist limit"):
+            signals.dominant_frequency(t, y, omega_max=omega)
+        # without the guard the same samples report an alias well away from omega: the reason for it
+        assert abs(signals.dominant_frequency(t, y) - omega) > 1.0
+
+
+def test_samples_for_resolves_and_t_min_must_be_finite():
+    n = signals.samples_for(500.0, 41.12)
+    t = np.linspace(0, 500.0, n)
+    assert signals.check_sampling(t, 41.12) > 41.12 * signals.SAMPLES_PER_PERIOD / 2 * 0.99
+    with pytest.raises(ValueError, match="t_min must be a finite"):
+        signals.dominant_frequency(t, np.cos(41.12 * t), t_min=float("nan"))

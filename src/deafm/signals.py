@@ -21,7 +21,7 @@ from scipy.optimize import minimize_scalar
 __all__ = [
     "phase_portrait", "poincare_stroboscopic", "poincare_crossing", "spectrum", "dominant_frequency",
     "spectral_peaks", "fit_sinusoids", "zero_crossing_frequency", "closed_curve_residual", "integer_combination",
-    "quasiperiodicity", "uniform_samples",
+    "quasiperiodicity", "uniform_samples", "check_sampling", "samples_for",
 ]
 
 _MIN_SAMPLES = 8
@@ -52,6 +52,8 @@ def _series(t, *ys, names=("y", "ydot"), min_len=_MIN_SAMPLES):
 def _cut(t_min, t, *ys, min_len=_MIN_SAMPLES):
     if t_min is None:
         return (t, *ys)
+    if isinstance(t_min, bool) or not np.isfinite(t_min):
+        raise ValueError(f"t_min must be a finite time or None, got {t_min!r}")
     keep = t >= t_min
     if keep.sum() < min_len:
         raise ValueError(f"t_min = {t_min!r} leaves {int(keep.sum())} samples; at least {min_len} needed "
@@ -69,6 +71,47 @@ def uniform_samples(t, y, rtol: float = 1e-9):
         return t, y, h
     tu = np.linspace(t[0], t[-1], t.size)
     return tu, CubicSpline(t, y)(tu), h
+
+
+# --------------------------------------------------------------------------------------------
+# sampling: a spectrum cannot tell a line from its alias, so the caller states the highest
+# frequency the signal may hold and the sampling is checked against it
+
+#: samples per period of the highest expected frequency chosen by :func:`samples_for` (Nyquist
+#: needs > 2; 20 keeps the cubic-spline resampling of adaptive steps accurate to ~1e-5 as well)
+SAMPLES_PER_PERIOD = 20
+
+
+def samples_for(t_span: float, omega_max: float, per_period: int = SAMPLES_PER_PERIOD) -> int:
+    """Number of uniform samples over ``t_span`` giving ``per_period`` samples per period of
+    ``omega_max`` (plus one for the end point)."""
+    if not (np.isfinite(t_span) and t_span > 0):
+        raise ValueError(f"t_span must be a finite time > 0, got {t_span!r}")
+    if not (np.isfinite(omega_max) and omega_max > 0):
+        raise ValueError(f"omega_max must be a finite circular frequency > 0, got {omega_max!r}")
+    return int(np.ceil(per_period * omega_max * t_span / (2 * np.pi))) + 1
+
+
+def check_sampling(t, omega_max: float, t_min=None) -> float:
+    """Raise ValueError when the samples ``t`` (after ``t_min``) cannot resolve ``omega_max``:
+    the Nyquist limit pi / dt of their mean spacing must exceed it. Returns that limit."""
+    t = np.asarray(t, dtype=float)
+    if t_min is not None:
+        t = t[t >= t_min]
+    if t.size < 2:
+        raise ValueError("check_sampling: fewer than 2 samples")
+    if not (np.isfinite(omega_max) and omega_max > 0):
+        raise ValueError(f"omega_max must be a finite circular frequency > 0, got {omega_max!r}")
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    nyquist = float(np.pi / dt)
+    if not nyquist > omega_max:
+        need = samples_for(t[-1] - t[0], omega_max)
+        raise ValueError(
+            f"sampling too coarse: {t.size} samples over t in [{t[0]:.6g}, {t[-1]:.6g}] resolve circular "
+            f"frequencies up to the Nyquist limit pi/dt = {nyquist:.6g}, but the signal may hold "
+            f"omega = {omega_max:.6g}; a line above the limit would be reported at an aliased "
+            f"frequency. Use at least {need} samples ({SAMPLES_PER_PERIOD} per period).")
+    return nyquist
 
 
 def _as_traj_arrays(traj):
@@ -296,9 +339,15 @@ def fit_sinusoids(t, y, omega0, t_min=None):
     return w, amp, phase, float(np.sqrt(np.mean(sol.fun**2)))
 
 
-def dominant_frequency(t, y, t_min=None) -> float:
+def dominant_frequency(t, y, t_min=None, omega_max=None) -> float:
     """Circular frequency of the strongest spectral line of y, to sub-bin accuracy
-    (see :func:`spectral_peaks`); e.g. the nonlinear free-vibration frequency omega of Eq. 39."""
+    (see :func:`spectral_peaks`); e.g. the nonlinear free-vibration frequency omega of Eq. 39.
+
+    ``omega_max``: the highest frequency the signal may hold (e.g. the model's highest linearised
+    frequency); when given, sampling that cannot resolve it raises ValueError
+    (:func:`check_sampling`) instead of reporting an alias."""
+    if omega_max is not None:
+        check_sampling(t, omega_max, t_min)
     return float(spectral_peaks(t, y, n=1, t_min=t_min)[0][0])
 
 
