@@ -22,7 +22,7 @@ def test_roots_match_tables_and_asymptotics():
 
 def test_paper_sign_and_tip_value():
     m = Modes(30)
-    # NOTES.md: phi_1(1) = -2; for the normalised cantilever mode |phi_n(1)| = 2 exactly, alternating sign
+    # docs/reference.md#mode-shapes: phi_1(1) = -2; for the normalised cantilever mode |phi_n(1)| = 2 exactly, alternating sign
     np.testing.assert_allclose(m.tip(), -2.0 * (-1.0) ** np.arange(30), atol=1e-9)
 
 

@@ -13,7 +13,7 @@ compressive voltage load, k the linearised tip spring.
 Derivation of 1.  Linearising Eq. 19 about w = 0 (the cubic beta1 term drops) gives
 ``w_tt + eta w'''' + P w'' = 0``. The tip force F(w1) = eta3 / (Z - w1)^2 (towards the sample, +w)
 is F0 + k w1 + O(w1^2) with ``k = dF/dw1 = 2 eta3 / Z^3 > 0``: an attraction that grows as the tip
-approaches, i.e. a *negative* spring. The end conditions follow from the weak forms of NOTES.md by
+approaches, i.e. a *negative* spring. The end conditions follow from the weak forms of docs/reference.md#weak-forms by
 integrating by parts (``eta int w'' v'' = eta [w'' v' - w''' v]_0^1 + eta int w'''' v`` and
 ``-P int w' v' = -P [w' v]_0^1 + P int w'' v``):
 

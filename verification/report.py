@@ -2,7 +2,7 @@
 
 ``index.html`` is self-contained apart from the PNG figures written beside it by the cases; it
 opens offline. At the top, a headline table (case, checks passed / total, time); then every
-departure from the printed paper (NOTES.md errata 1-10 and the free-end boundary condition) with
+departure from the printed paper (docs/reference.md#errata, E1-E10, and docs/reference.md#weak-forms) with
 what the cases' numbers say about it; then one section per case with its checks, tables, text and
 figures. Both files are written atomically.
 """
@@ -21,7 +21,7 @@ __all__ = ["SCHEMA", "DEPARTURES", "build_results", "write_report", "render_html
 
 SCHEMA = "deafm-verify/1"
 
-#: The departures from the printed paper that the project makes (NOTES.md), in our words.
+#: The departures from the printed paper that the project makes (docs/reference.md#errata), in our words.
 DEPARTURES = {
     "E1": "Eq. 4: the (1/2) a3 (w'')^2 energy lacks the area A; Eq. 7 has it (mu A ell^2). The code "
           "uses Eq. 7, i.e. eta2 = 2 A ell^2 / I of Eq. 18. A typographical slip: no number depends on it "
@@ -168,7 +168,7 @@ def render_html(results: dict) -> str:
     out.append("</table>")
     # departures
     out.append("<h2>Departures from the printed paper</h2><p>Each entry: what the paper prints and what "
-               "the code does (NOTES.md), then what the numbers of this run say about it.</p><table>"
+               "the code does (docs/reference.md#errata), then what the numbers of this run say about it.</p><table>"
                "<tr><th>id</th><th>departure</th><th>what the numbers say</th></tr>")
     for key, text in results["departures"].items():
         said = [f"<b>{_e(c['id'])}</b>: {_e(c['departures'][key])}" for c in cases if key in c["departures"]]

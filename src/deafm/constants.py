@@ -1,7 +1,7 @@
 """Named constants used by both models (one definition each).
 
 ``CONTACT_GAP`` -- the contact distance (m) at which every time integrator and continuation stops
-on the van der Waals law, singular at zero gap (docs/reference.md, erratum 10). 0.165 nm is the
+on the van der Waals law, singular at zero gap (docs/reference.md#e10). 0.165 nm is the
 intermolecular distance a0 commonly used with the DMT model of AFM tip-sample contact.
 
 ``BETA_1`` -- the first root b_1 of cos b cosh b = -1 (clamped-free beam), to double precision;

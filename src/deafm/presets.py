@@ -4,7 +4,7 @@
 * :func:`ref42` -- Section 7 (Fig. 12): the linear silicon cantilever of the paper's
   reference [42], E = 170 GPa, I = 3.57e-23 m^4, A = 7.2e-11 m^2, L = 225 um.
 
-How ref42 is represented (NOTES.md, erratum 9): the paper says "voltage, length-scale and cubic
+How ref42 is represented (docs/reference.md#e9): the paper says "voltage, length-scale and cubic
 terms set to zero" and compares with a classical Euler-Bernoulli cantilever, so the bending
 stiffness must be E I. Params carries the DE model, whose bending stiffness is 52 mu I (Eq. 7), so
 ref42 sets mu = E / 52 (then 52 mu I = E I exactly), ell = 0, no voltage and ``stretching=False``.

@@ -1,6 +1,6 @@
 """Shape functions shared by the ROM and the FE: cantilever modes phi_n and the lifting g (Eq. 23).
 
-Mode sign (NOTES.md, "Conventions"): phi_n(x) = cos(b_n x) - cosh(b_n x) + s_n (sinh(b_n x) - sin(b_n x)),
+Mode sign (docs/reference.md#mode-shapes): phi_n(x) = cos(b_n x) - cosh(b_n x) + s_n (sinh(b_n x) - sin(b_n x)),
 s_n = (cosh b_n + cos b_n)/(sinh b_n + sin b_n), cos b_n cosh b_n = -1, normalised so that
 int_0^1 phi_n^2 dx = 1. Then phi_1(1) = -2 and a positive modal amplitude moves the tip away from
 the sample, which is what reproduces the printed alpha_q = +0.0441058.

@@ -1,4 +1,4 @@
-"""deafm_fe -- the finite-element reference model of the DE-AFM cantilever (Eq. 19-20, NOTES.md).
+"""deafm_fe -- the finite-element reference model of the DE-AFM cantilever (Eq. 19-20, docs/reference.md#weak-forms).
 
 Cubic Hermite beam elements (scikit-fem ``ElementLineHermite``) in nondimensional form; the
 semi-discrete system (:class:`BeamSystem`) carries the residual and exact tangents, and

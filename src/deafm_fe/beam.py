@@ -1,7 +1,7 @@
 """``BeamFE``: the finite-element model of the DE-AFM cantilever, with the ROM's verbs.
 
 The full nonlinear PDE Eq. 19 with the tip condition Eq. 20 (``formulation="paper"``) or the
-natural condition of Hamilton's principle (``"variational"``, NOTES.md), on cubic Hermite elements;
+natural condition of Hamilton's principle (``"variational"``, docs/reference.md#variational), on cubic Hermite elements;
 no Taylor expansion, no modal truncation. Verbs and result types match :class:`deafm_rom.ROM`:
 ``equilibrium``, ``frequencies``, ``static_curve``, ``simulate``.
 """
@@ -45,7 +45,7 @@ class BeamFE:
     ----------
     params : deafm_rom.Params (SI; nondimensionalised by Eq. 18)
     n_elements : int, uniform mesh (default 32); ignored if ``mesh`` is given
-    formulation : "paper" (Eq. 19-20 as printed) or "variational" (NOTES.md)
+    formulation : "paper" (Eq. 19-20 as printed) or "variational" (docs/reference.md#variational)
     mesh : node coordinates in [0, 1] (graded meshes)
     load : s(x, t), distributed load (nondimensional, positive towards the sample) -- MMS hook
     tip_load : P(t), extra tip force (positive towards the sample) -- MMS hook. With it the natural

@@ -16,7 +16,7 @@ __all__ = ["register"]
 def _common(p):
     add_params_args(p)
     p.add_argument("--formulation", default="paper", choices=FORMULATIONS,
-                   help="tip condition: as printed (Eq. 20) or from Hamilton's principle (NOTES.md)")
+                   help="tip condition: as printed (Eq. 20) or from Hamilton's principle (docs/reference.md#weak-forms)")
     p.add_argument("--n-elements", type=int, default=32, help="number of Hermite elements (default 32)")
 
 

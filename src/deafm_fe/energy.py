@@ -15,7 +15,7 @@ solutions
     W_F = int F(t) . v dt                  (work of the MMS loads s and P).
 
 For the ``"paper"`` formulation the voltage acts as a follower load and the stretching term misses
-its boundary part (NOTES.md), neither of which derives from U_e / U_s: the same balance then shows
+its boundary part (docs/reference.md#natural-boundary-condition), neither of which derives from U_e / U_s: the same balance then shows
 a defect -- the physical content of the difference, not an error of the integrator.
 """
 

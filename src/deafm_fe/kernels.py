@@ -1,6 +1,6 @@
 """Fused kernels of the stretching term for the time step: N(u) and its exact tangent band.
 
-The stretching term of the weak forms (NOTES.md; :mod:`deafm_fe.system`)
+The stretching term of the weak forms (docs/reference.md#weak-forms; :mod:`deafm_fe.system`)
 
 * ``"paper"``:       N(u)_a = -beta1 int w'^2 w'' v_a,   dN/du = -beta1 int (2 w' w'' du' + w'^2 du'') v
 * ``"variational"``: N(u)_a = (beta1/3) int w'^3 v_a',   dN/du =  beta1 int w'^2 du' v'

@@ -5,7 +5,7 @@ Small motions u = u* + q e^{i omega t} of the undamped system satisfy the genera
     K_t(u*) q = lambda M q,   lambda = omega^2,
 
 with K_t the exact tangent. For ``"variational"`` K_t is symmetric and lambda real; for
-``"paper"`` it is not (the voltage acts as a follower load, NOTES.md): lambda may come in complex
+``"paper"`` it is not (the voltage acts as a follower load, docs/reference.md#paper): lambda may come in complex
 conjugate pairs, and then omega = sqrt(lambda) is returned complex (flutter). Negative lambda
 (divergence) gives an imaginary omega. Dense problems are reduced to standard form with the
 Cholesky factor of M and solved by LAPACK (eigh / eig); large ones (n > ``DENSE_LIMIT`` DOFs) use

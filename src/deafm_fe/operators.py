@@ -6,7 +6,7 @@ x = 0 (w = w' = 0, Eq. 20) removes the first two; the remaining ``n = 2 n_elemen
 *free* DOFs and the tip value w(1) is the free DOF ``n - 2``.
 
 The unit-coefficient bilinear forms (the groups of Eq. 18 multiply them in :mod:`deafm_fe.system`)
-are written as scikit-fem forms that read like NOTES.md:
+are written as scikit-fem forms that read like docs/reference.md#weak-forms:
 
 * ``mass``            int u v
 * ``bending``         int u'' v''                     (times eta = eta1 + eta2)

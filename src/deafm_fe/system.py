@@ -1,4 +1,4 @@
-"""The semi-discrete beam: residual and exact tangents of the weak forms of Eq. 19-20 (NOTES.md).
+"""The semi-discrete beam: residual and exact tangents of the weak forms of Eq. 19-20 (docs/reference.md#weak-forms).
 
 For free Hermite coefficients u (see :mod:`deafm_fe.operators`), the residual is
 
@@ -7,7 +7,7 @@ For free Hermite coefficients u (see :mod:`deafm_fe.operators`), the residual is
     f(u, t) = eta K_b u + beta2 V(t) K_V u + N(u) - eta3 / (Z - w(1))^2 e_tip,
     F(t)    = int s(x, t) v dx + P(t) e_tip,
 
-with, per formulation (NOTES.md, "The boundary condition at the free end"),
+with, per formulation (docs/reference.md#weak-forms),
 
 * ``"paper"`` (Eq. 19-20 as printed): K_V = int v w'',  N(u) = -beta1 int w'^2 w'' v;
   natural condition (eta1 + eta2) w'''(1) = -eta3/(Z - w(1))^2 - P(t);

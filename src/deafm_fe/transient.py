@@ -28,7 +28,7 @@ Two integrators:
   the imaginary axis: Radau (A-stable, L-stable) handles them; BDF of order > 2 is not A-stable
   there and may need tiny steps or go unstable -- prefer Radau, or generalized-alpha.
 
-Contact (NOTES.md, item 10): the run stops when the gap Z - w(1) falls to ``contact_gap`` (m)
+Contact (docs/reference.md#e10): the run stops when the gap Z - w(1) falls to ``contact_gap`` (m)
 and reports an Event with status 1. Generalized-alpha cuts the step that crosses it until the
 crossing sub-step is at most dt / 2^12 and locates the crossing in it by cubic Hermite
 interpolation of the tip motion; Newton iterates never cross the sample (their increments are

@@ -6,7 +6,7 @@ Eq. 23, and the equation for mode m is the projection on phi_m (Eq. 27 for one m
     W_m'' + c W_m' + Y1_m (f'' + c f') + Y2_mn W_n + Y3_m f + Y4_m f^3 + (Y5 + Y6)_mn f^2 W_n
         + (Y7 + Y8)_mnk f W_n W_k + Y9_mnkl W_n W_k W_l + V (Y10_mn W_n + Y11_m f) = 0   (sum over n, k, l)
 
-The tensors are built from the weak form of each formulation directly (NOTES.md):
+The tensors are built from the weak form of each formulation directly (docs/reference.md#weak-forms):
 
 * ``"paper"`` -- the strong-form projection of Eq. 28 as printed (int phi_m x [Eq. 19]),
   e.g. Y9_mnkl = -beta1 int phi_m phi_n' phi_k' phi_l'' and Y10_mn = beta2 int phi_m phi_n''.
@@ -216,7 +216,7 @@ def _paper_tensors(P, G, wq, nd):
 
 
 def _variational_tensors(P, G, wq, nd, phi_tip):
-    """Weak form of Hamilton's principle (NOTES.md): eta int w''v'' + beta1/3 int w'^3 v' - beta2 V int w'v'."""
+    """Weak form of Hamilton's principle (docs/reference.md#variational): eta int w''v'' + beta1/3 int w'^3 v' - beta2 V int w'v'."""
     eta, b1, b2 = nd.eta, nd.beta1, nd.beta2
     P1w = P[1] * wq
     n = P.shape[1]

@@ -5,7 +5,7 @@
     W'' = -c W' - M(W)^{-1} [ Y1 f''(w1) (p . W')^2 + R(W, V(t)) ]
 
 (see :mod:`deafm_rom.rom`), with f of Eq. 22 exact and V(t) of Eq. 40 exact (V_AC^2 kept,
-NOTES.md erratum 8). M(W) = I + f' Y1 p^T is inverted by the Sherman-Morrison formula, and the
+docs/reference.md#e8). M(W) = I + f' Y1 p^T is inverted by the Sherman-Morrison formula, and the
 Jacobian handed to BDF/Radau/LSODA is the exact derivative of this right-hand side.
 
 ``model="cubic"`` (one mode) integrates the Taylor-expanded Eq. 45 (Eq. 37 when phi_ac = 0):
@@ -17,7 +17,7 @@ keep: V = V_DC (1 + 2 V_AC cos(Omega t)) (the V_AC^2 term of Eq. 43 dropped) and
 (Y3 A + Y4 A^3 + A V_DC Y11 dropped, erratum 3). ``keep_vac2=True`` uses the exact V(t) of Eq. 40
 in Gamma and in the forcing; ``keep_constant=True`` keeps the constant (static) load.
 
-Contact (NOTES.md erratum 10): a terminal event stops the run when the gap Z - w(L) falls to
+Contact (docs/reference.md#e10): a terminal event stops the run when the gap Z - w(L) falls to
 ``contact_gap`` metres (default 0.165 nm); the Trajectory then has status 1 and an Event of kind
 'contact'. Inside the right-hand side the gap is clipped at half the contact distance, so a trial
 step of the implicit solver that overshoots the sample never evaluates the singular law (no NaN);

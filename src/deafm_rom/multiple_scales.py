@@ -6,7 +6,7 @@ Free vibration (Eq. 37 with C = 0): W = a0 cos(omega t + beta0) + a0^2 alpha_q/(
     kappa = (9 alpha_c omega0^2 - 10 alpha_q^2) / (24 omega0^3).
 
 Primary resonance of Eq. 45, Omega = omega0 + sigma, keeping the F1 cos(Omega t) forcing only
-(NOTES.md erratum 6: the parametric term (F2 + F3) cos(Omega t) W is a higher-order effect at
+(docs/reference.md#e6: the parametric term (F2 + F3) cos(Omega t) W is a higher-order effect at
 primary resonance and is ignored, as in the paper). Writing W = a cos(Omega t - gamma) + O(eps),
 the slow flow (derived for this module, the standard Duffing-type reduction with the quadratic
 term folded into kappa at second order) is
@@ -15,7 +15,7 @@ term folded into kappa at second order) is
     a gamma' = sigma a - kappa a^3 + G cos(gamma),       G = F1 / (2 omega0),
 
 with mu = C/2, whose fixed points give [(C/2)^2 + (sigma - kappa a^2)^2] a^2 = G^2 (Eq. 46 corrected,
-NOTES.md errata 4-5). ``printed=True`` evaluates Eq. 46 exactly as printed: alpha_q in place of
+docs/reference.md#e4, docs/reference.md#e5). ``printed=True`` evaluates Eq. 46 exactly as printed: alpha_q in place of
 alpha_c in kappa, and C^2 in place of (C/2)^2 (mu = C).
 
 Stability of a fixed point: the slow-flow Jacobian has trace -2 mu and determinant

@@ -39,7 +39,7 @@ class ROM:
         Number of cantilever modes (the paper uses 1).
     formulation : {"paper", "variational"}
         "paper": Galerkin on the strong form Eq. 19-20 as printed (Eq. 28); "variational": Galerkin
-        on the weak form of Hamilton's principle (NOTES.md).
+        on the weak form of Hamilton's principle (docs/reference.md#variational).
     n_quad : int, optional
         Gauss-Legendre points for the coefficients (default
         :func:`deafm_rom.coefficients.default_n_quad`).

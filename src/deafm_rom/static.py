@@ -8,7 +8,7 @@ The static equations are Eq. 27 at rest, R(W, V_DC) = 0 with f = f(p . W) exact 
 Linearising the full model about an equilibrium W* gives M(W*) dW'' + c M dW' + K_t dW = 0 (the
 velocity-squared term is second order), so the undamped circular frequencies are the square roots of
 the eigenvalues of M(W*)^{-1} K_t. In the "paper" formulation K_t is not symmetric (follower-type
-voltage load, NOTES.md), so a general eigensolver is used: complex eigenvalues (flutter) and
+voltage load, docs/reference.md#weak-forms), so a general eigensolver is used: complex eigenvalues (flutter) and
 negative ones (divergence) are reported, not hidden. An equilibrium is called stable when every
 eigenvalue is real and positive.
 

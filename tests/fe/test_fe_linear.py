@@ -81,7 +81,7 @@ def test_formulations_agree_without_voltage_and_stretching_and_differ_with_volta
     p1 = linear(phi_dc=200.0)
     a = BeamFE(p1, 16, "paper").frequencies(1)
     b = BeamFE(p1, 16, "variational").frequencies(1)
-    # follower vs conservative end load: the variational first frequency drops more (NOTES.md)
+    # follower vs conservative end load: the variational first frequency drops more (docs/reference.md#natural-boundary-condition)
     assert b[0] < a[0] * 0.9
 
 

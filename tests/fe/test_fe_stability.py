@@ -62,7 +62,7 @@ def test_paper_preset_critical_voltages():
     # the full nonlinear paper() problem (stretching, real tip force), both formulations
     cvv = BeamFE(presets.paper(), 8, "variational").critical_voltage(rtol=1e-6)
     cvp = BeamFE(presets.paper(), 8, "paper").critical_voltage(rtol=1e-6)
-    assert cvv.kind == "divergence" and 270 < cvv.phi_dc < 285  # NOTES: ~278 V (Euler)
-    assert cvp.kind == "flutter" and 780 < cvp.phi_dc < 800  # NOTES: ~791 V (Beck)
+    assert cvv.kind == "divergence" and 270 < cvv.phi_dc < 285  # docs/reference.md#natural-boundary-condition: ~278 V (Euler)
+    assert cvp.kind == "flutter" and 780 < cvp.phi_dc < 800  # docs/reference.md#natural-boundary-condition: ~791 V (Beck)
     with pytest.raises(ValueError, match="eps"):
         BeamFE(presets.ref42(), 4).critical_voltage()

@@ -26,7 +26,7 @@ def test_newton_converges_quadratically(formulation, P):
 
 
 def test_paper_formulation_has_no_equilibrium_under_a_large_tip_load():
-    # "paper" = "variational" plus the tip force (beta1/3) w'(1)^3 towards +w (NOTES.md): it softens
+    # "paper" = "variational" plus the tip force (beta1/3) w'(1)^3 towards +w (docs/reference.md#natural-boundary-condition): it softens
     p = presets.paper(Z=60e-6, phi_dc=100.0)
     fe = BeamFE(p, 8, "paper", tip_load=lambda t: 30.0)
     with pytest.raises(StaticSolveError):

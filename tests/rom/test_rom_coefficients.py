@@ -69,7 +69,7 @@ def test_single_mode_Y_against_adaptive_quadrature_of_eq28():
         # adaptive quad at epsrel 1e-12 vs fixed Gauss-Legendre: agreement to 1e-10 is far above both
         # errors and far below any modelling difference.
         assert Y[k] == pytest.approx(v, rel=1e-10), k
-    assert ROM(p).coefficients.phi_tip[0] == pytest.approx(-2.0, rel=1e-13)  # NOTES.md sign
+    assert ROM(p).coefficients.phi_tip[0] == pytest.approx(-2.0, rel=1e-13)  # docs/reference.md#mode-shapes
 
 
 def test_eq33_groups_are_the_taylor_coefficients_of_the_force():
@@ -109,7 +109,7 @@ def test_formulations_differ_by_the_closed_form_boundary_terms(n_modes):
     for name in ("Y1", "Y2", "Y3", "Y4", "Y56", "Y78s", "Y11"):
         a, b = getattr(cp, name), getattr(cv, name)
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-11 * np.abs(a).max(), err_msg=name)
-    if n_modes == 1:  # the single-mode cubic coefficient changes sign (NOTES.md)
+    if n_modes == 1:  # the single-mode cubic coefficient changes sign (docs/reference.md#natural-boundary-condition)
         assert cp.Y["Y9"] < 0 < cv.Y["Y9"]
 
 

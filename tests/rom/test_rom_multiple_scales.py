@@ -44,8 +44,8 @@ def test_free_vibration_initial_state():
 def test_curve_satisfies_eq46_both_forms():
     for printed in (False, True):
         fr = frequency_response(W0, AQ, AC, CB, F1, printed=printed, n=300)
-        mu = CB if printed else CB / 2  # printed: C^2; corrected: (C/2)^2 (NOTES.md, 5)
-        ac = AQ if printed else AC  # printed: alpha_q in place of alpha_c (NOTES.md, 4)
+        mu = CB if printed else CB / 2  # printed: C^2; corrected: (C/2)^2 (docs/reference.md#e5)
+        ac = AQ if printed else AC  # printed: alpha_q in place of alpha_c (docs/reference.md#e4)
         k = (9 * ac * W0**2 - 10 * AQ**2) / (24 * W0**3)
         for s in fr.sigma:
             lhs = (mu**2 + (s - k * fr.a**2) ** 2) * fr.a**2

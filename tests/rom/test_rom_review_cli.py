@@ -87,7 +87,7 @@ def test_json_carries_si_and_nondimensional_values(capsys):
     # one-mode closed form (see test_rom_static): Z* = 1.5 Delta* in either unit system
     assert zf == pytest.approx(1.5 * df, rel=1e-9) and zf * L == pytest.approx(cur["folds_m"][0][0], rel=1e-14)
     out = _json(capsys, ["rom", "backbone", "--n", "3", "--a-max", "1e-4", "--json"])
-    # tip amplitude |phi_1(1)| a L = 2 a L (NOTES.md sign convention)
+    # tip amplitude |phi_1(1)| a L = 2 a L (docs/reference.md#mode-shapes)
     assert out["tip_amplitude_m"][-1] == pytest.approx(2 * 1e-4 * out["params"]["L"], rel=1e-12)
     assert out["omega0_hz"] == pytest.approx(out["omega0"] / (2 * np.pi * out["time_scale_s"]), rel=1e-12)
     out = _json(capsys, ["rom", "frc", "--set", "phi_ac=20", "--set", "c=0.1", "--n", "20", "--json"])

@@ -110,7 +110,7 @@ def test_multiple_scales_refuse_non_finite_input():
 
 
 def test_deflection_checks_and_tip_value(rom):
-    # g(1) = 0 (Eq. 23), so w(1) is phi_1(1) W = -2 W exactly (NOTES.md sign)
+    # g(1) = 0 (Eq. 23), so w(1) is phi_1(1) W = -2 W exactly (docs/reference.md#mode-shapes)
     assert rom.deflection([1.0], [1e-4])[0] == pytest.approx(-2e-4, rel=1e-12)
     for x, W, name in (([0.5], [1e-4, 0.0], "W"), ([0.5], ["a"], "W"), ([1.5], [1e-4], "x"),
                        ([float("nan")], [1e-4], "x"), (["a"], [1e-4], "x")):

@@ -61,7 +61,7 @@ def _phi_for_V(p, V):
 
 
 def test_voltage_is_euler_load_in_variational_and_beck_load_in_paper_formulation():
-    """NOTES.md: with H = 0 the voltage is an axial compressive end load P = beta2 V. Variational
+    """docs/reference.md#natural-boundary-condition: with H = 0 the voltage is an axial compressive end load P = beta2 V. Variational
     (conservative) -> divergence at P/eta = pi^2/4; paper (tangential follower, Beck's column) ->
     flutter at P/eta = 20.05 (Beck 1952; Ziegler, Principles of Structural Stability)."""
     p0 = presets.paper(H=0.0)

@@ -1,7 +1,7 @@
 """Fig. 11: the two initial conditions W(0) = 0.0004980 and 0.0004982 (Phi_dc = 100 V, Phi_ac = 20 V,
-Omega = 5, c = 0): the paper's 'instability' is the tip reaching the sample (NOTES.md erratum 10).
+Omega = 5, c = 0): the paper's 'instability' is the tip reaching the sample (docs/reference.md#e10).
 
-Every run stops at a stated contact distance (default 0.165 nm, NOTES.md 10) with a contact event.
+Every run stops at a stated contact distance (default 0.165 nm, docs/reference.md#e10) with a contact event.
 Checks: the event is a contact at that distance (the solver contract, against the definition of the
 gap Z - w(L)); smaller contact distances give later contacts (the attraction is singular at zero
 gap, so the last approach is a fall); the FE beside the ROM. The threshold amplitude between 'no
@@ -38,7 +38,7 @@ def run(ctx):
         runs[W0] = tr
         ev = tr.event
         res.add(holds(f"ROM W0 = {W0}: run ends in a contact event", tr.status == 1 and ev is not None
-                      and ev.kind == "contact", source="NOTES.md erratum 10 (the instability is contact)",
+                      and ev.kind == "contact", source="docs/reference.md#e10 (the instability is contact)",
                       note="status 1 and Event(kind='contact')"))
         if ev is not None:
             res.add(close(f"ROM W0 = {W0}: gap at the event = contact distance", ev.gap, CONTACT, rtol=1e-6,
@@ -79,7 +79,7 @@ def run(ctx):
             fe_runs[W0] = tf
             ev = tf.event
             res.add(holds(f"FE W0 = {W0}: run ends in a contact event", tf.status == 1 and ev is not None
-                          and ev.kind == "contact", source="NOTES.md erratum 10",
+                          and ev.kind == "contact", source="docs/reference.md#e10",
                           note=f"status {tf.status}: {tf.message or (ev.message if ev else '')}"))
             if ev is not None:
                 res.add(close(f"FE W0 = {W0}: gap at the event = contact distance", ev.gap, CONTACT, rtol=1e-6,

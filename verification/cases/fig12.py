@@ -2,7 +2,7 @@
 closed form, FE, ROM with 1, 2 and 4 modes.
 
 Reference: the closed form of the same problem (a linear cantilever with the van der Waals tip
-load; NOTES.md erratum 9: bending stiffness E I), Z = Delta + eta3 / (3 eta Delta^2), fold at
+load; docs/reference.md#e9: bending stiffness E I), Z = Delta + eta3 / (3 eta Delta^2), fold at
 Delta* = (2 eta3 / (3 eta))^(1/3), Z* = 1.5 Delta* (:func:`verification.references.ref42_Z`,
 :func:`~verification.references.ref42_fold`). The paper's own Fig. 12 data are not available.
 """

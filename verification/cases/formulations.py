@@ -1,4 +1,4 @@
-"""Paper vs variational formulation (NOTES.md, the free-end boundary condition): frequency,
+"""Paper vs variational formulation (docs/reference.md#weak-forms): frequency,
 backbone (hardening or softening) and static response, side by side, ROM and FE.
 
 References: the exact linear static tip deflection of each formulation's beam under the

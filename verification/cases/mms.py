@@ -2,7 +2,7 @@
 
 Static: w_m(x) = a (1 - cos(pi x / 2)) + b (1 - cos(3 pi x / 2)) satisfies w(0) = w'(0) = 0 and
 w''(1) = 0 (cos(pi/2) = cos(3 pi/2) = 0), so the natural moment condition holds without a hook. The
-distributed load follows from the strong form (NOTES.md, both formulations share it)
+distributed load follows from the strong form (docs/reference.md#manufactured-solutions, both formulations share it)
 
     s = eta w'''' - beta1 w'^2 w'' + beta2 V w''
 

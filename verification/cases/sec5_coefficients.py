@@ -2,7 +2,7 @@
 
 References: the printed values alpha_q = 0.0441058, alpha_c = -1.34858e8 (Section 5); and an
 independent evaluation of Eq. 28 here -- the first clamped-free mode written out in cos/cosh
-form (NOTES.md sign, phi_1(1) = -2), integrated by adaptive quadrature (scipy.integrate.quad),
+form (docs/reference.md#mode-shapes sign, phi_1(1) = -2), integrated by adaptive quadrature (scipy.integrate.quad),
 then Eq. 31, 33 and 37 -- against the ROM's fixed Gauss-Legendre coefficients.
 """
 
@@ -68,7 +68,7 @@ def independent_coefficients(p, formulation="paper"):
         "Y11": I(lambda x: b2 * ph(x) * _g(x, 2)),
     }
     if formulation == "variational":
-        # Hamilton's weak form: (beta1/3) int phi'^4 and -beta2 int phi'^2 (NOTES.md)
+        # Hamilton's weak form: (beta1/3) int phi'^4 and -beta2 int phi'^2 (docs/reference.md#variational)
         Y["Y9"] = I(lambda x: b1 / 3 * ph(x, 1) ** 4)
         Y["Y10"] = -I(lambda x: b2 * ph(x, 1) ** 2)
     Z, e3, V = nd.Z, nd.eta3, nd.V_DC
@@ -123,7 +123,7 @@ def run(ctx):
     res.text.append(
         f"The printed alpha_q = {ALPHA_Q_PRINTED} and alpha_c = {ALPHA_C_PRINTED:.6g} are reproduced: "
         f"{c.alpha_q:.7g} ({abs(c.alpha_q / ALPHA_Q_PRINTED - 1):.1e} rel.) and {c.alpha_c:.7g} "
-        f"({abs(c.alpha_c / ALPHA_C_PRINTED - 1):.1e} rel.), with phi_1(1) = -2 (NOTES.md sign).")
+        f"({abs(c.alpha_c / ALPHA_C_PRINTED - 1):.1e} rel.), with phi_1(1) = -2 (docs/reference.md#mode-shapes).")
     res.departures["E3"] = (
         f"Dropped constants: Y3 A + Y4 A^3 = {c.K0_vdw:.3e} and K1 = A V Y11 = {c.K1:.3e}, against "
         f"omega0^2 a0 = {c.omega0**2 * 1e-4:.3e} at a0 = 1e-4: the static offset they cause, "
