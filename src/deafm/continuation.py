@@ -279,6 +279,66 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
     Branch. ``info['reason']`` says why it ended: 'lam_bounds', 'stop', 'max_steps' or
     'ds_min: ...' (the corrector failed at the smallest step; the message gives the cause).
     """
+    u0, lam0, lo, hi, sl = _check_trace_arguments(u0, lam0, lam_bounds, direction, ds, ds_min, ds_max, tol,
+                                                  max_steps, scale_lam)
+    stability = default_stability if stability is None else stability
+    prob = _Problem(residual, jac_u, jac_lam, u0.size)
+    adaptive = scale_u is None
+
+    u, lam = _start_point(prob, u0, lam0, sl, scale_u, tol, max_newton)
+    Ju, _ = prob.J(u, lam)
+    tu, tl, su, floor_u, rn = _initial_tangent(prob, u, lam, sl, scale_u, direction)
+
+    U, LAM, STAB = [u.copy()], [lam], [bool(stability(u, lam, Ju))]
+    folds: list[FoldPoint] = []
+    unrefined: list[dict] = []
+    hist_all, n_newton, n_rejected = [], 0, 0
+    reason = "max_steps"
+    h = float(ds)
+
+    for _ in range(int(max_steps)):
+        step, h, rejected = _predict_correct(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, rn, ds_min)
+        n_rejected += rejected
+        if isinstance(step, str):
+            reason = step
+            break
+        un, ln, it, hist, tun, tln, Jn = step
+        n_newton += it
+
+        # fold between (u, lam) and (un, ln)? (kept if inside lam_bounds, even when the step ends the trace)
+        if locate_folds and tl * tln < 0:
+            _record_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, len(U) - 1, rn, ln, (lo, hi),
+                         folds, unrefined)
+
+        if not lo <= ln <= hi:  # land exactly on the bound and end
+            n_newton += _land_on_bound(prob, u, lam, un, ln, lo if ln < lo else hi, su, sl, tol, max_newton,
+                                       rn, stop, stability, U, LAM, STAB)
+            reason = "lam_bounds"
+            break
+        if stop is not None and stop(un, ln):
+            reason = "stop"
+            break
+
+        u, lam, tu, tl = un, ln, tun, tln
+        U.append(u.copy())
+        LAM.append(lam)
+        STAB.append(bool(stability(u, lam, Jn)))
+        hist_all.append(hist)
+
+        # step control on Newton iterations
+        h = float(np.clip(h * np.clip(newton_target / max(it, 1), 0.5, 2.0), ds_min, ds_max))
+        if adaptive:  # rescale, keeping the physical direction of the tangent
+            tu, tl, su = _rescale_tangent(tu, tl, su, rn * max(floor_u, float(np.max(np.abs(u)))))
+
+    info = {"n_steps": len(U) - 1, "n_rejected": n_rejected, "newton_iterations": n_newton,
+            "reason": reason, "residual_history": hist_all, "scale_u": su / rn, "scale_lam": sl,
+            "ds_final": h, "nfev": prob.nfev, "njev": prob.njev, "unrefined_folds": unrefined}
+    return Branch(u=np.array(U), lam=np.array(LAM), stable=np.array(STAB, dtype=bool), folds=folds,
+                  info=info)
+
+
+def _check_trace_arguments(u0, lam0, lam_bounds, direction, ds, ds_min, ds_max, tol, max_steps, scale_lam):
+    """Validated (u0, lam0, lo, hi, scale_lam) of :func:`trace_branch`; ValueError naming the bad one."""
     u0 = np.atleast_1d(np.asarray(u0, dtype=float)).copy()
     if u0.ndim != 1 or u0.size == 0 or not np.all(np.isfinite(u0)):
         raise ValueError(f"u0 must be a non-empty finite 1-d array, got {u0!r}")
@@ -295,16 +355,27 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
         raise ValueError(f"tol must be in (0, 1e-2), got {tol!r}")
     if int(max_steps) != max_steps or max_steps < 1:
         raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
-    stability = default_stability if stability is None else stability
-    n = u0.size
-    prob = _Problem(residual, jac_u, jac_lam, n)
-
     sl = abs(lam0) if scale_lam is None and lam0 != 0 else (1.0 if scale_lam is None else float(scale_lam))
     if not (np.isfinite(sl) and sl > 0):
         raise ValueError(f"scale_lam must be positive and finite, got {scale_lam!r}")
-    adaptive = scale_u is None
+    return u0, lam0, lo, hi, sl
 
-    # first point: correct u0 at fixed lam0
+
+def _record_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index, rn, ln, bounds, folds, unrefined):
+    """Refine the fold bracketed by the step from (u, lam) to lam = ln; append it to ``folds`` if it
+    lies inside ``bounds``, or its bracket to ``unrefined`` when the refinement fails (no rough value
+    is reported)."""
+    try:
+        fp = _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index, rn)
+        if bounds[0] <= fp.lam <= bounds[1]:
+            folds.append(fp)
+    except ContinuationError as exc:
+        unrefined.append({"lam": (lam, ln), "index": index, "message": str(exc)})
+
+
+def _start_point(prob, u0, lam0, sl, scale_u, tol, max_newton):
+    """The first point: u0 corrected at fixed lam0 (:class:`StartError` if Newton fails)."""
+    n = u0.size
     su0 = _default_scale_u(u0, scale_u)
     try:
         u, lam, _, _ = _corrector(prob, u0, lam0, su0, sl, np.zeros(n), 1.0, 0.0, tol, 4 * max_newton,
@@ -315,15 +386,22 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
                                       tol, 4 * max_newton, (u, lam0))
     except ContinuationError as exc:
         raise StartError(f"could not correct the starting point at lam0 = {lam0!r}: {exc}") from exc
+    return u, lam
 
-    # initial tangent: du/dlam from J_u du = -J_lam, sign from `direction`
-    Ju, Jl = prob.J(u, lam)
+
+def _initial_tangent(prob, u, lam, sl, scale_u, direction):
+    """Unit tangent (tu, tl) in scaled variables at the first point, with su, floor_u and sqrt(n).
+
+    du/dlam from J_u du = -J_lam, the sign of d lam from ``direction``. The u-part of the arclength
+    is the RMS (not the 2-norm) of u / scale_u, so that step sizes do not depend on the number of
+    unknowns (FE mesh): internally su = scale_u * sqrt(n). ``floor_u`` (adaptive scaling only) is the
+    smallest u-scale the trace will use.
+    """
+    n = u.size
     tu, tl, _ = _tangent(prob, u, lam, 1.0, 1.0, np.zeros(n), 1.0)  # unscaled, tl > 0
     dudl = tu / tl
-    # the u-part of the arclength is the RMS (not the 2-norm) of u / scale_u, so that step sizes do
-    # not depend on the number of unknowns (FE mesh): internally su = scale_u * sqrt(n)
     rn = np.sqrt(n)
-    if adaptive:
+    if scale_u is None:
         floor_u = float(np.max(np.abs(u)))
         if floor_u == 0.0:
             floor_u = float(np.max(np.abs(dudl))) * sl or 1.0
@@ -334,81 +412,51 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
     tu = direction * dudl * sl / su
     tl = float(direction)
     nrm = np.sqrt(tu @ tu + tl * tl)
-    tu, tl = tu / nrm, tl / nrm
+    return tu / nrm, tl / nrm, su, floor_u, rn
 
-    U, LAM, STAB = [u.copy()], [lam], [bool(stability(u, lam, Ju))]
-    folds: list[FoldPoint] = []
-    unrefined: list[dict] = []
-    hist_all, n_newton, n_rejected = [], 0, 0
-    reason = "max_steps"
-    h = float(ds)
 
-    for _ in range(int(max_steps)):
-        # --- one step with halving on failure
-        while True:
-            try:
-                un, ln, it, hist = _corrector(prob, u + h * tu * su, lam + h * tl * sl, su, sl, tu, tl,
-                                              h, tol, max_newton, (u, lam), rn)
-                tun, tln, Jn = _tangent(prob, un, ln, su, sl, tu, tl)
-                if tun @ tu + tln * tl < 0.8:  # turned by > ~37 degrees: the step was too long
-                    raise ContinuationError("tangent turned too much in one step")
-                break
-            except ContinuationError as exc:
-                n_rejected += 1
-                h *= 0.5
-                if h < ds_min:
-                    reason = f"ds_min: step fell below ds_min = {ds_min:g} at lam = {lam!r} ({exc})"
-                    break
-        if reason.startswith("ds_min"):
-            break
-        n_newton += it
+def _predict_correct(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, rn, ds_min):
+    """One arclength step with halving on failure: ``(step, h, n_rejected)``.
 
-        # fold between (u, lam) and (un, ln)? (kept if inside lam_bounds, even when the step ends the trace)
-        if locate_folds and tl * tln < 0:
-            try:
-                fp = _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, len(U) - 1, rn)
-                if lo <= fp.lam <= hi:
-                    folds.append(fp)
-            except ContinuationError as exc:  # bracketed but not refined: say so, report no rough value
-                unrefined.append({"lam": (lam, ln), "index": len(U) - 1, "message": str(exc)})
+    ``step`` is ``(un, ln, iterations, residual_history, tun, tln, J_u)`` on success, or the
+    'ds_min: ...' reason string when the step fell below ``ds_min``.
+    """
+    rejected = 0
+    while True:
+        try:
+            un, ln, it, hist = _corrector(prob, u + h * tu * su, lam + h * tl * sl, su, sl, tu, tl,
+                                          h, tol, max_newton, (u, lam), rn)
+            tun, tln, Jn = _tangent(prob, un, ln, su, sl, tu, tl)
+            if tun @ tu + tln * tl < 0.8:  # turned by > ~37 degrees: the step was too long
+                raise ContinuationError("tangent turned too much in one step")
+            return (un, ln, it, hist, tun, tln, Jn), h, rejected
+        except ContinuationError as exc:
+            rejected += 1
+            h *= 0.5
+            if h < ds_min:
+                return f"ds_min: step fell below ds_min = {ds_min:g} at lam = {lam!r} ({exc})", h, rejected
 
-        if not lo <= ln <= hi:  # land exactly on the bound and end
-            bound = lo if ln < lo else hi
-            try:
-                ub, lb, it2, _ = _corrector(prob, u + (un - u) * (bound - lam) / (ln - lam), bound, su, sl,
-                                            np.zeros(n), 1.0, 0.0, tol, max_newton, (u, bound), rn)
-                if stop is None or not stop(ub, lb):
-                    U.append(ub)
-                    LAM.append(lb)
-                    STAB.append(bool(stability(ub, lb, prob.J(ub, lb)[0])))
-                n_newton += it2
-            except ContinuationError:
-                pass
-            reason = "lam_bounds"
-            break
-        if stop is not None and stop(un, ln):
-            reason = "stop"
-            break
 
-        u, lam, tu, tl = un, ln, tun, tln
-        U.append(u.copy())
-        LAM.append(lam)
-        STAB.append(bool(stability(u, lam, Jn)))
-        hist_all.append(hist)
+def _land_on_bound(prob, u, lam, un, ln, bound, su, sl, tol, max_newton, rn, stop, stability, U, LAM, STAB):
+    """Correct the point at lam = bound (linear guess between the last two) and append it unless
+    ``stop`` rejects it or Newton fails there; returns the Newton iterations spent."""
+    try:
+        ub, lb, it2, _ = _corrector(prob, u + (un - u) * (bound - lam) / (ln - lam), bound, su, sl,
+                                    np.zeros(u.size), 1.0, 0.0, tol, max_newton, (u, bound), rn)
+        if stop is None or not stop(ub, lb):
+            U.append(ub)
+            LAM.append(lb)
+            STAB.append(bool(stability(ub, lb, prob.J(ub, lb)[0])))
+        return it2
+    except ContinuationError:
+        return 0
 
-        # step control on Newton iterations
-        h = float(np.clip(h * np.clip(newton_target / max(it, 1), 0.5, 2.0), ds_min, ds_max))
-        if adaptive:  # rescale, keeping the physical direction of the tangent
-            su_new = rn * max(floor_u, float(np.max(np.abs(u))))
-            tu = tu * su / su_new
-            nrm = np.sqrt(tu @ tu + tl * tl)
-            tu, tl, su = tu / nrm, tl / nrm, su_new
 
-    info = {"n_steps": len(U) - 1, "n_rejected": n_rejected, "newton_iterations": n_newton,
-            "reason": reason, "residual_history": hist_all, "scale_u": su / rn, "scale_lam": sl,
-            "ds_final": h, "nfev": prob.nfev, "njev": prob.njev, "unrefined_folds": unrefined}
-    return Branch(u=np.array(U), lam=np.array(LAM), stable=np.array(STAB, dtype=bool), folds=folds,
-                  info=info)
+def _rescale_tangent(tu, tl, su, su_new):
+    """The unit tangent in the new u-scale, same physical direction."""
+    tu = tu * su / su_new
+    nrm = np.sqrt(tu @ tu + tl * tl)
+    return tu / nrm, tl / nrm, su_new
 
 
 def _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index, wu):
