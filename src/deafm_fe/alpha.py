@@ -128,53 +128,17 @@ class GeneralizedAlpha:
 
     def step(self, t, u, v, a, dt):
         """Advance (u, v, a) from t by dt; returns (u, v, a, Newton iterations)."""
-        s = self.s
-        am, af, b, g, c = self.am, self.af, self.beta, self.gamma, s.c
-        tm = t + (1.0 - af) * dt
-        V = s.voltage(tm)
-        self._coefficients(dt, V)
-        c1 = 1.0 / (b * dt * dt)
-        c2 = (0.5 - b) / b
-        mc = (1.0 - am) + (c * (1.0 - af)) * dt * g
-        tip, eta3, Z, kern, Mmv = s.tip, s.eta3, s.Z, self._kernel, self._Mmv
-        # b = M (mc base + am a + c af v + c (1 - af) vbase) + af K_lin(V) u - F, with
-        # base = -c1 (u + dt v) - c2 a and vbase = v + dt (1 - g) a, as one combination of u, v, a
-        mva = blas.daxpy(a, (-mc * c1 * dt + c) * v, a=-mc * c2 + am + c * (1.0 - af) * dt * (1.0 - g))
-        bvec = Mmv(mva)
-        self._Bumv(u, 1.0, bvec)  # (-mc c1 M + af K_lin) u
-        F = None
-        if s.has_loads:
-            F = s.external_force(tm)
-            bvec -= F
-        if not math.isfinite(blas.dasum(bvec)):  # idamax below skips NaN: test the inputs here
-            raise NonFiniteForce(f"non-finite state or load at t = {t!r} (load hooks at t = {tm!r})")
-        # predictor w = u + dt v (_PREDICTOR_NOTE), kept for the Newmark update in _finish
-        dpred = dt
-        if eta3 != 0.0 and (1.0 - af) * dt * v[tip] > _GAP_SHRINK * (Z - u[tip]):
-            dpred = dt * _GAP_SHRINK * (Z - u[tip]) / ((1.0 - af) * dt * v[tip])
-        w = blas.daxpy(v, u.copy(), a=dpred)
-        u1 = w.copy()
-        if kern is not None:
-            umid = kern.mid  # the kernel's evaluation point, updated in place below
-            umid[...] = u
-        else:
-            umid = u.copy()
-        blas.daxpy(v, umid, a=(1.0 - af) * dpred)  # u_mid = (1 - af) u1 + af u
+        bvec, F, c1, c2 = self._rhs(t, u, v, a, dt)
+        w, u1, umid = self._predictor(u, v, dt)
+        af, eta3, kern = self.af, self.s.eta3, self._kernel
         res = self.last_residuals = []
         phys = 0.0
         floor = None
         rn = np.inf
         for it in range(self.max_newton + 1):
-            r = self._Jmv(u1, 1.0, bvec.copy())
-            if kern is not None:
-                kern.force_mid(r)
-            if eta3 != 0.0:
-                gap = Z - umid[tip]
-                if not gap > 0:  # unreachable with the guard below; kept against NaN
-                    raise NewtonFailure(f"Newton iterate at the sample (mid-step gap {gap!r})")
-                r[tip] -= eta3 / (gap * gap)
+            r, gap = self._residual(u1, umid, bvec)
             if it == 0:
-                phys = self._physical_size(umid, F, gap if eta3 != 0.0 else None)
+                phys = self._physical_size(umid, F, gap)
             rn = abs(r[blas.idamax(r)])  # idamax skips NaN: b is checked finite, du below
             res.append(rn)
             if rn <= self.newton_tol * phys:
@@ -189,26 +153,7 @@ class GeneralizedAlpha:
                     return self._finish(u, v, a, w, u1, dt, c1, c2, it)
             if it == self.max_newton:
                 break
-            J = self._J_T
-            if kern is not None:
-                np.add(self._Jlin_T, kern.tangent_band_T(), out=J)
-            else:
-                J[...] = self._Jlin_T
-            if eta3 != 0.0:
-                J[self._tip_T] -= (1.0 - af) * 2.0 * eta3 / (gap * gap * gap)
-            _, _, du, info = lapack.dgbsv(KL, KU, J.T, r, overwrite_ab=1, overwrite_b=1)
-            if info != 0:
-                raise NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
-            if not math.isfinite(blas.dasum(du)):
-                raise NewtonFailure("Newton increment is not finite")
-            damped = False
-            lam = 1.0
-            if eta3 != 0.0:
-                step_tip = -(1.0 - af) * du[tip]  # decrease of the mid-step gap (u1 -= du)
-                if step_tip > _GAP_SHRINK * gap:
-                    lam = _GAP_SHRINK * gap / step_tip
-                    du *= lam
-                    damped = True
+            du, damped = self._increment(r, gap)
             blas.daxpy(du, u1, a=-1.0)
             blas.daxpy(du, umid, a=-(1.0 - af))
             if not damped and abs(du[blas.idamax(du)]) <= self.newton_tol * abs(u1[blas.idamax(u1)]):
@@ -216,6 +161,85 @@ class GeneralizedAlpha:
                 return self._finish(u, v, a, w, u1, dt, c1, c2, it + 1)
         raise NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "
                             f"(||R||_inf = {rn:.3e}, tolerance {self.newton_tol * phys:.3e})")
+
+    def _rhs(self, t, u, v, a, dt):
+        """The part b of the residual fixed within the step (and F, c1, c2); sets the step's J_lin.
+
+        b = M (mc base + am a + c af v + c (1 - af) vbase) + af K_lin(V) u - F, with
+        base = -c1 (u + dt v) - c2 a and vbase = v + dt (1 - g) a, as one combination of u, v, a.
+        """
+        s = self.s
+        am, af, b, g, c = self.am, self.af, self.beta, self.gamma, s.c
+        tm = t + (1.0 - af) * dt
+        self._coefficients(dt, s.voltage(tm))
+        c1 = 1.0 / (b * dt * dt)
+        c2 = (0.5 - b) / b
+        mc = (1.0 - am) + (c * (1.0 - af)) * dt * g
+        mva = blas.daxpy(a, (-mc * c1 * dt + c) * v, a=-mc * c2 + am + c * (1.0 - af) * dt * (1.0 - g))
+        bvec = self._Mmv(mva)
+        self._Bumv(u, 1.0, bvec)  # (-mc c1 M + af K_lin) u
+        F = None
+        if s.has_loads:
+            F = s.external_force(tm)
+            bvec -= F
+        if not math.isfinite(blas.dasum(bvec)):  # idamax below skips NaN: test the inputs here
+            raise NonFiniteForce(f"non-finite state or load at t = {t!r} (load hooks at t = {tm!r})")
+        return bvec, F, c1, c2
+
+    def _predictor(self, u, v, dt):
+        """(w, u1, u_mid): w = u + dt v (_PREDICTOR_NOTE; kept for the Newmark update in _finish),
+        shortened when it would close the mid-step gap by more than _GAP_SHRINK; the first iterate
+        u1 = w and u_mid = (1 - af) u1 + af u (the kernel's evaluation point, when there is one)."""
+        s, af, kern = self.s, self.af, self._kernel
+        tip, Z = s.tip, s.Z
+        dpred = dt
+        if s.eta3 != 0.0 and (1.0 - af) * dt * v[tip] > _GAP_SHRINK * (Z - u[tip]):
+            dpred = dt * _GAP_SHRINK * (Z - u[tip]) / ((1.0 - af) * dt * v[tip])
+        w = blas.daxpy(v, u.copy(), a=dpred)
+        if kern is not None:
+            umid = kern.mid  # updated in place by the Newton loop
+            umid[...] = u
+        else:
+            umid = u.copy()
+        blas.daxpy(v, umid, a=(1.0 - af) * dpred)
+        return w, w.copy(), umid
+
+    def _residual(self, u1, umid, bvec):
+        """(R(u1), mid-step gap or None): J_lin u1 + b + N(u_mid) - eta3 / gap^2 e_tip."""
+        s, kern = self.s, self._kernel
+        r = self._Jmv(u1, 1.0, bvec.copy())
+        if kern is not None:
+            kern.force_mid(r)
+        if s.eta3 == 0.0:
+            return r, None
+        gap = s.Z - umid[s.tip]
+        if not gap > 0:  # unreachable with the guard in _increment; kept against NaN
+            raise NewtonFailure(f"Newton iterate at the sample (mid-step gap {gap!r})")
+        r[s.tip] -= s.eta3 / (gap * gap)
+        return r, gap
+
+    def _increment(self, r, gap):
+        """(du, damped): the Newton increment (u1 -= du) from the exact band tangent by ``dgbsv``,
+        scaled back when it would shrink the mid-step gap by more than _GAP_SHRINK."""
+        af, eta3, kern = self.af, self.s.eta3, self._kernel
+        J = self._J_T
+        if kern is not None:
+            np.add(self._Jlin_T, kern.tangent_band_T(), out=J)
+        else:
+            J[...] = self._Jlin_T
+        if eta3 != 0.0:
+            J[self._tip_T] -= (1.0 - af) * 2.0 * eta3 / (gap * gap * gap)
+        _, _, du, info = lapack.dgbsv(KL, KU, J.T, r, overwrite_ab=1, overwrite_b=1)
+        if info != 0:
+            raise NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
+        if not math.isfinite(blas.dasum(du)):
+            raise NewtonFailure("Newton increment is not finite")
+        if eta3 != 0.0:
+            step_tip = -(1.0 - af) * du[self.s.tip]  # decrease of the mid-step gap (u1 -= du)
+            if step_tip > _GAP_SHRINK * gap:
+                du *= _GAP_SHRINK * gap / step_tip
+                return du, True
+        return du, False
 
     def _physical_size(self, umid, F, gap):
         """Size of the forces the inertia balances, at the predictor: the largest of
@@ -270,25 +294,10 @@ class GeneralizedAlpha:
         for it in range(self.max_newton + 1):
             a1 = c1 * u1 + base
             umid = (1.0 - af) * u1 + af * u
-            ue = ops.local(umid)
-            fe, _ = s.element_forces(ue, V, cache=cache)
-            mloc = ops.local(mc * a1 + mconst2)
-            rm = ops.scatter_vector(ops.mass_apply(mloc))
-            r = ops.scatter_vector(fe)
-            rf_size = abs(r).max()
-            r += rm
-            gap = Z - umid[tip]
-            if eta3 != 0.0:
-                if not gap > 0:  # unreachable with the guard below; kept against NaN
-                    raise NewtonFailure(f"Newton iterate at the sample (mid-step gap {gap!r})")
-                r[tip] -= eta3 / (gap * gap)
-            if F is not None:
-                r -= F
+            r, ue, mloc, gap, size = self._reference_residual(umid, mc * a1 + mconst2, V, F, cache,
+                                                               phys is None)
             if phys is None:
-                # physical size of the balance (fixed at the predictor)
-                phys = max(rf_size, abs(rm).max(), eta3 / (gap * gap) if eta3 else 0.0)
-                if F is not None:
-                    phys = max(phys, abs(F).max())
+                phys = size  # physical size of the balance (fixed at the predictor)
             rn = abs(r).max()
             res.append(rn)
             if rn <= self.newton_tol * phys:
@@ -303,19 +312,7 @@ class GeneralizedAlpha:
                     return u1, vbase + (dt * g) * a1, a1, it
             if it == self.max_newton:
                 break
-            Ke = s.element_tangent(ue, cache)
-            J = J_lin + (1.0 - af) * s.layout.from_elements(Ke) if Ke is not None else J_lin.copy()
-            if eta3 != 0.0:
-                J[s._tip_band] -= (1.0 - af) * 2.0 * eta3 / (gap * gap * gap)
-            _, _, du, info = lapack.dgbsv(KL, KU, J, -r, overwrite_ab=True, overwrite_b=True)
-            if info != 0:
-                raise NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
-            damped = False
-            if eta3 != 0.0:
-                step_tip = (1.0 - af) * du[tip]  # decrease of the mid-step gap
-                if step_tip > _GAP_SHRINK * gap:
-                    du = keep_gap(du, step_tip, gap)
-                    damped = True
+            du, damped = self._reference_increment(J_lin, ue, cache, r, gap)
             u1 = u1 + du
             if not damped and abs(du).max() <= self.newton_tol * abs(u1).max():
                 # converged by the increment: the residual left is O(|du|^2)
@@ -324,6 +321,49 @@ class GeneralizedAlpha:
                 return u1, vbase + (dt * g) * a1, a1, it + 1
         raise NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "
                              f"(||R||_inf = {rn:.3e}, tolerance {self.newton_tol * phys:.3e})")
+
+    def _reference_residual(self, umid, m, V, F, cache, sized):
+        """(R, local u_mid, local m, mid-step gap, physical size) of the reference step: element
+        forces at u_mid plus the mass term M m (m = the combination of accelerations and velocities
+        of the balance), the tip force and -F; the size (largest summand) only if ``sized``."""
+        s, ops = self.s, self.s.ops
+        tip, eta3 = s.tip, s.eta3
+        ue = ops.local(umid)
+        fe, _ = s.element_forces(ue, V, cache=cache)
+        mloc = ops.local(m)
+        rm = ops.scatter_vector(ops.mass_apply(mloc))
+        r = ops.scatter_vector(fe)
+        size = max(abs(r).max(), abs(rm).max()) if sized else None
+        r += rm
+        gap = s.Z - umid[tip]
+        if eta3 != 0.0:
+            if not gap > 0:  # unreachable with the guard in the increment; kept against NaN
+                raise NewtonFailure(f"Newton iterate at the sample (mid-step gap {gap!r})")
+            r[tip] -= eta3 / (gap * gap)
+            if sized:
+                size = max(size, eta3 / (gap * gap))
+        if F is not None:
+            r -= F
+            if sized:
+                size = max(size, abs(F).max())
+        return r, ue, mloc, gap, size
+
+    def _reference_increment(self, J_lin, ue, cache, r, gap):
+        """(du, damped) of the reference step: element tangents assembled into the band, ``dgbsv``,
+        the gap guard."""
+        s, af, eta3 = self.s, self.af, self.s.eta3
+        Ke = s.element_tangent(ue, cache)
+        J = J_lin + (1.0 - af) * s.layout.from_elements(Ke) if Ke is not None else J_lin.copy()
+        if eta3 != 0.0:
+            J[s._tip_band] -= (1.0 - af) * 2.0 * eta3 / (gap * gap * gap)
+        _, _, du, info = lapack.dgbsv(KL, KU, J, -r, overwrite_ab=True, overwrite_b=True)
+        if info != 0:
+            raise NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
+        if eta3 != 0.0:
+            step_tip = (1.0 - af) * du[s.tip]  # decrease of the mid-step gap
+            if step_tip > _GAP_SHRINK * gap:
+                return keep_gap(du, step_tip, gap), True
+        return du, False
 
     def _reference_J(self, dt, V):
         s, b, g = self.s, self.beta, self.gamma
