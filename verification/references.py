@@ -13,7 +13,7 @@ compressive voltage load, k the linearised tip spring.
 Derivation of 1.  Linearising Eq. 19 about w = 0 (the cubic beta1 term drops) gives
 ``w_tt + eta w'''' + P w'' = 0``. The tip force F(w1) = eta3 / (Z - w1)^2 (towards the sample, +w)
 is F0 + k w1 + O(w1^2) with ``k = dF/dw1 = 2 eta3 / Z^3 > 0``: an attraction that grows as the tip
-approaches, i.e. a *negative* spring. The end conditions follow from the weak forms of NOTES.md by
+approaches, i.e. a *negative* spring. The end conditions follow from the weak forms of docs/reference.md#weak-forms by
 integrating by parts (``eta int w'' v'' = eta [w'' v' - w''' v]_0^1 + eta int w'''' v`` and
 ``-P int w' v' = -P [w' v]_0^1 + P int w'' v``):
 
@@ -73,6 +73,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq, fsolve
+
+from deafm.shapes import cantilever_beta
 
 __all__ = [
     "FORMULATIONS", "tip_spring", "characteristic_determinant", "beam_frequencies", "euler_critical_load",
@@ -211,7 +213,7 @@ def beck_flutter_load(eta: float, k: float = 0.0) -> tuple[float, float]:
     root of D (D = dD/dlam = 0, solved by Newton from a bisection estimate on the number of real
     eigenvalues, complex-step derivative). With k = 0, P_f / eta ~= 20.05 (Beck 1952). Module docstring, 1.
     """
-    lam_top = 1.5 * eta * 4.694091**4  # above the second bare-beam eigenvalue eta b_2^4
+    lam_top = 1.5 * eta * cantilever_beta(2)[1] ** 4  # above the second bare-beam eigenvalue eta b_2^4
 
     def n_low(P):  # number of real eigenvalues of the first pair (coarse grid)
         r = _lam_roots(P, eta, k, "paper", lam_top, n_grid=80, positive_only=True)
