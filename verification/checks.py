@@ -15,7 +15,19 @@ kinds are
 =========  ==================================================================
 
 A non-finite value never passes. Every check carries ``source`` (where the reference comes from)
-and ``note`` (why this tolerance).
+and ``note`` (why this tolerance), and a required ``basis``, what the comparison can prove:
+
+=================  ==========================================================================
+``independent``    the reference does not come from the code under test: a closed form, a value
+                   printed in the paper or a textbook, a separate implementation, a manufactured
+                   solution
+``cross-model``    one model or solver against another (ROM vs FE, shooting vs multiple scales,
+                   BDF vs the cubic model's run): a shared error would go unseen, a differing one not
+``consistency``    a sanity property, a trend or a property of the code's own output: it can fail,
+                   but it does not verify a number
+=================  ==========================================================================
+
+Only the first two verify anything; the report counts each class separately.
 """
 
 from __future__ import annotations
@@ -26,9 +38,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Check", "CaseResult", "KINDS", "close", "within", "at_most", "at_least", "holds"]
+__all__ = ["Check", "CaseResult", "KINDS", "BASES", "close", "within", "at_most", "at_least", "holds"]
 
 KINDS = ("rel", "abs", "range", "max", "min", "true")
+BASES = ("independent", "cross-model", "consistency")
 
 
 def _num(x):
@@ -54,6 +67,7 @@ class Check:
     units: str = ""
     source: str = ""
     note: str = ""
+    basis: str = field(default=None, kw_only=True)
     passed: bool = field(init=False)
     error: float | None = field(init=False)
 
@@ -62,6 +76,8 @@ class Check:
             raise ValueError(f"kind must be one of {KINDS}, got {self.kind!r}")
         if not (isinstance(self.tolerance, (int, float)) and self.tolerance >= 0):
             raise ValueError(f"tolerance must be a number >= 0, got {self.tolerance!r}")
+        if self.basis not in BASES:
+            raise ValueError(f"check {self.name!r}: basis must be one of {BASES}, got {self.basis!r}")
         self.value = _num(self.value)
         self.reference = _num(self.reference)
         self.passed, self.error = self._evaluate()
@@ -91,7 +107,7 @@ class Check:
         return {
             "name": self.name, "value": self.value, "reference": self.reference, "kind": self.kind,
             "tolerance": self.tolerance, "units": self.units, "passed": self.passed,
-            "error": self.error, "source": self.source, "note": self.note,
+            "error": self.error, "source": self.source, "note": self.note, "basis": self.basis,
         }
 
     def describe(self) -> str:
@@ -107,28 +123,28 @@ class Check:
         return f"{fmt(self.value)} vs {fmt(self.reference)} {self.units} ({tol})".replace("  ", " ")
 
 
-def close(name, value, reference, *, rtol=None, atol=None, units="", source="", note="") -> Check:
+def close(name, value, reference, *, basis, rtol=None, atol=None, units="", source="", note="") -> Check:
     """A ``rel`` check (``rtol``) or an ``abs`` check (``atol``); exactly one must be given."""
     if (rtol is None) == (atol is None):
         raise ValueError(f"close({name!r}): give exactly one of rtol, atol")
     kind, tol = ("rel", rtol) if rtol is not None else ("abs", atol)
-    return Check(name, value, reference, kind, float(tol), units, source, note)
+    return Check(name, value, reference, kind, float(tol), units, source, note, basis=basis)
 
 
-def within(name, value, lo, hi, *, units="", source="", note="") -> Check:
-    return Check(name, value, [lo, hi], "range", 0.0, units, source, note)
+def within(name, value, lo, hi, *, basis, units="", source="", note="") -> Check:
+    return Check(name, value, [lo, hi], "range", 0.0, units, source, note, basis=basis)
 
 
-def at_most(name, value, bound, *, units="", source="", note="") -> Check:
-    return Check(name, value, bound, "max", 0.0, units, source, note)
+def at_most(name, value, bound, *, basis, units="", source="", note="") -> Check:
+    return Check(name, value, bound, "max", 0.0, units, source, note, basis=basis)
 
 
-def at_least(name, value, bound, *, units="", source="", note="") -> Check:
-    return Check(name, value, bound, "min", 0.0, units, source, note)
+def at_least(name, value, bound, *, basis, units="", source="", note="") -> Check:
+    return Check(name, value, bound, "min", 0.0, units, source, note, basis=basis)
 
 
-def holds(name, condition, *, source="", note="") -> Check:
-    return Check(name, bool(condition), True, "true", 0.0, "", source, note)
+def holds(name, condition, *, basis, source="", note="") -> Check:
+    return Check(name, bool(condition), True, "true", 0.0, "", source, note, basis=basis)
 
 
 @dataclass
@@ -136,8 +152,9 @@ class CaseResult:
     """What a case returns: its checks, figures (file names beside index.html), explanatory text,
     departures from the printed paper keyed by erratum ('E1'..'E10', 'BC'), tables, timings.
 
-    ``status``: 'ok' (ran; see the checks), 'error' (raised: ``error`` holds the traceback),
-    'skipped' (a model it needs is not installed: ``error`` says which).
+    ``status``: 'ok' (ran; see the checks), 'error' (raised: ``error`` holds the traceback).
+    ``missing``: checks the case declares (its ``CHECKS``) but did not produce; ``undeclared``:
+    checks it produced without declaring them. Either makes the case fail.
     """
 
     id: str
@@ -153,6 +170,8 @@ class CaseResult:
     error: str = ""
     elapsed: float = 0.0
     quick: bool = False
+    missing: list[str] = field(default_factory=list)
+    undeclared: list[str] = field(default_factory=list)
 
     def add(self, *checks: Check) -> None:
         self.checks.extend(checks)
@@ -164,13 +183,20 @@ class CaseResult:
     @property
     def ok(self) -> bool:
         """True when the case ran and every check passed (a case with no check is not ok)."""
-        return self.status == "ok" and bool(self.checks) and all(c.passed for c in self.checks)
+        return (self.status == "ok" and bool(self.checks) and all(c.passed for c in self.checks)
+                and not self.missing and not self.undeclared)
+
+    def counts(self) -> dict[str, int]:
+        """Number of checks of each basis (:data:`BASES`)."""
+        return {b: sum(c.basis == b for c in self.checks) for b in BASES}
 
     def as_dict(self) -> dict:
         return {
             "id": self.id, "title": self.title, "status": self.status, "error": self.error,
             "elapsed": self.elapsed, "quick": self.quick, "n_checks": len(self.checks),
-            "n_passed": self.n_passed, "checks": [c.as_dict() for c in self.checks],
+            "n_passed": self.n_passed, "n_by_basis": self.counts(),
+            "missing": list(self.missing), "undeclared": list(self.undeclared),
+            "checks": [c.as_dict() for c in self.checks],
             "figures": list(self.figures), "text": list(self.text), "departures": dict(self.departures),
             "tables": self.tables, "timings": dict(self.timings), "params": self.params,
         }

@@ -1,8 +1,10 @@
 """``deafm verify [--quick] [--only ID ...] [--out DIR] [--jobs N] [--baseline FILE]``.
 
 Runs the verification cases, writes ``DIR/index.html``, ``DIR/results.json`` and the figures, prints
-progress on stderr and returns a non-zero exit code when a check fails, a case raises, or (with
-``--baseline``) a value drifted beyond its tolerance from the earlier results.json.
+progress on stderr and returns a non-zero exit code when a check fails, a case raises, a case does
+not produce a check it declares, a module of deafm / deafm_rom / deafm_fe fails to import, or (with
+``--baseline``) a value drifted beyond its tolerance from the earlier results.json. The verdict
+line counts the checks by basis (independent, cross-model, consistency).
 """
 
 from __future__ import annotations
@@ -34,8 +36,8 @@ def register(subparsers) -> None:
 
 def main(args) -> int:
     from . import baseline as bl
-    from .registry import case_ids, load_case, run_cases
-    from .report import build_results, failed, write_report
+    from .registry import case_ids, import_failures, load_case, run_cases
+    from .report import build_results, failed, headline, write_report
 
     if args.list:
         for cid in case_ids():
@@ -52,17 +54,21 @@ def main(args) -> int:
     print(f"deafm verify: {len(ids)} cases, {'quick' if args.quick else 'full'} variant, "
           f"{args.jobs} job(s), output in {out}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
+    broken = import_failures()  # a module of deafm_* that fails to import fails the run
     cases = run_cases(ids, out, quick=args.quick, jobs=args.jobs)
     wall = time.perf_counter() - t0
-    results = build_results(cases, quick=args.quick, wall_time=wall, jobs=args.jobs)
+    results = build_results(cases, quick=args.quick, wall_time=wall, jobs=args.jobs, import_errors=broken)
     if base is not None:
         cmp = bl.compare(results, base)
         cmp["file"] = str(args.baseline)
         results["baseline"] = cmp
     js, page = write_report(results, out)
     s = results["summary"]
-    print(f"deafm verify: {s['n_passed']}/{s['n_checks']} checks passed, {s['n_errors']} errors, "
-          f"{s['n_skipped']} skipped, {wall:.1f} s; report {page}", file=sys.stderr)
+    print(f"deafm verify: {'FAILED' if failed(results) else 'PASSED'}: {headline(s)} "
+          f"(only independent and cross-model checks verify anything); {wall:.1f} s; report {page}",
+          file=sys.stderr)
+    for m, e in s["import_errors"].items():
+        print(f"  import of {m} failed: {e}", file=sys.stderr)
     if results.get("baseline"):
         b = results["baseline"]
         print(f"deafm verify: baseline {b['file']}: {b['compared']} checks compared, {len(b['flagged'])} drifts "
@@ -75,6 +81,10 @@ def main(args) -> int:
         for k in c["checks"]:
             if not k["passed"]:
                 print(f"  {c['id']}: FAILED {k['name']}", file=sys.stderr)
+        for n in c.get("missing", []):
+            print(f"  {c['id']}: MISSING {n} (declared in CHECKS, not produced)", file=sys.stderr)
+        for n in c.get("undeclared", []):
+            print(f"  {c['id']}: UNDECLARED {n} (produced, not in CHECKS)", file=sys.stderr)
     if results.get("baseline"):
         for r in results["baseline"]["flagged"]:
             why = (f"allowed {r['allowed']:.2g}" if r["allowed"] is not None

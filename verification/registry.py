@@ -7,7 +7,11 @@ A case is a module in :mod:`verification.cases` with
 * ``TITLE`` -- one line;
 * ``ORDER`` -- an integer, the position in the report (optional, default 100);
 * ``run(ctx) -> CaseResult`` -- the full computation; ``ctx.quick`` asks for the fast variant
-  (coarser meshes, shorter runs, fewer points), or the module defines ``quick(ctx)`` for it.
+  (coarser meshes, shorter runs, fewer points), or the module defines ``quick(ctx)`` for it;
+* ``CHECKS`` -- the names of the checks the case must produce: a tuple, or a function of ``quick``
+  returning one. A declared check the run did not produce is listed under ``missing``, a produced
+  one the case did not declare under ``undeclared``; either fails the run (a case cannot skip part
+  of itself unseen).
 
 Adding a case is adding a file. With ``DEAFM_VERIFY_STRICT_FP=1`` in the environment the cases run
 under ``np.errstate(all="raise")`` with RuntimeWarning as an error (what the test suite does). :func:`run_cases` runs the selection in a pool of ``jobs`` spawned
@@ -33,15 +37,14 @@ from .checks import CaseResult
 
 _THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
-__all__ = ["Unavailable", "Context", "case_ids", "load_case", "run_case", "run_cases"]
-
-
-class Unavailable(Exception):
-    """A model a case needs (the ROM, the FE) is not installed or lacks the API used."""
+__all__ = ["Context", "case_ids", "load_case", "expected_checks", "import_failures", "run_case", "run_cases"]
 
 
 class Context:
-    """What a case gets: the output folder, the quick flag, figure saving and timers."""
+    """What a case gets: the output folder, the quick flag, figure saving and timers.
+
+    The models are imported plainly: a model that fails to import makes the case raise (status
+    'error'), it never turns part of a case into a note."""
 
     def __init__(self, case_id: str, out_dir, quick: bool = False):
         self.case_id = case_id
@@ -49,40 +52,15 @@ class Context:
         self.quick = bool(quick)
         self.result = CaseResult(id=case_id, quick=self.quick)
 
-    # models, imported lazily so that a missing one skips the case instead of breaking the suite
     def rom_class(self):
-        try:
-            from deafm_rom.rom import ROM
-        except ModuleNotFoundError as exc:
-            raise Unavailable(f"deafm_rom.rom is not available ({exc})") from None
+        from deafm_rom.rom import ROM
+
         return ROM
 
     def fe_class(self):
-        try:
-            from deafm_fe import BeamFE
-        except (ModuleNotFoundError, ImportError) as exc:
-            raise Unavailable(f"deafm_fe.BeamFE is not available ({exc})") from None
+        from deafm_fe import BeamFE
+
         return BeamFE
-
-    def has(self, what: str) -> bool:
-        try:
-            (self.rom_class if what == "rom" else self.fe_class)()
-        except Unavailable:
-            return False
-        return True
-
-    @contextmanager
-    def optional(self, label: str):
-        """Run an optional part (e.g. the FE beside the ROM): if a model or one of its modules is
-        missing, note it in the case text ("... omitted: reason") instead of failing the case."""
-        try:
-            yield
-        except Unavailable as exc:
-            self.result.text.append(f"{label} omitted: {exc}")
-        except ModuleNotFoundError as exc:
-            if not (exc.name or "").startswith(("deafm_fe", "deafm_rom")):
-                raise
-            self.result.text.append(f"{label} omitted: module {exc.name} is not available")
 
     def save_figure(self, fig, name: str) -> str:
         """Save ``fig`` as ``<case>-<name>.png`` in the output folder (atomically) and record it."""
@@ -151,6 +129,44 @@ def load_case(case_id: str):
     return mod
 
 
+def expected_checks(mod, quick: bool) -> list[str]:
+    """The check names case module ``mod`` declares for the variant ``quick`` (its ``CHECKS``)."""
+    decl = getattr(mod, "CHECKS", None)
+    if decl is None:
+        raise ValueError(f"case {getattr(mod, 'ID', mod.__name__)!r} declares no CHECKS")
+    names = list(decl(bool(quick)) if callable(decl) else decl)
+    if len(set(names)) != len(names):
+        raise ValueError(f"case {mod.ID!r}: CHECKS repeats a name")
+    return names
+
+
+def _account(res: CaseResult, mod, quick: bool) -> None:
+    """Compare the checks a case produced with those it declared (``missing``, ``undeclared``)."""
+    want = expected_checks(mod, quick)
+    got = [c.name for c in res.checks]
+    res.missing = [n for n in want if n not in got]
+    res.undeclared = [n for n in got if n not in want]
+
+
+def import_failures(packages=("deafm", "deafm_rom", "deafm_fe")) -> dict[str, str]:
+    """Import every module of ``packages``; ``{module: 'ExceptionType: message'}`` for those that fail.
+
+    A module that fails to import fails the run even if no case happens to use it."""
+    out = {}
+    for name in packages:
+        try:
+            pkg = importlib.import_module(name)
+        except Exception as exc:  # noqa: BLE001 - any failure to import is reported
+            out[name] = f"{type(exc).__name__}: {exc}"
+            continue
+        for info in pkgutil.walk_packages(pkg.__path__, prefix=f"{name}."):
+            try:
+                importlib.import_module(info.name)
+            except Exception as exc:  # noqa: BLE001
+                out[info.name] = f"{type(exc).__name__}: {exc}"
+    return out
+
+
 def run_case(case_id: str, out_dir, quick: bool = False) -> dict:
     """Run one case and return its CaseResult as a dict (picklable, for the process pool)."""
     import matplotlib
@@ -171,14 +187,16 @@ def run_case(case_id: str, out_dir, quick: bool = False) -> dict:
             res = ctx.result
         if not isinstance(res, CaseResult):
             raise TypeError(f"case {case_id!r}: run() must return a CaseResult, got {type(res).__name__}")
-    except Unavailable as exc:
-        res = ctx.result
-        res.status, res.error = "skipped", str(exc)
     except Exception:  # a failing case is a result, not the end of the suite
         res = ctx.result
         res.status, res.error = "error", traceback.format_exc()
     res.elapsed = time.perf_counter() - t0
     res.quick = bool(quick)
+    if res.status == "ok":
+        try:
+            _account(res, mod, quick)
+        except ValueError as exc:
+            res.status, res.error = "error", str(exc)
     if not res.title:
         res.title = getattr(mod, "TITLE", "")
     return res.as_dict()

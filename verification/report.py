@@ -17,9 +17,22 @@ from pathlib import Path
 
 from deafm.io import atomic_write_text, dump_json
 
-__all__ = ["SCHEMA", "DEPARTURES", "build_results", "write_report", "render_html", "summary"]
+from .checks import BASES
 
-SCHEMA = "deafm-verify/1"
+__all__ = ["SCHEMA", "DEPARTURES", "BASIS_TEXT", "build_results", "write_report", "render_html", "summary",
+           "headline", "failed"]
+
+SCHEMA = "deafm-verify/2"  # 2: every check has a basis; summary counts per basis, missing/undeclared
+
+#: What each basis of a check means, for the page.
+BASIS_TEXT = {
+    "independent": "the reference does not come from the code under test: a closed form, a printed value, "
+                   "a separate implementation, a manufactured solution",
+    "cross-model": "one model or solver against another (ROM vs FE, shooting vs multiple scales, BDF vs the "
+                   "cubic model): an error both share goes unseen",
+    "consistency": "a sanity property, a trend, a property of the code's own output: it can fail, but it "
+                   "verifies no number",
+}
 
 #: The departures from the printed paper that the project makes (NOTES.md), in our words.
 DEPARTURES = {
@@ -68,25 +81,57 @@ def _versions() -> dict:
     return out
 
 
-def summary(cases: list[dict]) -> dict:
+def _case_ok(c: dict) -> bool:
+    return (c["status"] == "ok" and bool(c["n_checks"]) and c["n_passed"] == c["n_checks"]
+            and not c.get("missing") and not c.get("undeclared"))
+
+
+def summary(cases: list[dict], import_errors: dict | None = None) -> dict:
+    """Counts over the cases: checks by basis (independent, cross-model, consistency), passed,
+    failed, declared checks missing or produced undeclared, errors, modules that failed to import."""
     n_checks = sum(c["n_checks"] for c in cases)
     n_passed = sum(c["n_passed"] for c in cases)
+    by_basis = {b: sum(k.get("basis") == b for c in cases for k in c["checks"]) for b in BASES}
     return {
         "n_cases": len(cases),
-        "n_ok": sum(1 for c in cases if c["status"] == "ok" and c["n_checks"] and c["n_passed"] == c["n_checks"]),
+        "n_ok": sum(1 for c in cases if _case_ok(c)),
         "n_errors": sum(1 for c in cases if c["status"] == "error"),
         "n_skipped": sum(1 for c in cases if c["status"] == "skipped"),
         "n_checks": n_checks, "n_passed": n_passed, "n_failed": n_checks - n_passed,
+        "n_by_basis": by_basis,
+        "n_missing": sum(len(c.get("missing", [])) for c in cases),
+        "n_undeclared": sum(len(c.get("undeclared", [])) for c in cases),
+        "import_errors": dict(import_errors or {}),
         "elapsed": sum(c["elapsed"] for c in cases),
     }
 
 
+def headline(s: dict) -> str:
+    """'141 checks: 80 independent, 26 cross-model, 35 consistency; all passed' (or what failed)."""
+    b = s["n_by_basis"]
+    head = f"{s['n_checks']} checks: " + ", ".join(f"{b[k]} {k}" for k in BASES)
+    bad = []
+    if s["n_failed"]:
+        bad.append(f"{s['n_failed']} failed")
+    if s["n_missing"]:
+        bad.append(f"{s['n_missing']} declared but not produced")
+    if s["n_undeclared"]:
+        bad.append(f"{s['n_undeclared']} produced but not declared")
+    if s["n_errors"]:
+        bad.append(f"{s['n_errors']} case(s) raised")
+    if s["n_skipped"]:
+        bad.append(f"{s['n_skipped']} case(s) skipped")
+    if s["import_errors"]:
+        bad.append(f"{len(s['import_errors'])} module(s) failed to import")
+    return head + ("; " + ", ".join(bad) if bad else "; all passed")
+
+
 def build_results(cases: list[dict], *, quick: bool, wall_time: float, jobs: int = 1,
-                  baseline: dict | None = None) -> dict:
+                  baseline: dict | None = None, import_errors: dict | None = None) -> dict:
     """The results.json document."""
     from deafm import presets
 
-    s = summary(cases)
+    s = summary(cases, import_errors)
     s["wall_time"] = wall_time
     return {
         "schema": SCHEMA,
@@ -103,12 +148,14 @@ def build_results(cases: list[dict], *, quick: bool, wall_time: float, jobs: int
 
 
 def failed(results: dict) -> bool:
-    """True when a check failed, a case raised, or the baseline comparison flagged a drift or a
-    check that disappeared from a case."""
+    """True when a check failed, a case raised or was skipped, a case did not produce a check it
+    declares (or produced one it does not declare), a module of deafm_* failed to import, or the
+    baseline comparison flagged a drift or a check that disappeared from a case."""
     s = results["summary"]
     b = results.get("baseline") or {}
     drift = bool(b.get("flagged") or b.get("missing"))
-    return s["n_failed"] > 0 or s["n_errors"] > 0 or drift
+    incomplete = bool(s.get("n_missing") or s.get("n_undeclared") or s.get("n_skipped") or s.get("import_errors"))
+    return s["n_failed"] > 0 or s["n_errors"] > 0 or incomplete or drift
 
 
 # ------------------------------------------------------------------------------------------ HTML
@@ -140,8 +187,15 @@ def _status_cell(c: dict) -> str:
         return '<span class="fail">ERROR</span>'
     if c["status"] == "skipped":
         return '<span class="skip">skipped</span>'
-    cls = "pass" if c["n_checks"] and c["n_passed"] == c["n_checks"] else "fail"
-    return f'<span class="{cls}">{c["n_passed"]}/{c["n_checks"]}</span>'
+    cls = "pass" if _case_ok(c) else "fail"
+    extra = "".join(f", {len(c.get(k, []))} {w}" for k, w in (("missing", "missing"), ("undeclared", "undeclared"))
+                    if c.get(k))
+    return f'<span class="{cls}">{c["n_passed"]}/{c["n_checks"]}{extra}</span>'
+
+
+def _basis_cell(c: dict) -> str:
+    n = {b: sum(k.get("basis") == b for k in c["checks"]) for b in BASES}
+    return " / ".join(str(n[b]) for b in BASES)
 
 
 def render_html(results: dict) -> str:
@@ -159,12 +213,17 @@ def render_html(results: dict) -> str:
     b = results.get("baseline") or {}
     drift = (f"; against the baseline {len(b.get('flagged', []))} drifts beyond tolerance and "
              f"{len(b.get('missing', []))} missing checks") if b else ""
-    out.append(f"<p class='{cls}'>{verdict}: {s['n_passed']}/{s['n_checks']} checks passed in "
-               f"{s['n_cases']} cases ({s['n_errors']} errors, {s['n_skipped']} skipped){drift}.</p>")
-    out.append("<h2>Headline</h2><table><tr><th>case</th><th>title</th><th>checks passed</th><th>time (s)</th></tr>")
+    out.append(f"<p class='{cls}'>{verdict}: {_e(headline(s))}, in {s['n_cases']} cases{drift}.</p>")
+    out.append("<p>Only the independent and cross-model checks verify anything. What the classes mean:</p><ul>"
+               + "".join(f"<li><b>{_e(b)}</b>: {_e(t)}.</li>" for b, t in BASIS_TEXT.items()) + "</ul>")
+    if s.get("import_errors"):
+        out.append("<p class='fail'>Modules that failed to import (the run fails): "
+                   + "; ".join(f"{_e(m)}: {_e(e)}" for m, e in s["import_errors"].items()) + "</p>")
+    out.append("<h2>Headline</h2><table><tr><th>case</th><th>title</th><th>checks passed</th>"
+               "<th>independent / cross-model / consistency</th><th>time (s)</th></tr>")
     for c in cases:
         out.append(f"<tr><td><a href='#{_e(c['id'])}'>{_e(c['id'])}</a></td><td>{_e(c['title'])}</td>"
-                   f"<td>{_status_cell(c)}</td><td>{c['elapsed']:.2f}</td></tr>")
+                   f"<td>{_status_cell(c)}</td><td>{_basis_cell(c)}</td><td>{c['elapsed']:.2f}</td></tr>")
     out.append("</table>")
     # departures
     out.append("<h2>Departures from the printed paper</h2><p>Each entry: what the paper prints and what "
@@ -195,17 +254,21 @@ def render_html(results: dict) -> str:
                    + (", quick variant" if c["quick"] else "") + ".</p>")
         if c["error"]:
             out.append(f"<pre>{_e(c['error'])}</pre>")
+        for key, what in (("missing", "Declared but not produced (the case skipped part of itself)"),
+                          ("undeclared", "Produced but not declared in the case's CHECKS")):
+            if c.get(key):
+                out.append(f"<p class='fail'>{what}: " + ", ".join(_e(n) for n in c[key]) + "</p>")
         for para in c["text"]:
             out.append(f"<p>{_e(para)}</p>")
         if c["checks"]:
             out.append("<table><tr><th>check</th><th>value</th><th>reference</th><th>kind / tol</th>"
-                       "<th>error</th><th>units</th><th>result</th><th>reference from</th><th>why this tolerance</th></tr>")
+                       "<th>error</th><th>units</th><th>result</th><th>basis</th><th>reference from</th><th>why this tolerance</th></tr>")
             for k in c["checks"]:
                 res = "<span class='pass'>pass</span>" if k["passed"] else "<span class='fail'>FAIL</span>"
                 tol = k["kind"] + (f" {k['tolerance']:.2g}" if k["kind"] in ("rel", "abs") else "")
                 out.append(f"<tr><td>{_e(k['name'])}</td><td>{_fmt(k['value'])}</td><td>{_fmt(k['reference'])}</td>"
                            f"<td>{_e(tol)}</td><td>{_fmt(k['error'])}</td><td>{_e(k['units'])}</td><td>{res}</td>"
-                           f"<td>{_e(k['source'])}</td><td>{_e(k['note'])}</td></tr>")
+                           f"<td>{_e(k.get('basis'))}</td><td>{_e(k['source'])}</td><td>{_e(k['note'])}</td></tr>")
             out.append("</table>")
         for t in c["tables"]:
             cols = t.get("columns", [])

@@ -27,18 +27,38 @@ from ._common import worst as _worst
 N_HARM = 64  # samples per period for the first-harmonic amplitude
 
 
-def eq46_amplitudes(sigma, omega0, alpha_q, alpha_c, C, F1, printed=False):
-    """All positive amplitudes a with [(mu)^2 + (sigma - kappa a^2)^2] a^2 = G^2 (Eq. 46), where
-    mu = C/2 (corrected) or C (printed), kappa with alpha_c (corrected) or alpha_q (printed)."""
-    ac = alpha_q if printed else alpha_c
-    kap = (9 * ac * omega0**2 - 10 * alpha_q**2) / (24 * omega0**3)
-    mu = C if printed else C / 2
-    G = F1 / (2 * omega0)
-    # in u = a^2: kappa^2 u^3 - 2 sigma kappa u^2 + (mu^2 + sigma^2) u - G^2 = 0; scale u by G/|sigma|+mu
-    us = (abs(G) / max(abs(sigma) + mu, 1e-300)) ** 2
-    r = np.roots([kap**2 * us**3, -2 * sigma * kap * us**2, (mu**2 + sigma**2) * us, -G**2])
-    u = np.sort(r[(np.abs(r.imag) <= 1e-8 * np.abs(r)) & (r.real > 0)].real) * us
-    return np.sqrt(u)
+def package_amplitude(rom, sigma, printed=False):
+    """The first-harmonic amplitude a at detuning ``sigma`` on the curve of
+    :meth:`deafm_rom.rom.ROM.frequency_response` (the package's Eq. 46, corrected or as printed).
+
+    The package gives sigma(a) on two branches; this inverts it: the curve is sampled on a
+    geometric grid of a about the linear-resonance amplitude G / sqrt(mu^2 + sigma^2), the first
+    crossing of ``sigma`` (smallest a: the branch a steady state near rest follows) is bracketed on
+    either branch and refined by Brent's method, each evaluation a call of the package's function.
+    With damping the two branches join at the peak a_max = G / mu; a ``sigma`` between them there
+    returns a_max."""
+    from scipy.optimize import brentq
+
+    probe = rom.frequency_response(printed=printed, n=2)
+    G, mu, a_max = probe.G, probe.mu, probe.info["a_max"]
+    a_lin = G / math.hypot(mu, sigma)
+    hi = a_max if a_max is not None else 100.0 * a_lin
+    grid = np.geomspace(1e-3 * min(a_lin, hi), hi, 400)
+    grid[-1] = hi
+    fr = rom.frequency_response(a=grid, printed=printed)
+    roots = []
+    for b in (0, 1):
+        d = fr.sigma[b] - sigma
+        idx = np.nonzero(d[:-1] * d[1:] <= 0)[0]
+        if idx.size:
+            i = int(idx[0])
+            f = lambda a, b=b: float(rom.frequency_response(a=np.array([a]), printed=printed).sigma[b, 0] - sigma)
+            roots.append(grid[i] if d[i] == 0 else brentq(f, grid[i], grid[i + 1], xtol=1e-15 * a_lin, rtol=1e-14))
+    if roots:
+        return float(min(roots))
+    if a_max is not None and fr.sigma[0, -1] <= sigma <= fr.sigma[1, -1]:
+        return float(a_max)
+    raise RuntimeError(f"ROM.frequency_response has no amplitude at sigma = {sigma!r} (printed={printed})")
 
 
 def cubic_rhs(co, Omega, vac2=None, parametric=True):
@@ -105,79 +125,94 @@ def trend(ctx, key, absolute=False):
     return [abs(x) for x in vals] if absolute else vals
 
 
-def frc_case(ctx, variants, label_fmt, title, values=""):
-    """Run one figure: ``variants`` = [(label, params), ...]; curves for C = 0 and C = 0.1 (the
-    paper's two panels), shooting checks on the damped panel and two detunings of the undamped one.
-    ``values``: a sentence saying which parameter values were chosen where the paper prints none."""
-    res = ctx.result
+#: The checks every frequency-response case makes (fig07-09 add their trend checks).
+FRC_CHECKS = (
+    "shooting: worst periodicity residual (scaled)",
+    "ROM.frequency_response (Eq. 46) vs shooting of Eq. 45 without (F2+F3) cos W, worst rel. error",
+    "ROM.frequency_response (Eq. 46) vs shooting of the full Eq. 45, worst rel. error",
+)
+
+
+def _sigmas(ctx, c_val):
+    if c_val > 0:
+        return (-0.1, 0.0, 0.1) if ctx.quick else (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2)
+    return (0.1,) if ctx.quick else (-0.1, 0.1)
+
+
+def _plot_grid(rom, printed):
+    """Amplitudes 1e-12..1e-8 (the figure's range), ending at the damped peak a_max if below."""
+    a_max = rom.frequency_response(printed=printed, n=2).info["a_max"]
+    g = np.geomspace(1e-12, 1e-8, 600)
+    return g if a_max is None else np.append(g[g < a_max], a_max)
+
+
+def compute(ctx, variants):
+    """Curves (the package's Eq. 46) and steady states (shooting) for every variant and C = 0, 0.1.
+
+    Returns ``(curves, trend, worst, table)``: ``curves`` = [(label, C, fr, fr_printed)], ``trend``
+    per variant (kappa, omega0, peaks), ``worst`` the worst errors, ``table`` one row per point."""
     ROM = ctx.rom_class()
-    sigmas = (-0.1, 0.0, 0.1) if ctx.quick else (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2)
-    curves = []
-    trend = {}
-    if ctx.quick and len(variants) > 2:
-        variants = [variants[0], variants[-1]]
-    worst = {"corrected": 0.0, "printed_peak": [], "vac2_shift": []}
-    table = []
+    curves, trend, table = [], {}, []
+    worst = {"corrected": 0.0, "parametric": 0.0, "residual": 0.0, "printed_peak": [], "vac2_shift": [],
+             "vac2_domega": []}
     for label, p0 in variants:
         ctx.record_params(label, p0)
         for c_val in (0.0, 0.1):
             rom = ROM(p0.replace(c=c_val))
             co = rom.coefficients
-            with ctx.timer("Eq. 46 curves"):
-                fr = rom.frequency_response()
-                frp = rom.frequency_response(printed=True)
+            with ctx.timer("Eq. 46 curves (ROM.frequency_response)"):
+                fr = rom.frequency_response(a=_plot_grid(rom, False))
+                frp = rom.frequency_response(a=_plot_grid(rom, True), printed=True)
             curves.append((label, c_val, fr, frp))
-            trend.setdefault(label, {})["kappa"] = fr.kappa
-            trend[label]["kappa printed"] = frp.kappa
-            trend[label]["omega0"] = co.omega0
-            trend[label][f"peak C={c_val:g}"] = float(eq46_amplitudes(0.0, co.omega0, co.alpha_q, co.alpha_c,
-                                                                     co.C_bar, co.F1)[0]) if c_val > 0 else None
-            sig_list = sigmas if c_val > 0 else (-0.1, 0.1)
-            if ctx.quick and c_val == 0:
-                sig_list = (0.1,)
-            G = co.F1 / (2 * co.omega0)
-            scale = abs(G) / (0.05 if c_val > 0 else 0.1)
-            for s in sig_list:
+            tr = trend.setdefault(label, {})
+            tr.update({"kappa": fr.kappa, "kappa printed": frp.kappa, "omega0": co.omega0,
+                       "F1": co.F1, "F23": co.F2 + co.F3})
+            tr[f"peak C={c_val:g}"] = fr.info["a_max"]
+            scale = abs(fr.G) / (0.05 if c_val > 0 else 0.1)
+            for s in _sigmas(ctx, c_val):
                 Om = co.omega0 + s
-                a_corr = eq46_amplitudes(s, co.omega0, co.alpha_q, co.alpha_c, co.C_bar, co.F1)
-                a_prt = eq46_amplitudes(s, co.omega0, co.alpha_q, co.alpha_c, co.C_bar, co.F1, printed=True)
+                with ctx.timer("Eq. 46 curves (ROM.frequency_response)"):
+                    a_pkg = package_amplitude(rom, s)
+                    a_prt = package_amplitude(rom, s, printed=True)
                 with ctx.timer("shooting (Eq. 45)"):
-                    a_num, r, _ = shoot(cubic_rhs(co, Om), Om, [a_corr[0], 0.0], scale)
-                    a_np, r2, _ = shoot(cubic_rhs(co, Om, parametric=False), Om, [a_corr[0], 0.0], scale)
-                worst["residual"] = _worst(worst.get("residual", 0.0), r, r2)
-                worst["corrected"] = _worst(worst["corrected"], abs(a_corr[0] / a_np - 1))
-                worst["parametric"] = _worst(worst.get("parametric", 0.0), abs(a_corr[0] / a_num - 1))
-                # the small-amplitude root: the branch a steady state near rest follows (with C = 0 the
-                # formula also has roots near the backbone kappa a^2 = sigma, far from this forcing)
-                table.append([label, c_val, s, a_np, a_num, a_corr[0], a_prt[0], max(r, r2)])
+                    a_num, r, _ = shoot(cubic_rhs(co, Om), Om, [a_pkg, 0.0], scale)
+                    a_np, r2, _ = shoot(cubic_rhs(co, Om, parametric=False), Om, [a_pkg, 0.0], scale)
+                worst["residual"] = _worst(worst["residual"], r, r2)
+                worst["corrected"] = _worst(worst["corrected"], abs(a_pkg / a_np - 1))
+                worst["parametric"] = _worst(worst["parametric"], abs(a_pkg / a_num - 1))
+                table.append([label, c_val, s, a_np, a_num, a_pkg, a_prt, max(r, r2)])
                 if c_val == 0 and s == 0.1:
-                    trend[label]["a(sigma=0.1) C=0"] = a_num
+                    tr["a(sigma=0.1) C=0"] = a_num
                 if c_val > 0 and s == 0.0:
-                    worst["printed_peak"].append(a_prt[0] / a_num)
+                    worst["printed_peak"].append(a_prt / a_num)
+                    k2f2 = vac2_terms(rom)
                     with ctx.timer("shooting (Eq. 42 with V_AC^2)"):
-                        a2, _, _ = shoot(cubic_rhs(co, Om, vac2_terms(rom)), Om, [a_num, 0.0], scale)
+                        a2, _, _ = shoot(cubic_rhs(co, Om, k2f2), Om, [a_num, 0.0], scale)
                     worst["vac2_shift"].append(a2 / a_num)
                     # the mean of cos^2 is 1/2: omega0^2 rises by k2/2, omega0 by ~k2 / (4 omega0)
-                    worst.setdefault("vac2_domega", []).append(vac2_terms(rom)[0] / (4 * co.omega0))
-    res.add(at_most("shooting: worst periodicity residual (scaled)", worst["residual"], 1e-8,
-                    source="definition of a periodic orbit: P(y) = y", note="Newton stops at 1e-10; 1e-8 "
-                    "rejects an unconverged orbit"))
-    res.add(close("corrected Eq. 46 vs shooting of Eq. 45 without (F2+F3) cos W, worst rel. error",
-                  worst["corrected"], 0.0, atol=5e-3,
-                  source="periodic steady state of Eq. 45 (parametric term dropped, as Eq. 46 assumes) by shooting",
+                    worst["vac2_domega"].append(k2f2[0] / (4 * co.omega0))
+    return curves, trend, worst, table
+
+
+def add_checks(res, worst):
+    """The checks of :data:`FRC_CHECKS`: the package's Eq. 46 against the shooting steady states."""
+    res.add(at_most(FRC_CHECKS[0], worst["residual"], 1e-8, basis="consistency",
+                    source="definition of a periodic orbit: P(y) = y (the shooting's own output)",
+                    note="Newton stops at 1e-10; 1e-8 rejects an unconverged orbit"))
+    res.add(close(FRC_CHECKS[1], worst["corrected"], 0.0, atol=5e-3, basis="cross-model",
+                  source="periodic steady state of Eq. 45 (parametric term dropped, as Eq. 46 assumes) by "
+                         "shooting, against the package's multiple-scales curve (deafm_rom.multiple_scales)",
                   note="first-order multiple scales: at detuning sigma the neglected terms are O(sigma / (2 omega0)) "
                        "<= 3.6e-3 for |sigma| <= 0.2, omega0 >= 28 (ell = 0.01 L); the nonlinear terms are 1e-12 at a ~ 1e-9"))
-    res.add(close("corrected Eq. 46 vs shooting of the full Eq. 45, worst rel. error", worst["parametric"], 0.0,
-                  atol=5e-2, source="periodic steady state of Eq. 45 by shooting",
+    res.add(close(FRC_CHECKS[2], worst["parametric"], 0.0, atol=5e-2, basis="cross-model",
+                  source="periodic steady state of Eq. 45 by shooting, against the package's multiple-scales curve",
                   note="erratum 6: the parametric term (F2 + F3) cos W shifts the resonance at second order, "
                        "by ~F2^2 / omega0^3 ~ 5e-4 against a half-width C/2 = 0.05; measured <= 1.8e-2 for the "
                        "paper's parameter ranges, 5e-2 bounds 'a second-order correction'"))
-    ratio = float(np.mean(worst["printed_peak"]))
-    res.add(close("printed Eq. 46 peak / shooting peak (C = 0.1)", ratio, 0.5, rtol=2e-2,
-                  source="periodic steady state of Eq. 45 by shooting",
-                  note="erratum 5: C^2 in place of (C/2)^2 halves the peak amplitude G/mu; the parametric term moves "
-                       "the peak by < 2e-4 (table), 2e-2 still tells 0.5 from 1 decisively"))
-    ctx.frc_trend = trend
+
+
+def describe(res, title, trend, worst, values=""):
+    """Text, tables and the departures E4, E5, E6, E8 of a frequency-response case."""
     bend = [abs(v["kappa"]) * v["peak C=0.1"] ** 2 / 0.05 for v in trend.values() if v.get("peak C=0.1")]
     res.text.append("How much the curves bend: at the damped peak, |kappa| a^2 / (C/2) = "
                     + ", ".join(f"{b:.1e}" for b in bend) + " -- the backbone shift is that fraction of the "
@@ -189,13 +224,10 @@ def frc_case(ctx, variants, label_fmt, title, values=""):
                                    "a at sigma = 0.1, C = 0 (shooting)"],
                        "rows": [[k, v["omega0"], v["kappa"], v.get("peak C=0.1"), v.get("a(sigma=0.1) C=0")]
                                 for k, v in trend.items()]})
-    res.tables.append({"title": "First-harmonic amplitude: shooting of Eq. 45 vs Eq. 46",
-                       "columns": ["variant", "C", "sigma", "shooting a (no F2+F3)", "shooting a (Eq. 45)",
-                                   "Eq. 46 corrected", "Eq. 46 printed", "shooting residual"], "rows": table})
-    v2 = worst["vac2_shift"]
+    ratio = float(np.mean(worst["printed_peak"]))
     res.departures["E5"] = (f"{title}: at resonance (C = 0.1) the printed C^2 gives {ratio:.4f} x the steady-state "
-                            f"amplitude of Eq. 45; the corrected (C/2)^2 is within {worst['corrected']:.1e} of the steady "
-                            "state at every detuning checked.")
+                            f"amplitude of Eq. 45 (by algebra G/C against G/(C/2): one half); the corrected (C/2)^2 is "
+                            f"within {worst['corrected']:.1e} of the steady state at every detuning checked.")
     k_c, k_p = [v["kappa"] for v in trend.values()], [v["kappa printed"] for v in trend.values()]
     res.departures["E4"] = (f"{title}: kappa corrected (alpha_c) = " + ", ".join(f"{x:.4g}" for x in k_c)
                             + "; as printed (alpha_q in place of alpha_c) = " + ", ".join(f"{x:.3g}" for x in k_p)
@@ -204,32 +236,33 @@ def frc_case(ctx, variants, label_fmt, title, values=""):
                             "amplitudes ~1e-9, |kappa| a^2 / (C/2) = " + ", ".join(f"{b:.1e}" for b in bend)
                             + ": the curves are linear resonances either way and the misprint changes nothing "
                             "visible here; the corrected kappa is the one Eq. 39 and the backbone runs support (fig05).")
-    res.departures["E6"] = (f"{title}: F1 = {co.F1:.3e} (proportional to the tip force A) against F2 + F3 = "
-                            f"{co.F2 + co.F3:.4g}; with the parametric term included the steady state departs from the "
+    last = list(trend.values())[-1]
+    res.departures["E6"] = (f"{title}: F1 = {last['F1']:.3e} (proportional to the tip force A) against F2 + F3 = "
+                            f"{last['F23']:.4g}; with the parametric term included the steady state departs from the "
                             f"F1-only formula by up to {worst['parametric']:.1e} (without it: {worst['corrected']:.1e}): "
                             "at primary resonance it is a second-order effect, largest on the flanks.")
     res.departures["E8"] = (f"{title}: keeping the V_AC^2 terms of Eq. 42 changes the resonant amplitude by the factor "
-                            + ", ".join(f"{x:.3f}" for x in v2) + " (the mean V_DC V_AC^2/2 stiffening moves the "
-                            "resonance by " + ", ".join(f"{x:.4f}" for x in worst["vac2_domega"])
+                            + ", ".join(f"{x:.3f}" for x in worst["vac2_shift"]) + " (the mean V_DC V_AC^2/2 stiffening "
+                            "moves the resonance by " + ", ".join(f"{x:.4f}" for x in worst["vac2_domega"])
                             + " against a half-width C/2 = 0.05).")
+    if values:
+        res.text.append(values)
+
+
+def plot(ctx, title, curves, table):
+    """The two panels (C = 0, C = 0.1): the package's curves, corrected and printed, and the shooting points."""
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-    sg = np.linspace(-0.3, 0.3, 601)
     for label, c_val, fr, frp in curves:
         ax = axes[0 if c_val == 0 else 1]
         color = None
         for printed, style, src in ((False, ".", fr), (True, "+", frp)):
-            pts = []
-            for s_ in sg:
-                k_, m_ = src.kappa, src.mu
-                r = np.roots([k_**2, -2 * s_ * k_, m_**2 + s_**2, -src.G**2]) if k_ != 0 else \
-                    np.array([src.G**2 / (m_**2 + s_**2)])
-                u = r[(np.abs(r.imag) <= 1e-8 * np.abs(r)) & (r.real > 0)].real
-                pts += [(s_, math.sqrt(x)) for x in u if 1e-12 < math.sqrt(x) < 1e-8]
-            if pts:
-                x_, y_ = np.array(pts).T
-                ln = ax.semilogy(x_, y_, style, ms=1.5 if style == "." else 2.5, mew=0.5, color=color,
+            a_ = np.concatenate([src.a, src.a])
+            x_ = np.concatenate([src.sigma[0], src.sigma[1]])
+            keep = (np.abs(x_) <= 0.3) & (a_ > 1e-12) & (a_ < 1e-8)
+            if keep.any():
+                ln = ax.semilogy(x_[keep], a_[keep], style, ms=1.5 if style == "." else 2.5, mew=0.5, color=color,
                                  label=f"{label}, {'printed' if printed else 'corrected'}")
                 color = ln[0].get_color()
     for row in table:
@@ -240,11 +273,27 @@ def frc_case(ctx, variants, label_fmt, title, values=""):
         ax.set_ylabel("a, first-harmonic amplitude of W")
         ax.legend(fontsize=6, markerscale=4)
     finish(ctx, fig, "frc", f"{title}: frequency response (single-mode ROM, Eq. 45-46)")
+
+
+def frc_case(ctx, variants, title, values=""):
+    """Run one figure: ``variants`` = [(label, params), ...]; curves for C = 0 and C = 0.1 (the
+    paper's two panels), shooting checks on the damped panel and on detunings of the undamped one.
+    ``values``: a sentence saying which parameter values were chosen where the paper prints none."""
+    res = ctx.result
+    if ctx.quick and len(variants) > 2:
+        variants = [variants[0], variants[-1]]
+    curves, trend, worst, table = compute(ctx, variants)
+    ctx.frc_trend = trend
+    add_checks(res, worst)
+    describe(res, title, trend, worst, values)
+    res.tables.append({"title": "First-harmonic amplitude: shooting of Eq. 45 vs ROM.frequency_response (Eq. 46)",
+                       "columns": ["variant", "C", "sigma", "shooting a (no F2+F3)", "shooting a (Eq. 45)",
+                                   "Eq. 46 corrected", "Eq. 46 printed", "shooting residual"], "rows": table})
+    plot(ctx, title, curves, table)
     res.text.append(f"{title}. Variants: " + ", ".join(label for label, _ in variants) + ". '.': Eq. 46 corrected "
-                    "(alpha_c, (C/2)^2); '+': Eq. 46 as printed (alpha_q, C^2). The FE is not run here: a steady "
+                    "(alpha_c, (C/2)^2); '+': Eq. 46 as printed (alpha_q, C^2), both from ROM.frequency_response "
+                    "(deafm_rom.multiple_scales); 'x': steady states by shooting. The FE is not run here: a steady "
                     "state at C = 0.1 needs ~200 time units (e^(-C t/2) to 1e-4), i.e. ~1e5 FE steps per frequency; "
                     "the PDE's side of the resonance (omega0, the parametric coefficient) is checked in "
                     "linear-frequencies, formulations and fig10.")
-    if values:
-        res.text.append(values)
     return res

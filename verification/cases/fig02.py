@@ -22,6 +22,10 @@ TITLE = "Fig. 2: free vibration, ROM (BDF) vs multiple scales (Eq. 38), FE"
 ORDER = 20
 
 A0 = 1e-4
+CHECKS = ("status: reached t_end", "max |W_BDF - W_Eq38| / a0",
+          "frequency from BDF run vs exact cubic-oscillator frequency",
+          "Eq. 39 frequency vs exact cubic-oscillator frequency",
+          "FE run frequency vs ROM run corrected to the exact omega1 and the FE time step")
 
 
 def run(ctx):
@@ -41,36 +45,35 @@ def run(ctx):
     om_exact = cubic_oscillator_frequency(c.omega0, c.alpha_q, c.alpha_c, A0)
     om_39 = float(rom.backbone(A0))
     res.add(
-        close("status: reached t_end", tr.status, 0, atol=0, source="solver contract (Trajectory.status)",
+        close("status: reached t_end", tr.status, 0, atol=0, basis="consistency", source="solver contract (Trajectory.status)",
               note="no contact is expected: the tip moves 12 nm of the 60 nm gap"),
-        close("max |W_BDF - W_Eq38| / a0", err, 0.0, atol=1e-3,
-              source="Eq. 38 with Eq. 39 frequency (paper, Section 4.1)",
+        close("max |W_BDF - W_Eq38| / a0", err, 0.0, atol=1e-3, basis="cross-model",
+              source="Eq. 38 with Eq. 39 frequency (paper, Section 4.1), the package's ROM.free_vibration",
               note="Eq. 38 drops the Taylor remainder of f (Eq. 30) and the constants of erratum 3 "
                    "(2.5e-5 a0); measured ~2e-4 a0 over 10 time units; 1e-3 a0 is invisible on Fig. 2"),
         close("frequency from BDF run vs exact cubic-oscillator frequency", om_num, om_exact, rtol=1e-5,
+              basis="independent",
               source="exact period of Eq. 37 by quadrature (references.cubic_oscillator_frequency)",
               note="full model vs its cubic Taylor model differ by the f remainder (~1e-5 relative at "
                    "a0 = 1e-4); crossing-time interpolation error < 1e-7"),
-        close("Eq. 39 frequency vs exact cubic-oscillator frequency", om_39, om_exact, rtol=1e-6,
+        close("Eq. 39 frequency vs exact cubic-oscillator frequency", om_39, om_exact, rtol=1e-6, basis="independent",
               source="exact period of Eq. 37 by quadrature",
               note="Eq. 39 is second order in a0; the next term is O((kappa a0^2/omega0)^2) ~ 1e-8"),
     )
-    tf = None
-    with ctx.optional("FE comparison"):
-        BeamFE = ctx.fe_class()
-        fe = BeamFE(p, n_elements=8 if ctx.quick else 16)
-        with ctx.timer("FE generalized-alpha"):
-            tf = fe.simulate(t_end, W0=A0)
-        om_fe = measure.crossing_frequency(tf.t, tf.W)
-        # single-mode truncation 1.5e-4 removed, trapezoidal period elongation (omega dt)^2/12 = 3.3e-4 added
-        om_pred = fe_run_frequency(p.nondim, om_num, c.omega0, tf.info["dt"])
-        shift = abs(om_num / c.omega0 - 1)
-        res.add(close("FE run frequency vs ROM run corrected to the exact omega1 and the FE time step", om_fe,
-                      om_pred, rtol=1e-5 + 0.05 * shift,
-                      source="the other model (ROM BDF run), exact characteristic equation, trapezoidal-rule "
-                             "period error (references)",
-                      note=f"left: the single-mode error of the nonlinear shift ({shift:.1e}); allowed 5% of it "
-                           "(measured 2.5%, fig05) + 1e-5 for the FE mesh and the crossing fit"))
+    BeamFE = ctx.fe_class()
+    fe = BeamFE(p, n_elements=8 if ctx.quick else 16)
+    with ctx.timer("FE generalized-alpha"):
+        tf = fe.simulate(t_end, W0=A0)
+    om_fe = measure.crossing_frequency(tf.t, tf.W)
+    # single-mode truncation 1.5e-4 removed, trapezoidal period elongation (omega dt)^2/12 = 3.3e-4 added
+    om_pred = fe_run_frequency(p.nondim, om_num, c.omega0, tf.info["dt"])
+    shift = abs(om_num / c.omega0 - 1)
+    res.add(close("FE run frequency vs ROM run corrected to the exact omega1 and the FE time step", om_fe,
+                  om_pred, rtol=1e-5 + 0.05 * shift, basis="cross-model",
+                  source="the other model (ROM BDF run), exact characteristic equation, trapezoidal-rule "
+                         "period error (references)",
+                  note=f"left: the single-mode error of the nonlinear shift ({shift:.1e}); allowed 5% of it "
+                       "(measured 2.5%, fig05) + 1e-5 for the FE mesh and the crossing fit"))
     import matplotlib.pyplot as plt
     from scipy.interpolate import CubicSpline
 
@@ -80,11 +83,10 @@ def run(ctx):
     ax[0].plot(tr.t[zoom], W_ms[zoom], "--", label="multiple scales (Eq. 38)")
     # magnitudes on a log axis: the two differences are 3 decades apart
     ax[1].semilogy(tr.t, np.maximum(np.abs(tr.W - W_ms) / A0, 1e-9), lw=0.6, label="|ROM BDF - Eq. 38|")
-    if tf is not None:
-        zf = tf.t >= t_end - 0.5
-        ax[0].plot(tf.t[zf], tf.W[zf], ":", label="FE (generalized-alpha)")
-        ax[1].semilogy(tf.t, np.maximum(np.abs(tf.W - CubicSpline(tr.t, tr.W)(tf.t)) / A0, 1e-9), lw=0.6,
-                       label=f"|FE - ROM BDF| (frequencies {abs(om_fe / om_num - 1):.1e} apart)")
+    zf = tf.t >= t_end - 0.5
+    ax[0].plot(tf.t[zf], tf.W[zf], ":", label="FE (generalized-alpha)")
+    ax[1].semilogy(tf.t, np.maximum(np.abs(tf.W - CubicSpline(tr.t, tr.W)(tf.t)) / A0, 1e-9), lw=0.6,
+                   label=f"|FE - ROM BDF| (frequencies {abs(om_fe / om_num - 1):.1e} apart)")
     ax[0].set_title(f"W(t), last 0.5 of {t_end:g} time units", fontsize=8)
     ax[0].set_ylabel("W (modal amplitude)")
     ax[1].set_title("differences over the whole run, in units of a0", fontsize=8)

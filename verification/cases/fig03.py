@@ -21,6 +21,9 @@ ID = "fig03"
 TITLE = "Fig. 3: free vibration, c = 0 (time history, phase plane, periodicity)"
 ORDER = 30
 A0 = 1e-4
+CHECKS = ("spread of successive maxima / a0", "orbit closure after one period, |dW| / a0",
+          "orbit closure after one period, |dW'| / (omega0 a0)",
+          "period-averaged frequency vs exact cubic-oscillator frequency")
 
 
 def run(ctx):
@@ -45,16 +48,16 @@ def run(ctx):
     om_ex = cubic_oscillator_frequency(co.omega0, co.alpha_q, co.alpha_c, A0)
     tol_int = 1e-4 if ctx.quick else 1e-5
     res.add(
-        at_most("spread of successive maxima / a0", spread, tol_int,
+        at_most("spread of successive maxima / a0", spread, tol_int, basis="consistency",
                 source="energy conservation of the undamped model (c = 0)",
                 note="time-integration error at rtol 1e-8 (quick) / 1e-10 (full), measured ~1e-6"),
-        at_most("orbit closure after one period, |dW| / a0", gapW, tol_int,
+        at_most("orbit closure after one period, |dW| / a0", gapW, tol_int, basis="consistency",
                 source="periodic orbit of a conservative one-degree-of-freedom system",
                 note="same integration error; spline interpolation error ~1e-8"),
-        at_most("orbit closure after one period, |dW'| / (omega0 a0)", gapV, tol_int,
+        at_most("orbit closure after one period, |dW'| / (omega0 a0)", gapV, tol_int, basis="consistency",
                 source="periodic orbit of a conservative one-degree-of-freedom system",
                 note="same integration error"),
-        close("period-averaged frequency vs exact cubic-oscillator frequency", om, om_ex, rtol=1e-5,
+        close("period-averaged frequency vs exact cubic-oscillator frequency", om, om_ex, rtol=1e-5, basis="independent",
               source="exact period of Eq. 37 by quadrature",
               note="the full model's f remainder beyond the cubic Taylor model is ~1e-6 relative at a0 = 1e-4"),
     )

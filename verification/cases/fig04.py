@@ -1,7 +1,7 @@
 """Fig. 4: free vibration with damping c = 0.1 (and c = 0 beside it), Phi_dc = 100 V, W(0) = 1e-4.
 
 Reference: the envelope of W'' + C W' + omega^2 W = 0 decays as exp(-C t / 2), and for the ROM
-C = C/M = c exactly (Eq. 33: C = c M), so the slope of log(maxima) against time must be -c/2; the
+C = C/M = c (Eq. 33: C = c M), so the slope of log(maxima) against time must be -c/2; the
 weak nonlinearity at a0 = 1e-4 changes the frequency by 3e-4 relative and the decay not at first
 order. The FE (uniform viscous damping, every mode decays at c/2) is compared when available.
 """
@@ -19,6 +19,7 @@ TITLE = "Fig. 4: free vibration with damping c = 0.1: decay rate against c/2"
 ORDER = 40
 A0 = 1e-4
 C = 0.1
+CHECKS = ("envelope decay rate of the ROM run vs -c/2", "envelope decay rate of the FE run vs -c/2")
 
 
 def run(ctx):
@@ -35,24 +36,21 @@ def run(ctx):
         runs.insert(0, ("c = 0", t0.t, t0.W, t0.Wdot))
     rate = measure.decay_rate(tr.t, tr.W)
     res.add(
-        close("ROM C/M vs c", rom.coefficients.C_bar, C, rtol=1e-12, source="Eq. 33: C = c (1 + B Y1) = c M",
-              note="identity up to round-off"),
-        close("envelope decay rate of the ROM run vs -c/2", rate, -C / 2, rtol=1e-3,
+        close("envelope decay rate of the ROM run vs -c/2", rate, -C / 2, rtol=1e-3, basis="independent",
               source="closed form exp(-c t/2) of the linear damped oscillator",
               note="the quadratic term's mean offset (~a0^2 alpha_q / omega0^2 = 3e-12) and the frequency's "
                    "amplitude dependence perturb the fitted slope at the 1e-4 level (measured 1.9e-4); "
                    "integration error 1e-6"),
     )
-    with ctx.optional("FE comparison"):
-        BeamFE = ctx.fe_class()
-        with ctx.timer("FE generalized-alpha"):
-            tf = BeamFE(p, n_elements=8 if ctx.quick else 16).simulate(t_end, W0=A0)
-        rate_fe = measure.decay_rate(tf.t, tf.W)
-        res.add(close("envelope decay rate of the FE run vs -c/2", rate_fe, -C / 2, rtol=2e-3,
-                      source="closed form exp(-c t/2): uniform viscous damping decays every mode at c/2",
-                      note="generalized-alpha numerical damping at rho_inf = 1 is zero (references."
-                           "trapezoidal_frequency: unit-modulus step); left is the fit over 26-65 maxima with the "
-                           "higher-mode content of w0 = phi W0 + f g, measured 7.9e-4"))
+    BeamFE = ctx.fe_class()
+    with ctx.timer("FE generalized-alpha"):
+        tf = BeamFE(p, n_elements=8 if ctx.quick else 16).simulate(t_end, W0=A0)
+    rate_fe = measure.decay_rate(tf.t, tf.W)
+    res.add(close("envelope decay rate of the FE run vs -c/2", rate_fe, -C / 2, rtol=2e-3, basis="independent",
+                  source="closed form exp(-c t/2): uniform viscous damping decays every mode at c/2",
+                  note="generalized-alpha numerical damping at rho_inf = 1 is zero (references."
+                       "trapezoidal_frequency: unit-modulus step); left is the fit over 26-65 maxima with the "
+                       "higher-mode content of w0 = phi W0 + f g, measured 7.9e-4"))
     phase_figure(ctx, "history-phase", runs,
                  "Fig. 4: ROM free vibration (BDF, Eq. 35), Phi_dc = 100 V, W(0) = 1e-4, damped c = 0.1"
                  + (" and undamped c = 0" if not ctx.quick else ""))

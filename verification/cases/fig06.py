@@ -3,13 +3,14 @@ corrected and as printed, checked against steady states of Eq. 45 by shooting (s
 
 from deafm import presets
 
-from ._frc import frc_case
+from ._frc import FRC_CHECKS, frc_case
 
 ID = "fig06"
 TITLE = "Fig. 6: frequency response, damping C = 0 and 0.1 (Eq. 46 corrected and printed vs shooting)"
 ORDER = 90
+CHECKS = FRC_CHECKS
 
 
 def run(ctx):
     p = presets.paper(phi_dc=100.0, phi_ac=20.0)
-    return frc_case(ctx, [("Phi_dc=100 V, Phi_ac=20 V", p)], "", "Fig. 6")
+    return frc_case(ctx, [("Phi_dc=100 V, Phi_ac=20 V", p)], "Fig. 6")

@@ -23,6 +23,8 @@ ORDER = 10
 
 ALPHA_Q_PRINTED = 0.0441058
 ALPHA_C_PRINTED = -1.34858e8
+CHECKS = (("alpha_q vs printed", "alpha_c vs printed") + tuple(f"Y{i} (paper)" for i in range(1, 12))
+          + tuple(f"{g} ({f})" for g in ("omega0", "alpha_q", "alpha_c") for f in ("paper", "variational")))
 
 
 def _mode1():
@@ -94,22 +96,22 @@ def run(ctx):
         Yv, grpv = independent_coefficients(p, "variational")
     src = "printed in the paper, Section 5"
     res.add(
-        close("alpha_q vs printed", c.alpha_q, ALPHA_Q_PRINTED, rtol=2e-5, source=src,
+        close("alpha_q vs printed", c.alpha_q, ALPHA_Q_PRINTED, rtol=2e-5, basis="independent", source=src,
               note="printed to 6 digits (half a unit of the last is 1.1e-6); the computed 0.04410618 is "
                    "8.6e-6 off, i.e. the paper's rounded constants move the 6th digit by ~4 units; 2e-5 allows that"),
-        close("alpha_c vs printed", c.alpha_c, ALPHA_C_PRINTED, rtol=1e-5, source=src,
+        close("alpha_c vs printed", c.alpha_c, ALPHA_C_PRINTED, rtol=1e-5, basis="independent", source=src,
               note="printed to 6 digits: half a unit of the last is 3.7e-6 relative, and the computed "
                    "-1.3485852e8 (3.9e-6 off) would round to ...859, so the paper truncated or used constants "
                    "rounded differently; 1e-5 allows about one unit of the 6th digit"),
     )
     note_q = "fixed Gauss-Legendre vs adaptive quadrature at 1e-11: both resolve these smooth integrands far below 1e-9"
     for name in [f"Y{i}" for i in range(1, 12)]:
-        res.add(close(f"{name} (paper)", c.Y[name], Y[name], rtol=1e-9,
+        res.add(close(f"{name} (paper)", c.Y[name], Y[name], rtol=1e-9, basis="independent",
                       source="Eq. 28 by adaptive quadrature with an independent mode-shape code", note=note_q))
     for name in ("omega0", "alpha_q", "alpha_c"):
-        res.add(close(f"{name} (paper)", getattr(c, name), grp[name], rtol=1e-9,
+        res.add(close(f"{name} (paper)", getattr(c, name), grp[name], rtol=1e-9, basis="independent",
                       source="Eq. 31, 33, 37 from the independent Y", note=note_q))
-        res.add(close(f"{name} (variational)", getattr(cv, name), grpv[name], rtol=1e-9,
+        res.add(close(f"{name} (variational)", getattr(cv, name), grpv[name], rtol=1e-9, basis="independent",
                       source="Hamilton weak form integrals by adaptive quadrature", note=note_q))
     res.tables.append({
         "title": "Single-mode groups (paper formulation | variational formulation | printed)",
