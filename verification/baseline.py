@@ -8,6 +8,11 @@ check flipped from passed to failed. A check of the baseline that is absent from
 in both (renamed or dropped) is listed under ``missing`` and fails the run too: otherwise a renamed
 check would silently leave the regression comparison. Cases not run this time (``--only``) are not
 compared.
+
+Baselines of schema ``deafm-verify/1`` (before checks had a ``basis``) are read as they are: the
+comparison uses value, reference, kind, tolerance and passed only. Each row carries the current
+check's basis, and ``basis_changed`` lists the checks whose basis differs from a baseline that
+has one (a reclassification, reported, not a failure). Another schema is refused.
 """
 
 from __future__ import annotations
@@ -16,7 +21,10 @@ import json
 import math
 from pathlib import Path
 
-__all__ = ["load_baseline", "compare"]
+__all__ = ["SCHEMAS", "load_baseline", "compare"]
+
+#: results.json schemas a baseline may have (1: no ``basis`` on the checks).
+SCHEMAS = ("deafm-verify/1", "deafm-verify/2")
 
 
 def load_baseline(path) -> dict:
@@ -29,6 +37,9 @@ def load_baseline(path) -> dict:
         raise ValueError(f"--baseline: {str(path)!r} is not JSON ({exc})") from None
     if not isinstance(data, dict) or "cases" not in data:
         raise ValueError(f"--baseline: {str(path)!r} is not a deafm verify results.json (no 'cases')")
+    schema = data.get("schema")
+    if schema not in SCHEMAS:
+        raise ValueError(f"--baseline: {str(path)!r} has schema {schema!r}; readable schemas are {SCHEMAS}")
     return data
 
 
@@ -43,9 +54,11 @@ def _checks(data) -> dict:
 def compare(current: dict, baseline: dict) -> dict:
     """Drift table ``{"compared": n, "flagged": [...], "rows": [...]}`` of current vs baseline."""
     now, old = _checks(current), _checks(baseline)
-    rows, flagged = [], []
+    rows, flagged, basis_changed = [], [], []
     for key in sorted(set(now) & set(old)):
         c, b = now[key], old[key]
+        if b.get("basis") is not None and b.get("basis") != c.get("basis"):
+            basis_changed.append(f"{key[0]}/{key[1]}: {b['basis']} -> {c.get('basis')}")
         v, vb = c.get("value"), b.get("value")
         if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in (v, vb)):
             continue
@@ -57,11 +70,13 @@ def compare(current: dict, baseline: dict) -> dict:
         else:
             allowed = math.inf
         bad = drift > allowed or (b.get("passed") and not c.get("passed"))
-        row = {"case": key[0], "check": key[1], "value": v, "baseline": vb, "drift": drift,
+        row = {"case": key[0], "check": key[1], "basis": c.get("basis"), "value": v, "baseline": vb, "drift": drift,
                "allowed": allowed if math.isfinite(allowed) else None, "flagged": bool(bad)}
         rows.append(row)
         if bad:
             flagged.append(row)
     ran = {c["id"] for c in current.get("cases", []) if c.get("status") == "ok"}
     missing = sorted(f"{k[0]}/{k[1]}" for k in set(old) - set(now) if k[0] in ran)
-    return {"compared": len(rows), "flagged": flagged, "rows": rows, "missing": missing}
+    has_basis = all("basis" in c for c in old.values())
+    return {"compared": len(rows), "flagged": flagged, "rows": rows, "missing": missing,
+            "basis_changed": basis_changed, "baseline_has_basis": has_basis}

@@ -239,6 +239,10 @@ def render_html(results: dict) -> str:
         out.append(f"<h2>Baseline comparison</h2><p>{b['compared']} checks compared with "
                    f"{_e(b.get('file', ''))}; {len(b['flagged'])} drifts beyond tolerance; "
                    f"{len(b.get('missing', []))} checks of the baseline missing from this run.</p>")
+        if not b.get("baseline_has_basis", True):
+            out.append("<p>The baseline predates the check bases (schema deafm-verify/1): values compared only.</p>")
+        if b.get("basis_changed"):
+            out.append("<p>Reclassified since the baseline: " + ", ".join(_e(m) for m in b["basis_changed"]) + "</p>")
         if b.get("missing"):
             out.append("<p class='fail'>Missing (renamed or dropped): " + ", ".join(_e(m) for m in b["missing"]) + "</p>")
         if b["flagged"]:

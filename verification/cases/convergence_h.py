@@ -19,6 +19,10 @@ from ._common import finish, linear_loads, paper
 ID = "convergence-h"
 TITLE = "FE h-refinement: frequency, static tip, transient tip -- observed order and GCI"
 ORDER = 130
+T_FIX = 0.2  # a fixed time where the tip is not near a turning point of the error
+CHECKS = tuple(c.format(q) for q in ("first frequency", "static tip (m)") for c in (
+    "{}: observed order against the exact value", "{}: exact error / GCI of the finest grid")) + (
+    f"transient tip at t = {T_FIX}: three-grid observed order", f"transient tip at t = {T_FIX}: GCI of the finest grid")
 
 
 def run(ctx):
@@ -30,7 +34,7 @@ def run(ctx):
     om_ex = beam_frequencies(1, P, nd.eta, k, "paper")[0]
     tip_ex = static_tip_deflection(F0, P, nd.eta, k, "paper") * p.L
     meshes = [4, 8, 16] if ctx.quick else [2, 4, 8, 16]
-    t_fix, dt = 0.2, 1e-4  # a fixed time where the tip is not near a turning point of the error
+    t_fix, dt = T_FIX, 1e-4
     om, tip, ttip = [], [], []
     for n in meshes:
         fe = BeamFE(p, n_elements=n)
@@ -46,22 +50,24 @@ def run(ctx):
     rows = []
     for name, vals, e, ref in (("first frequency", om, e_om, om_ex), ("static tip (m)", tip, e_tip, tip_ex)):
         order = gci.slope(h[-2:], e[-2:])
-        res.add(within(f"{name}: observed order against the exact value", order, 3.7, 4.3,
+        res.add(within(f"{name}: observed order against the exact value", order, 3.7, 4.3, basis="independent",
                        source="exact reference (references); theory: order 4 for cubic Hermite",
                        note="slope between the two finest meshes; +-0.3 for pre-asymptotic curvature"))
         p3 = gci.observed_order(vals[-1], vals[-2], vals[-3])
         g = gci.gci_fine(vals[-1], vals[-2], p3)
         res.add(at_most(f"{name}: exact error / GCI of the finest grid", abs(vals[-1] / ref - 1) / g, 1.0,
+                        basis="independent",
                         source="Roache's GCI (Fs = 1.25) must bracket the exact value",
                         note="an error band that failed to contain the exact value would make the GCI useless"))
         rows.append([name, *vals, ref, order, p3, g])
     p3 = gci.observed_order(ttip[-1], ttip[-2], ttip[-3])
     g = gci.gci_fine(ttip[-1], ttip[-2], p3)
-    res.add(within(f"transient tip at t = {t_fix}: three-grid observed order", p3, 3.5, 4.5,
-                   source="theory: order 4 in space at fixed dt = 1e-4 (the time error is common to all meshes)",
+    res.add(within(f"transient tip at t = {t_fix}: three-grid observed order", p3, 3.5, 4.5, basis="consistency",
+                   source="theory: order 4 in space at fixed dt = 1e-4 (the time error is common to all meshes); "
+                          "no exact value: the FE's own three grids",
                    note="three-grid order is noisier than an error slope: +-0.5"),
-            at_most(f"transient tip at t = {t_fix}: GCI of the finest grid", g, 1e-5,
-                    source="Roache's GCI (Fs = 1.25)",
+            at_most(f"transient tip at t = {t_fix}: GCI of the finest grid", g, 1e-5, basis="consistency",
+                    source="Roache's GCI (Fs = 1.25) of the FE's own three grids",
                     note="measured ~1.6e-6 at 16 elements: the first-mode motion is well resolved"))
     rows.append([f"transient tip at t = {t_fix} (m)", *ttip, gci.richardson(ttip[-1], ttip[-2], p3), None, p3, g])
     res.tables.append({"title": "h-refinement (paper formulation, 100 V)",

@@ -19,13 +19,24 @@ TITLE = "ROM convergence with the number of modes (frequency, static tip) toward
 ORDER = 140
 
 
+def _modes(quick):
+    return [1, 2, 4] if quick else [1, 2, 4, 8]
+
+
+def CHECKS(quick):
+    n = _modes(quick)[-1]
+    return tuple(c.format(f) for f in ("paper", "variational") for c in (
+        "first-frequency error decreases with n_modes ({})", "static-tip error decreases with n_modes ({})",
+        f"first-frequency error with {n} modes ({{}})", f"static-tip error with {n} modes ({{}})"))
+
+
 def run(ctx):
     res = ctx.result
     ROM = ctx.rom_class()
     p = paper(ctx)
     nd = p.nondim
     P, k, F0 = linear_loads(nd)
-    modes = [1, 2, 4] if ctx.quick else [1, 2, 4, 8]
+    modes = _modes(ctx.quick)
     rows = []
     import matplotlib.pyplot as plt
 
@@ -43,30 +54,29 @@ def run(ctx):
             e_tip.append(abs(tip / tip_ex - 1))
             rows.append([form, n, om, om_ex, e_om[-1], tip, tip_ex, e_tip[-1]])
         res.add(holds(f"first-frequency error decreases with n_modes ({form})", bool(np.all(np.diff(e_om) < 0)),
-                      source="exact characteristic equation", note="Galerkin convergence"),
+                      basis="consistency", source="exact characteristic equation", note="a trend: Galerkin convergence"),
                 holds(f"static-tip error decreases with n_modes ({form})", bool(np.all(np.diff(e_tip) < 0)),
-                      source="exact linear static solution", note="Galerkin convergence"),
+                      basis="consistency", source="exact linear static solution", note="a trend: Galerkin convergence"),
                 at_most(f"first-frequency error with {modes[-1]} modes ({form})", e_om[-1],
-                        1.5e-5 if ctx.quick else 2e-6, source="exact characteristic equation",
+                        1.5e-5 if ctx.quick else 2e-6, basis="independent", source="exact characteristic equation",
                         note="measured 3.4e-6 / 7.0e-6 (4 modes) and 2.5e-7 / 9.6e-7 (8 modes), paper / "
                              "variational; the bound is twice the larger"),
                 at_most(f"static-tip error with {modes[-1]} modes ({form})", e_tip[-1], 1e-4 if ctx.quick else 2e-5,
-                        source="exact linear static solution",
+                        basis="independent", source="exact linear static solution",
                         note="a point load converges slowly in modes: measured 4.8e-5 / 5.1e-5 (4 modes), "
                              "1.0e-5 / 8.6e-6 (8 modes), paper / variational; the bound is twice the larger"))
         res.text.append(f"{form}: observed rate of the frequency error between the last two n_modes: "
                         f"{-gci.slope(modes[-2:], e_om[-2:]):.2f}; of the static tip: {-gci.slope(modes[-2:], e_tip[-2:]):.2f}.")
         ax.loglog(modes, e_om, "o-", label=f"frequency, {form}")
         ax.loglog(modes, e_tip, "s--", label=f"static tip, {form}")
-    with ctx.optional("FE beside the ROM"):
-        fe_om = {f: float(np.real(ctx.fe_class()(p, n_elements=32, formulation=f).frequencies(1)[0]))
-                 for f in ("paper", "variational")}
-        for r in rows:
-            r.append(fe_om[r[0]])
-        res.text.append("FE (32 elements) first frequency: " + ", ".join(f"{f} {v:.8f}" for f, v in fe_om.items()))
+    BeamFE = ctx.fe_class()
+    fe_om = {f: float(np.real(BeamFE(p, n_elements=32, formulation=f).frequencies(1)[0])) for f in ("paper", "variational")}
+    for r in rows:
+        r.append(fe_om[r[0]])
+    res.text.append("FE (32 elements) first frequency: " + ", ".join(f"{f} {v:.8f}" for f, v in fe_om.items()))
     res.tables.append({"title": "ROM vs number of modes (100 V)",
                        "columns": ["formulation", "n_modes", "omega1", "exact", "rel. error", "static tip (m)",
-                                   "exact tip (m)", "rel. error"] + (["FE omega1"] if len(rows[0]) > 8 else []),
+                                   "exact tip (m)", "rel. error", "FE omega1"],
                        "rows": rows})
     ax.set_xticks(modes, [str(m) for m in modes])
     ax.minorticks_off()

@@ -20,62 +20,68 @@ from ._common import finish
 ID = "fig12"
 TITLE = "Fig. 12: static Delta-Z for ref42, closed form vs FE and ROM (1, 2, 4 modes)"
 ORDER = 60
+MODES = (1, 2, 4)
+CHECKS = ("ROM 1-mode fold Z* rel. error", "ROM fold error decreases with the number of modes (1, 2, 4)",
+          "ROM 4-mode fold Z* rel. error", "FE fold Z*", "FE fold Delta*", "FE curve: max |Z - Z_exact(Delta)| / Z*",
+          "FE stability flags wrong (away from the fold)")
 
 
-def run(ctx):
-    res = ctx.result
+def compute_rom(ctx, res, p, Zr, Zs):
+    """Static curves of the ROM with 1, 2, 4 modes and the relative error of their fold Z*
+    (NaN, which fails the checks, when a curve has not exactly one fold)."""
     ROM = ctx.rom_class()
-    p = presets.ref42()
-    ctx.record_params("ref42", p)
-    nd, L = p.nondim, p.L
-    Zs, Ds = (v * L for v in ref42_fold(nd.eta, nd.eta3))
-    Zr = np.array([0.8 * Zs, 10e-9])
-    exactZ = lambda delta: ref42_Z(np.asarray(delta) / L, nd.eta, nd.eta3) * L
-    curves = {}
-    modes = (1, 2, 4)
-    fold_err = []
-    for n in modes:
+    curves, fold_err = {}, []
+    for n in MODES:
         with ctx.timer(f"ROM {n} mode(s)"):
             sc = ROM(p, n_modes=n).static_curve(Zr)
         curves[f"ROM, {n} mode(s)"] = sc
         if len(sc.folds) != 1:
-            res.add(holds(f"ROM {n} mode(s): exactly one fold", False, source="closed form: one fold",
-                          note=f"found {len(sc.folds)}"))
+            res.text.append(f"ROM {n} mode(s): {len(sc.folds)} folds found where the closed form has one.")
+            fold_err.append(float("nan"))
             continue
         zf, df = sc.folds[0]
         fold_err.append(abs(zf / Zs - 1))
         res.tables.append({"title": f"ROM {n} mode(s) fold", "columns": ["Z* (m)", "Delta* (m)", "rel. error Z*"],
                            "rows": [[zf, df, fold_err[-1]]]})
-    if len(fold_err) == len(modes):
-        res.add(
-            at_most("ROM 1-mode fold Z* rel. error", fold_err[0], 2e-2, source="closed form Z* = 1.5 Delta*",
-                    note="single-mode Galerkin with the lifting g: the clamped-free mode is not the static "
-                         "tip-load shape; measured 1.3e-2 -- the size of the 'good agreement' of Fig. 12"),
-            holds("ROM fold error decreases with the number of modes (1, 2, 4)",
-                  bool(np.all(np.diff(fold_err) < 0)), source="closed form Z*",
-                  note="Galerkin convergence towards the exact static solution"),
-            at_most("ROM 4-mode fold Z* rel. error", fold_err[-1], 2e-4, source="closed form Z*",
-                    note="measured 5.5e-5; modal convergence of a point-load static response is algebraic (~n^-3)"),
-        )
-    with ctx.optional("FE curve"):
-        fe = ctx.fe_class()(p, n_elements=4 if ctx.quick else 8)
-        with ctx.timer("FE static curve"):
-            sc = fe.static_curve(Zr)
-        curves["FE"] = sc
-        zf, df = sc.folds[0]
-        dev = float(np.max(np.abs(sc.Z - exactZ(sc.delta))) / Zs)
-        far = np.abs(sc.delta / Ds - 1) > 1e-6
-        wrong = int(np.sum(sc.stable[far] != (sc.delta[far] > Ds)))
-        res.add(
-            close("FE fold Z*", zf, Zs, rtol=1e-9, units="m", source="closed form Z* = 1.5 Delta*",
-                  note="Hermite cubics are exact for a tip point load; the fold is located to solver precision"),
-            close("FE fold Delta*", df, Ds, rtol=1e-6, units="m", source="closed form (2 eta3/(3 eta))^(1/3)",
-                  note="Delta is flat-topped in Z at the fold (dZ/dDelta = 0): an error e in Z* allows sqrt(e) in Delta*"),
-            at_most("FE curve: max |Z - Z_exact(Delta)| / Z*", dev, 1e-9, source="closed form Z(Delta)",
-                    note="exact discretisation; Newton tolerance 1e-12"),
-            close("FE stability flags wrong (away from the fold)", wrong, 0, atol=0,
-                  source="closed form: stable iff Delta > Delta*", note="qualitative, must be exact"),
-        )
+    return curves, fold_err
+
+
+def add_rom_checks(res, fold_err):
+    res.add(
+        at_most(CHECKS[0], fold_err[0], 2e-2, basis="independent", source="closed form Z* = 1.5 Delta*",
+                note="single-mode Galerkin with the lifting g: the clamped-free mode is not the static "
+                     "tip-load shape; measured 1.3e-2 -- the size of the 'good agreement' of Fig. 12"),
+        holds(CHECKS[1], bool(np.all(np.diff(fold_err) < 0)), basis="consistency", source="closed form Z*",
+              note="a trend: Galerkin convergence towards the exact static solution"),
+        at_most(CHECKS[2], fold_err[-1], 2e-4, basis="independent", source="closed form Z*",
+                note="measured 5.5e-5; modal convergence of a point-load static response is algebraic (~n^-3)"),
+    )
+
+
+def fe_checks(ctx, res, p, Zr, Zs, Ds, exactZ):
+    """The FE static curve against the closed form; returns the curve."""
+    fe = ctx.fe_class()(p, n_elements=4 if ctx.quick else 8)
+    with ctx.timer("FE static curve"):
+        sc = fe.static_curve(Zr)
+    zf, df = sc.folds[0] if len(sc.folds) == 1 else (float("nan"), float("nan"))
+    dev = float(np.max(np.abs(sc.Z - exactZ(sc.delta))) / Zs)
+    far = np.abs(sc.delta / Ds - 1) > 1e-6
+    wrong = int(np.sum(sc.stable[far] != (sc.delta[far] > Ds)))
+    res.add(
+        close(CHECKS[3], zf, Zs, rtol=1e-9, units="m", basis="independent", source="closed form Z* = 1.5 Delta*",
+              note="Hermite cubics are exact for a tip point load; the fold is located to solver precision"),
+        close(CHECKS[4], df, Ds, rtol=1e-6, units="m", basis="independent",
+              source="closed form (2 eta3/(3 eta))^(1/3)",
+              note="Delta is flat-topped in Z at the fold (dZ/dDelta = 0): an error e in Z* allows sqrt(e) in Delta*"),
+        at_most(CHECKS[5], dev, 1e-9, basis="independent", source="closed form Z(Delta)",
+                note="exact discretisation; Newton tolerance 1e-12"),
+        close(CHECKS[6], wrong, 0, atol=0, basis="independent",
+              source="closed form: stable iff Delta > Delta*", note="qualitative, must be exact"),
+    )
+    return sc
+
+
+def plot(ctx, curves, Zs, Ds, exactZ):
     import matplotlib.pyplot as plt
 
     d = np.linspace(0.6 * Ds, 10e-9, 400)
@@ -99,6 +105,20 @@ def run(ctx):
     ax2.set_title("distance from the closed form (FE at round-off)", fontsize=8)
     ax2.legend(fontsize=7)
     finish(ctx, fig, "delta-z", "Fig. 12: ref42 cantilever (E I bending stiffness, erratum 9), static equilibria")
+
+
+def run(ctx):
+    res = ctx.result
+    p = presets.ref42()
+    ctx.record_params("ref42", p)
+    nd, L = p.nondim, p.L
+    Zs, Ds = (v * L for v in ref42_fold(nd.eta, nd.eta3))
+    Zr = np.array([0.8 * Zs, 10e-9])
+    exactZ = lambda delta: ref42_Z(np.asarray(delta) / L, nd.eta, nd.eta3) * L
+    curves, fold_err = compute_rom(ctx, res, p, Zr, Zs)
+    add_rom_checks(res, fold_err)
+    curves["FE"] = fe_checks(ctx, res, p, Zr, Zs, Ds, exactZ)
+    plot(ctx, curves, Zs, Ds, exactZ)
     res.text.append(f"Closed-form fold (jump to contact): Z* = {Zs * 1e9:.6f} nm, Delta* = {Ds * 1e9:.6f} nm.")
     res.departures["E9"] = (
         f"With E I as bending stiffness the FE reproduces the closed form to round-off and the fold at "

@@ -20,81 +20,69 @@ ID = "formulations"
 TITLE = "Paper vs variational formulation: frequency, backbone, static response"
 ORDER = 80
 FORMS = ("paper", "variational")
+AMPS = (1e-4, 3e-4)
+CHECKS = tuple(c.format(f) for f in FORMS for c in (
+    "ROM static tip at 100 V, rel. error ({})", "FE static tip at 100 V ({})", "ROM omega0 vs FE first frequency ({})",
+    "FE backbone verdict equals the ROM's sign of kappa ({})"))
 
 
-def run(ctx):
-    res = ctx.result
-    ROM = ctx.rom_class()
-    p = paper(ctx)
+def compute(ctx, p, form):
+    """One formulation: exact references, ROM and FE statics and frequency, FE run frequencies."""
     nd = p.nondim
     P, k, F0 = linear_loads(nd)
-    rows = []
-    fe_cls = None
-    with ctx.optional("FE comparison"):
-        fe_cls = ctx.fe_class()
-    amps = (1e-4, 3e-4)
-    om_fe_h = {}
-    for form in FORMS:
-        rom = ROM(p, formulation=form)
-        c = rom.coefficients
-        kap = kappa(c)
-        tip_ref = static_tip_deflection(F0, P, nd.eta, k, form) * p.L
-        om_ex = beam_frequencies(1, P, nd.eta, k, form)[0]
-        with ctx.timer("ROM equilibrium"):
-            tip_rom = rom.equilibrium().tip
-        res.add(at_most(f"ROM static tip at 100 V, rel. error ({form})", abs(tip_rom / tip_ref - 1), 0.06,
-                        source="exact linear static solution with the linearised tip load (references)",
-                        note="single-mode truncation of a point-load response: measured 3% (paper), 4.9% (variational)"))
-        row = [form, om_ex, c.omega0, c.alpha_c, kap, "softening" if kap < 0 else "hardening", tip_ref, tip_rom]
-        if fe_cls is not None:
-            fe = fe_cls(p, n_elements=8 if ctx.quick else 16, formulation=form)
-            with ctx.timer("FE equilibrium and frequency"):
-                tip_fe = fe.equilibrium().tip
-                om_fe = float(np.real(fe.frequencies(1)[0]))
-            res.add(
-                close(f"FE static tip at 100 V ({form})", tip_fe, tip_ref, rtol=1e-7, units="m",
-                      source="exact linear static solution (references)",
-                      note="O(h^4) discretisation of the axially loaded beam (measured 2e-9 at 16 el.) and the "
-                           "(w1/Z)^2 ~ 1e-10 tip-force linearisation"),
-                close(f"ROM omega0 vs FE first frequency ({form})", c.omega0, om_fe, rtol=1e-3,
-                      source="the other model (FE linearised about its equilibrium)",
-                      note="single-mode truncation: 1.5e-4 (paper), 5.6e-4 (variational)"),
-            )
-            om_runs = []
-            for a0 in amps:
-                with ctx.timer("FE runs"):
-                    tr = fe.simulate(1.0 if ctx.quick else 2.0, W0=a0)
-                om_runs.append(measure.crossing_frequency(tr.t, tr.W))
-            # the FE's linear frequency as its trapezoidal time stepping reproduces it (for the figure)
-            om_fe_h[form] = trapezoidal_frequency(om_fe, tr.info["dt"])
-            fe_verdict = "softening" if om_runs[1] < om_runs[0] else "hardening"
-            res.add(holds(f"FE backbone verdict equals the ROM's sign of kappa ({form}: {fe_verdict})",
-                          fe_verdict == row[5], source="the other model (ROM, Eq. 39)",
-                          note=f"FE run frequencies {om_runs[0]:.6f} (a0 = 1e-4), {om_runs[1]:.6f} (a0 = 3e-4)"))
-            row += [tip_fe, om_fe, om_runs[0], om_runs[1]]
-        rows.append(row)
-    cols = ["formulation", "exact omega1", "ROM omega0", "ROM alpha_c", "kappa (Eq. 39)", "ROM verdict",
-            "exact static tip (m)", "ROM static tip (m)"]
-    if fe_cls is not None:
-        cols += ["FE static tip (m)", "FE omega1", "FE run omega, a0=1e-4", "FE run omega, a0=3e-4"]
-    res.tables.append({"title": "Phi_dc = 100 V, side by side", "columns": cols, "rows": rows})
-    kp, kv = rows[0][4], rows[1][4]
-    res.departures["BC"] = (
-        f"The two end conditions give opposite backbones: kappa = {kp:.4g} (paper: softening) and {kv:.4g} "
-        f"(variational: hardening); first frequency {rows[0][1]:.5f} vs {rows[1][1]:.5f}; static tip "
-        f"{rows[0][6]:.4g} m vs {rows[1][6]:.4g} m. The paper's conclusion 'the resonance is softening' holds for "
-        "the printed boundary condition only; with the condition Hamilton's principle gives, the stretching "
-        "term makes the cantilever harden.")
+    rom = ctx.rom_class()(p, formulation=form)
+    c = rom.coefficients
+    d = {"form": form, "omega0": c.omega0, "alpha_c": c.alpha_c, "kappa": kappa(c),
+         "tip_ref": static_tip_deflection(F0, P, nd.eta, k, form) * p.L,
+         "om_ex": beam_frequencies(1, P, nd.eta, k, form)[0]}
+    with ctx.timer("ROM equilibrium"):
+        d["tip_rom"] = rom.equilibrium().tip
+    fe = ctx.fe_class()(p, n_elements=8 if ctx.quick else 16, formulation=form)
+    with ctx.timer("FE equilibrium and frequency"):
+        d["tip_fe"] = fe.equilibrium().tip
+        d["om_fe"] = float(np.real(fe.frequencies(1)[0]))
+    d["om_runs"] = []
+    for a0 in AMPS:
+        with ctx.timer("FE runs"):
+            tr = fe.simulate(1.0 if ctx.quick else 2.0, W0=a0)
+        d["om_runs"].append(measure.crossing_frequency(tr.t, tr.W))
+    # the FE's linear frequency as its trapezoidal time stepping reproduces it (for the figure)
+    d["om_fe_h"] = trapezoidal_frequency(d["om_fe"], tr.info["dt"])
+    d["rom_verdict"] = "softening" if d["kappa"] < 0 else "hardening"
+    d["fe_verdict"] = "softening" if d["om_runs"][1] < d["om_runs"][0] else "hardening"
+    return d
+
+
+def add_checks(res, d):
+    form = d["form"]
+    res.add(
+        at_most(f"ROM static tip at 100 V, rel. error ({form})", abs(d["tip_rom"] / d["tip_ref"] - 1), 0.06,
+                basis="independent", source="exact linear static solution with the linearised tip load (references)",
+                note="single-mode truncation of a point-load response: measured 3% (paper), 4.9% (variational)"),
+        close(f"FE static tip at 100 V ({form})", d["tip_fe"], d["tip_ref"], rtol=1e-7, units="m",
+              basis="independent", source="exact linear static solution (references)",
+              note="O(h^4) discretisation of the axially loaded beam (measured 2e-9 at 16 el.) and the "
+                   "(w1/Z)^2 ~ 1e-10 tip-force linearisation"),
+        close(f"ROM omega0 vs FE first frequency ({form})", d["omega0"], d["om_fe"], rtol=1e-3, basis="cross-model",
+              source="the other model (FE linearised about its equilibrium)",
+              note="single-mode truncation: 1.5e-4 (paper), 5.6e-4 (variational)"),
+        holds(f"FE backbone verdict equals the ROM's sign of kappa ({form})", d["fe_verdict"] == d["rom_verdict"],
+              basis="cross-model", source="the other model (ROM, Eq. 39)",
+              note=f"FE: {d['fe_verdict']}, run frequencies {d['om_runs'][0]:.6f} (a0 = 1e-4), "
+                   f"{d['om_runs'][1]:.6f} (a0 = 3e-4); ROM: {d['rom_verdict']}"),
+    )
+
+
+def plot(ctx, data):
     import matplotlib.pyplot as plt
 
     a = np.linspace(0, 3e-4, 50)
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
-    for r, style, mk in zip(rows, ("-", "--"), ("o", "s")):
+    for d, style, mk in zip(data, ("-", "--"), ("o", "s")):
         # relative to each model's own linear frequency, so that both backbones share one axis
-        line = ax.plot(a, r[4] * a**2 / r[2], style, label=f"Eq. 39 (ROM), {r[0]}")
-        if len(r) > 8:
-            ax.plot(amps, np.array(r[10:12]) / om_fe_h[r[0]] - 1, mk, mfc="none", color=line[0].get_color(),
-                    label=f"FE runs, {r[0]}")
+        line = ax.plot(a, d["kappa"] * a**2 / d["omega0"], style, label=f"Eq. 39 (ROM), {d['form']}")
+        ax.plot(AMPS, np.array(d["om_runs"]) / d["om_fe_h"] - 1, mk, mfc="none", color=line[0].get_color(),
+                label=f"FE runs, {d['form']}")
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("a0 = W(0)")
     ax.set_ylabel("omega / omega_linear - 1")
@@ -102,4 +90,26 @@ def run(ctx):
     ax.legend(fontsize=7)
     sci(ax)
     finish(ctx, fig, "backbones", "Backbones at Phi_dc = 100 V: paper BC softens, variational BC hardens")
+
+
+def run(ctx):
+    res = ctx.result
+    p = paper(ctx)
+    data = [compute(ctx, p, form) for form in FORMS]
+    for d in data:
+        add_checks(res, d)
+    keys = ["form", "om_ex", "omega0", "alpha_c", "kappa", "rom_verdict", "tip_ref", "tip_rom", "tip_fe", "om_fe"]
+    res.tables.append({"title": "Phi_dc = 100 V, side by side",
+                       "columns": ["formulation", "exact omega1", "ROM omega0", "ROM alpha_c", "kappa (Eq. 39)",
+                                   "ROM verdict", "exact static tip (m)", "ROM static tip (m)", "FE static tip (m)",
+                                   "FE omega1", "FE run omega, a0=1e-4", "FE run omega, a0=3e-4"],
+                       "rows": [[d[k] for k in keys] + d["om_runs"] for d in data]})
+    dp, dv = data
+    res.departures["BC"] = (
+        f"The two end conditions give opposite backbones: kappa = {dp['kappa']:.4g} (paper: softening) and "
+        f"{dv['kappa']:.4g} (variational: hardening); first frequency {dp['om_ex']:.5f} vs {dv['om_ex']:.5f}; static "
+        f"tip {dp['tip_ref']:.4g} m vs {dv['tip_ref']:.4g} m. The paper's conclusion 'the resonance is softening' "
+        "holds for the printed boundary condition only; with the condition Hamilton's principle gives, the stretching "
+        "term makes the cantilever harden.")
+    plot(ctx, data)
     return res

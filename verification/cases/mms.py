@@ -38,6 +38,9 @@ ORDER = 120
 A, B = 2e-4, 0.5e-4
 K1, K3 = math.pi / 2, 3 * math.pi / 2
 NU = 30.0
+CHECKS = tuple(c.format(f) for f in ("paper", "variational") for c in (
+    "static L2 order ({})", "static H1 order ({})", "static H2 order ({})", "static tip-value order ({})")) + (
+    "transient tip order in dt (paper)", "transient tip order in dt (variational)")
 
 
 def w_m(x, k=0):
@@ -110,11 +113,11 @@ def run(ctx):
         errs = np.array(errs)
         h = 1.0 / np.array(meshes, dtype=float)
         for j, name in enumerate(("L2", "H1", "H2")):
-            res.add(within(f"static {name} order ({form})", slope(h, errs[:, j]), *windows[name],
+            res.add(within(f"static {name} order ({form})", slope(h, errs[:, j]), *windows[name], basis="independent",
                            source=f"cubic Hermite interpolation theory: order {4 - j} in {name}",
                            note="slope between the two finest meshes; +-0.3 covers pre-asymptotic curvature"))
         tip_order = slope(h, errs[:, 3])
-        res.add(at_least(f"static tip-value order ({form})", tip_order, 3.7,
+        res.add(at_least(f"static tip-value order ({form})", tip_order, 3.7, basis="independent",
                          source="Hermite cubics: nodal values converge at least at order 4",
                          note="Newton to 1e-15 so that the tip error (1e-13 at 32 elements) stays above round-off"))
         res.tables.append({"title": f"Static MMS errors ({form})", "columns": ["n_elements", "L2", "H1", "H2", "tip"],
@@ -149,7 +152,7 @@ def run(ctx):
             tip_exact = float(w_m(1.0)) * np.cos(NU * tr.t) * pt.L
             et.append(float(np.max(np.abs(tr.tip - tip_exact))))
         order = float(np.polyfit(np.log(dts), np.log(et), 1)[0])  # fit over every dt, 0.01 included
-        res.add(within(f"transient tip order in dt ({form})", order, 1.8, 2.2,
+        res.add(within(f"transient tip order in dt ({form})", order, 1.8, 2.2, basis="independent",
                        source="generalized-alpha (Chung & Hulbert 1993): second order",
                        note="16 elements keep the spatial error (~1e-13 m at the tip) far below the temporal one"))
         res.tables.append({"title": f"Transient MMS: max tip error over 0 <= t <= {t_end} ({form}), metres",
