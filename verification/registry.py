@@ -133,7 +133,7 @@ def expected_checks(mod, quick: bool) -> list[str]:
     """The check names case module ``mod`` declares for the variant ``quick`` (its ``CHECKS``)."""
     decl = getattr(mod, "CHECKS", None)
     if decl is None:
-        raise ValueError(f"case {getattr(mod, 'ID', mod.__name__)!r} declares no CHECKS")
+        raise ValueError(f"case {getattr(mod, 'ID', None) or mod.__name__!r} declares no CHECKS")
     names = list(decl(bool(quick)) if callable(decl) else decl)
     if len(set(names)) != len(names):
         raise ValueError(f"case {mod.ID!r}: CHECKS repeats a name")

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from deafm.cli import main
-from verification.checks import KINDS
+from verification.checks import BASES, KINDS
 from verification.registry import case_ids
 
 
@@ -44,7 +44,7 @@ def test_results_schema(quick_run):
     from verification.checks import Check
 
     _, out, data = quick_run
-    assert data["schema"] == "deafm-verify/1"
+    assert data["schema"] == "deafm-verify/2"
     assert data["quick"] is True and data["jobs"] == 2
     datetime.datetime.fromisoformat(data["created"])
     v = data["versions"]
@@ -61,10 +61,20 @@ def test_results_schema(quick_run):
     assert s["n_checks"] == sum(len(c["checks"]) for c in data["cases"]) > 0
     assert s["n_passed"] == sum(k["passed"] for c in data["cases"] for k in c["checks"])
     assert s["n_failed"] == s["n_checks"] - s["n_passed"]
+    # the counts per basis: each class counted from the checks themselves, adding up to the total
+    assert set(s["n_by_basis"]) == set(BASES)
+    for b in BASES:
+        assert s["n_by_basis"][b] == sum(k["basis"] == b for c in data["cases"] for k in c["checks"]), b
+    assert sum(s["n_by_basis"].values()) == s["n_checks"]
+    assert s["n_by_basis"]["independent"] > 0 and s["n_by_basis"]["cross-model"] > 0
+    assert s["n_missing"] == 0 and s["n_undeclared"] == 0 and s["import_errors"] == {}
     assert 0 < s["wall_time"] and s["n_cases"] == len(data["cases"])
     for c in data["cases"]:
         assert set(c) >= {"id", "title", "status", "error", "elapsed", "quick", "checks", "figures", "text",
-                          "departures", "tables", "timings", "params"}, c["id"]
+                          "departures", "tables", "timings", "params", "n_by_basis", "missing",
+                          "undeclared"}, c["id"]
+        assert c["missing"] == [] and c["undeclared"] == [], c["id"]
+        assert sum(c["n_by_basis"].values()) == len(c["checks"]), c["id"]
         assert c["status"] in ("ok", "error", "skipped")
         assert c["title"] and c["quick"] is True
         assert isinstance(c["elapsed"], float) and c["elapsed"] >= 0
@@ -79,13 +89,29 @@ def test_results_schema(quick_run):
         assert len(set(names)) == len(names), f"{c['id']}: check names must be unique (baseline key)"
         for k in c["checks"]:
             assert set(k) >= {"name", "value", "reference", "kind", "tolerance", "units", "passed",
-                              "error", "source", "note"}
+                              "error", "source", "note", "basis"}
+            assert k["basis"] in BASES, (c["id"], k["name"])
             assert k["kind"] in KINDS and k["source"] and k["note"], (c["id"], k["name"])
             assert isinstance(k["passed"], bool) and isinstance(k["units"], str)
             assert isinstance(k["tolerance"], float) and k["tolerance"] >= 0
             # the verdict stored in the file follows from the stored numbers (nothing given by hand)
-            again = Check(k["name"], k["value"], k["reference"], k["kind"], k["tolerance"])
+            again = Check(k["name"], k["value"], k["reference"], k["kind"], k["tolerance"], basis=k["basis"])
             assert again.passed == k["passed"], (c["id"], k["name"])
+
+
+def test_every_check_declared_and_classified(quick_run):
+    """What each case produced is what it declares (its CHECKS), each with a valid basis; the page
+    and the verdict line state the counts per basis."""
+    from verification.registry import expected_checks, load_case
+    from verification.report import headline
+
+    _, out, data = quick_run
+    for c in data["cases"]:
+        assert sorted(k["name"] for k in c["checks"]) == sorted(expected_checks(load_case(c["id"]), True)), c["id"]
+        assert all(k["basis"] in BASES for k in c["checks"]), c["id"]
+    line = headline(data["summary"])
+    assert line.endswith("; all passed") and line.startswith(f"{data['summary']['n_checks']} checks: ")
+    assert line in (out / "index.html").read_text()
 
 
 def test_quick_budget(quick_run):
