@@ -198,6 +198,66 @@ def _basis_cell(c: dict) -> str:
     return " / ".join(str(n[b]) for b in BASES)
 
 
+def _baseline_html(b: dict) -> list[str]:
+    """The baseline-comparison section."""
+    out = []
+    out.append(f"<h2>Baseline comparison</h2><p>{b['compared']} checks compared with "
+               f"{_e(b.get('file', ''))}; {len(b['flagged'])} drifts beyond tolerance; "
+               f"{len(b.get('missing', []))} checks of the baseline missing from this run.</p>")
+    if not b.get("baseline_has_basis", True):
+        out.append("<p>The baseline predates the check bases (schema deafm-verify/1): values compared only.</p>")
+    if b.get("basis_changed"):
+        out.append("<p>Reclassified since the baseline: " + ", ".join(_e(m) for m in b["basis_changed"]) + "</p>")
+    if b.get("missing"):
+        out.append("<p class='fail'>Missing (renamed or dropped): " + ", ".join(_e(m) for m in b["missing"]) + "</p>")
+    if b["flagged"]:
+        out.append("<table><tr><th>case</th><th>check</th><th>value</th><th>baseline</th><th>drift</th>"
+                   "<th>allowed</th></tr>")
+        for r in b["flagged"]:
+            out.append(f"<tr><td>{_e(r['case'])}</td><td>{_e(r['check'])}</td><td>{_fmt(r['value'])}</td>"
+                       f"<td>{_fmt(r['baseline'])}</td><td>{_fmt(r['drift'])}</td><td>{_fmt(r['allowed'])}</td></tr>")
+        out.append("</table>")
+    return out
+
+
+def _case_html(c: dict) -> list[str]:
+    """One case: status, error, missing checks, text, checks with their basis, tables, figures."""
+    out = []
+    out.append(f"<h2 id='{_e(c['id'])}'>{_e(c['id'])}: {_e(c['title'])}</h2>")
+    out.append(f"<p>Status: {_status_cell(c)}; {c['elapsed']:.2f} s"
+               + (", quick variant" if c["quick"] else "") + ".</p>")
+    if c["error"]:
+        out.append(f"<pre>{_e(c['error'])}</pre>")
+    for key, what in (("missing", "Declared but not produced (the case skipped part of itself)"),
+                      ("undeclared", "Produced but not declared in the case's CHECKS")):
+        if c.get(key):
+            out.append(f"<p class='fail'>{what}: " + ", ".join(_e(n) for n in c[key]) + "</p>")
+    for para in c["text"]:
+        out.append(f"<p>{_e(para)}</p>")
+    if c["checks"]:
+        out.append("<table><tr><th>check</th><th>value</th><th>reference</th><th>kind / tol</th>"
+                   "<th>error</th><th>units</th><th>result</th><th>basis</th><th>reference from</th><th>why this tolerance</th></tr>")
+        for k in c["checks"]:
+            res = "<span class='pass'>pass</span>" if k["passed"] else "<span class='fail'>FAIL</span>"
+            tol = k["kind"] + (f" {k['tolerance']:.2g}" if k["kind"] in ("rel", "abs") else "")
+            out.append(f"<tr><td>{_e(k['name'])}</td><td>{_fmt(k['value'])}</td><td>{_fmt(k['reference'])}</td>"
+                       f"<td>{_e(tol)}</td><td>{_fmt(k['error'])}</td><td>{_e(k['units'])}</td><td>{res}</td>"
+                       f"<td>{_e(k.get('basis'))}</td><td>{_e(k['source'])}</td><td>{_e(k['note'])}</td></tr>")
+        out.append("</table>")
+    for t in c["tables"]:
+        cols = t.get("columns", [])
+        out.append(f"<p><b>{_e(t.get('title', ''))}</b></p><table><tr>"
+                   + "".join(f"<th>{_e(h)}</th>" for h in cols) + "</tr>")
+        for row in t.get("rows", []):
+            out.append("<tr>" + "".join(f"<td>{_e(_fmt(x))}</td>" for x in row) + "</tr>")
+        out.append("</table>")
+    if c["timings"]:
+        out.append("<p>Timings: " + ", ".join(f"{_e(k)} {t:.3f} s" for k, t in c["timings"].items()) + "</p>")
+    for f in c["figures"]:
+        out.append(f"<p><img src='{_e(f)}' alt='{_e(f)}'></p>")
+    return out
+
+
 def render_html(results: dict) -> str:
     s, cases = results["summary"], results["cases"]
     v = results["versions"]
@@ -235,56 +295,9 @@ def render_html(results: dict) -> str:
         out.append(f"<tr><td>{_e(key)}</td><td>{_e(text)}</td><td>{said_html}</td></tr>")
     out.append("</table>")
     if results.get("baseline"):
-        b = results["baseline"]
-        out.append(f"<h2>Baseline comparison</h2><p>{b['compared']} checks compared with "
-                   f"{_e(b.get('file', ''))}; {len(b['flagged'])} drifts beyond tolerance; "
-                   f"{len(b.get('missing', []))} checks of the baseline missing from this run.</p>")
-        if not b.get("baseline_has_basis", True):
-            out.append("<p>The baseline predates the check bases (schema deafm-verify/1): values compared only.</p>")
-        if b.get("basis_changed"):
-            out.append("<p>Reclassified since the baseline: " + ", ".join(_e(m) for m in b["basis_changed"]) + "</p>")
-        if b.get("missing"):
-            out.append("<p class='fail'>Missing (renamed or dropped): " + ", ".join(_e(m) for m in b["missing"]) + "</p>")
-        if b["flagged"]:
-            out.append("<table><tr><th>case</th><th>check</th><th>value</th><th>baseline</th><th>drift</th>"
-                       "<th>allowed</th></tr>")
-            for r in b["flagged"]:
-                out.append(f"<tr><td>{_e(r['case'])}</td><td>{_e(r['check'])}</td><td>{_fmt(r['value'])}</td>"
-                           f"<td>{_fmt(r['baseline'])}</td><td>{_fmt(r['drift'])}</td><td>{_fmt(r['allowed'])}</td></tr>")
-            out.append("</table>")
+        out += _baseline_html(results["baseline"])
     for c in cases:
-        out.append(f"<h2 id='{_e(c['id'])}'>{_e(c['id'])}: {_e(c['title'])}</h2>")
-        out.append(f"<p>Status: {_status_cell(c)}; {c['elapsed']:.2f} s"
-                   + (", quick variant" if c["quick"] else "") + ".</p>")
-        if c["error"]:
-            out.append(f"<pre>{_e(c['error'])}</pre>")
-        for key, what in (("missing", "Declared but not produced (the case skipped part of itself)"),
-                          ("undeclared", "Produced but not declared in the case's CHECKS")):
-            if c.get(key):
-                out.append(f"<p class='fail'>{what}: " + ", ".join(_e(n) for n in c[key]) + "</p>")
-        for para in c["text"]:
-            out.append(f"<p>{_e(para)}</p>")
-        if c["checks"]:
-            out.append("<table><tr><th>check</th><th>value</th><th>reference</th><th>kind / tol</th>"
-                       "<th>error</th><th>units</th><th>result</th><th>basis</th><th>reference from</th><th>why this tolerance</th></tr>")
-            for k in c["checks"]:
-                res = "<span class='pass'>pass</span>" if k["passed"] else "<span class='fail'>FAIL</span>"
-                tol = k["kind"] + (f" {k['tolerance']:.2g}" if k["kind"] in ("rel", "abs") else "")
-                out.append(f"<tr><td>{_e(k['name'])}</td><td>{_fmt(k['value'])}</td><td>{_fmt(k['reference'])}</td>"
-                           f"<td>{_e(tol)}</td><td>{_fmt(k['error'])}</td><td>{_e(k['units'])}</td><td>{res}</td>"
-                           f"<td>{_e(k.get('basis'))}</td><td>{_e(k['source'])}</td><td>{_e(k['note'])}</td></tr>")
-            out.append("</table>")
-        for t in c["tables"]:
-            cols = t.get("columns", [])
-            out.append(f"<p><b>{_e(t.get('title', ''))}</b></p><table><tr>"
-                       + "".join(f"<th>{_e(h)}</th>" for h in cols) + "</tr>")
-            for row in t.get("rows", []):
-                out.append("<tr>" + "".join(f"<td>{_e(_fmt(x))}</td>" for x in row) + "</tr>")
-            out.append("</table>")
-        if c["timings"]:
-            out.append("<p>Timings: " + ", ".join(f"{_e(k)} {t:.3f} s" for k, t in c["timings"].items()) + "</p>")
-        for f in c["figures"]:
-            out.append(f"<p><img src='{_e(f)}' alt='{_e(f)}'></p>")
+        out += _case_html(c)
     out.append("</body></html>")
     return "\n".join(out)
 

@@ -140,10 +140,13 @@ def _sigmas(ctx, c_val):
 
 
 def _plot_grid(rom, printed):
-    """Amplitudes 1e-12..1e-8 (the figure's range), ending at the damped peak a_max if below."""
+    """Amplitudes 1e-12..1e-8 (the figure's range); with damping up to the peak a_max, dense near it."""
     a_max = rom.frequency_response(printed=printed, n=2).info["a_max"]
     g = np.geomspace(1e-12, 1e-8, 600)
-    return g if a_max is None else np.append(g[g < a_max], a_max)
+    if a_max is None:
+        return g
+    near_peak = a_max * np.sin(np.linspace(0.05, 0.5 * np.pi, 600))  # dense where the curve is flat in a
+    return np.unique(np.concatenate([g[g < a_max], near_peak]))
 
 
 def compute(ctx, variants):

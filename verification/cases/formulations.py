@@ -4,7 +4,7 @@ backbone (hardening or softening) and static response, side by side, ROM and FE.
 References: the exact linear static tip deflection of each formulation's beam under the
 linearised van der Waals load (:func:`verification.references.static_tip_deflection`), the exact
 first frequency (:func:`~verification.references.beam_frequencies`), and the other model: the
-ROM's backbone verdict (sign of kappa in Eq. 39) against frequencies measured from FE runs.
+ROM's backbone verdict (``ROM.backbone``, Eq. 39) against frequencies measured from FE runs.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ FORMS = ("paper", "variational")
 AMPS = (1e-4, 3e-4)
 CHECKS = tuple(c.format(f) for f in FORMS for c in (
     "ROM static tip at 100 V, rel. error ({})", "FE static tip at 100 V ({})", "ROM omega0 vs FE first frequency ({})",
-    "FE backbone verdict equals the ROM's sign of kappa ({})"))
+    "FE backbone verdict equals the ROM's (ROM.backbone, Eq. 39) ({})"))
 
 
 def compute(ctx, p, form):
@@ -48,7 +48,8 @@ def compute(ctx, p, form):
         d["om_runs"].append(measure.crossing_frequency(tr.t, tr.W))
     # the FE's linear frequency as its trapezoidal time stepping reproduces it (for the figure)
     d["om_fe_h"] = trapezoidal_frequency(d["om_fe"], tr.info["dt"])
-    d["rom_verdict"] = "softening" if d["kappa"] < 0 else "hardening"
+    # the package's verdict: its Eq. 39 backbone (ROM.backbone) at the larger amplitude
+    d["rom_verdict"] = "softening" if float(rom.backbone(AMPS[1])) < c.omega0 else "hardening"
     d["fe_verdict"] = "softening" if d["om_runs"][1] < d["om_runs"][0] else "hardening"
     return d
 
@@ -66,7 +67,7 @@ def add_checks(res, d):
         close(f"ROM omega0 vs FE first frequency ({form})", d["omega0"], d["om_fe"], rtol=1e-3, basis="cross-model",
               source="the other model (FE linearised about its equilibrium)",
               note="single-mode truncation: 1.5e-4 (paper), 5.6e-4 (variational)"),
-        holds(f"FE backbone verdict equals the ROM's sign of kappa ({form})", d["fe_verdict"] == d["rom_verdict"],
+        holds(f"FE backbone verdict equals the ROM's (ROM.backbone, Eq. 39) ({form})", d["fe_verdict"] == d["rom_verdict"],
               basis="cross-model", source="the other model (ROM, Eq. 39)",
               note=f"FE: {d['fe_verdict']}, run frequencies {d['om_runs'][0]:.6f} (a0 = 1e-4), "
                    f"{d['om_runs'][1]:.6f} (a0 = 3e-4); ROM: {d['rom_verdict']}"),
