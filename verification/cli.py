@@ -64,7 +64,9 @@ def main(args) -> int:
         results["baseline"] = cmp
     js, page = write_report(results, out)
     s = results["summary"]
-    print(f"deafm verify: {'FAILED' if failed(results) else 'PASSED'}: {headline(s)} "
+    b = results.get("baseline") or {}
+    drift = "; the baseline comparison failed (below)" if b.get("flagged") or b.get("missing") else ""
+    print(f"deafm verify: {'FAILED' if failed(results) else 'PASSED'}: {headline(s)}{drift} "
           f"(only independent and cross-model checks verify anything); {wall:.1f} s; report {page}",
           file=sys.stderr)
     for m, e in s["import_errors"].items():
