@@ -1,10 +1,12 @@
 """The verification report: ``results.json`` (machine-readable) and ``index.html`` (for a person).
 
 ``index.html`` is self-contained apart from the PNG figures written beside it by the cases; it
-opens offline. At the top, a headline table (case, checks passed / total, time); then every
+opens offline. At the top, the verdict with the checks counted by basis (independent, cross-model,
+consistency: only the first two verify anything), any module that failed to import, and a
+headline table (case, checks passed / total, checks per basis, time); then every
 departure from the printed paper (NOTES.md errata 1-10 and the free-end boundary condition) with
-what the cases' numbers say about it; then one section per case with its checks, tables, text and
-figures. Both files are written atomically.
+what the cases' numbers say about it; then one section per case with its checks (each with its
+basis), declared checks it did not produce, tables, text and figures. Both files are written atomically.
 """
 
 from __future__ import annotations
