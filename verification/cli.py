@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -54,8 +55,12 @@ def main(args) -> int:
     print(f"deafm verify: {len(ids)} cases, {'quick' if args.quick else 'full'} variant, "
           f"{args.jobs} job(s), output in {out}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
-    broken = import_failures()  # a module of deafm_* that fails to import fails the run
+    # a module of deafm_* that fails to import fails the run; checked in a thread while the workers run
+    broken: dict = {}
+    probe = threading.Thread(target=lambda: broken.update(import_failures()), daemon=True)
+    probe.start()
     cases = run_cases(ids, out, quick=args.quick, jobs=args.jobs)
+    probe.join()
     wall = time.perf_counter() - t0
     results = build_results(cases, quick=args.quick, wall_time=wall, jobs=args.jobs, import_errors=broken)
     if base is not None:
