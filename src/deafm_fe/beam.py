@@ -3,7 +3,8 @@
 The full nonlinear PDE Eq. 19 with the tip condition Eq. 20 (``formulation="paper"``) or the
 natural condition of Hamilton's principle (``"variational"``, NOTES.md), on cubic Hermite elements;
 no Taylor expansion, no modal truncation. Verbs and result types match :class:`deafm_rom.ROM`:
-``equilibrium``, ``frequencies``, ``static_curve``, ``simulate``.
+``equilibrium``, ``frequencies``, ``static_curve``, ``simulate``, ``deflection``, ``tip`` (the contract
+:class:`deafm.api.CantileverModel`).
 """
 
 from __future__ import annotations
@@ -73,26 +74,67 @@ class BeamFE:
     def nodes(self) -> np.ndarray:
         return self.system.nodes
 
-    def deflection(self, u, x, k: int = 0) -> np.ndarray:
-        """k-th x-derivative of the nondimensional deflection w at x (k = 0, 1, 2)."""
-        return self.system.field(u, x, k)
+    @property
+    def n_dof(self) -> int:
+        """Number of generalised coordinates: the free FE DOFs (w, w' at the nodes but the clamp)."""
+        return int(self.system.n)
+
+    def _state(self, name, u):
+        """A finite (n_dof,) coefficient vector, or ValueError naming ``name``."""
+        try:
+            arr = np.array(u, dtype=float)
+        except (TypeError, ValueError):
+            arr = None
+        if arr is None or arr.shape != (self.n_dof,) or not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} must be a finite coefficient vector of length n_dof = {self.n_dof}, "
+                             f"got {u!r}")
+        return arr
+
+    def tip(self, u):
+        """Nondimensional tip deflection w(1) of the coefficient vector ``u``: (n_dof,) gives a float,
+        (n_dof, m) an array over the columns."""
+        a = np.asarray(u, dtype=float)
+        if a.ndim not in (1, 2) or a.shape[0] != self.n_dof:
+            raise ValueError(f"u must have shape (n_dof,) or (n_dof, m) with n_dof = {self.n_dof}, "
+                             f"got shape {a.shape}")
+        return float(a[self.system.tip]) if a.ndim == 1 else a[self.system.tip].copy()
+
+    def deflection(self, x, *, u=None, k: int = 0) -> np.ndarray:
+        """k-th x-derivative (k = 0, 1, 2) of the nondimensional deflection w at x in [0, 1] for the
+        coefficient vector ``u`` (default the static equilibrium)."""
+        if isinstance(k, bool) or k not in (0, 1, 2):
+            raise ValueError(f"k (derivative order) must be 0, 1 or 2, got {k!r}")
+        u = self.equilibrium().u if u is None else np.asarray(u)
+        if u.shape != (self.n_dof,):
+            raise ValueError(f"u must be a coefficient vector of length n_dof = {self.n_dof}, got shape {u.shape}")
+        try:
+            xa = np.atleast_1d(np.asarray(x, dtype=float))
+        except (TypeError, ValueError):
+            xa = None
+        if xa is None or not np.all(np.isfinite(xa)) or np.any(xa < 0) or np.any(xa > 1):
+            raise ValueError(f"x must be finite positions in [0, 1] (x/L), got {x!r}")
+        return self.system.field(u, xa, k)
 
     # -- static ---------------------------------------------------------------------------------
-    def equilibrium(self, u0=None, t: float = 0.0, tol: float = 1e-12, max_iter: int = 60) -> Equilibrium:
-        """Static equilibrium under V(t) (the DC voltage at t = 0) by line-search Newton.
+    def equilibrium(self, guess=None, *, tol: float = 1e-12, max_iter: int = 50, t: float = 0.0) -> Equilibrium:
+        """Static equilibrium under V(t) (the DC voltage at t = 0) by line-search Newton from ``guess``
+        (a coefficient vector, default the undeflected beam). ``tol`` is the relative force residual
+        of :mod:`deafm.api` (:func:`deafm_fe.static.solve_static`).
 
         Returns :class:`deafm.results.Equilibrium` with ``u`` the free coefficient vector,
         ``tip``/``gap`` in metres, ``stable`` from the linearised spectrum, and ``info`` holding
         the Newton residual history, the lowest eigenvalues and the stability verdict.
         """
-        u, info = solve_static(self.system, u0, t, tol, max_iter)
+        if guess is not None:
+            guess = self._state("guess", guess)
+        u, info = solve_static(self.system, guess, t, tol, max_iter)
         verdict, lam = classify(self.system, u)
         L = self.params.L
         w1 = float(u[self.system.tip])
         info.update(stability=verdict, lam=lam)
         return Equilibrium(u=u, tip=w1 * L, gap=(self.system.Z - w1) * L, stable=verdict == "stable", info=info)
 
-    def static_curve(self, Z, contact_gap: float = CONTACT_GAP, ds: float = 0.02, ds_max: float = 0.1,
+    def static_curve(self, Z, *, contact_gap: float = CONTACT_GAP, ds: float = 0.02, ds_max: float = 0.1,
                      tol: float = 1e-12, max_steps: int = 2000) -> StaticCurve:
         """Delta(Z): equilibrium gap versus initial separation, by pseudo-arclength continuation.
 
@@ -143,20 +185,21 @@ class BeamFE:
                                      contact_gap=contact_gap))
 
     # -- modal ----------------------------------------------------------------------------------
-    def _u_eq(self, u_eq):
-        return self.equilibrium().u if u_eq is None else np.asarray(u_eq, dtype=float)
+    def _about(self, about):
+        return self.equilibrium().u if about is None else self._state("about", about)
 
-    def frequencies(self, k: int = 1, u_eq=None) -> np.ndarray:
-        """First k nondimensional circular frequencies about the static equilibrium (ascending).
+    def frequencies(self, k: int = 1, *, about=None) -> np.ndarray:
+        """First k nondimensional circular frequencies about the state ``about`` (default the static
+        equilibrium), ascending.
 
         Complex where lambda = omega^2 is (flutter, "paper" formulation) or negative (divergence).
         """
-        lam, _ = eigen(self.system, self._u_eq(u_eq), k)
+        lam, _ = eigen(self.system, self._about(about), k)
         return omega_from_lambda(lam)
 
-    def modes(self, k: int = 1, u_eq=None, x=None) -> ModalResult:
+    def modes(self, k: int = 1, *, about=None, x=None) -> ModalResult:
         """First k linearised modes: frequencies and mode shapes (see :class:`ModalResult`)."""
-        lam, Q = eigen(self.system, self._u_eq(u_eq), k, vectors=True)
+        lam, Q = eigen(self.system, self._about(about), k, vectors=True)
         x = self.nodes if x is None else np.asarray(x, dtype=float)
         shapes = []
         for j in range(Q.shape[1]):
@@ -169,9 +212,9 @@ class BeamFE:
                 q = -q
             Q[:, j] = q if np.iscomplexobj(Q) else q.real
             if np.iscomplexobj(q):
-                shapes.append(self.deflection(q.real, x) + 1j * self.deflection(q.imag, x))
+                shapes.append(self.system.field(q.real, x) + 1j * self.system.field(q.imag, x))
             else:
-                shapes.append(self.deflection(q, x))
+                shapes.append(self.system.field(q, x))
         return ModalResult(omega=omega_from_lambda(lam), lam=lam, vectors=Q, x=x, shapes=np.array(shapes))
 
     def critical_voltage(self, **options):
@@ -180,11 +223,11 @@ class BeamFE:
         return critical_voltage(self.system, **options)
 
     # -- transient ------------------------------------------------------------------------------
-    def simulate(self, t_end, dt=None, W0=None, w0=None, w0dot=None, scheme: str = "generalized-alpha",
-                 rho_inf: float = 1.0, contact_gap: float = CONTACT_GAP, **options):
-        """Time history from W0 (ROM amplitude), w0(x)/w0dot(x), or the equilibrium; returns a
+    def simulate(self, t_end, *, W0=None, Wdot0=0.0, contact_gap: float = CONTACT_GAP, **options):
+        """Time history from the ROM amplitude W0 (+ Wdot0), or at rest at the equilibrium
+        (``W0=None``); FE ``options``: dt, scheme, rho_inf, w0, w0dot, state0, rtol, atol, energy,
+        snapshots, store_states, newton_tol, max_newton, max_step. Returns a
         :class:`deafm.results.Trajectory`. See :func:`deafm_fe.transient.simulate`."""
         from .transient import simulate
 
-        return simulate(self, t_end, dt=dt, W0=W0, w0=w0, w0dot=w0dot, scheme=scheme, rho_inf=rho_inf,
-                        contact_gap=contact_gap, **options)
+        return simulate(self, t_end, W0=W0, Wdot0=Wdot0, contact_gap=contact_gap, **options)

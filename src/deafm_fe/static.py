@@ -4,12 +4,15 @@ Newton uses the exact tangent df/du (:meth:`BeamSystem.force_and_tangent_band`) 
 line search on ||R||_2 (Armijo, halving), which also halves any step that would put the tip at or
 past the sample (where the van der Waals law of Eq. 9 is singular). Convergence: ||R||_inf below
 ``tol`` times the size of the forces in play (bending, tip force, applied loads) plus 64 eps times
-the size of the summands that cancel in the bending force (its round-off floor).
+the size of the summands that cancel in the bending force (its round-off floor): the
+relative-residual meaning of ``tol`` that the ROM shares (:mod:`deafm.api`).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from deafm.api import ROUND_OFF_FACTOR
 
 from .banded import banded_solve
 
@@ -50,7 +53,7 @@ def solve_static(system, u0=None, t: float = 0.0, tol: float = 1e-12, max_iter: 
     if u.shape != (n,):
         raise ValueError(f"u0 must have shape ({n},), got {u.shape}")
     system.gap(u)  # raises for a start at or past contact
-    norms = []
+    norms, rel = [], []
     F = system.external_force(t) if system.has_loads else None
 
     def resid(v):
@@ -64,8 +67,10 @@ def solve_static(system, u0=None, t: float = 0.0, tol: float = 1e-12, max_iter: 
         rn = float(np.max(np.abs(r)))
         norms.append(rn)
         phys, roundoff = force_scale(system, u, t)
-        if rn == 0.0 or rn <= tol * phys + 64 * _EPS * roundoff:
-            return u, {"iterations": it, "residual_norms": np.array(norms), "converged": True}
+        rel.append(rn / phys if phys > 0 else 0.0)
+        if rn == 0.0 or rn <= tol * phys + ROUND_OFF_FACTOR * _EPS * roundoff:
+            return u, {"iterations": it, "residual_norms": np.array(norms),
+                       "relative_residuals": np.array(rel), "converged": True, "tol": tol}
         if it == max_iter:
             break
         du = banded_solve(ab, -r)

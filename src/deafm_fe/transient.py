@@ -54,7 +54,7 @@ from .alpha import GeneralizedAlpha, NewtonFailure, NonFiniteForce
 from .banded import BandedLU
 from .energy import ENERGY_KEYS, balance, energy_terms
 
-__all__ = ["simulate", "initial_state", "GeneralizedAlpha", "first_mode_projection"]
+__all__ = ["simulate", "initial_state", "GeneralizedAlpha", "first_mode_projection", "OPTIONS"]
 
 
 _MOL_METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853", "RK23")
@@ -81,7 +81,13 @@ def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None):
         return u0, v0
     if W0 is not None and w0 is not None:
         raise ValueError("give either W0 (ROM amplitude) or w0 (shape callable), not both")
+    if W0 is None and np.any(np.asarray(Wdot0) != 0):
+        raise ValueError(f"Wdot0 = {Wdot0!r} goes with W0 (W0=None starts at rest at the equilibrium; "
+                         "for a velocity field give w0dot)")
     if W0 is not None:
+        if np.ndim(W0) or np.ndim(Wdot0):
+            raise ValueError(f"W0 and Wdot0 must be scalars for the FE (the first-mode amplitude), "
+                             f"got {W0!r}, {Wdot0!r}; for other shapes give w0 / w0dot or state0")
         W0 = float(W0)
         Wd = float(Wdot0)
         if not (math.isfinite(W0) and math.isfinite(Wd)):
@@ -184,7 +190,7 @@ class _Recorder:
 
 def _default_dt(fe, u0):
     try:
-        om = fe.frequencies(1, u_eq=u0 if fe.system.has_loads else None)
+        om = fe.frequencies(1, about=u0 if fe.system.has_loads else None)
     except Exception:  # noqa: BLE001 - fall back to the bare beam
         om = np.array([math.sqrt(fe.system.eta) * BETA_1**2])
     om1 = float(np.real(om[0]))
@@ -193,17 +199,45 @@ def _default_dt(fe, u0):
     return 2.0 * math.pi / om1 / 100.0
 
 
-def simulate(fe, t_end, dt=None, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None,
-             scheme="generalized-alpha",
-             rho_inf=1.0, rtol=1e-8, atol=1e-14, contact_gap=CONTACT_GAP, energy=True, snapshots=None,
-             store_states=False, newton_tol=1e-10, max_newton=25, max_step=np.inf):
+#: Options of :func:`simulate` beyond the shared W0, Wdot0, contact_gap, with their defaults.
+OPTIONS = {"dt": None, "w0": None, "w0dot": None, "state0": None, "scheme": "generalized-alpha",
+           "rho_inf": 1.0, "rtol": 1e-8, "atol": 1e-14, "energy": True, "snapshots": None,
+           "store_states": False, "newton_tol": 1e-10, "max_newton": 25, "max_step": np.inf}
+#: Options of the ROM's simulate that the FE cannot honour (named in the ValueError).
+_ROM_ONLY = ("model", "method", "t_eval", "keep_constant", "keep_vac2")
+
+
+def _options(options):
+    """The FE options with defaults filled in; ValueError for a ROM-only or unknown option."""
+    for name in options:
+        if name in _ROM_ONLY:
+            hint = " (the FE integrates the full PDE; its time integrator is chosen by scheme=)" \
+                if name in ("model", "method") else ""
+            raise ValueError(f"the FE cannot honour {name}={options[name]!r}: it is an option of the ROM "
+                             f"(ROM.simulate){hint}; FE options are {sorted(OPTIONS)}")
+        if name not in OPTIONS:
+            raise ValueError(f"unknown FE simulate option {name!r}; allowed: W0, Wdot0, contact_gap, "
+                             f"{', '.join(sorted(OPTIONS))}")
+    return dict(OPTIONS, **options)
+
+
+def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **options):
     """Integrate from t = 0 to ``t_end`` (nondimensional); returns a Trajectory (module docstring).
 
     ``W0`` (+``Wdot0``): the ROM's initial amplitude; ``w0``/``w0dot``: callables of x; neither:
-    the static equilibrium; ``state0``: coefficient vectors (u0, v0) (see :func:`initial_state`). ``energy``: record the balance of :mod:`deafm_fe.energy`.
+    at rest at the static equilibrium; ``state0``: coefficient vectors (u0, v0) (see
+    :func:`initial_state`). ``energy``: record the balance of :mod:`deafm_fe.energy`.
     ``snapshots``: store u every that many outputs. ``store_states``: keep all u, v in Q, Qdot.
     ``dt`` fixed step (generalized-alpha; default T1/100) or initial step (method of lines).
+    ``scheme``, ``rho_inf``, ``newton_tol``, ``max_newton`` (generalized-alpha), ``rtol``, ``atol``,
+    ``max_step`` (method of lines). A ROM option (model, method, t_eval, ...) or an unknown one
+    raises ValueError.
     """
+    o = _options(options)
+    dt, w0, w0dot, state0, scheme = o["dt"], o["w0"], o["w0dot"], o["state0"], o["scheme"]
+    rho_inf, rtol, atol, energy, snapshots = o["rho_inf"], o["rtol"], o["atol"], o["energy"], o["snapshots"]
+    store_states, newton_tol, max_newton, max_step = (o["store_states"], o["newton_tol"], o["max_newton"],
+                                                      o["max_step"])
     t_end = float(t_end)
     if not (math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end must be a finite number > 0, got {t_end!r}")

@@ -120,7 +120,7 @@ def _analysis(rom: ROM, traj, t_min, period) -> dict:
 
 def _simulate(args) -> int:
     rom = _rom(args)
-    traj = rom.simulate(args.t_end, args.W0, args.Wdot0, model=args.model, method=args.method,
+    traj = rom.simulate(args.t_end, W0=args.W0, Wdot0=args.Wdot0, model=args.model, method=args.method,
                         rtol=args.rtol, atol=args.atol, t_eval=args.n_points,
                         contact_gap=args.contact_gap, keep_constant=args.keep_constant,
                         keep_vac2=args.keep_vac2)
@@ -159,7 +159,7 @@ def _static(args) -> int:
     except RuntimeError as exc:  # no equilibrium near W = 0, e.g. Z below the jump-to-contact distance
         eq, eq_error = None, str(exc)
     if eq is not None:
-        om = rom.frequencies(W=eq.u)
+        om = rom.frequencies(rom.n_modes, about=eq.u)
         om_list = [complex(w) if np.iscomplexobj(om) else float(w) for w in om]
         eq_json = {"W": eq.u, "tip_m": eq.tip, "gap_m": eq.gap, "stable": eq.stable,
                    "iterations": eq.info["iterations"]}

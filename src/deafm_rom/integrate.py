@@ -34,7 +34,7 @@ from scipy.integrate import solve_ivp
 from deafm.constants import CONTACT_GAP
 from deafm.results import Event, Trajectory
 
-__all__ = ["simulate", "METHODS", "MODELS"]
+__all__ = ["simulate", "METHODS", "MODELS", "OPTIONS"]
 
 METHODS = ("BDF", "Radau", "LSODA")
 MODELS = ("full", "cubic")
@@ -191,15 +191,24 @@ def _cubic_system(rom, keep_constant, keep_vac2):
     return fun, jac
 
 
-def simulate(rom, t_end, W0, Wdot0=0.0, *, model="full", method="BDF", rtol=1e-10, atol=1e-14,
-             t_eval=None, max_step=np.inf, contact_gap=CONTACT_GAP, keep_constant=False,
-             keep_vac2=False) -> Trajectory:
+#: Options of :func:`simulate` beyond the shared W0, Wdot0, contact_gap, with their defaults.
+OPTIONS = {"model": "full", "method": "BDF", "rtol": 1e-10, "atol": 1e-14, "t_eval": None,
+           "max_step": np.inf, "keep_constant": False, "keep_vac2": False}
+#: Options of the FE's simulate that the ROM cannot honour (named in the ValueError).
+_FE_ONLY = ("dt", "scheme", "rho_inf", "w0", "w0dot", "state0", "energy", "snapshots", "store_states",
+            "newton_tol", "max_newton")
+
+
+def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **options) -> Trajectory:
     """Integrate the ROM from W(0) = W0, W'(0) = Wdot0 to nondimensional time ``t_end``.
 
     Parameters
     ----------
     W0, Wdot0 : float or array (n_modes,)
         Initial modal amplitude and velocity (the paper's coordinates; a scalar sets mode 1).
+        ``W0=None``: at rest (Wdot0 must be 0) at the static equilibrium (:meth:`ROM.equilibrium`).
+    contact_gap : float
+        Contact distance in metres at which the run stops (terminal event); must be in (0, Z).
     model : {"full", "cubic"}
         Eq. 27/35/42 with f exact, or the Taylor-expanded Eq. 37/45 (one mode only).
     method : {"BDF", "Radau", "LSODA"}
@@ -208,14 +217,15 @@ def simulate(rom, t_end, W0, Wdot0=0.0, *, model="full", method="BDF", rtol=1e-1
         Tolerances (W is about 1e-4 in the paper's runs, hence atol = 1e-14).
     t_eval : None, int or array
         Output times: the solver's steps (None), that many uniform points, or the given times.
-    contact_gap : float
-        Contact distance in metres at which the run stops (terminal event); must be in (0, Z).
+    max_step : float
+        Largest solver step (default unbounded).
     keep_constant, keep_vac2 : bool
         Cubic model only: keep the constant load / the V_AC^2 term (module docstring). The full
         model always keeps both; passing True with ``model="full"`` raises ValueError.
 
     Every argument is checked before anything is computed: a bad value raises ValueError naming it
-    and what is allowed (e.g. ``rtol`` below scipy's floor 100 eps, which scipy would silently raise).
+    and what is allowed (e.g. ``rtol`` below scipy's floor 100 eps, which scipy would silently raise;
+    an FE option such as ``dt`` or ``w0``; any unknown option).
 
     Returns
     -------
@@ -223,73 +233,117 @@ def simulate(rom, t_end, W0, Wdot0=0.0, *, model="full", method="BDF", rtol=1e-1
         ``status`` 0 (reached t_end), 1 (contact event) or -1 (solver failure); ``Q``/``Qdot``
         all modes; ``info`` with nfev, njev, nlu, n_steps and the settings used.
     """
-    n = rom.n_modes
-    prm = rom.params
+    t_end, contact_gap, opt = _check_options(rom, t_end, contact_gap, options)
+    y0 = _initial_state(rom, W0, Wdot0, contact_gap)
+    fun, jac, contact, counter = _setup(rom, opt, contact_gap)
+    # scipy's own step-size arithmetic may underflow harmlessly (nextafter at t = 0)
+    with np.errstate(under="ignore"):
+        sol = solve_ivp(fun, (0.0, t_end), y0, method=opt["method"], jac=jac, rtol=opt["rtol"],
+                        atol=opt["atol"], t_eval=opt["t_eval"], max_step=opt["max_step"], events=[contact])
+    return _result(rom, sol, opt, contact_gap, counter)
+
+
+def _check_options(rom, t_end, contact_gap, options):
+    """Checked (t_end, contact_gap, options with defaults filled in); ValueError naming what is wrong."""
+    for name in options:
+        if name in _FE_ONLY:
+            raise ValueError(f"the ROM cannot honour {name}={options[name]!r}: it is an option of the FE "
+                             f"model (BeamFE.simulate); ROM options are {sorted(OPTIONS)}")
+        if name not in OPTIONS:
+            raise ValueError(f"unknown ROM simulate option {name!r}; allowed: W0, Wdot0, contact_gap, "
+                             f"{', '.join(sorted(OPTIONS))}")
+    opt = dict(OPTIONS, **options)
+    n, prm = rom.n_modes, rom.params
     t_end = _positive("t_end", t_end)
+    model, method = opt["model"], opt["method"]
     if model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {model!r}")
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if model == "cubic" and n != 1:
         raise ValueError(f"model='cubic' (Eq. 37/45) is single-mode; this ROM has n_modes={n}")
-    rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
-    if rtol < _RTOL_MIN:  # scipy would raise it silently (with a warning) to this floor
-        raise ValueError(f"rtol must be >= 100 * machine epsilon = {_RTOL_MIN:.3g}, got {rtol!r}")
-    for name, flag in (("keep_constant", keep_constant), ("keep_vac2", keep_vac2)):
-        if not isinstance(flag, (bool, np.bool_)):
-            raise ValueError(f"{name} must be True or False, got {flag!r}")
-    if model == "full" and (keep_constant or keep_vac2):
+    opt["rtol"], opt["atol"] = _positive("rtol", opt["rtol"]), _positive("atol", opt["atol"])
+    if opt["rtol"] < _RTOL_MIN:  # scipy would raise it silently (with a warning) to this floor
+        raise ValueError(f"rtol must be >= 100 * machine epsilon = {_RTOL_MIN:.3g}, got {opt['rtol']!r}")
+    for name in ("keep_constant", "keep_vac2"):
+        if not isinstance(opt[name], (bool, np.bool_)):
+            raise ValueError(f"{name} must be True or False, got {opt[name]!r}")
+    if model == "full" and (opt["keep_constant"] or opt["keep_vac2"]):
         raise ValueError("keep_constant and keep_vac2 apply to model='cubic' only; the full model "
                          "always keeps the constant load and the exact V(t) of Eq. 40")
+    max_step = opt["max_step"]
     if isinstance(max_step, bool) or not (isinstance(max_step, (int, float, np.integer, np.floating))
                                           and max_step > 0):
         raise ValueError(f"max_step must be > 0, got {max_step!r}")
     contact_gap = _positive("contact_gap", contact_gap)
     if contact_gap >= prm.Z:
         raise ValueError(f"contact_gap must be < Z = {prm.Z!r} m, got {contact_gap!r}")
-    W0 = _state("W0", W0, n)
-    Wd0 = _state("Wdot0", Wdot0, n)
-    gap0 = (rom.nd.Z - rom.p @ W0) * prm.L
+    opt["t_eval"] = _output_times(opt["t_eval"], t_end)
+    return t_end, contact_gap, opt
+
+
+def _output_times(t_eval, t_end):
+    """t_eval checked: None, a point count >= 2 (uniform grid on [0, t_end]) or an array of times."""
+    if t_eval is None:
+        return None
+    if isinstance(t_eval, (int, np.integer)) and not isinstance(t_eval, bool):
+        if t_eval < 2:
+            raise ValueError(f"t_eval as a point count must be >= 2, got {t_eval!r}")
+        return np.linspace(0.0, t_end, int(t_eval))
+    try:
+        t_eval = np.asarray(t_eval, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"t_eval must be None, a point count >= 2 or an array of times, "
+                         f"got {t_eval!r}") from None
+    if (t_eval.ndim != 1 or t_eval.size == 0 or not np.all(np.isfinite(t_eval))
+            or np.any(np.diff(t_eval) <= 0) or t_eval[0] < 0 or t_eval[-1] > t_end):
+        raise ValueError(f"t_eval must be a non-empty, finite, strictly increasing 1-d array "
+                         f"inside [0, t_end = {t_end!r}], got {t_eval!r}")
+    return t_eval
+
+
+def _initial_state(rom, W0, Wdot0, contact_gap):
+    """y0 = (W0, Wdot0); W0 = None is the static equilibrium at rest."""
+    n = rom.n_modes
+    if W0 is None:
+        Wd0 = _state("Wdot0", Wdot0, n)
+        if np.any(Wd0 != 0):
+            raise ValueError(f"W0=None starts at rest at the static equilibrium: Wdot0 must be 0, "
+                             f"got {Wdot0!r} (give W0 to start with a velocity)")
+        W0 = rom.equilibrium().u
+    else:
+        W0 = _state("W0", W0, n)
+        Wd0 = _state("Wdot0", Wdot0, n)
+    gap0 = (rom.nd.Z - rom.p @ W0) * rom.params.L
     if not gap0 > contact_gap:
         raise ValueError(f"W0 puts the tip within the contact distance: gap {gap0!r} m <= "
                          f"contact_gap {contact_gap!r} m")
-    if t_eval is not None:
-        if isinstance(t_eval, (int, np.integer)) and not isinstance(t_eval, bool):
-            if t_eval < 2:
-                raise ValueError(f"t_eval as a point count must be >= 2, got {t_eval!r}")
-            t_eval = np.linspace(0.0, t_end, int(t_eval))
-        else:
-            try:
-                t_eval = np.asarray(t_eval, dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"t_eval must be None, a point count >= 2 or an array of times, "
-                                 f"got {t_eval!r}") from None
-            if (t_eval.ndim != 1 or t_eval.size == 0 or not np.all(np.isfinite(t_eval))
-                    or np.any(np.diff(t_eval) <= 0) or t_eval[0] < 0 or t_eval[-1] > t_end):
-                raise ValueError(f"t_eval must be a non-empty, finite, strictly increasing 1-d array "
-                                 f"inside [0, t_end = {t_end!r}], got {t_eval!r}")
+    return np.concatenate([W0, Wd0])
 
+
+def _setup(rom, opt, contact_gap):
+    """(fun, jac, contact event, clipped-evaluation counter) for solve_ivp."""
+    n, L = rom.n_modes, rom.params.L
     counter = [0]
-    if model == "full":
-        z_floor = 0.5 * contact_gap / prm.L
+    if opt["model"] == "full":
         system = _full_system_1 if n == 1 else _full_system
-        fun, jac = system(rom, z_floor, counter)
+        fun, jac = system(rom, 0.5 * contact_gap / L, counter)
     else:
-        fun, jac = _cubic_system(rom, keep_constant, keep_vac2)
-
-    Z_nd, L, p = rom.nd.Z, prm.L, rom.p
+        fun, jac = _cubic_system(rom, opt["keep_constant"], opt["keep_vac2"])
+    Z_nd, p = rom.nd.Z, rom.p
 
     def contact(t, y):
         return (Z_nd - p @ y[:n]) * L - contact_gap
 
     contact.terminal = True
     contact.direction = -1
+    return fun, jac, contact, counter
 
-    # scipy's own step-size arithmetic may underflow harmlessly (nextafter at t = 0)
-    with np.errstate(under="ignore"):
-        sol = solve_ivp(fun, (0.0, t_end), np.concatenate([W0, Wd0]), method=method, jac=jac,
-                        rtol=rtol, atol=atol, t_eval=t_eval, max_step=max_step, events=[contact])
 
+def _result(rom, sol, opt, contact_gap, counter):
+    """The Trajectory of a solve_ivp solution (the event state appended on a t_eval grid)."""
+    n, prm, p, Z_nd = rom.n_modes, rom.params, rom.p, rom.nd.Z
+    L = prm.L
     t, Y = sol.t, sol.y
     event = None
     status = {0: 0, 1: 1}.get(sol.status, -1)
@@ -304,10 +358,10 @@ def simulate(rom, t_end, W0, Wdot0=0.0, *, model="full", method="BDF", rtol=1e-1
                       f"(nondimensional; {prm.to_seconds(te):.6g} s), gap {gap_e:.6g} m")
     Q, Qd = Y[:n], Y[n:]
     w1 = p @ Q
-    info = dict(nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_steps=int(sol.t.size), method=method,
-                model=model, formulation=rom.formulation, n_modes=n, rtol=rtol, atol=atol,
-                contact_gap=contact_gap, n_clipped_rhs=counter[0],
-                keep_constant=keep_constant, keep_vac2=keep_vac2)
+    info = dict(nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_steps=int(sol.t.size), method=opt["method"],
+                model=opt["model"], formulation=rom.formulation, n_modes=n, rtol=opt["rtol"],
+                atol=opt["atol"], contact_gap=contact_gap, n_clipped_rhs=counter[0],
+                keep_constant=opt["keep_constant"], keep_vac2=opt["keep_vac2"])
     return Trajectory(t=t, W=Q[0].copy(), Wdot=Qd[0].copy(), tip=w1 * L, gap=(Z_nd - w1) * L,
                       event=event, params=prm, status=status,
                       message=sol.message if event is None else event.message, info=info,

@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .coefficients import FORMULATIONS, Coefficients, build_coefficients, cached_modes
+from deafm.constants import CONTACT_GAP
 from deafm.params import Params
 from deafm.shapes import Modes, g
 
@@ -68,16 +69,26 @@ class ROM:
     def __repr__(self) -> str:
         return f"ROM(n_modes={self.n_modes}, formulation={self.formulation!r})"
 
-    # -- kinematics ---------------------------------------------------------------------------
-    def tip(self, W):
-        """Nondimensional tip deflection w(1) = sum_n phi_n(1) W_n (g(1) = 0, Eq. 24). W: (n,) or (n, m)."""
-        return self.p @ np.asarray(W, dtype=float)
+    @property
+    def n_dof(self) -> int:
+        """Number of generalised coordinates (the modal amplitudes W): n_modes (:mod:`deafm.api`)."""
+        return self.n_modes
 
-    def deflection(self, x, W):
-        """w(x) = sum phi_n(x) W_n + f(w(1)) g(x) (Eq. 21, 26), nondimensional; x in [0, 1], W of shape (n,)."""
+    # -- kinematics ---------------------------------------------------------------------------
+    def tip(self, u):
+        """Nondimensional tip deflection w(1) = sum_n phi_n(1) W_n (g(1) = 0, Eq. 24) of the modal
+        amplitudes ``u``: (n,) gives a float, (n, m) an array over the columns."""
+        w1 = self.p @ np.asarray(u, dtype=float)
+        return float(w1) if np.ndim(w1) == 0 else w1
+
+    def deflection(self, x, *, u=None, k=0):
+        """k-th x-derivative (k = 0, 1, 2) of w(x) = sum phi_n(x) W_n + f(w(1)) g(x) (Eq. 21, 26),
+        nondimensional; x in [0, 1], ``u`` the modal amplitudes W (default the static equilibrium)."""
         from .static import _modal_vector
 
-        W = _modal_vector("W", W, self.n_modes)
+        if isinstance(k, bool) or k not in (0, 1, 2):
+            raise ValueError(f"k (derivative order) must be 0, 1 or 2, got {k!r}")
+        W = self.equilibrium().u if u is None else _modal_vector("u", u, self.n_modes)
         try:
             xa = np.asarray(x, dtype=float)
         except (TypeError, ValueError):
@@ -85,7 +96,7 @@ class ROM:
         if xa is None or not np.all(np.isfinite(xa)) or np.any(xa < 0) or np.any(xa > 1):
             raise ValueError(f"x must be finite positions in [0, 1] (x/L), got {x!r}")
         f = self.lift(self.tip(W))[0]
-        return W @ self.modes(xa) + f * g(xa)
+        return W @ self.modes(xa, k) + f * g(np.atleast_1d(xa), k)
 
     def lift(self, w1, Z=None, floor=None):
         """f(w1) of Eq. 22 and its first three w1-derivatives, as floats.
@@ -140,33 +151,36 @@ class ROM:
         f1 = self.lift(self.tip(W), floor=floor)[1]
         return np.eye(self.n_modes) + f1 * np.outer(self.coefficients.Y1, self.p)
 
-    # -- verbs --------------------------------------------------------------------------------
-    def simulate(self, t_end, W0, Wdot0=0.0, **options):
-        """Time integration of the full (Eq. 27/35/42) or cubic (Eq. 37/45) model; see
-        :func:`deafm_rom.integrate.simulate`."""
+    # -- verbs (the contract of deafm.api.CantileverModel) ------------------------------------
+    def simulate(self, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **options):
+        """Time integration of the full (Eq. 27/35/42) or cubic (Eq. 37/45) model from W0, Wdot0
+        (``W0=None``: at rest at the static equilibrium); see :func:`deafm_rom.integrate.simulate`
+        for ``options`` (model, method, rtol, atol, t_eval, max_step, keep_constant, keep_vac2)."""
         from .integrate import simulate
 
-        return simulate(self, t_end, W0, Wdot0, **options)
+        return simulate(self, t_end, W0=W0, Wdot0=Wdot0, contact_gap=contact_gap, **options)
 
-    def equilibrium(self, W0=None, **options):
-        """Static equilibrium of Eq. 27 under the DC voltage (Newton); see :func:`deafm_rom.static.equilibrium`."""
+    def equilibrium(self, guess=None, *, tol=1e-12, max_iter=50):
+        """Static equilibrium of Eq. 27 under the DC voltage (Newton, relative residual ``tol``);
+        see :func:`deafm_rom.static.equilibrium`."""
         from .static import equilibrium
 
-        return equilibrium(self, W0, **options)
+        return equilibrium(self, guess, tol=tol, max_iter=max_iter)
 
-    def frequencies(self, k=None, **options):
-        """Linearised circular frequencies of Eq. 27 about the static equilibrium (omega0 of Eq. 37 for one
-        mode at W = 0); see :func:`deafm_rom.static.frequencies`."""
+    def frequencies(self, k=1, *, about=None):
+        """The k lowest linearised circular frequencies of Eq. 27 about ``about`` (default the static
+        equilibrium; omega0 of Eq. 37 for one mode at W = 0); see :func:`deafm_rom.static.frequencies`."""
         from .static import frequencies
 
-        return frequencies(self, k, **options)
+        return frequencies(self, k, about=about)
 
-    def static_curve(self, Z, **options):
+    def static_curve(self, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e-12, max_steps=2000):
         """Delta(Z) of Section 7 (Fig. 12) by continuation through the fold; see
         :func:`deafm_rom.static.static_curve`."""
         from .static import static_curve
 
-        return static_curve(self, Z, **options)
+        return static_curve(self, Z, contact_gap=contact_gap, ds=ds, ds_max=ds_max, tol=tol,
+                            max_steps=max_steps)
 
     def free_vibration(self, t, a0, beta0=0.0):
         """Eq. 38 with this model's omega0, alpha_q (first mode). Raises ValueError when omega0 is

@@ -22,12 +22,14 @@ import math
 
 import numpy as np
 
+from deafm.api import ROUND_OFF_FACTOR
 from deafm.constants import CONTACT_GAP
 from deafm.continuation import StartError, trace_branch
 from deafm.results import Equilibrium, StaticCurve
 
-__all__ = ["equilibrium", "frequencies", "linear_eigenvalues", "static_curve"]
+__all__ = ["equilibrium", "force_scale", "frequencies", "linear_eigenvalues", "static_curve"]
 
+_EPS = np.finfo(float).eps
 _IMAG_TOL = 1e-10  # |Im lam| below this fraction of max|lam| counts as real (rounding)
 
 
@@ -57,65 +59,81 @@ def _modal_vector(name, value, n):
     return W
 
 
-def equilibrium(rom, W0=None, *, tol=1e-14, max_iter=50) -> Equilibrium:
+def force_scale(rom, W, V=None, Z=None):
+    """Size F (inf-norm) of the largest of the terms summed in R(W, V) (Eq. 27 at rest): the
+    force scale of the equilibrium criterion of :mod:`deafm.api` (``tol``)."""
+    c = rom.coefficients
+    V = rom.nd.V_DC if V is None else V
+    W = np.asarray(W, dtype=float)
+    f = rom.lift(rom.tip(W), Z)[0]
+    Y78W = c.Y78s @ W
+    terms = (c.Y2 @ W, c.Y3 * f, V * c.Y11 * f, c.Y4 * f**3, f * f * (c.Y56 @ W), f * (Y78W @ W),
+             ((c.Y9s @ W) @ W) @ W, V * (c.Y10 @ W))
+    return max(float(np.max(np.abs(t))) for t in terms)
+
+
+def equilibrium(rom, guess=None, *, tol=1e-12, max_iter=50) -> Equilibrium:
     """Static equilibrium (Eq. 27 at rest, f exact from Eq. 22) under the DC voltage by Newton's method with the exact Jacobian K_t.
 
-    Starts from ``W0`` (default 0, the undeflected beam) and converges to the nearest equilibrium.
-    ``info``: ``iterations``, ``residual_norms`` and ``step_norms`` (inf-norms per iteration, for
-    checking the quadratic convergence), ``eigenvalues`` (of M^{-1} K_t). A step that would put the
-    tip through the sample is halved. Raises RuntimeError when Newton does not converge.
+    Starts from ``guess`` (modal amplitudes W; default 0, the undeflected beam) and converges to
+    the nearest equilibrium. Stops at the first iterate with ||R||_inf <= tol F + 64 eps F, F the
+    largest term of R (:func:`force_scale`): the relative-residual meaning of ``tol`` shared with
+    the FE (:mod:`deafm.api`). ``info``: ``iterations``, ``residual_norms``, ``relative_residuals``
+    and ``step_norms`` (inf-norms per iteration, for checking the quadratic convergence),
+    ``eigenvalues`` (of M^{-1} K_t). A step that would put the tip through the sample is halved.
+    Raises RuntimeError when Newton does not converge.
     """
     n = rom.n_modes
-    W = np.zeros(n) if W0 is None else _modal_vector("W0", W0, n)
+    W = np.zeros(n) if guess is None else _modal_vector("guess", guess, n)
     if isinstance(tol, bool) or not (isinstance(tol, (int, float, np.floating)) and 0 < tol < 1):
         raise ValueError(f"tol must be a number in (0, 1), got {tol!r}")
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
         raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+    if not rom.nd.Z - rom.tip(W) > 0:
+        raise ValueError(f"guess puts the tip at or beyond the sample (w(1) = {rom.tip(W)!r} >= Z)")
     Z = rom.nd.Z
-    scale = Z / max(float(np.max(np.abs(rom.p))), 1.0)  # W that moves the tip by Z
-    res, steps = [], []
-    for it in range(1, max_iter + 1):
+    res, rel, steps = [], [], []
+    for it in range(max_iter + 1):
         R, K = rom.static_residual(W)
+        F = force_scale(rom, W)
         res.append(float(np.max(np.abs(R))))
+        rel.append(res[-1] / F if F > 0 else 0.0)
+        if res[-1] <= tol * F + ROUND_OFF_FACTOR * _EPS * F:
+            break
+        if it == max_iter:
+            raise RuntimeError(f"equilibrium: Newton did not converge in {max_iter} iterations "
+                               f"(last step {steps[-1]:.3e}, relative residual {rel[-1]:.3e}, tol {tol!r})")
         dW = -np.linalg.solve(K, R)
         step = 1.0
         while not Z - rom.tip(W + step * dW) > 0:
             step *= 0.5
             if step < 1e-12:
                 raise RuntimeError("equilibrium: Newton step keeps crossing the sample (no equilibrium "
-                                   "with a positive gap near W0)")
+                                   "with a positive gap near the guess)")
         W = W + step * dW
         steps.append(float(np.max(np.abs(step * dW))))
-        if steps[-1] <= tol * scale:
-            res.append(float(np.max(np.abs(rom.static_residual(W)[0]))))
-            break
-    else:
-        raise RuntimeError(f"equilibrium: Newton did not converge in {max_iter} iterations "
-                           f"(last step {steps[-1]:.3e}, residual {res[-1]:.3e})")
     lam = linear_eigenvalues(rom, W)
     w1 = rom.tip(W)
     L = rom.params.L
     return Equilibrium(u=W, tip=float(w1 * L), gap=float((Z - w1) * L), stable=_is_stable(lam),
-                       info={"iterations": it, "residual_norms": res, "step_norms": steps,
-                             "eigenvalues": lam})
+                       info={"iterations": it, "residual_norms": res, "relative_residuals": rel,
+                             "step_norms": steps, "eigenvalues": lam, "tol": tol})
 
 
-def frequencies(rom, k=None, W=None):
+def frequencies(rom, k=1, *, about=None):
     """Undamped linearised circular frequencies (nondimensional) of Eq. 27 about the static equilibrium.
 
-    ``k`` (default all ``n_modes``) lowest, ascending by real part. Returns a float array when
+    ``k`` (default 1) lowest, ascending by real part. Returns a float array when
     every eigenvalue of M^{-1} K_t is real and positive; otherwise a complex array (omega = sqrt of
-    the eigenvalue: a complex pair means flutter, an imaginary omega divergence). ``W``: the state to
-    linearise about (default :func:`equilibrium`).
+    the eigenvalue: a complex pair means flutter, an imaginary omega divergence). ``about``: the
+    modal amplitudes W to linearise about (default :func:`equilibrium`).
     """
     n = rom.n_modes
-    if k is None:
-        k = n
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
         raise ValueError(f"k must be an integer in [1, n_modes={n}], got {k!r}")
-    W = equilibrium(rom).u if W is None else _modal_vector("W", W, n)
+    W = equilibrium(rom).u if about is None else _modal_vector("about", about, n)
     if not rom.nd.Z - rom.tip(W) > 0:
-        raise ValueError(f"W puts the tip at or beyond the sample (gap {(rom.nd.Z - rom.tip(W)) * rom.params.L!r} m)")
+        raise ValueError(f"about puts the tip at or beyond the sample (gap {(rom.nd.Z - rom.tip(W)) * rom.params.L!r} m)")
     lam = linear_eigenvalues(rom, W)
     if _is_stable(lam):
         return np.sqrt(lam.real)[:k]
@@ -123,8 +141,8 @@ def frequencies(rom, k=None, W=None):
     return om[np.argsort(om.real, kind="stable")][:k]
 
 
-def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.2, max_steps=2000,
-                 tol=1e-12) -> StaticCurve:
+def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e-12,
+                 max_steps=2000) -> StaticCurve:
     """Equilibrium gap Delta versus separation Z (Section 7, Fig. 12), traced through the fold.
 
     ``Z``: separations in metres; the branch is traced from max(Z) towards smaller Z, through the

@@ -35,7 +35,7 @@ def test_tip_point_load_is_exact(formulation, mesh):
     eta = p.nondim.eta
     x = np.linspace(0, 1, 23)
     exact = P * x**2 * (3 - x) / (6 * eta)
-    assert np.max(np.abs(fe.deflection(u, x) - exact)) <= 1e-11 * exact[-1]
+    assert np.max(np.abs(fe.deflection(x, u=u) - exact)) <= 1e-11 * exact[-1]
     assert u[fe.system.tip] == pytest.approx(P / (3 * eta), rel=1e-12)
 
 
@@ -61,7 +61,7 @@ def test_frequencies_converge_at_order_four_to_the_characteristic_equation(formu
     ns = [2, 4, 8, 16]
     errs = []
     for n in ns:
-        om = BeamFE(p, n, formulation, tip_load=cancel_tip(p)).frequencies(3, u_eq=np.zeros(2 * n))
+        om = BeamFE(p, n, formulation, tip_load=cancel_tip(p)).frequencies(3, about=np.zeros(2 * n))
         errs.append(np.abs(om - exact) / exact)
     errs = np.array(errs)
     for j in range(3):

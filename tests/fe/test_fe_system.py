@@ -41,7 +41,7 @@ def test_quadrature_maps_and_point_evaluation_agree():
     u = np.random.default_rng(2).standard_normal(fe.system.n)
     x = ops.xq.ravel()
     for k, D in enumerate((ops.D0, ops.D1, ops.D2)):
-        assert np.allclose(D @ u, fe.deflection(u, x, k), rtol=1e-12, atol=1e-12)
+        assert np.allclose(D @ u, fe.deflection(x, u=u, k=k), rtol=1e-12, atol=1e-12)
         assert np.allclose(D @ u, ops.at_points(u, k).ravel(), rtol=1e-12, atol=1e-12)
     # the mass matrix is the Gram matrix of D0 with the quadrature weights
     M = (ops.D0.T @ (ops.weights[:, None] * ops.D0.toarray()))

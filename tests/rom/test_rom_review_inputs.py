@@ -22,7 +22,7 @@ def rom3():
 @pytest.mark.parametrize("t_end", [0.0, -1.0, float("inf"), float("nan"), True, "1", None])
 def test_simulate_rejects_bad_t_end(rom, t_end):
     with pytest.raises(ValueError, match="t_end"):
-        rom.simulate(t_end, 1e-4)
+        rom.simulate(t_end, W0=1e-4)
 
 
 @pytest.mark.parametrize("kw, name", [
@@ -40,7 +40,7 @@ def test_simulate_rejects_bad_options(rom, kw, name):
     args = dict(W0=1e-4)
     args.update(kw)
     with pytest.raises(ValueError, match=name):
-        rom.simulate(1.0, args.pop("W0"), **args)
+        rom.simulate(1.0, **args)
 
 
 @pytest.mark.parametrize("W0, Wdot0, name", [
@@ -49,12 +49,12 @@ def test_simulate_rejects_bad_options(rom, kw, name):
 ])
 def test_simulate_rejects_modal_arrays_of_the_wrong_size(rom3, W0, Wdot0, name):
     with pytest.raises(ValueError, match=rf"{name} must be .* 3 modal values"):
-        rom3.simulate(1.0, W0, Wdot0)
+        rom3.simulate(1.0, W0=W0, Wdot0=Wdot0)
 
 
 def test_simulate_scalar_initial_state_sets_mode_one(rom3):
     # documented convenience: a scalar W0 is mode 1, the others start at rest at 0
-    tr = rom3.simulate(0.01, 1e-4, t_eval=3, method="LSODA", rtol=1e-8)
+    tr = rom3.simulate(0.01, W0=1e-4, t_eval=3, method="LSODA", rtol=1e-8)
     np.testing.assert_array_equal(tr.Q[:, 0], [1e-4, 0.0, 0.0])
 
 
@@ -89,13 +89,13 @@ def test_static_curve_rejects_bad_contact_gap(gap):
 
 def test_equilibrium_and_frequencies_reject_bad_arguments(rom):
     for kw, name in ((dict(tol=0.0), "tol"), (dict(tol=float("nan")), "tol"), (dict(max_iter=0), "max_iter"),
-                     (dict(max_iter=2.5), "max_iter"), (dict(W0="x"), "W0"), (dict(W0=[0.0, 0.0]), "W0")):
+                     (dict(max_iter=2.5), "max_iter"), (dict(guess="x"), "guess"), (dict(guess=[0.0, 0.0]), "guess")):
         with pytest.raises(ValueError, match=name):
             rom.equilibrium(**kw)
-    with pytest.raises(ValueError, match="W must be"):
-        rom.frequencies(W=[0.0, 0.0])
+    with pytest.raises(ValueError, match="about must be"):
+        rom.frequencies(about=[0.0, 0.0])
     with pytest.raises(ValueError, match="sample"):
-        rom.frequencies(W=[rom.nd.Z / rom.p[0]])  # tip = phi_1(1) W = Z: on the sample
+        rom.frequencies(about=[rom.nd.Z / rom.p[0]])  # tip = phi_1(1) W = Z: on the sample
 
 
 def test_multiple_scales_refuse_non_finite_input():
@@ -111,11 +111,11 @@ def test_multiple_scales_refuse_non_finite_input():
 
 def test_deflection_checks_and_tip_value(rom):
     # g(1) = 0 (Eq. 23), so w(1) is phi_1(1) W = -2 W exactly (NOTES.md sign)
-    assert rom.deflection([1.0], [1e-4])[0] == pytest.approx(-2e-4, rel=1e-12)
-    for x, W, name in (([0.5], [1e-4, 0.0], "W"), ([0.5], ["a"], "W"), ([1.5], [1e-4], "x"),
+    assert rom.deflection([1.0], u=[1e-4])[0] == pytest.approx(-2e-4, rel=1e-12)
+    for x, W, name in (([0.5], [1e-4, 0.0], "u"), ([0.5], ["a"], "u"), ([1.5], [1e-4], "x"),
                        ([float("nan")], [1e-4], "x"), (["a"], [1e-4], "x")):
         with pytest.raises(ValueError, match=name):
-            rom.deflection(x, W)
+            rom.deflection(x, u=W)
 
 
 def test_static_curve_without_a_starting_equilibrium():

@@ -37,7 +37,7 @@ def cubic_free():
     th, wq = gauss_legendre(200, -np.pi / 2, np.pi / 2)
     T = 2 * np.sum(wq * h * np.cos(th) / np.sqrt(2 * (E - U(m + h * np.sin(th)))))
     # LSODA at rtol 1e-12: global error over 65 periods ~1e-10 of a0 (far below the checks below)
-    tr = rom.simulate(10.0, A0, model="cubic", t_eval=4001, method="LSODA", rtol=1e-12, atol=1e-18)
+    tr = rom.simulate(10.0, W0=A0, model="cubic", t_eval=4001, method="LSODA", rtol=1e-12, atol=1e-18)
     return rom, tr, T, E
 
 

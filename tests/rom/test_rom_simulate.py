@@ -18,7 +18,7 @@ def _upward_crossing_times(t, y):
 def fig2():
     rom = ROM(presets.paper())  # phi_dc = 100 V, c = 0
     # BDF (the paper's method) at rtol 1e-9: error vs a rtol-1e-13 Radau run measured 4.6e-6 of a0
-    traj = rom.simulate(10.0, 1e-4, t_eval=4001, rtol=1e-9, atol=1e-13)
+    traj = rom.simulate(10.0, W0=1e-4, t_eval=4001, rtol=1e-9, atol=1e-13)
     return rom, traj
 
 
@@ -36,7 +36,7 @@ def test_fig2_full_model_vs_multiple_scales(fig2):
     # coefficient error in Eq. 38/39 would give errors of order 1.
     assert err < 5e-4
     # the cubic model (Eq. 37) integrated numerically isolates the multiple-scales part (i)
-    cub = rom.simulate(10.0, 1e-4, model="cubic", t_eval=traj.t, method="LSODA", rtol=1e-10)
+    cub = rom.simulate(10.0, W0=1e-4, model="cubic", t_eval=traj.t, method="LSODA", rtol=1e-10)
     assert np.max(np.abs(cub.W - ms)) / a0 < 1e-4  # measured 5.6e-5, of the order eps/32 + drift
 
 
@@ -82,9 +82,9 @@ def test_methods_agree():
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0))
     t = np.linspace(0, 0.5, 101)
     # Radau at rtol 1e-9 is ~1e-9 of a0 accurate here (measured vs rtol 1e-13 over 10 time units)
-    ref = rom.simulate(0.5, 1e-4, t_eval=t, method="Radau", rtol=1e-9, atol=1e-15)
+    ref = rom.simulate(0.5, W0=1e-4, t_eval=t, method="Radau", rtol=1e-9, atol=1e-15)
     for m in ("BDF", "LSODA"):
-        tr = rom.simulate(0.5, 1e-4, t_eval=t, method=m, rtol=1e-10, atol=1e-15)
+        tr = rom.simulate(0.5, W0=1e-4, t_eval=t, method=m, rtol=1e-10, atol=1e-15)
         assert tr.status == 0
         # rtol 1e-10 over ~3 periods: global error a few 1e-8 of the amplitude at most
         assert np.max(np.abs(tr.W - ref.W)) / 1e-4 < 1e-6, m
@@ -95,7 +95,7 @@ def test_damped_decay_rate():
     # Eq. 37 with C_bar = c (M cancels in Eq. 33: C = c M): the envelope decays like exp(-c t / 2)
     c = 0.1
     rom = ROM(presets.paper(c=c))
-    tr = rom.simulate(10.0, 1e-5, t_eval=8001, method="LSODA", rtol=1e-10, atol=1e-16)
+    tr = rom.simulate(10.0, W0=1e-5, t_eval=8001, method="LSODA", rtol=1e-10, atol=1e-16)
     W = tr.W - rom.equilibrium().u[0]
     i = np.nonzero((W[1:-1] > W[:-2]) & (W[1:-1] >= W[2:]))[0] + 1
     rate = -np.polyfit(tr.t[i], np.log(W[i]), 1)[0]
@@ -108,8 +108,8 @@ def test_multimode_first_mode_close_to_single_mode():
     # higher modes are hardly excited by W0 = 1e-4 in mode 1: W_1 barely changes
     p = presets.paper()
     t = np.linspace(0, 0.25, 51)
-    one = ROM(p).simulate(0.25, 1e-4, t_eval=t, rtol=1e-9, method="LSODA")
-    three = ROM(p, n_modes=3).simulate(0.25, 1e-4, t_eval=t, rtol=1e-9, method="LSODA")
+    one = ROM(p).simulate(0.25, W0=1e-4, t_eval=t, rtol=1e-9, method="LSODA")
+    three = ROM(p, n_modes=3).simulate(0.25, W0=1e-4, t_eval=t, rtol=1e-9, method="LSODA")
     assert three.Q.shape == (3, 51)
     # the 3-mode omega differs by 1.4e-4 relative from the 1-mode one (ROM.frequencies), which is a
     # phase drift of ~1.5e-3 rad over 10 rad
@@ -122,7 +122,7 @@ def test_fig11_contact_events():
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0, c=0.0))
     res = {}
     for W0 in (0.0004980, 0.0004982):
-        tr = rom.simulate(5.0, W0, rtol=1e-9)
+        tr = rom.simulate(5.0, W0=W0, rtol=1e-9)
         assert tr.status == 1 and tr.event is not None and tr.event.kind == "contact"
         assert "1.65e-10" in tr.event.message
         assert tr.event.gap == pytest.approx(0.165e-9, rel=1e-6)  # located by the event root finder
@@ -134,7 +134,7 @@ def test_fig11_contact_events():
     # with a contact distance of 1 pm the two initial conditions separate: 0.0004982 still hits on
     # an early approach, 0.0004980 survives several more cycles (t ~ 0.576 and ~3.119; BDF and
     # LSODA at rtol 1e-9 agree on these times to 1e-4)
-    t_small = {W0: rom.simulate(5.0, W0, contact_gap=1e-12, rtol=1e-9, method="LSODA").event.t
+    t_small = {W0: rom.simulate(5.0, W0=W0, contact_gap=1e-12, rtol=1e-9, method="LSODA").event.t
                for W0 in res}
     assert t_small[0.0004982] < 1.0 < 2.0 < t_small[0.0004980]
 
@@ -142,7 +142,7 @@ def test_fig11_contact_events():
 def test_loose_tolerance_overshoot_never_gives_nan():
     # big trial steps overshoot the sample: the clipped RHS keeps values finite, the event ends it
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0))
-    tr = rom.simulate(5.0, 0.0004982, rtol=1e-3, atol=1e-8, method="LSODA")
+    tr = rom.simulate(5.0, W0=0.0004982, rtol=1e-3, atol=1e-8, method="LSODA")
     assert tr.info["n_clipped_rhs"] > 0  # the overshoot did happen (3 clipped evaluations measured)
     assert tr.status == 1 and np.all(np.isfinite(tr.W)) and np.all(np.isfinite(tr.Wdot))
     assert tr.event.gap == pytest.approx(0.165e-9, rel=1e-6)
@@ -155,9 +155,9 @@ def test_forced_cubic_model_against_the_full_model():
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0))
     t = np.linspace(0, 2, 801)
     kw = dict(t_eval=t, method="LSODA", rtol=1e-11, atol=1e-16)  # integration error ~1e-9 of a0
-    full = rom.simulate(2.0, 1e-4, **kw)
-    both = rom.simulate(2.0, 1e-4, model="cubic", keep_vac2=True, keep_constant=True, **kw)
-    base = rom.simulate(2.0, 1e-4, model="cubic", **kw)
+    full = rom.simulate(2.0, W0=1e-4, **kw)
+    both = rom.simulate(2.0, W0=1e-4, model="cubic", keep_vac2=True, keep_constant=True, **kw)
+    base = rom.simulate(2.0, W0=1e-4, model="cubic", **kw)
     assert full.status == both.status == base.status == 0
     # measured 2.8e-5 of a0 over 13 periods: the O(W^2) remainder of f shifts the frequency by
     # ~4e-7 relative (phase 3e-5 rad at t = 2); 2e-4 bounds it with margin
@@ -171,11 +171,11 @@ def test_cubic_model_contact_event():
     # the contact event belongs to the integrator, not the model: the cubic model stops at the
     # same stated distance (it reaches it on an earlier approach than the full model, t ~ 0.23)
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0))
-    tr = rom.simulate(5.0, 0.0004982, model="cubic", rtol=1e-9)
+    tr = rom.simulate(5.0, W0=0.0004982, model="cubic", rtol=1e-9)
     assert tr.status == 1 and tr.event.kind == "contact"
     assert tr.event.gap == pytest.approx(0.165e-9, rel=1e-6) and np.all(np.isfinite(tr.W))
     with pytest.raises(ValueError, match="n_modes"):
-        ROM(presets.paper(), n_modes=2).simulate(1.0, 1e-4, model="cubic")
+        ROM(presets.paper(), n_modes=2).simulate(1.0, W0=1e-4, model="cubic")
 
 
 @pytest.mark.parametrize("kw, name", [
@@ -190,4 +190,4 @@ def test_simulate_rejects_bad_input(kw, name):
     args = dict(t_end=1.0, W0=1e-4)
     args.update(kw)
     with pytest.raises(ValueError, match=name):
-        rom.simulate(args.pop("t_end"), args.pop("W0"), **args)
+        rom.simulate(args.pop("t_end"), **args)

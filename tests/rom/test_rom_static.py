@@ -33,7 +33,7 @@ def test_equilibrium_newton_converges_quadratically():
 def test_frequencies_bare_beam():
     # no tip force (H = 0) and no voltage: omega_n = sqrt(eta) beta_n^2 for every mode
     rom = ROM(presets.paper(H=0.0, phi_dc=0.0), n_modes=4)
-    om = rom.frequencies()
+    om = rom.frequencies(4)
     expected = np.sqrt(rom.nd.eta) * cantilever_beta(4) ** 2
     np.testing.assert_allclose(om, expected, rtol=1e-10)  # quadrature round-off in Y2
 
@@ -72,7 +72,7 @@ def test_voltage_is_euler_load_in_variational_and_beck_load_in_paper_formulation
         return lambda V: ROM(p0.replace(phi_dc=_phi_for_V(p0, V)), n, form)
 
     def flutter(rom):
-        return np.iscomplexobj(rom.frequencies(W=np.zeros(rom.n_modes)))
+        return np.iscomplexobj(rom.frequencies(about=np.zeros(rom.n_modes)))
 
     ns = np.array([2, 4, 8, 16])
     errs = []
@@ -172,5 +172,5 @@ def test_frequencies_rejects_bad_k():
     for k in (0, 3, 1.5, True):
         with pytest.raises(ValueError, match="k"):
             rom.frequencies(k)
-    with pytest.raises(ValueError, match="W0"):
+    with pytest.raises(ValueError, match="guess"):
         rom.equilibrium(np.zeros(3))

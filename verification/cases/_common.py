@@ -69,7 +69,7 @@ def free_run(ctx, rom, a0, t_end, n_points, label="ROM full model BDF", **kw):
     options = dict(method="BDF", rtol=1e-8 if ctx.quick else 1e-10, atol=1e-14, t_eval=t)
     options.update(kw)
     with ctx.timer(label):
-        return rom.simulate(t_end, a0, 0.0, **options)
+        return rom.simulate(t_end, W0=a0, Wdot0=0.0, **options)
 
 
 def phase_figure(ctx, name, runs, title="", zoom=None):

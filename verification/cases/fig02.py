@@ -34,7 +34,7 @@ def run(ctx):
     t = np.linspace(0.0, t_end, 601 if ctx.quick else 4001)
     rtol = 1e-8 if ctx.quick else 1e-10
     with ctx.timer("ROM full model BDF"):
-        tr = rom.simulate(t_end, A0, 0.0, method="BDF", rtol=rtol, atol=1e-14, t_eval=t)
+        tr = rom.simulate(t_end, W0=A0, Wdot0=0.0, method="BDF", rtol=rtol, atol=1e-14, t_eval=t)
     W_ms = np.asarray(rom.free_vibration(tr.t, A0))
     err = float(np.max(np.abs(tr.W - W_ms)) / A0)
     om_num = measure.crossing_frequency(tr.t, tr.W)

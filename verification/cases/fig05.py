@@ -38,8 +38,8 @@ def run(ctx):
     rows, om_full, om_fe = [], [], []
     for a0 in amps:
         with ctx.timer("ROM runs (full and cubic)"):
-            tf = rom.simulate(t_end, a0, 0.0, rtol=rtol, atol=1e-15, t_eval=t)
-            tc = rom.simulate(t_end, a0, 0.0, model="cubic", rtol=rtol, atol=1e-15, t_eval=t)
+            tf = rom.simulate(t_end, W0=a0, Wdot0=0.0, rtol=rtol, atol=1e-15, t_eval=t)
+            tc = rom.simulate(t_end, W0=a0, Wdot0=0.0, model="cubic", rtol=rtol, atol=1e-15, t_eval=t)
         w_full = measure.crossing_frequency(tf.t, tf.W)
         w_cub = measure.crossing_frequency(tc.t, tc.W)
         w_ex = cubic_oscillator_frequency(co.omega0, co.alpha_q, co.alpha_c, a0)

@@ -57,7 +57,7 @@ def run(ctx):
     t_end = 10.0 if ctx.quick else 40.0
     t = np.linspace(0.0, t_end, int(t_end * 200) + 1)
     with ctx.timer("ROM full model BDF"):
-        tr = rom.simulate(t_end, A0, 0.0, rtol=1e-8, atol=1e-15, t_eval=t)
+        tr = rom.simulate(t_end, W0=A0, Wdot0=0.0, rtol=1e-8, atol=1e-15, t_eval=t)
     y = co.Y
     w_lin = math.sqrt((co.K + nd.V_DC * (1 + nd.V_AC**2 / 2) * (y["Y10"] + co.B * y["Y11"])) / co.M)
     kap = kappa(co)

@@ -34,7 +34,7 @@ def run(ctx):
     runs, rows = {}, []
     for W0 in W0S:
         with ctx.timer("ROM runs"):
-            tr = rom.simulate(t_end, W0, 0.0, rtol=rtol, atol=1e-15, contact_gap=CONTACT)
+            tr = rom.simulate(t_end, W0=W0, Wdot0=0.0, rtol=rtol, atol=1e-15, contact_gap=CONTACT)
         runs[W0] = tr
         ev = tr.event
         res.add(holds(f"ROM W0 = {W0}: run ends in a contact event", tr.status == 1 and ev is not None
@@ -50,7 +50,7 @@ def run(ctx):
     gaps = (0.3e-9, CONTACT) if ctx.quick else (0.3e-9, CONTACT, 0.1e-9)
     for cg in gaps:
         with ctx.timer("ROM runs"):
-            tr = rom.simulate(t_end, W0S[0], 0.0, rtol=rtol, atol=1e-15, contact_gap=cg)
+            tr = rom.simulate(t_end, W0=W0S[0], Wdot0=0.0, rtol=rtol, atol=1e-15, contact_gap=cg)
         times.append(tr.event.t if tr.event is not None else np.inf)
         rows.append(["ROM", W0S[0], cg, times[-1], p.to_seconds(times[-1])])
     res.add(holds("ROM: contact time increases as the contact distance decreases ("
@@ -63,7 +63,7 @@ def run(ctx):
         with ctx.timer("ROM threshold bisection"):
             for _ in range(14):
                 mid = 0.5 * (lo + hi)
-                tr = rom.simulate(1.0, mid, 0.0, rtol=1e-9, atol=1e-15, contact_gap=CONTACT)
+                tr = rom.simulate(1.0, W0=mid, Wdot0=0.0, rtol=1e-9, atol=1e-15, contact_gap=CONTACT)
                 lo, hi = (lo, mid) if tr.status == 1 else (mid, hi)
         res.text.append(f"ROM threshold for contact within t = 1 (bisection, 14 steps): W0* in [{lo:.9f}, {hi:.9f}], below both of the paper's values.")
         res.tables.append({"title": "ROM contact threshold (t <= 1)", "columns": ["W0 no contact", "W0 contact"],

@@ -78,9 +78,9 @@ def errors(fe, u, scale_t=1.0):
     w = (np.diff(nodes)[:, None] * wg[None, :]).ravel()
     out = []
     for k in range(3):
-        e = fe.deflection(u, x, k) - scale_t * w_m(x, k)
+        e = fe.deflection(x, u=u, k=k) - scale_t * w_m(x, k)
         out.append(math.sqrt(np.sum(w * e * e)))
-    out.append(abs(float(fe.deflection(u, np.array([1.0]), 0)[0]) - scale_t * float(w_m(1.0))))
+    out.append(abs(float(fe.deflection(np.array([1.0]), u=u)[0]) - scale_t * float(w_m(1.0))))
     return out
 
 
