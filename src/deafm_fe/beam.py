@@ -104,9 +104,7 @@ class BeamFE:
         coefficient vector ``u`` (default the static equilibrium)."""
         if isinstance(k, bool) or k not in (0, 1, 2):
             raise ValueError(f"k (derivative order) must be 0, 1 or 2, got {k!r}")
-        u = self.equilibrium().u if u is None else np.asarray(u)
-        if u.shape != (self.n_dof,):
-            raise ValueError(f"u must be a coefficient vector of length n_dof = {self.n_dof}, got shape {u.shape}")
+        u = self.equilibrium().u if u is None else self._state("u", u)
         try:
             xa = np.atleast_1d(np.asarray(x, dtype=float))
         except (TypeError, ValueError):

@@ -73,8 +73,8 @@ def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None):
     s = fe.system
     ops = s.ops
     if state0 is not None:
-        if W0 is not None or w0 is not None or w0dot is not None:
-            raise ValueError("state0 excludes W0, w0 and w0dot")
+        if W0 is not None or w0 is not None or w0dot is not None or np.any(np.asarray(Wdot0) != 0):
+            raise ValueError("state0 excludes W0, Wdot0, w0 and w0dot")
         u0, v0 = (np.array(a, dtype=float) for a in state0)
         if u0.shape != (s.n,) or v0.shape != (s.n,) or not (np.all(np.isfinite(u0)) and np.all(np.isfinite(v0))):
             raise ValueError(f"state0 must be two finite vectors of length {s.n} (free DOFs)")

@@ -78,7 +78,11 @@ class ROM:
     def tip(self, u):
         """Nondimensional tip deflection w(1) = sum_n phi_n(1) W_n (g(1) = 0, Eq. 24) of the modal
         amplitudes ``u``: (n,) gives a float, (n, m) an array over the columns."""
-        w1 = self.p @ np.asarray(u, dtype=float)
+        a = np.asarray(u, dtype=float)
+        if a.ndim not in (1, 2) or a.shape[0] != self.n_modes:
+            raise ValueError(f"u must have shape (n_modes,) or (n_modes, m) with n_modes = {self.n_modes}, "
+                             f"got shape {a.shape}")
+        w1 = self.p @ a
         return float(w1) if np.ndim(w1) == 0 else w1
 
     def deflection(self, x, *, u=None, k=0):

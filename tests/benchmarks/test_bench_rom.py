@@ -32,14 +32,14 @@ def test_bench_coefficients_cold(benchmark):
 def test_bench_simulate_fig2(benchmark):
     """10 time units, full model, BDF at the default tolerances (Fig. 2 / Fig. 3 run)."""
     rom = ROM(presets.paper())
-    tr = benchmark.pedantic(rom.simulate, args=(10.0, 1e-4), kwargs=dict(t_eval=2001), rounds=3,
+    tr = benchmark.pedantic(rom.simulate, args=(10.0,), kwargs=dict(W0=1e-4, t_eval=2001), rounds=3,
                             iterations=1)
     assert tr.status == 0
 
 
 def test_bench_simulate_fig2_lsoda(benchmark):
     rom = ROM(presets.paper())
-    tr = benchmark.pedantic(rom.simulate, args=(10.0, 1e-4), kwargs=dict(t_eval=2001, method="LSODA"),
+    tr = benchmark.pedantic(rom.simulate, args=(10.0,), kwargs=dict(W0=1e-4, t_eval=2001, method="LSODA"),
                             rounds=3, iterations=1)
     assert tr.status == 0
 
@@ -53,8 +53,8 @@ def test_bench_frequency_response(benchmark):
 def test_bench_simulate_fig10_cubic(benchmark):
     """10 time units of the forced cubic model Eq. 45 (Fig. 10 parameters), LSODA."""
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0))
-    tr = benchmark.pedantic(rom.simulate, args=(10.0, 1e-4),
-                            kwargs=dict(t_eval=2001, model="cubic", method="LSODA"), rounds=3, iterations=1)
+    tr = benchmark.pedantic(rom.simulate, args=(10.0,),
+                            kwargs=dict(W0=1e-4, t_eval=2001, model="cubic", method="LSODA"), rounds=3, iterations=1)
     assert tr.status == 0
 
 
