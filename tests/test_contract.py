@@ -221,3 +221,14 @@ def test_equilibrium_tol_has_one_meaning(model):
     for bad in (0.0, -1e-3, float("nan")):
         with pytest.raises(ValueError, match="tol"):
             model.equilibrium(tol=bad)
+
+
+def test_modal_array_W0_is_the_roms_only(model):
+    W0 = np.zeros(max(model.n_dof if isinstance(model, ROM) else 2, 1))
+    W0[0] = 1e-4
+    if isinstance(model, ROM):
+        tr = model.simulate(0.01, W0=W0, t_eval=3, method="LSODA", rtol=1e-8)
+        np.testing.assert_array_equal(tr.Q[:, 0], W0)
+    else:
+        with pytest.raises(ValueError, match="W0"):
+            model.simulate(0.01, W0=W0)

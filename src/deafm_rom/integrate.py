@@ -234,7 +234,7 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **optio
         all modes; ``info`` with nfev, njev, nlu, n_steps and the settings used.
     """
     t_end, contact_gap, opt = _check_options(rom, t_end, contact_gap, options)
-    y0 = _initial_state(rom, W0, Wdot0, contact_gap)
+    y0 = _initial_state(rom, W0, Wdot0, contact_gap, opt)
     fun, jac, contact, counter = _setup(rom, opt, contact_gap)
     # scipy's own step-size arithmetic may underflow harmlessly (nextafter at t = 0)
     with np.errstate(under="ignore"):
@@ -302,15 +302,33 @@ def _output_times(t_eval, t_end):
     return t_eval
 
 
-def _initial_state(rom, W0, Wdot0, contact_gap):
-    """y0 = (W0, Wdot0); W0 = None is the static equilibrium at rest."""
+def _cubic_equilibrium(rom, keep_constant):
+    """Rest state of Eq. 45 under V_DC: W = 0 without the constant load (Eq. 37 is written about
+    it); with it, the root of (K + Gamma) W + Knq W^2 + Knc W^3 + K0_vdw + K1 near the full
+    model's equilibrium (Newton)."""
+    if not keep_constant:
+        return np.zeros(1)
+    c = rom.coefficients
+    W = float(rom.equilibrium().u[0])
+    for _ in range(50):
+        r = (c.K + c.Gamma) * W + c.Knq * W * W + c.Knc * W**3 + c.K0_vdw + c.K1
+        dW = -r / (c.K + c.Gamma + 2.0 * c.Knq * W + 3.0 * c.Knc * W * W)
+        W += dW
+        if abs(dW) <= 4 * np.finfo(float).eps * abs(W):
+            return np.array([W])
+    raise RuntimeError(f"cubic model: no rest state found near W = {W!r} (Newton did not converge)")
+
+
+def _initial_state(rom, W0, Wdot0, contact_gap, opt):
+    """y0 = (W0, Wdot0); W0 = None is the static equilibrium (of the model integrated) at rest."""
     n = rom.n_modes
     if W0 is None:
         Wd0 = _state("Wdot0", Wdot0, n)
         if np.any(Wd0 != 0):
             raise ValueError(f"W0=None starts at rest at the static equilibrium: Wdot0 must be 0, "
                              f"got {Wdot0!r} (give W0 to start with a velocity)")
-        W0 = rom.equilibrium().u
+        W0 = (rom.equilibrium().u if opt["model"] == "full"
+              else _cubic_equilibrium(rom, opt["keep_constant"]))
     else:
         W0 = _state("W0", W0, n)
         Wd0 = _state("Wdot0", Wdot0, n)

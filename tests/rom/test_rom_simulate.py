@@ -191,3 +191,19 @@ def test_simulate_rejects_bad_input(kw, name):
     args.update(kw)
     with pytest.raises(ValueError, match=name):
         rom.simulate(args.pop("t_end"), **args)
+
+
+@pytest.mark.parametrize("kw", [dict(), dict(model="cubic"), dict(model="cubic", keep_constant=True)])
+def test_simulate_without_W0_starts_at_rest_at_the_models_own_equilibrium(kw):
+    """W0=None: the full model starts at its equilibrium W*; Eq. 45 without the constant load at
+    W = 0 (it is written about the equilibrium); with the constant load at its own root, which the
+    Taylor truncation of f (Eq. 30) puts within O(W*^2) of W* (measured 8e-11 relative)."""
+    rom = ROM(presets.paper())
+    Wstar = rom.equilibrium().u[0]
+    tr = rom.simulate(1.0, method="LSODA", **kw)
+    assert tr.status == 0
+    expected = 0.0 if kw.get("model") == "cubic" and not kw.get("keep_constant") else Wstar
+    assert tr.W[0] == pytest.approx(expected, rel=1e-8, abs=0.0)
+    assert np.max(np.abs(tr.W - tr.W[0])) <= 1e-9 * abs(Wstar)  # at rest: it stays there
+    if kw.get("keep_constant"):
+        assert tr.W[0] != Wstar
