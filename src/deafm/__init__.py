@@ -16,6 +16,7 @@ No module here imports a floor above it (``tests/test_layers.py`` scans the impo
 
 from . import presets
 from ._version import __version__
+from .api import CantileverModel
 from .constants import BETA_1, CONTACT_GAP
 from .params import Nondim, Params
 from .results import Equilibrium, Event, StaticCurve, Trajectory
@@ -23,5 +24,5 @@ from .shapes import Modes, cantilever_beta, g
 
 __all__ = [
     "Params", "Nondim", "presets", "Modes", "cantilever_beta", "g", "CONTACT_GAP", "BETA_1",
-    "Event", "Trajectory", "StaticCurve", "Equilibrium", "__version__",
+    "Event", "Trajectory", "StaticCurve", "Equilibrium", "CantileverModel", "__version__",
 ]

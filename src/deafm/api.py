@@ -26,8 +26,11 @@ Verbs
     whose residual satisfies ``||R||_inf <= tol * F + 64 eps * F_round``, where ``F`` is the size
     (inf-norm) of the largest force in play at that iterate (ROM: the largest of the summed terms
     of R in Eq. 27; FE: the bending force eta K_b u, the tip force eta3 / gap^2 and applied loads)
-    and ``F_round`` the size of the summands that cancel in it (its round-off floor). So ``tol`` is
-    a *relative force residual*. ``info['relative_residuals']`` records ||R||_inf / F per
+    and ``F_round`` the size of the summands that cancel in it, its round-off floor (ROM: F itself,
+    each term being evaluated to a few eps; FE: || |eta K_b| |u| ||, which exceeds F by the
+    cancellation in the bending force: with 16 elements at presets.paper() the floor is a relative
+    residual of 8.6e-11, so tol below that is met at the floor). So ``tol`` is a *relative force
+    residual*. ``info['relative_residuals']`` records ||R||_inf / F per
     iterate. Raises RuntimeError when Newton does not converge in ``max_iter`` iterations.
 ``frequencies(k=1, *, about=None) -> ndarray``
     The ``k`` lowest linearised undamped circular frequencies (nondimensional, Eq. 18 time),
