@@ -28,9 +28,9 @@ Verbs
     of R in Eq. 27; FE: the bending force eta K_b u, the tip force eta3 / gap^2 and applied loads)
     and ``F_round`` the size of the summands that cancel in it, its round-off floor (ROM: F itself,
     each term being evaluated to a few eps; FE: || |eta K_b| |u| ||, which exceeds F by the
-    cancellation in the bending force: with 16 elements at presets.paper() the floor is a relative
-    residual of 8.6e-11, so tol below that is met at the floor). So ``tol`` is a *relative force
-    residual*. ``info['relative_residuals']`` records ||R||_inf / F per
+    cancellation in the bending force: at presets.paper() 64 eps F_round / F is 8.4e-10 with 16
+    elements, 7.0e-9 with 32, 5.7e-8 with 64, growing as h^-3; a smaller tol is met at that floor).
+    So ``tol`` is a *relative force residual*. ``info['relative_residuals']`` records ||R||_inf / F per
     iterate. Raises RuntimeError when Newton does not converge in ``max_iter`` iterations.
 ``frequencies(k=1, *, about=None) -> ndarray``
     The ``k`` lowest linearised undamped circular frequencies (nondimensional, Eq. 18 time),
