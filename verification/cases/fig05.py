@@ -44,8 +44,8 @@ def compute(ctx, rom, fe, amps):
     out = []
     for a0 in amps:
         with ctx.timer("ROM runs (full and cubic)"):
-            tf = rom.simulate(t_end, a0, 0.0, rtol=rtol, atol=1e-15, t_eval=t)
-            tc = rom.simulate(t_end, a0, 0.0, model="cubic", rtol=rtol, atol=1e-15, t_eval=t)
+            tf = rom.simulate(t_end, W0=a0, Wdot0=0.0, rtol=rtol, atol=1e-15, t_eval=t)
+            tc = rom.simulate(t_end, W0=a0, Wdot0=0.0, model="cubic", rtol=rtol, atol=1e-15, t_eval=t)
         with ctx.timer("FE runs"):
             tfe = fe.simulate(t_end, W0=a0)
         w_full = measure.crossing_frequency(tf.t, tf.W)

@@ -44,12 +44,12 @@ def compute_rom(ctx, p, rom):
     runs, rows, times = {}, [], []
     for W0 in W0S:
         with ctx.timer("ROM runs"):
-            runs[W0] = tr = rom.simulate(10.0, W0, 0.0, rtol=rtol, atol=1e-15, contact_gap=CONTACT)
+            runs[W0] = tr = rom.simulate(10.0, W0=W0, Wdot0=0.0, rtol=rtol, atol=1e-15, contact_gap=CONTACT)
         if tr.event is not None:
             rows.append(["ROM", W0, CONTACT, tr.event.t, p.to_seconds(tr.event.t)])
     for cg in _gaps(ctx.quick):
         with ctx.timer("ROM runs"):
-            tr = rom.simulate(10.0, W0S[0], 0.0, rtol=rtol, atol=1e-15, contact_gap=cg)
+            tr = rom.simulate(10.0, W0=W0S[0], Wdot0=0.0, rtol=rtol, atol=1e-15, contact_gap=cg)
         times.append(tr.event.t if tr.event is not None else np.inf)
         rows.append(["ROM", W0S[0], cg, times[-1], p.to_seconds(times[-1])])
     return runs, rows, times
@@ -61,7 +61,7 @@ def threshold(ctx, res, rom):
     with ctx.timer("ROM threshold bisection"):
         for _ in range(14):
             mid = 0.5 * (lo + hi)
-            tr = rom.simulate(1.0, mid, 0.0, rtol=1e-9, atol=1e-15, contact_gap=CONTACT)
+            tr = rom.simulate(1.0, W0=mid, Wdot0=0.0, rtol=1e-9, atol=1e-15, contact_gap=CONTACT)
             lo, hi = (lo, mid) if tr.status == 1 else (mid, hi)
     res.text.append(f"ROM threshold for contact within t = 1 (bisection, 14 steps): W0* in [{lo:.9f}, {hi:.9f}], "
                     "below both of the paper's values.")
