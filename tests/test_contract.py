@@ -114,8 +114,12 @@ def test_frequencies_types_order_and_agreement(model):
     om = model.frequencies()
     assert isinstance(om, np.ndarray) and om.shape == (1,) and om.dtype == float
     om2 = model.frequencies(2) if model.n_dof >= 2 else om
-    # the FE's symmetric subset eigensolver (LAPACK ?sygvx) agrees between k = 1 and 2 to 2.7e-11
-    assert np.all(np.diff(om2) > 0) and om2[0] == pytest.approx(om[0], rel=1e-9)
+    # k = 1 and k = 2 may take different eigensolver paths (LAPACK ?sygvx subsets); they agree to the
+    # round-off floor of the lowest eigenvalue, eps * lambda_max / lambda_min (4.8e-9 for the 16-element
+    # FE, where 2.0e-9 is measured; far below for the ROM), with a factor 4 of margin
+    om_all = model.frequencies(model.n_dof)
+    floor = 4 * np.finfo(float).eps * float(np.max(np.abs(om_all)) / np.min(np.abs(om_all))) ** 2
+    assert np.all(np.diff(om2) > 0) and om2[0] == pytest.approx(om[0], rel=max(floor, 1e-12))
     # ROM vs FE at 100 V: 1.5e-4 (paper), 6e-4 (variational) relative (README)
     assert om[0] == pytest.approx(_reference(model).frequencies(1)[0], rel=1e-3)
     # linearised about the undeflected beam instead: a different (nearby) answer, not the default's
