@@ -36,7 +36,7 @@ README = ROOT / "README.md"
 NUMBERS = ROOT / "docs" / "numbers"
 FILES = {"full": "verify-full.json", "quick": "verify-quick.json", "bench": "benchmarks.json"}
 BLOCK = re.compile(r"(<!-- generated:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /generated:(?P=name) -->)", re.S)
-CHECK_KEYS = ("name", "value", "reference", "kind", "tolerance", "units", "passed")
+CHECK_KEYS = ("name", "value", "reference", "kind", "tolerance", "units", "passed", "basis")
 
 
 # ---------------------------------------------------------------- collecting real runs
@@ -57,8 +57,8 @@ def machine() -> dict:
 
 def summarise_verify(results: dict) -> dict:
     """The part of a results.json the README and the staleness tests use (checks and tables)."""
-    if results.get("schema") != "deafm-verify/1":
-        raise ValueError(f"results: expected a deafm verify results.json (schema 'deafm-verify/1'), "
+    if results.get("schema") != "deafm-verify/2":
+        raise ValueError(f"results: expected a deafm verify results.json (schema 'deafm-verify/2'), "
                          f"got schema {results.get('schema')!r}")
     cases = [{"id": c["id"], "status": c["status"], "elapsed": c["elapsed"], "tables": c["tables"],
               "checks": [{k: ck[k] for k in CHECK_KEYS} for ck in c["checks"]]} for c in results["cases"]]
@@ -164,7 +164,11 @@ def render_verdict(n: dict) -> str:
     s = f["summary"]
     state = "all passing" if s["n_failed"] == 0 and s["n_errors"] == 0 else \
         f"{s['n_failed']} failing, {s['n_errors']} case errors"
-    return f"## Results at a glance (from `deafm verify`, {s['n_checks']} checks, {state})\n"
+    b = s["n_by_basis"]
+    return (f"## Results at a glance (from `deafm verify`: {s['n_checks']} checks -- {b['independent']} independent, "
+            f"{b['cross-model']} cross-model, {b['consistency']} consistency; {state})\n\n"
+            f"Only the independent and cross-model checks verify anything; the consistency checks are sanity\n"
+            f"and trend checks of the code's own output.\n")
 
 
 def render_formulations(n: dict) -> str:
@@ -172,13 +176,12 @@ def render_formulations(n: dict) -> str:
     lf = "linear-frequencies"
     vp = value(f, lf, "FE critical voltage (paper)")
     vv = value(f, lf, "FE critical voltage (variational)")
-    beck = value(f, lf, "Beck flutter load P/eta (k = 0) vs printed 20.05")
     om_p, om_v = value(f, "sec5-coefficients", "omega0 (paper)"), value(f, "sec5-coefficients", "omega0 (variational)")
     ac_p, ac_v = value(f, "sec5-coefficients", "alpha_c (paper)"), value(f, "sec5-coefficients", "alpha_c (variational)")
     word = lambda a: "softening" if a < 0 else "hardening"
     return (f"What the free-end condition does (measured by `deafm verify`, sections `formulations` and\n"
             f"`linear-frequencies`): with the printed condition the voltage acts as a tangential follower load and\n"
-            f"the cantilever loses stability by **flutter** at {vp:.1f} V (Beck's column, P L^2/EI = {beck:.2f}); "
+            f"the cantilever loses stability by **flutter** at {vp:.1f} V (Beck's column, P L^2/EI = 20.05, Beck 1952); "
             f"with the\nvariational condition it is a conservative compressive load and the cantilever **diverges** at\n"
             f"{vv:.1f} V (Euler, P L^2/EI = pi^2/4). At 100 V the single-mode omega0 is {om_p:.2f} (paper) vs "
             f"{om_v:.2f}\n(variational), and the single-mode cubic coefficient is alpha_c = {_e(ac_p, 3)} ({word(ac_p)}) "
@@ -197,10 +200,9 @@ def render_results(n: dict) -> str:
     om0 = value(f, s5, "omega0 (paper)")
     w_run = value(f, "fig02", "frequency from BDF run vs exact cubic-oscillator frequency")
     w_39 = value(f, "fig02", "Eq. 39 frequency vs exact cubic-oscillator frequency")
-    frc = [value(f, c, "corrected Eq. 46 vs shooting of Eq. 45 without (F2+F3) cos W, worst rel. error")
+    frc = [value(f, c, "ROM.frequency_response (Eq. 46) vs shooting of Eq. 45 without (F2+F3) cos W, worst rel. error")
            for c in ("fig06", "fig07", "fig08", "fig09")]
-    ratio = [value(f, c, "printed Eq. 46 peak / shooting peak (C = 0.1)") for c in ("fig06", "fig07", "fig08", "fig09")]
-    par = [value(f, c, "corrected Eq. 46 vs shooting of the full Eq. 45, worst rel. error")
+    par = [value(f, c, "ROM.frequency_response (Eq. 46) vs shooting of the full Eq. 45, worst rel. error")
            for c in ("fig06", "fig07", "fig08", "fig09")]
     ev = table(f, "fig11", "Contact events")
     thr = table(f, "fig11", "ROM contact threshold (t <= 1)")[0]
@@ -221,9 +223,10 @@ def render_results(n: dict) -> str:
         f"- Fig. 2: the full single-mode model (BDF) and Eq. 38 differ by at most "
         f"{_e(value(f, 'fig02', 'max |W_BDF - W_Eq38| / a0'), 1)} a0 over 10 time\n  units; the frequency of the run "
         f"agrees with Eq. 39 to {abs(w_39 - w_run) / abs(om0 - w_run) * 100:.2f} % of the nonlinear shift.",
-        f"- Fig. 6-9: the corrected Eq. 46 is within {_span(_e(min(frc), 1), _e(max(frc), 1))} of steady states of Eq. 45 "
-        f"(without the\n  parametric term) computed by shooting, {_span(_e(min(par), 1), _e(max(par), 1))} with it; the printed "
-        f"C^2 gives\n  {_span(f'{min(ratio):.4f}', f'{max(ratio):.4f}')} times the damped resonant amplitude.",
+        f"- Fig. 6-9: the corrected Eq. 46 (`ROM.frequency_response`) is within {_span(_e(min(frc), 1), _e(max(frc), 1))} "
+        f"of steady states of Eq. 45\n  (without the parametric term) computed by shooting, "
+        f"{_span(_e(min(par), 1), _e(max(par), 1))} with it; the printed C^2 of\n  Eq. 46 halves the damped "
+        f"resonant amplitude (algebra: C^2 = 4 (C/2)^2).",
         f"- Fig. 11: at the {d0 * 1e9:.3g} nm contact distance **both** of the paper's initial conditions reach the\n"
         f"  sample in the ROM (t = {rom[0]['t (nondim.)']:.4f} and {rom[1]['t (nondim.)']:.4f}) and in the FE "
         f"(first approach, t = {fe[0]['t (nondim.)']:.4f} and {fe[1]['t (nondim.)']:.4f});\n"
