@@ -45,7 +45,7 @@ def test_stored_summaries_are_consistent(numbers):
         assert s["n_checks"] == len(checks) and s["n_cases"] == len(run["cases"])
         assert s["n_passed"] == sum(k["passed"] for k in checks)
         for k in checks:  # the stored verdicts follow from the stored numbers
-            again = Check(k["name"], k["value"], k["reference"], k["kind"], k["tolerance"])
+            again = Check(k["name"], k["value"], k["reference"], k["kind"], k["tolerance"], basis=k["basis"])
             assert again.passed == k["passed"], k["name"]
     assert numbers["bench"]["benchmarks"] and numbers["bench"]["machine"]["cpu"]
 
@@ -62,9 +62,9 @@ def test_blocks_follow_the_numbers(numbers):
                     k["value"] += 10.0
     n["bench"]["benchmarks"]["test_bench_coefficients[1]"]["median"] *= 3
     new = rn.render(text, n)
-    for old in ("checks, all passing", f"**flutter** at {rn.value(numbers['full'], 'linear-frequencies', 'FE critical voltage (paper)'):.1f} V"):
+    for old in ("consistency; all passing", f"**flutter** at {rn.value(numbers['full'], 'linear-frequencies', 'FE critical voltage (paper)'):.1f} V"):
         assert old in text
-    assert f"{numbers['full']['summary']['n_checks'] + 1} checks" in new
+    assert f"{numbers['full']['summary']['n_checks'] + 1} checks --" in new
     assert new != text and new.count("\n") == text.count("\n")
     with pytest.raises(ValueError, match="lacks the generated blocks"):
         rn.render(text.replace("<!-- generated:performance -->", ""), numbers)
