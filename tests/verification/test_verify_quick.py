@@ -123,17 +123,7 @@ def test_quick_budget(quick_run):
 def test_stored_quick_summary_matches_this_run(quick_run):
     """docs/numbers/verify-quick.json (from which README's counts come, via the full run stored beside
     it) still describes the code: the same cases and checks, each value within its own tolerance."""
-    from pathlib import Path
-
-    from verification.baseline import compare
+    from verify_stored import assert_matches_stored, load
 
     _, _, data = quick_run
-    stored = json.loads((Path(__file__).resolve().parents[2] / "docs" / "numbers" / "verify-quick.json")
-                        .read_text(encoding="utf-8"))
-    key = lambda run: sorted((c["id"], k["name"]) for c in run["cases"] for k in c["checks"])
-    hint = "stale docs/numbers: run `python tools/readme_numbers.py refresh`"
-    assert key(data) == key(stored), hint
-    assert data["summary"]["n_checks"] == stored["summary"]["n_checks"], hint
-    cmp = compare(data, stored)
-    assert cmp["compared"] > 0 and not cmp["missing"], hint
-    assert not cmp["flagged"], (hint, [(r["case"], r["check"], r["value"], r["baseline"]) for r in cmp["flagged"]])
+    assert_matches_stored(data, load("quick"))
