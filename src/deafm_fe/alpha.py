@@ -38,6 +38,8 @@ import math
 import numpy as np
 from scipy.linalg import blas, lapack
 
+from deafm.threads import single_threaded_call
+
 from .banded import KL, KU, BandMatVec
 from .kernels import StretchKernel
 
@@ -126,6 +128,7 @@ class GeneralizedAlpha:
         self._Kmv = BandMatVec(K, s.layout)
         self._Jabs_mv = BandMatVec(np.abs(J), s.layout)
 
+    @single_threaded_call  # banded BLAS/LAPACK of this size lose to threads (deafm.threads)
     def step(self, t, u, v, a, dt):
         """Advance (u, v, a) from t by dt; returns (u, v, a, Newton iterations)."""
         s = self.s
@@ -241,6 +244,7 @@ class GeneralizedAlpha:
         self.newton_history.append(iters)
         return u1, v1, a1, iters
 
+    @single_threaded_call
     def step_reference(self, t, u, v, a, dt):
         """The same step as :meth:`step`, written with the element routines of the system
         (element forces, mass products, element tangents assembled into the band) and the

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from deafm.threads import single_threaded_call
+
 from .banded import banded_solve
 
 __all__ = ["solve_static", "StaticSolveError", "force_scale"]
@@ -36,6 +38,7 @@ def force_scale(system, u, t=0.0):
     return phys, float(np.max(system.K_bend_abs @ np.abs(u)))
 
 
+@single_threaded_call  # banded solves of this size lose to BLAS threads (deafm.threads)
 def solve_static(system, u0=None, t: float = 0.0, tol: float = 1e-12, max_iter: int = 60):
     """Equilibrium u at time t (voltage V(t), loads at t) from the start ``u0`` (default: zero).
 

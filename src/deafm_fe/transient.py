@@ -49,6 +49,7 @@ from deafm.model import lift_f
 from deafm.constants import BETA_1, CONTACT_GAP
 from deafm.results import Event, Trajectory
 from deafm.shapes import Modes, g as g_lift
+from deafm.threads import single_threaded_call
 
 from .alpha import GeneralizedAlpha, NewtonFailure, NonFiniteForce
 from .banded import BandedLU
@@ -193,6 +194,7 @@ def _default_dt(fe, u0):
     return 2.0 * math.pi / om1 / 100.0
 
 
+@single_threaded_call  # the whole run with one-thread BLAS: banded kernels lose to threads
 def simulate(fe, t_end, dt=None, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None,
              scheme="generalized-alpha",
              rho_inf=1.0, rtol=1e-8, atol=1e-14, contact_gap=CONTACT_GAP, energy=True, snapshots=None,

@@ -1,0 +1,123 @@
+"""The sweep's result as an ``xarray.Dataset``, and its file (netCDF-4 through h5netcdf).
+
+Dimensions: one per swept key, in the order given (or ``point`` for a list of points), then the
+task's own (``mode`` for frequencies). Coordinates: the swept values (SI units, as in
+:class:`deafm.params.Params`). Variables: the task's outputs (:mod:`deafm.sweeps.tasks`), plus
+``status`` ("ok", "failed", "missing") and ``message`` per point. Attributes: task, model, the base
+parameters (``param_<field>`` and ``params`` as JSON), model keys, options, grid and the versions of
+deafm, Python, numpy, scipy and xarray. No timing: the same inputs give a bitwise-identical Dataset
+whatever the executor and the worker count.
+
+Why netCDF and not zarr: one self-describing file that every tool in the field opens (ncdump,
+MATLAB, ParaView, xarray, netCDF4); the per-point incremental writes and resume that zarr's chunk
+store would give are done by the journal (:mod:`deafm.sweeps.journal`), from which the file is
+assembled once and written atomically, so a reader never sees a half-written file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["assemble", "write", "load", "ENGINE", "versions"]
+
+ENGINE = "h5netcdf"
+
+_UNITS = {"L": "m", "b": "m", "d": "m", "mu": "Pa", "ell": "m", "eps": "F/m", "H": "J", "R": "m", "Z": "m",
+          "rho": "kg/m^3", "c": "1", "phi_dc": "V", "phi_ac": "V", "Omega": "1"}
+
+
+def versions() -> dict:
+    import scipy
+    import xarray
+
+    from .._version import __version__
+
+    return {"deafm": __version__, "python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "xarray": xarray.__version__}
+
+
+def _fill(dtype: str):
+    return {"f8": np.nan, "i8": -1, "bool": False, "str": ""}[dtype]
+
+
+def _np_dtype(dtype: str):
+    return {"f8": np.float64, "i8": np.int64, "bool": np.bool_, "str": object}[dtype]
+
+
+def assemble(grid, outputs: dict, records: dict, attrs: dict):
+    """The Dataset from ``records`` {index: record} (missing indices: status 'missing')."""
+    import xarray as xr
+
+    shape, dims = grid.shape, grid.dims
+    n = grid.size
+    status = np.full(n, "missing", dtype=object)
+    message = np.full(n, "", dtype=object)
+    data = {}
+    for name, (xdims, xshape, dtype, _) in outputs.items():
+        data[name] = np.full((n, *xshape), _fill(dtype), dtype=_np_dtype(dtype))
+    for i in sorted(records):
+        rec = records[i]
+        status[i], message[i] = rec["status"], rec["message"]
+        if rec["status"] == "ok":
+            for name in outputs:
+                v = rec["values"][name]
+                data[name][i] = v.item() if v.dtype.kind == "U" and v.ndim == 0 else v
+    coords = {}
+    if grid.is_list:
+        for k in grid.keys:
+            vals = [p[k] for p in grid.points]
+            coords[k] = (("point",), np.array(vals, dtype=str if k == "formulation" else None),
+                         {"units": _UNITS.get(k, "1")} if k in _UNITS else {})
+        coords["point"] = (("point",), np.arange(n, dtype=np.int64))
+    else:
+        for k, v in grid.axes:
+            coords[k] = ((k,), v.astype(str) if v.dtype.kind == "U" else v,
+                         {"units": _UNITS[k]} if k in _UNITS else {})
+    variables = {
+        "status": (dims, status.reshape(shape), {"long_name": "point status: ok, failed or missing"}),
+        "message": (dims, message.reshape(shape), {"long_name": "failure message (empty when ok)"}),
+    }
+    for name, (xdims, xshape, dtype, vattrs) in outputs.items():
+        variables[name] = (dims + tuple(xdims), data[name].reshape(shape + tuple(xshape)), dict(vattrs))
+        for d, size in zip(xdims, xshape):
+            if d not in coords:
+                coords[d] = ((d,), np.arange(1, size + 1, dtype=np.int64))
+    return xr.Dataset(variables, coords=coords, attrs=attrs)
+
+
+def write(ds, path) -> Path:
+    """Write ``ds`` to the netCDF file ``path`` atomically (temporary file in the folder, rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine=ENGINE)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def load(path):
+    """The Dataset of a sweep file, loaded into memory (the file is closed on return)."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.exists():
+        raise ValueError(f"sweep file {str(path)!r} does not exist")
+    return xr.load_dataset(path, engine=ENGINE)
+
+
+def json_attr(obj) -> str:
+    return json.dumps(obj, sort_keys=True)

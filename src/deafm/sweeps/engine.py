@@ -1,0 +1,184 @@
+"""The sweep engine: ``sweep(task, grid, base=params, model="rom", executor=...)`` -> Dataset.
+
+1. validate everything up front: task, options, model and its keys, grid (ValueError naming the
+   bad key or value);
+2. open the journal (``out`` given): points already on disk are reused, not recomputed;
+3. send the missing points to the executor and store each result as it arrives (a failure is a
+   record with its message; the sweep goes on);
+4. assemble the Dataset in point order and write it atomically to ``out``.
+
+Progress goes to ``progress`` (stderr by default): points done, failed, ETA; the last line says
+how many points were computed and how many reused from an earlier run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import time
+from dataclasses import dataclass
+
+from ..params import Params
+from . import dataset as _ds
+from .grid import MODEL_KEYS, make_grid
+from .journal import Journal, journal_dir
+from .models import check_model_keys, load_model
+from .point import run_point
+from .tasks import check_options, get_task
+
+__all__ = ["sweep", "run_sweep", "SweepStats"]
+
+FORMAT = 1  # journal and Dataset layout version
+
+
+@dataclass
+class SweepStats:
+    n_points: int
+    computed: int
+    reused: int
+    failed: int
+    elapsed: float
+    out: str | None
+
+
+class _Progress:
+    def __init__(self, stream, total, todo, interval=1.0):
+        self.stream, self.total, self.todo, self.interval = stream, total, todo, interval
+        self.t0 = time.monotonic()
+        self.last = -1e9
+        self.done = 0
+        self.failed = 0
+
+    def update(self, failed: bool, force=False):
+        self.done += 1
+        self.failed += bool(failed)
+        now = time.monotonic()
+        if self.stream is None or not (force or now - self.last >= self.interval or self.done == self.todo):
+            return
+        self.last = now
+        rate = (now - self.t0) / self.done
+        eta = rate * (self.todo - self.done)
+        self.stream.write(f"deafm sweep: {self.done}/{self.todo} points done, {self.failed} failed, "
+                          f"ETA {_hms(eta)}\n")
+        self.stream.flush()
+
+
+def _hms(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 3600:d}:{s // 60 % 60:02d}:{s % 60:02d}"
+
+
+def _prepare(task, grid, base, model, options, model_options):
+    t = get_task(task)
+    opts = check_options(t, options)
+    if base is None:
+        from ..presets import paper
+
+        base = paper()
+    if not isinstance(base, Params):
+        raise ValueError(f"base must be a deafm.Params, got {type(base).__name__}")
+    cls = load_model(model)
+    if not hasattr(cls, t.method):
+        raise ValueError(f"task {task!r} is not available for model {model!r} ({cls.__name__} has no {t.method}())")
+    model_options = dict(model_options or {})
+    bad = sorted(set(model_options) - set(MODEL_KEYS))
+    if bad:
+        raise ValueError(f"model_options key {bad[0]!r} is not one of {', '.join(MODEL_KEYS)}")
+    check_model_keys(model, model_options)
+    for k, v in model_options.items():
+        from .grid import axis_values
+
+        model_options[k] = axis_values(k, [v], "model option").tolist()[0]
+    g = make_grid(grid, base, fixed=tuple(model_options))
+    check_model_keys(model, [k for k in g.keys if k in MODEL_KEYS])
+    job = {"task": t.name, "options": opts, "model": model, "base": dataclasses.asdict(base),
+           "model_keys": model_options}
+    return t, opts, g, job, cls
+
+
+def _attrs(job, grid, cls):
+    attrs = {"title": f"deafm sweep: {job['task']} ({job['model']})", "task": job["task"], "model": job["model"],
+             "model_class": f"{cls.__module__}.{cls.__qualname__}", "format": FORMAT,
+             "params": _ds.json_attr(job["base"]), "model_keys": _ds.json_attr(job["model_keys"]),
+             "options": _ds.json_attr(job["options"]), "grid": _ds.json_attr(grid.describe()),
+             "swept": _ds.json_attr(list(grid.keys))}
+    for k, v in job["base"].items():
+        attrs[f"param_{k}"] = int(v) if isinstance(v, bool) else v
+    for k, v in _ds.versions().items():
+        attrs[f"version_{k}"] = v
+    return attrs
+
+
+def run_sweep(task, grid, base=None, model="rom", executor=None, options=None, model_options=None,
+              out=None, retry_failed=False, progress=sys.stderr):
+    """:func:`sweep` returning ``(Dataset, SweepStats)``."""
+    t, opts, g, job, cls = _prepare(task, grid, base, model, options, model_options)
+    outputs = t.outputs(opts)
+    attrs = _attrs(job, g, cls)
+    identity = {k: attrs[k] for k in ("task", "model", "params", "model_keys", "options", "grid", "format")}
+    identity.update({k: v for k, v in attrs.items() if k.startswith("version_")})
+    t0 = time.monotonic()
+    journal = Journal(journal_dir(out), identity) if out is not None else None
+    records = {}
+    if journal is not None:
+        for i in sorted(journal.indices()):
+            if i < g.size:
+                rec = journal.read(i)
+                if rec["status"] == "ok" or not retry_failed:
+                    records[i] = rec
+    reused = len(records)
+    todo = [i for i in range(g.size) if i not in records]
+    prog = _Progress(progress, g.size, len(todo))
+    if progress is not None and reused:
+        progress.write(f"deafm sweep: {reused} of {g.size} points reused from {journal.folder}\n")
+    own = executor is None
+    ex = executor
+    if own:
+        from .executors import SerialExecutor
+
+        ex = SerialExecutor()
+    computed = failed = 0
+    try:
+        if todo:
+            for rec in ex.submit_all(run_point, ((job, i, g.point(i)) for i in todo)):
+                if journal is not None:
+                    journal.write(rec)
+                records[rec["index"]] = rec
+                computed += 1
+                failed += rec["status"] != "ok"
+                prog.update(rec["status"] != "ok")
+    finally:
+        if own:
+            ex.close()
+    ds = _ds.assemble(g, outputs, records, attrs)
+    if out is not None:
+        _ds.write(ds, out)
+    n_failed = sum(r["status"] != "ok" for r in records.values())
+    stats = SweepStats(g.size, computed, reused, n_failed, time.monotonic() - t0, None if out is None else str(out))
+    if progress is not None:
+        wrote = f"; wrote {out}" if out is not None else ""
+        progress.write(f"deafm sweep: {g.size} points: {computed} computed, {reused} reused from an earlier run, "
+                       f"{n_failed} failed{wrote}\n")
+        progress.flush()
+    return ds, stats
+
+
+def sweep(task, grid, base=None, model="rom", executor=None, options=None, model_options=None, out=None,
+          retry_failed=False, progress=sys.stderr):
+    """Run ``task`` at every point of ``grid`` and return the labelled results (``xarray.Dataset``).
+
+    Parameters
+    ----------
+    task : "frequencies", "equilibrium", "critical_voltage", "static_curve" or "simulate"
+        (:mod:`deafm.sweeps.tasks`); ``options`` are its keyword options (e.g. ``{"k": 3}``).
+    grid : {key: values}, [(key, values), ...] or ["key=lo:hi:n", ...] for the outer product, or a
+        list of point dicts. Keys: Params fields, ``n_elements``, ``n_modes``, ``formulation``.
+    base : Params (default :func:`deafm.presets.paper`); ``model_options``: fixed model keys,
+        e.g. ``{"n_elements": 16}``.
+    model : a name of the ``deafm.models`` entry-point group ("rom", "fe").
+    executor : :class:`~deafm.sweeps.executors.SerialExecutor` (default),
+        :class:`~deafm.sweeps.executors.ProcessExecutor` or :class:`~deafm.sweeps.executors.DaskExecutor`.
+    out : netCDF file to write; its journal ``<out>.points/`` makes the sweep resumable.
+    retry_failed : recompute points that failed in an earlier run (default: reuse them).
+    """
+    return run_sweep(task, grid, base, model, executor, options, model_options, out, retry_failed, progress)[0]

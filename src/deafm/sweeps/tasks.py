@@ -1,0 +1,230 @@
+"""What a sweep computes at each point: the tasks, their options and their outputs.
+
+Each task calls a model only through the shared contract (``frequencies(k)``, ``equilibrium()``,
+``static_curve(Z)``, ``simulate(t_end, W0=..., contact_gap=...)``, ``critical_voltage()``) and
+returns fixed-shape arrays, so that the points stack into one labelled N-d array.
+
+==================  ======================================================================
+task                outputs (beside the point's ``status`` and ``message``)
+==================  ======================================================================
+frequencies         omega_re, omega_im (dim ``mode``, k values): linearised circular
+                    frequencies about the static equilibrium, nondimensional (Eq. 18, 37);
+                    a complex pair is flutter, an imaginary value divergence
+equilibrium         tip, gap (m) and stable of the static equilibrium under phi_dc (Eq. 34)
+critical_voltage    phi_cr (V), V_cr (Eq. 34), P_over_eta, kind (FE only)
+static_curve        n_folds, fold_Z, fold_delta (m): the first jump-to-contact fold of
+                    Delta(Z) (Section 7, Fig. 12), n_points of the traced branch
+simulate            run_status (0 t_end, 1 contact, -1 failure), t_last, contact,
+                    contact_time (Eq. 18 time; NaN where ``contact`` is False), tip_min,
+                    tip_max, gap_min (m), W_max (max |W|), n_out (output samples)
+==================  ======================================================================
+
+A value with no meaning at a point is NaN only where a flag beside it says so (``contact``,
+``n_folds`` = 0); at a failed point every float output is NaN, integers -1 and flags False, and
+``status`` = "failed" with the message.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..constants import CONTACT_GAP
+
+__all__ = ["Task", "TASKS", "UNAVAILABLE", "get_task", "check_options"]
+
+
+@dataclass(frozen=True)
+class Option:
+    default: object
+    kind: type  # int, float or bool
+    check: object = None  # callable(value) -> bool
+    allowed: str = ""
+    optional: bool = False  # None allowed (then not passed to the model)
+
+
+@dataclass(frozen=True)
+class Task:
+    name: str
+    summary: str
+    method: str  # the model method it needs
+    options: dict = field(default_factory=dict)
+
+    def outputs(self, opts) -> dict:
+        """name -> (extra dims, extra shape, dtype, attrs)."""
+        return _OUTPUTS[self.name](opts)
+
+    def run(self, model, opts) -> dict:
+        return _RUNNERS[self.name](model, opts)
+
+
+def _pos(x):
+    return x > 0
+
+
+def _outputs_frequencies(opts):
+    k = opts["k"]
+    at = {"units": "1", "long_name": "linearised circular frequency (nondimensional, Eq. 18)"}
+    return {"omega_re": (("mode",), (k,), "f8", dict(at, long_name=at["long_name"] + ", real part")),
+            "omega_im": (("mode",), (k,), "f8", dict(at, long_name=at["long_name"] + ", imaginary part"))}
+
+
+def _run_frequencies(model, opts):
+    om = np.asarray(model.frequencies(opts["k"]))
+    om = np.atleast_1d(om)
+    if om.shape != (opts["k"],):
+        raise RuntimeError(f"frequencies({opts['k']}) returned {om.shape[0]} values")
+    return {"omega_re": np.real(om).astype(float), "omega_im": np.imag(om).astype(float)}
+
+
+def _outputs_equilibrium(opts):
+    return {"tip": ((), (), "f8", {"units": "m", "long_name": "static tip deflection w(L)"}),
+            "gap": ((), (), "f8", {"units": "m", "long_name": "static gap Z - w(L) (Eq. 10)"}),
+            "stable": ((), (), "bool", {"long_name": "equilibrium linearly stable"})}
+
+
+def _run_equilibrium(model, opts):
+    eq = model.equilibrium()
+    return {"tip": np.float64(eq.tip), "gap": np.float64(eq.gap), "stable": np.bool_(eq.stable)}
+
+
+def _outputs_critical(opts):
+    return {"phi_cr": ((), (), "f8", {"units": "V", "long_name": "critical DC voltage"}),
+            "V_cr": ((), (), "f8", {"units": "1", "long_name": "critical nondimensional voltage (Eq. 34)"}),
+            "P_over_eta": ((), (), "f8", {"units": "1", "long_name": "critical load ratio beta2 V / eta"}),
+            "kind": ((), (), "str", {"long_name": "loss of stability: divergence or flutter"})}
+
+
+def _run_critical(model, opts):
+    kw = {k: v for k, v in opts.items() if v is not None}
+    cv = model.critical_voltage(**kw)
+    return {"phi_cr": np.float64(cv.phi_dc), "V_cr": np.float64(cv.V), "P_over_eta": np.float64(cv.P_over_eta),
+            "kind": np.str_(cv.kind)}
+
+
+def _outputs_static(opts):
+    return {"n_folds": ((), (), "i8", {"long_name": "folds (jumps to contact) on the traced branch"}),
+            "fold_Z": ((), (), "f8", {"units": "m", "long_name": "separation Z at the first fold (NaN: none)"}),
+            "fold_delta": ((), (), "f8", {"units": "m", "long_name": "gap Delta at the first fold (NaN: none)"}),
+            "n_points": ((), (), "i8", {"long_name": "points on the traced branch"})}
+
+
+def _run_static(model, opts):
+    Z = model.params.Z
+    z_max = Z if opts["Z_max"] is None else opts["Z_max"]
+    z_min = 0.1 * z_max if opts["Z_min"] is None else opts["Z_min"]
+    if not z_min < z_max:
+        raise ValueError(f"static_curve needs Z_min < Z_max, got Z_min = {z_min!r}, Z_max = {z_max!r}")
+    sc = model.static_curve(np.array([z_min, z_max]))
+    nan = math.nan
+    fz, fd = (sc.folds[0] if sc.folds else (nan, nan))
+    return {"n_folds": np.int64(len(sc.folds)), "fold_Z": np.float64(fz), "fold_delta": np.float64(fd),
+            "n_points": np.int64(len(sc.Z))}
+
+
+def _outputs_simulate(opts):
+    m = {"units": "m"}
+    return {"run_status": ((), (), "i8", {"long_name": "trajectory status: 0 reached t_end, 1 contact, -1 failure"}),
+            "t_last": ((), (), "f8", {"units": "1", "long_name": "last output time (nondimensional, Eq. 18)"}),
+            "contact": ((), (), "bool", {"long_name": "the run ended in a contact event"}),
+            "contact_time": ((), (), "f8", {"units": "1", "long_name": "contact time (nondimensional; NaN: no contact)"}),
+            "tip_min": ((), (), "f8", dict(m, long_name="smallest tip deflection w(L)")),
+            "tip_max": ((), (), "f8", dict(m, long_name="largest tip deflection w(L)")),
+            "gap_min": ((), (), "f8", dict(m, long_name="smallest gap Z - w(L)")),
+            "W_max": ((), (), "f8", {"units": "1", "long_name": "largest |W| (first-mode amplitude)"}),
+            "n_out": ((), (), "i8", {"long_name": "output samples of the run"})}
+
+
+def _run_simulate(model, opts):
+    kw = {k: v for k, v in opts.items() if k not in ("t_end",) and v is not None}
+    tr = model.simulate(opts["t_end"], **kw)
+    contact = tr.event is not None and tr.event.kind == "contact"
+    tip, gap, W = (np.asarray(a, dtype=float) for a in (tr.tip, tr.gap, tr.W))
+    if tip.size == 0:
+        raise RuntimeError(f"simulate returned no samples (status {tr.status}: {tr.message})")
+    return {"run_status": np.int64(tr.status), "t_last": np.float64(tr.t[-1]), "contact": np.bool_(contact),
+            "contact_time": np.float64(tr.event.t if contact else math.nan),
+            "tip_min": np.float64(tip.min()), "tip_max": np.float64(tip.max()), "gap_min": np.float64(gap.min()),
+            "W_max": np.float64(np.max(np.abs(W))), "n_out": np.int64(tip.size)}
+
+
+_OUTPUTS = {"frequencies": _outputs_frequencies, "equilibrium": _outputs_equilibrium,
+            "critical_voltage": _outputs_critical, "static_curve": _outputs_static, "simulate": _outputs_simulate}
+_RUNNERS = {"frequencies": _run_frequencies, "equilibrium": _run_equilibrium,
+            "critical_voltage": _run_critical, "static_curve": _run_static, "simulate": _run_simulate}
+
+TASKS = {
+    "frequencies": Task("frequencies", "k lowest linearised frequencies about the equilibrium", "frequencies",
+                        {"k": Option(1, int, lambda k: k >= 1, "an integer >= 1")}),
+    "equilibrium": Task("equilibrium", "static equilibrium: tip, gap, stability", "equilibrium"),
+    "critical_voltage": Task("critical_voltage", "DC voltage where the equilibrium loses stability",
+                             "critical_voltage",
+                             {"phi_max": Option(None, float, _pos, "a number > 0 (V)", optional=True),
+                              "n_scan": Option(None, int, lambda n: n >= 2, "an integer >= 2", optional=True),
+                              "rtol": Option(None, float, lambda r: 0 < r < 1e-2, "in (0, 1e-2)", optional=True)}),
+    "static_curve": Task("static_curve", "Delta(Z) through the jump-to-contact fold: the first fold", "static_curve",
+                         {"Z_min": Option(None, float, _pos, "a separation > 0 (m)", optional=True),
+                          "Z_max": Option(None, float, _pos, "a separation > 0 (m)", optional=True)}),
+    "simulate": Task("simulate", "time history from W0: contact and amplitude observables", "simulate",
+                     {"t_end": Option(10.0, float, _pos, "a time > 0 (nondimensional)"),
+                      "W0": Option(1e-4, float, math.isfinite, "a finite amplitude"),
+                      "contact_gap": Option(CONTACT_GAP, float, _pos, "a distance > 0 (m)"),
+                      "dt": Option(None, float, _pos, "a step > 0 (FE generalized-alpha)", optional=True),
+                      "rtol": Option(None, float, _pos, "a tolerance > 0", optional=True),
+                      "atol": Option(None, float, _pos, "a tolerance > 0", optional=True)}),
+}
+
+#: tasks of the issue that the models cannot compute yet, with the reason given to the user
+UNAVAILABLE = {
+    "periodic_orbit": "the models have no periodic-orbit solver yet",
+    "frequency_response": "no frequency-response rows: the models have no periodic-orbit continuation yet",
+    "stability_chart": "no stability-chart rows: the models have no periodic-orbit stability yet",
+    "approach_curve": "the models have no approach-curve solver yet",
+    "verify": "verification cases run through `deafm verify`, not as sweep points",
+}
+
+
+def get_task(name: str) -> Task:
+    if name in TASKS:
+        return TASKS[name]
+    if name in UNAVAILABLE:
+        raise ValueError(f"task {name!r} is not available: {UNAVAILABLE[name]}; available: {', '.join(TASKS)}")
+    raise ValueError(f"task must be one of {', '.join(TASKS)}, got {name!r}")
+
+
+def _convert(task, key, value, opt):
+    if value is None:
+        if opt.optional:
+            return None
+        raise ValueError(f"option {key} of task {task} must be {opt.allowed}, got None")
+    if opt.kind is bool:
+        if isinstance(value, str) and value.lower() in ("true", "false", "1", "0"):
+            return value.lower() in ("true", "1")
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        raise ValueError(f"option {key} of task {task} must be true or false, got {value!r}")
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"option {key} of task {task} must be {opt.allowed}, got {value!r}") from None
+    if opt.kind is int:
+        if v != round(v):
+            raise ValueError(f"option {key} of task {task} must be {opt.allowed}, got {value!r}")
+        v = int(round(v))
+    if not math.isfinite(v) or (opt.check is not None and not opt.check(v)):
+        raise ValueError(f"option {key} of task {task} must be {opt.allowed}, got {value!r}")
+    return v
+
+
+def check_options(task: Task, options) -> dict:
+    """The task's options with defaults filled in, typed and validated (ValueError naming the bad one)."""
+    options = dict(options or {})
+    unknown = sorted(set(options) - set(task.options))
+    if unknown:
+        allowed = ", ".join(task.options) or "none"
+        raise ValueError(f"unknown option(s) {', '.join(map(repr, unknown))} for task {task.name}; allowed: {allowed}")
+    return {k: _convert(task.name, k, options.get(k, o.default), o) for k, o in task.options.items()}
