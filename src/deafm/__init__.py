@@ -21,7 +21,17 @@ from .params import Nondim, Params
 from .results import Equilibrium, Event, StaticCurve, Trajectory
 from .shapes import Modes, cantilever_beta, g
 
+
+
+def sweep(task, grid, **kwargs):
+    """Parameter sweep -> ``xarray.Dataset``; see :func:`deafm.sweeps.engine.sweep` (imported on
+    first use, so that ``import deafm`` does not load xarray)."""
+    from .sweeps import sweep as _sweep
+
+    return _sweep(task, grid, **kwargs)
+
+
 __all__ = [
-    "Params", "Nondim", "presets", "Modes", "cantilever_beta", "g", "CONTACT_GAP", "BETA_1",
+    "sweep", "Params", "Nondim", "presets", "Modes", "cantilever_beta", "g", "CONTACT_GAP", "BETA_1",
     "Event", "Trajectory", "StaticCurve", "Equilibrium", "__version__",
 ]

@@ -1,0 +1,106 @@
+"""``deafm sweep``: a parameter sweep from the command line (entry point ``deafm.commands``).
+
+    deafm sweep TASK --model rom|fe [--preset P] [--set key=value ...]
+                (--grid key=lo:hi:n | --grid key=v1,v2,... [...] | --points FILE.json)
+                [--option key=value ...] --out FILE.nc
+                [--jobs N | --dask local [--jobs N] | --scheduler ADDRESS] [--retry-failed]
+
+``--set`` takes Params fields and the model keys n_elements, n_modes, formulation. ``--points``
+reads a JSON list of {key: value} objects. Rerunning the same command resumes from the journal
+``FILE.nc.points/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+__all__ = ["register", "main"]
+
+
+def register(subparsers) -> None:
+    from .. import presets
+    from .tasks import TASKS, UNAVAILABLE
+
+    p = subparsers.add_parser(
+        "sweep", help="parameter sweep over a grid, on local processes or Dask",
+        description="Run a task at every point of a parameter grid; results to a netCDF Dataset.",
+        epilog="tasks: " + ", ".join(TASKS) + "; not available yet: " + ", ".join(UNAVAILABLE),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("task", metavar="TASK", help="one of: " + ", ".join(TASKS))
+    p.add_argument("--model", required=True, help="model name (entry points deafm.models: rom, fe)")
+    p.add_argument("--preset", default="paper", choices=sorted(presets.PRESETS), help="base parameters")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="fixed Params field or model key (n_elements, n_modes, formulation)")
+    p.add_argument("--grid", action="append", default=[], metavar="KEY=LO:HI:N|KEY=V1,V2",
+                   help="a swept axis (repeatable; the Dataset has one dimension per axis)")
+    p.add_argument("--points", metavar="FILE.json", help="a JSON list of points {key: value} instead of --grid")
+    p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                   help="task option, e.g. k=3 (frequencies), t_end=10 (simulate)")
+    p.add_argument("--out", required=True, metavar="FILE.nc", help="netCDF output (journal beside it)")
+    ex = p.add_mutually_exclusive_group()
+    ex.add_argument("--dask", metavar="local", help="run on a Dask LocalCluster (--jobs workers)")
+    ex.add_argument("--scheduler", metavar="ADDRESS", help="run on a running Dask cluster, e.g. tcp://host:8786")
+    p.add_argument("--jobs", type=int, default=None, help="local worker processes (default 1)")
+    p.add_argument("--retry-failed", action="store_true", help="recompute points that failed before")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=main)
+
+
+def _split_set(items):
+    from ..cli_common import parse_set
+    from .grid import MODEL_KEYS, axis_values
+
+    model_kw, rest = {}, []
+    for item in items:
+        key = item.split("=", 1)[0].strip()
+        if key in MODEL_KEYS:
+            if "=" not in item:
+                raise ValueError(f"--set expects KEY=VALUE, got {item!r}")
+            model_kw[key] = axis_values(key, [item.split("=", 1)[1].strip()] if key == "formulation"
+                                        else item.split("=", 1)[1], "--set").tolist()[0]
+        else:
+            rest.append(item)
+    return model_kw, parse_set(rest)
+
+
+def _options(items):
+    out = {}
+    for item in items:
+        if "=" not in item:
+            raise ValueError(f"--option expects KEY=VALUE, got {item!r}")
+        k, v = (s.strip() for s in item.split("=", 1))
+        out[k] = v
+    return out
+
+
+def main(args) -> int:
+    from .. import presets
+    from .engine import run_sweep
+    from .executors import make_executor
+
+    model_kw, pset = _split_set(args.set)
+    base = presets.get(args.preset, **pset)
+    if args.points and args.grid:
+        raise ValueError("give either --grid axes or --points FILE, not both")
+    if args.points:
+        try:
+            with open(args.points) as fh:
+                grid = json.load(fh)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"--points {args.points!r}: cannot read a JSON list of points ({exc})") from None
+        if not isinstance(grid, list) or not grid:
+            raise ValueError(f"--points {args.points!r} must hold a non-empty JSON list of {{key: value}} objects")
+    elif args.grid:
+        grid = list(args.grid)
+    else:
+        raise ValueError("give at least one --grid key=lo:hi:n (or key=v1,v2,...) or --points FILE")
+    executor = make_executor(args.jobs, args.dask, args.scheduler)
+    try:
+        _, stats = run_sweep(args.task, grid, base=base, model=args.model, executor=executor,
+                             options=_options(args.option), model_options=model_kw, out=args.out,
+                             retry_failed=args.retry_failed, progress=None if args.quiet else sys.stderr)
+    finally:
+        executor.close()
+    return 0 if stats.failed == 0 else 1
