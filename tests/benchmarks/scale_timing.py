@@ -39,7 +39,11 @@ def measure(n, mode):
     ga = GeneralizedAlpha(s)
     step = ga.step if mode == "fast" else GeneralizedAlpha.step.__wrapped__.__get__(ga)
     t, dt = 0.0, 1.6e-3
-    u, v, a, _ = step(t, u, v, a, dt)
+    try:
+        u, v, a, _ = step(t, u, v, a, dt)
+    except RuntimeError as exc:
+        tracemalloc.stop()
+        return {"n_elements": n, "seconds_per_step": None, "error": str(exc)}
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     best, failures = np.inf, 0
