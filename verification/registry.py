@@ -10,8 +10,8 @@ A case is a module in :mod:`verification.cases` with
   (coarser meshes, shorter runs, fewer points), or the module defines ``quick(ctx)`` for it.
 
 Adding a case is adding a file. With ``DEAFM_VERIFY_STRICT_FP=1`` in the environment the cases run
-under ``np.errstate(all="raise")`` with RuntimeWarning as an error (what the test suite does). :func:`run_cases` runs the selection in a pool of ``jobs`` spawned
-worker processes (single-threaded BLAS), catches what a case raises (status 'error', traceback kept) and times each case.
+under ``np.errstate(all="raise")`` with RuntimeWarning as an error (what the test suite does). :func:`run_cases` runs the selection in ``jobs`` spawned worker processes
+(:class:`deafm.sweeps.executors.ProcessExecutor`, the sweep engine's executor layer; single-threaded BLAS), catches what a case raises (status 'error', traceback kept) and times each case.
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ import sys
 import time
 import traceback
 import warnings
-from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -209,19 +208,18 @@ def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, i
     # Worker processes are spawned with single-threaded BLAS: the models make many tiny dense
     # solves, for which OpenBLAS threads only contend (a FE static curve: 4.9 s threaded vs
     # 0.65 s single-threaded on this 2-core machine under load).
-    import multiprocessing as mp
-
     saved = {k: os.environ.get(k) for k in _THREAD_VARS}
     os.environ.update({k: "1" for k in _THREAD_VARS})  # inherited by the workers (started lazily)
     try:
-        from concurrent.futures import as_completed
+        from deafm.sweeps.executors import ProcessExecutor  # the sweep engine's executor layer
 
-        with ProcessPoolExecutor(max_workers=min(int(jobs), n) or 1, mp_context=mp.get_context("spawn")) as pool:
-            futures = {pool.submit(run_case, cid, str(out_dir), quick): cid for cid in ids}
-            for i, fut in enumerate(as_completed(futures), 1):
-                cid = futures[fut]
-                results[cid] = fut.result()
-                progress(i, n, results[cid])
+        ex = ProcessExecutor(min(int(jobs), n) or 1)  # spawned workers, BLAS pinned to one thread
+        try:
+            for i, r in enumerate(ex.submit_all(run_case, [(cid, str(out_dir), quick) for cid in ids]), 1):
+                results[r["id"]] = r
+                progress(i, n, r)
+        finally:
+            ex.close()
     finally:
         for k, v in saved.items():
             if v is None:
