@@ -7,8 +7,9 @@ OpenMP pool loaded in the process to one thread for the duration of a block, thr
 ``threadpoolctl``, and restores the previous limits afterwards.
 
 It is cheap enough to wrap one time step: the ``ThreadpoolController`` (which scans the loaded
-libraries, ~0.6 ms) is built once and reused (~12 us per block), and nested blocks in the same
-thread cost nothing (only the outermost one changes the limits). :func:`pin_threads` sets the limit
+libraries, ~0.6 ms) is built once and reused, a block costs a few microseconds (the pools' own
+get/set calls), and nested blocks in the same thread cost nothing (only the outermost one changes
+the limits). :func:`pin_threads` sets the limit
 for good, for worker processes that only run kernels.
 """
 
@@ -53,13 +54,21 @@ def single_threaded():
         finally:
             _state.depth -= 1
         return
-    ctrl = _get_controller()
-    with ctrl.limit(limits=1):
-        _state.depth = 1
-        try:
-            yield
-        finally:
-            _state.depth = 0
+    # the pools' own get/set calls (~1 us each) rather than ThreadpoolController.limit (~12 us):
+    # only the pools not already at one thread are changed, and only they are restored
+    changed = []
+    for lib in _get_controller().lib_controllers:
+        n = lib.get_num_threads()
+        if n is not None and n != 1:
+            lib.set_num_threads(1)
+            changed.append((lib, n))
+    _state.depth = 1
+    try:
+        yield
+    finally:
+        _state.depth = 0
+        for lib, n in reversed(changed):
+            lib.set_num_threads(n)
 
 
 def pin_threads() -> None:
