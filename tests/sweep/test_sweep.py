@@ -198,3 +198,36 @@ def test_a_killed_sweep_resumes_without_recomputing_or_losing_points(tmp_path):
     assert (ds.status == "ok").all() and ds.phi_dc.size == 10
     fresh = sweep("simulate", {"phi_dc": "0:90:10"}, model="rom", options={"t_end": 0.1}, progress=None)
     assert bitwise_equal(ds, fresh)
+
+
+def test_command_line_sweep_gives_the_issue_dims(tmp_path, capsys):
+    from deafm.cli import main
+
+    out = tmp_path / "chart.nc"
+    code = main(["sweep", "frequencies", "--model", "fe", "--set", "n_elements=2", "--grid", "phi_dc=0:200:3",
+                 "--grid", "Z=40e-9:80e-9:2", "--option", "k=2", "--out", str(out)])
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "6 points: 6 computed, 0 reused from an earlier run, 0 failed" in err and "ETA" in err
+    ds = load(out)
+    assert ds.omega_re.dims == ("phi_dc", "Z", "mode") and ds.omega_re.shape == (3, 2, 2)
+    assert json.loads(ds.attrs["model_keys"]) == {"n_elements": 2}
+    assert main(["sweep", "frequencies", "--model", "fe", "--set", "n_elements=2", "--grid", "phi_dc=0:200:3",
+                 "--grid", "Z=40e-9:80e-9:2", "--option", "k=2", "--out", str(out)]) == 0
+    assert "0 computed, 6 reused" in capsys.readouterr().err
+
+
+def test_command_line_points_file_and_errors(tmp_path, capsys):
+    from deafm.cli import main
+
+    pts = tmp_path / "pts.json"
+    pts.write_text(json.dumps([{"phi_dc": 10.0, "Z": 50e-9}, {"phi_dc": 30.0, "Z": 70e-9}]))
+    out = tmp_path / "p.nc"
+    assert main(["sweep", "equilibrium", "--model", "rom", "--points", str(pts), "--out", str(out), "--quiet"]) == 0
+    ds = load(out)
+    assert ds.tip.dims == ("point",) and ds.Z.values.tolist() == [50e-9, 70e-9]
+    assert main(["sweep", "equilibrium", "--model", "rom", "--out", str(out)]) == 2
+    assert "--grid" in capsys.readouterr().err
+    assert main(["sweep", "equilibrium", "--model", "rom", "--grid", "phi_dc=1,2", "--dask", "remote",
+                 "--out", str(tmp_path / "q.nc")]) == 2
+    assert "--dask takes 'local'" in capsys.readouterr().err
