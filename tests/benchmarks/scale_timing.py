@@ -42,8 +42,24 @@ def measure(n, mode):
     try:
         u, v, a, _ = step(t, u, v, a, dt)
     except RuntimeError as exc:
+        # Newton does not converge here (round-off: see the closing note of issue 10); time the
+        # work of a one-iteration step (predictor residual, tangent, banded LU, residual), which is
+        # what a converging step costs at this size
+        _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
-        return {"n_elements": n, "seconds_per_step": None, "error": str(exc)}
+        ga1 = GeneralizedAlpha(s, max_newton=1)
+        f = ga1.step if mode == "fast" else GeneralizedAlpha.step.__wrapped__.__get__(ga1)
+        best = np.inf
+        for _ in range(5):
+            t0 = time.perf_counter()
+            for _ in range(10):
+                try:
+                    f(0.0, *start, dt)
+                except RuntimeError:
+                    pass
+            best = min(best, (time.perf_counter() - t0) / 10)
+        return {"n_elements": n, "seconds_per_step": best, "bytes_per_element": peak / n, "converged": False,
+                "error": str(exc)}
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     best, failures = np.inf, 0
@@ -60,7 +76,7 @@ def measure(n, mode):
             continue
         best = min(best, (time.perf_counter() - t0) / 10)
     return {"n_elements": n, "seconds_per_step": best, "bytes_per_element": peak / n,
-            "newton_mean": float(np.mean(ga.newton_history)), "failed_rounds": failures}
+            "newton_mean": float(np.mean(ga.newton_history)), "failed_rounds": failures, "converged": True}
 
 
 if __name__ == "__main__":

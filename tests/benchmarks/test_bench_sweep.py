@@ -10,6 +10,7 @@
 """
 
 import json
+import os
 import subprocess
 import sys
 import time
@@ -35,6 +36,32 @@ def _timed_fe_sweep(jobs):
         ex.close()
 
 
+_SOLO = """
+import time
+from deafm import presets
+from deafm_fe import BeamFE
+from deafm.threads import pin_threads
+pin_threads()
+t = time.perf_counter()
+for phi in range(0, 80, 10):
+    BeamFE(presets.paper(phi_dc=float(phi)), 16).simulate(1.0, W0=1e-4)
+print(time.perf_counter() - t)
+"""
+
+
+def _machine_ceiling():
+    """2 t(one process alone) / t(two independent processes at once): the speed-up this machine
+    gives two processes at the time of the run (2.0 on two idle cores), without the sweep engine."""
+    def solo():
+        return float(subprocess.run([sys.executable, "-c", _SOLO], capture_output=True, text=True,
+                                    check=True).stdout)
+
+    alone = solo()
+    procs = [subprocess.Popen([sys.executable, "-c", _SOLO], stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    pair = max(float(p.communicate()[0]) for p in procs)
+    return 2.0 * alone / pair
+
+
 def test_fe_sweep_two_workers(benchmark):
     def run():
         t1, d1 = _timed_fe_sweep(1)
@@ -42,7 +69,9 @@ def test_fe_sweep_two_workers(benchmark):
         return t1, t2, d1, d2
 
     t1, t2, d1, d2 = benchmark.pedantic(run, rounds=1, iterations=1)
-    benchmark.extra_info.update(seconds_1_worker=t1, seconds_2_workers=t2, speedup=t1 / t2, n_points=64)
+    ceiling = _machine_ceiling()
+    benchmark.extra_info.update(seconds_1_worker=t1, seconds_2_workers=t2, speedup=t1 / t2, n_points=64,
+                                machine_ceiling=ceiling, load_average=os.getloadavg())
     assert d1.identical(d2) and (d1.status == "ok").all()
     assert t1 / t2 >= 1.8
 
