@@ -231,3 +231,15 @@ def test_command_line_points_file_and_errors(tmp_path, capsys):
     assert main(["sweep", "equilibrium", "--model", "rom", "--grid", "phi_dc=1,2", "--dask", "remote",
                  "--out", str(tmp_path / "q.nc")]) == 2
     assert "--dask takes 'local'" in capsys.readouterr().err
+
+
+def test_static_curve_fold_against_the_closed_form():
+    # Section 7 (Fig. 12): the jump-to-contact fold of the linear cantilever sits at
+    # Z* = 1.5 (2 eta3 / (3 eta))^(1/3) L whatever the separation the trace starts from
+    p = presets.ref42()
+    nd = p.nondim
+    z_star = 1.5 * (2 * nd.eta3 / (3 * nd.eta)) ** (1 / 3) * p.L
+    ds = sweep("static_curve", {"Z": [8e-9, 10e-9]}, model="fe", base=p, model_options={"n_elements": 4},
+               options={"Z_min": 1e-9}, progress=None)
+    assert ds.n_folds.values.tolist() == [1, 1]
+    assert np.allclose(ds.fold_Z.values, z_star, rtol=1e-8, atol=0)
