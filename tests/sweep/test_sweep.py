@@ -243,3 +243,19 @@ def test_static_curve_fold_against_the_closed_form():
                options={"Z_min": 1e-9}, progress=None)
     assert ds.n_folds.values.tolist() == [1, 1]
     assert np.allclose(ds.fold_Z.values, z_star, rtol=1e-8, atol=0)
+
+
+@pytest.mark.slow
+def test_command_line_on_a_running_scheduler(tmp_path, capsys):
+    # --scheduler ADDRESS: an existing cluster (here a LocalCluster started beside the command)
+    distributed = pytest.importorskip("distributed")
+    from deafm.cli import main
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        out = tmp_path / "s.nc"
+        code = main(["sweep", "equilibrium", "--model", "rom", "--grid", "phi_dc=0:90:4",
+                     "--scheduler", cluster.scheduler_address, "--out", str(out), "--quiet"])
+    assert code == 0
+    ref = sweep("equilibrium", {"phi_dc": "0:90:4"}, model="rom", progress=None)
+    assert bitwise_equal(load(out), ref)
