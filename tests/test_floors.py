@@ -22,7 +22,10 @@ def test_floors_are_the_tested_versions():
     reqs = meta["dependencies"] + meta["optional-dependencies"]["test"]
     floors = {}
     for r in reqs:
-        m = re.fullmatch(r"([A-Za-z0-9_.-]+)>=([0-9][0-9A-Za-z.]*)", r.strip())
-        assert m, f"requirement {r!r} must be 'name>=floor'"
-        floors[m.group(1).lower()] = m.group(2)
+        m = re.fullmatch(r"([A-Za-z0-9_.-]+)(\[([A-Za-z0-9_,.-]+)\])?>=([0-9][0-9A-Za-z.]*)", r.strip())
+        assert m, f"requirement {r!r} must be 'name>=floor' or 'name[extra]>=floor'"
+        floors[m.group(1).lower()] = m.group(4)
+        for extra in (m.group(3) or "").split(","):  # dask[distributed]: the extra is pinned alike
+            if extra:
+                floors[extra.lower()] = m.group(4)
     assert floors == _pins()

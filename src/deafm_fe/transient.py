@@ -49,6 +49,7 @@ from deafm.model import lift_f
 from deafm.constants import BETA_1, CONTACT_GAP
 from deafm.results import Event, Trajectory
 from deafm.shapes import Modes, g as g_lift
+from deafm.threads import single_threaded_call
 
 from .alpha import GeneralizedAlpha, NewtonFailure, NonFiniteForce
 from .banded import BandedLU
@@ -221,6 +222,7 @@ def _options(options):
     return dict(OPTIONS, **options)
 
 
+@single_threaded_call  # the whole run with one-thread BLAS: banded kernels lose to threads
 def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **options):
     """Integrate from t = 0 to ``t_end`` (nondimensional); returns a Trajectory (module docstring).
 
