@@ -1,0 +1,22 @@
+"""Periodic responses and their stability, written once for any second-order system.
+
+The engine works on the protocol of :mod:`.protocol` (``n``, ``residual``, ``tangents``,
+``tip_value``, ``gap``, ``params``, ``Omega``, ``at``, ``static_state``), which the ROM adapter
+(:mod:`deafm_rom.periodic`) and the FE adapter (:mod:`deafm_fe.periodic`) satisfy. Modules:
+
+* :mod:`.fourier`   -- real and complex Fourier bases on N time samples (the AFT transforms);
+* :mod:`.hb`        -- harmonic balance with alternating frequency/time evaluation, exact Jacobian;
+* :mod:`.hill`      -- Hill's method (Floquet exponents of an HB orbit);
+* :mod:`.gauss`     -- Gauss-Legendre collocation with exact discrete sensitivities;
+* :mod:`.shooting`  -- shooting with the monodromy matrix; monodromy of linear periodic systems;
+* :mod:`.floquet`   -- multipliers -> stability verdict and crossing kind;
+* :mod:`.branches`  -- pseudo-arclength continuation of HB orbits, bifurcations, branch switching;
+* :mod:`.chart`     -- stability (Ince-Strutt) chart of the static equilibrium;
+* :mod:`.api`       -- the verbs the models delegate to;
+* :mod:`.results`   -- ``PeriodicOrbit``, ``Branch``, ``Bifurcation``, ``StabilityChart``;
+* :mod:`.examples`  -- Duffing and Mathieu oscillators satisfying the protocol (test cases).
+"""
+
+from .results import Bifurcation, Branch, PeriodicOrbit, StabilityChart
+
+__all__ = ["PeriodicOrbit", "Branch", "Bifurcation", "StabilityChart"]

@@ -1,0 +1,57 @@
+"""Fourier bases for harmonic balance on N equally spaced phases theta_j = 2 pi j / N.
+
+Real basis of H harmonics (L = 2H + 1 rows): row 0 the mean, row 2k-1 cos(k theta), row 2k
+sin(k theta). ``E`` (N, L) maps coefficients to samples, ``E1``/``E2`` to samples of the first and
+second theta-derivatives, ``P`` (L, N) is the discrete projection (P E = I for N > 2H); applying P
+to sampled residuals is the time-to-frequency half of the AFT scheme (a real DFT, written as a
+matrix because N is small).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["RealBasis", "real_basis", "default_samples"]
+
+
+def default_samples(H: int) -> int:
+    """N = max(16, 4 (2H + 1)): products of up to four signals of H harmonics are not aliased
+    into the retained ones (cubic terms exact); the non-polynomial van der Waals law is sampled
+    well enough for the tip motions that stay clear of contact."""
+    return max(16, 4 * (2 * H + 1))
+
+
+@dataclass(frozen=True)
+class RealBasis:
+    H: int
+    N: int
+    theta: np.ndarray
+    E: np.ndarray
+    E1: np.ndarray
+    E2: np.ndarray
+    P: np.ndarray
+    D: np.ndarray  # (L, L) d/dtheta on coefficients
+
+
+def real_basis(H: int, N: int | None = None) -> RealBasis:
+    if isinstance(H, bool) or not isinstance(H, (int, np.integer)) or H < 0:
+        raise ValueError(f"harmonics must be an integer >= 0, got {H!r}")
+    H = int(H)
+    N = default_samples(H) if N is None else N
+    if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or N <= 2 * H:
+        raise ValueError(f"n_samples must be an integer > 2 H = {2 * H}, got {N!r}")
+    N = int(N)
+    L = 2 * H + 1
+    th = 2.0 * np.pi * np.arange(N) / N
+    E = np.ones((N, L))
+    D = np.zeros((L, L))
+    for k in range(1, H + 1):
+        E[:, 2 * k - 1] = np.cos(k * th)
+        E[:, 2 * k] = np.sin(k * th)
+        D[2 * k, 2 * k - 1] = -k  # d/dth cos = -k sin: coefficient of sin gets -k a_k
+        D[2 * k - 1, 2 * k] = k   # d/dth sin = k cos
+    P = (2.0 / N) * E.T
+    P[0] = 1.0 / N
+    return RealBasis(H, N, th, E, E @ D, E @ D @ D, P, D)

@@ -1,0 +1,128 @@
+"""The ROM as a second-order system for the periodic engine (:mod:`deafm.periodic.protocol`).
+
+``model="full"`` (default, as in :func:`deafm_rom.integrate.simulate`): Eq. 27 (Eq. 35/42 for one
+mode) with f(W) of Eq. 22 exact and V(t) of Eq. 40 exact,
+
+    R = M(W) (W'' + c W') + Y1 f''(w1) (p . W')^2 + R(W, V(t)),   M(W) = I + f'(w1) Y1 p^T,
+
+whose exact tangents are
+
+    dR/dW   = f''(w1) (p . (W'' + c W')) Y1 p^T + f'''(w1) (p . W')^2 Y1 p^T + dR/dW|_f + (dR/df) f'(w1) p^T,
+    dR/dW'  = c M(W) + 2 f''(w1) (p . W') Y1 p^T,
+    dR/dW'' = M(W).
+
+``model="cubic"``: Eq. 45 (one mode), as :func:`deafm_rom.integrate.simulate` integrates it by
+default (V_AC^2 term and constant load dropped):
+W'' + C_bar W' + omega0^2 W + alpha_q W^2 + alpha_c W^3 = F1 cos(Omega t) + (F2 + F3) cos(Omega t) W.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from deafm.params import Params
+
+__all__ = ["ROMSystem", "MODELS"]
+
+MODELS = ("full", "cubic")
+
+
+class ROMSystem:
+    """Protocol adapter of a :class:`deafm_rom.ROM` at the parameters ``params`` (default the ROM's).
+
+    The Galerkin tensors do not depend on Omega, the voltages, Z or c, so the full model reuses
+    the ROM's; the cubic model's scalars of Eq. 37/45 are rebuilt when those parameters change.
+    """
+
+    def __init__(self, rom, model: str = "full", params: Params | None = None, _rom=None):
+        if model not in MODELS:
+            raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+        if model == "cubic" and rom.n_modes != 1:
+            raise ValueError(f"model='cubic' (Eq. 37/45) is single-mode; this ROM has n_modes={rom.n_modes}")
+        self.base = rom
+        self.model = model
+        self.params = rom.params if params is None else params
+        self.nd = nd = self.params.nondim
+        self.n = rom.n_modes
+        self.p = rom.p
+        self.Omega = self.params.Omega
+        # a ROM at these parameters, for static_state and the cubic scalars (neither depends on Omega)
+        self._rom = _rom if _rom is not None else (rom if self.params == rom.params else None)
+        prm = self.params
+        self._vs, self._dc, self._ac = (prm.eps / prm.mu) / prm.d**2, prm.phi_dc, prm.phi_ac
+        if model == "cubic":
+            c = self.rom.coefficients
+            y = c.Y
+            self._cub = (c.M, c.C, c.K + c.Gamma, c.Knq, c.Knc, y["Y10"] + c.B * y["Y11"], c.A * y["Y11"])
+
+    @property
+    def rom(self):
+        """A ROM at this adapter's parameters (built on first use)."""
+        if self._rom is None:
+            from .rom import ROM
+
+            b = self.base
+            self._rom = ROM(self.params, b.n_modes, b.formulation, b.coefficients.n_quad)
+        return self._rom
+
+    def at(self, **changes) -> "ROMSystem":
+        """The adapter at ``params.replace(**changes)`` (Omega, phi_ac, phi_dc, Z, c, ...)."""
+        other = ROMSystem(self.base, self.model, self.params.replace(**changes), _rom=self._rom
+                          if set(changes) <= {"Omega"} else None)
+        return other
+
+    def voltage(self, t: float) -> float:
+        """V(t) of Eq. 40 (nondimensional time)."""
+        phi = self._dc + self._ac * math.cos(self.Omega * t)
+        return self._vs * phi * phi
+
+    def tip_value(self, W) -> float:
+        return float(self.p @ np.asarray(W, dtype=float))
+
+    def gap(self, W) -> float:
+        g = self.nd.Z - self.tip_value(W)
+        if not g > 0:
+            raise ValueError(f"tip-sample gap must be > 0, got Z - w(1) = {g!r} (nondimensional)")
+        return g
+
+    def static_state(self) -> np.ndarray:
+        if self.model == "cubic":
+            return np.zeros(1)  # Eq. 45 drops the constant load: W = 0 is the static state
+        return np.asarray(self.rom.equilibrium().u, dtype=float)
+
+    # -- the residual form ---------------------------------------------------------------------
+    def residual(self, W, W_t, W_tt, t: float = 0.0):
+        W, W_t, W_tt = (np.asarray(a, dtype=float) for a in (W, W_t, W_tt))
+        if self.model == "cubic":
+            M, C, k0, kq, kc, G, fA = self._cub
+            dv = 2.0 * self._vs * self._dc * self._ac * math.cos(self.Omega * t)
+            w = W[0]
+            return np.array([W_tt[0] + (C * W_t[0] + (k0 + dv * G) * w + kq * w * w + kc * w**3
+                                        + fA * dv) / M])
+        rom, Y1 = self.base, self.base.coefficients.Y1
+        f, f1, f2, _ = rom.lift(self.p @ W, self.nd.Z)
+        s = self.p @ W_t
+        acc = W_tt + self.nd.c * W_t
+        return acc + Y1 * (f1 * (self.p @ acc) + f2 * s * s) + rom.force(W, self.voltage(t), f)
+
+    def tangents(self, W, W_t, W_tt, t: float = 0.0):
+        W, W_t, W_tt = (np.asarray(a, dtype=float) for a in (W, W_t, W_tt))
+        if self.model == "cubic":
+            M, C, k0, kq, kc, G, _ = self._cub
+            dv = 2.0 * self._vs * self._dc * self._ac * math.cos(self.Omega * t)
+            w = W[0]
+            return (np.array([[(k0 + dv * G + 2.0 * kq * w + 3.0 * kc * w * w) / M]]),
+                    np.array([[C / M]]), np.array([[1.0]]))
+        rom, p, c = self.base, self.p, self.nd.c
+        Y1 = rom.coefficients.Y1
+        f, f1, f2, f3 = rom.lift(p @ W, self.nd.Z)
+        s = p @ W_t
+        acc = W_tt + c * W_t
+        V = self.voltage(t)
+        dRdW, dRdf = rom.force_jacobian(W, V, f, f1)
+        Y1p = np.outer(Y1, p)
+        Mm = np.eye(self.n) + f1 * Y1p
+        K = (f2 * (p @ acc) + f3 * s * s) * Y1p + dRdW + np.outer(dRdf, f1 * p)
+        return K, c * Mm + (2.0 * f2 * s) * Y1p, Mm
