@@ -25,7 +25,7 @@ __all__ = ["periodic_orbit", "orbit_from_hb", "orbit_from_shooting", "hb_multipl
 
 METHODS = ("hb", "shooting")
 STABILITY = ("auto", "hill", "monodromy", "none")
-_HILL_MAX = 400  # n (2H + 1) above which "auto" uses the monodromy of the variational equation
+_HILL_MAX = 120  # n (2H + 1) above which "auto" uses the monodromy of the variational equation
 
 
 def check_omega(Omega):

@@ -60,8 +60,10 @@ def integrate(system, u0, v0, t0, t_end, n_steps, *, stages=3, sensitivity=False
 
     Returns (u, v, Phi, info): Phi the (2n, 2n) derivative of (u, v)(t_end) with respect to
     (u0, v0) when ``sensitivity`` (else None); info the Newton iteration count and, with
-    ``record``, ``u_steps`` (n_steps + 1, n), the state at every step. Stage Newton
-    converges when the scaled update is below ``tol``; a failure raises SolverError.
+    ``record``, ``u_steps`` (n_steps + 1, n), the state at every step. Stage Newton has converged
+    when h^2 |dA| is below ``tol`` times the size of the state (or stagnates at the round-off
+    floor below 1e-9 of it, as it does for stiff FE meshes, K h^2 >> 1); a failure raises
+    SolverError with the update history.
     """
     n_steps = _check_steps(n_steps)
     a, b, c = tableau(stages)
@@ -81,6 +83,7 @@ def integrate(system, u0, v0, t0, t_end, n_steps, *, stages=3, sensitivity=False
             _, _, M0 = system.tangents(u, v, np.zeros(n), tk)
             r0 = system.residual(u, v, np.zeros(n), tk)
             Acc = np.tile(-np.linalg.solve(dense(M0), r0), (s, 1))
+        upd = []
         for it in range(max_iter + 1):
             Vs = v + h * (a @ Acc)
             Us = u + h * np.outer(c, v) + h * h * (a2 @ Acc)
@@ -95,15 +98,19 @@ def integrate(system, u0, v0, t0, t_end, n_steps, *, stages=3, sensitivity=False
                         blk = blk + Mi
                     G[i * n:(i + 1) * n, j * n:(j + 1) * n] = blk
             dA = -np.linalg.solve(G, R).reshape(s, n)
-            scale = max(float(np.max(np.abs(Acc))), 1e-300)
-            done = float(np.max(np.abs(dA))) <= tol * scale
+            # the update's effect on the step's displacement, relative to the state's size
+            sigma = max(float(np.max(np.abs(u))), h * float(np.max(np.abs(v))),
+                        h * h * float(np.max(np.abs(Acc))), 1e-300)
+            upd.append(h * h * float(np.max(np.abs(dA))) / sigma)
+            done = upd[-1] <= tol or (it >= 2 and upd[-1] > 0.5 * upd[-2] and upd[-1] <= 1e-9)
             if done or it == max_iter:
                 break
             Acc = Acc + dA
             n_newton += 1
         if not done:
             raise SolverError(f"Gauss collocation: stage Newton did not converge at t = {tk!r} "
-                              f"(step {k} of {n_steps}, h = {h!r})", t=tk, step=k)
+                              f"(step {k} of {n_steps}, h = {h!r}; scaled updates {upd[-4:]})", t=tk, step=k,
+                              update_history=upd)
         Acc = Acc + dA  # final (tiny) correction; G (at the converged stages) serves the sensitivity
         if sensitivity:
             rhs = np.zeros((s * n, 2 * n))

@@ -15,7 +15,6 @@ X sampled at the HB phases, D = diag(i k w). It is solved by companion linearisa
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
 from .fourier import RealBasis
 from .hb import samples
@@ -36,36 +35,69 @@ def toeplitz_blocks(Xs, theta, H):
 
 
 def hill_multipliers(system, basis: RealBasis, nu: int, x, return_exponents=False):
+    """Floquet multipliers (2n, by decreasing modulus) of the HB orbit ``x`` by Hill's method.
+
+    Assembled in the real Fourier basis (similar to the complex one of the module docstring, so
+    the spectrum is the same): with T_X = P X E the projected multiplication by X(t) and
+    d/dt -> lam + w D, the pencil is lam^2 T_M + lam (T_C + 2 w T_M D) + J_HB, J_HB the HB
+    Jacobian. The harmonic index of rows 2k-1, 2k is k.
+    """
     n, H = system.n, basis.H
     w = float(system.Omega) / nu
     U, Ut, Utt = samples(basis, x, n, w)
     t = basis.theta / w
-    N = basis.N
+    N, L = basis.N, 2 * H + 1
     Ks, Cs, Ms = (np.empty((N, n, n)) for _ in range(3))
     for j in range(N):
         Ks[j], Cs[j], Ms[j] = (dense(X) for X in system.tangents(U[j], Ut[j], Utt[j], t[j]))
-    TK, TC, TM = (toeplitz_blocks(X, basis.theta, H) for X in (Ks, Cs, Ms))
-    L = 2 * H + 1
-    Dk = np.kron(np.diag(1j * w * np.arange(-H, H + 1)), np.eye(n))
-    A0 = TK + TC @ Dk + TM @ Dk @ Dk
-    A1 = TC + 2.0 * TM @ Dk
+    TK, TC, TM = (_project(basis, X) for X in (Ks, Cs, Ms))
+    Dw = np.kron(w * basis.D, np.eye(n))
+    A0 = TK + TC @ Dw + TM @ Dw @ Dw
+    A1 = TC + 2.0 * TM @ Dw
     m = L * n
-    Aa = np.zeros((2 * m, 2 * m), complex)
-    Aa[:m, m:] = np.eye(m)
-    Aa[m:, :m] = -A0
-    Aa[m:, m:] = -A1
-    Bb = np.eye(2 * m, dtype=complex)
-    Bb[m:, m:] = TM
-    lam, Z = sla.eig(Aa, Bb)
-    ok = np.isfinite(lam)
-    lam, Z = lam[ok], Z[:, ok]
-    q = np.abs(Z[:m]) ** 2  # (L n, m')
-    energy = q.reshape(L, n, -1).sum(axis=1)  # (L, m')
-    centre = (np.abs(np.arange(-H, H + 1))[:, None] * energy).sum(axis=0) / energy.sum(axis=0)
-    keep = np.argsort(centre, kind="stable")[:2 * n]
-    lam_k = lam[keep]
+    S = np.linalg.solve(TM, np.hstack([A0, A1]))
+    comp = np.zeros((2 * m, 2 * m))
+    comp[:m, m:] = np.eye(m)
+    comp[m:, :m] = -S[:, :m]
+    comp[m:, m:] = -S[:, m:]
+    lam, Z = np.linalg.eig(comp)
+    q = np.abs(Z[:m]) ** 2
+    energy = q.reshape(L, n, -1).sum(axis=1)  # (L, 2m)
+    index = np.concatenate([[0], np.repeat(np.arange(1, H + 1), 2)])
+    centre = (index[:, None] * energy).sum(axis=0) / energy.sum(axis=0)
+    lam_k = _select(lam[np.argsort(centre, kind="stable")], 2 * n, w)
     T = 2.0 * np.pi / w
     with np.errstate(under="ignore"):
         mu = np.exp(lam_k * T)
     order = np.argsort(-np.abs(mu), kind="stable")
     return (mu[order], lam_k[order]) if return_exponents else mu[order]
+
+
+def _select(lam_sorted, count, w):
+    """The first ``count`` exponents in centrality order, skipping copies lam + i k w (k != 0) of
+    one already taken: at a multiplier on the negative real axis the copies sigma +- i w/2 are
+    equally centred, and only one of them is an exponent."""
+    out = []
+    tol = 1e-6 * w
+    for lam in lam_sorted:
+        dup = False
+        for a in out:
+            d = lam - a
+            k = round(d.imag / w)
+            if k != 0 and abs(d.real) < tol and abs(d.imag - k * w) < tol:
+                dup = True
+                break
+        if not dup:
+            out.append(lam)
+            if len(out) == count:
+                break
+    return np.array(out)
+
+
+def _project(basis: RealBasis, Xs):
+    """(L n, L n) matrix of c -> P (X_j (E c)_j): multiplication by the sampled X(t), projected."""
+    N, n, _ = Xs.shape
+    L = basis.E.shape[1]
+    W = basis.P.T[:, :, None] * basis.E[:, None, :]  # (N, L, L)
+    T = (W.reshape(N, L * L).T @ Xs.reshape(N, n * n)).reshape(L, L, n, n)
+    return T.transpose(0, 2, 1, 3).reshape(L * n, L * n)

@@ -45,7 +45,9 @@ def solve_shooting(system, nu, y0, *, n_steps=None, stages=3, tol=1e-11, max_ite
                               residual_history=hist, update_history=upd) from exc
         y = y + dy
         upd.append(float(np.max(np.abs(dy))) / max(float(np.max(np.abs(y))), 1e-300))
-        if upd[-1] <= tol:
+        # converged, or stagnating at the round-off floor (multipliers near 1 of a stiff FE mesh
+        # make Phi - I ill-conditioned and amplify the rounding of the stage solves)
+        if upd[-1] <= tol or (it >= 3 and upd[-1] > 0.25 * upd[-2] and upd[-1] <= 1e-8):
             u1, v1, Phi, info = integrate(system, y[:n], y[n:], 0.0, T, n_steps, stages=stages,
                                           sensitivity=True, record=True)
             hist.append(float(np.max(np.abs(np.concatenate([u1, v1]) - y))))

@@ -1,0 +1,67 @@
+"""The FE beam as a second-order system for the periodic engine (:mod:`deafm.periodic.protocol`).
+
+:class:`deafm_fe.system.BeamSystem` already has the residual R = M u_tt + c M u_t + f(u, t) - F(t)
+of the weak forms of Eq. 19-20 and its exact tangents; this adapter adds the excitation frequency,
+``at(**changes)`` (a parameter change without reassembly) and the static state. The load hooks
+(``load``, ``tip_load``) may depend on t in any way, which the harmonic-balance Omega-derivative
+does not allow (it assumes a dependence through Omega t only), so a beam with hooks is refused.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deafm.params import Params
+
+from .static import solve_static
+from .system import BeamSystem
+
+__all__ = ["FESystem"]
+
+
+class FESystem:
+    """Protocol adapter of a :class:`BeamSystem` (its params give Omega, voltages, Z, c)."""
+
+    def __init__(self, system: BeamSystem):
+        if not isinstance(system, BeamSystem):
+            raise ValueError(f"system must be a BeamSystem, got {type(system).__name__}")
+        if system.has_loads:
+            raise ValueError("a BeamSystem with load/tip_load hooks cannot be used for periodic "
+                             "responses (their time dependence is not through Omega t)")
+        self.system = system
+        self.params: Params = system.params
+        self.n = system.n
+        self.Omega = self.params.Omega
+        self._u_static = None
+
+    def at(self, **changes) -> "FESystem":
+        other = FESystem(self.system.with_params(self.params.replace(**changes)))
+        if set(changes) <= {"Omega"}:
+            other._u_static = self._u_static
+        return other
+
+    def residual(self, u, u_t, u_tt, t: float = 0.0):
+        return self.system.residual(u, u_t, u_tt, t)
+
+    def tangents(self, u, u_t=None, u_tt=None, t: float = 0.0):
+        s = self.system
+        return s.stiffness_tangent(u, t, fmt="dense"), s.c * self._M, self._M
+
+    @property
+    def _M(self):
+        M = getattr(self.system, "_periodic_M_dense", None)
+        if M is None:
+            M = self.system.M.toarray()
+            self.system._periodic_M_dense = M
+        return M
+
+    def tip_value(self, u) -> float:
+        return float(u[self.system.tip])
+
+    def gap(self, u) -> float:
+        return self.system.gap(u)
+
+    def static_state(self) -> np.ndarray:
+        if self._u_static is None:
+            self._u_static, _ = solve_static(self.system)
+        return self._u_static.copy()
