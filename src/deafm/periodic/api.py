@@ -49,7 +49,10 @@ def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
     if stability == "none":
         return np.zeros(0, complex), "none"
     if stability == "auto":
-        stability = "hill" if n * (2 * basis.H + 1) <= _HILL_MAX else "monodromy"
+        # Hill's truncated spectrum is unreliable for very few harmonics (with H = 1 the mean and
+        # the first harmonic decouple for odd nonlinearities and a spurious exponent is the most
+        # centred); large n (2H + 1) makes its eigenproblem slow
+        stability = "hill" if basis.H >= 3 and n * (2 * basis.H + 1) <= _HILL_MAX else "monodromy"
     if stability == "hill":
         return hill_multipliers(system, basis, nu, x), "hill"
     w = float(system.Omega) / nu

@@ -1,0 +1,274 @@
+"""Pseudo-arclength continuation of harmonic-balance orbits, with Floquet stability, bifurcation
+location and branch switching.
+
+The HB equations Rhat(x, lam) = 0 (:mod:`.hb`) are traced by the core's tracer
+:func:`deafm.continuation.trace_branch` (Keller's bordered corrector, step control, fold
+location), with the exact dRhat/dx and, for lam = Omega, the exact dRhat/dOmega; for the other
+parameters (phi_ac, phi_dc, Z, c) dRhat/dlam is a central difference (step 1e-6 relative).
+
+Along the branch the multipliers of every point are computed (Hill or variational monodromy).
+A change in the number of multipliers outside the unit circle between two points marks a
+bifurcation, classified by the crossing multiplier: +1 a fold (if the parameter turns there,
+located by the tracer) or a branch point, -1 a period doubling, a complex pair a Neimark-Sacker
+point; the latter three are located by Brent's method on |mu_c(lam)| - 1 (fixed-lam HB solves).
+
+Branch switching at a period doubling: the doubled-period orbit (sub-harmonic 2 nu, 2H harmonics)
+is started from the located point plus the critical Floquet direction, which lives in the odd
+harmonics of the doubled basis: its amplitude is fixed by a constraint row while (x, lam) are
+corrected (a pseudo-arclength step off the trivial branch), then traced like any branch.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+from scipy.optimize import brentq
+
+from deafm.constants import CONTACT_GAP
+from deafm.continuation import ContinuationError, trace_branch
+from deafm.errors import SolverError
+
+from .floquet import crossing_kind, is_stable
+from .fourier import real_basis
+from .hb import hb_residual, solve_hb
+from .protocol import length_scale
+from .results import Bifurcation, Branch
+
+__all__ = ["PARAMETERS", "trace_orbits", "switch_period_doubling"]
+
+PARAMETERS = ("Omega", "phi_ac", "phi_dc", "Z", "c")
+_REASONS = {"lam_bounds": "range done", "stop": "contact", "max_steps": "point limit"}
+
+
+class _HBProblem:
+    """Rhat(x, lam) and its derivatives for one continuation parameter, with caches."""
+
+    def __init__(self, system, parameter, basis, nu, Omega_fixed):
+        self.base, self.parameter, self.basis, self.nu = system, parameter, basis, nu
+        self.Omega_fixed = Omega_fixed
+        self._sys = {}
+        self._last = None
+
+    def system_at(self, lam):
+        key = float(lam)
+        s = self._sys.get(key)
+        if s is None:
+            if len(self._sys) > 64:
+                self._sys.clear()
+            ch = {self.parameter: key} if self.parameter == "Omega" else {self.parameter: key,
+                                                                           "Omega": self.Omega_fixed}
+            s = self._sys[key] = self.base.at(**ch)
+        return s
+
+    def _full(self, x, lam):
+        key = (x.tobytes(), float(lam))
+        if self._last is None or self._last[0] != key:
+            self._last = (key, hb_residual(self.system_at(lam), self.basis, self.nu, x))
+        return self._last[1]
+
+    def residual(self, x, lam):
+        return hb_residual(self.system_at(lam), self.basis, self.nu, x, jacobian=False)[0]
+
+    def jac_u(self, x, lam):
+        return self._full(x, lam)[1]
+
+    def jac_lam(self, x, lam):
+        if self.parameter == "Omega":
+            return self._full(x, lam)[2]
+        h = 1e-6 * max(abs(lam), 1e-6)
+        return (self.residual(x, lam + h) - self.residual(x, lam - h)) / (2.0 * h)
+
+
+def _tip_coeffs(system, x, basis):
+    n = system.n
+    c = np.reshape(x, (2 * basis.H + 1, n))
+    return np.array([system.tip_value(ci) for ci in c])
+
+
+def _amplitude(system, x, basis):
+    from .floquet import half_peak_to_peak
+
+    ct = _tip_coeffs(system, x, basis) * length_scale(system)
+    X = np.empty(basis.H + 1, complex)
+    X[0] = ct[0]
+    X[1:] = ct[1::2] - 1j * ct[2::2]
+    return half_peak_to_peak(X)
+
+
+def _min_gap(system, x, basis):
+    """Minimum nondimensional gap over a fine phase grid (the gap is Z - tip, tip linear in u)."""
+    ct = _tip_coeffs(system, x, basis)
+    th = np.linspace(0.0, 2.0 * np.pi, 8 * basis.N, endpoint=False)
+    k = np.arange(1, basis.H + 1)
+    tip = ct[0] + np.cos(np.outer(th, k)) @ ct[1::2] + np.sin(np.outer(th, k)) @ ct[2::2]
+    Z = system.tip_value(np.zeros(system.n)) + system.gap(np.zeros(system.n))
+    return float(Z - np.max(tip))
+
+
+def _critical(mu_a, mu_b):
+    """The multiplier that crossed the unit circle between two points (taken on the side where
+    more lie outside): the one outside closest to the circle."""
+    na, nb = int(np.sum(np.abs(mu_a) > 1 + 1e-9)), int(np.sum(np.abs(mu_b) > 1 + 1e-9))
+    mu = mu_a if na > nb else mu_b
+    out = mu[np.abs(mu) > 1 + 1e-9]
+    return complex(out[np.argmin(np.abs(out))])
+
+
+def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, Omega=None, direction=1,
+                 ds=0.02, ds_max=0.2, max_points=400, stability="auto", contact_gap=CONTACT_GAP,
+                 locate=True, progress=False, scale_u=None, tol=1e-10) -> Branch:
+    """Continue the HB orbit x0 (at parameter value lam0) over ``bounds`` = (lo, hi)."""
+    from .api import hb_multipliers, orbit_from_hb
+
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
+    lo, hi = (float(b) for b in bounds)
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ValueError(f"bounds must be finite (lo, hi) with lo < hi, got {bounds!r}")
+    Om_fixed = float(system.Omega if Omega is None else Omega)
+    prob = _HBProblem(system, parameter, basis, nu, Om_fixed)
+    g_c = contact_gap / length_scale(system)
+    mults = []
+
+    def stab(x, lam, J):
+        mu, _ = hb_multipliers(prob.system_at(lam), basis, nu, x, stability)
+        mults.append((float(lam), x.copy(), mu))
+        if progress:
+            print(f"  {parameter} = {lam:.8g}  max|mu| = {np.max(np.abs(mu)) if mu.size else 0:.6f}",
+                  file=sys.stderr)
+        return is_stable(mu) if mu.size else True
+
+    def stop(x, lam):
+        try:
+            return _min_gap(prob.system_at(lam), x, basis) <= g_c
+        except ValueError:
+            return True
+
+    try:
+        br = trace_branch(prob.residual, prob.jac_u, prob.jac_lam, x0, lam0, lam_bounds=(lo, hi),
+                          ds=ds, ds_max=ds_max, direction=direction, max_steps=max_points - 1,
+                          tol=tol, stop=stop, stability=stab, scale_u=scale_u)
+    except ContinuationError as exc:
+        raise SolverError(f"continuation in {parameter} could not start at {lam0!r}: {exc}") from exc
+    reason = br.info["reason"]
+    end = _REASONS.get(reason, "loss of convergence")
+    # the stability callback ran once per kept point, in order
+    lookup = {(m[0], m[1].tobytes()): m[2] for m in mults}
+    orbits, amps, oms, stable = [], [], [], []
+    for x, lam in zip(br.u, br.lam):
+        s = prob.system_at(lam)
+        mu = lookup.get((float(lam), x.tobytes()))
+        o = orbit_from_hb(s, basis, nu, x, stability="none" if mu is not None else stability)
+        if mu is not None:
+            o.multipliers = mu
+            o.stable = is_stable(mu) if mu.size else True
+        orbits.append(o)
+        amps.append(o.amplitude)
+        oms.append(o.Omega)
+        stable.append(o.stable)
+    bifs = []
+    fold_idx = set()
+    for f in br.folds:
+        fold_idx.add(f.index)
+        s = prob.system_at(f.lam)
+        bifs.append(Bifurcation("fold", float(s.Omega), _amplitude(s, f.u, basis), float(f.lam), 1.0 + 0j,
+                                f.index))
+    if stability != "none":
+        for i in range(len(orbits) - 1):
+            mu_a, mu_b = orbits[i].multipliers, orbits[i + 1].multipliers
+            na, nb = (int(np.sum(np.abs(m) > 1 + 1e-9)) for m in (mu_a, mu_b))
+            if na == nb:
+                continue
+            mc = _critical(mu_a, mu_b)
+            kind = crossing_kind(mc)
+            if kind == "fold":
+                if i in fold_idx or (i - 1) in fold_idx or (i + 1) in fold_idx:
+                    continue
+                kind = "branch-point"
+            b = _locate(prob, basis, nu, stability, kind, mc, br.u[i], br.lam[i], br.u[i + 1],
+                        br.lam[i + 1], i) if locate else None
+            if b is None:
+                s = prob.system_at(br.lam[i])
+                b = Bifurcation(kind, float(s.Omega), float(amps[i]), float(br.lam[i]), mc, i)
+            bifs.append(b)
+    bifs.sort(key=lambda b: b.index)
+    info = {k: br.info[k] for k in ("n_steps", "n_rejected", "newton_iterations", "reason")}
+    info.update(residual_history=br.info["residual_history"], harmonics=basis.H, subharmonic=nu,
+                n_samples=basis.N)
+    return Branch(parameter=parameter, values=np.array(br.lam, float), Omega=np.array(oms),
+                  amplitude=np.array(amps), stable=np.array(stable, bool), bifurcations=bifs,
+                  end_reason=end, orbits=orbits, info=info)
+
+
+def _locate(prob, basis, nu, stability, kind, mc, xa, la, xb, lb, index):
+    """Brent on g(lam) = |mu_c(lam)| - 1, mu_c the multiplier nearest the crossing one."""
+    from .api import hb_multipliers
+
+    ref = [mc]
+    cache = {}
+
+    def g(lam):
+        if lam not in cache:
+            w = (lam - la) / (lb - la)
+            s = prob.system_at(lam)
+            x, _ = solve_hb(s, basis, nu, (1 - w) * xa + w * xb)
+            mu, _ = hb_multipliers(s, basis, nu, x, stability)
+            m = mu[np.argmin(np.abs(mu - ref[0]))]
+            cache[lam] = (abs(m) - 1.0, x, m)
+        return cache[lam][0]
+
+    try:
+        ga, gb = g(la), g(lb)
+        if ga * gb > 0:
+            return None
+        lam = brentq(g, la, lb, xtol=1e-12 * max(abs(la), 1.0), rtol=1e-12, maxiter=60)
+    except (SolverError, ValueError):
+        return None
+    _, x, m = cache[lam]
+    s = prob.system_at(lam)
+    return Bifurcation(kind, float(s.Omega), _amplitude(s, x, basis), float(lam), complex(m), index)
+
+
+def switch_period_doubling(system, bif: Bifurcation, x_pd, basis, nu, *, parameter="Omega",
+                           Omega=None, step=0.05):
+    """First point of the doubled-period branch at a period doubling ``bif`` (x_pd: the HB
+    coefficients there). Returns (x2, lam2, basis2, nu2) for :func:`trace_orbits`."""
+    n = system.n
+    nu2 = 2 * nu
+    if nu2 > 3 * 2:
+        raise ValueError("period doubling of a subharmonic-3 orbit is not supported")
+    basis2 = real_basis(2 * basis.H, None)
+    Om_fixed = float(system.Omega if Omega is None else Omega)
+    prob = _HBProblem(system, parameter, basis2, nu2, Om_fixed)
+    c = np.reshape(x_pd, (2 * basis.H + 1, n))
+    c2 = np.zeros((2 * basis2.H + 1, n))
+    c2[0] = c[0]
+    for k in range(1, basis.H + 1):
+        c2[4 * k - 1], c2[4 * k] = c[2 * k - 1], c[2 * k]
+    x_triv = c2.ravel()
+    lam0 = float(bif.value)
+    J = prob.jac_u(x_triv, lam0)
+    # the critical direction: the null vector of J restricted to the odd harmonics of the doubled basis
+    odd = np.zeros((2 * basis2.H + 1, n), bool)
+    for k in range(1, basis2.H + 1, 2):
+        odd[2 * k - 1] = odd[2 * k] = True
+    idx = np.nonzero(odd.ravel())[0]
+    _, sv, Vt = np.linalg.svd(J[np.ix_(idx, idx)])
+    phi = np.zeros(x_triv.size)
+    phi[idx] = Vt[-1]
+    scale = max(float(np.max(np.abs(x_triv))), 1e-300)
+    # corrector: Rhat(x, lam) = 0 with phi . (x - x_triv) = step * scale (amplitude on the new branch)
+    x, lam = x_triv + step * scale * phi, lam0
+    for it in range(40):
+        R, Jx, Jl = (prob.residual(x, lam), prob.jac_u(x, lam), prob.jac_lam(x, lam))
+        A = np.zeros((x.size + 1, x.size + 1))
+        A[:-1, :-1], A[:-1, -1], A[-1, :-1] = Jx, Jl, phi
+        rhs = -np.concatenate([R, [phi @ (x - x_triv) - step * scale]])
+        d = np.linalg.solve(A, rhs)
+        x, lam = x + d[:-1], lam + d[-1]
+        if np.max(np.abs(d[:-1])) <= 1e-11 * scale:
+            return x, lam, basis2, nu2, float(sv[-1] / sv[0])
+    raise SolverError("branch switching at the period doubling did not converge",
+                      Omega=bif.Omega, step=step)
