@@ -62,6 +62,9 @@ class FESystem:
         return self.system.gap(u)
 
     def static_state(self) -> np.ndarray:
+        """The equilibrium under the DC voltage alone (V = V_DC; BeamSystem.voltage(0) would add the
+        AC amplitude)."""
         if self._u_static is None:
-            self._u_static, _ = solve_static(self.system)
+            dc = self.system.with_params(self.params.replace(phi_ac=0.0))
+            self._u_static, _ = solve_static(dc)
         return self._u_static.copy()

@@ -20,7 +20,7 @@ from .protocol import check_system, length_scale
 from .results import PeriodicOrbit
 from .shooting import default_steps, solve_shooting
 
-__all__ = ["periodic_orbit", "orbit_from_hb", "orbit_from_shooting", "hb_multipliers", "METHODS",
+__all__ = ["periodic_orbit", "frequency_response", "continuation", "orbit_from_hb", "orbit_from_shooting", "hb_multipliers", "METHODS",
            "coefficients_from_orbit", "check_omega"]
 
 METHODS = ("hb", "shooting")
@@ -196,3 +196,112 @@ def periodic_orbit(system, Omega, *, harmonics=7, subharmonic=1, method="hb", gu
     y0 = _state0_hb(np.reshape(x0, (2 * basis.H + 1, n)), Omega / nu)
     y, Phi, info = solve_shooting(sysO, nu, y0, n_steps=n_steps, stages=stages, tol=tol)
     return orbit_from_shooting(sysO, nu, y, Phi, info)
+
+
+# -- branches ---------------------------------------------------------------------------------
+
+def _check_range(name, rng):
+    try:
+        lo, hi = (float(v) for v in rng)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a pair (lo, hi) of numbers, got {rng!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise ValueError(f"{name} must be finite with lo < hi, got {rng!r}")
+    return lo, hi
+
+
+def _start(system, start, value, basis, nu, Omega):
+    """HB coefficients to start a branch: the trivial response (from the static state) or a given orbit."""
+    s = system.at(Omega=Omega)
+    if start is None:
+        x0 = embed_static(s.static_state(), basis)
+    elif isinstance(start, PeriodicOrbit):
+        x0 = coefficients_from_orbit(start, system.n, basis, nu)
+    else:
+        raise ValueError(f"start must be None or a PeriodicOrbit, got {type(start).__name__}")
+    x, _ = solve_hb(s, basis, nu, x0)
+    return x
+
+
+def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, method="hb", start=None,
+                       switch=True, n_samples=None, stability="auto", max_points=400, ds=0.02,
+                       ds_max=0.2, progress=False, **options):
+    """Pseudo-arclength branch in Omega over ``Omega_range`` = (lo, hi) by harmonic balance.
+
+    ``start=None``: the trivial response (the orbit nearest the static equilibrium) at lo, traced
+    upward; a PeriodicOrbit: traced from its Omega towards hi (or lo if it sits at hi). With
+    ``switch`` the first period doubling found starts the doubled-period branch
+    (``branch.children``), so a sweep over a parametric tongue lands on the bifurcating branch.
+    """
+    from .branches import switch_period_doubling, trace_orbits
+
+    check_system(system)
+    if method != "hb":
+        raise ValueError(f"method must be 'hb' for a continued frequency response (shooting gives single "
+                         f"orbits: periodic_orbit(method='shooting')), got {method!r}")
+    lo, hi = _check_range("Omega_range", Omega_range)
+    check_omega(lo)
+    nu = check_subharmonic(subharmonic)
+    basis = real_basis(harmonics, n_samples)
+    Om0 = lo if start is None else float(start.Omega)
+    if not lo <= Om0 <= hi:
+        raise ValueError(f"start.Omega = {Om0!r} must lie in Omega_range {Omega_range!r}")
+    x0 = _start(system, start, None, basis, nu, Om0)
+    direction = 1 if Om0 < hi else -1
+    br = trace_orbits(system, "Omega", (lo, hi), x0, Om0, basis, nu, direction=direction, ds=ds,
+                      ds_max=ds_max, max_points=max_points, stability=stability, progress=progress,
+                      **options)
+    if switch and nu == 1:
+        for b in br.bifurcations:
+            if b.kind != "period-doubling":
+                continue
+            try:
+                s_pd = system.at(Omega=b.Omega)
+                x_pd, _ = solve_hb(s_pd, basis, nu, br.orbits[b.index].info["x"])
+                x2, lam2, basis2, nu2, _ = switch_period_doubling(system, b, x_pd, basis, nu)
+                d2 = 1 if lam2 >= b.Omega else -1
+                child = trace_orbits(system, "Omega", (lo, hi), x2, lam2, basis2, nu2, direction=d2, ds=ds,
+                                     ds_max=ds_max, max_points=max_points, stability=stability,
+                                     progress=progress, **options)
+                child.info["parent_bifurcation"] = b
+                br.children.append(child)
+            except SolverError as exc:
+                br.info.setdefault("switch_failures", []).append(f"{b.kind} at Omega = {b.Omega!r}: {exc}")
+            break
+    return br
+
+
+def continuation(system, parameter, value_range, *, start=None, harmonics=7, subharmonic=1,
+                 n_samples=None, stability="auto", max_points=400, ds=0.02, ds_max=0.2, progress=False,
+                 **options):
+    """Pseudo-arclength branch in ``parameter`` (Omega, phi_ac, phi_dc, Z, c) over ``value_range``
+    at the system's Omega, from ``start`` (a PeriodicOrbit: its H, sub-harmonic and the system's
+    parameter value; None: the trivial response at the system's parameter value)."""
+    from .branches import PARAMETERS, trace_orbits
+
+    check_system(system)
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
+    lo, hi = _check_range("value_range", value_range)
+    if parameter == "Omega":
+        Om = lo if start is None else float(start.Omega)
+        return frequency_response(system, (lo, hi), harmonics=harmonics, subharmonic=subharmonic,
+                                  start=start, n_samples=n_samples, stability=stability,
+                                  max_points=max_points, ds=ds, ds_max=ds_max, progress=progress,
+                                  switch=False, **options)
+    if start is not None:
+        harmonics = int(start.info.get("harmonics", harmonics))
+        subharmonic = int(start.info.get("subharmonic", subharmonic))
+        n_samples = int(start.info.get("n_samples", n_samples or 0)) or None
+        Om = float(start.Omega)
+    else:
+        Om = check_omega(system.Omega)
+    nu = check_subharmonic(subharmonic)
+    basis = real_basis(harmonics, n_samples)
+    lam0 = float(getattr(system.params, parameter))
+    if not lo <= lam0 <= hi:
+        raise ValueError(f"the system's {parameter} = {lam0!r} must lie in value_range {value_range!r}")
+    x0 = _start(system, start, lam0, basis, nu, Om)
+    return trace_orbits(system, parameter, (lo, hi), x0, lam0, basis, nu, Omega=Om,
+                        direction=1 if lam0 < hi else -1, ds=ds, ds_max=ds_max, max_points=max_points,
+                        stability=stability, progress=progress, **options)

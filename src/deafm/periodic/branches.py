@@ -233,6 +233,8 @@ def _locate(prob, basis, nu, stability, kind, mc, xa, la, xb, lb, index):
 
 def switch_period_doubling(system, bif: Bifurcation, x_pd, basis, nu, *, parameter="Omega",
                            Omega=None, step=0.05):
+    """``step`` scales the amplitude of the first point off the trivial branch (default 0.05:
+    1 % of the trivial orbit's largest coefficient)."""
     """First point of the doubled-period branch at a period doubling ``bif`` (x_pd: the HB
     coefficients there). Returns (x2, lam2, basis2, nu2) for :func:`trace_orbits`."""
     n = system.n
@@ -257,18 +259,39 @@ def switch_period_doubling(system, bif: Bifurcation, x_pd, basis, nu, *, paramet
     idx = np.nonzero(odd.ravel())[0]
     _, sv, Vt = np.linalg.svd(J[np.ix_(idx, idx)])
     phi = np.zeros(x_triv.size)
-    phi[idx] = Vt[-1]
-    scale = max(float(np.max(np.abs(x_triv))), 1e-300)
-    # corrector: Rhat(x, lam) = 0 with phi . (x - x_triv) = step * scale (amplitude on the new branch)
-    x, lam = x_triv + step * scale * phi, lam0
+    phi[idx] = Vt[-1] / np.max(np.abs(Vt[-1]))
+    # amplitude of the first point off the trivial branch: 1 % of the orbit's size (1e-8 when the
+    # trivial orbit is u = 0); the critical direction is normalised to max |phi| = 1
+    scale = 1e-2 * max(float(np.max(np.abs(x_triv))), 1e-6)
+    step = step / 0.05 if step != 0.05 else 1.0
+    # corrector: Rhat(x, lam) = 0 with phi . (x - x_triv) = amp; amp grows tenfold until the point
+    # lies measurably off the bifurcation (|lam - lam_PD| > 1e-5 |lam_PD|), where a fixed-lam Newton
+    # (the tracer's first correction) is well conditioned again
+    amp = step * scale
+    x, lam = x_triv + amp * phi, lam0
+    for attempt in range(16):
+        try:
+            x, lam = _switch_corrector(prob, x_triv, phi, amp, x, lam)
+        except (np.linalg.LinAlgError, ValueError):
+            break
+        if abs(lam - lam0) > 1e-5 * abs(lam0):
+            return x, lam, basis2, nu2, float(sv[-1] / sv[0])
+        amp *= 10.0
+        x = x_triv + (x - x_triv) * 10.0
+    raise SolverError("branch switching at the period doubling did not converge",
+                      Omega=bif.Omega, step=step)
+
+
+def _switch_corrector(prob, x_triv, phi, amp, x, lam):
     for it in range(40):
         R, Jx, Jl = (prob.residual(x, lam), prob.jac_u(x, lam), prob.jac_lam(x, lam))
         A = np.zeros((x.size + 1, x.size + 1))
         A[:-1, :-1], A[:-1, -1], A[-1, :-1] = Jx, Jl, phi
-        rhs = -np.concatenate([R, [phi @ (x - x_triv) - step * scale]])
+        rhs = -np.concatenate([R, [phi @ (x - x_triv) - amp]])
         d = np.linalg.solve(A, rhs)
         x, lam = x + d[:-1], lam + d[-1]
-        if np.max(np.abs(d[:-1])) <= 1e-11 * scale:
-            return x, lam, basis2, nu2, float(sv[-1] / sv[0])
-    raise SolverError("branch switching at the period doubling did not converge",
-                      Omega=bif.Omega, step=step)
+        if not np.all(np.isfinite(x)):
+            raise ValueError("non-finite switching iterate")
+        if np.max(np.abs(d[:-1])) <= 1e-11 * max(amp, float(np.max(np.abs(x)))):
+            return x, lam
+    raise ValueError("switching corrector did not converge")

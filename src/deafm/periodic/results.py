@@ -81,7 +81,8 @@ class Branch:
     ``parameter`` names the continuation parameter, ``values`` its values (equal to ``Omega`` for a
     frequency response); ``Omega``, ``amplitude`` (m) and ``stable`` per point in continuation
     order; ``bifurcations`` the located points; ``end_reason`` one of END_REASONS (``info`` has
-    the details, e.g. the residual history on loss of convergence); ``orbits`` the PeriodicOrbits.
+    the details, e.g. the residual history on loss of convergence); ``orbits`` the PeriodicOrbits;
+    ``children`` the branches switched onto at its bifurcations (period doubling: sub-harmonic 2).
     """
 
     parameter: str
@@ -93,6 +94,7 @@ class Branch:
     end_reason: str
     orbits: list
     info: dict = field(default_factory=dict)
+    children: list = field(default_factory=list)
 
     def __post_init__(self):
         if self.end_reason not in END_REASONS:

@@ -1,0 +1,169 @@
+"""Stability (Ince-Strutt) chart of the static equilibrium: Floquet multipliers of the linear
+variational equation M d'' + C d' + K(t) d = 0 about the DC equilibrium u_s, K(t) = dR/du at
+(u_s, 0, 0, t) periodic through V(t) of Eq. 40, over a grid of (Omega, amplitude parameter).
+
+The monodromy over one forcing period T = 2 pi / Omega is that of the Gauss method
+(:mod:`.gauss`, ``n_steps`` steps). Because the tangents depend on t only through the phase
+Omega t, they are sampled once per row at the stage phases and every Omega of the row is
+integrated at once (batched linear solves). Boundaries (max |mu| = 1) are located by bisection in
+Omega on every row between grid points of different verdict, then joined row to row into curves;
+each is labelled by its crossing multiplier: -1 (period doubling: the principal tongue near
+2 omega0, ...) or +1 (the first tongue near omega0, ...).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .gauss import tableau
+from .protocol import dense
+from .results import StabilityChart
+
+__all__ = ["stability_chart", "row_monodromies"]
+
+
+def _check_grid(name, a, positive=False):
+    try:
+        a = np.asarray(a, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of numbers, got {a!r}") from None
+    if a.size < 2 or not np.all(np.isfinite(a)) or np.any(np.diff(a) <= 0) or (positive and a[0] <= 0):
+        raise ValueError(f"{name} must be a strictly increasing finite array of >= 2 values"
+                         f"{' > 0' if positive else ''}, got {a!r}")
+    return a
+
+
+class _Row:
+    """The linear periodic system of one row: tangents at the stage phases."""
+
+    def __init__(self, system, u_s, n_steps, stages):
+        self.n, self.n_steps, self.stages = system.n, n_steps, stages
+        a, b, c = tableau(stages)
+        self.a, self.b, self.c = a, b, c
+        zero = np.zeros(system.n)
+        s1 = system.at(Omega=1.0)  # phase = t at Omega = 1
+        ph = 2.0 * np.pi * (np.arange(n_steps)[:, None] + c[None, :]) / n_steps
+        self.K = np.empty((n_steps, stages, self.n, self.n))
+        self.C = np.empty_like(self.K)
+        self.M = np.empty_like(self.K)
+        for k in range(n_steps):
+            for i in range(stages):
+                Kt, Ct, Mt = system_tangents(s1, u_s, zero, ph[k, i])
+                self.K[k, i], self.C[k, i], self.M[k, i] = Kt, Ct, Mt
+
+    def multipliers(self, Omegas):
+        """Eigenvalues of the monodromy, (len(Omegas), 2n), for each Omega."""
+        n, s, a, b, c = self.n, self.stages, self.a, self.b, self.c
+        Om = np.asarray(Omegas, dtype=float)
+        m = Om.size
+        h = (2.0 * np.pi / Om) / self.n_steps  # (m,)
+        a2 = a @ a
+        beta = (b @ a)[None, :] * (h * h)[:, None]  # (m, s)
+        Phi = np.broadcast_to(np.eye(2 * n), (m, 2 * n, 2 * n)).copy()
+        eye = np.eye(n)
+        for k in range(self.n_steps):
+            G = np.zeros((m, s * n, s * n))
+            rhs = np.zeros((m, s * n, 2 * n))
+            for i in range(s):
+                Ki, Ci, Mi = self.K[k, i], self.C[k, i], self.M[k, i]
+                for j in range(s):
+                    blk = (h * h * a2[i, j])[:, None, None] * Ki + (h * a[i, j])[:, None, None] * Ci
+                    if i == j:
+                        blk = blk + Mi
+                    G[:, i * n:(i + 1) * n, j * n:(j + 1) * n] = blk
+                rhs[:, i * n:(i + 1) * n, :n] = Ki
+                rhs[:, i * n:(i + 1) * n, n:] = (h * c[i])[:, None, None] * Ki + Ci
+            X = -np.linalg.solve(G, rhs).reshape(m, s, n, 2 * n)
+            S = np.zeros((m, 2 * n, 2 * n))
+            S[:, :n] = np.einsum("ms,msab->mab", beta, X)
+            S[:, :n, :n] += eye
+            S[:, :n, n:] += h[:, None, None] * eye
+            S[:, n:] = h[:, None, None] * np.einsum("s,msab->mab", b, X)
+            S[:, n:, n:] += eye
+            Phi = S @ Phi
+        return np.linalg.eigvals(Phi)
+
+
+def system_tangents(system, u, v, t):
+    K, C, M = system.tangents(u, v, np.zeros_like(u), t)
+    return dense(K), dense(C), dense(M)
+
+
+def row_monodromies(system, u_s, Omegas, n_steps=64, stages=2):
+    """Multipliers (len(Omegas), 2n) of the static state u_s of ``system`` (one row)."""
+    return _Row(system, u_s, n_steps, stages).multipliers(Omegas)
+
+
+def _link(points, dOm):
+    """Join per-row crossings [(row, Omega, kind)] into curves: a crossing continues the curve of
+    the previous row whose last point is nearest in Omega (within 3 grid steps) and of its kind."""
+    curves = []
+    by_row = {}
+    for p in points:
+        by_row.setdefault(p[0], []).append(p)
+    open_curves = []
+    for r in sorted(by_row):
+        new_open = []
+        for (_, om, kind, val) in sorted(by_row[r], key=lambda q: q[1]):
+            best = None
+            for cv in open_curves:
+                if cv["kind"] == kind and cv["row"] == r - 1 and abs(cv["pts"][-1][0] - om) <= 3 * dOm \
+                        and (best is None or abs(cv["pts"][-1][0] - om) < abs(best["pts"][-1][0] - om)):
+                    best = cv
+            if best is not None:
+                open_curves.remove(best)
+            else:
+                best = {"kind": kind, "pts": []}
+                curves.append(best)
+            best["pts"].append((om, val))
+            best["row"] = r
+            new_open.append(best)
+        open_curves = new_open
+    return curves
+
+
+def stability_chart(system, Omega, values, *, parameter="phi_ac", n_steps=64, stages=2,
+                    bisection_iterations=40, progress=False) -> StabilityChart:
+    """The chart over ``Omega`` (columns) and ``values`` of ``parameter`` (rows; phi_ac by default).
+    The static state is the DC equilibrium of each row (``system.at(parameter=value).static_state()``)."""
+    Omega = _check_grid("Omega", Omega, positive=True)
+    values = _check_grid(parameter, values)
+    if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 8:
+        raise ValueError(f"n_steps must be an integer >= 8, got {n_steps!r}")
+    nr, nc = values.size, Omega.size
+    maxmu = np.empty((nr, nc))
+    points = []
+    for r, val in enumerate(values):
+        srow = system.at(**{parameter: float(val)})
+        row = _Row(srow, srow.static_state(), int(n_steps), stages)
+        mu = row.multipliers(Omega)
+        maxmu[r] = np.max(np.abs(mu), axis=1)
+        uns = maxmu[r] > 1.0
+        idx = np.nonzero(uns[1:] != uns[:-1])[0]
+        if idx.size:
+            lo, hi = Omega[idx].copy(), Omega[idx + 1].copy()
+            ulo = uns[idx]
+            for _ in range(bisection_iterations):
+                mid = 0.5 * (lo + hi)
+                um = np.max(np.abs(row.multipliers(mid)), axis=1) > 1.0
+                same = um == ulo
+                lo = np.where(same, mid, lo)
+                hi = np.where(same, hi, mid)
+            edge = 0.5 * (lo + hi)
+            # the kind from the unstable side
+            side = np.where(ulo, lo, hi)
+            mus = row.multipliers(side)
+            for e, m in zip(edge, mus):
+                crit = m[np.argmax(np.abs(m))]
+                points.append((r, float(e), "period-doubling" if crit.real < 0 else "fold", float(val)))
+        if progress:
+            import sys
+
+            print(f"  {parameter} = {val:.6g}: {int(np.sum(uns))} unstable of {nc}", file=sys.stderr)
+    dOm = float(np.max(np.diff(Omega)))
+    curves = _link(points, dOm)
+    boundaries = [np.array(c["pts"]) for c in curves]
+    return StabilityChart(Omega=Omega, phi_ac=values, max_multiplier=maxmu, unstable=maxmu > 1.0,
+                          boundaries=boundaries,
+                          info={"parameter": parameter, "kinds": [c["kind"] for c in curves],
+                                "n_steps": n_steps, "stages": stages})
