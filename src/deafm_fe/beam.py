@@ -188,3 +188,28 @@ class BeamFE:
 
         return simulate(self, t_end, dt=dt, W0=W0, w0=w0, w0dot=w0dot, scheme=scheme, rho_inf=rho_inf,
                         contact_gap=contact_gap, **options)
+
+    # -- periodic responses: deafm.periodic, adapter and verbs in deafm_fe.periodic -------------
+    def periodic_orbit(self, Omega, **options):
+        """Periodic response at Omega (HB or shooting); see :func:`deafm.periodic.api.periodic_orbit`."""
+        from .periodic import periodic_orbit
+
+        return periodic_orbit(self, Omega, **options)
+
+    def frequency_response(self, Omega_range, **options):
+        """Branch of periodic responses over (lo, hi); see :func:`deafm.periodic.api.frequency_response`."""
+        from .periodic import frequency_response
+
+        return frequency_response(self, Omega_range, **options)
+
+    def continuation(self, parameter, value_range, **options):
+        """Branch in Omega, phi_ac, phi_dc, Z or c; see :func:`deafm.periodic.api.continuation`."""
+        from .periodic import continuation
+
+        return continuation(self, parameter, value_range, **options)
+
+    def stability_chart(self, *, Omega, phi_ac, **options):
+        """Floquet stability chart of the static equilibrium; see :func:`deafm.periodic.chart.stability_chart`."""
+        from .periodic import stability_chart
+
+        return stability_chart(self, Omega=Omega, phi_ac=phi_ac, **options)

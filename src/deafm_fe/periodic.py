@@ -68,3 +68,30 @@ class FESystem:
             dc = self.system.with_params(self.params.replace(phi_ac=0.0))
             self._u_static, _ = solve_static(dc)
         return self._u_static.copy()
+
+
+# -- the verbs of BeamFE (beam.py delegates here) -----------------------------------------------
+
+def periodic_orbit(fe, Omega, **options):
+    """:func:`deafm.periodic.api.periodic_orbit` on the FE beam."""
+    from deafm.periodic.api import periodic_orbit as run
+
+    return run(FESystem(fe.system), Omega, **options)
+
+
+def frequency_response(fe, Omega_range, **options):
+    from deafm.periodic.api import frequency_response as run
+
+    return run(FESystem(fe.system), Omega_range, **options)
+
+
+def continuation(fe, parameter, value_range, **options):
+    from deafm.periodic.api import continuation as run
+
+    return run(FESystem(fe.system), parameter, value_range, **options)
+
+
+def stability_chart(fe, *, Omega, phi_ac, **options):
+    from deafm.periodic.chart import stability_chart as run
+
+    return run(FESystem(fe.system), Omega, phi_ac, parameter="phi_ac", **options)

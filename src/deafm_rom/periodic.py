@@ -126,3 +126,65 @@ class ROMSystem:
         Mm = np.eye(self.n) + f1 * Y1p
         K = (f2 * (p @ acc) + f3 * s * s) * Y1p + dRdW + np.outer(dRdf, f1 * p)
         return K, c * Mm + (2.0 * f2 * s) * Y1p, Mm
+
+
+# -- the verbs of ROM (rom.py delegates here) ---------------------------------------------------
+
+def _system(rom, model):
+    return ROMSystem(rom, model)
+
+
+def periodic_orbit(rom, Omega, *, model="full", **options):
+    """:func:`deafm.periodic.api.periodic_orbit` on this ROM (``model`` "full" Eq. 27 or "cubic" Eq. 45)."""
+    from deafm.periodic.api import periodic_orbit as run
+
+    return run(_system(rom, model), Omega, **options)
+
+
+def frequency_response(rom, Omega_range, *, method="hb", model="full", **options):
+    """Branch over ``Omega_range``: harmonic balance (``method="hb"``) or Eq. 46 of the method of
+    multiple scales (``method="multiple-scales"``, one mode; stability from the slow flow)."""
+    if method == "multiple-scales":
+        return multiple_scales_branch(rom, Omega_range, **options)
+    from deafm.periodic.api import frequency_response as run
+
+    return run(_system(rom, model), Omega_range, method=method, **options)
+
+
+def multiple_scales_branch(rom, Omega_range, *, printed=False, n=400):
+    """Eq. 46 as a :class:`deafm.periodic.Branch`: the lower and upper solutions sigma(a) joined at
+    the peak, in Omega = omega0 + sigma, clipped to ``Omega_range``; tip amplitude |phi_1(1)| a L;
+    the jump points of Eq. 46 as folds."""
+    from deafm.periodic.api import _check_range
+    from deafm.periodic.results import Bifurcation, Branch
+
+    from .multiple_scales import frequency_response as eq46
+
+    lo, hi = _check_range("Omega_range", Omega_range)
+    c = rom.coefficients
+    fr = eq46(c.omega0, c.alpha_q, c.alpha_c, c.C_bar, c.F1, n=n, printed=printed)
+    Om = np.concatenate([fr.Omega[0], fr.Omega[1][::-1]])
+    a = np.concatenate([fr.a, fr.a[::-1]])
+    st = np.concatenate([fr.stable[0], fr.stable[1][::-1]])
+    keep = (Om >= lo) & (Om <= hi)
+    if not keep.any():
+        raise ValueError(f"Omega_range {Omega_range!r} misses the Eq. 46 curve "
+                         f"(omega0 = {c.omega0!r}, peak at a = {fr.a.max()!r})")
+    scale = abs(float(rom.p[0])) * rom.params.L
+    bifs = [Bifurcation("fold", float(Oj), float(aj) * scale, float(Oj), 1.0 + 0j, 0)
+            for Oj, aj in fr.jumps if lo <= Oj <= hi]
+    return Branch(parameter="Omega", values=Om[keep], Omega=Om[keep], amplitude=a[keep] * scale,
+                  stable=st[keep], bifurcations=bifs, end_reason="range done", orbits=[],
+                  info={"method": "multiple-scales", "printed": printed, "omega0": c.omega0})
+
+
+def continuation(rom, parameter, value_range, *, model="full", **options):
+    from deafm.periodic.api import continuation as run
+
+    return run(_system(rom, model), parameter, value_range, **options)
+
+
+def stability_chart(rom, *, Omega, phi_ac, model="full", **options):
+    from deafm.periodic.chart import stability_chart as run
+
+    return run(_system(rom, model), Omega, phi_ac, parameter="phi_ac", **options)

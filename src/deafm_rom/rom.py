@@ -184,9 +184,41 @@ class ROM:
         return backbone(a, c.omega0, c.alpha_q, c.alpha_c)
 
     def frequency_response(self, a=None, printed=False, **options):
-        """Eq. 46 (corrected, or as printed); see :func:`deafm_rom.multiple_scales.frequency_response`."""
+        """Eq. 46 (corrected, or as printed); see :func:`deafm_rom.multiple_scales.frequency_response`.
+
+        Called with an Omega range tuple ``(lo, hi)`` or a ``method`` keyword it is the periodic verb
+        (``method="hb"`` default, or ``"multiple-scales"``), returning a Branch; see
+        :func:`deafm_rom.periodic.frequency_response`.
+        """
+        if isinstance(a, tuple) or "method" in options:
+            from .periodic import frequency_response as periodic_frc
+
+            return periodic_frc(self, a, **options) if not printed else \
+                periodic_frc(self, a, printed=True, **options)
         from .multiple_scales import frequency_response
 
         c = self.coefficients
         return frequency_response(c.omega0, c.alpha_q, c.alpha_c, c.C_bar, c.F1, a=a,
                                   printed=printed, **options)
+
+    # -- periodic responses: deafm.periodic, adapter and verbs in deafm_rom.periodic -------------
+    def periodic_orbit(self, Omega, **options):
+        """Periodic response at Omega (HB or shooting, ``model="full"|"cubic"``); see
+        :func:`deafm_rom.periodic.periodic_orbit`."""
+        from .periodic import periodic_orbit
+
+        return periodic_orbit(self, Omega, **options)
+
+    def continuation(self, parameter, value_range, **options):
+        """Branch of periodic responses in Omega, phi_ac, phi_dc, Z or c; see
+        :func:`deafm_rom.periodic.continuation`."""
+        from .periodic import continuation
+
+        return continuation(self, parameter, value_range, **options)
+
+    def stability_chart(self, *, Omega, phi_ac, **options):
+        """Floquet stability chart of the static equilibrium over (Omega, phi_ac); see
+        :func:`deafm_rom.periodic.stability_chart`."""
+        from .periodic import stability_chart
+
+        return stability_chart(self, Omega=Omega, phi_ac=phi_ac, **options)

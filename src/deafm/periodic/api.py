@@ -224,8 +224,8 @@ def _start(system, start, value, basis, nu, Omega):
 
 
 def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, method="hb", start=None,
-                       switch=True, n_samples=None, stability="auto", max_points=400, ds=0.02,
-                       ds_max=0.2, progress=False, **options):
+                       switch=True, n_samples=None, stability="auto", max_points=400, ds=0.01,
+                       ds_max=0.02, progress=False, **options):
     """Pseudo-arclength branch in Omega over ``Omega_range`` = (lo, hi) by harmonic balance.
 
     ``start=None``: the trivial response (the orbit nearest the static equilibrium) at lo, traced
@@ -272,7 +272,7 @@ def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, metho
 
 
 def continuation(system, parameter, value_range, *, start=None, harmonics=7, subharmonic=1,
-                 n_samples=None, stability="auto", max_points=400, ds=0.02, ds_max=0.2, progress=False,
+                 n_samples=None, stability="auto", max_points=400, ds=0.01, ds_max=0.02, progress=False,
                  **options):
     """Pseudo-arclength branch in ``parameter`` (Omega, phi_ac, phi_dc, Z, c) over ``value_range``
     at the system's Omega, from ``start`` (a PeriodicOrbit: its H, sub-harmonic and the system's

@@ -117,9 +117,13 @@ def _critical(mu_a, mu_b):
 
 
 def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, Omega=None, direction=1,
-                 ds=0.02, ds_max=0.2, max_points=400, stability="auto", contact_gap=CONTACT_GAP,
+                 ds=0.01, ds_max=0.02, max_points=400, stability="auto", contact_gap=CONTACT_GAP,
                  locate=True, progress=False, scale_u=None, tol=1e-10) -> Branch:
-    """Continue the HB orbit x0 (at parameter value lam0) over ``bounds`` = (lo, hi)."""
+    """Continue the HB orbit x0 (at parameter value lam0) over ``bounds`` = (lo, hi).
+
+    The arclength is measured with the parameter scaled by the range width hi - lo (so ``ds_max``
+    = 0.02 gives at least 50 points over the range) and the unknowns by their size.
+    """
     from .api import hb_multipliers, orbit_from_hb
 
     if parameter not in PARAMETERS:
@@ -149,7 +153,7 @@ def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, Omega=None, 
     try:
         br = trace_branch(prob.residual, prob.jac_u, prob.jac_lam, x0, lam0, lam_bounds=(lo, hi),
                           ds=ds, ds_max=ds_max, direction=direction, max_steps=max_points - 1,
-                          tol=tol, stop=stop, stability=stab, scale_u=scale_u)
+                          tol=tol, stop=stop, stability=stab, scale_u=scale_u, scale_lam=hi - lo)
     except ContinuationError as exc:
         raise SolverError(f"continuation in {parameter} could not start at {lam0!r}: {exc}") from exc
     reason = br.info["reason"]

@@ -1,0 +1,92 @@
+"""The periodic verbs on the ROM and the FE at the paper's voltages (c = 0.1, phi_ac = 20 V)."""
+
+import numpy as np
+import pytest
+
+from deafm import presets
+from deafm.periodic import Branch, PeriodicOrbit, StabilityChart
+from deafm_fe import BeamFE
+from deafm_rom import ROM
+
+P = presets.paper().replace(c=0.1, phi_ac=20.0)
+
+
+@pytest.fixture(scope="module")
+def rom1():
+    return ROM(P, n_modes=1)
+
+
+@pytest.fixture(scope="module")
+def tongue(rom1):
+    return rom1.frequency_response((81.8, 82.8), harmonics=5, max_points=120)
+
+
+def test_rom_principal_tongue_from_branch_and_chart_agree(rom1, tongue):
+    """The trivial branch's period doublings (HB + Hill, Brent on |mu| = 1) against the stability
+    chart's boundaries at phi_ac = 20 V (static equilibrium, Gauss monodromy, bisection)."""
+    assert isinstance(tongue, Branch) and tongue.end_reason == "range done"
+    pd = [b.Omega for b in tongue.bifurcations if b.kind == "period-doubling"]
+    assert len(pd) == 2 and pd[0] < 2 * rom1.coefficients.omega0 < pd[1]
+    ch = rom1.stability_chart(Omega=np.linspace(81.8, 82.8, 11), phi_ac=np.array([19.0, 20.0, 21.0]),
+                              n_steps=96, stages=3)
+    assert isinstance(ch, StabilityChart) and ch.info["kinds"] == ["period-doubling"] * 2
+    edges = sorted(b[1, 0] for b in ch.boundaries)  # the phi_ac = 20 V row
+    # the trivial orbit carries the small forced response; the chart linearises about the static state
+    assert np.max(np.abs(np.subtract(pd, edges))) < 1e-4
+
+
+def test_rom_softening_subharmonic_branch(tongue):
+    """Paper formulation (softening): the period-doubled branch bifurcates subcritically (towards
+    lower Omega) and is unstable at first."""
+    (child,) = tongue.children
+    assert child.orbits[0].info["subharmonic"] == 2
+    assert child.values[0] < tongue.bifurcations[0].Omega and not child.stable[0]
+    assert child.amplitude.max() > 1e3 * tongue.amplitude.max()
+
+
+def test_rom_multiple_scales_branch(rom1):
+    """Eq. 46 is the small-forcing limit of the cubic model Eq. 45 about W = 0: at phi_ac = 2 V its
+    peak and the HB peak of the cubic model agree closely. (The full model about the deflected
+    static state is forced also by the parametric term acting on the static deflection, which
+    Eq. 45 drops with the constant load: its peak at 20 V is 17 times larger.)"""
+    rom = ROM(P.replace(phi_ac=2.0), n_modes=1)
+    ms = rom.frequency_response((40.0, 42.5), method="multiple-scales")
+    hb = rom.frequency_response((40.0, 42.5), harmonics=3, max_points=120, model="cubic")
+    assert ms.end_reason == "range done" and ms.stable.all()
+    assert abs(ms.amplitude.max() / hb.amplitude.max() - 1) < 2e-3
+    assert abs(ms.Omega[np.argmax(ms.amplitude)] - hb.Omega[np.argmax(hb.amplitude)]) < 0.01
+    # the existing Eq. 46 verb is unchanged
+    fr = rom1.frequency_response()
+    assert fr.a.size > 0 and not isinstance(fr, Branch)
+
+
+def test_rom_continuation_in_phi_ac(rom1):
+    o = rom1.periodic_orbit(41.0, harmonics=3)
+    assert isinstance(o, PeriodicOrbit)
+    rom = ROM(P.replace(Omega=41.0), n_modes=1)
+    br = rom.continuation("phi_ac", (20.0, 30.0), start=o, max_points=30)
+    assert br.end_reason in ("range done", "point limit") and br.values[0] == 20.0
+    assert br.amplitude[-1] > br.amplitude[0]  # the direct forcing F1 grows with phi_ac
+
+
+def test_verbs_reject_bad_input(rom1):
+    with pytest.raises(ValueError, match="Omega"):
+        rom1.periodic_orbit(-1.0)
+    with pytest.raises(ValueError, match="method"):
+        rom1.periodic_orbit(41.0, method="collocation")
+    with pytest.raises(ValueError, match="subharmonic"):
+        rom1.periodic_orbit(41.0, subharmonic=4)
+    with pytest.raises(ValueError, match="model"):
+        rom1.periodic_orbit(41.0, model="quintic")
+    with pytest.raises(ValueError, match="parameter"):
+        rom1.continuation("L", (1.0, 2.0))
+
+
+def test_fe_frequency_response_and_orbit():
+    fe = BeamFE(P, n_elements=8)
+    br = fe.frequency_response((40.5, 42.0), harmonics=3, max_points=40)
+    assert br.end_reason in ("range done", "point limit")
+    i = int(np.argmax(br.amplitude))
+    w1 = float(BeamFE(P.replace(phi_ac=0.0), n_elements=8).frequencies(1)[0].real)  # at the DC voltage
+    assert abs(br.Omega[i] - w1) < 0.1  # the linear resonance, within the damping bandwidth c
+    assert np.all(br.stable)
