@@ -213,3 +213,10 @@ class BeamFE:
         from .periodic import stability_chart
 
         return stability_chart(self, Omega=Omega, phi_ac=phi_ac, **options)
+
+    def backbone(self, amplitudes, **options):
+        """Nonlinear normal mode: frequency (nondimensional) against tip amplitude (m) of the free,
+        undamped FE beam; see :func:`deafm_fe.periodic.backbone`."""
+        from .periodic import backbone
+
+        return backbone(self, amplitudes, **options)

@@ -95,3 +95,18 @@ def stability_chart(fe, *, Omega, phi_ac, **options):
     from deafm.periodic.chart import stability_chart as run
 
     return run(FESystem(fe.system), Omega, phi_ac, parameter="phi_ac", **options)
+
+
+def backbone(fe, amplitudes, *, harmonics=5, n_samples=None):
+    """Frequency (nondimensional) of the undamped, unforced FE beam's free periodic orbits against
+    the tip amplitude (half peak-to-peak, metres): the nonlinear normal mode of the first bending
+    mode, about the DC static state (c = 0 and phi_ac = 0 are imposed). Returns an ndarray like
+    :meth:`deafm_rom.ROM.backbone`; see :func:`deafm.periodic.backbone.backbone_orbits`."""
+    from deafm.periodic.backbone import backbone_orbits
+
+    a = np.asarray(amplitudes, dtype=float)
+    if a.size == 0 or not np.all(np.isfinite(a)) or np.any(a <= 0):
+        raise ValueError(f"amplitudes must be finite tip amplitudes > 0 in metres, got {amplitudes!r}")
+    s = FESystem(fe.system.with_params(fe.params.replace(c=0.0, phi_ac=0.0)))
+    omega, _ = backbone_orbits(s, a.ravel() / fe.params.L, harmonics=harmonics, n_samples=n_samples)
+    return omega.reshape(a.shape)

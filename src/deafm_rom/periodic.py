@@ -188,3 +188,70 @@ def stability_chart(rom, *, Omega, phi_ac, model="full", **options):
     from deafm.periodic.chart import stability_chart as run
 
     return run(_system(rom, model), Omega, phi_ac, parameter="phi_ac", **options)
+
+
+# -- batched evaluation over time samples (used by the HB engine when present) --------------------
+
+def _lift_batch(nd, w1):
+    z = nd.Z - w1
+    if not np.all(z > 0):
+        raise ValueError(f"tip-sample gap must be > 0, got min Z - w(1) = {float(np.min(z))!r} "
+                         "(nondimensional); the van der Waals law (Eq. 9) is singular at contact")
+    k = -nd.eta3 / nd.eta
+    iz = 1.0 / z
+    iz2 = iz * iz
+    return k * iz2, 2.0 * k * iz2 * iz, 6.0 * k * iz2 * iz2, 24.0 * k * iz2 * iz2 * iz
+
+
+def _voltage_batch(sys_, t):
+    phi = sys_._dc + sys_._ac * np.cos(sys_.Omega * np.asarray(t, dtype=float))
+    return sys_._vs * phi * phi
+
+
+def residual_batch(sys_, W, Wt, Wtt, t):
+    """R at N samples: W, Wt, Wtt (N, n), t (N,) -> (N, n) (the same equations as ROMSystem.residual)."""
+    if sys_.model == "cubic":
+        M, C, k0, kq, kc, G, fA = sys_._cub
+        dv = 2.0 * sys_._vs * sys_._dc * sys_._ac * np.cos(sys_.Omega * np.asarray(t))
+        w = W[:, 0]
+        return (Wtt[:, 0] + (C * Wt[:, 0] + (k0 + dv * G) * w + kq * w * w + kc * w**3 + fA * dv) / M)[:, None]
+    c, p = sys_.base.coefficients, sys_.p
+    f, f1, f2, _ = _lift_batch(sys_.nd, W @ p)
+    V = _voltage_batch(sys_, t)
+    s = Wt @ p
+    acc = Wtt + sys_.nd.c * Wt
+    R = (W @ c.Y2.T + np.outer(f, c.Y3) + np.outer(V * f, c.Y11) + np.outer(f**3, c.Y4)
+         + (f * f)[:, None] * (W @ c.Y56.T) + f[:, None] * np.einsum("abc,Nb,Nc->Na", c.Y78s, W, W)
+         + np.einsum("abcd,Nb,Nc,Nd->Na", c.Y9s, W, W, W) + V[:, None] * (W @ c.Y10.T))
+    return acc + np.outer(f1 * (acc @ p) + f2 * s * s, c.Y1) + R
+
+
+def tangents_batch(sys_, W, Wt, Wtt, t):
+    """(K, C, M), each (N, n, n), at N samples (the same equations as ROMSystem.tangents)."""
+    N, n = W.shape
+    if sys_.model == "cubic":
+        M, C, k0, kq, kc, G, _ = sys_._cub
+        dv = 2.0 * sys_._vs * sys_._dc * sys_._ac * np.cos(sys_.Omega * np.asarray(t))
+        w = W[:, 0]
+        K = ((k0 + dv * G + 2.0 * kq * w + 3.0 * kc * w * w) / M)[:, None, None]
+        return K, np.full((N, 1, 1), C / M), np.ones((N, 1, 1))
+    c, p, damp = sys_.base.coefficients, sys_.p, sys_.nd.c
+    f, f1, f2, f3 = _lift_batch(sys_.nd, W @ p)
+    V = _voltage_batch(sys_, t)
+    s = Wt @ p
+    acc = Wtt + damp * Wt
+    Y78W = np.einsum("abc,Nc->Nab", c.Y78s, W)
+    Y9WW = np.einsum("abcd,Nc,Nd->Nab", c.Y9s, W, W)
+    dRdW = (c.Y2[None] + (f * f)[:, None, None] * c.Y56[None] + 2.0 * f[:, None, None] * Y78W
+            + 3.0 * Y9WW + V[:, None, None] * c.Y10[None])
+    dRdf = (c.Y3[None] + np.outer(V, c.Y11) + np.outer(3.0 * f * f, c.Y4)
+            + 2.0 * f[:, None] * (W @ c.Y56.T) + np.einsum("Nab,Nb->Na", Y78W, W))
+    Y1p = np.outer(c.Y1, p)
+    Mm = np.eye(n)[None] + f1[:, None, None] * Y1p[None]
+    K = ((f2 * (acc @ p) + f3 * s * s)[:, None, None] * Y1p[None] + dRdW
+         + dRdf[:, :, None] * (f1[:, None] * p[None])[:, None, :])
+    return K, damp * Mm + (2.0 * f2 * s)[:, None, None] * Y1p[None], Mm
+
+
+ROMSystem.residual_batch = residual_batch
+ROMSystem.tangents_batch = tangents_batch

@@ -42,7 +42,9 @@ def _check_method(method):
 
 def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
     """Floquet multipliers of the HB orbit x: Hill's method, or the monodromy of the linear
-    variational equation along the HB orbit (Gauss, exact tangents at the stage times)."""
+    variational equation along the HB orbit (Gauss, exact tangents at the stage times; by default
+    64 steps per forcing period of the 2-stage method, order 4: the low modes to about 1e-7 --
+    pass ``n_steps`` for the 3-stage method with that many steps)."""
     if stability not in STABILITY:
         raise ValueError(f"stability must be one of {STABILITY}, got {stability!r}")
     n = system.n
@@ -71,8 +73,8 @@ def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
         u, ut, utt = state(t)
         return system.tangents(u, ut, utt, t)
 
-    steps = default_steps(nu) if n_steps is None else n_steps
-    Phi = linear_monodromy(tangent_at, n, 2.0 * np.pi / w, steps)
+    steps = 64 * nu if n_steps is None else n_steps
+    Phi = linear_monodromy(tangent_at, n, 2.0 * np.pi / w, steps, stages=2 if n_steps is None else 3)
     mu = np.linalg.eigvals(Phi)
     return mu[np.argsort(-np.abs(mu), kind="stable")], "monodromy"
 
@@ -93,22 +95,25 @@ def orbit_from_hb(system, basis, nu, x, *, stability="auto", info=None, n_out=No
     th = 2.0 * np.pi * np.arange(n_out) / n_out
     c = np.reshape(x, (2 * H + 1, n))
     k = np.arange(1, H + 1)
-    U = c[0] + np.cos(np.outer(th, k)) @ c[1::2] + np.sin(np.outer(th, k)) @ c[2::2]
-    tip, gap = _tip_and_gap(system, U)
     L = length_scale(system)
-    ctip = np.array([system.tip_value(ci) for ci in c]) * L  # tip is linear in u
-    if abs(system.tip_value(np.zeros(n))) > 0:
-        raise ValueError("tip_value must be linear in u for HB harmonics")
+    # the tip is linear in u and the gap is Z - tip (both models): series of the tip coefficients
+    ctip = np.array([system.tip_value(ci) for ci in c])
+    tip = ctip[0] + np.cos(np.outer(th, k)) @ ctip[1::2] + np.sin(np.outer(th, k)) @ ctip[2::2]
+    Zg = system.gap(np.zeros(n))
+    gap = Zg - tip
+    if not np.all(gap > 0):
+        raise ValueError(f"the orbit reaches the sample: min gap {float(np.min(gap)) * L!r} m")
     X = np.empty(H + 1, complex)
-    X[0] = ctip[0]
-    X[1:] = ctip[1::2] - 1j * ctip[2::2]
+    X[0] = ctip[0] * L
+    X[1:] = (ctip[1::2] - 1j * ctip[2::2]) * L
     R = hb_residual(system, basis, nu, x, jacobian=False)[0]
     mu, how = hb_multipliers(system, basis, nu, x, stability)
     inf = dict(info or {})
     inf.update(method="hb", harmonics=H, subharmonic=nu, n_samples=basis.N, stability_method=how,
                x=np.array(x), state0=_state0_hb(c, w))
-    return PeriodicOrbit(Omega=Om, period=T, t=th / w, tip=tip, gap=gap, amplitude=half_peak_to_peak(X),
-                         harmonics=X, multipliers=mu, stable=is_stable(mu) if mu.size else True,
+    return PeriodicOrbit(Omega=Om, period=T, t=th / w, tip=tip * L, gap=gap * L,
+                         amplitude=half_peak_to_peak(X), harmonics=X, multipliers=mu,
+                         stable=is_stable(mu) if mu.size else True,
                          residual=float(np.max(np.abs(R))), info=inf)
 
 

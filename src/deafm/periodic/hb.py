@@ -24,7 +24,7 @@ import numpy as np
 from deafm.errors import SolverError
 
 from .fourier import RealBasis
-from .protocol import dense
+from .protocol import residuals_at, tangents_at
 
 __all__ = ["samples", "hb_residual", "solve_hb", "embed_static", "check_subharmonic"]
 
@@ -50,18 +50,13 @@ def hb_residual(system, basis: RealBasis, nu: int, x, jacobian: bool = True):
     U, Ut, Utt = samples(basis, x, n, w)
     t = basis.theta / w
     N, L = basis.N, 2 * basis.H + 1
-    Rs = np.empty((N, n))
-    for j in range(N):
-        Rs[j] = system.residual(U[j], Ut[j], Utt[j], t[j])
+    Rs = residuals_at(system, U, Ut, Utt, t)
     Rhat = (basis.P @ Rs).ravel()
     if not jacobian:
         return Rhat, None, None
-    A = np.empty((3, N, n, n))
-    dOm = np.empty((N, n))
-    for j in range(N):
-        K, C, M = (dense(X) for X in system.tangents(U[j], Ut[j], Utt[j], t[j]))
-        A[0, j], A[1, j], A[2, j] = K, w * C, (w * w) * M
-        dOm[j] = (C @ Ut[j] + 2.0 * (M @ Utt[j])) / Om
+    K, C, M = tangents_at(system, U, Ut, Utt, t)
+    A = np.stack([K, w * C, (w * w) * M])
+    dOm = (np.einsum("Nab,Nb->Na", C, Ut) + 2.0 * np.einsum("Nab,Nb->Na", M, Utt)) / Om
     Ebig = np.concatenate([basis.E, basis.E1, basis.E2])  # (3N, L)
     P3 = np.concatenate([basis.P, basis.P, basis.P], axis=1)  # (L, 3N)
     Wt = P3.T[:, :, None] * Ebig[:, None, :]  # (3N, L, L): P[l, j] E[j, m]

@@ -18,7 +18,7 @@ import numpy as np
 
 from .fourier import RealBasis
 from .hb import samples
-from .protocol import dense
+from .protocol import tangents_at
 
 __all__ = ["hill_multipliers", "toeplitz_blocks"]
 
@@ -47,9 +47,7 @@ def hill_multipliers(system, basis: RealBasis, nu: int, x, return_exponents=Fals
     U, Ut, Utt = samples(basis, x, n, w)
     t = basis.theta / w
     N, L = basis.N, 2 * H + 1
-    Ks, Cs, Ms = (np.empty((N, n, n)) for _ in range(3))
-    for j in range(N):
-        Ks[j], Cs[j], Ms[j] = (dense(X) for X in system.tangents(U[j], Ut[j], Utt[j], t[j]))
+    Ks, Cs, Ms = tangents_at(system, U, Ut, Utt, t)
     TK, TC, TM = (_project(basis, X) for X in (Ks, Cs, Ms))
     Dw = np.kron(w * basis.D, np.eye(n))
     A0 = TK + TC @ Dw + TM @ Dw @ Dw

@@ -19,6 +19,10 @@ with attributes and methods
   Omega-dependence of a harmonic-balance residual is through the time derivatives;
 * ``at(**changes)`` -- the same system with parameters changed (at least ``Omega``);
 * ``static_state()`` -- the static equilibrium under the DC loads (the trivial response's centre).
+
+Optional, for speed: ``residual_batch(U, U_t, U_tt, t)`` and ``tangents_batch(...)`` evaluating N
+samples at once ((N, n) and three (N, n, n) arrays), used through :func:`residuals_at` /
+:func:`tangents_at`.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["dense", "length_scale", "check_system", "REQUIRED"]
+__all__ = ["dense", "length_scale", "check_system", "REQUIRED", "residuals_at", "tangents_at"]
 
 REQUIRED = ("n", "residual", "tangents", "tip_value", "gap", "Omega", "at", "static_state")
 
@@ -49,3 +53,24 @@ def check_system(system):
         raise ValueError(f"system {type(system).__name__} lacks the periodic protocol member(s) "
                          f"{missing}; see deafm.periodic.protocol")
     return system
+
+
+def residuals_at(system, U, Ut, Utt, t) -> np.ndarray:
+    """R at N samples (N, n): the system's optional ``residual_batch`` or a loop over samples."""
+    batch = getattr(system, "residual_batch", None)
+    if batch is not None:
+        return np.asarray(batch(U, Ut, Utt, t), dtype=float)
+    return np.array([system.residual(U[j], Ut[j], Utt[j], t[j]) for j in range(len(t))])
+
+
+def tangents_at(system, U, Ut, Utt, t):
+    """(K, C, M), each (N, n, n) dense, at N samples: ``tangents_batch`` or a loop."""
+    batch = getattr(system, "tangents_batch", None)
+    if batch is not None:
+        return tuple(np.asarray(X, dtype=float) for X in batch(U, Ut, Utt, t))
+    N, n = len(t), system.n
+    out = (np.empty((N, n, n)), np.empty((N, n, n)), np.empty((N, n, n)))
+    for j in range(N):
+        for X, Y in zip(out, system.tangents(U[j], Ut[j], Utt[j], t[j])):
+            X[j] = dense(Y)
+    return out
