@@ -161,3 +161,53 @@ def register(subparsers) -> None:
     p.add_argument("--quantity", default="omega1", choices=("omega1", "tip"))
     p.add_argument("--n-list", type=int, nargs="+", default=[4, 8, 16, 32])
     p.set_defaults(func=_convergence)
+
+    from deafm.periodic.cli import add_branch_args, add_chart_args
+
+    p = sub.add_parser("frc", help="periodic frequency response (harmonic balance, Floquet stability)")
+    _common(p)
+    add_branch_args(p)
+    p.set_defaults(func=_frc)
+
+    p = sub.add_parser("stability-chart", help="Floquet chart of the static equilibrium in (Omega, phi_ac)")
+    _common(p)
+    add_chart_args(p)
+    p.set_defaults(func=_chart)
+
+    p = sub.add_parser("backbone", help="free undamped orbits continued in amplitude (nonlinear normal mode)")
+    _common(p)
+    p.add_argument("--a-max", type=float, default=20e-9, help="largest tip amplitude, m (default 20 nm)")
+    p.add_argument("--n", type=int, default=10)
+    p.add_argument("--harmonics", type=int, default=5)
+    p.add_argument("--csv", metavar="FILE", default=None)
+    p.set_defaults(func=_backbone)
+
+
+def _fe_header(fe):
+    return {"params": fe.params.as_dict(), "formulation": fe.formulation, "n_elements": fe.n_elements}
+
+
+def _omega1(fe):
+    dc = BeamFE(fe.params.replace(phi_ac=0.0), fe.n_elements, fe.formulation)
+    return float(np.real(dc.frequencies(1)[0]))
+
+
+def _frc(args) -> int:
+    from deafm.periodic.cli import run_frc
+
+    fe = _fe(args)
+    return run_frc(args, fe, _omega1(fe), _fe_header(fe))
+
+
+def _chart(args) -> int:
+    from deafm.periodic.cli import run_chart
+
+    fe = _fe(args)
+    return run_chart(args, fe, _omega1(fe), _fe_header(fe))
+
+
+def _backbone(args) -> int:
+    from deafm.periodic.cli import run_backbone
+
+    fe = _fe(args)
+    return run_backbone(args, fe, _fe_header(fe))

@@ -221,6 +221,10 @@ def _backbone(args) -> int:
 
 def _frc(args) -> int:
     rom = _rom(args)
+    if args.method == "hb":  # continued periodic orbits (deafm.periodic)
+        from deafm.periodic.cli import run_frc
+
+        return run_frc(args, rom, rom.coefficients.omega0, _header(rom), model=args.model)
     fr = rom.frequency_response(printed=args.printed, n=args.n)
     payload = _header(rom)
     payload.update(a=fr.a, sigma=fr.sigma, Omega=fr.Omega, Omega_hz=rom.params.to_hz(fr.Omega),
@@ -245,6 +249,13 @@ def _frc(args) -> int:
 
     _plot(args, draw)
     return 0
+
+
+def _chart(args) -> int:
+    from deafm.periodic.cli import run_chart
+
+    rom = _rom(args)
+    return run_chart(args, rom, rom.coefficients.omega0, _header(rom))
 
 
 # -- registration -----------------------------------------------------------------------------
@@ -302,4 +313,15 @@ def register(subparsers) -> None:
     _common(p)
     p.add_argument("--printed", action="store_true", help="evaluate Eq. 46 exactly as printed")
     p.add_argument("--n", type=int, default=400)
+    p.add_argument("--method", default="multiple-scales", choices=("multiple-scales", "hb"),
+                   help="Eq. 46 (default) or harmonic-balance continuation with Floquet stability")
+    p.add_argument("--model", default="full", choices=("full", "cubic"), help="--method hb: Eq. 27 or Eq. 45")
+    from deafm.periodic.cli import add_branch_args, add_chart_args
+
+    add_branch_args(p)
     p.set_defaults(func=_frc)
+
+    p = sub.add_parser("stability-chart", help="Floquet chart of the static equilibrium in (Omega, phi_ac)")
+    _common(p)
+    add_chart_args(p)
+    p.set_defaults(func=_chart)

@@ -86,7 +86,8 @@ def _tip_and_gap(system, U):
     return tip, gap
 
 
-def orbit_from_hb(system, basis, nu, x, *, stability="auto", info=None, n_out=None) -> PeriodicOrbit:
+def orbit_from_hb(system, basis, nu, x, *, stability="auto", info=None, n_out=None,
+                  n_steps=None) -> PeriodicOrbit:
     n, H = system.n, basis.H
     Om = float(system.Omega)
     w = Om / nu
@@ -107,7 +108,7 @@ def orbit_from_hb(system, basis, nu, x, *, stability="auto", info=None, n_out=No
     X[0] = ctip[0] * L
     X[1:] = (ctip[1::2] - 1j * ctip[2::2]) * L
     R = hb_residual(system, basis, nu, x, jacobian=False)[0]
-    mu, how = hb_multipliers(system, basis, nu, x, stability)
+    mu, how = hb_multipliers(system, basis, nu, x, stability, n_steps)
     inf = dict(info or {})
     inf.update(method="hb", harmonics=H, subharmonic=nu, n_samples=basis.N, stability_method=how,
                x=np.array(x), state0=_state0_hb(c, w))
@@ -197,7 +198,7 @@ def periodic_orbit(system, Omega, *, harmonics=7, subharmonic=1, method="hb", gu
     if method == "hb":
         x, info = solve_hb(sysO, basis, nu, x0, tol=tol)
         info.pop("jacobian")
-        return orbit_from_hb(sysO, basis, nu, x, stability=stability, info=info)
+        return orbit_from_hb(sysO, basis, nu, x, stability=stability, info=info, n_steps=n_steps)
     y0 = _state0_hb(np.reshape(x0, (2 * basis.H + 1, n)), Omega / nu)
     y, Phi, info = solve_shooting(sysO, nu, y0, n_steps=n_steps, stages=stages, tol=tol)
     return orbit_from_shooting(sysO, nu, y, Phi, info)

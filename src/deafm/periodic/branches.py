@@ -268,20 +268,20 @@ def switch_period_doubling(system, bif: Bifurcation, x_pd, basis, nu, *, paramet
     # trivial orbit is u = 0); the critical direction is normalised to max |phi| = 1
     scale = 1e-2 * max(float(np.max(np.abs(x_triv))), 1e-6)
     step = step / 0.05 if step != 0.05 else 1.0
-    # corrector: Rhat(x, lam) = 0 with phi . (x - x_triv) = amp; amp grows tenfold until the point
-    # lies measurably off the bifurcation (|lam - lam_PD| > 1e-5 |lam_PD|), where a fixed-lam Newton
+    # corrector: Rhat(x, lam) = 0 with phi . (x - x_triv) = amp; amp grows threefold until the point
+    # lies measurably off the bifurcation (|lam - lam_PD| > 1e-7 |lam_PD|), where a fixed-lam Newton
     # (the tracer's first correction) is well conditioned again
     amp = step * scale
     x, lam = x_triv + amp * phi, lam0
-    for attempt in range(16):
+    for attempt in range(40):
         try:
             x, lam = _switch_corrector(prob, x_triv, phi, amp, x, lam)
         except (np.linalg.LinAlgError, ValueError):
             break
-        if abs(lam - lam0) > 1e-5 * abs(lam0):
+        if abs(lam - lam0) > 1e-7 * abs(lam0):
             return x, lam, basis2, nu2, float(sv[-1] / sv[0])
-        amp *= 10.0
-        x = x_triv + (x - x_triv) * 10.0
+        amp *= 3.0
+        x = x_triv + (x - x_triv) * 3.0
     raise SolverError("branch switching at the period doubling did not converge",
                       Omega=bif.Omega, step=step)
 

@@ -1,0 +1,46 @@
+"""The periodic subcommands: deafm rom frc --method hb, rom/fe stability-chart, fe frc, fe backbone."""
+
+import csv
+import json
+
+from deafm.cli import main
+
+
+def _run(capsys, argv):
+    assert main(argv) == 0
+    return capsys.readouterr()
+
+
+def test_rom_frc_hb_json_csv(capsys, tmp_path):
+    f = tmp_path / "frc.csv"
+    out = _run(capsys, ["rom", "frc", "--method", "hb", "--set", "c=0.1", "--set", "phi_ac=20",
+                        "--harmonics", "3", "--max-points", "20", "--json", "--csv", str(f)])
+    d = json.loads(out.out)
+    assert d["branches"][0]["end_reason"] in ("range done", "point limit")
+    assert "max|mu|" in out.err  # progress on stderr
+    rows = list(csv.reader(f.open()))
+    assert rows[0] == ["branch", "subharmonic", "Omega", "amplitude_m", "stable"] and len(rows) > 5
+
+
+def test_rom_frc_default_is_still_eq46(capsys):
+    d = json.loads(_run(capsys, ["rom", "frc", "--set", "phi_ac=20", "--set", "c=0.1", "--json",
+                                 "--n", "20"]).out)
+    assert "kappa" in d and "branches" not in d
+
+
+def test_stability_charts_and_fe_commands(capsys, tmp_path):
+    f = tmp_path / "chart.csv"
+    out = _run(capsys, ["rom", "stability-chart", "--set", "c=0.1", "--n-omega", "8", "--n-phi", "3",
+                        "--omega-min", "81.8", "--omega-max", "82.8", "--phi-min", "10",
+                        "--phi-max", "30", "--csv", str(f), "--quiet"])
+    assert "period-doubling" in out.out
+    assert len(list(csv.reader(f.open()))) == 1 + 8 * 3
+    out = _run(capsys, ["fe", "stability-chart", "--n-elements", "4", "--set", "c=0.1", "--n-omega", "6",
+                        "--n-phi", "2", "--omega-min", "81.5", "--omega-max", "83.5", "--quiet", "--json"])
+    assert json.loads(out.out)["n_elements"] == 4
+    out = _run(capsys, ["fe", "backbone", "--n-elements", "4", "--n", "2", "--json"])
+    d = json.loads(out.out)
+    assert d["omega"][1] < d["omega"][0]  # paper BC: softening
+    out = _run(capsys, ["fe", "frc", "--n-elements", "4", "--set", "c=0.1", "--set", "phi_ac=20",
+                        "--harmonics", "2", "--max-points", "5", "--quiet"])
+    assert "branch 0" in out.out
