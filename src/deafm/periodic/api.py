@@ -25,7 +25,7 @@ __all__ = ["periodic_orbit", "frequency_response", "continuation", "orbit_from_h
 
 METHODS = ("hb", "shooting")
 STABILITY = ("auto", "hill", "monodromy", "none")
-_HILL_MAX = 120  # n (2H + 1) above which "auto" uses the monodromy of the variational equation
+_HILL_MAX = 64  # n (2H + 1) above which "auto" uses the monodromy of the variational equation
 
 
 def check_omega(Omega):
