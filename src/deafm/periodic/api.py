@@ -13,10 +13,10 @@ from deafm.errors import SolverError
 
 from .floquet import half_peak_to_peak, is_stable, tip_harmonics
 from .fourier import real_basis
-from .gauss import linear_monodromy
+from .gauss import monodromy_from_stages, stage_times
 from .hb import check_subharmonic, embed_static, hb_residual, samples, solve_hb
 from .hill import hill_multipliers
-from .protocol import check_system, length_scale
+from .protocol import check_system, length_scale, tangents_at
 from .results import PeriodicOrbit
 from .shooting import default_steps, solve_shooting
 
@@ -60,21 +60,16 @@ def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
     w = float(system.Omega) / nu
     c = np.reshape(x, (2 * basis.H + 1, n))
     k = np.arange(1, basis.H + 1)
-
-    def state(t):
-        th = w * t
-        cs, sn = np.cos(k * th), np.sin(k * th)
-        u = c[0] + cs @ c[1::2] + sn @ c[2::2]
-        ut = w * (k * cs) @ c[2::2] - w * (k * sn) @ c[1::2]
-        utt = -w * w * ((k * k * cs) @ c[1::2] + (k * k * sn) @ c[2::2])
-        return u, ut, utt
-
-    def tangent_at(t):
-        u, ut, utt = state(t)
-        return system.tangents(u, ut, utt, t)
-
     steps = 64 * nu if n_steps is None else n_steps
-    Phi = linear_monodromy(tangent_at, n, 2.0 * np.pi / w, steps, stages=2 if n_steps is None else 3)
+    stages = 2 if n_steps is None else 3
+    T = 2.0 * np.pi / w
+    ts = stage_times(T, steps, stages).ravel()
+    cs, sn = np.cos(np.outer(w * ts, k)), np.sin(np.outer(w * ts, k))
+    U = c[0] + cs @ c[1::2] + sn @ c[2::2]
+    Ut = w * ((cs * k) @ c[2::2] - (sn * k) @ c[1::2])
+    Utt = -w * w * ((cs * k * k) @ c[1::2] + (sn * k * k) @ c[2::2])
+    K, C, M = (X.reshape(steps, stages, n, n) for X in tangents_at(system, U, Ut, Utt, ts))
+    Phi = monodromy_from_stages(K, C, M, T)
     mu = np.linalg.eigvals(Phi)
     return mu[np.argsort(-np.abs(mu), kind="stable")], "monodromy"
 

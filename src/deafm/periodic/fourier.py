@@ -17,10 +17,12 @@ __all__ = ["RealBasis", "real_basis", "default_samples"]
 
 
 def default_samples(H: int) -> int:
-    """N = max(16, 4 (2H + 1)): products of up to four signals of H harmonics are not aliased
-    into the retained ones (cubic terms exact); the non-polynomial van der Waals law is sampled
-    well enough for the tip motions that stay clear of contact."""
-    return max(16, 4 * (2 * H + 1))
+    """N = max(16, 4H + 4): a cubic term of signals of H harmonics has harmonics up to 3H, which
+    alias onto the retained ones only for N <= 4H, so the projection is exact (and so are Hill's
+    blocks of a quadratic tangent times an H-harmonic vector); the non-polynomial van der Waals
+    law and f(W) are sampled well enough while the tip stays clear of contact (raise
+    ``n_samples`` near contact)."""
+    return max(16, 4 * H + 4)
 
 
 @dataclass(frozen=True)

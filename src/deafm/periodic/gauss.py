@@ -27,7 +27,7 @@ from deafm.errors import SolverError
 
 from .protocol import dense
 
-__all__ = ["tableau", "integrate", "linear_monodromy"]
+__all__ = ["tableau", "integrate", "stage_times", "monodromy_from_stages"]
 
 
 @lru_cache(maxsize=None)
@@ -136,33 +136,37 @@ def integrate(system, u0, v0, t0, t_end, n_steps, *, stages=3, sensitivity=False
     return u, v, Phi, info
 
 
-def linear_monodromy(tangent_at, n, T, n_steps, *, stages=3):
-    """Monodromy (2n, 2n) of the linear periodic system M(t) d'' + C(t) d' + K(t) d = 0 over [0, T],
-    with ``tangent_at(t) -> (K, C, M)`` (dense or sparse), by the Gauss method (one linear solve
-    per step, exact for the discrete map)."""
-    n_steps = _check_steps(n_steps)
-    a, b, c = tableau(stages)
-    s = stages
+def stage_times(T, n_steps, stages):
+    """(n_steps, stages) stage times of the Gauss method with n_steps equal steps over [0, T]."""
+    _, _, c = tableau(stages)
+    h = T / n_steps
+    return h * (np.arange(n_steps)[:, None] + c[None, :])
+
+
+def monodromy_from_stages(K, C, M, T):
+    """Monodromy (2n, 2n) over [0, T] of the linear periodic system M(t) d'' + C(t) d' + K(t) d = 0
+    by the Gauss method, from its tangents at the stage times (:func:`stage_times`), each
+    (n_steps, stages, n, n). The step is linear, so all step matrices come from one batched solve
+    (G X = -[K_i, h c_i K_i + C_i], G as in the module docstring), then their product."""
+    n_steps, s, n, _ = K.shape
+    a, b, c = tableau(s)
     h = T / n_steps
     a2 = a @ a
+    G = (h * h) * np.einsum("ij,kiab->kiajb", a2, K) + h * np.einsum("ij,kiab->kiajb", a, C)
+    idx = np.arange(s)
+    G[:, idx, :, idx, :] += M.transpose(1, 0, 2, 3)
+    G = G.reshape(n_steps, s * n, s * n)
+    rhs = np.concatenate([K, h * c[None, :, None, None] * K + C], axis=3).reshape(n_steps, s * n, 2 * n)
+    X = -np.linalg.solve(G, rhs).reshape(n_steps, s, n, 2 * n)
     beta = h * h * (b @ a)
-    Phi = np.eye(2 * n)
-    G = np.zeros((s * n, s * n))
-    rhs = np.zeros((s * n, 2 * n))
-    for k in range(n_steps):
-        for i in range(s):
-            Ki, Ci, Mi = (dense(X) for X in tangent_at(k * h + c[i] * h))
-            for j in range(s):
-                blk = (h * h * a2[i, j]) * Ki + (h * a[i, j]) * Ci
-                G[i * n:(i + 1) * n, j * n:(j + 1) * n] = blk + Mi if i == j else blk
-            rhs[i * n:(i + 1) * n, :n] = Ki
-            rhs[i * n:(i + 1) * n, n:] = (h * c[i]) * Ki + Ci
-        X = -np.linalg.solve(G, rhs).reshape(s, n, 2 * n)
-        S = np.zeros((2 * n, 2 * n))
-        S[:n] = np.tensordot(beta, X, axes=1)
-        S[:n, :n] += np.eye(n)
-        S[:n, n:] += h * np.eye(n)
-        S[n:] = h * np.tensordot(b, X, axes=1)
-        S[n:, n:] += np.eye(n)
-        Phi = S @ Phi
+    S = np.zeros((n_steps, 2 * n, 2 * n))
+    S[:, :n] = np.einsum("s,ksab->kab", beta, X)
+    S[:, n:] = h * np.einsum("s,ksab->kab", b, X)
+    eye = np.eye(n)
+    S[:, :n, :n] += eye
+    S[:, :n, n:] += h * eye
+    S[:, n:, n:] += eye
+    Phi = S[0]
+    for k in range(1, n_steps):
+        Phi = S[k] @ Phi
     return Phi
