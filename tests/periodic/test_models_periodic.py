@@ -90,3 +90,16 @@ def test_fe_frequency_response_and_orbit():
     w1 = float(BeamFE(P.replace(phi_ac=0.0), n_elements=4).frequencies(1)[0].real)  # at the DC voltage
     assert abs(br.Omega[i] - w1) < 0.1  # the linear resonance, within the damping bandwidth c
     assert np.all(br.stable)
+
+
+def test_rom_softening_branch_ends_at_contact(rom1):
+    """Paper formulation: the subcritical period-doubled branch grows as Omega falls until the orbit
+    reaches the contact distance -- the branch ends with the reason "contact"."""
+    from deafm.constants import CONTACT_GAP
+
+    br = rom1.frequency_response((78.0, 82.8), harmonics=5)
+    (child,) = br.children
+    assert child.end_reason == "contact"
+    last = child.orbits[-1]
+    assert CONTACT_GAP < last.min_gap < 1e-9
+    assert last.tip.max() > 0.98 * P.Z and last.amplitude > 50e-9  # a swing of about +-Z
