@@ -103,3 +103,16 @@ def test_rom_softening_branch_ends_at_contact(rom1):
     last = child.orbits[-1]
     assert CONTACT_GAP < last.min_gap < 1e-9
     assert last.tip.max() > 0.98 * P.Z and last.amplitude > 50e-9  # a swing of about +-Z
+
+
+@pytest.mark.parametrize("parameter, rng", [("Z", (50e-9, 60e-9)), ("c", (0.05, 0.1)), ("phi_dc", (90.0, 100.0))])
+def test_rom_continuation_in_other_parameters(parameter, rng):
+    """Continuation from the system's value to the other end of the range; an interior point
+    against a fresh HB solve of a ROM built at that parameter value."""
+    rom = ROM(P.replace(Omega=41.0), n_modes=1)
+    br = rom.continuation(parameter, rng, harmonics=3, max_points=60)
+    assert br.end_reason == "range done" and br.values[-1] == rng[0]
+    j = len(br) // 2
+    v = float(br.values[j])
+    fresh = ROM(P.replace(Omega=41.0, **{parameter: v}), n_modes=1).periodic_orbit(41.0, harmonics=3)
+    assert abs(br.amplitude[j] / fresh.amplitude - 1) < 1e-8
