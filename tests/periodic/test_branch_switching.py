@@ -44,3 +44,31 @@ def test_switched_branch_is_the_stable_subharmonic_response(sweep):
     _, _, _, info = integrate(s, u, v, 200 * T, 204 * T, 4 * 128, record=True)
     tip = info["u_steps"][:, 0]
     assert abs((tip.max() - tip.min()) / 2 / orb.amplitude - 1) < 1e-3
+
+
+def test_branch_points_of_the_first_tongue_and_switching():
+    """First tongue (Omega near omega0 = 1) of the Mathieu-Duffing oscillator: the trivial solution
+    loses stability through +1 without a fold -- branch points, at the chart's boundaries -- and
+    switching lands on the bifurcating T-periodic branch, whose orbits time integration confirms."""
+    from deafm.periodic.chart import stability_chart
+
+    s = Oscillator(c=0.01, k=1.0, gamma=0.5, eps=0.3, Omega=0.9)
+    br = frequency_response(s, (0.9, 1.1), harmonics=5)
+    bps = [b for b in br.bifurcations if b.kind == "branch-point"]
+    assert len(bps) == 2 and len(br.bifurcations) == 2
+    assert all(abs(b.multiplier - 1) < 1e-9 for b in bps)
+    ch = stability_chart(s, np.linspace(0.95, 1.03, 9), np.array([0.29, 0.3, 0.31]), parameter="eps",
+                         n_steps=128, stages=3)
+    edges = sorted(b[1, 0] for b, k in zip(ch.boundaries, ch.info["kinds"]) if k == "fold")
+    assert np.max(np.abs(np.subtract(sorted(b.Omega for b in bps), edges))) < 1e-6
+    (child,) = br.children
+    assert child.orbits[0].info["subharmonic"] == 1 and child.stable.all()
+    i = int(np.argmin(np.abs(child.Omega - 1.0)))
+    orb = child.orbits[i]
+    T = 2 * np.pi / orb.Omega
+    so = s.at(Omega=orb.Omega)
+    y0 = orb.info["state0"] * 1.01  # near the orbit: the transient decays at the rate c/2
+    u, v, _, _ = integrate(so, y0[:1], y0[1:], 0.0, 100 * T, 100 * 24)
+    _, _, _, info = integrate(so, u, v, 100 * T, 101 * T, 256, record=True)
+    tip = info["u_steps"][:, 0]
+    assert abs((tip.max() - tip.min()) / 2 / orb.amplitude - 1) < 1e-3

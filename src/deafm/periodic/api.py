@@ -231,10 +231,11 @@ def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, metho
 
     ``start=None``: the trivial response (the orbit nearest the static equilibrium) at lo, traced
     upward; a PeriodicOrbit: traced from its Omega towards hi (or lo if it sits at hi). With
-    ``switch`` the first period doubling found starts the doubled-period branch
-    (``branch.children``), so a sweep over a parametric tongue lands on the bifurcating branch.
+    ``switch`` the first period doubling found starts the doubled-period branch and the first
+    branch point the bifurcating branch of the same period (``branch.children``), so a sweep over
+    a parametric tongue lands on the bifurcating branch.
     """
-    from .branches import switch_period_doubling, trace_orbits
+    from .branches import trace_orbits
 
     check_system(system)
     if method != "hb":
@@ -252,24 +253,40 @@ def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, metho
     br = trace_orbits(system, "Omega", (lo, hi), x0, Om0, basis, nu, direction=direction, ds=ds,
                       ds_max=ds_max, max_points=max_points, stability=stability, progress=progress,
                       **options)
-    if switch and nu == 1:
-        for b in br.bifurcations:
-            if b.kind != "period-doubling":
-                continue
-            try:
-                s_pd = system.at(Omega=b.Omega)
-                x_pd, _ = solve_hb(s_pd, basis, nu, br.orbits[b.index].info["x"])
-                x2, lam2, basis2, nu2, _ = switch_period_doubling(system, b, x_pd, basis, nu)
-                d2 = 1 if lam2 >= b.Omega else -1
-                child = trace_orbits(system, "Omega", (lo, hi), x2, lam2, basis2, nu2, direction=d2, ds=ds,
-                                     ds_max=ds_max, max_points=max_points, stability=stability,
-                                     progress=progress, **options)
-                child.info["parent_bifurcation"] = b
-                br.children.append(child)
-            except SolverError as exc:
-                br.info.setdefault("switch_failures", []).append(f"{b.kind} at Omega = {b.Omega!r}: {exc}")
-            break
+    if switch:
+        _switch_children(system, br, basis, nu, (lo, hi), dict(ds=ds, ds_max=ds_max, max_points=max_points,
+                                                             stability=stability, progress=progress,
+                                                             **options))
     return br
+
+
+def _switch_children(system, br, basis, nu, bounds, trace_options):
+    """Switch at the first period doubling and the first branch point of ``br`` (each) and trace
+    each new branch from its first corrected point onwards (on a symmetric pitchfork the other
+    side is the same orbit shifted or mirrored); they go to ``br.children``."""
+    from .branches import switch_branch, trace_orbits
+
+    done = set()
+    for b in br.bifurcations:
+        if b.kind not in ("period-doubling", "branch-point") or b.kind in done:
+            continue
+        if b.kind == "period-doubling" and 2 * nu > 3:
+            continue
+        done.add(b.kind)
+        try:
+            i = b.index
+            s_b = system.at(Omega=b.Omega)
+            w = (b.value - br.values[i]) / (br.values[i + 1] - br.values[i])
+            x_guess = (1 - w) * br.orbits[i].info["x"] + w * br.orbits[i + 1].info["x"]
+            x_b, _ = solve_hb(s_b, basis, nu, x_guess)
+            tangent = (br.orbits[i + 1].info["x"] - br.orbits[i].info["x"], br.values[i + 1] - br.values[i])
+            x2, lam2, basis2, nu2 = switch_branch(system, b, x_b, basis, nu, tangent=tangent)
+            d2 = 1 if lam2 >= b.value else -1
+            child = trace_orbits(system, "Omega", bounds, x2, lam2, basis2, nu2, direction=d2, **trace_options)
+            child.info["parent_bifurcation"] = b
+            br.children.append(child)
+        except (SolverError, ValueError, np.linalg.LinAlgError) as exc:
+            br.info.setdefault("switch_failures", []).append(f"{b.kind} at Omega = {b.Omega!r}: {exc}")
 
 
 def continuation(system, parameter, value_range, *, start=None, harmonics=7, subharmonic=1,

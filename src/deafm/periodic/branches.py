@@ -12,10 +12,11 @@ bifurcation, classified by the crossing multiplier: +1 a fold (if the parameter 
 located by the tracer) or a branch point, -1 a period doubling, a complex pair a Neimark-Sacker
 point; the latter three are located by Brent's method on |mu_c(lam)| - 1 (fixed-lam HB solves).
 
-Branch switching at a period doubling: the doubled-period orbit (sub-harmonic 2 nu, 2H harmonics)
-is started from the located point plus the critical Floquet direction, which lives in the odd
-harmonics of the doubled basis: its amplitude is fixed by a constraint row while (x, lam) are
-corrected (a pseudo-arclength step off the trivial branch), then traced like any branch.
+Branch switching (:func:`switch_branch`) at a period doubling -- onto the doubled-period orbit
+(sub-harmonic 2 nu, 2H harmonics), along the critical direction in the odd harmonics of the
+doubled basis -- and at a branch point -- along the second null vector of [dR/dx, dR/dlam]: the
+amplitude along that direction is fixed by a constraint row while (x, lam) are corrected, then
+the new branch is traced like any other.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from .hb import hb_residual, solve_hb
 from .protocol import length_scale
 from .results import Bifurcation, Branch
 
-__all__ = ["PARAMETERS", "trace_orbits", "switch_period_doubling"]
+__all__ = ["PARAMETERS", "trace_orbits", "switch_branch"]
 
 PARAMETERS = ("Omega", "phi_ac", "phi_dc", "Z", "c")
 _REASONS = {"lam_bounds": "range done", "stop": "contact", "max_steps": "point limit"}
@@ -235,63 +236,84 @@ def _locate(prob, basis, nu, stability, kind, mc, xa, la, xb, lb, index):
     return Bifurcation(kind, float(s.Omega), _amplitude(s, x, basis), float(lam), complex(m), index)
 
 
-def switch_period_doubling(system, bif: Bifurcation, x_pd, basis, nu, *, parameter="Omega",
-                           Omega=None, step=0.05):
-    """``step`` scales the amplitude of the first point off the trivial branch (default 0.05:
-    1 % of the trivial orbit's largest coefficient)."""
-    """First point of the doubled-period branch at a period doubling ``bif`` (x_pd: the HB
-    coefficients there). Returns (x2, lam2, basis2, nu2) for :func:`trace_orbits`."""
+def switch_branch(system, bif: Bifurcation, x_b, basis, nu, *, parameter="Omega", Omega=None,
+                  tangent=None):
+    """First point of the branch that bifurcates at ``bif`` (x_b: its HB coefficients).
+
+    * period doubling: the doubled-period orbit (sub-harmonic 2 nu, 2H harmonics); the direction is
+      the null vector of the Jacobian restricted to the odd harmonics of the doubled basis, where
+      the old orbit has none;
+    * branch point: the same basis; the direction is the null vector of [dR/dx, dR/dlam] (scaled)
+      orthogonal to the old branch's ``tangent`` = (dx, dlam).
+
+    The first point is corrected with the constraint phi . (X - X_b) = amp (X = (x, lam), scaled),
+    amp growing threefold from 1 % of the orbit's size (1e-8 for u = 0) until lam lies measurably off
+    the bifurcation (|lam - lam_b| > 1e-7 |lam_b|), where the tracer's fixed-lam start is well
+    conditioned again. Returns (x, lam, basis, nu) of the new branch.
+    """
     n = system.n
-    nu2 = 2 * nu
-    if nu2 > 3 * 2:
-        raise ValueError("period doubling of a subharmonic-3 orbit is not supported")
-    basis2 = real_basis(2 * basis.H, None)
-    Om_fixed = float(system.Omega if Omega is None else Omega)
-    prob = _HBProblem(system, parameter, basis2, nu2, Om_fixed)
-    c = np.reshape(x_pd, (2 * basis.H + 1, n))
-    c2 = np.zeros((2 * basis2.H + 1, n))
-    c2[0] = c[0]
-    for k in range(1, basis.H + 1):
-        c2[4 * k - 1], c2[4 * k] = c[2 * k - 1], c[2 * k]
-    x_triv = c2.ravel()
     lam0 = float(bif.value)
-    J = prob.jac_u(x_triv, lam0)
-    # the critical direction: the null vector of J restricted to the odd harmonics of the doubled basis
-    odd = np.zeros((2 * basis2.H + 1, n), bool)
-    for k in range(1, basis2.H + 1, 2):
-        odd[2 * k - 1] = odd[2 * k] = True
-    idx = np.nonzero(odd.ravel())[0]
-    _, sv, Vt = np.linalg.svd(J[np.ix_(idx, idx)])
-    phi = np.zeros(x_triv.size)
-    phi[idx] = Vt[-1] / np.max(np.abs(Vt[-1]))
-    # amplitude of the first point off the trivial branch: 1 % of the orbit's size (1e-8 when the
-    # trivial orbit is u = 0); the critical direction is normalised to max |phi| = 1
-    scale = 1e-2 * max(float(np.max(np.abs(x_triv))), 1e-6)
-    step = step / 0.05 if step != 0.05 else 1.0
-    # corrector: Rhat(x, lam) = 0 with phi . (x - x_triv) = amp; amp grows threefold until the point
-    # lies measurably off the bifurcation (|lam - lam_PD| > 1e-7 |lam_PD|), where a fixed-lam Newton
-    # (the tracer's first correction) is well conditioned again
-    amp = step * scale
-    x, lam = x_triv + amp * phi, lam0
-    for attempt in range(40):
+    Om_fixed = float(system.Omega if Omega is None else Omega)
+    if bif.kind == "period-doubling":
+        nu2 = 2 * nu
+        if nu2 > 3:
+            raise ValueError(f"switching at a period doubling of a subharmonic-{nu} orbit would need "
+                             f"subharmonic {nu2}; 1, 2 and 3 are supported")
+        basis2 = real_basis(2 * basis.H, None)
+        c = np.reshape(x_b, (2 * basis.H + 1, n))
+        c2 = np.zeros((2 * basis2.H + 1, n))
+        c2[0] = c[0]
+        for k in range(1, basis.H + 1):
+            c2[4 * k - 1], c2[4 * k] = c[2 * k - 1], c[2 * k]
+        x0 = c2.ravel()
+        prob = _HBProblem(system, parameter, basis2, nu2, Om_fixed)
+        J = prob.jac_u(x0, lam0)
+        odd = np.zeros((2 * basis2.H + 1, n), bool)
+        for k in range(1, basis2.H + 1, 2):
+            odd[2 * k - 1] = odd[2 * k] = True
+        idx = np.nonzero(odd.ravel())[0]
+        _, _, Vt = np.linalg.svd(J[np.ix_(idx, idx)])
+        phi = np.zeros(x0.size + 1)
+        phi[idx] = Vt[-1]
+    elif bif.kind == "branch-point":
+        basis2, nu2, x0 = basis, nu, np.asarray(x_b, dtype=float)
+        prob = _HBProblem(system, parameter, basis2, nu2, Om_fixed)
+        su = max(float(np.max(np.abs(x0))), 1e-6)
+        sl = max(abs(lam0), 1e-12)
+        A = np.hstack([prob.jac_u(x0, lam0) * su, prob.jac_lam(x0, lam0)[:, None] * sl])
+        _, _, Vt = np.linalg.svd(A)
+        null = Vt[-2:]  # the two smallest: the old and the new tangent
+        if tangent is None:
+            raise ValueError("switching at a branch point needs the old branch's tangent")
+        t = np.concatenate([np.asarray(tangent[0]) / su, [tangent[1] / sl]])
+        t /= np.linalg.norm(t)
+        cand = null - np.outer(null @ t, t)
+        v = cand[np.argmax(np.linalg.norm(cand, axis=1))]
+        phi = np.concatenate([v[:-1] * su, [v[-1] * sl]])  # back to unscaled (x, lam)
+    else:
+        raise ValueError(f"branch switching applies to period doublings and branch points, not {bif.kind!r}")
+    phi /= np.max(np.abs(phi[:-1]))
+    amp = 1e-2 * max(float(np.max(np.abs(x0))), 1e-6)
+    x, lam = x0 + amp * phi[:-1], lam0 + amp * phi[-1]
+    for _ in range(40):
         try:
-            x, lam = _switch_corrector(prob, x_triv, phi, amp, x, lam)
+            x, lam = _switch_corrector(prob, x0, lam0, phi, amp, x, lam)
         except (np.linalg.LinAlgError, ValueError):
             break
         if abs(lam - lam0) > 1e-7 * abs(lam0):
-            return x, lam, basis2, nu2, float(sv[-1] / sv[0])
+            return x, lam, basis2, nu2
         amp *= 3.0
-        x = x_triv + (x - x_triv) * 3.0
-    raise SolverError("branch switching at the period doubling did not converge",
-                      Omega=bif.Omega, step=step)
+        x, lam = x0 + (x - x0) * 3.0, lam0 + (lam - lam0) * 3.0
+    raise SolverError(f"branch switching at the {bif.kind} did not converge", Omega=bif.Omega)
 
 
-def _switch_corrector(prob, x_triv, phi, amp, x, lam):
+def _switch_corrector(prob, x0, lam0, phi, amp, x, lam):
+    """Newton on Rhat(x, lam) = 0 with phi . (x - x0, lam - lam0) = amp."""
     for it in range(40):
         R, Jx, Jl = (prob.residual(x, lam), prob.jac_u(x, lam), prob.jac_lam(x, lam))
         A = np.zeros((x.size + 1, x.size + 1))
-        A[:-1, :-1], A[:-1, -1], A[-1, :-1] = Jx, Jl, phi
-        rhs = -np.concatenate([R, [phi @ (x - x_triv) - amp]])
+        A[:-1, :-1], A[:-1, -1], A[-1] = Jx, Jl, phi
+        rhs = -np.concatenate([R, [phi[:-1] @ (x - x0) + phi[-1] * (lam - lam0) - amp]])
         d = np.linalg.solve(A, rhs)
         x, lam = x + d[:-1], lam + d[-1]
         if not np.all(np.isfinite(x)):
