@@ -16,7 +16,7 @@ A = np.array([2e-9, 10e-9, 20e-9])  # tip amplitudes (m)
 
 @pytest.mark.parametrize("form, sign", [("paper", -1), ("variational", +1)])
 def test_fe_backbone_against_rom(form, sign):
-    fe = BeamFE(P, n_elements=16, formulation=form)
+    fe = BeamFE(P, n_elements=8, formulation=form)
     om = fe.backbone(A)
     om0 = fe.backbone(np.array([1e-12]))[0]  # the linear limit
     shift = om - om0

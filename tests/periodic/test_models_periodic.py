@@ -84,7 +84,7 @@ def test_verbs_reject_bad_input(rom1):
 
 def test_fe_frequency_response_and_orbit():
     fe = BeamFE(P, n_elements=4)
-    br = fe.frequency_response((40.5, 42.0), harmonics=3, max_points=40, ds_max=0.05)
+    br = fe.frequency_response((40.5, 42.0), harmonics=3, max_points=40, ds_max=0.05, stability="monodromy")
     assert br.end_reason in ("range done", "point limit")
     i = int(np.argmax(br.amplitude))
     w1 = float(BeamFE(P.replace(phi_ac=0.0), n_elements=4).frequencies(1)[0].real)  # at the DC voltage
