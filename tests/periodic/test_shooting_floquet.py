@@ -125,3 +125,19 @@ def test_fe_hb_vs_shooting_and_hill_vs_monodromy():
     mm = mono.multipliers[np.argsort(np.abs(mono.multipliers + 1))[:2]]
     assert np.max(np.abs(mh + 1)) < 0.05
     assert np.allclose(np.sort_complex(mh), np.sort_complex(mm), atol=1e-6)
+
+
+def test_one_third_subharmonic_of_duffing_hb_and_shooting():
+    """A stable 1/3 subharmonic (base frequency Omega/3) of a strongly forced Duffing oscillator:
+    HB (nu = 3) and shooting over 3 forcing periods agree; the nu = 1 response from rest has no
+    Omega/3 content and a smaller amplitude."""
+    s = Oscillator(c=0.02, k=1.0, gamma=1.0, F=3.0, Omega=3.6)
+    g = np.zeros(2 * 24 + 1)
+    g[1], g[5] = 1.0, s.F / (1 - s.Omega**2)
+    hb = periodic_orbit(s, 3.6, harmonics=24, subharmonic=3, guess=g)
+    assert abs(hb.harmonics[1]) > 0.5 and hb.stable and abs(hb.period - 3 * 2 * np.pi / 3.6) < 1e-12
+    sh = periodic_orbit(s, 3.6, method="shooting", subharmonic=3, guess=hb, n_steps=3 * 128)
+    assert abs(sh.amplitude / hb.amplitude - 1) < 1e-8
+    assert np.allclose(np.sort_complex(hb.multipliers), np.sort_complex(sh.multipliers), atol=1e-7)
+    one = periodic_orbit(s, 3.6, harmonics=9)
+    assert one.amplitude < 0.5 * hb.amplitude
