@@ -6,7 +6,8 @@ The monodromy over one forcing period T = 2 pi / Omega is that of the Gauss meth
 (:mod:`.gauss`, ``n_steps`` steps). Because the tangents depend on t only through the phase
 Omega t, they are sampled once per row at the stage phases and every Omega of the row is
 integrated at once (batched linear solves). Boundaries (max |mu| = 1) are located by bisection in
-Omega on every row between grid points of different verdict, then joined row to row into curves;
+Omega on every row between grid points of different verdict, then joined row to row into curves (a tongue narrower than the Omega grid step
+is missed: refine the grid there);
 each is labelled by its crossing multiplier: -1 (period doubling: the principal tongue near
 2 omega0, ...) or +1 (the first tongue near omega0, ...).
 """
@@ -94,6 +95,21 @@ def row_monodromies(system, u_s, Omegas, n_steps=64, stages=2):
     return _Row(system, u_s, n_steps, stages).multipliers(Omegas)
 
 
+def _locate_edges(row, lo, hi, max_iter):
+    """Boundaries max |mu| = 1 in the brackets [lo, hi] (all at once) by bisection. Bisection,
+    not a secant: outside a lightly damped tongue max |mu| - 1 is flat at about -c T / 2, and it
+    rises steeply inside, which defeats interpolation. ``max_iter`` = 36 halvings take a grid step
+    of O(1) to 1e-11. Returns (edges, a point on the unstable side of each)."""
+    ulo = np.max(np.abs(row.multipliers(lo)), axis=1) > 1.0
+    for _ in range(max_iter):
+        mid = 0.5 * (lo + hi)
+        um = np.max(np.abs(row.multipliers(mid)), axis=1) > 1.0
+        same = um == ulo
+        lo = np.where(same, mid, lo)
+        hi = np.where(same, hi, mid)
+    return 0.5 * (lo + hi), np.where(ulo, lo, hi)
+
+
 def _link(points, dOm):
     """Join per-row crossings [(row, Omega, kind)] into curves: a crossing continues the curve of
     the previous row whose last point is nearest in Omega (within 3 grid steps) and of its kind."""
@@ -123,7 +139,7 @@ def _link(points, dOm):
 
 
 def stability_chart(system, Omega, values, *, parameter="phi_ac", n_steps=64, stages=2,
-                    bisection_iterations=40, progress=False) -> StabilityChart:
+                    bisection_iterations=36, progress=False) -> StabilityChart:
     """The chart over ``Omega`` (columns) and ``values`` of ``parameter`` (rows; phi_ac by default).
     The static state is the DC equilibrium of each row (``system.at(parameter=value).static_state()``)."""
     Omega = _check_grid("Omega", Omega, positive=True)
@@ -141,17 +157,8 @@ def stability_chart(system, Omega, values, *, parameter="phi_ac", n_steps=64, st
         uns = maxmu[r] > 1.0
         idx = np.nonzero(uns[1:] != uns[:-1])[0]
         if idx.size:
-            lo, hi = Omega[idx].copy(), Omega[idx + 1].copy()
-            ulo = uns[idx]
-            for _ in range(bisection_iterations):
-                mid = 0.5 * (lo + hi)
-                um = np.max(np.abs(row.multipliers(mid)), axis=1) > 1.0
-                same = um == ulo
-                lo = np.where(same, mid, lo)
-                hi = np.where(same, hi, mid)
-            edge = 0.5 * (lo + hi)
+            edge, side = _locate_edges(row, Omega[idx].copy(), Omega[idx + 1].copy(), bisection_iterations)
             # the kind from the unstable side
-            side = np.where(ulo, lo, hi)
             mus = row.multipliers(side)
             for e, m in zip(edge, mus):
                 crit = m[np.argmax(np.abs(m))]
