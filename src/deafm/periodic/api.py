@@ -1,8 +1,13 @@
 """The periodic verbs, written once for any system of the protocol (:mod:`.protocol`).
 
-``periodic_orbit`` -- one orbit by harmonic balance (:mod:`.hb`) or shooting (:mod:`.shooting`),
-with Floquet multipliers from Hill's method or the monodromy matrix. The ROM's and the FE's
-``periodic_orbit`` verbs delegate here with their adapters.
+* ``periodic_orbit`` -- one orbit by harmonic balance (:mod:`.hb`) or shooting (:mod:`.shooting`),
+  with Floquet multipliers from Hill's method (:mod:`.hill`) or the monodromy matrix;
+* ``frequency_response`` -- the branch over an Omega range (:mod:`.branches`), with switching at
+  the first period doubling and branch point;
+* ``continuation`` -- the branch in phi_ac, phi_dc, Z or c at fixed Omega.
+
+The ROM's and the FE's verbs delegate here through their adapters (:mod:`deafm_rom.periodic`,
+:mod:`deafm_fe.periodic`).
 """
 
 from __future__ import annotations
@@ -14,14 +19,14 @@ from deafm.errors import SolverError
 from .floquet import half_peak_to_peak, is_stable, tip_harmonics
 from .fourier import real_basis
 from .gauss import monodromy_from_stages, stage_times
-from .hb import check_subharmonic, embed_static, hb_residual, samples, solve_hb
+from .hb import check_subharmonic, embed_static, hb_residual, solve_hb
 from .hill import hill_multipliers
 from .protocol import check_system, length_scale, tangents_at
 from .results import PeriodicOrbit
-from .shooting import default_steps, solve_shooting
+from .shooting import solve_shooting
 
-__all__ = ["periodic_orbit", "frequency_response", "continuation", "orbit_from_hb", "orbit_from_shooting", "hb_multipliers", "METHODS",
-           "coefficients_from_orbit", "check_omega"]
+__all__ = ["periodic_orbit", "frequency_response", "continuation", "orbit_from_hb", "orbit_from_shooting",
+           "hb_multipliers", "METHODS", "coefficients_from_orbit", "check_omega"]
 
 METHODS = ("hb", "shooting")
 STABILITY = ("auto", "hill", "monodromy", "none")
@@ -211,7 +216,7 @@ def _check_range(name, rng):
     return lo, hi
 
 
-def _start(system, start, value, basis, nu, Omega):
+def _start(system, start, basis, nu, Omega):
     """HB coefficients to start a branch: the trivial response (from the static state) or a given orbit."""
     s = system.at(Omega=Omega)
     if start is None:
@@ -248,7 +253,7 @@ def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, metho
     Om0 = lo if start is None else float(start.Omega)
     if not lo <= Om0 <= hi:
         raise ValueError(f"start.Omega = {Om0!r} must lie in Omega_range {Omega_range!r}")
-    x0 = _start(system, start, None, basis, nu, Om0)
+    x0 = _start(system, start, basis, nu, Om0)
     direction = 1 if Om0 < hi else -1
     br = trace_orbits(system, "Omega", (lo, hi), x0, Om0, basis, nu, direction=direction, ds=ds,
                       ds_max=ds_max, max_points=max_points, stability=stability, progress=progress,
@@ -302,7 +307,6 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
         raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
     lo, hi = _check_range("value_range", value_range)
     if parameter == "Omega":
-        Om = lo if start is None else float(start.Omega)
         return frequency_response(system, (lo, hi), harmonics=harmonics, subharmonic=subharmonic,
                                   start=start, n_samples=n_samples, stability=stability,
                                   max_points=max_points, ds=ds, ds_max=ds_max, progress=progress,
@@ -319,7 +323,7 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
     lam0 = float(getattr(system.params, parameter))
     if not lo <= lam0 <= hi:
         raise ValueError(f"the system's {parameter} = {lam0!r} must lie in value_range {value_range!r}")
-    x0 = _start(system, start, lam0, basis, nu, Om)
+    x0 = _start(system, start, basis, nu, Om)
     return trace_orbits(system, parameter, (lo, hi), x0, lam0, basis, nu, Omega=Om,
                         direction=1 if lam0 < hi else -1, ds=ds, ds_max=ds_max, max_points=max_points,
                         stability=stability, progress=progress, **options)
