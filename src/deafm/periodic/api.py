@@ -1,0 +1,329 @@
+"""The periodic verbs, written once for any system of the protocol (:mod:`.protocol`).
+
+* ``periodic_orbit`` -- one orbit by harmonic balance (:mod:`.hb`) or shooting (:mod:`.shooting`),
+  with Floquet multipliers from Hill's method (:mod:`.hill`) or the monodromy matrix;
+* ``frequency_response`` -- the branch over an Omega range (:mod:`.branches`), with switching at
+  the first period doubling and branch point;
+* ``continuation`` -- the branch in phi_ac, phi_dc, Z or c at fixed Omega.
+
+The ROM's and the FE's verbs delegate here through their adapters (:mod:`deafm_rom.periodic`,
+:mod:`deafm_fe.periodic`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deafm.errors import SolverError
+
+from .floquet import half_peak_to_peak, is_stable, tip_harmonics
+from .fourier import real_basis
+from .gauss import monodromy_from_stages, stage_times
+from .hb import check_subharmonic, embed_static, hb_residual, solve_hb
+from .hill import hill_multipliers
+from .protocol import check_system, length_scale, tangents_at
+from .results import PeriodicOrbit
+from .shooting import solve_shooting
+
+__all__ = ["periodic_orbit", "frequency_response", "continuation", "orbit_from_hb", "orbit_from_shooting",
+           "hb_multipliers", "METHODS", "coefficients_from_orbit", "check_omega"]
+
+METHODS = ("hb", "shooting")
+STABILITY = ("auto", "hill", "monodromy", "none")
+_HILL_MAX = 64  # n (2H + 1) above which "auto" uses the monodromy of the variational equation
+
+
+def check_omega(Omega):
+    if isinstance(Omega, bool) or not isinstance(Omega, (int, float, np.integer, np.floating)) \
+            or not np.isfinite(Omega) or not Omega > 0:
+        raise ValueError(f"Omega must be a finite number > 0 (nondimensional, Eq. 41), got {Omega!r}")
+    return float(Omega)
+
+
+def _check_method(method):
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+
+
+def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
+    """Floquet multipliers of the HB orbit x: Hill's method, or the monodromy of the linear
+    variational equation along the HB orbit (Gauss, exact tangents at the stage times; by default
+    64 steps per forcing period of the 2-stage method, order 4: the low modes to about 1e-7 --
+    pass ``n_steps`` for the 3-stage method with that many steps)."""
+    if stability not in STABILITY:
+        raise ValueError(f"stability must be one of {STABILITY}, got {stability!r}")
+    n = system.n
+    if stability == "none":
+        return np.zeros(0, complex), "none"
+    if stability == "auto":
+        # Hill's truncated spectrum is unreliable for very few harmonics (with H = 1 the mean and
+        # the first harmonic decouple for odd nonlinearities and a spurious exponent is the most
+        # centred); large n (2H + 1) makes its eigenproblem slow
+        stability = "hill" if basis.H >= 3 and n * (2 * basis.H + 1) <= _HILL_MAX else "monodromy"
+    if stability == "hill":
+        return hill_multipliers(system, basis, nu, x), "hill"
+    w = float(system.Omega) / nu
+    c = np.reshape(x, (2 * basis.H + 1, n))
+    k = np.arange(1, basis.H + 1)
+    steps = 64 * nu if n_steps is None else n_steps
+    stages = 2 if n_steps is None else 3
+    T = 2.0 * np.pi / w
+    ts = stage_times(T, steps, stages).ravel()
+    cs, sn = np.cos(np.outer(w * ts, k)), np.sin(np.outer(w * ts, k))
+    U = c[0] + cs @ c[1::2] + sn @ c[2::2]
+    Ut = w * ((cs * k) @ c[2::2] - (sn * k) @ c[1::2])
+    Utt = -w * w * ((cs * k * k) @ c[1::2] + (sn * k * k) @ c[2::2])
+    K, C, M = (X.reshape(steps, stages, n, n) for X in tangents_at(system, U, Ut, Utt, ts))
+    Phi = monodromy_from_stages(K, C, M, T)
+    mu = np.linalg.eigvals(Phi)
+    return mu[np.argsort(-np.abs(mu), kind="stable")], "monodromy"
+
+
+def _tip_and_gap(system, U):
+    L = length_scale(system)
+    tip = np.array([system.tip_value(u) for u in U]) * L
+    gap = np.array([system.gap(u) for u in U]) * L
+    return tip, gap
+
+
+def orbit_from_hb(system, basis, nu, x, *, stability="auto", info=None, n_out=None,
+                  n_steps=None) -> PeriodicOrbit:
+    n, H = system.n, basis.H
+    Om = float(system.Omega)
+    w = Om / nu
+    T = 2.0 * np.pi / w
+    n_out = max(128, 8 * H) if n_out is None else n_out
+    th = 2.0 * np.pi * np.arange(n_out) / n_out
+    c = np.reshape(x, (2 * H + 1, n))
+    k = np.arange(1, H + 1)
+    L = length_scale(system)
+    # the tip is linear in u and the gap is Z - tip (both models): series of the tip coefficients
+    ctip = np.array([system.tip_value(ci) for ci in c])
+    tip = ctip[0] + np.cos(np.outer(th, k)) @ ctip[1::2] + np.sin(np.outer(th, k)) @ ctip[2::2]
+    Zg = system.gap(np.zeros(n))
+    gap = Zg - tip
+    if not np.all(gap > 0):
+        raise ValueError(f"the orbit reaches the sample: min gap {float(np.min(gap)) * L!r} m")
+    X = np.empty(H + 1, complex)
+    X[0] = ctip[0] * L
+    X[1:] = (ctip[1::2] - 1j * ctip[2::2]) * L
+    R = hb_residual(system, basis, nu, x, jacobian=False)[0]
+    mu, how = hb_multipliers(system, basis, nu, x, stability, n_steps)
+    inf = dict(info or {})
+    inf.update(method="hb", harmonics=H, subharmonic=nu, n_samples=basis.N, stability_method=how,
+               x=np.array(x), state0=_state0_hb(c, w))
+    return PeriodicOrbit(Omega=Om, period=T, t=th / w, tip=tip * L, gap=gap * L,
+                         amplitude=half_peak_to_peak(X), harmonics=X, multipliers=mu,
+                         stable=is_stable(mu) if mu.size else True,
+                         residual=float(np.max(np.abs(R))), info=inf)
+
+
+def _state0_hb(c, w):
+    H = (c.shape[0] - 1) // 2
+    k = np.arange(1, H + 1)
+    return np.concatenate([c[0] + c[1::2].sum(axis=0), w * (k[:, None] * c[2::2]).sum(axis=0)])
+
+
+def orbit_from_shooting(system, nu, y, Phi, info) -> PeriodicOrbit:
+    Om = float(system.Omega)
+    T = 2.0 * np.pi * nu / Om
+    U = info["u_steps"][:-1]
+    m = U.shape[0]
+    tip, gap = _tip_and_gap(system, U)
+    X = tip_harmonics(tip)
+    mu = np.linalg.eigvals(Phi)
+    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+    inf = {k: v for k, v in info.items() if k != "u_steps"}
+    inf.update(method="shooting", subharmonic=nu, state0=np.array(y), stability_method="monodromy",
+               u_samples=U)
+    return PeriodicOrbit(Omega=Om, period=T, t=np.arange(m) * T / m, tip=tip, gap=gap,
+                         amplitude=half_peak_to_peak(X), harmonics=X, multipliers=mu,
+                         stable=is_stable(mu), residual=float(info["residual_history"][-1]), info=inf)
+
+
+def coefficients_from_orbit(orbit: PeriodicOrbit, n, basis, nu):
+    """HB coefficients (flat) for ``basis`` from a previous orbit: its own HB coefficients
+    (re-sized, or re-indexed for another sub-harmonic) or the DFT of its shooting samples."""
+    info = orbit.info
+    nu0 = int(info.get("subharmonic", 1))
+    if "x" in info:
+        c0 = np.reshape(info["x"], (-1, n))
+        H0 = (c0.shape[0] - 1) // 2
+    else:
+        U = info["u_samples"]
+        F = np.fft.rfft(U, axis=0) / U.shape[0]
+        H0 = (U.shape[0] - 1) // 2
+        c0 = np.zeros((2 * H0 + 1, n))
+        c0[0] = F[0].real
+        c0[1::2] = 2.0 * F[1:H0 + 1].real
+        c0[2::2] = -2.0 * F[1:H0 + 1].imag
+    if nu % nu0:
+        raise ValueError(f"cannot start a subharmonic={nu} orbit from a subharmonic={nu0} orbit")
+    r = nu // nu0  # harmonic k of the old base frequency is harmonic r k of the new one
+    c = np.zeros((2 * basis.H + 1, n))
+    c[0] = c0[0]
+    for k in range(1, H0 + 1):
+        if r * k <= basis.H:
+            c[2 * r * k - 1] = c0[2 * k - 1]
+            c[2 * r * k] = c0[2 * k]
+    return c.ravel()
+
+
+def periodic_orbit(system, Omega, *, harmonics=7, subharmonic=1, method="hb", guess=None,
+                   n_samples=None, stability="auto", n_steps=None, stages=3, tol=1e-11) -> PeriodicOrbit:
+    """The periodic response at ``Omega`` (base frequency Omega / subharmonic) nearest ``guess``
+    (default: the static equilibrium, i.e. the trivial response).
+
+    ``method="hb"``: harmonic balance with ``harmonics`` H and ``n_samples`` AFT phases, multipliers by
+    Hill's method (or the variational monodromy for large n (2H + 1): ``stability``).
+    ``method="shooting"``: ``n_steps`` Gauss steps of ``stages`` stages per orbit, multipliers from
+    the monodromy matrix. ``guess``: None, a PeriodicOrbit, or an HB coefficient array (L n,).
+    """
+    check_system(system)
+    _check_method(method)
+    Omega = check_omega(Omega)
+    nu = check_subharmonic(subharmonic)
+    sysO = system.at(Omega=Omega)
+    n = system.n
+    basis = real_basis(harmonics, n_samples)
+    if guess is None:
+        x0 = embed_static(sysO.static_state(), basis)
+    elif isinstance(guess, PeriodicOrbit):
+        x0 = coefficients_from_orbit(guess, n, basis, nu)
+    else:
+        x0 = np.asarray(guess, dtype=float)
+        if x0.shape != ((2 * basis.H + 1) * n,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"guess must be None, a PeriodicOrbit or a finite array of "
+                             f"{(2 * basis.H + 1) * n} HB coefficients, got shape {x0.shape}")
+    if method == "hb":
+        x, info = solve_hb(sysO, basis, nu, x0, tol=tol)
+        info.pop("jacobian")
+        return orbit_from_hb(sysO, basis, nu, x, stability=stability, info=info, n_steps=n_steps)
+    y0 = _state0_hb(np.reshape(x0, (2 * basis.H + 1, n)), Omega / nu)
+    y, Phi, info = solve_shooting(sysO, nu, y0, n_steps=n_steps, stages=stages, tol=tol)
+    return orbit_from_shooting(sysO, nu, y, Phi, info)
+
+
+# -- branches ---------------------------------------------------------------------------------
+
+def _check_range(name, rng):
+    try:
+        lo, hi = (float(v) for v in rng)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a pair (lo, hi) of numbers, got {rng!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise ValueError(f"{name} must be finite with lo < hi, got {rng!r}")
+    return lo, hi
+
+
+def _start(system, start, basis, nu, Omega):
+    """HB coefficients to start a branch: the trivial response (from the static state) or a given orbit."""
+    s = system.at(Omega=Omega)
+    if start is None:
+        x0 = embed_static(s.static_state(), basis)
+    elif isinstance(start, PeriodicOrbit):
+        x0 = coefficients_from_orbit(start, system.n, basis, nu)
+    else:
+        raise ValueError(f"start must be None or a PeriodicOrbit, got {type(start).__name__}")
+    x, _ = solve_hb(s, basis, nu, x0)
+    return x
+
+
+def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, method="hb", start=None,
+                       switch=True, n_samples=None, stability="auto", max_points=400, ds=0.01,
+                       ds_max=0.02, progress=False, **options):
+    """Pseudo-arclength branch in Omega over ``Omega_range`` = (lo, hi) by harmonic balance.
+
+    ``start=None``: the trivial response (the orbit nearest the static equilibrium) at lo, traced
+    upward; a PeriodicOrbit: traced from its Omega towards hi (or lo if it sits at hi). With
+    ``switch`` the first period doubling found starts the doubled-period branch and the first
+    branch point the bifurcating branch of the same period (``branch.children``), so a sweep over
+    a parametric tongue lands on the bifurcating branch.
+    """
+    from .branches import trace_orbits
+
+    check_system(system)
+    if method != "hb":
+        raise ValueError(f"method must be 'hb' for a continued frequency response (shooting gives single "
+                         f"orbits: periodic_orbit(method='shooting')), got {method!r}")
+    lo, hi = _check_range("Omega_range", Omega_range)
+    check_omega(lo)
+    nu = check_subharmonic(subharmonic)
+    basis = real_basis(harmonics, n_samples)
+    Om0 = lo if start is None else float(start.Omega)
+    if not lo <= Om0 <= hi:
+        raise ValueError(f"start.Omega = {Om0!r} must lie in Omega_range {Omega_range!r}")
+    x0 = _start(system, start, basis, nu, Om0)
+    direction = 1 if Om0 < hi else -1
+    br = trace_orbits(system, "Omega", (lo, hi), x0, Om0, basis, nu, direction=direction, ds=ds,
+                      ds_max=ds_max, max_points=max_points, stability=stability, progress=progress,
+                      **options)
+    if switch:
+        _switch_children(system, br, basis, nu, (lo, hi), dict(ds=ds, ds_max=ds_max, max_points=max_points,
+                                                             stability=stability, progress=progress,
+                                                             **options))
+    return br
+
+
+def _switch_children(system, br, basis, nu, bounds, trace_options):
+    """Switch at the first period doubling and the first branch point of ``br`` (each) and trace
+    each new branch from its first corrected point onwards (on a symmetric pitchfork the other
+    side is the same orbit shifted or mirrored); they go to ``br.children``."""
+    from .branches import switch_branch, trace_orbits
+
+    done = set()
+    for b in br.bifurcations:
+        if b.kind not in ("period-doubling", "branch-point") or b.kind in done:
+            continue
+        if b.kind == "period-doubling" and 2 * nu > 3:
+            continue
+        done.add(b.kind)
+        try:
+            i = b.index
+            s_b = system.at(Omega=b.Omega)
+            w = (b.value - br.values[i]) / (br.values[i + 1] - br.values[i])
+            x_guess = (1 - w) * br.orbits[i].info["x"] + w * br.orbits[i + 1].info["x"]
+            x_b, _ = solve_hb(s_b, basis, nu, x_guess)
+            tangent = (br.orbits[i + 1].info["x"] - br.orbits[i].info["x"], br.values[i + 1] - br.values[i])
+            x2, lam2, basis2, nu2 = switch_branch(system, b, x_b, basis, nu, tangent=tangent)
+            d2 = 1 if lam2 >= b.value else -1
+            child = trace_orbits(system, "Omega", bounds, x2, lam2, basis2, nu2, direction=d2, **trace_options)
+            child.info["parent_bifurcation"] = b
+            br.children.append(child)
+        except (SolverError, ValueError, np.linalg.LinAlgError) as exc:
+            br.info.setdefault("switch_failures", []).append(f"{b.kind} at Omega = {b.Omega!r}: {exc}")
+
+
+def continuation(system, parameter, value_range, *, start=None, harmonics=7, subharmonic=1,
+                 n_samples=None, stability="auto", max_points=400, ds=0.01, ds_max=0.02, progress=False,
+                 **options):
+    """Pseudo-arclength branch in ``parameter`` (Omega, phi_ac, phi_dc, Z, c) over ``value_range``
+    at the system's Omega, from ``start`` (a PeriodicOrbit: its H, sub-harmonic and the system's
+    parameter value; None: the trivial response at the system's parameter value)."""
+    from .branches import PARAMETERS, trace_orbits
+
+    check_system(system)
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
+    lo, hi = _check_range("value_range", value_range)
+    if parameter == "Omega":
+        return frequency_response(system, (lo, hi), harmonics=harmonics, subharmonic=subharmonic,
+                                  start=start, n_samples=n_samples, stability=stability,
+                                  max_points=max_points, ds=ds, ds_max=ds_max, progress=progress,
+                                  switch=False, **options)
+    if start is not None:
+        harmonics = int(start.info.get("harmonics", harmonics))
+        subharmonic = int(start.info.get("subharmonic", subharmonic))
+        n_samples = int(start.info.get("n_samples", n_samples or 0)) or None
+        Om = float(start.Omega)
+    else:
+        Om = check_omega(system.Omega)
+    nu = check_subharmonic(subharmonic)
+    basis = real_basis(harmonics, n_samples)
+    lam0 = float(getattr(system.params, parameter))
+    if not lo <= lam0 <= hi:
+        raise ValueError(f"the system's {parameter} = {lam0!r} must lie in value_range {value_range!r}")
+    x0 = _start(system, start, basis, nu, Om)
+    return trace_orbits(system, parameter, (lo, hi), x0, lam0, basis, nu, Omega=Om,
+                        direction=1 if lam0 < hi else -1, ds=ds, ds_max=ds_max, max_points=max_points,
+                        stability=stability, progress=progress, **options)

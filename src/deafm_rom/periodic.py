@@ -1,0 +1,257 @@
+"""The ROM as a second-order system for the periodic engine (:mod:`deafm.periodic.protocol`).
+
+``model="full"`` (default, as in :func:`deafm_rom.integrate.simulate`): Eq. 27 (Eq. 35/42 for one
+mode) with f(W) of Eq. 22 exact and V(t) of Eq. 40 exact,
+
+    R = M(W) (W'' + c W') + Y1 f''(w1) (p . W')^2 + R(W, V(t)),   M(W) = I + f'(w1) Y1 p^T,
+
+whose exact tangents are
+
+    dR/dW   = f''(w1) (p . (W'' + c W')) Y1 p^T + f'''(w1) (p . W')^2 Y1 p^T + dR/dW|_f + (dR/df) f'(w1) p^T,
+    dR/dW'  = c M(W) + 2 f''(w1) (p . W') Y1 p^T,
+    dR/dW'' = M(W).
+
+``model="cubic"``: Eq. 45 (one mode), as :func:`deafm_rom.integrate.simulate` integrates it by
+default (V_AC^2 term and constant load dropped):
+W'' + C_bar W' + omega0^2 W + alpha_q W^2 + alpha_c W^3 = F1 cos(Omega t) + (F2 + F3) cos(Omega t) W.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from deafm.params import Params
+
+__all__ = ["ROMSystem", "MODELS"]
+
+MODELS = ("full", "cubic")
+
+
+class ROMSystem:
+    """Protocol adapter of a :class:`deafm_rom.ROM` at the parameters ``params`` (default the ROM's).
+
+    The Galerkin tensors do not depend on Omega, the voltages, Z or c, so the full model reuses
+    the ROM's; the cubic model's scalars of Eq. 37/45 are rebuilt when those parameters change.
+    """
+
+    def __init__(self, rom, model: str = "full", params: Params | None = None, _rom=None):
+        if model not in MODELS:
+            raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+        if model == "cubic" and rom.n_modes != 1:
+            raise ValueError(f"model='cubic' (Eq. 37/45) is single-mode; this ROM has n_modes={rom.n_modes}")
+        self.base = rom
+        self.model = model
+        self.params = rom.params if params is None else params
+        self.nd = nd = self.params.nondim
+        self.n = rom.n_modes
+        self.p = rom.p
+        self.Omega = self.params.Omega
+        # a ROM at these parameters, for static_state and the cubic scalars (neither depends on Omega)
+        self._rom = _rom if _rom is not None else (rom if self.params == rom.params else None)
+        prm = self.params
+        self._vs, self._dc, self._ac = (prm.eps / prm.mu) / prm.d**2, prm.phi_dc, prm.phi_ac
+        if model == "cubic":
+            c = self.rom.coefficients
+            y = c.Y
+            self._cub = (c.M, c.C, c.K + c.Gamma, c.Knq, c.Knc, y["Y10"] + c.B * y["Y11"], c.A * y["Y11"])
+
+    @property
+    def rom(self):
+        """A ROM at this adapter's parameters (built on first use)."""
+        if self._rom is None:
+            from .rom import ROM
+
+            b = self.base
+            self._rom = ROM(self.params, b.n_modes, b.formulation, b.coefficients.n_quad)
+        return self._rom
+
+    def at(self, **changes) -> "ROMSystem":
+        """The adapter at ``params.replace(**changes)`` (Omega, phi_ac, phi_dc, Z, c, ...)."""
+        other = ROMSystem(self.base, self.model, self.params.replace(**changes), _rom=self._rom
+                          if set(changes) <= {"Omega"} else None)
+        return other
+
+    def voltage(self, t: float) -> float:
+        """V(t) of Eq. 40 (nondimensional time)."""
+        phi = self._dc + self._ac * math.cos(self.Omega * t)
+        return self._vs * phi * phi
+
+    def tip_value(self, W) -> float:
+        return float(self.p @ np.asarray(W, dtype=float))
+
+    def gap(self, W) -> float:
+        g = self.nd.Z - self.tip_value(W)
+        if not g > 0:
+            raise ValueError(f"tip-sample gap must be > 0, got Z - w(1) = {g!r} (nondimensional)")
+        return g
+
+    def static_state(self) -> np.ndarray:
+        if self.model == "cubic":
+            return np.zeros(1)  # Eq. 45 drops the constant load: W = 0 is the static state
+        return np.asarray(self.rom.equilibrium().u, dtype=float)
+
+    # -- the residual form ---------------------------------------------------------------------
+    def residual(self, W, W_t, W_tt, t: float = 0.0):
+        W, W_t, W_tt = (np.asarray(a, dtype=float) for a in (W, W_t, W_tt))
+        if self.model == "cubic":
+            M, C, k0, kq, kc, G, fA = self._cub
+            dv = 2.0 * self._vs * self._dc * self._ac * math.cos(self.Omega * t)
+            w = W[0]
+            return np.array([W_tt[0] + (C * W_t[0] + (k0 + dv * G) * w + kq * w * w + kc * w**3
+                                        + fA * dv) / M])
+        rom, Y1 = self.base, self.base.coefficients.Y1
+        f, f1, f2, _ = rom.lift(self.p @ W, self.nd.Z)
+        s = self.p @ W_t
+        acc = W_tt + self.nd.c * W_t
+        return acc + Y1 * (f1 * (self.p @ acc) + f2 * s * s) + rom.force(W, self.voltage(t), f)
+
+    def tangents(self, W, W_t, W_tt, t: float = 0.0):
+        W, W_t, W_tt = (np.asarray(a, dtype=float) for a in (W, W_t, W_tt))
+        if self.model == "cubic":
+            M, C, k0, kq, kc, G, _ = self._cub
+            dv = 2.0 * self._vs * self._dc * self._ac * math.cos(self.Omega * t)
+            w = W[0]
+            return (np.array([[(k0 + dv * G + 2.0 * kq * w + 3.0 * kc * w * w) / M]]),
+                    np.array([[C / M]]), np.array([[1.0]]))
+        rom, p, c = self.base, self.p, self.nd.c
+        Y1 = rom.coefficients.Y1
+        f, f1, f2, f3 = rom.lift(p @ W, self.nd.Z)
+        s = p @ W_t
+        acc = W_tt + c * W_t
+        V = self.voltage(t)
+        dRdW, dRdf = rom.force_jacobian(W, V, f, f1)
+        Y1p = np.outer(Y1, p)
+        Mm = np.eye(self.n) + f1 * Y1p
+        K = (f2 * (p @ acc) + f3 * s * s) * Y1p + dRdW + np.outer(dRdf, f1 * p)
+        return K, c * Mm + (2.0 * f2 * s) * Y1p, Mm
+
+
+# -- the verbs of ROM (rom.py delegates here) ---------------------------------------------------
+
+def _system(rom, model):
+    return ROMSystem(rom, model)
+
+
+def periodic_orbit(rom, Omega, *, model="full", **options):
+    """:func:`deafm.periodic.api.periodic_orbit` on this ROM (``model`` "full" Eq. 27 or "cubic" Eq. 45)."""
+    from deafm.periodic.api import periodic_orbit as run
+
+    return run(_system(rom, model), Omega, **options)
+
+
+def frequency_response(rom, Omega_range, *, method="hb", model="full", **options):
+    """Branch over ``Omega_range``: harmonic balance (``method="hb"``) or Eq. 46 of the method of
+    multiple scales (``method="multiple-scales"``, one mode; stability from the slow flow)."""
+    if method == "multiple-scales":
+        return multiple_scales_branch(rom, Omega_range, **options)
+    from deafm.periodic.api import frequency_response as run
+
+    return run(_system(rom, model), Omega_range, method=method, **options)
+
+
+def multiple_scales_branch(rom, Omega_range, *, printed=False, n=400):
+    """Eq. 46 as a :class:`deafm.periodic.Branch`: the lower and upper solutions sigma(a) joined at
+    the peak, in Omega = omega0 + sigma, clipped to ``Omega_range``; tip amplitude |phi_1(1)| a L;
+    the jump points of Eq. 46 as folds."""
+    from deafm.periodic.api import _check_range
+    from deafm.periodic.results import Bifurcation, Branch
+
+    from .multiple_scales import frequency_response as eq46
+
+    lo, hi = _check_range("Omega_range", Omega_range)
+    c = rom.coefficients
+    fr = eq46(c.omega0, c.alpha_q, c.alpha_c, c.C_bar, c.F1, n=n, printed=printed)
+    Om = np.concatenate([fr.Omega[0], fr.Omega[1][::-1]])
+    a = np.concatenate([fr.a, fr.a[::-1]])
+    st = np.concatenate([fr.stable[0], fr.stable[1][::-1]])
+    keep = (Om >= lo) & (Om <= hi)
+    if not keep.any():
+        raise ValueError(f"Omega_range {Omega_range!r} misses the Eq. 46 curve "
+                         f"(omega0 = {c.omega0!r}, peak at a = {fr.a.max()!r})")
+    scale = abs(float(rom.p[0])) * rom.params.L
+    bifs = [Bifurcation("fold", float(Oj), float(aj) * scale, float(Oj), 1.0 + 0j, 0)
+            for Oj, aj in fr.jumps if lo <= Oj <= hi]
+    return Branch(parameter="Omega", values=Om[keep], Omega=Om[keep], amplitude=a[keep] * scale,
+                  stable=st[keep], bifurcations=bifs, end_reason="range done", orbits=[],
+                  info={"method": "multiple-scales", "printed": printed, "omega0": c.omega0})
+
+
+def continuation(rom, parameter, value_range, *, model="full", **options):
+    from deafm.periodic.api import continuation as run
+
+    return run(_system(rom, model), parameter, value_range, **options)
+
+
+def stability_chart(rom, *, Omega, phi_ac, model="full", **options):
+    from deafm.periodic.chart import stability_chart as run
+
+    return run(_system(rom, model), Omega, phi_ac, parameter="phi_ac", **options)
+
+
+# -- batched evaluation over time samples (used by the HB engine when present) --------------------
+
+def _lift_batch(nd, w1):
+    z = nd.Z - w1
+    if not np.all(z > 0):
+        raise ValueError(f"tip-sample gap must be > 0, got min Z - w(1) = {float(np.min(z))!r} "
+                         "(nondimensional); the van der Waals law (Eq. 9) is singular at contact")
+    k = -nd.eta3 / nd.eta
+    iz = 1.0 / z
+    iz2 = iz * iz
+    return k * iz2, 2.0 * k * iz2 * iz, 6.0 * k * iz2 * iz2, 24.0 * k * iz2 * iz2 * iz
+
+
+def _voltage_batch(sys_, t):
+    phi = sys_._dc + sys_._ac * np.cos(sys_.Omega * np.asarray(t, dtype=float))
+    return sys_._vs * phi * phi
+
+
+def residual_batch(sys_, W, Wt, Wtt, t):
+    """R at N samples: W, Wt, Wtt (N, n), t (N,) -> (N, n) (the same equations as ROMSystem.residual)."""
+    if sys_.model == "cubic":
+        M, C, k0, kq, kc, G, fA = sys_._cub
+        dv = 2.0 * sys_._vs * sys_._dc * sys_._ac * np.cos(sys_.Omega * np.asarray(t))
+        w = W[:, 0]
+        return (Wtt[:, 0] + (C * Wt[:, 0] + (k0 + dv * G) * w + kq * w * w + kc * w**3 + fA * dv) / M)[:, None]
+    c, p = sys_.base.coefficients, sys_.p
+    f, f1, f2, _ = _lift_batch(sys_.nd, W @ p)
+    V = _voltage_batch(sys_, t)
+    s = Wt @ p
+    acc = Wtt + sys_.nd.c * Wt
+    R = (W @ c.Y2.T + np.outer(f, c.Y3) + np.outer(V * f, c.Y11) + np.outer(f**3, c.Y4)
+         + (f * f)[:, None] * (W @ c.Y56.T) + f[:, None] * np.einsum("abc,Nb,Nc->Na", c.Y78s, W, W)
+         + np.einsum("abcd,Nb,Nc,Nd->Na", c.Y9s, W, W, W) + V[:, None] * (W @ c.Y10.T))
+    return acc + np.outer(f1 * (acc @ p) + f2 * s * s, c.Y1) + R
+
+
+def tangents_batch(sys_, W, Wt, Wtt, t):
+    """(K, C, M), each (N, n, n), at N samples (the same equations as ROMSystem.tangents)."""
+    N, n = W.shape
+    if sys_.model == "cubic":
+        M, C, k0, kq, kc, G, _ = sys_._cub
+        dv = 2.0 * sys_._vs * sys_._dc * sys_._ac * np.cos(sys_.Omega * np.asarray(t))
+        w = W[:, 0]
+        K = ((k0 + dv * G + 2.0 * kq * w + 3.0 * kc * w * w) / M)[:, None, None]
+        return K, np.full((N, 1, 1), C / M), np.ones((N, 1, 1))
+    c, p, damp = sys_.base.coefficients, sys_.p, sys_.nd.c
+    f, f1, f2, f3 = _lift_batch(sys_.nd, W @ p)
+    V = _voltage_batch(sys_, t)
+    s = Wt @ p
+    acc = Wtt + damp * Wt
+    Y78W = np.einsum("abc,Nc->Nab", c.Y78s, W)
+    Y9WW = np.einsum("abcd,Nc,Nd->Nab", c.Y9s, W, W)
+    dRdW = (c.Y2[None] + (f * f)[:, None, None] * c.Y56[None] + 2.0 * f[:, None, None] * Y78W
+            + 3.0 * Y9WW + V[:, None, None] * c.Y10[None])
+    dRdf = (c.Y3[None] + np.outer(V, c.Y11) + np.outer(3.0 * f * f, c.Y4)
+            + 2.0 * f[:, None] * (W @ c.Y56.T) + np.einsum("Nab,Nb->Na", Y78W, W))
+    Y1p = np.outer(c.Y1, p)
+    Mm = np.eye(n)[None] + f1[:, None, None] * Y1p[None]
+    K = ((f2 * (acc @ p) + f3 * s * s)[:, None, None] * Y1p[None] + dRdW
+         + dRdf[:, :, None] * (f1[:, None] * p[None])[:, None, :])
+    return K, damp * Mm + (2.0 * f2 * s)[:, None, None] * Y1p[None], Mm
+
+
+ROMSystem.residual_batch = residual_batch
+ROMSystem.tangents_batch = tangents_batch
