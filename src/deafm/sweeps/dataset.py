@@ -68,6 +68,11 @@ def assemble(grid, outputs: dict, records: dict, attrs: dict):
             for name in outputs:
                 v = rec["values"][name]
                 data[name][i] = v.item() if v.dtype.kind == "U" and v.ndim == 0 else v
+    # fixed-width unicode, not object arrays: every xarray the floors admit writes those to netCDF-4
+    status, message = status.astype(str), message.astype(str)
+    for name, (_, _, dtype, _) in outputs.items():
+        if dtype == "str":
+            data[name] = data[name].astype(str)
     coords = {}
     if grid.is_list:
         for k in grid.keys:
