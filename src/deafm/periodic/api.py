@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from deafm.threads import single_threaded_call
+
 from deafm.errors import SolverError
 
 from .floquet import half_peak_to_peak, is_stable, tip_harmonics
@@ -169,6 +171,7 @@ def coefficients_from_orbit(orbit: PeriodicOrbit, n, basis, nu):
     return c.ravel()
 
 
+@single_threaded_call  # small dense LU/eig: BLAS threads cost 5-50x here (deafm.threads)
 def periodic_orbit(system, Omega, *, harmonics=7, subharmonic=1, method="hb", guess=None,
                    n_samples=None, stability="auto", n_steps=None, stages=3, tol=1e-11) -> PeriodicOrbit:
     """The periodic response at ``Omega`` (base frequency Omega / subharmonic) nearest ``guess``
@@ -229,6 +232,7 @@ def _start(system, start, basis, nu, Omega):
     return x
 
 
+@single_threaded_call  # small dense LU/eig: BLAS threads cost 5-50x here (deafm.threads)
 def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, method="hb", start=None,
                        switch=True, n_samples=None, stability="auto", max_points=400, ds=0.01,
                        ds_max=0.02, progress=False, **options):
@@ -294,6 +298,7 @@ def _switch_children(system, br, basis, nu, bounds, trace_options):
             br.info.setdefault("switch_failures", []).append(f"{b.kind} at Omega = {b.Omega!r}: {exc}")
 
 
+@single_threaded_call  # small dense LU/eig: BLAS threads cost 5-50x here (deafm.threads)
 def continuation(system, parameter, value_range, *, start=None, harmonics=7, subharmonic=1,
                  n_samples=None, stability="auto", max_points=400, ds=0.01, ds_max=0.02, progress=False,
                  **options):

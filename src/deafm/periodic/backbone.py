@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from deafm.threads import single_threaded_call
+
 from deafm.errors import SolverError
 
 from .floquet import half_peak_to_peak
@@ -70,6 +72,7 @@ def _solve(system, basis, x, w, a1, tipvec, tol=1e-11, max_iter=40):
     raise SolverError(f"backbone Newton did not converge at a1 = {a1!r}", residual_history=hist)
 
 
+@single_threaded_call  # small dense LU/eig: BLAS threads cost 5-50x here (deafm.threads)
 def backbone_orbits(system, amplitudes, *, harmonics=5, n_samples=None):
     """Free orbits at tip amplitudes (half peak-to-peak, nondimensional) ``amplitudes``.
 

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from deafm.threads import single_threaded_call
+
 from .gauss import tableau
 from .protocol import dense
 from .results import StabilityChart
@@ -138,6 +140,7 @@ def _link(points, dOm):
     return curves
 
 
+@single_threaded_call  # small dense LU/eig: BLAS threads cost 5-50x here (deafm.threads)
 def stability_chart(system, Omega, values, *, parameter="phi_ac", n_steps=64, stages=2,
                     bisection_iterations=36, progress=False) -> StabilityChart:
     """The chart over ``Omega`` (columns) and ``values`` of ``parameter`` (rows; phi_ac by default).
