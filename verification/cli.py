@@ -15,6 +15,8 @@ import threading
 import time
 from pathlib import Path
 
+from deafm.cli_common import input_file, output_dir
+
 __all__ = ["register", "main"]
 
 
@@ -25,11 +27,11 @@ def register(subparsers) -> None:
                     "independent references, and write DIR/index.html and DIR/results.json.")
     p.add_argument("--quick", action="store_true", help="fast variant (coarser meshes, shorter runs)")
     p.add_argument("--only", nargs="+", metavar="ID", default=None, help="run only these case ids")
-    p.add_argument("--out", metavar="DIR", default="verification-report", help="output folder "
+    p.add_argument("--out", metavar="DIR", default="verification-report", type=output_dir("report folder"), help="output folder "
                    "(default: ./verification-report)")
     p.add_argument("--jobs", type=int, default=min(os.cpu_count() or 1, 4), metavar="N",
                    help="run cases in N worker processes (default: the number of CPUs, at most 4)")
-    p.add_argument("--baseline", metavar="FILE", default=None,
+    p.add_argument("--baseline", metavar="FILE", default=None, type=input_file("baseline results.json"),
                    help="earlier results.json: flag checks whose value drifted beyond tolerance")
     p.add_argument("--list", action="store_true", help="list the case ids and exit")
     p.set_defaults(func=main)

@@ -1,57 +1,382 @@
-"""Argument helpers shared by every ``deafm`` subcommand: presets, --set, --json, --plot."""
+"""Argument helpers shared by every ``deafm`` subcommand.
+
+* :class:`Parser` -- an ``argparse.ArgumentParser`` that reads ``-6e-4``, ``-1E3`` and ``-inf`` as
+  values, not as options, and reports every usage error as ``deafm: error: ...`` (exit 2).
+* :func:`add_params_args` -- ``--preset``, ``--params FILE``, ``--set KEY=VALUE``, ``--json``,
+  ``--csv FILE``, ``--plot FILE`` and the run options ``--quiet`` / ``--progress`` /
+  ``--traceback`` (also accepted before the subcommand).
+* :func:`params_from_args` -- the resolved :class:`~deafm.params.Params`: preset, then the file,
+  then ``--set`` (each overrides the one before).
+* :func:`emit` -- the JSON (with the resolved parameters) on stdout, and the CSV file.
+* :func:`output_file`, :func:`output_dir`, :func:`input_file` -- ``type=`` checkers that refuse a
+  path that cannot be written or read at parse time, before anything is computed.
+
+Lengths on the command line are metres, times and frequencies nondimensional (Eq. 18) unless the
+option name says otherwise.
+"""
 
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
+import io
+import json
+import math
+import os
+import re
 import sys
+from pathlib import Path
+
+import numpy as np
 
 from . import presets
-from .io import dump_json
+from .io import atomic_write_text, dump_json, to_jsonable
 from .params import Params
 
-__all__ = ["add_params_args", "params_from_args", "parse_set", "emit"]
+__all__ = ["Parser", "add_params_args", "add_run_args", "params_from_args", "parse_set", "read_params_file",
+           "emit", "highest_frequency", "output_points", "output_file", "output_dir", "input_file", "fmt", "positive_int", "PLOT_SUFFIXES"]
+
+#: Figure formats of :func:`deafm.plots.save_figure`.
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+
+# a number with an optional exponent, or inf / nan: a value, never an option
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
-def add_params_args(parser: argparse.ArgumentParser) -> None:
+class Parser(argparse.ArgumentParser):
+    """ArgumentParser for ``deafm``: negative numbers in any float syntax are values; errors are
+    ``deafm: error: <command>: <message>`` after the usage line, exit 2."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        where = "" if self.prog == "deafm" else f"{self.prog}: "
+        self.exit(2, f"deafm: error: {where}{message}\n")
+
+
+def fmt(x) -> str:
+    """A number as a user reads it: ``-1.2e-08``, never ``np.float64(-1.2e-08)``."""
+    if isinstance(x, (bool, np.bool_)):
+        return str(bool(x))
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    if isinstance(x, (float, np.floating)):
+        return f"{float(x):.10g}"
+    if isinstance(x, (complex, np.complexfloating)):
+        return f"{complex(x).real:.10g}{complex(x).imag:+.10g}j"
+    return str(x)
+
+
+# -- paths, checked at parse time -----------------------------------------------------------------
+
+def _writable_target(path: Path, what: str) -> None:
+    """The nearest existing ancestor of ``path`` must be a writable folder."""
+    parent = path.parent
+    while not parent.exists():
+        if parent == parent.parent:
+            break
+        parent = parent.parent
+    if parent.exists() and not parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{str(path)!r}: {str(parent)!r} is a file, not a folder; "
+                                         f"give a path inside a folder for the {what}")
+    if not _can_create_in(parent):
+        raise argparse.ArgumentTypeError(f"{str(path)!r}: the folder {str(parent)!r} is not writable")
+
+
+def _can_create_in(folder: Path) -> bool:
+    """A file can be created in ``folder`` (tried: permission bits do not tell for /proc, read-only
+    mounts or root)."""
+    import tempfile
+
+    try:
+        with tempfile.TemporaryFile(dir=folder, prefix=".deafm-probe-"):
+            return True
+    except OSError:
+        return False
+
+
+def output_file(what: str = "output", suffixes=None):
+    """``type=`` for an output file: not a folder, in a writable folder, with one of ``suffixes``."""
+
+    def check(value: str) -> Path:
+        if not value or value.endswith(("/", os.sep)):
+            raise argparse.ArgumentTypeError(f"{value!r} names a folder; give a file name for the {what}")
+        path = Path(value)
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{value!r} is a folder; give a file name for the {what}")
+        if suffixes is not None and path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(f"{value!r}: the {what} must end in {', '.join(suffixes)}")
+        if path.exists() and not os.access(path, os.W_OK):
+            raise argparse.ArgumentTypeError(f"{value!r} exists and is not writable")
+        _writable_target(path, what)
+        return path
+
+    return check
+
+
+def output_dir(what: str = "output folder"):
+    """``type=`` for an output folder: a writable folder, or a path that can be created as one."""
+
+    def check(value: str) -> Path:
+        path = Path(value)
+        if path.exists():
+            if not path.is_dir():
+                raise argparse.ArgumentTypeError(f"{value!r} is a file; the {what} must be a folder")
+            if not _can_create_in(path):
+                raise argparse.ArgumentTypeError(f"{value!r}: the {what} is not writable")
+            return path
+        _writable_target(path, what)
+        return path
+
+    return check
+
+
+def input_file(what: str = "input file"):
+    """``type=`` for a file to read: it exists, is a file and is readable."""
+
+    def check(value: str) -> Path:
+        path = Path(value)
+        if not path.exists():
+            raise argparse.ArgumentTypeError(f"{value!r}: no such file (the {what})")
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{value!r} is a folder; the {what} must be a file")
+        if not os.access(path, os.R_OK):
+            raise argparse.ArgumentTypeError(f"{value!r}: the {what} is not readable")
+        return path
+
+    return check
+
+
+def positive_int(value: str) -> int:
+    """``type=`` for a count >= 1."""
+    try:
+        n = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value!r}")
+    return n
+
+
+# -- options --------------------------------------------------------------------------------------
+
+def add_run_args(parser: argparse.ArgumentParser, suppress: bool = False) -> None:
+    """``--quiet``, ``--progress``, ``--traceback``: on the top-level parser (``suppress=False``)
+    and on each subcommand (``suppress=True``: given there, they override the top level)."""
+    kw = {"default": argparse.SUPPRESS} if suppress else {"default": False}
+    parser.add_argument("--quiet", action="store_true", help="no progress and no warnings on stderr", **kw)
+    parser.add_argument("--progress", action="store_true",
+                        help="show progress on stderr even when it is not a terminal", **kw)
+    parser.add_argument("--traceback", action="store_true",
+                        help="on an error, print the full Python stack as well", **kw)
+
+
+def add_params_args(parser: argparse.ArgumentParser, plot: bool = True) -> None:
     parser.add_argument("--preset", default="paper", choices=sorted(presets.PRESETS),
                         help="built-in parameter set (default: paper)")
+    parser.add_argument("--params", metavar="FILE", default=None, type=input_file("parameter file"),
+                        help="parameter file, .toml or .json: Params fields in SI units (top level or a "
+                             "[params] table; the --json output of any run is accepted, which replays it); "
+                             "overrides the preset")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a Params field, SI units (repeatable), e.g. --set phi_dc=50")
-    parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
-    parser.add_argument("--plot", metavar="FILE", default=None, help="write a PNG figure")
+                        help="override a Params field, SI units (repeatable), e.g. --set phi_dc=50; "
+                             "overrides --preset and --params")
+    parser.add_argument("--json", action="store_true",
+                        help="print machine-readable JSON (SI, the unit in the key; with the resolved parameters)")
+    parser.add_argument("--csv", metavar="FILE", default=None, type=output_file("CSV file", (".csv",)),
+                        help="write the result table to FILE.csv (atomically; SI, the unit in the column name)")
+    if plot:
+        parser.add_argument("--plot", metavar="FILE", default=None,
+                            type=output_file("figure", PLOT_SUFFIXES),
+                            help="write a figure (.png, .pdf or .svg)")
+    add_run_args(parser, suppress=True)
 
 
 def parse_set(items) -> dict:
     """['phi_dc=50', 'stretching=false'] -> {'phi_dc': 50.0, 'stretching': False}."""
-    fields = {f.name: f for f in dataclasses.fields(Params)}
     out = {}
     for item in items:
         if "=" not in item:
             raise ValueError(f"--set expects KEY=VALUE, got {item!r}")
         key, value = (s.strip() for s in item.split("=", 1))
-        if key not in fields:
-            raise ValueError(f"--set: unknown parameter {key!r}; allowed: {', '.join(sorted(fields))}")
-        if key == "stretching":
-            low = value.lower()
-            if low not in ("true", "false", "1", "0"):
-                raise ValueError(f"--set stretching must be true or false, got {value!r}")
-            out[key] = low in ("true", "1")
-        else:
-            try:
-                out[key] = float(value)
-            except ValueError:
-                raise ValueError(f"--set {key} must be a number, got {value!r}") from None
+        out[key] = _field_value("--set", key, value)
     return out
 
 
+def _field_value(source: str, key: str, value):
+    """One Params field from text or a file value; ValueError naming ``source`` and ``key``."""
+    fields = {f.name for f in dataclasses.fields(Params)}
+    if key not in fields:
+        raise ValueError(f"{source}: unknown parameter {key!r}; allowed: {', '.join(sorted(fields))}")
+    if key == "stretching":
+        if isinstance(value, bool):
+            return value
+        low = str(value).lower()
+        if low not in ("true", "false", "1", "0"):
+            raise ValueError(f"{source}: stretching must be true or false, got {value!r}")
+        return low in ("true", "1")
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ValueError(f"{source}: {key} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except ValueError:
+        raise ValueError(f"{source}: {key} must be a number, got {value!r}") from None
+
+
+def read_params_file(path) -> dict:
+    """Params fields from a .toml or .json file: at the top level, or under a ``params`` table (so
+    the ``--json`` output of a run is a parameter file). Unknown keys are errors; other top-level
+    tables are ignored only when a ``params`` table exists."""
+    path = Path(path)
+    source = f"--params {str(path)!r}"
+    suffix = path.suffix.lower()
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot be read ({exc.strerror})") from None
+    try:
+        if suffix == ".toml":
+            import tomllib
+
+            data = tomllib.loads(raw.decode("utf-8"))
+        elif suffix == ".json":
+            data = json.loads(raw.decode("utf-8"))
+        else:
+            raise ValueError(f"{source}: the parameter file must end in .toml or .json")
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{source}: not valid {suffix[1:].upper()}: {exc}") from None
+    except Exception as exc:  # tomllib.TOMLDecodeError
+        if type(exc).__name__ == "TOMLDecodeError":
+            raise ValueError(f"{source}: not valid TOML: {exc}") from None
+        raise
+    if not isinstance(data, dict):
+        raise ValueError(f"{source}: expected a table of parameters, got a {type(data).__name__}")
+    if isinstance(data.get("params"), dict):
+        data = data["params"]
+    return {key: _field_value(source, key, value) for key, value in data.items()}
+
+
 def params_from_args(args) -> Params:
-    return presets.get(args.preset, **parse_set(args.set))
+    """Preset < ``--params`` file < ``--set``: each later source overrides the earlier."""
+    changes = {}
+    if getattr(args, "params", None) is not None:
+        changes.update(read_params_file(args.params))
+    changes.update(parse_set(args.set))
+    return presets.get(args.preset, **changes)
 
 
-def emit(args, payload: dict, text: str) -> None:
-    """Print ``payload`` as JSON when --json was given, else the human-readable ``text``."""
+# -- output ---------------------------------------------------------------------------------------
+
+def _csv_text(table: dict, params: Params | None) -> str:
+    """Comment lines (the command and the parameters as JSON), a header, then the rows. Columns of
+    unequal length are padded with empty cells; complex values are split into _re / _im columns."""
+    cols = {}
+    for name, values in table.items():
+        a = np.atleast_1d(np.asarray(values if values is not None else [], dtype=object))
+        if a.size and all(isinstance(v, (complex, np.complexfloating)) for v in a.ravel()):
+            cols[f"{name}_re"] = [complex(v).real for v in a.ravel()]
+            cols[f"{name}_im"] = [complex(v).imag for v in a.ravel()]
+        else:
+            cols[name] = list(a.ravel())
+    n = max((len(v) for v in cols.values()), default=0)
+    buf = io.StringIO()
+    if params is not None:
+        buf.write("# params: " + json.dumps(to_jsonable(dataclasses.asdict(params))) + "\n")
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(list(cols))
+    for i in range(n):
+        row = []
+        for v in cols.values():
+            x = v[i] if i < len(v) else ""
+            if isinstance(x, (float, np.floating)):
+                x = repr(float(x))
+            elif isinstance(x, (np.integer, np.bool_)):
+                x = x.item()
+            elif x is None:
+                x = ""
+            row.append(x)
+        w.writerow(row)
+    return buf.getvalue()
+
+
+def emit(args, payload: dict, text: str, table: dict | None = None, params: Params | None = None) -> None:
+    """Print ``payload`` as JSON when --json was given, else the human-readable ``text``; with
+    --csv write ``table`` (columns; default: the scalar entries of ``payload`` as one row).
+    ``params`` (the resolved parameters) goes into both as ``params``, so ``--params`` of either
+    file replays the run."""
+    if params is not None:
+        payload = dict(payload)
+        payload.setdefault("params", dataclasses.asdict(params))
     if getattr(args, "json", False):
         sys.stdout.write(dump_json(payload) + "\n")
     else:
         sys.stdout.write(text.rstrip("\n") + "\n")
+    path = getattr(args, "csv", None)
+    if path is not None:
+        if table is None:
+            table = {k: [v] for k, v in payload.items()
+                     if isinstance(v, (int, float, bool, str, np.number, np.bool_)) or v is None}
+        atomic_write_text(path, _csv_text(table, params))
+
+
+# -- sampling of simulated signals (docs: signals.check_sampling) ---------------------------------
+
+#: Output points chosen automatically at most (beyond it, --n-points must be given explicitly).
+MAX_AUTO_POINTS = 2_000_000
+#: Output points chosen automatically at least (the resolution of short runs).
+MIN_AUTO_POINTS = 2001
+
+
+def highest_frequency(model, k: int) -> float:
+    """The highest circular frequency (nondimensional) a run of ``model`` may hold: the largest
+    magnitude of its ``k`` lowest linearised frequencies about the static equilibrium (about the
+    undeflected state when there is none), and 2 Omega when an AC voltage drives it (V(t) of
+    Eq. 40 holds Omega and 2 Omega)."""
+    try:
+        om = model.frequencies(k)
+    except (RuntimeError, ValueError):
+        om = model.frequencies(k, about=np.zeros(model.n_dof))
+    w = float(np.max(np.abs(np.asarray(om))))
+    p = model.params
+    if p.phi_ac != 0 and p.Omega > 0:
+        w = max(w, 2.0 * p.Omega)
+    if not (math.isfinite(w) and w > 0):
+        raise ValueError(f"the linearised frequencies are {fmt(w)}: no sampling can be chosen; give a model "
+                         "with a finite, nonzero stiffness")
+    return w
+
+
+def output_points(t_end: float, omega_max: float, n_points=None) -> int:
+    """Uniform output points on [0, t_end] that resolve ``omega_max``: chosen
+    (:func:`deafm.signals.samples_for`, at least :data:`MIN_AUTO_POINTS`) when ``n_points`` is None,
+    else ``n_points`` checked against the Nyquist limit (ValueError naming --n-points)."""
+    from . import signals
+
+    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"--t-end must be a finite time > 0, got {fmt(t_end)}")
+    if n_points is None:
+        n = max(MIN_AUTO_POINTS, signals.samples_for(t_end, omega_max))
+        if n > MAX_AUTO_POINTS:
+            raise ValueError(f"--t-end {fmt(t_end)} needs {n} output points to resolve omega = {fmt(omega_max)} "
+                             f"({signals.SAMPLES_PER_PERIOD} per period), more than {MAX_AUTO_POINTS} chosen "
+                             "automatically; give --n-points explicitly or a shorter --t-end")
+        return n
+    if n_points < 2:
+        raise ValueError(f"--n-points must be an integer >= 2, got {n_points}")
+    try:
+        signals.check_sampling(np.linspace(0.0, t_end, n_points), omega_max)
+    except ValueError as exc:
+        raise ValueError(f"--n-points {n_points}: {exc}") from None
+    return n_points
+
+
+def finite_or_none(x):
+    """float(x), or None when x is None or not finite (for JSON fields that may be undefined)."""
+    if x is None:
+        return None
+    v = float(x)
+    return v if math.isfinite(v) else None

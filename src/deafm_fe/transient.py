@@ -202,7 +202,8 @@ def _default_dt(fe, u0):
 #: Options of :func:`simulate` beyond the shared W0, Wdot0, contact_gap, with their defaults.
 OPTIONS = {"dt": None, "w0": None, "w0dot": None, "state0": None, "scheme": "generalized-alpha",
            "rho_inf": 1.0, "rtol": 1e-8, "atol": 1e-14, "energy": True, "snapshots": None,
-           "store_states": False, "newton_tol": 1e-10, "max_newton": 25, "max_step": np.inf}
+           "store_states": False, "newton_tol": 1e-10, "max_newton": 25, "max_step": np.inf,
+           "progress": None}
 #: Options of the ROM's simulate that the FE cannot honour (named in the ValueError).
 _ROM_ONLY = ("model", "method", "t_eval", "keep_constant", "keep_vac2")
 
@@ -230,8 +231,9 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     ``snapshots``: store u every that many outputs. ``store_states``: keep all u, v in Q, Qdot.
     ``dt`` fixed step (generalized-alpha; default T1/100) or initial step (method of lines).
     ``scheme``, ``rho_inf``, ``newton_tol``, ``max_newton`` (generalized-alpha), ``rtol``, ``atol``,
-    ``max_step`` (method of lines). A ROM option (model, method, t_eval, ...) or an unknown one
-    raises ValueError.
+    ``max_step`` (method of lines). ``progress``: None or a callable ``progress(t / t_end)``, called
+    once per step (:class:`deafm.progress.Progress`). A ROM option (model, method, t_eval, ...) or
+    an unknown one raises ValueError.
     """
     o = _options(options)
     dt, w0, w0dot, state0, scheme = o["dt"], o["w0"], o["w0dot"], o["state0"], o["scheme"]
@@ -255,13 +257,16 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
         raise ValueError(f"initial gap {(s.Z - u0[s.tip]) * L!r} m is not above contact_gap = {contact_gap!r} m")
     if scheme not in _MOL_METHODS and scheme != "generalized-alpha":
         raise ValueError(f"scheme must be 'generalized-alpha' or one of {sorted(_MOL_METHODS)}, got {scheme!r}")
+    progress = o["progress"]
+    if progress is not None and not callable(progress):
+        raise ValueError(f"progress must be None or a callable progress(fraction), got {progress!r}")
     rec = _Recorder(fe, energy, snapshots, store_states)
     if scheme == "generalized-alpha":
-        return _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton)
-    return _run_mol(fe, rec, u0, v0, t_end, dt, scheme, rtol, atol, gc, max_step)
+        return _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, progress)
+    return _run_mol(fe, rec, u0, v0, t_end, dt, scheme, rtol, atol, gc, max_step, progress)
 
 
-def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton):
+def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, progress=None):
     s = fe.system
     if dt is None:
         dt = _default_dt(fe, u0)
@@ -290,6 +295,8 @@ def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton):
         u, v, a = out
         t = t_next
         rec.add(t, u, v)
+        if progress is not None:
+            progress(t / t_end)
     info = {"n_steps": len(rec.t) - 1, "dt": dt, "dt_min": cuts["dt_min"], "n_step_cuts": cuts["n_cuts"],
             "rho_inf": rho_inf, "scheme": "generalized-alpha",
             "newton_iterations": int(np.sum(ga.newton_history)),
@@ -365,7 +372,7 @@ def _locate_contact(s, t, u, v, u1, v1, h, gc):
     return t + x * h, ue, ve
 
 
-def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step):
+def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progress=None):
     s = fe.system
     L = s.params.L
     n = s.n
@@ -374,6 +381,8 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step):
 
     def fun(t, y):
         nfe["f"] += 1
+        if progress is not None:
+            progress(t / t_end)
         u, v = y[:n], y[n:]
         rhs = -s.internal_force(u, t) - s.c * (s.M @ v)
         if s.has_loads:

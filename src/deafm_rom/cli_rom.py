@@ -8,7 +8,12 @@ Subcommands (all take --preset, --set KEY=VALUE, --json, --plot FILE, --n-modes,
 * ``backbone``     -- Eq. 39, frequency versus amplitude.
 * ``frc``          -- Eq. 46 frequency response (corrected, or ``--printed``), jumps.
 
-``--json`` prints SI values (metres, seconds, Hz) beside the nondimensional ones. ``--plot FILE``
+``--json`` prints SI values (metres, seconds, Hz: the unit ends the key, ``tip_m``, ``t_s``,
+``f_hz``) beside the nondimensional ones (keys without a unit suffix: ``t``, ``W``, ``omega``), and
+the resolved parameters (``params``: ``--params`` of the output replays the run); ``--csv FILE``
+writes the result table. ``simulate`` samples its output from the highest linearised frequency
+(and 2 Omega under AC voltage) so the reported frequency is never an alias, and checks an explicit
+``--n-points`` against that Nyquist limit. ``--plot FILE``
 works on every subcommand: the mode shapes phi_n and g of Eq. 23 (coefficients), the four-panel
 response of Fig. 9-11 -- time history, phase plane, stroboscopic Poincare map when phi_ac != 0, FFT
 (simulate), Delta(Z) (static, Fig. 12), Eq. 39 (backbone, Fig. 5), Eq. 46 (frc, Fig. 6-8).
@@ -20,11 +25,13 @@ omega0 as null with the reason, and backbone/frc fail with it.
 from __future__ import annotations
 
 import dataclasses
+import sys
 
 import numpy as np
 
 from deafm import signals
-from deafm.cli_common import add_params_args, emit, params_from_args
+from deafm.cli_common import add_params_args, emit, fmt, highest_frequency, output_points, params_from_args
+from deafm.progress import for_run
 from deafm.constants import CONTACT_GAP
 from deafm.shapes import g
 
@@ -56,6 +63,10 @@ def _plot(args, draw) -> None:
     save_figure(fig, args.plot)
 
 
+def _emit(args, rom, payload, text, table=None):
+    emit(args, payload, text, table=table, params=rom.params)
+
+
 # -- subcommands ------------------------------------------------------------------------------
 
 def _coefficients(args) -> int:
@@ -79,7 +90,10 @@ def _coefficients(args) -> int:
         payload["note"] = s["note"]
         lines.append("  omega0 = undefined")
         lines.append(f"  note: {s['note']}")
-    emit(args, payload, "\n".join(lines))
+    _emit(args, rom, payload, "\n".join(lines),
+          table={"name": list(c.Y) + [k for k, v in s.items() if isinstance(v, float)],
+                 "value": [float(np.ravel(v)[0]) if np.ndim(v) else float(v) for v in c.Y.values()]
+                 + [v for v in s.values() if isinstance(v, float)]})
 
     def draw(ax):
         x = np.linspace(0.0, 1.0, 201)
@@ -100,12 +114,14 @@ def _forcing_period(rom: ROM):
     return 2.0 * np.pi / p.Omega if p.phi_ac != 0 and p.Omega > 0 else None
 
 
-def _analysis(rom: ROM, traj, t_min, period) -> dict:
-    """Dominant frequency (signals.dominant_frequency) and, for a forced run, the stroboscopic
-    Poincare section of the trajectory; each entry None with a reason when the run is too short."""
-    out = {"t_min": t_min, "dominant_omega": None, "dominant_hz": None, "poincare": None}
+def _analysis(rom: ROM, traj, t_min, period, omega_max) -> dict:
+    """Dominant frequency (signals.dominant_frequency, checked against the Nyquist limit of the
+    sampling for ``omega_max``) and, for a forced run, the stroboscopic Poincare section of the
+    trajectory; each entry None with a reason when the run is too short."""
+    out = {"t_min": t_min, "dominant_omega": None, "dominant_hz": None, "poincare": None,
+           "omega_max": omega_max}
     try:
-        om = signals.dominant_frequency(traj.t, traj.W, t_min=t_min)
+        om = signals.dominant_frequency(traj.t, traj.W, t_min=t_min, omega_max=omega_max)
         out.update(dominant_omega=om, dominant_hz=float(rom.params.to_hz(om)))
     except ValueError as exc:
         out["dominant_reason"] = str(exc)
@@ -120,12 +136,25 @@ def _analysis(rom: ROM, traj, t_min, period) -> dict:
 
 def _simulate(args) -> int:
     rom = _rom(args)
-    traj = rom.simulate(args.t_end, W0=args.W0, Wdot0=args.Wdot0, model=args.model, method=args.method,
-                        rtol=args.rtol, atol=args.atol, t_eval=args.n_points,
-                        contact_gap=args.contact_gap, keep_constant=args.keep_constant,
-                        keep_vac2=args.keep_vac2)
+    if args.t_min is not None and not (np.isfinite(args.t_min) and 0 <= args.t_min < args.t_end):
+        raise ValueError(f"--t-min must be a finite time in [0, t_end = {fmt(args.t_end)}), got {fmt(args.t_min)}")
+    omega_max = highest_frequency(rom, rom.n_modes)
+    n_points = output_points(args.t_end, omega_max, args.n_points)
+    prog = for_run(args, "rom simulate")
+    try:
+        traj = rom.simulate(args.t_end, W0=args.W0, Wdot0=args.Wdot0, model=args.model, method=args.method,
+                            rtol=args.rtol, atol=args.atol, t_eval=n_points,
+                            contact_gap=args.contact_gap, keep_constant=args.keep_constant,
+                            keep_vac2=args.keep_vac2, progress=prog)
+    finally:
+        if prog is not None:
+            prog.close()
     period = _forcing_period(rom)
-    ana = _analysis(rom, traj, args.t_min, period)
+    if traj.status == -1:  # no analysis of a failed run: its samples end where the solver gave up
+        ana = {"t_min": args.t_min, "dominant_omega": None, "dominant_hz": None, "poincare": None,
+               "omega_max": omega_max, "dominant_reason": f"the integrator failed: {traj.message}"}
+    else:
+        ana = _analysis(rom, traj, args.t_min, period, omega_max)
     payload = _header(rom)
     payload.update(status=traj.status, message=traj.message, info=traj.info,
                    event=dataclasses.asdict(traj.event) if traj.event else None,
@@ -140,13 +169,29 @@ def _simulate(args) -> int:
             f"  nfev {traj.info['nfev']}, njev {traj.info['njev']}, nlu {traj.info['nlu']}")
     if ana["poincare"] is not None:
         text += f"\n  Poincare section: {ana['poincare']['t'].size} points at period {period:.6g}"
-    emit(args, payload, text)
+    _emit(args, rom, payload, text, table={"t": traj.t, "t_s": traj.t_seconds, "W": traj.W, "Wdot": traj.Wdot,
+                                           "tip_m": traj.tip, "gap_m": traj.gap})
     if args.plot:  # time history, phase plane, Poincare map (forced runs), FFT (Fig. 9-11)
         from deafm.plots import response_figure, save_figure
 
         use_period = period if ana["poincare"] is not None else None
         save_figure(response_figure(traj, period=use_period, t_min=args.t_min), args.plot)
+    if traj.status == -1:
+        print(_failure_paragraph(traj, args.t_end), file=sys.stderr)
+        return 1
     return 0
+
+
+def _failure_paragraph(traj, t_end) -> str:
+    """The solver-failure paragraph of a run that stopped before t_end without an event."""
+    w0, w1 = float(traj.W[0]), float(np.max(np.abs(traj.W)))
+    cause = (f"the state diverged (|W| grew from {abs(w0):.3g} to {w1:.3g}): the initial amplitude is too large "
+             "for this model, or the parameters admit no bounded motion"
+             if w1 > 4 * max(abs(w0), 1e-300) else "the problem is too stiff for these tolerances; "
+             "try --method Radau or a larger --rtol")
+    return (f"deafm: solver failure: the integrator stopped at t = {traj.t[-1]:.6g} of t_end = {fmt(t_end)}: "
+            f"{traj.message}. diagnostics: nfev = {traj.info['nfev']}, steps = {traj.info['n_steps']}. "
+            f"likely cause: {cause}. No frequency is reported for a failed run.")
 
 
 def _static(args) -> int:
@@ -180,7 +225,7 @@ def _static(args) -> int:
     folds = ", ".join(f"Z = {z:.6g} m, Delta = {d:.6g} m" for z, d in curve.folds) or "none"
     text = (f"static ({rom.formulation}, {rom.n_modes} mode(s)) at Z = {p.Z:.6g} m:\n" + eq_text +
             f"  Delta(Z) on [{args.z_min:.3g}, {z_max:.3g}] m: {curve.Z.size} points, folds: {folds}")
-    emit(args, payload, text)
+    _emit(args, rom, payload, text, table={"Z_m": curve.Z, "delta_m": curve.delta, "stable": curve.stable})
 
     def draw(ax):
         from deafm.plots import plot_static_curve
@@ -195,9 +240,9 @@ def _backbone(args) -> int:
     rom = _rom(args)
     c = rom.coefficients
     if not (np.isfinite(args.a_max) and args.a_max > 0):
-        raise ValueError(f"--a-max must be a finite amplitude > 0, got {args.a_max!r}")
+        raise ValueError(f"--a-max must be a finite amplitude > 0, got {fmt(args.a_max)}")
     if args.n < 2:
-        raise ValueError(f"--n must be >= 2 (points on the backbone), got {args.n!r}")
+        raise ValueError(f"--n must be >= 2 (points on the backbone), got {args.n}")
     a = np.linspace(0.0, args.a_max, args.n)
     om = rom.backbone(a)
     payload = _header(rom)
@@ -208,7 +253,8 @@ def _backbone(args) -> int:
                    kind="softening" if om[-1] < om[0] else "hardening")
     text = (f"backbone Eq. 39: omega0 = {c.omega0:.8g}, alpha_q = {c.alpha_q:.8g}, alpha_c = {c.alpha_c:.8g}\n"
             f"  omega({args.a_max:.3g}) = {om[-1]:.8g} ({payload['kind']})")
-    emit(args, payload, text)
+    _emit(args, rom, payload, text, table={"a": a, "omega": om, "f_hz": payload["omega_hz"],
+                                           "tip_amplitude_m": payload["tip_amplitude_m"]})
 
     def draw(ax):
         from deafm.plots import plot_backbone
@@ -219,8 +265,18 @@ def _backbone(args) -> int:
     return 0
 
 
+#: AC amplitude of Fig. 7-8 (Section 5: "Phi_ac = 20 Volt"), used by ``frc`` when none is given.
+FRC_DEFAULT_PHI_AC = 20.0
+
+
 def _frc(args) -> int:
-    rom = _rom(args)
+    p = params_from_args(args)
+    note = None
+    if p.phi_ac == 0 and p.phi_dc != 0 and not _phi_ac_given(args):
+        p = p.replace(phi_ac=FRC_DEFAULT_PHI_AC)
+        note = (f"the parameters have no AC voltage (phi_ac = 0): using phi_ac = {FRC_DEFAULT_PHI_AC:g} V of "
+                "Fig. 7-8; give --set phi_ac=... to choose")
+    rom = ROM(p, n_modes=args.n_modes, formulation=args.formulation)
     fr = rom.frequency_response(printed=args.printed, n=args.n)
     payload = _header(rom)
     payload.update(a=fr.a, sigma=fr.sigma, Omega=fr.Omega, Omega_hz=rom.params.to_hz(fr.Omega),
@@ -233,7 +289,12 @@ def _frc(args) -> int:
     text = (f"frequency response Eq. 46 ({'as printed' if fr.printed else 'corrected'}): "
             f"kappa = {fr.kappa:.6g}, mu = {fr.mu:.4g}, F1/(2 omega0) = {fr.G:.4g}\n"
             f"  peak amplitude {peak}; jumps: {jumps}")
-    emit(args, payload, text)
+    if note:
+        payload["note"] = note
+        text += f"\n  note: {note}"
+    _emit(args, rom, payload, text, table={"a": fr.a, "sigma_lower": fr.sigma[0], "sigma_upper": fr.sigma[1],
+                                           "Omega_lower": fr.Omega[0], "Omega_upper": fr.Omega[1],
+                                           "tip_amplitude_m": payload["tip_amplitude_m"]})
 
     def draw(ax):
         from deafm.plots import plot_frc
@@ -247,11 +308,20 @@ def _frc(args) -> int:
     return 0
 
 
+def _phi_ac_given(args) -> bool:
+    """phi_ac set by --set or by the --params file (then 0 is meant)."""
+    from deafm.cli_common import parse_set, read_params_file
+
+    if "phi_ac" in parse_set(args.set):
+        return True
+    return args.params is not None and "phi_ac" in read_params_file(args.params)
+
+
 # -- registration -----------------------------------------------------------------------------
 
 def _common(p):
     add_params_args(p)
-    p.add_argument("--n-modes", type=int, default=1, help="number of cantilever modes (default 1)")
+    p.add_argument("--n-modes", type=int, default=1, help="number of cantilever modes in Eq. 21 (default 1)")
     p.add_argument("--formulation", default="paper", choices=("paper", "variational"),
                    help="Galerkin on Eq. 19-20 as printed, or on Hamilton's weak form")
 
@@ -268,14 +338,21 @@ def register(subparsers) -> None:
 
     p = sub.add_parser("simulate", help="time integration with contact detection")
     _common(p)
-    p.add_argument("--t-end", type=float, default=10.0, help="nondimensional end time (default 10)")
-    p.add_argument("--W0", type=float, default=1e-4, help="initial W (default 1e-4, Fig. 2)")
-    p.add_argument("--Wdot0", type=float, default=0.0)
-    p.add_argument("--model", default="full", choices=("full", "cubic"))
-    p.add_argument("--method", default="BDF", choices=("BDF", "Radau", "LSODA"))
-    p.add_argument("--rtol", type=float, default=1e-10)
-    p.add_argument("--atol", type=float, default=1e-14)
-    p.add_argument("--n-points", type=int, default=2001, help="uniform output points")
+    p.add_argument("--t-end", type=float, default=10.0, help="nondimensional end time (Eq. 18; default 10)")
+    p.add_argument("--W0", type=float, default=1e-4,
+                   help="initial first-mode amplitude W(0), nondimensional (default 1e-4, Fig. 2)")
+    p.add_argument("--Wdot0", type=float, default=0.0,
+                   help="initial velocity dW/dt(0), nondimensional (default 0)")
+    p.add_argument("--model", default="full", choices=("full", "cubic"),
+                   help="full: Eq. 27/35/42 with f exact; cubic: the Taylor-expanded Eq. 37/45 (default full)")
+    p.add_argument("--method", default="BDF", choices=("BDF", "Radau", "LSODA"),
+                   help="scipy integrator, with the exact Jacobian (default BDF)")
+    p.add_argument("--rtol", type=float, default=1e-10, help="integrator relative tolerance (default 1e-10)")
+    p.add_argument("--atol", type=float, default=1e-14,
+                   help="integrator absolute tolerance on W, nondimensional (default 1e-14)")
+    p.add_argument("--n-points", type=int, default=None,
+                   help=f"uniform output points (default: {signals.SAMPLES_PER_PERIOD} per period of the highest "
+                        "linearised frequency and of 2 Omega, at least 2001); checked against the Nyquist limit")
     p.add_argument("--contact-gap", type=float, default=CONTACT_GAP, help="contact distance, m")
     p.add_argument("--keep-constant", action="store_true",
                    help="cubic model: keep the constant load Eq. 45 drops (erratum 3)")
@@ -295,11 +372,13 @@ def register(subparsers) -> None:
     p = sub.add_parser("backbone", help="Eq. 39 frequency versus amplitude")
     _common(p)
     p.add_argument("--a-max", type=float, default=2e-4, help="largest amplitude a0 (default 2e-4)")
-    p.add_argument("--n", type=int, default=51)
+    p.add_argument("--n", type=int, default=51, help="points on the backbone, a in [0, A_MAX] (default 51)")
     p.set_defaults(func=_backbone)
 
-    p = sub.add_parser("frc", help="Eq. 46 frequency response with jumps")
+    p = sub.add_parser("frc", help="Eq. 46 frequency response with jumps",
+                       description=f"Eq. 46 frequency response; without an AC voltage in the parameters it uses "
+                                   f"phi_ac = {FRC_DEFAULT_PHI_AC:g} V (Fig. 7-8).")
     _common(p)
     p.add_argument("--printed", action="store_true", help="evaluate Eq. 46 exactly as printed")
-    p.add_argument("--n", type=int, default=400)
+    p.add_argument("--n", type=int, default=400, help="amplitudes on the response curve (default 400)")
     p.set_defaults(func=_frc)

@@ -193,7 +193,7 @@ def _cubic_system(rom, keep_constant, keep_vac2):
 
 #: Options of :func:`simulate` beyond the shared W0, Wdot0, contact_gap, with their defaults.
 OPTIONS = {"model": "full", "method": "BDF", "rtol": 1e-10, "atol": 1e-14, "t_eval": None,
-           "max_step": np.inf, "keep_constant": False, "keep_vac2": False}
+           "max_step": np.inf, "keep_constant": False, "keep_vac2": False, "progress": None}
 #: Options of the FE's simulate that the ROM cannot honour (named in the ValueError).
 _FE_ONLY = ("dt", "scheme", "rho_inf", "w0", "w0dot", "state0", "energy", "snapshots", "store_states",
             "newton_tol", "max_newton")
@@ -222,6 +222,9 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **optio
     keep_constant, keep_vac2 : bool
         Cubic model only: keep the constant load / the V_AC^2 term (module docstring). The full
         model always keeps both; passing True with ``model="full"`` raises ValueError.
+    progress : None or callable
+        Called as ``progress(t / t_end)`` from the right-hand side (:class:`deafm.progress.Progress`
+        throttles its output); None (default) adds no cost.
 
     Every argument is checked before anything is computed: a bad value raises ValueError naming it
     and what is allowed (e.g. ``rtol`` below scipy's floor 100 eps, which scipy would silently raise;
@@ -236,11 +239,23 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **optio
     t_end, contact_gap, opt = _check_options(rom, t_end, contact_gap, options)
     y0 = _initial_state(rom, W0, Wdot0, contact_gap, opt)
     fun, jac, contact, counter = _setup(rom, opt, contact_gap)
+    if opt["progress"] is not None:
+        fun = _reporting(fun, opt["progress"], t_end)
     # scipy's own step-size arithmetic may underflow harmlessly (nextafter at t = 0)
     with np.errstate(under="ignore"):
         sol = solve_ivp(fun, (0.0, t_end), y0, method=opt["method"], jac=jac, rtol=opt["rtol"],
                         atol=opt["atol"], t_eval=opt["t_eval"], max_step=opt["max_step"], events=[contact])
     return _result(rom, sol, opt, contact_gap, counter)
+
+
+def _reporting(fun, progress, t_end):
+    """``fun`` that also reports ``t / t_end`` to ``progress`` (one call per evaluation)."""
+
+    def f(t, y):
+        progress(t / t_end)
+        return fun(t, y)
+
+    return f
 
 
 def _check_options(rom, t_end, contact_gap, options):
@@ -278,6 +293,8 @@ def _check_options(rom, t_end, contact_gap, options):
     contact_gap = _positive("contact_gap", contact_gap)
     if contact_gap >= prm.Z:
         raise ValueError(f"contact_gap must be < Z = {prm.Z!r} m, got {contact_gap!r}")
+    if opt["progress"] is not None and not callable(opt["progress"]):
+        raise ValueError(f"progress must be None or a callable progress(fraction), got {opt['progress']!r}")
     opt["t_eval"] = _output_times(opt["t_eval"], t_end)
     return t_end, contact_gap, opt
 

@@ -13,9 +13,9 @@ def test_cli_commands_run_and_report(capsys, tmp_path):
     assert main(["fe", "modes", "--n-elements", "8", "--k", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["omega"]) == 2 and 41.0 < out["omega"][0] < 41.3  # omega0 ~ 41.12 (Section 5)
-    assert main(["fe", "static", "--preset", "ref42", "--n-elements", "2", "--curve", "0.5", "20",
+    assert main(["fe", "static", "--preset", "ref42", "--n-elements", "2", "--curve", "0.5e-9", "20e-9",
                  "--plot", str(tmp_path / "c.png")]) == 0
-    assert "fold: Z* = 1.27717713" in capsys.readouterr().out and (tmp_path / "c.png").exists()
+    assert "fold: Z* = 1.27717713e-09 m" in capsys.readouterr().out and (tmp_path / "c.png").exists()
     assert main(["fe", "simulate", "--n-elements", "4", "--t-end", "0.05", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == 0 and out["W"][0] == pytest.approx(1e-4, rel=1e-3)  # 4 elements: h^4 ~ 7e-5

@@ -72,7 +72,7 @@ def test_backbone_and_frc(capsys):
 
 
 def test_cli_errors_are_reported(capsys):
-    assert main(["rom", "frc"]) == 2  # phi_ac = 0: no forcing
+    assert main(["rom", "frc", "--set", "phi_ac=0"]) == 2  # an explicit phi_ac = 0: no forcing
     assert "F1" in capsys.readouterr().err
     assert main(["rom", "coefficients", "--n-modes", "0"]) == 2
     assert "n_modes" in capsys.readouterr().err

@@ -133,7 +133,7 @@ def test_static_cli_below_the_jump_distance(capsys):
 @pytest.mark.parametrize("argv, name", [
     (["backbone", "--a-max=-1e-4"], "--a-max"), (["backbone", "--a-max", "nan"], "--a-max"),
     (["backbone", "--n", "1"], "--n"), (["frc", "--set", "phi_ac=20", "--n", "1"], "n must be"),
-    (["simulate", "--n-points", "1"], "t_eval"), (["simulate", "--t-end", "0"], "t_end"),
+    (["simulate", "--n-points", "1"], "--n-points"), (["simulate", "--t-end", "0"], "--t-end"),
     (["simulate", "--keep-vac2"], "keep_constant and keep_vac2"),
     (["static", "--z-min=-1e-9"], "Z must be"), (["static", "--contact-gap", "1"], "contact_gap"),
 ])

@@ -1,0 +1,68 @@
+"""Progress of long runs on stderr: a callback the models' loops call with the fraction done.
+
+``simulate`` (ROM and FE), the static-curve continuation and the convergence studies take an
+optional ``progress=`` callable, called as ``progress(fraction)`` with ``fraction`` in [0, 1] (time
+reached / t_end, steps taken / max_steps, ...). :class:`Progress` is such a callable: it stays
+silent for the first ``delay`` seconds (runs shorter than about 2 s print nothing), then rewrites
+one line ``label: 42% (12.3 s)`` at most every ``interval`` seconds. A call costs one clock read
+and a comparison (measured in tests/benchmarks/test_progress_overhead.py), so the models can call
+it from their hot loops; ``progress=None`` costs nothing at all.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+__all__ = ["Progress", "for_run"]
+
+
+class Progress:
+    """Callable ``progress(fraction)`` writing a throttled status line to ``stream``."""
+
+    def __init__(self, label: str, stream=None, delay: float = 2.0, interval: float = 0.5, clock=time.monotonic):
+        self.label = str(label)
+        self.stream = sys.stderr if stream is None else stream
+        self.delay, self.interval, self.clock = float(delay), float(interval), clock
+        self.t0 = clock()
+        self._next = self.t0 + self.delay
+        self.shown = False
+        self.fraction = 0.0
+
+    def __call__(self, fraction) -> None:
+        now = self.clock()
+        if now < self._next:
+            return
+        self._next = now + self.interval
+        f = min(max(float(fraction), 0.0), 1.0)
+        self.fraction = f
+        self.shown = True
+        self.stream.write(f"\r{self.label}: {100.0 * f:5.1f}% ({now - self.t0:.1f} s)")
+        self.stream.flush()
+
+    def close(self) -> None:
+        """End the status line (only if one was written)."""
+        if self.shown:
+            self.stream.write(f"\r{self.label}: done ({self.clock() - self.t0:.1f} s)\n")
+            self.stream.flush()
+            self.shown = False
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+def for_run(args, label: str, stream=None):
+    """The Progress for a CLI run, or None: off with ``--quiet`` and when stderr is not a terminal,
+    unless ``--progress`` asks for it."""
+    stream = sys.stderr if stream is None else stream
+    if getattr(args, "quiet", False):
+        return None
+    if not getattr(args, "progress", False):
+        isatty = getattr(stream, "isatty", None)
+        if not (isatty and isatty()):
+            return None
+    return Progress(label, stream=stream)
