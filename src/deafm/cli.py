@@ -56,7 +56,7 @@ def build_parser() -> Parser:
     return parser
 
 
-_NUMPY_REPR = re.compile(r"np\.(?:float|int|uint|complex|bool_?|str_)\d*\(([^()]*)\)")
+_NUMPY_REPR = re.compile(r"np\.(?:float|int|uint|complex|bool_?|str_)\d*\(((?:[^()]|\([^()]*\))*)\)")
 
 
 def plain(message: str) -> str:

@@ -14,7 +14,10 @@ from __future__ import annotations
 import sys
 import time
 
-__all__ = ["Progress", "for_run"]
+__all__ = ["Progress", "for_run", "DELAY"]
+
+#: Seconds of silence before the first status line of a CLI run (:func:`for_run`).
+DELAY = 2.0
 
 
 class Progress:
@@ -65,4 +68,4 @@ def for_run(args, label: str, stream=None):
         isatty = getattr(stream, "isatty", None)
         if not (isatty and isatty()):
             return None
-    return Progress(label, stream=stream)
+    return Progress(label, stream=stream, delay=DELAY)

@@ -190,7 +190,7 @@ def _failure_paragraph(traj, t_end) -> str:
              if w1 > 4 * max(abs(w0), 1e-300) else "the problem is too stiff for these tolerances; "
              "try --method Radau or a larger --rtol")
     return (f"deafm: solver failure: the integrator stopped at t = {traj.t[-1]:.6g} of t_end = {fmt(t_end)}: "
-            f"{traj.message}. diagnostics: nfev = {traj.info['nfev']}, steps = {traj.info['n_steps']}. "
+            f"{str(traj.message).rstrip('.')}. diagnostics: nfev = {traj.info['nfev']}, steps = {traj.info['n_steps']}. "
             f"likely cause: {cause}. No frequency is reported for a failed run.")
 
 
