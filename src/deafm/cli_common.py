@@ -262,11 +262,21 @@ def read_params_file(path) -> dict:
 
 def params_from_args(args) -> Params:
     """Preset < ``--params`` file < ``--set``: each later source overrides the earlier."""
-    changes = {}
-    if getattr(args, "params", None) is not None:
-        changes.update(read_params_file(args.params))
-    changes.update(parse_set(args.set))
-    return presets.get(args.preset, **changes)
+    p = presets.get(args.preset)
+    path = getattr(args, "params", None)
+    if path is not None:
+        try:
+            p = p.replace(**read_params_file(path))
+        except ValueError as exc:
+            msg = str(exc)
+            raise ValueError(msg if msg.startswith("--params") else f"--params {str(path)!r}: {msg}") from None
+    changes = parse_set(args.set)
+    if changes:
+        try:
+            p = p.replace(**changes)
+        except ValueError as exc:
+            raise ValueError(f"--set {' --set '.join(args.set)}: {exc}") from None
+    return p
 
 
 # -- output ---------------------------------------------------------------------------------------

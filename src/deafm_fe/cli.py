@@ -108,6 +108,9 @@ def _static(args) -> int:
     fe = _fe(args)
     if args.curve:
         zmin, zmax = args.curve
+        if not (np.isfinite(zmin) and np.isfinite(zmax) and 0 < zmin < zmax):
+            raise ValueError(f"--curve ZMIN ZMAX must be two finite separations in metres with 0 < ZMIN < ZMAX, "
+                             f"got {fmt(zmin)} {fmt(zmax)}")
         contact_gap = CONTACT_GAP if args.contact_gap is None else args.contact_gap
         c = fe.static_curve(np.array([zmin, zmax]), contact_gap=contact_gap)
         L = fe.params.L

@@ -198,6 +198,11 @@ def _static(args) -> int:
     rom = _rom(args)
     p = rom.params
     z_max = args.z_max if args.z_max is not None else p.Z
+    for name, z in (("--z-min", args.z_min), ("--z-max", z_max)):
+        if not (np.isfinite(z) and z > 0):
+            raise ValueError(f"{name} must be a finite separation > 0 in metres, got {fmt(z)}")
+    if not args.z_min < z_max:
+        raise ValueError(f"--z-min must be below --z-max (or the preset's Z), got {fmt(args.z_min)} >= {fmt(z_max)}")
     try:
         eq = rom.equilibrium()
         eq_error = None
