@@ -80,3 +80,16 @@ def test_cli_prints_progress_only_when_asked(capsys, monkeypatch):
     assert capsys.readouterr().err == ""
     assert main(["fe", "convergence", "--n-list", "2", "4", "--progress"]) == 0
     assert "fe convergence:" in capsys.readouterr().err
+
+
+def test_continuation_reports_points_to_the_active_callback():
+    import re
+
+    seen = []
+    with pg.active(lambda f, detail=None: seen.append((f, detail))):
+        curve = ROM(presets.ref42()).static_curve(np.array([0.5e-9, 20e-9]))
+    assert pg.current() is None  # restored after the block
+    assert all(f is None and re.match(r"^\d+ points, lam = ", d) for f, d in seen)
+    counts = [int(d.split()[0]) for _, d in seen]
+    assert counts == list(range(1, len(counts) + 1))  # one report per continuation step
+    assert 10 < counts[-1] <= curve.Z.size

@@ -33,6 +33,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import brentq
 
+from .progress import current as current_progress
+
 __all__ = ["trace_branch", "Branch", "FoldPoint", "default_stability", "solve_at", "ContinuationError",
            "StartError"]
 
@@ -295,8 +297,11 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
     hist_all, n_newton, n_rejected = [], 0, 0
     reason = "max_steps"
     h = float(ds)
+    report = current_progress()  # the caller's deafm.progress callback, if any (a count: the length is unknown)
 
     for _ in range(int(max_steps)):
+        if report is not None:
+            report(None, f"{len(U)} points, lam = {lam:.6g}")
         step, h, rejected = _predict_correct(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, rn, ds_min)
         n_rejected += rejected
         if isinstance(step, str):

@@ -7,14 +7,23 @@ silent for the first ``delay`` seconds (runs shorter than about 2 s print nothin
 one line ``label: 42% (12.3 s)`` at most every ``interval`` seconds. A call costs one clock read
 and a comparison (measured in tests/benchmarks/test_progress_overhead.py), so the models can call
 it from their hot loops; ``progress=None`` costs nothing at all.
+
+Loops whose length is not known in advance (the pseudo-arclength continuation of
+:mod:`deafm.continuation`, which turns at folds) report a count instead, ``progress(None, "17
+points")``, to the callback made *active* by the caller (:func:`active` / :func:`current`), so no
+model signature has to carry it.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import sys
 import time
 
-__all__ = ["Progress", "for_run", "DELAY"]
+__all__ = ["Progress", "for_run", "run_progress", "active", "current", "DELAY"]
+
+_ACTIVE = contextvars.ContextVar("deafm_progress", default=None)
 
 #: Seconds of silence before the first status line of a CLI run (:func:`for_run`).
 DELAY = 2.0
@@ -32,15 +41,19 @@ class Progress:
         self.shown = False
         self.fraction = 0.0
 
-    def __call__(self, fraction) -> None:
+    def __call__(self, fraction, detail: str | None = None) -> None:
         now = self.clock()
         if now < self._next:
             return
         self._next = now + self.interval
-        f = min(max(float(fraction), 0.0), 1.0)
-        self.fraction = f
+        if fraction is None:  # a loop of unknown length: what it has done so far
+            status = detail or "working"
+        else:
+            f = min(max(float(fraction), 0.0), 1.0)
+            self.fraction = f
+            status = f"{100.0 * f:5.1f}%" + (f", {detail}" if detail else "")
         self.shown = True
-        self.stream.write(f"\r{self.label}: {100.0 * f:5.1f}% ({now - self.t0:.1f} s)")
+        self.stream.write(f"\r{self.label}: {status} ({now - self.t0:.1f} s)\x1b[K")
         self.stream.flush()
 
     def close(self) -> None:
@@ -69,3 +82,31 @@ def for_run(args, label: str, stream=None):
         if not (isatty and isatty()):
             return None
     return Progress(label, stream=stream, delay=DELAY)
+
+
+@contextlib.contextmanager
+def active(progress):
+    """Make ``progress`` (a callable or None) the one :func:`current` returns inside the block."""
+    token = _ACTIVE.set(progress)
+    try:
+        yield progress
+    finally:
+        _ACTIVE.reset(token)
+
+
+def current():
+    """The active progress callback (:func:`active`), or None."""
+    return _ACTIVE.get()
+
+
+@contextlib.contextmanager
+def run_progress(args, label: str, stream=None):
+    """``with run_progress(args, label) as prog:`` -- :func:`for_run`'s Progress (or None), active
+    inside the block and its line ended afterwards."""
+    prog = for_run(args, label, stream)
+    with active(prog):
+        try:
+            yield prog
+        finally:
+            if prog is not None:
+                prog.close()

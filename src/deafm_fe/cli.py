@@ -22,10 +22,10 @@ import sys
 import numpy as np
 
 from deafm import signals
-from deafm.cli_common import (add_params_args, emit, fmt, highest_frequency, params_from_args,
+from deafm.cli_common import (MAX_AUTO_POINTS, add_params_args, emit, fmt, highest_frequency, params_from_args,
                               positive_int)
 from deafm.constants import CONTACT_GAP
-from deafm.progress import for_run
+from deafm.progress import run_progress
 
 from .beam import BeamFE
 from .stability import classify
@@ -112,7 +112,8 @@ def _static(args) -> int:
             raise ValueError(f"--curve ZMIN ZMAX must be two finite separations in metres with 0 < ZMIN < ZMAX, "
                              f"got {fmt(zmin)} {fmt(zmax)}")
         contact_gap = CONTACT_GAP if args.contact_gap is None else args.contact_gap
-        c = fe.static_curve(np.array([zmin, zmax]), contact_gap=contact_gap)
+        with run_progress(args, "fe static: Delta(Z)"):
+            c = fe.static_curve(np.array([zmin, zmax]), contact_gap=contact_gap)
         L = fe.params.L
         text = [f"{fe!r}: Delta(Z) traced over {len(c.Z)} points, ended by {c.info.get('reason')}"]
         text += [f"fold: Z* = {z:.9g} m, Delta* = {d:.9g} m" for z, d in c.folds]
@@ -170,14 +171,16 @@ def _simulate(args) -> int:
                              f"limit pi/dt = {nyquist:.6g}, but the motion holds omega = {omega_max:.6g}; use "
                              f"--dt below {np.pi / omega_max / signals.SAMPLES_PER_PERIOD * 2:.3g} "
                              f"({signals.SAMPLES_PER_PERIOD} samples per period)")
-    prog = for_run(args, "fe simulate")
-    try:
+    if args.scheme == "generalized-alpha" and np.isfinite(args.t_end) and args.t_end > 0:
+        dt = args.dt if args.dt is not None else 2.0 * np.pi / highest_frequency(fe, 1) / 100.0
+        steps = args.t_end / dt if dt > 0 else np.inf
+        if steps > MAX_AUTO_POINTS:
+            raise ValueError(f"--t-end {fmt(args.t_end)} takes {steps:.3g} steps of dt = {dt:.3g} (each one an output "
+                             f"sample), more than {MAX_AUTO_POINTS}; give a shorter --t-end or a larger --dt")
+    with run_progress(args, "fe simulate") as prog:
         tr = fe.simulate(args.t_end, dt=args.dt, W0=args.W0, Wdot0=args.Wdot0, scheme=args.scheme,
                          rho_inf=args.rho_inf, contact_gap=args.contact_gap, energy=not args.no_energy,
                          progress=prog)
-    finally:
-        if prog is not None:
-            prog.close()
     ana = {"dominant_omega": None, "dominant_hz": None, "omega_max": omega_max}
     try:
         om = signals.dominant_frequency(tr.t, tr.W, omega_max=omega_max)
@@ -234,21 +237,17 @@ def _convergence(args) -> int:
     from .convergence import h_study
 
     ns = list(args.n_list)
-    prog = for_run(args, "fe convergence")
     work = np.cumsum(ns, dtype=float) / float(sum(ns))  # the cost grows with n
 
-    def quantity(n):
-        fe = _fe(args, n)
-        q = float(np.real(fe.frequencies(1)[0])) if args.quantity == "omega1" else fe.equilibrium().tip
-        if prog is not None:
-            prog(work[ns.index(n)])
-        return q
+    with run_progress(args, "fe convergence") as prog:
+        def quantity(n):
+            fe = _fe(args, n)
+            q = float(np.real(fe.frequencies(1)[0])) if args.quantity == "omega1" else fe.equilibrium().tip
+            if prog is not None:
+                prog(work[ns.index(n)], f"{n} elements")
+            return q
 
-    try:
         table = h_study(quantity, ns)
-    finally:
-        if prog is not None:
-            prog.close()
     name = "omega1" if args.quantity == "omega1" else "tip_m"
     d = table.as_dict()
     payload = dict(d, quantity=name, formulation=args.formulation)

@@ -31,7 +31,7 @@ import numpy as np
 
 from deafm import signals
 from deafm.cli_common import add_params_args, emit, fmt, highest_frequency, output_points, params_from_args
-from deafm.progress import for_run
+from deafm.progress import run_progress
 from deafm.constants import CONTACT_GAP
 from deafm.shapes import g
 
@@ -140,15 +140,11 @@ def _simulate(args) -> int:
         raise ValueError(f"--t-min must be a finite time in [0, t_end = {fmt(args.t_end)}), got {fmt(args.t_min)}")
     omega_max = highest_frequency(rom, rom.n_modes)
     n_points = output_points(args.t_end, omega_max, args.n_points)
-    prog = for_run(args, "rom simulate")
-    try:
+    with run_progress(args, "rom simulate") as prog:
         traj = rom.simulate(args.t_end, W0=args.W0, Wdot0=args.Wdot0, model=args.model, method=args.method,
                             rtol=args.rtol, atol=args.atol, t_eval=n_points,
                             contact_gap=args.contact_gap, keep_constant=args.keep_constant,
                             keep_vac2=args.keep_vac2, progress=prog)
-    finally:
-        if prog is not None:
-            prog.close()
     period = _forcing_period(rom)
     if traj.status == -1:  # no analysis of a failed run: its samples end where the solver gave up
         ana = {"t_min": args.t_min, "dominant_omega": None, "dominant_hz": None, "poincare": None,
@@ -219,7 +215,8 @@ def _static(args) -> int:
     else:
         om_list, om_hz, eq_json = None, None, None
         eq_text = f"  no equilibrium at this Z: {eq_error}\n"
-    curve = rom.static_curve(np.array([args.z_min, z_max]), contact_gap=args.contact_gap)
+    with run_progress(args, "rom static: Delta(Z)"):
+        curve = rom.static_curve(np.array([args.z_min, z_max]), contact_gap=args.contact_gap)
     payload = _header(rom)
     payload.update(equilibrium=eq_json, equilibrium_error=eq_error, frequencies=om_list,
                    frequencies_hz=om_hz,

@@ -135,7 +135,7 @@ def test_static_cli_below_the_jump_distance(capsys):
     (["backbone", "--n", "1"], "--n"), (["frc", "--set", "phi_ac=20", "--n", "1"], "n must be"),
     (["simulate", "--n-points", "1"], "--n-points"), (["simulate", "--t-end", "0"], "--t-end"),
     (["simulate", "--keep-vac2"], "keep_constant and keep_vac2"),
-    (["static", "--z-min=-1e-9"], "Z must be"), (["static", "--contact-gap", "1"], "contact_gap"),
+    (["static", "--z-min=-1e-9"], "--z-min must be"), (["static", "--contact-gap", "1"], "contact_gap"),
 ])
 def test_cli_bad_arguments_exit_2_with_the_name(capsys, argv, name):
     assert main(["rom", *argv]) == 2
