@@ -382,11 +382,3 @@ def output_points(t_end: float, omega_max: float, n_points=None) -> int:
     except ValueError as exc:
         raise ValueError(f"--n-points {n_points}: {exc}") from None
     return n_points
-
-
-def finite_or_none(x):
-    """float(x), or None when x is None or not finite (for JSON fields that may be undefined)."""
-    if x is None:
-        return None
-    v = float(x)
-    return v if math.isfinite(v) else None

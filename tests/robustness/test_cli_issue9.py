@@ -354,3 +354,19 @@ def test_a_bug_is_labelled_as_one(capsys, monkeypatch):
     monkeypatch.setattr(cr, "_coefficients", lambda args: {}["missing"])
     rc, _, err = _run(capsys, ["rom", "coefficients"])
     assert rc == 3 and err.startswith("deafm: internal error (KeyError)")
+
+
+def test_solver_error_diagnostics_make_one_paragraph(capsys, monkeypatch):
+    import deafm_rom.cli_rom as cr
+    from deafm.errors import SolverError
+
+    def stalls(args):
+        raise SolverError("Newton stalled at Z = 1e-09 m", residual_history=[1.0, 0.5, 0.25, 0.2, 0.19, 0.19],
+                          last_good_Z_m=np.float64(2e-9), likely_cause="past the jump-to-contact fold")
+
+    monkeypatch.setattr(cr, "_coefficients", stalls)
+    rc, _, err = _run(capsys, ["rom", "coefficients"])
+    assert rc == 1 and len(err.strip().splitlines()) == 1
+    assert err.strip() == ("deafm: solver failure (SolverError): Newton stalled at Z = 1e-09 m. diagnostics: "
+                           "residual_history = [..., 0.5, 0.25, 0.2, 0.19, 0.19]; last_good_Z_m = 2e-09. likely cause: "
+                           "past the jump-to-contact fold. (rerun with --traceback for the Python stack)")
