@@ -324,9 +324,8 @@ def register(subparsers) -> None:
     p = sub.add_parser("backbone", help="free undamped orbits continued in amplitude (nonlinear normal mode)")
     _common(p)
     p.add_argument("--a-max", type=float, default=20e-9, help="largest tip amplitude, m (default 20 nm)")
-    p.add_argument("--n", type=int, default=10)
-    p.add_argument("--harmonics", type=int, default=5)
-    p.add_argument("--csv", metavar="FILE", default=None)
+    p.add_argument("--n", type=positive_int, default=10, help="amplitudes from a-max/n to a-max (default 10)")
+    p.add_argument("--harmonics", type=positive_int, default=5, help="harmonics H of the balance (default 5)")
     p.set_defaults(func=_backbone)
 
 
