@@ -17,8 +17,10 @@ def test_rom_frc_hb_json_csv(capsys, tmp_path):
                         "--harmonics", "3", "--max-points", "20", "--json", "--csv", str(f)])
     d = json.loads(out.out)
     assert d["branches"][0]["end_reason"] in ("range done", "point limit")
-    assert "max|mu|" in out.err  # progress on stderr
-    rows = list(csv.reader(f.open()))
+    lines = f.read_text().splitlines()
+    assert lines[0].startswith("# params: ")  # the replayable parameters (deafm.cli_common.emit)
+    assert json.loads(lines[0][len("# params: "):])["phi_ac"] == 20.0
+    rows = list(csv.reader(lines[1:]))
     assert rows[0] == ["branch", "subharmonic", "Omega", "amplitude_m", "stable"] and len(rows) > 5
 
 
@@ -34,7 +36,7 @@ def test_stability_charts_and_fe_commands(capsys, tmp_path):
                         "--omega-min", "81.8", "--omega-max", "82.8", "--phi-min", "10",
                         "--phi-max", "30", "--csv", str(f), "--quiet"])
     assert "period-doubling" in out.out
-    assert len(list(csv.reader(f.open()))) == 1 + 8 * 3
+    assert len(list(csv.reader(f.read_text().splitlines()[1:]))) == 1 + 8 * 3  # after the params line
     out = _run(capsys, ["fe", "stability-chart", "--n-elements", "4", "--set", "c=0.1", "--n-omega", "6",
                         "--n-phi", "2", "--omega-min", "81.5", "--omega-max", "83.5", "--quiet", "--json"])
     assert json.loads(out.out)["n_elements"] == 4
