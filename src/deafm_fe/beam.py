@@ -229,3 +229,35 @@ class BeamFE:
         from .transient import simulate
 
         return simulate(self, t_end, W0=W0, Wdot0=Wdot0, contact_gap=contact_gap, **options)
+
+    # -- periodic responses: deafm.periodic, adapter and verbs in deafm_fe.periodic -------------
+    def periodic_orbit(self, Omega, **options):
+        """Periodic response at Omega (HB or shooting); see :func:`deafm.periodic.api.periodic_orbit`."""
+        from .periodic import periodic_orbit
+
+        return periodic_orbit(self, Omega, **options)
+
+    def frequency_response(self, Omega_range, **options):
+        """Branch of periodic responses over (lo, hi); see :func:`deafm.periodic.api.frequency_response`."""
+        from .periodic import frequency_response
+
+        return frequency_response(self, Omega_range, **options)
+
+    def continuation(self, parameter, value_range, **options):
+        """Branch in Omega, phi_ac, phi_dc, Z or c; see :func:`deafm.periodic.api.continuation`."""
+        from .periodic import continuation
+
+        return continuation(self, parameter, value_range, **options)
+
+    def stability_chart(self, *, Omega, phi_ac, **options):
+        """Floquet stability chart of the static equilibrium; see :func:`deafm.periodic.chart.stability_chart`."""
+        from .periodic import stability_chart
+
+        return stability_chart(self, Omega=Omega, phi_ac=phi_ac, **options)
+
+    def backbone(self, amplitudes, **options):
+        """Nonlinear normal mode: frequency (nondimensional) against tip amplitude (m) of the free,
+        undamped FE beam; see :func:`deafm_fe.periodic.backbone`."""
+        from .periodic import backbone
+
+        return backbone(self, amplitudes, **options)

@@ -1,0 +1,112 @@
+"""The FE beam as a second-order system for the periodic engine (:mod:`deafm.periodic.protocol`).
+
+:class:`deafm_fe.system.BeamSystem` already has the residual R = M u_tt + c M u_t + f(u, t) - F(t)
+of the weak forms of Eq. 19-20 and its exact tangents; this adapter adds the excitation frequency,
+``at(**changes)`` (a parameter change without reassembly) and the static state. The load hooks
+(``load``, ``tip_load``) may depend on t in any way, which the harmonic-balance Omega-derivative
+does not allow (it assumes a dependence through Omega t only), so a beam with hooks is refused.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deafm.params import Params
+
+from .static import solve_static
+from .system import BeamSystem
+
+__all__ = ["FESystem"]
+
+
+class FESystem:
+    """Protocol adapter of a :class:`BeamSystem` (its params give Omega, voltages, Z, c)."""
+
+    def __init__(self, system: BeamSystem):
+        if not isinstance(system, BeamSystem):
+            raise ValueError(f"system must be a BeamSystem, got {type(system).__name__}")
+        if system.has_loads:
+            raise ValueError("a BeamSystem with load/tip_load hooks cannot be used for periodic "
+                             "responses (their time dependence is not through Omega t)")
+        self.system = system
+        self.params: Params = system.params
+        self.n = system.n
+        self.Omega = self.params.Omega
+        self._u_static = None
+
+    def at(self, **changes) -> "FESystem":
+        other = FESystem(self.system.with_params(self.params.replace(**changes)))
+        if set(changes) <= {"Omega"}:
+            other._u_static = self._u_static
+        return other
+
+    def residual(self, u, u_t, u_tt, t: float = 0.0):
+        return self.system.residual(u, u_t, u_tt, t)
+
+    def tangents(self, u, u_t=None, u_tt=None, t: float = 0.0):
+        s = self.system
+        return s.stiffness_tangent(u, t, fmt="dense"), s.c * self._M, self._M
+
+    @property
+    def _M(self):
+        M = getattr(self.system, "_periodic_M_dense", None)
+        if M is None:
+            M = self.system.M.toarray()
+            self.system._periodic_M_dense = M
+        return M
+
+    def tip_value(self, u) -> float:
+        return float(u[self.system.tip])
+
+    def gap(self, u) -> float:
+        return self.system.gap(u)
+
+    def static_state(self) -> np.ndarray:
+        """The equilibrium under the DC voltage alone (V = V_DC; BeamSystem.voltage(0) would add the
+        AC amplitude)."""
+        if self._u_static is None:
+            dc = self.system.with_params(self.params.replace(phi_ac=0.0))
+            self._u_static, _ = solve_static(dc)
+        return self._u_static.copy()
+
+
+# -- the verbs of BeamFE (beam.py delegates here) -----------------------------------------------
+
+def periodic_orbit(fe, Omega, **options):
+    """:func:`deafm.periodic.api.periodic_orbit` on the FE beam."""
+    from deafm.periodic.api import periodic_orbit as run
+
+    return run(FESystem(fe.system), Omega, **options)
+
+
+def frequency_response(fe, Omega_range, **options):
+    from deafm.periodic.api import frequency_response as run
+
+    return run(FESystem(fe.system), Omega_range, **options)
+
+
+def continuation(fe, parameter, value_range, **options):
+    from deafm.periodic.api import continuation as run
+
+    return run(FESystem(fe.system), parameter, value_range, **options)
+
+
+def stability_chart(fe, *, Omega, phi_ac, **options):
+    from deafm.periodic.chart import stability_chart as run
+
+    return run(FESystem(fe.system), Omega, phi_ac, parameter="phi_ac", **options)
+
+
+def backbone(fe, amplitudes, *, harmonics=5, n_samples=None):
+    """Frequency (nondimensional) of the undamped, unforced FE beam's free periodic orbits against
+    the tip amplitude (half peak-to-peak, metres): the nonlinear normal mode of the first bending
+    mode, about the DC static state (c = 0 and phi_ac = 0 are imposed). Returns an ndarray like
+    :meth:`deafm_rom.ROM.backbone`; see :func:`deafm.periodic.backbone.backbone_orbits`."""
+    from deafm.periodic.backbone import backbone_orbits
+
+    a = np.asarray(amplitudes, dtype=float)
+    if a.size == 0 or not np.all(np.isfinite(a)) or np.any(a <= 0):
+        raise ValueError(f"amplitudes must be finite tip amplitudes > 0 in metres, got {amplitudes!r}")
+    s = FESystem(fe.system.with_params(fe.params.replace(c=0.0, phi_ac=0.0)))
+    omega, _ = backbone_orbits(s, a.ravel() / fe.params.L, harmonics=harmonics, n_samples=n_samples)
+    return omega.reshape(a.shape)
