@@ -221,6 +221,8 @@ def _backbone(args) -> int:
 
 def _frc(args) -> int:
     rom = _rom(args)
+    if args.method == "shooting":
+        return _frc_shooting(args, rom)
     if args.method == "hb":  # continued periodic orbits (deafm.periodic)
         from deafm.periodic.cli import run_frc
 
@@ -248,6 +250,55 @@ def _frc(args) -> int:
         plot_frc(ax, x, y, st)
 
     _plot(args, draw)
+    return 0
+
+
+def _frc_shooting(args, rom) -> int:
+    """Stepped sweep of shooting orbits (monodromy stability) over --n values of Omega, each Newton
+    solve started from the previous orbit; stops at the first non-converged orbit (e.g. past a fold)."""
+    import csv
+    import io
+    import sys
+
+    from deafm.errors import SolverError
+    from deafm.io import atomic_write_text
+    from deafm.periodic.cli import _range
+
+    lo, hi = _range(args, rom.coefficients.omega0)
+    Om = np.linspace(lo, hi, args.n)
+    orbits, guess, end = [], None, "range done"
+    for k, w in enumerate(Om):
+        try:
+            o = rom.periodic_orbit(float(w), method="shooting", subharmonic=args.subharmonic, guess=guess,
+                                   model=args.model)
+        except (SolverError, ValueError) as exc:
+            end = f"no convergence at Omega = {w:.8g}: {exc}"
+            break
+        orbits.append(o)
+        guess = o
+        if not args.quiet:
+            print(f"  [{k + 1}/{args.n}] Omega = {w:.8g}: amplitude {o.amplitude:.6g} m, "
+                  f"max|mu| = {np.max(np.abs(o.multipliers)):.6g}", file=sys.stderr, flush=True)
+    om = [o.Omega for o in orbits]
+    amp = [o.amplitude for o in orbits]
+    st = [bool(o.stable) for o in orbits]
+    payload = _header(rom)
+    payload.update(method="shooting", Omega=om, amplitude_m=amp, stable=st, end_reason=end)
+    lines = [f"periodic frequency response by shooting (stepped, {len(orbits)} of {args.n} orbits), "
+             f"Omega in [{lo:.8g}, {hi:.8g}]: max amplitude {max(amp, default=float('nan')):.6g} m, "
+             f"{st.count(False)} unstable; end: {end}"]
+    emit(args, payload, "\n".join(lines))
+    if args.csv:
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(["branch", "subharmonic", "Omega", "amplitude_m", "stable"])
+        for a, b, c in zip(om, amp, st):
+            w.writerow([0, args.subharmonic, repr(float(a)), repr(float(b)), int(c)])
+        atomic_write_text(args.csv, buf.getvalue())
+    if args.plot:
+        from deafm.plots import _split_plot
+
+        _plot(args, lambda ax: _split_plot(ax, np.array(om), np.array(amp) * 1e9, np.array(st)))
     return 0
 
 
@@ -313,8 +364,9 @@ def register(subparsers) -> None:
     _common(p)
     p.add_argument("--printed", action="store_true", help="evaluate Eq. 46 exactly as printed")
     p.add_argument("--n", type=int, default=400)
-    p.add_argument("--method", default="multiple-scales", choices=("multiple-scales", "hb"),
-                   help="Eq. 46 (default) or harmonic-balance continuation with Floquet stability")
+    p.add_argument("--method", default="multiple-scales", choices=("multiple-scales", "hb", "shooting"),
+                   help="Eq. 46 (default), harmonic-balance continuation, or a stepped sweep of shooting "
+                        "orbits over --n values (both with Floquet stability)")
     p.add_argument("--model", default="full", choices=("full", "cubic"), help="--method hb: Eq. 27 or Eq. 45")
     from deafm.periodic.cli import add_branch_args, add_chart_args
 

@@ -44,3 +44,20 @@ def test_stability_charts_and_fe_commands(capsys, tmp_path):
     out = _run(capsys, ["fe", "frc", "--n-elements", "4", "--set", "c=0.1", "--set", "phi_ac=20",
                         "--harmonics", "2", "--max-points", "5", "--quiet"])
     assert "branch 0" in out.out
+
+
+def test_rom_frc_shooting_agrees_with_hb(capsys, tmp_path):
+    """The stepped shooting sweep against the HB continuation on the same model (trivial response
+    near the primary resonance, where both are single-valued)."""
+    import numpy as np
+
+    f = tmp_path / "sh.csv"
+    common = ["rom", "frc", "--set", "c=0.1", "--set", "phi_ac=20", "--omega-min", "40.5",
+              "--omega-max", "41.5", "--json", "--quiet"]
+    sh = json.loads(_run(capsys, common + ["--method", "shooting", "--n", "4", "--csv", str(f)]).out)
+    assert sh["end_reason"] == "range done" and all(sh["stable"]) and len(sh["Omega"]) == 4
+    hb = json.loads(_run(capsys, common + ["--method", "hb", "--harmonics", "5", "--no-switch"]).out)
+    b = hb["branches"][0]
+    ref = np.interp(sh["Omega"], b["Omega"], b["amplitude_m"])
+    assert np.max(np.abs(np.array(sh["amplitude_m"]) / ref - 1)) < 1e-3  # HB points interpolated
+    assert len(list(csv.reader(f.open()))) == 5
