@@ -1,8 +1,13 @@
 """The periodic verbs, written once for any system of the protocol (:mod:`.protocol`).
 
-``periodic_orbit`` -- one orbit by harmonic balance (:mod:`.hb`) or shooting (:mod:`.shooting`),
-with Floquet multipliers from Hill's method or the monodromy matrix. The ROM's and the FE's
-``periodic_orbit`` verbs delegate here with their adapters.
+* ``periodic_orbit`` -- one orbit by harmonic balance (:mod:`.hb`) or shooting (:mod:`.shooting`),
+  with Floquet multipliers from Hill's method (:mod:`.hill`) or the monodromy matrix;
+* ``frequency_response`` -- the branch over an Omega range (:mod:`.branches`), with switching at
+  the first period doubling and branch point;
+* ``continuation`` -- the branch in phi_ac, phi_dc, Z or c at fixed Omega.
+
+The ROM's and the FE's verbs delegate here through their adapters (:mod:`deafm_rom.periodic`,
+:mod:`deafm_fe.periodic`).
 """
 
 from __future__ import annotations
@@ -14,14 +19,14 @@ from deafm.errors import SolverError
 from .floquet import half_peak_to_peak, is_stable, tip_harmonics
 from .fourier import real_basis
 from .gauss import monodromy_from_stages, stage_times
-from .hb import check_subharmonic, embed_static, hb_residual, samples, solve_hb
+from .hb import check_subharmonic, embed_static, hb_residual, solve_hb
 from .hill import hill_multipliers
 from .protocol import check_system, length_scale, tangents_at
 from .results import PeriodicOrbit
-from .shooting import default_steps, solve_shooting
+from .shooting import solve_shooting
 
-__all__ = ["periodic_orbit", "frequency_response", "continuation", "orbit_from_hb", "orbit_from_shooting", "hb_multipliers", "METHODS",
-           "coefficients_from_orbit", "check_omega"]
+__all__ = ["periodic_orbit", "frequency_response", "continuation", "orbit_from_hb", "orbit_from_shooting",
+           "hb_multipliers", "METHODS", "coefficients_from_orbit", "check_omega"]
 
 METHODS = ("hb", "shooting")
 STABILITY = ("auto", "hill", "monodromy", "none")
@@ -211,7 +216,7 @@ def _check_range(name, rng):
     return lo, hi
 
 
-def _start(system, start, value, basis, nu, Omega):
+def _start(system, start, basis, nu, Omega):
     """HB coefficients to start a branch: the trivial response (from the static state) or a given orbit."""
     s = system.at(Omega=Omega)
     if start is None:
@@ -231,10 +236,11 @@ def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, metho
 
     ``start=None``: the trivial response (the orbit nearest the static equilibrium) at lo, traced
     upward; a PeriodicOrbit: traced from its Omega towards hi (or lo if it sits at hi). With
-    ``switch`` the first period doubling found starts the doubled-period branch
-    (``branch.children``), so a sweep over a parametric tongue lands on the bifurcating branch.
+    ``switch`` the first period doubling found starts the doubled-period branch and the first
+    branch point the bifurcating branch of the same period (``branch.children``), so a sweep over
+    a parametric tongue lands on the bifurcating branch.
     """
-    from .branches import switch_period_doubling, trace_orbits
+    from .branches import trace_orbits
 
     check_system(system)
     if method != "hb":
@@ -247,29 +253,45 @@ def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, metho
     Om0 = lo if start is None else float(start.Omega)
     if not lo <= Om0 <= hi:
         raise ValueError(f"start.Omega = {Om0!r} must lie in Omega_range {Omega_range!r}")
-    x0 = _start(system, start, None, basis, nu, Om0)
+    x0 = _start(system, start, basis, nu, Om0)
     direction = 1 if Om0 < hi else -1
     br = trace_orbits(system, "Omega", (lo, hi), x0, Om0, basis, nu, direction=direction, ds=ds,
                       ds_max=ds_max, max_points=max_points, stability=stability, progress=progress,
                       **options)
-    if switch and nu == 1:
-        for b in br.bifurcations:
-            if b.kind != "period-doubling":
-                continue
-            try:
-                s_pd = system.at(Omega=b.Omega)
-                x_pd, _ = solve_hb(s_pd, basis, nu, br.orbits[b.index].info["x"])
-                x2, lam2, basis2, nu2, _ = switch_period_doubling(system, b, x_pd, basis, nu)
-                d2 = 1 if lam2 >= b.Omega else -1
-                child = trace_orbits(system, "Omega", (lo, hi), x2, lam2, basis2, nu2, direction=d2, ds=ds,
-                                     ds_max=ds_max, max_points=max_points, stability=stability,
-                                     progress=progress, **options)
-                child.info["parent_bifurcation"] = b
-                br.children.append(child)
-            except SolverError as exc:
-                br.info.setdefault("switch_failures", []).append(f"{b.kind} at Omega = {b.Omega!r}: {exc}")
-            break
+    if switch:
+        _switch_children(system, br, basis, nu, (lo, hi), dict(ds=ds, ds_max=ds_max, max_points=max_points,
+                                                             stability=stability, progress=progress,
+                                                             **options))
     return br
+
+
+def _switch_children(system, br, basis, nu, bounds, trace_options):
+    """Switch at the first period doubling and the first branch point of ``br`` (each) and trace
+    each new branch from its first corrected point onwards (on a symmetric pitchfork the other
+    side is the same orbit shifted or mirrored); they go to ``br.children``."""
+    from .branches import switch_branch, trace_orbits
+
+    done = set()
+    for b in br.bifurcations:
+        if b.kind not in ("period-doubling", "branch-point") or b.kind in done:
+            continue
+        if b.kind == "period-doubling" and 2 * nu > 3:
+            continue
+        done.add(b.kind)
+        try:
+            i = b.index
+            s_b = system.at(Omega=b.Omega)
+            w = (b.value - br.values[i]) / (br.values[i + 1] - br.values[i])
+            x_guess = (1 - w) * br.orbits[i].info["x"] + w * br.orbits[i + 1].info["x"]
+            x_b, _ = solve_hb(s_b, basis, nu, x_guess)
+            tangent = (br.orbits[i + 1].info["x"] - br.orbits[i].info["x"], br.values[i + 1] - br.values[i])
+            x2, lam2, basis2, nu2 = switch_branch(system, b, x_b, basis, nu, tangent=tangent)
+            d2 = 1 if lam2 >= b.value else -1
+            child = trace_orbits(system, "Omega", bounds, x2, lam2, basis2, nu2, direction=d2, **trace_options)
+            child.info["parent_bifurcation"] = b
+            br.children.append(child)
+        except (SolverError, ValueError, np.linalg.LinAlgError) as exc:
+            br.info.setdefault("switch_failures", []).append(f"{b.kind} at Omega = {b.Omega!r}: {exc}")
 
 
 def continuation(system, parameter, value_range, *, start=None, harmonics=7, subharmonic=1,
@@ -285,7 +307,6 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
         raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
     lo, hi = _check_range("value_range", value_range)
     if parameter == "Omega":
-        Om = lo if start is None else float(start.Omega)
         return frequency_response(system, (lo, hi), harmonics=harmonics, subharmonic=subharmonic,
                                   start=start, n_samples=n_samples, stability=stability,
                                   max_points=max_points, ds=ds, ds_max=ds_max, progress=progress,
@@ -302,7 +323,7 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
     lam0 = float(getattr(system.params, parameter))
     if not lo <= lam0 <= hi:
         raise ValueError(f"the system's {parameter} = {lam0!r} must lie in value_range {value_range!r}")
-    x0 = _start(system, start, lam0, basis, nu, Om)
+    x0 = _start(system, start, basis, nu, Om)
     return trace_orbits(system, parameter, (lo, hi), x0, lam0, basis, nu, Omega=Om,
                         direction=1 if lam0 < hi else -1, ds=ds, ds_max=ds_max, max_points=max_points,
                         stability=stability, progress=progress, **options)
