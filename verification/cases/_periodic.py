@@ -82,3 +82,12 @@ def fe_station(fe_at, Omega, state, *, steps=100, chunk=25, max_chunks=16, chang
             break
     return {"amplitude": hist[-1], "contact": False, "state": state, "U2": U2, "periods": len(hist) * chunk,
             "history": hist, "converged": len(hist) > 1 and abs(hist[-1] / hist[-2] - 1) < change}
+
+
+def pd_child(branch):
+    """The child branch switched onto at the first period doubling of ``branch`` (None if none)."""
+    for ch in branch.children:
+        b = ch.info.get("parent_bifurcation")
+        if b is not None and b.kind == "period-doubling":
+            return ch
+    return None

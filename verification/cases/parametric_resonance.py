@@ -21,6 +21,7 @@ import numpy as np
 
 from ..checks import close, holds
 from ._common import finish, paper
+from ._periodic import pd_child
 
 ID = "parametric-resonance"
 TITLE = "Principal parametric tongue at the paper's voltages: ROM (1-4 modes, full/cubic) vs FE, branches"
@@ -78,7 +79,7 @@ def run(ctx):
         rom1 = ROM(p, n_modes=1, formulation=form)
         with ctx.timer("ROM continuation"):
             # from below 2 omega0 - 5 (paper BC: the subcritical branch runs down to contact near 78)
-            br = rom1.frequency_response((2 * w0 - 5.0, Om[-1]), harmonics=9 if form == "variational" else 5,
+            br = rom1.frequency_response((2 * w0 - 5.0, Om[-1]), harmonics=9 if form == "variational" and not ctx.quick else 5,
                                          max_points=400)
         pd = sorted(b.Omega for b in br.bifurcations if b.kind == "period-doubling")
         e1 = edges["ROM 1 mode(s), full"]
@@ -96,7 +97,7 @@ def run(ctx):
                       rtol=eps, basis="independent",
                       source="first-order averaging: 2 sqrt((eps omega0 / 2)^2 - c^2), eps = |F2 + F3| / omega0^2",
                       note=f"eps = {eps:.4g}: the next order is O(eps) relative"))
-        child = br.children[0] if br.children else None
+        child = pd_child(br)
         if form == "paper":
             ok = (child is not None and child.end_reason == "contact" and not child.stable[0]
                   and child.values[0] < pd[0])

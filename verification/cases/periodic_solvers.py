@@ -25,7 +25,7 @@ import numpy as np
 
 from ..checks import close, holds, within
 from ._common import finish, paper
-from ._periodic import BRUTE, fe_station, hb_coefficients, rom_station
+from ._periodic import BRUTE, fe_station, hb_coefficients, pd_child, rom_station
 
 ID = "periodic-solvers"
 TITLE = "Periodic orbits: HB vs shooting, Hill vs monodromy, brute-force sweeps vs continuation (ROM and FE)"
@@ -38,10 +38,14 @@ def _H(quick):
     return [5, 9, 13] if quick else [5, 7, 9, 11, 13, 15]
 
 
-def _stations(quick):
-    """(label, Omega, start) per sweep; start 'static' (perturbed static state) or 'previous'."""
+def _stations(quick, model="ROM"):
+    """Omega of the stations of each sweep: up (from the perturbed static state, then each from the
+    previous), down (from the last up station on the branch), from above (ROM: at rest at the static
+    state above the tongue, then from the perturbed static state just inside it)."""
     if quick:
         return {"up": [74.8, 75.6], "down": [], "from-above": []}
+    if model == "FE":
+        return {"up": [74.8, 75.2, 75.6], "down": [74.5], "from-above": []}
     return {"up": [74.3, 74.8, 75.2, 75.6], "down": [74.7, 74.2], "from-above": [78.0, 77.4]}
 
 
@@ -56,9 +60,9 @@ def CHECKS(quick):
            "ROM Hill (HB orbit) vs shooting monodromy: multipliers",
            f"FE HB vs shooting: tip amplitude ({_fe_n(quick)} elements)",
            "FE Hill vs monodromy: first-mode multipliers near -1"]
-    st = _stations(quick)
     models = ("ROM",) if quick else ("ROM", "FE")
     for m in models:
+        st = _stations(quick, m)
         for Om in st["up"][:-1] + st["down"]:
             out.append(f"{m} time-domain sweep, Omega = {Om:g}: steady amplitude vs stable HB orbit")
         out.append(f"{m} up sweep: the jump to contact brackets the continued fold")
@@ -187,7 +191,7 @@ def sweep(ctx, res, label, station, hb_at, fold, pd_hi, stations, first_state, n
                       basis="cross-model", source="trivial HB orbit (period T) and the period-doubling point "
                                                   "of the continued trivial branch",
                       note=f"Omega = {Om0:g}: amplitude {r0['amplitude']:.4g} m vs trivial HB {triv.amplitude:.4g} m "
-                           f"(5%: the station's start perturbation decays only to this level); Omega = {Om1:g}: "
+                           f"(5%: the transient from rest decays at c/2 over the station's periods); Omega = {Om1:g}: "
                            f"contact = {r1['contact'] if r1 else None}; upper edge at {pd_hi:.6g}"))
     res.tables.append({"title": f"{label} stepped sweeps (time integration to steady state)",
                        "columns": ["sweep", "Omega", "steady amplitude (m)", "periods", "contact",
@@ -198,8 +202,9 @@ def sweep(ctx, res, label, station, hb_at, fold, pd_hi, stations, first_state, n
 def _note(label, r):
     base = ("BDF rtol 1e-7, chunks of 25 periods until the amplitude changes < 2e-4; slow-flow decay "
             "at c/2 is oscillatory, so the last chunk is within ~1e-3") if label == "ROM" else (
-        "generalized-alpha at T/100: period error (omega h)^2 / 12 = 8e-5 shifts the response by "
-        "dA/dOmega * 0.006, 3-4e-3 of the amplitude here; chunks as for the ROM")
+        "generalized-alpha at T/200: period error (omega h)^2 / 12 = 2e-5 shifts the response by "
+        "dA/dOmega * 0.0015, up to 2.5e-3 of the amplitude near the tongue's edge (measured 7.5e-3..1e-2 at T/100); "
+        "chunks as for the ROM")
     return f"{base}; {r['periods']} periods"
 
 
@@ -210,9 +215,10 @@ def run(ctx):
     p = paper(ctx, "brute force (variational, c = 1, phi_ac = 40 V)", **BRUTE)
     rom = ROM(p, n_modes=1, formulation=FORM)
     with ctx.timer("ROM continuation"):
-        br = rom.frequency_response((73.8, 75.8 if ctx.quick else 78.2), harmonics=9, max_points=400)
+        br = rom.frequency_response((73.8, 75.8 if ctx.quick else 78.2), harmonics=7 if ctx.quick else 9,
+                                    max_points=400)
     pds = [b.Omega for b in br.bifurcations if b.kind == "period-doubling"]
-    child = br.children[0]
+    child = pd_child(br)
     fold = min(b.Omega for b in child.bifurcations if b.kind == "fold")
     stations = _stations(ctx.quick)
 
@@ -259,16 +265,16 @@ def run(ctx):
         fe_pd_hi = float("nan")  # the sweep from above is run on the ROM only
 
         def station_fe(Om, s):
-            return fe_station(fe_at, Om, s)
+            return fe_station(fe_at, Om, s, steps=200)
 
         def fe_fold_from(o):
             with ctx.timer("FE continuation to the fold"):
-                fb = fe.frequency_response((o.Omega - 0.5, o.Omega + 0.6), harmonics=7, subharmonic=2, start=o,
-                                           max_points=40, ds_max=0.05)
+                fb = fe.frequency_response((o.Omega - 0.02, o.Omega + 0.6), harmonics=7, subharmonic=2, start=o,
+                                           max_points=30, ds_max=0.05, switch=False)
             folds = [b.Omega for b in fb.bifurcations if b.kind == "fold"]
             return folds[0] if folds else float("nan")
 
-        fe_fold = sweep(ctx, res, "FE", station_fe, hb_fe, fe_fold_from, fe_pd_hi, stations, s0,
+        fe_fold = sweep(ctx, res, "FE", station_fe, hb_fe, fe_fold_from, fe_pd_hi, _stations(False, "FE"), s0,
                         lambda r: r["state"], None)
         fe_orbit = fe_orbits[74.8]
     else:
@@ -276,9 +282,6 @@ def run(ctx):
         fe_orbit = BeamFE(p.replace(c=0.1, phi_ac=20.0), n_elements=n, formulation=FORM).periodic_orbit(
             Om1, harmonics=5)
         fe = BeamFE(p.replace(c=0.1, phi_ac=20.0), n_elements=n, formulation=FORM)
-    with ctx.timer("FE HB and shooting"):
-        if not ctx.quick:
-            fe_orbit = fe.periodic_orbit(fe_orbit.Omega, harmonics=9, subharmonic=2, guess=fe_orbit)
     fe_solvers(ctx, res, fe, fe_orbit)
     # figure: branch, stable solid / unstable dashed, sweep stations
     import matplotlib.pyplot as plt

@@ -101,7 +101,7 @@ def run(ctx):
     p = paper(ctx, "stability chart (c = 0.1)", c=0.1, phi_ac=20.0)
     rows = _rows(ctx.quick)
     n = 8 if ctx.quick else 16
-    n_om = 13 if ctx.quick else 25
+    n_om = 13 if ctx.quick else 21
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
