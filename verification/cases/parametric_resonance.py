@@ -79,7 +79,7 @@ def run(ctx):
         rom1 = ROM(p, n_modes=1, formulation=form)
         with ctx.timer("ROM continuation"):
             # from below 2 omega0 - 5 (paper BC: the subcritical branch runs down to contact near 78)
-            br = rom1.frequency_response((2 * w0 - 5.0, Om[-1]), harmonics=9 if form == "variational" and not ctx.quick else 5,
+            br = rom1.frequency_response((2 * w0 - 5.0, Om[-1]), harmonics=9 if form == "variational" else 5,
                                          max_points=400)
         pd = sorted(b.Omega for b in br.bifurcations if b.kind == "period-doubling")
         e1 = edges["ROM 1 mode(s), full"]

@@ -215,8 +215,9 @@ def run(ctx):
     p = paper(ctx, "brute force (variational, c = 1, phi_ac = 40 V)", **BRUTE)
     rom = ROM(p, n_modes=1, formulation=FORM)
     with ctx.timer("ROM continuation"):
-        br = rom.frequency_response((73.8, 75.8 if ctx.quick else 78.2), harmonics=7 if ctx.quick else 9,
-                                    max_points=400)
+        # H = 9: near the fold the orbit passes within ~1 nm of the sample, and with H = 7 the branch
+        # misses the fold altogether (it runs on past 75.8)
+        br = rom.frequency_response((73.8, 75.8 if ctx.quick else 78.2), harmonics=9, max_points=400)
     pds = [b.Omega for b in br.bifurcations if b.kind == "period-doubling"]
     child = pd_child(br)
     fold = min(b.Omega for b in child.bifurcations if b.kind == "fold")
