@@ -101,13 +101,16 @@ def run(ctx):
     p = paper(ctx, "stability chart (c = 0.1)", c=0.1, phi_ac=20.0)
     rows = _rows(ctx.quick)
     n = 8 if ctx.quick else 16
-    n_om = 13 if ctx.quick else 21
+    n_om = 13 if ctx.quick else 25
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, form in zip(axes, FORMS):
         w1 = float(BeamFE(p.replace(phi_ac=0.0), n_elements=n, formulation=form).frequencies(1)[0].real)
-        Om = np.linspace(0.9 * w1, 2.1 * w1, n_om)
+        # a window about 2 omega1 fine enough for the narrowest open tongue (paper BC, 20 V: width 0.3,
+        # i.e. 0.4% of Omega): the chart only sees a tongue wider than its grid spacing
+        half = 0.015 if form == "paper" else 0.04
+        Om = np.linspace((1 - half) * 2 * w1, (1 + half) * 2 * w1, n_om)
         with ctx.timer("ROM charts"):
             cr = ROM(p, n_modes=4, formulation=form).stability_chart(Omega=Om, phi_ac=rows)
         with ctx.timer("FE charts"):
@@ -125,7 +128,6 @@ def run(ctx):
         for i, b in enumerate(cf.boundaries):
             ax.plot(b[:, 0], b[:, 1], "--", color="C3", label=f"FE ({n} elements)" if i == 0 else None)
         ax.set_title(f"{form} BC: principal tongue (shaded: ROM unstable)", fontsize=9)
-        ax.set_xlim(1.9 * w1, 2.1 * w1)
         ax.legend(fontsize=7)
         res.tables.append({"title": f"Tongue edges (period doubling), {form}: Omega",
                            "columns": ["phi_ac (V)", "ROM lower", "FE lower", "ROM upper", "FE upper"],
@@ -134,6 +136,8 @@ def run(ctx):
         mathieu(ctx, res, ROM, p, form, np.array([10.0, 20.0]) if ctx.quick else rows, "principal")
     mathieu(ctx, res, ROM, p, "variational", np.array([35.0, 40.0]), "first")
     finish(ctx, fig, "charts", "Stability of the static equilibrium, c = 0.1: ROM (solid, shaded) and FE (dashed)")
-    res.text.append("With c = 0.1 only the principal region (Omega near 2 omega1) opens below 40 V: the first "
-                    "region's width is O(eps^2) omega0, far below the damping c; it shows in the undamped limit.")
+    res.text.append("The damped charts (c = 0.1) are drawn about 2 omega1, on a grid finer than the narrowest open "
+                    "tongue (the chart sees only tongues wider than its spacing). The first region near omega1 is "
+                    "O(eps^2) narrow (0.11 in Omega at 40 V, variational, undamped) and is checked in the undamped "
+                    "limit only.")
     return res
