@@ -302,9 +302,9 @@ def run(ctx):
                     mfc="none" if contact else None)
     ax.axhline(p.Z * 1e9, color="0.5", lw=0.6, ls=":")
     ax.text(ax.get_xlim()[0], p.Z * 1e9, " sample (Z)", fontsize=7, va="bottom")
-    ax.legend(fontsize=7, loc="upper left")
-    finish(ctx, fig, "sweeps", "Variational BC, c = 1, phi_ac = 40 V: continuation (solid stable, dashed unstable) "
-                               "and time-domain sweep stations (ROM red, FE green; open at Z: contact)")
+    ax.legend(fontsize=7, loc="center right")
+    finish(ctx, fig, "sweeps", "Variational BC, c = 1, 40 V: HB continuation (solid stable, dashed unstable);\n"
+                               "time-domain sweep stations (ROM red, FE green; open markers at Z: contact)")
     res.text.append(f"ROM (one mode, {FORM}): tongue edges (period doubling) at Omega = "
                     + ", ".join(f"{x:.6g}" for x in pds) + f"; the period-doubled branch is stable up to the fold "
                     f"at Omega = {fold:.6g} ({[b.amplitude for b in child.bifurcations if b.kind == 'fold'][0] * 1e9:.3g} nm)"
