@@ -279,6 +279,8 @@ def _frc(args) -> int:
         note = (f"the parameters have no AC voltage (phi_ac = 0): using phi_ac = {FRC_DEFAULT_PHI_AC:g} V of "
                 "Fig. 7-8; give --set phi_ac=... to choose")
     rom = ROM(p, n_modes=args.n_modes, formulation=args.formulation)
+    if args.method == "shooting":
+        return _frc_shooting(args, rom)
     if args.method == "hb":  # continued periodic orbits (deafm.periodic)
         from deafm.periodic.cli import run_frc
 
@@ -311,6 +313,46 @@ def _frc(args) -> int:
         plot_frc(ax, x, y, st)
 
     _plot(args, draw)
+    return 0
+
+
+def _frc_shooting(args, rom) -> int:
+    """Stepped sweep of shooting orbits (monodromy stability) over --n values of Omega, each Newton
+    solve started from the previous orbit; stops at the first non-converged orbit (e.g. past a fold)."""
+    from deafm.errors import SolverError
+    from deafm.periodic.cli import _range
+    from deafm.progress import run_progress
+
+    lo, hi = _range(args, rom.coefficients.omega0)
+    Om = np.linspace(lo, hi, args.n)
+    orbits, guess, end = [], None, "range done"
+    with run_progress(args, "shooting sweep") as prog:
+        for k, w in enumerate(Om):
+            try:
+                o = rom.periodic_orbit(float(w), method="shooting", subharmonic=args.subharmonic, guess=guess,
+                                       model=args.model)
+            except (SolverError, ValueError) as exc:
+                end = f"no convergence at Omega = {w:.8g}: {exc}"
+                break
+            orbits.append(o)
+            guess = o
+            if prog is not None:
+                prog((k + 1) / args.n, f"Omega = {w:.8g}, max|mu| = {np.max(np.abs(o.multipliers)):.6g}")
+    om = [o.Omega for o in orbits]
+    amp = [o.amplitude for o in orbits]
+    st = [bool(o.stable) for o in orbits]
+    payload = _header(rom)
+    payload.update(method="shooting", Omega=om, amplitude_m=amp, stable=st, end_reason=end)
+    lines = [f"periodic frequency response by shooting (stepped, {len(orbits)} of {args.n} orbits), "
+             f"Omega in [{lo:.8g}, {hi:.8g}]: max amplitude {max(amp, default=float('nan')):.6g} m, "
+             f"{st.count(False)} unstable; end: {end}"]
+    table = {"branch": [0] * len(om), "subharmonic": [args.subharmonic] * len(om), "Omega": om,
+             "amplitude_m": amp, "stable": [int(x) for x in st]}
+    _emit(args, rom, payload, "\n".join(lines), table=table)
+    if args.plot:
+        from deafm.plots import _split_plot
+
+        _plot(args, lambda ax: _split_plot(ax, np.array(om), np.array(amp) * 1e9, np.array(st)))
     return 0
 
 
@@ -393,9 +435,11 @@ def register(subparsers) -> None:
                                    f"phi_ac = {FRC_DEFAULT_PHI_AC:g} V (Fig. 7-8).")
     _common(p)
     p.add_argument("--printed", action="store_true", help="evaluate Eq. 46 exactly as printed")
-    p.add_argument("--n", type=int, default=400, help="amplitudes on the response curve (default 400)")
-    p.add_argument("--method", default="multiple-scales", choices=("multiple-scales", "hb"),
-                   help="Eq. 46 (default) or harmonic-balance continuation with Floquet stability")
+    p.add_argument("--n", type=int, default=400,
+                   help="amplitudes on the Eq. 46 curve, or Omega values of the shooting sweep (default 400)")
+    p.add_argument("--method", default="multiple-scales", choices=("multiple-scales", "hb", "shooting"),
+                   help="Eq. 46 (default), harmonic-balance continuation, or a stepped sweep of shooting "
+                        "orbits over --n values (both with Floquet stability)")
     p.add_argument("--model", default="full", choices=("full", "cubic"), help="--method hb: Eq. 27 or Eq. 45")
     from deafm.periodic.cli import add_branch_args, add_chart_args
 
