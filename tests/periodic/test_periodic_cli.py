@@ -62,4 +62,4 @@ def test_rom_frc_shooting_agrees_with_hb(capsys, tmp_path):
     b = hb["branches"][0]
     ref = np.interp(sh["Omega"], b["Omega"], b["amplitude_m"])
     assert np.max(np.abs(np.array(sh["amplitude_m"]) / ref - 1)) < 1e-3  # HB points interpolated
-    assert len(list(csv.reader(f.open()))) == 5
+    assert len(list(csv.reader(f.read_text().splitlines()[1:]))) == 5  # header + 4 rows after the params line
