@@ -201,6 +201,13 @@ def run_case(case_id: str, out_dir, quick: bool = False) -> dict:
     return res.as_dict()
 
 
+def case_cost(case_id: str, quick: bool) -> float:
+    """The case module's ``COST`` -- a number, or a function of ``quick`` -- its rough run time in
+    seconds on the reference machine, used only to start long cases first (default 1)."""
+    cost = getattr(load_case(case_id), "COST", 1.0)
+    return float(cost(quick) if callable(cost) else cost)
+
+
 def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, isolate: bool = True) -> list[dict]:
     """Run the cases ``ids`` (in that order in the result), ``jobs`` worker processes at a time
     (``isolate=False``: all in this process, one after the other).
@@ -233,7 +240,10 @@ def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, i
 
         ex = ProcessExecutor(min(int(jobs), n) or 1)  # spawned workers, BLAS pinned to one thread
         try:
-            for i, r in enumerate(ex.submit_all(run_case, [(cid, str(out_dir), quick) for cid in ids]), 1):
+            # longest first (a case's COST, its rough run time in seconds): the pool then ends with
+            # the short cases instead of waiting on a long one started last (list scheduling)
+            order = sorted(ids, key=lambda cid: -case_cost(cid, quick))
+            for i, r in enumerate(ex.submit_all(run_case, [(cid, str(out_dir), quick) for cid in order]), 1):
                 results[r["id"]] = r
                 progress(i, n, r)
         finally:

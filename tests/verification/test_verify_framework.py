@@ -155,3 +155,11 @@ def test_baseline_of_schema_1_without_basis_is_read(tmp_path):
     f.write_text(json.dumps(old))
     with pytest.raises(ValueError, match="has schema 'something-else/7'; readable schemas"):
         baseline.load_baseline(f)
+
+
+def test_long_cases_start_first():
+    """run_cases submits by descending COST (list scheduling); the result order stays the given one."""
+    from verification.registry import case_cost
+
+    assert case_cost("periodic-solvers", True) > case_cost("sec5-coefficients", True) == 1.0
+    assert case_cost("periodic-solvers", False) > case_cost("periodic-solvers", True)

@@ -25,6 +25,7 @@ from ._common import paper
 ID = "convergence-sweep"
 TITLE = "h- and n_modes-convergence of omega1, static tip, Fig. 11 contact time, through the sweep engine"
 ORDER = 135
+COST = lambda quick: 3.6 if quick else 8.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
 FIG11 = dict(phi_dc=100.0, phi_ac=20.0, Omega=5.0, c=0.0)
 CONTACT = CONTACT_GAP
 W0 = 0.0004980

@@ -28,6 +28,7 @@ from ._common import fe_run_frequency, finish, kappa, paper, sci
 ID = "fig10"
 TITLE = "Fig. 10: forced response at Omega = 5 (quasi-periodic): spectral lines, Poincare points, ROM and FE"
 ORDER = 100
+COST = lambda quick: 3.4 if quick else 10.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
 OMEGA = 5.0
 A0 = 1e-4
 CHECKS = (

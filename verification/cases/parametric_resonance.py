@@ -26,6 +26,7 @@ from ._periodic import pd_child
 ID = "parametric-resonance"
 TITLE = "Principal parametric tongue at the paper's voltages: ROM (1-4 modes, full/cubic) vs FE, branches"
 ORDER = 156
+COST = lambda quick: 5.0 if quick else 17.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
 FORMS = ("paper", "variational")
 
 
