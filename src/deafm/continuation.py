@@ -33,13 +33,15 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import brentq
 
+from .errors import SolverError
+
 __all__ = ["trace_branch", "Branch", "FoldPoint", "default_stability", "solve_at", "ContinuationError",
            "StartError"]
 
 _EPS = np.finfo(float).eps
 
 
-class ContinuationError(RuntimeError):
+class ContinuationError(SolverError):
     """A corrector or tangent solve failed (singular matrix, non-finite values, no convergence)."""
 
 

@@ -9,7 +9,7 @@ what went wrong without a traceback.
 
 from __future__ import annotations
 
-__all__ = ["SolverError", "NonFiniteResult", "check_finite"]
+__all__ = ["SolverError", "NonFiniteResult", "StaticSolveError", "check_finite"]
 
 import numpy as np
 
@@ -20,6 +20,14 @@ class SolverError(RuntimeError):
     def __init__(self, message: str, **diagnostics):
         super().__init__(message)
         self.diagnostics = diagnostics
+
+
+class StaticSolveError(SolverError):
+    """No static equilibrium was found (either model). ``diagnostics['cause']`` names why:
+    ``"fold"`` (a limit point of the load path was located: the evidence that none exists past it),
+    ``"round-off"`` (Newton stalled at the round-off floor of the residual), ``"contact"`` (every
+    step reaches the sample), ``"max_iter"`` or ``"stall"``; plus ``residual_norms`` and the last
+    good state ``u_last`` (and, after a load continuation, ``load_fraction`` reached)."""
 
 
 class NonFiniteResult(SolverError):

@@ -18,7 +18,8 @@ __all__ = ["Event", "Trajectory", "StaticCurve", "Equilibrium"]
 
 @dataclass(frozen=True)
 class Event:
-    """Something that ended a run early. ``kind`` is 'contact' (gap fell to the contact distance)."""
+    """Something that ended a run early. ``kind`` is 'contact' (gap fell to the contact distance) or
+    'divergence' (the tip deflection grew to the beam length: an unbounded motion)."""
 
     kind: str
     t: float  # nondimensional time

@@ -38,6 +38,8 @@ import math
 import numpy as np
 from scipy.linalg import blas, lapack
 
+from deafm.errors import SolverError
+
 from .banded import KL, KU, BandMatVec
 from .kernels import StretchKernel
 
@@ -55,7 +57,7 @@ term (beta1 ~ 3e7): measured on the MMS problem, 4 Newton iterations per step an
 the sample, against 2 and none with u + dt v."""
 
 
-class NewtonFailure(RuntimeError):
+class NewtonFailure(SolverError):
     """Newton did not converge in a generalized-alpha step (the caller may cut the step)."""
 
 

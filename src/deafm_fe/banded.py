@@ -68,6 +68,8 @@ class BandLayout:
         n = self.n
         diags, offsets = [], []
         for off in range(-KU, KL + 1):
+            if abs(off) >= n:  # a diagonal that does not exist on a tiny system (n = 2: one element)
+                continue
             j = np.arange(max(0, -off), min(n, n - off))
             diags.append(ab[KL + KU + off, j])
             offsets.append(-off)

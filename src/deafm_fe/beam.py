@@ -23,7 +23,16 @@ from .stability import classify, critical_voltage
 from .static import solve_static
 from .system import BeamSystem
 
-__all__ = ["BeamFE", "ModalResult"]
+__all__ = ["BeamFE", "ModalResult", "MAX_ELEMENTS"]
+
+#: Largest mesh accepted without ``force=True``: the round-off limit of double precision. The
+#: bending operator's condition number grows as h^-4 (eps * cond(K_t) measured 3.5e-10 (N/16)^4 at
+#: presets.paper(): 8.5e-8 at 64 elements, 3.4e-4 at 512) and the round-off floor of the static
+#: residual, 64 eps |eta K_b| |u| / F, as h^-3 (5.7e-8 at 64, 1.9e-3 at 2048, 0.13 at 8192). The static
+#: tip deflection at presets.paper() then differs from its 64-element value by 1.2e-5 (relative) at
+#: 2048 elements, 1.3e-3 at 4096 and 5 % at 8192; at 32768 Newton "converges" in one iteration to a
+#: meaningless state. 2048 keeps every quantity to better than 1e-4.
+MAX_ELEMENTS = 2048
 
 
 @dataclass
@@ -51,13 +60,29 @@ class BeamFE:
     load : s(x, t), distributed load (nondimensional, positive towards the sample) -- MMS hook
     tip_load : P(t), extra tip force (positive towards the sample) -- MMS hook. With it the natural
         condition reads (eta1 + eta2) w'''(1) = ... - eta3/(Z - w(1))^2 - P(t) (:mod:`deafm_fe.system`).
+    force : build a mesh finer than :data:`MAX_ELEMENTS` (the round-off limit) anyway.
 
     ``fe.system`` is the semi-discrete :class:`~deafm_fe.system.BeamSystem` (residual and exact
     tangents as functions of (u, u_t, u_tt, t)) on which every analysis here is built.
     """
 
     def __init__(self, params: Params, n_elements=32, formulation: str = "paper", mesh=None,
-                 load=None, tip_load=None):
+                 load=None, tip_load=None, *, force: bool = False):
+        if not isinstance(force, (bool, np.bool_)):
+            raise ValueError(f"force must be True or False, got {force!r}")
+        if mesh is None:
+            if isinstance(n_elements, (bool, np.bool_)) or not isinstance(n_elements, (int, np.integer)) \
+                    or n_elements < 1:
+                raise ValueError(f"n_elements must be an integer >= 1 (uniform mesh), got {n_elements!r}")
+            count = int(n_elements)
+        else:
+            count = int(np.size(mesh)) - 1
+        if count > MAX_ELEMENTS and not force:
+            raise ValueError(
+                f"n_elements = {count} exceeds the round-off limit MAX_ELEMENTS = {MAX_ELEMENTS}: the bending "
+                f"operator's condition number grows as h^-4 (about {3.5e-10 * (count / 16) ** 4:.1e} / eps "
+                f"here), so static tip deflections lose digits (1.3e-3 relative at 4096 elements, 5 % at 8192) "
+                f"and Newton's residual test loses its meaning; pass force=True to build it anyway")
         self.system = BeamSystem(params, n_elements, formulation, mesh, load, tip_load)
         self.params = params
         self.formulation = formulation

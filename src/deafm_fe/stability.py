@@ -92,7 +92,7 @@ def critical_voltage(system, phi_max: float | None = None, n_scan: int = 40, rto
         n_eval += 1
         s = system.with_params(p.replace(phi_dc=phi, phi_ac=0.0))
         try:
-            u, _ = solve_static(s, u_start)
+            u, _ = solve_static(s, u_start, continuation=False)
         except StaticSolveError:
             return "divergence", None, None  # no equilibrium near the branch: fold
         kind, lam = classify(s, u, k)

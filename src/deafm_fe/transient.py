@@ -221,6 +221,15 @@ def _options(options):
     return dict(OPTIONS, **options)
 
 
+def _number(name, value, allowed, hi=math.inf, lo=0.0):
+    """A float in (lo, hi) (lo included when > 0), or ValueError naming ``name``, its value and ``allowed``."""
+    ok = (not isinstance(value, (bool, np.bool_)) and isinstance(value, (int, float, np.integer, np.floating))
+          and math.isfinite(value) and (value >= lo if lo > 0 else value > lo) and value < hi)
+    if not ok:
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    return float(value)
+
+
 def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **options):
     """Integrate from t = 0 to ``t_end`` (nondimensional); returns a Trajectory (module docstring).
 
@@ -238,15 +247,29 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     rho_inf, rtol, atol, energy, snapshots = o["rho_inf"], o["rtol"], o["atol"], o["energy"], o["snapshots"]
     store_states, newton_tol, max_newton, max_step = (o["store_states"], o["newton_tol"], o["max_newton"],
                                                       o["max_step"])
-    t_end = float(t_end)
-    if not (math.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"t_end must be a finite number > 0, got {t_end!r}")
-    if dt is not None and not (math.isfinite(float(dt)) and float(dt) > 0):
-        raise ValueError(f"dt must be a finite number > 0 or None, got {dt!r}")
-    if not contact_gap > 0:
-        raise ValueError(f"contact_gap must be > 0 (metres), got {contact_gap!r}")
-    if snapshots is not None and (isinstance(snapshots, bool) or int(snapshots) != snapshots or snapshots < 1):
+    t_end = _number("t_end", t_end, "a finite number > 0")
+    if dt is not None:
+        dt = _number("dt", dt, "a finite number > 0 or None (T1/100)")
+    contact_gap = _number("contact_gap", contact_gap, "a finite number > 0 (metres)")
+    if snapshots is not None and (isinstance(snapshots, bool) or not isinstance(snapshots, (int, np.integer))
+                                  or snapshots < 1):
         raise ValueError(f"snapshots must be a positive integer or None, got {snapshots!r}")
+    rtol = _number("rtol", rtol, "a number in [100 eps, 1)", hi=1.0, lo=100 * np.finfo(float).eps)
+    atol = _number("atol", atol, "a finite number > 0")
+    newton_tol = _number("newton_tol", newton_tol, "a number in (0, 1) (relative)", hi=1.0)
+    if not (isinstance(max_step, (int, float, np.integer, np.floating)) and not isinstance(max_step, bool)
+            and max_step > 0):
+        raise ValueError(f"max_step must be a number > 0 (inf: unbounded), got {max_step!r}")
+    if isinstance(max_newton, bool) or not isinstance(max_newton, (int, np.integer)) or max_newton < 1:
+        raise ValueError(f"max_newton must be an integer >= 1 (Newton iterations per step), got {max_newton!r}")
+    if isinstance(rho_inf, bool) or not isinstance(rho_inf, (int, float, np.integer, np.floating)) \
+            or not 0.0 <= rho_inf <= 1.0:
+        raise ValueError(f"rho_inf must be a number in [0, 1], got {rho_inf!r}")
+    for name, flag in (("energy", energy), ("store_states", store_states)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise ValueError(f"{name} must be True or False, got {flag!r}")
+    if not isinstance(scheme, str):
+        raise ValueError(f"scheme must be 'generalized-alpha' or one of {sorted(_MOL_METHODS)}, got {scheme!r}")
     s = fe.system
     L = s.params.L
     gc = contact_gap / L

@@ -22,6 +22,10 @@ Contact (docs/reference.md#e10): a terminal event stops the run when the gap Z -
 'contact'. Inside the right-hand side the gap is clipped at half the contact distance, so a trial
 step of the implicit solver that overshoots the sample never evaluates the singular law (no NaN);
 accepted steps are unaffected down to that distance, and the event ends the run before it.
+
+Divergence: a second terminal event stops the run when the tip deflection |w(1)| reaches the
+beam length (:data:`DIVERGENCE_TIP`, nondimensional 1): status 1 with an Event of kind
+'divergence' and a message saying so, instead of a solver failure with values growing without bound.
 """
 
 from __future__ import annotations
@@ -39,6 +43,8 @@ __all__ = ["simulate", "METHODS", "MODELS", "OPTIONS"]
 METHODS = ("BDF", "Radau", "LSODA")
 MODELS = ("full", "cubic")
 _RTOL_MIN = 100 * np.finfo(float).eps  # scipy's floor for rtol in BDF/Radau/LSODA
+#: Nondimensional tip deflection |w(1)| at which a run is stopped as diverged (one beam length).
+DIVERGENCE_TIP = 1.0
 
 
 def _positive(name, value):
@@ -235,11 +241,11 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **optio
     """
     t_end, contact_gap, opt = _check_options(rom, t_end, contact_gap, options)
     y0 = _initial_state(rom, W0, Wdot0, contact_gap, opt)
-    fun, jac, contact, counter = _setup(rom, opt, contact_gap)
+    fun, jac, events, counter = _setup(rom, opt, contact_gap)
     # scipy's own step-size arithmetic may underflow harmlessly (nextafter at t = 0)
     with np.errstate(under="ignore"):
         sol = solve_ivp(fun, (0.0, t_end), y0, method=opt["method"], jac=jac, rtol=opt["rtol"],
-                        atol=opt["atol"], t_eval=opt["t_eval"], max_step=opt["max_step"], events=[contact])
+                        atol=opt["atol"], t_eval=opt["t_eval"], max_step=opt["max_step"], events=events)
     return _result(rom, sol, opt, contact_gap, counter)
 
 
@@ -263,8 +269,9 @@ def _check_options(rom, t_end, contact_gap, options):
     if model == "cubic" and n != 1:
         raise ValueError(f"model='cubic' (Eq. 37/45) is single-mode; this ROM has n_modes={n}")
     opt["rtol"], opt["atol"] = _positive("rtol", opt["rtol"]), _positive("atol", opt["atol"])
-    if opt["rtol"] < _RTOL_MIN:  # scipy would raise it silently (with a warning) to this floor
-        raise ValueError(f"rtol must be >= 100 * machine epsilon = {_RTOL_MIN:.3g}, got {opt['rtol']!r}")
+    if not _RTOL_MIN <= opt["rtol"] < 1.0:  # scipy would raise it silently (with a warning) to the floor
+        raise ValueError(f"rtol must be in [100 * machine epsilon = {_RTOL_MIN:.3g}, 1) (a relative "
+                         f"error), got {opt['rtol']!r}")
     for name in ("keep_constant", "keep_vac2"):
         if not isinstance(opt[name], (bool, np.bool_)):
             raise ValueError(f"{name} must be True or False, got {opt[name]!r}")
@@ -355,7 +362,13 @@ def _setup(rom, opt, contact_gap):
 
     contact.terminal = True
     contact.direction = -1
-    return fun, jac, contact, counter
+
+    def divergence(t, y):
+        return DIVERGENCE_TIP - abs(p @ y[:n])
+
+    divergence.terminal = True
+    divergence.direction = -1
+    return fun, jac, [contact, divergence], counter
 
 
 def _result(rom, sol, opt, contact_gap, counter):
@@ -374,6 +387,17 @@ def _result(rom, sol, opt, contact_gap, counter):
         event = Event("contact", te, gap_e,
                       f"tip reached the contact distance {contact_gap:.6g} m at t = {te:.9g} "
                       f"(nondimensional; {prm.to_seconds(te):.6g} s), gap {gap_e:.6g} m")
+    elif sol.status == 1 and sol.t_events[1].size:
+        te, ye = float(sol.t_events[1][0]), sol.y_events[1][0]
+        if t.size == 0 or t[-1] < te:
+            t = np.append(t, te)
+            Y = np.column_stack([Y, ye]) if Y.size else ye[:, None]
+        gap_e = float((Z_nd - p @ ye[:n]) * L)
+        event = Event("divergence", te, gap_e,
+                      f"diverged: the tip deflection |w(L)| grew to the beam length L = {L:.6g} m at "
+                      f"t = {te:.9g} (nondimensional; {prm.to_seconds(te):.6g} s): the motion is "
+                      "unbounded from this initial state, far outside the small-deflection model "
+                      "(Eq. 19); the run was stopped there")
     Q, Qd = Y[:n], Y[n:]
     w1 = p @ Q
     info = dict(nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_steps=int(sol.t.size), method=opt["method"],

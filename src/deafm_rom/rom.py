@@ -26,7 +26,28 @@ from deafm.constants import CONTACT_GAP
 from deafm.params import Params
 from deafm.shapes import Modes, g
 
-__all__ = ["ROM"]
+__all__ = ["ROM", "MAX_MODES", "coefficient_memory"]
+
+#: Largest ``n_modes`` accepted without ``force=True``: the memory of the Galerkin tensors. Y9
+#: (Eq. 28) has n^4 entries and is symmetrised over its last three indices, so building the
+#: coefficients holds about 3.5 such arrays at once (tracemalloc peak measured 3.2 x 8 n^4 bytes at
+#: n = 32, 2.4 x at 24); every right-hand side of ``simulate`` then costs n^4 operations. 64 modes
+#: need about 0.47 GB; 200 modes about 45 GB.
+MAX_MODES = 64
+
+
+def coefficient_memory(n_modes: int) -> float:
+    """Estimated peak bytes to build the n-mode coefficients (:data:`MAX_MODES`)."""
+    return 3.5 * 8.0 * float(n_modes) ** 4
+
+
+def _physical_memory():
+    try:
+        import os
+
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - not POSIX
+        return None
 
 
 class ROM:
@@ -44,14 +65,29 @@ class ROM:
     n_quad : int, optional
         Gauss-Legendre points for the coefficients (default
         :func:`deafm_rom.coefficients.default_n_quad`).
+    force : bool
+        Accept ``n_modes`` above :data:`MAX_MODES` (never above the machine's memory).
     """
 
     def __init__(self, params: Params, n_modes: int = 1, formulation: str = "paper",
-                 n_quad: int | None = None):
+                 n_quad: int | None = None, *, force: bool = False):
         if not isinstance(params, Params):
             raise ValueError(f"params must be a deafm_rom.Params, got {type(params).__name__}")
         if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
             raise ValueError(f"n_modes must be an integer >= 1, got {n_modes!r}")
+        if not isinstance(force, (bool, np.bool_)):
+            raise ValueError(f"force must be True or False, got {force!r}")
+        need = coefficient_memory(n_modes)
+        if n_modes > MAX_MODES and not force:
+            raise ValueError(f"n_modes = {n_modes} exceeds MAX_MODES = {MAX_MODES}: the order-4 Galerkin "
+                             f"tensor Y9 (Eq. 28) needs about {need / 1e9:.3g} GB to build "
+                             f"({coefficient_memory(MAX_MODES) / 1e9:.2g} GB at the limit) and every "
+                             "right-hand side n^4 operations; pass force=True to try anyway")
+        phys = _physical_memory()
+        if phys is not None and need > phys:
+            raise ValueError(f"n_modes = {n_modes} needs about {need / 1e9:.3g} GB for the Galerkin "
+                             f"tensors, more than this machine's {phys / 1e9:.3g} GB of memory "
+                             "(refused even with force=True)")
         if formulation not in FORMULATIONS:
             raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
         if n_quad is not None and (isinstance(n_quad, bool) or not isinstance(n_quad, (int, np.integer))
@@ -189,14 +225,20 @@ class ROM:
     def free_vibration(self, t, a0, beta0=0.0):
         """Eq. 38 with this model's omega0, alpha_q (first mode). Raises ValueError when omega0 is
         undefined (omega0^2 <= 0, see :attr:`Coefficients.omega0`)."""
-        from .multiple_scales import free_vibration
+        from .multiple_scales import _check_real, free_vibration
 
+        _check_real("a0", a0)
+        if a0 < 0:
+            raise ValueError(f"a0 (the amplitude of Eq. 38) must be >= 0, got {a0!r}")
         c = self.coefficients
         return free_vibration(t, a0, beta0, c.omega0, c.alpha_q, c.alpha_c)
 
     def backbone(self, a):
-        """Eq. 39: omega(a) with this model's omega0, alpha_q, alpha_c."""
-        from .multiple_scales import backbone
+        """Eq. 39: omega(a) with this model's omega0, alpha_q, alpha_c; ``a`` amplitudes >= 0."""
+        from .multiple_scales import backbone, _finite_array
+
+        if np.any(_finite_array("a", a) < 0):
+            raise ValueError(f"a (the amplitude of Eq. 38) must be >= 0, got {a!r}")
 
         c = self.coefficients
         return backbone(a, c.omega0, c.alpha_q, c.alpha_c)

@@ -24,10 +24,12 @@ import numpy as np
 
 from deafm.api import ROUND_OFF_FACTOR
 from deafm.constants import CONTACT_GAP
-from deafm.continuation import StartError, trace_branch
+from deafm.continuation import ContinuationError, StartError, trace_branch
+from deafm.errors import StaticSolveError
 from deafm.results import Equilibrium, StaticCurve
 
-__all__ = ["equilibrium", "force_scale", "frequencies", "linear_eigenvalues", "static_curve"]
+__all__ = ["equilibrium", "force_scale", "frequencies", "linear_eigenvalues", "static_curve",
+           "StaticSolveError"]
 
 _EPS = np.finfo(float).eps
 _IMAG_TOL = 1e-10  # |Im lam| below this fraction of max|lam| counts as real (rounding)
@@ -81,7 +83,11 @@ def equilibrium(rom, guess=None, *, tol=1e-12, max_iter=50) -> Equilibrium:
     the FE (:mod:`deafm.api`). ``info``: ``iterations``, ``residual_norms``, ``relative_residuals``
     and ``step_norms`` (inf-norms per iteration, for checking the quadratic convergence),
     ``eigenvalues`` (of M^{-1} K_t). A step that would put the tip through the sample is halved.
-    Raises RuntimeError when Newton does not converge.
+    When Newton from the guess does not converge, the equilibrium is sought along the load path
+    (voltage and tip force scaled by a fraction 0 -> 1 from the unloaded beam, pseudo-arclength
+    continuation); ``info['load_continuation']`` then says so. Raises
+    :class:`deafm.errors.StaticSolveError` (a RuntimeError) with ``diagnostics['cause']`` "fold"
+    (a located fold of that path: the evidence that no equilibrium exists) or why it failed.
     """
     n = rom.n_modes
     W = np.zeros(n) if guess is None else _modal_vector("guess", guess, n)
@@ -91,6 +97,35 @@ def equilibrium(rom, guess=None, *, tol=1e-12, max_iter=50) -> Equilibrium:
         raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
     if not rom.nd.Z - rom.tip(W) > 0:
         raise ValueError(f"guess puts the tip at or beyond the sample (w(1) = {rom.tip(W)!r} >= Z)")
+    try:
+        W, it, res, rel, steps = _newton(rom, W, tol, max_iter)
+        extra = {}
+    except _Stall as first:
+        W1, extra = _load_path(rom)
+        try:
+            W, it, res, rel, steps = _newton(rom, W1, tol, max_iter)
+        except _Stall as stall:
+            raise StaticSolveError(f"equilibrium: the load continuation reached the full load but Newton "
+                                   f"did not polish it: {stall}", cause=stall.cause,
+                                   residual_norms=stall.res, u_last=stall.W, **extra) from None
+        extra["first_attempt"] = {"message": str(first), "cause": first.cause, "residual_norms": first.res}
+    Z = rom.nd.Z
+    lam = linear_eigenvalues(rom, W)
+    w1 = rom.tip(W)
+    L = rom.params.L
+    return Equilibrium(u=W, tip=float(w1 * L), gap=float((Z - w1) * L), stable=_is_stable(lam),
+                       info={"iterations": it, "residual_norms": res, "relative_residuals": rel,
+                             "step_norms": steps, "eigenvalues": lam, "tol": tol, **extra})
+
+
+class _Stall(Exception):
+    def __init__(self, message, cause, res, W):
+        super().__init__(message)
+        self.cause, self.res, self.W = cause, res, W
+
+
+def _newton(rom, W, tol, max_iter):
+    """Newton with the exact Jacobian (steps halved while they cross the sample); raises _Stall."""
     Z = rom.nd.Z
     res, rel, steps = [], [], []
     for it in range(max_iter + 1):
@@ -99,25 +134,72 @@ def equilibrium(rom, guess=None, *, tol=1e-12, max_iter=50) -> Equilibrium:
         res.append(float(np.max(np.abs(R))))
         rel.append(res[-1] / F if F > 0 else 0.0)
         if res[-1] <= tol * F + ROUND_OFF_FACTOR * _EPS * F:
-            break
-        if it == max_iter:
-            raise RuntimeError(f"equilibrium: Newton did not converge in {max_iter} iterations "
-                               f"(last step {steps[-1]:.3e}, relative residual {rel[-1]:.3e}, tol {tol!r})")
-        dW = -np.linalg.solve(K, R)
+            return W, it, res, rel, steps
+        if it == max_iter or not np.isfinite(res[-1]):
+            raise _Stall(f"Newton did not converge in {max_iter} iterations (last step "
+                         f"{steps[-1] if steps else float('nan'):.3e}, relative residual {rel[-1]:.3e}, "
+                         f"tol {tol!r})", "max_iter", res, W)
+        try:
+            dW = -np.linalg.solve(K, R)
+        except np.linalg.LinAlgError as exc:
+            raise _Stall(f"singular Jacobian at iteration {it}", "stall", res, W) from exc
         step = 1.0
         while not Z - rom.tip(W + step * dW) > 0:
             step *= 0.5
             if step < 1e-12:
-                raise RuntimeError("equilibrium: Newton step keeps crossing the sample (no equilibrium "
-                                   "with a positive gap near the guess)")
+                raise _Stall("Newton step keeps crossing the sample", "contact", res, W)
         W = W + step * dW
         steps.append(float(np.max(np.abs(step * dW))))
-    lam = linear_eigenvalues(rom, W)
-    w1 = rom.tip(W)
-    L = rom.params.L
-    return Equilibrium(u=W, tip=float(w1 * L), gap=float((Z - w1) * L), stable=_is_stable(lam),
-                       info={"iterations": it, "residual_norms": res, "relative_residuals": rel,
-                             "step_norms": steps, "eigenvalues": lam, "tol": tol})
+
+
+def _load_path(rom):
+    """Equilibrium at the full load by continuation in the load fraction lam from the unloaded beam
+    (W = 0 at lam = 0): V -> lam V and f -> lam f (Eq. 22) in R (Eq. 27 at rest). Returns
+    (W, info); raises StaticSolveError naming a located fold (the evidence of no equilibrium) or
+    why the path ended."""
+    V, p, Z, L = rom.nd.V_DC, rom.p, rom.nd.Z, rom.params.L
+    c = rom.coefficients
+
+    def residual(W, lam):
+        f = rom.lift(p @ W)[0]
+        return rom.force(W, lam * V, lam * f)
+
+    def jac_u(W, lam):
+        f, f1, _, _ = rom.lift(p @ W)
+        dRdW, dRdf = rom.force_jacobian(W, lam * V, lam * f, lam * f1)
+        return dRdW + np.outer(dRdf, lam * f1 * p)
+
+    def jac_lam(W, lam):
+        f, f1, _, _ = rom.lift(p @ W)
+        _, dRdf = rom.force_jacobian(W, lam * V, lam * f, lam * f1)
+        return V * (c.Y10 @ W + c.Y11 * (lam * f)) + dRdf * f
+
+    def stop(W, lam):
+        return not Z - p @ W > 0
+
+    try:
+        br = trace_branch(residual, jac_u, jac_lam, np.zeros(rom.n_modes), 0.0, lam_bounds=(-1.0, 1.0),
+                          ds=0.05, ds_max=0.25, direction=1, max_steps=400, tol=1e-12, stop=stop,
+                          stability=lambda W, lam, J: True)
+    except ContinuationError as exc:
+        raise StaticSolveError(f"equilibrium: no equilibrium found; the load continuation could not "
+                               f"start ({exc})", cause="stall") from exc
+    info = {"load_continuation": {"steps": br.info["n_steps"], "reason": br.info["reason"],
+                                  "lam_reached": float(br.lam[-1])}}
+    folds = [f for f in br.folds if 0.0 < f.lam < 1.0]
+    if folds:
+        f = folds[0]
+        raise StaticSolveError(
+            f"equilibrium: no equilibrium; the load path from the unloaded beam has a fold (limit "
+            f"point) at {f.lam:.6g} of the load (voltage and tip force), tip deflection "
+            f"{(p @ f.u) * L:.6g} m there (the jump to contact or pull-in)", cause="fold",
+            fold_load_fraction=float(f.lam), u_fold=f.u, u_last=br.u[-1], **info)
+    if br.lam[-1] != 1.0:
+        raise StaticSolveError(
+            f"equilibrium: no equilibrium found; the load continuation ended at {br.lam[-1]:.6g} of "
+            f"the load ({br.info['reason']}) without locating a fold",
+            cause="contact" if br.info["reason"] == "stop" else "stall", u_last=br.u[-1], **info)
+    return br.u[-1], info
 
 
 def frequencies(rom, k=1, *, about=None):

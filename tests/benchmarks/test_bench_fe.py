@@ -29,7 +29,7 @@ SIZES = [32, 256, 1024, 4096, 10000]
 
 
 def _start(n):
-    fe = BeamFE(presets.paper(), n, "paper")
+    fe = BeamFE(presets.paper(), n, "paper", force=True)  # 4096, 10^4: past MAX_ELEMENTS, timing only
     s = fe.system
     m = Modes(1)
     u = fe.equilibrium().u
@@ -136,7 +136,7 @@ from deafm import presets
 from deafm.shapes import Modes
 out = []
 for n in json.loads(sys.argv[1]):
-    fe = BeamFE(presets.paper(), n, "paper")
+    fe = BeamFE(presets.paper(), n, "paper", force=True)  # 4096, 10^4: past MAX_ELEMENTS, timing only
     s = fe.system
     m = Modes(1)
     u = fe.equilibrium().u

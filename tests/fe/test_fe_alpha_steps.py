@@ -120,7 +120,12 @@ def test_newton_that_cannot_converge_at_any_step_is_status_minus_one():
     # the stretching term makes the step nonlinear: with no Newton iteration allowed the step is
     # cut until the predictor u + h v is exact to round-off (h ~ 1e-9 here), which would creep;
     # the run must end with status -1 and a message instead
+    # (simulate refuses max_newton=0 as a user argument; the integrator underneath still allows it)
+    from deafm_fe.transient import _Recorder, _run_alpha, initial_state
+
     fe = BeamFE(presets.paper(), 4)
-    tr = fe.simulate(0.01, W0=1e-4, dt=1e-3, max_newton=0, energy=False)
+    u0, v0 = initial_state(fe, W0=1e-4)
+    tr = _run_alpha(fe, _Recorder(fe, False, None, False), u0, v0, 0.01, 1e-3, 1.0,
+                    1.65e-10 / fe.params.L, 1e-10, 0)
     assert tr.status == -1 and tr.event is None and len(tr.t) == 1
     assert "cut sub-steps did not cover" in tr.message or "halvings" in tr.message, tr.message
