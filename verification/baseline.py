@@ -21,7 +21,7 @@ import json
 import math
 from pathlib import Path
 
-__all__ = ["SCHEMAS", "load_baseline", "compare"]
+__all__ = ["SCHEMAS", "load_baseline", "compare", "structure_problem"]
 
 #: results.json schemas a baseline may have (1: no ``basis`` on the checks).
 SCHEMAS = ("deafm-verify/1", "deafm-verify/2")
@@ -40,7 +40,41 @@ def load_baseline(path) -> dict:
     schema = data.get("schema")
     if schema not in SCHEMAS:
         raise ValueError(f"--baseline: {str(path)!r} has schema {schema!r}; readable schemas are {SCHEMAS}")
+    problem = structure_problem(data)
+    if problem:
+        raise ValueError(f"--baseline: {str(path)!r} has schema {schema!r} but not its structure: {problem}")
     return data
+
+
+def structure_problem(data) -> str | None:
+    """What :func:`compare` would trip over in a baseline document (None when it can be compared):
+    ``cases`` a list of objects with a string ``id`` and a list ``checks`` of objects with a string
+    ``name``, a boolean ``passed`` (if present), ``basis`` a string or null (if present)."""
+    cases = data.get("cases")
+    if not isinstance(cases, list):
+        return f"'cases' must be a list, got {type(cases).__name__}"
+    for i, case in enumerate(cases):
+        where = f"cases[{i}]"
+        if not isinstance(case, dict):
+            return f"{where} must be an object, got {type(case).__name__}"
+        if not isinstance(case.get("id"), str):
+            return f"{where}.id must be a string, got {case.get('id')!r}"
+        checks = case.get("checks", [])
+        if not isinstance(checks, list):
+            return f"{where}.checks must be a list, got {type(checks).__name__}"
+        for j, c in enumerate(checks):
+            w = f"{where}.checks[{j}]"
+            if not isinstance(c, dict):
+                return f"{w} must be an object, got {type(c).__name__}"
+            if not isinstance(c.get("name"), str):
+                return f"{w}.name must be a string, got {c.get('name')!r}"
+            if "passed" in c and not isinstance(c["passed"], bool):
+                return f"{w}.passed must be true or false, got {c['passed']!r}"
+            if c.get("basis") is not None and not isinstance(c["basis"], str):
+                return f"{w}.basis must be a string or null, got {c['basis']!r}"
+        if "status" in case and not isinstance(case["status"], str):
+            return f"{where}.status must be a string, got {case['status']!r}"
+    return None
 
 
 def _checks(data) -> dict:

@@ -5,6 +5,11 @@ progress on stderr and returns a non-zero exit code when a check fails, a case r
 not produce a check it declares, a module of deafm / deafm_rom / deafm_fe fails to import, or (with
 ``--baseline``) a value drifted beyond its tolerance from the earlier results.json. The verdict
 line counts the checks by basis (independent, cross-model, consistency).
+
+Under faults (:mod:`verification.outdir`): the baseline is read and its structure checked before
+anything runs; the report is built in a sibling staging folder and swapped in at the end, so
+Ctrl-C (the workers are killed at once; exit 130) leaves DIR exactly as it was; a second run into
+the same DIR is refused while the first holds its lock.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ def register(subparsers) -> None:
 def main(args) -> int:
     from . import baseline as bl
     from .registry import case_ids, import_failures, load_case, run_cases
+    from .outdir import OutputFolder
     from .report import build_results, failed, headline, write_report
 
     if args.list:
@@ -49,25 +55,32 @@ def main(args) -> int:
     ids = case_ids() if not args.only else list(dict.fromkeys(args.only))
     for cid in ids:
         load_case(cid)  # ValueError naming the unknown id and the known ones
-    base = bl.load_baseline(args.baseline) if args.baseline else None
+    base = bl.load_baseline(args.baseline) if args.baseline else None  # schema and structure, now
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    print(f"deafm verify: {len(ids)} cases, {'quick' if args.quick else 'full'} variant, "
-          f"{args.jobs} job(s), output in {out}", file=sys.stderr, flush=True)
-    t0 = time.perf_counter()
-    # a module of deafm_* that fails to import fails the run; checked in a thread while the workers run
-    broken: dict = {}
-    probe = threading.Thread(target=lambda: broken.update(import_failures()), daemon=True)
-    probe.start()
-    cases = run_cases(ids, out, quick=args.quick, jobs=args.jobs)
-    probe.join()
-    wall = time.perf_counter() - t0
-    results = build_results(cases, quick=args.quick, wall_time=wall, jobs=args.jobs, import_errors=broken)
-    if base is not None:
-        cmp = bl.compare(results, base)
-        cmp["file"] = str(args.baseline)
-        results["baseline"] = cmp
-    js, page = write_report(results, out)
+    try:
+        with OutputFolder(out) as folder:
+            print(f"deafm verify: {len(ids)} cases, {'quick' if args.quick else 'full'} variant, "
+                  f"{args.jobs} job(s), output in {out}", file=sys.stderr, flush=True)
+            t0 = time.perf_counter()
+            # a module of deafm_* that fails to import fails the run; checked in a thread meanwhile
+            broken: dict = {}
+            probe = threading.Thread(target=lambda: broken.update(import_failures()), daemon=True)
+            probe.start()
+            cases = run_cases(ids, folder.staging, quick=args.quick, jobs=args.jobs)
+            probe.join()
+            wall = time.perf_counter() - t0
+            results = build_results(cases, quick=args.quick, wall_time=wall, jobs=args.jobs,
+                                    import_errors=broken)
+            if base is not None:
+                cmp = bl.compare(results, base)
+                cmp["file"] = str(args.baseline)
+                results["baseline"] = cmp
+            write_report(results, folder.staging)
+            folder.commit()
+    except KeyboardInterrupt:
+        print(f"deafm verify: interrupted; {out} is left as it was before the run", file=sys.stderr)
+        return 130
+    page = out / "index.html"
     s = results["summary"]
     b = results.get("baseline") or {}
     drift = "; the baseline comparison failed (below)" if b.get("flagged") or b.get("missing") else ""

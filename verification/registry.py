@@ -202,6 +202,30 @@ def run_case(case_id: str, out_dir, quick: bool = False) -> dict:
     return res.as_dict()
 
 
+def _worker_init() -> None:
+    """Workers ignore SIGINT: the parent decides (Ctrl-C reaches the whole process group) and
+    kills them (:func:`_kill_pool`), so no worker finishes its case and writes after an interrupt."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _kill_pool(pool) -> None:
+    """Kill the pool's worker processes at once and wait (briefly) until they are gone."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # no public handle on them
+    for proc in procs:
+        try:
+            proc.kill()
+        except (OSError, ValueError):
+            pass
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        try:
+            proc.join(1.0)
+        except (OSError, ValueError, AssertionError):
+            pass
+
+
 def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, isolate: bool = True) -> list[dict]:
     """Run the cases ``ids`` (in that order in the result), ``jobs`` worker processes at a time
     (``isolate=False``: all in this process, one after the other).
@@ -234,12 +258,18 @@ def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, i
     try:
         from concurrent.futures import as_completed
 
-        with ProcessPoolExecutor(max_workers=min(int(jobs), n) or 1, mp_context=mp.get_context("spawn")) as pool:
+        pool = ProcessPoolExecutor(max_workers=min(int(jobs), n) or 1, mp_context=mp.get_context("spawn"),
+                                   initializer=_worker_init)
+        try:
             futures = {pool.submit(run_case, cid, str(out_dir), quick): cid for cid in ids}
             for i, fut in enumerate(as_completed(futures), 1):
                 cid = futures[fut]
                 results[cid] = fut.result()
                 progress(i, n, results[cid])
+        except BaseException:  # KeyboardInterrupt above all: stop the workers now, not after their case
+            _kill_pool(pool)
+            raise
+        pool.shutdown()
     finally:
         for k, v in saved.items():
             if v is None:

@@ -1,0 +1,163 @@
+"""``deafm verify`` under faults (issue 9): a baseline with the wrong structure is refused before the
+run; Ctrl-C at a random moment leaves the output folder exactly as it was and ends within ~1 s;
+concurrent runs into one folder are refused by a lock, a stale lock is taken over."""
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from deafm.cli import main
+
+FAST = ["sec5-coefficients", "fig12"]  # one case without figures, one with (quick: ~2 s together)
+
+
+def snapshot(folder: Path) -> dict:
+    """File names and bytes of a folder (recursively); {} when it does not exist."""
+    if not folder.exists():
+        return {}
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def siblings(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.parent.iterdir() if p.name != folder.name)
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    """A finished quick report of FAST (the 'before' state of the interrupt test)."""
+    out = tmp_path_factory.mktemp("verify") / "report"
+    assert main(["verify", "--quick", "--only", *FAST, "--out", str(out)]) == 0
+    return out
+
+
+def test_baseline_with_the_wrong_structure_is_refused_before_the_run(tmp_path, capsys, report):
+    data = json.loads((report / "results.json").read_text())
+    data["cases"][0]["checks"] = {"not": "a list"}
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    out = tmp_path / "out"
+    t0 = time.perf_counter()
+    assert main(["verify", "--quick", "--only", "fig12", "--out", str(out), "--baseline", str(bad)]) == 2
+    assert time.perf_counter() - t0 < 1.0  # fig12 alone takes ~2 s: nothing ran
+    err = capsys.readouterr().err
+    assert "cases[0].checks must be a list" in err and "not its structure" in err
+    assert not out.exists()
+    data["cases"][0]["checks"] = [{"name": 3}]
+    bad.write_text(json.dumps(data))
+    assert main(["verify", "--only", "fig12", "--out", str(out), "--baseline", str(bad)]) == 2
+    assert "cases[0].checks[0].name must be a string, got 3" in capsys.readouterr().err
+
+
+def test_a_live_lock_refuses_a_second_run_and_a_stale_one_is_taken_over(tmp_path, capsys):
+    out = tmp_path / "rep"
+    lock = tmp_path / ".rep.lock"
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        lock.write_text(f"{holder.pid}\n")
+        assert main(["verify", "--only", "sec5-coefficients", "--out", str(out)]) == 2
+        assert f"another deafm verify (pid {holder.pid})" in capsys.readouterr().err
+        assert not out.exists() and lock.read_text() == f"{holder.pid}\n"
+    finally:
+        holder.kill()
+        holder.wait()
+    # the holder is gone: its lock (and staging folder) are stale
+    (tmp_path / f".rep.staging-{holder.pid}").mkdir()
+    assert main(["verify", "--only", "sec5-coefficients", "--out", str(out)]) == 0
+    assert (out / "results.json").exists()
+    assert siblings(out) == []  # lock released, staging folders gone
+
+
+def test_a_folder_that_is_not_a_report_is_refused(tmp_path, capsys):
+    other = tmp_path / "notes"
+    other.mkdir()
+    (other / "thesis.tex").write_text("mine")
+    assert main(["verify", "--only", "sec5-coefficients", "--out", str(other)]) == 2
+    assert "not a deafm verify report" in capsys.readouterr().err
+    assert snapshot(other) == {"thesis.tex": b"mine"}
+
+
+def _interrupt(proc, delay, out):
+    """Wait until the run has started (its first stderr line), then ``delay`` s, then SIGINT; record
+    the return code, stderr, the time from the signal to the run's "interrupted" line (workers
+    killed, staging folder removed) and to the end of the process (plus interpreter shutdown)."""
+    first = proc.stderr.readline()
+    time.sleep(delay)
+    sent = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    lines, said = [first], None
+    for line in proc.stderr:
+        lines.append(line)
+        if said is None and "interrupted;" in line:
+            said = time.perf_counter() - sent
+    proc.wait(timeout=30)
+    out.update(code=proc.returncode, err="".join(lines), said=said, lag=time.perf_counter() - sent)
+
+
+def _interrupted_runs(report, tmp_path, n_batches, seed):
+    """``4 n_batches`` runs, 4 at a time, each into its own copy of a finished report, interrupted
+    at a random moment of the run (0 to 2.5 s after it started; FAST takes ~2-4 s: the worker's
+    start-up, the cases, the report, the swap). Checks each folder; returns (codes, said, lags)."""
+    import shutil
+    import threading
+
+    rng = random.Random(seed)
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    codes, said, lags = [], [], []
+    for batch in range(n_batches):
+        folders = [tmp_path / f"b{batch}-{k}" / "report" for k in range(4)]
+        for f in folders:
+            shutil.copytree(report, f)
+        before = [snapshot(f) for f in folders]
+        assert all("results.json" in b and any(k.endswith(".png") for k in b) for b in before)
+        runs = []
+        for f in folders:
+            proc = subprocess.Popen([sys.executable, "-c", "import sys; from deafm.cli import main; "
+                                     "sys.exit(main(sys.argv[1:]))", "verify", "--quick", "--only", *FAST,
+                                     "--jobs", "1", "--out", str(f)],
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
+            res = {}
+            th = threading.Thread(target=_interrupt, args=(proc, rng.uniform(0.0, 2.5), res))
+            th.start()
+            runs.append((th, res))
+        for (th, res), f, b in zip(runs, folders, before):
+            th.join(60)
+            codes.append(res["code"])
+            lags.append(res["lag"])
+            if res["code"] == 0:  # finished before the signal: the new report is in place
+                assert set(snapshot(f)) == set(b), res["err"]
+                continue
+            assert res["code"] == 130 and "left as it was before the run" in res["err"], res["err"]
+            said.append(res["said"])
+            assert snapshot(f) == b, res["err"]  # names and bytes
+            assert siblings(f) == [], res["err"]  # no staging folder or lock left behind
+    print("return codes", codes, "signal -> 'interrupted' max", max(said, default=None),
+          "signal -> exit max", max(lags))
+    return codes, said, lags
+
+
+def _check_timing(said, lags):
+    # the run stops within a second of the signal (measured 0.01 s on an idle machine); the
+    # interpreter's shutdown after it (numpy, scipy, matplotlib unloaded: 0.2-0.3 s idle, up to
+    # 2.4 s at load average 7 on 2 cores) is not the run's and is bounded loosely
+    assert max(said) < 1.0, said
+    assert max(lags) < 5.0, lags
+
+
+def test_sigint_at_random_moments_leaves_the_folder_exactly_as_before(report, tmp_path):
+    codes, said, lags = _interrupted_runs(report, tmp_path, 1, seed=9)
+    assert codes.count(130) >= 3, codes
+    _check_timing(said, lags)
+
+
+@pytest.mark.slow
+def test_sigint_twenty_times_leaves_the_folder_exactly_as_before(report, tmp_path):
+    codes, said, lags = _interrupted_runs(report, tmp_path, 5, seed=20261216)
+    assert codes.count(130) >= 15, codes
+    _check_timing(said, lags)
