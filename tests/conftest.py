@@ -3,8 +3,17 @@ import warnings
 import matplotlib
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
 
 matplotlib.use("Agg")
+
+# hypothesis profiles: "default" keeps the robustness suite fast in the default run; select the
+# slower one with --hypothesis-profile=thorough. Tests that fix max_examples themselves keep theirs.
+settings.register_profile("default", max_examples=25, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("thorough", max_examples=500, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("default")
 
 
 def pytest_addoption(parser):

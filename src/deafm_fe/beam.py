@@ -217,11 +217,17 @@ class BeamFE:
 
         Complex where lambda = omega^2 is (flutter, "paper" formulation) or negative (divergence).
         """
+        self._check_k(k)
         lam, _ = eigen(self.system, self._about(about), k)
         return omega_from_lambda(lam)
 
+    def _check_k(self, k):
+        if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)) or not 1 <= k <= self.n_dof:
+            raise ValueError(f"k must be an integer in [1, n_dof = {self.n_dof}] (number of frequencies), got {k!r}")
+
     def modes(self, k: int = 1, *, about=None, x=None) -> ModalResult:
         """First k linearised modes: frequencies and mode shapes (see :class:`ModalResult`)."""
+        self._check_k(k)
         lam, Q = eigen(self.system, self._about(about), k, vectors=True)
         x = self.nodes if x is None else np.asarray(x, dtype=float)
         shapes = []

@@ -46,8 +46,8 @@ def eigen(system, u_eq: np.ndarray, k: int | None = None, t: float = 0.0, vector
     """
     n = system.n
     if k is None:
-        k = n
-    if isinstance(k, bool) or int(k) != k or not 1 <= k <= n:
+        k = n  # internal use: the whole spectrum
+    if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
         raise ValueError(f"k must be an integer in [1, {n}] (number of DOFs), got {k!r}")
     k = int(k)
     symmetric = system.formulation == "variational"

@@ -58,6 +58,8 @@ __all__ = ["simulate", "initial_state", "GeneralizedAlpha", "first_mode_projecti
 
 
 _MOL_METHODS = ("Radau", "BDF", "LSODA", "RK45", "DOP853", "RK23")
+#: Nondimensional tip deflection |w(1)| at which a run is stopped as diverged (one beam length).
+DIVERGENCE_TIP = 1.0
 
 
 def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None):
@@ -79,6 +81,10 @@ def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None):
         if u0.shape != (s.n,) or v0.shape != (s.n,) or not (np.all(np.isfinite(u0)) and np.all(np.isfinite(v0))):
             raise ValueError(f"state0 must be two finite vectors of length {s.n} (free DOFs)")
         return u0, v0
+    for name, val in (("W0", W0), ("Wdot0", Wdot0)):
+        if np.ndim(val) == 0 and (name == "Wdot0" or val is not None) and (isinstance(val, (bool, np.bool_)) or not isinstance(val, (int, float, np.integer, np.floating))):
+            raise ValueError(f"{name} must be a finite real number (the first-mode amplitude; the FE takes "
+                             f"no arrays: give w0 / w0dot or state0 for other shapes), got {val!r}")
     if W0 is not None and w0 is not None:
         raise ValueError("give either W0 (ROM amplitude) or w0 (shape callable), not both")
     if W0 is None and np.any(np.asarray(Wdot0) != 0):
@@ -94,6 +100,9 @@ def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None):
             raise ValueError(f"W0 and Wdot0 must be finite, got {W0!r}, {Wd!r}")
         m = Modes(1)
         w1 = float(m.tip(0)[0]) * W0
+        if not abs(w1) < DIVERGENCE_TIP:
+            raise ValueError(f"W0 = {W0!r} puts the tip {abs(w1):.6g} beam lengths away: |phi_1(1) W0| must be "
+                             f"< {DIVERGENCE_TIP:g} (the divergence limit; the model is one of small deflections)")
         f0 = float(lift_f(s.nd, w1)) if s.eta3 else 0.0
         f1 = float(lift_f(s.nd, w1, 1)) if s.eta3 else 0.0
         u0 = ops.interpolate(lambda x: m(x, 0)[0] * W0 + f0 * g_lift(x, 0),
@@ -275,13 +284,26 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     gc = contact_gap / L
     u0, v0 = initial_state(fe, W0, w0, w0dot, Wdot0, state0)
     if not s.Z - u0[s.tip] > gc:
-        raise ValueError(f"initial gap {(s.Z - u0[s.tip]) * L!r} m is not above contact_gap = {contact_gap!r} m")
+        raise ValueError(f"the initial state puts the tip within the contact distance: the initial gap must be "
+                         f"> contact_gap = {contact_gap!r} m, got {float((s.Z - u0[s.tip]) * L)!r} m")
+    if not abs(float(u0[s.tip])) < DIVERGENCE_TIP:
+        raise ValueError(f"the initial state puts the tip {abs(float(u0[s.tip])):.6g} beam lengths away: "
+                         f"|w(1)| must be < {DIVERGENCE_TIP:g} (the divergence limit; the model is one of small "
+                         "deflections)")
     if scheme not in _MOL_METHODS and scheme != "generalized-alpha":
         raise ValueError(f"scheme must be 'generalized-alpha' or one of {sorted(_MOL_METHODS)}, got {scheme!r}")
     rec = _Recorder(fe, energy, snapshots, store_states)
     if scheme == "generalized-alpha":
         return _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton)
     return _run_mol(fe, rec, u0, v0, t_end, dt, scheme, rtol, atol, gc, max_step)
+
+
+def _divergence_event(s, t, u):
+    L = s.params.L
+    return Event("divergence", t, float((s.Z - u[s.tip]) * L),
+                 f"diverged: the tip deflection |w(L)| grew to {abs(float(u[s.tip])):.3g} beam lengths "
+                 f"(L = {L:.6g} m) at t = {t:.10g}: the motion is unbounded from this initial state, far "
+                 "outside the small-deflection model (Eq. 19); the run was stopped there")
 
 
 def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton):
@@ -313,6 +335,10 @@ def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton):
         u, v, a = out
         t = t_next
         rec.add(t, u, v)
+        if not abs(float(u[s.tip])) < DIVERGENCE_TIP:
+            event = _divergence_event(s, t, u)
+            status, message = 1, event.message
+            break
     info = {"n_steps": len(rec.t) - 1, "dt": dt, "dt_min": cuts["dt_min"], "n_step_cuts": cuts["n_cuts"],
             "rho_inf": rho_inf, "scheme": "generalized-alpha",
             "newton_iterations": int(np.sum(ga.newton_history)),
@@ -417,10 +443,16 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step):
 
     contact.terminal = True
     contact.direction = -1
+
+    def divergence(t, y):
+        return DIVERGENCE_TIP - abs(y[s.tip])
+
+    divergence.terminal = True
+    divergence.direction = -1
     options = {} if method in ("RK45", "DOP853", "RK23") else {"jac": jac}
     with np.errstate(under="ignore"):  # scipy's step-size logic takes nextafter(0): harmless underflow
         sol = solve_ivp(fun, (0.0, t_end), np.concatenate((u0, v0)), method=method, rtol=rtol, atol=atol,
-                        events=contact, first_step=dt, max_step=max_step, **options)
+                        events=[contact, divergence], first_step=dt, max_step=max_step, **options)
     for t, y in zip(sol.t, sol.y.T):
         rec.add(float(t), y[:n], y[n:])
     event = None
@@ -429,6 +461,9 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step):
     if sol.status == 1 and len(sol.t_events[0]):
         te = float(sol.t_events[0][0])
         event = Event("contact", te, gc * L, f"tip reached the contact distance {gc * L:.4g} m at t = {te:.8g}")
+        message = event.message
+    elif sol.status == 1 and len(sol.t_events[1]):
+        event = _divergence_event(s, float(sol.t_events[1][0]), sol.y_events[1][0][:n])
         message = event.message
     info = {"n_steps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "scheme": method,
             "rtol": rtol, "atol": atol, "n_dof": int(n), "formulation": s.formulation}

@@ -339,10 +339,14 @@ def _initial_state(rom, W0, Wdot0, contact_gap, opt):
     else:
         W0 = _state("W0", W0, n)
         Wd0 = _state("Wdot0", Wdot0, n)
-    gap0 = (rom.nd.Z - rom.p @ W0) * rom.params.L
+    gap0 = float((rom.nd.Z - rom.p @ W0) * rom.params.L)
     if not gap0 > contact_gap:
-        raise ValueError(f"W0 puts the tip within the contact distance: gap {gap0!r} m <= "
-                         f"contact_gap {contact_gap!r} m")
+        raise ValueError(f"W0 puts the tip within the contact distance: the initial gap must be > "
+                         f"contact_gap = {contact_gap!r} m, got {gap0!r} m")
+    if not abs(float(rom.p @ W0)) < DIVERGENCE_TIP:
+        raise ValueError(f"W0 = {W0.tolist()!r} puts the tip {abs(float(rom.p @ W0)):.6g} beam lengths away "
+                         f"(|w(1)| must be < {DIVERGENCE_TIP:g}, the divergence limit; the model is one of "
+                         "small deflections)")
     return np.concatenate([W0, Wd0])
 
 

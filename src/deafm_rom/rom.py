@@ -19,6 +19,8 @@ The verbs delegate to one module each: :mod:`.integrate` (``simulate``), :mod:`.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .coefficients import FORMULATIONS, Coefficients, build_coefficients, cached_modes
@@ -228,20 +230,32 @@ class ROM:
         from .multiple_scales import _check_real, free_vibration
 
         _check_real("a0", a0)
-        if a0 < 0:
-            raise ValueError(f"a0 (the amplitude of Eq. 38) must be >= 0, got {a0!r}")
+        self._check_amplitude("a0", a0)
         c = self.coefficients
         return free_vibration(t, a0, beta0, c.omega0, c.alpha_q, c.alpha_c)
 
     def backbone(self, a):
         """Eq. 39: omega(a) with this model's omega0, alpha_q, alpha_c; ``a`` amplitudes >= 0."""
-        from .multiple_scales import backbone, _finite_array
-
-        if np.any(_finite_array("a", a) < 0):
-            raise ValueError(f"a (the amplitude of Eq. 38) must be >= 0, got {a!r}")
+        from .multiple_scales import backbone
 
         c = self.coefficients
+        self._check_amplitude("a", a)
         return backbone(a, c.omega0, c.alpha_q, c.alpha_c)
+
+    def _check_amplitude(self, name, a):
+        """Amplitudes >= 0 inside the range of Eq. 39: omega(a) = omega0 + kappa a^2 > 0."""
+        from .multiple_scales import _finite_array, kappa
+
+        arr = _finite_array(name, a)
+        if np.any(arr < 0):
+            raise ValueError(f"{name} (the amplitude of Eq. 38) must be >= 0, got {a!r}")
+        c = self.coefficients
+        k = kappa(c.omega0, c.alpha_q, c.alpha_c)
+        a_max = math.sqrt(c.omega0 / abs(k)) if k != 0 else math.inf
+        if np.any(arr >= a_max):
+            raise ValueError(f"{name} must be < {a_max:.6g} = sqrt(omega0 / |kappa|): there the correction "
+                             f"kappa a^2 of the backbone Eq. 39 reaches omega0 itself (a frequency <= 0 or "
+                             f"doubled), far outside the small-amplitude expansion; got {a!r}")
 
     def frequency_response(self, a=None, printed=False, **options):
         """Eq. 46 (corrected, or as printed); see :func:`deafm_rom.multiple_scales.frequency_response`."""
