@@ -208,6 +208,30 @@ def case_cost(case_id: str, quick: bool) -> float:
     return float(cost(quick) if callable(cost) else cost)
 
 
+def _worker_init() -> None:
+    """Workers ignore SIGINT: the parent decides (Ctrl-C reaches the whole process group) and
+    kills them (:func:`_kill_pool`), so no worker finishes its case and writes after an interrupt."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _kill_pool(pool) -> None:
+    """Kill the pool's worker processes at once and wait (briefly) until they are gone."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # no public handle on them
+    for proc in procs:
+        try:
+            proc.kill()
+        except (OSError, ValueError):
+            pass
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        try:
+            proc.join(1.0)
+        except (OSError, ValueError, AssertionError):
+            pass
+
+
 def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, isolate: bool = True) -> list[dict]:
     """Run the cases ``ids`` (in that order in the result), ``jobs`` worker processes at a time
     (``isolate=False``: all in this process, one after the other).
@@ -238,16 +262,21 @@ def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, i
     try:
         from deafm.sweeps.executors import ProcessExecutor  # the sweep engine's executor layer
 
-        ex = ProcessExecutor(min(int(jobs), n) or 1)  # spawned workers, BLAS pinned to one thread
+        pool = ProcessPoolExecutor(max_workers=min(int(jobs), n) or 1, mp_context=mp.get_context("spawn"),
+                                   initializer=_worker_init)
         try:
             # longest first (a case's COST, its rough run time in seconds): the pool then ends with
             # the short cases instead of waiting on a long one started last (list scheduling)
             order = sorted(ids, key=lambda cid: -case_cost(cid, quick))
-            for i, r in enumerate(ex.submit_all(run_case, [(cid, str(out_dir), quick) for cid in order]), 1):
-                results[r["id"]] = r
-                progress(i, n, r)
-        finally:
-            ex.close()
+            futures = {pool.submit(run_case, cid, str(out_dir), quick): cid for cid in order}
+            for i, fut in enumerate(as_completed(futures), 1):
+                cid = futures[fut]
+                results[cid] = fut.result()
+                progress(i, n, results[cid])
+        except BaseException:  # KeyboardInterrupt above all: stop the workers now, not after their case
+            _kill_pool(pool)
+            raise
+        pool.shutdown()
     finally:
         for k, v in saved.items():
             if v is None:

@@ -34,6 +34,7 @@ import scipy.sparse.linalg as spla
 from scipy.optimize import brentq
 
 from .progress import current as current_progress
+from .errors import SolverError
 
 __all__ = ["trace_branch", "Branch", "FoldPoint", "default_stability", "solve_at", "ContinuationError",
            "StartError"]
@@ -41,7 +42,7 @@ __all__ = ["trace_branch", "Branch", "FoldPoint", "default_stability", "solve_at
 _EPS = np.finfo(float).eps
 
 
-class ContinuationError(RuntimeError):
+class ContinuationError(SolverError):
     """A corrector or tangent solve failed (singular matrix, non-finite values, no convergence)."""
 
 
