@@ -7,13 +7,12 @@ from hypothesis import HealthCheck, settings
 
 matplotlib.use("Agg")
 
-# hypothesis profiles: "default" (hypothesis' own 100 examples, no deadline: the CLI examples take
-# up to a second) and "thorough" (1000) behind --hypothesis-profile=thorough. The CLI fuzz tests
-# (tests/robustness/test_cli_fuzz.py) run a quarter of the profile's examples; tests that fix
-# max_examples themselves keep it.
+# hypothesis profiles: "default" (25 examples, no deadline: the CLI and model examples take up to
+# a second each, and the default run must stay fast) and "thorough" (500) behind
+# --hypothesis-profile=thorough. Tests that fix max_examples themselves keep it.
 _SLOW_OK = [HealthCheck.too_slow, HealthCheck.function_scoped_fixture, HealthCheck.data_too_large]
-settings.register_profile("default", max_examples=100, deadline=None, suppress_health_check=_SLOW_OK)
-settings.register_profile("thorough", max_examples=1000, deadline=None, suppress_health_check=_SLOW_OK)
+settings.register_profile("default", max_examples=25, deadline=None, suppress_health_check=_SLOW_OK)
+settings.register_profile("thorough", max_examples=500, deadline=None, suppress_health_check=_SLOW_OK)
 settings.load_profile("default")
 
 

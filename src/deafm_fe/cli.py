@@ -217,7 +217,7 @@ def _simulate(args) -> int:
               f"{rel:.3g} of the largest energy > {UNRESOLVED_DEFECT:g}); its numbers must not be used. likely "
               "cause: time steps too coarse for the motion; try a smaller --dt or --W0", file=sys.stderr)
         return 1
-    if not tr.success:
+    if not tr.success or (tr.event is not None and tr.event.kind == "divergence"):
         print(f"deafm: solver failure: fe simulate stopped at t = {tr.t[-1]:.6g}: {tr.message}", file=sys.stderr)
         return 1
     return 0

@@ -175,6 +175,9 @@ def _simulate(args) -> int:
     if traj.status == -1:
         print(_failure_paragraph(traj, args.t_end), file=sys.stderr)
         return 1
+    if traj.event is not None and traj.event.kind == "divergence":  # unbounded: no usable numbers
+        print(f"deafm: solver failure: rom simulate {traj.event.message}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -364,7 +364,19 @@ def _initial_state(rom, W0, Wdot0, contact_gap, opt):
         raise ValueError(f"W0 = {W0.tolist()!r} puts the tip {abs(float(rom.p @ W0)):.6g} beam lengths away "
                          f"(|w(1)| must be < {DIVERGENCE_TIP:g}, the divergence limit; the model is one of "
                          "small deflections)")
+    v_tip = abs(float(rom.p @ Wd0)) * rom.params.L  # m per unit nondimensional time
+    if v_tip > 0 and not (gap0 - contact_gap) / v_tip > MIN_CROSSING_TIME:
+        raise ValueError(f"Wdot0 = {Wd0.tolist()!r} would carry the tip across the initial gap "
+                         f"({gap0:.6g} m) in {(gap0 - contact_gap) / v_tip:.3g} time units, below "
+                         f"{MIN_CROSSING_TIME:g}: the contact event cannot be located on that scale (scipy "
+                         "locates events to an absolute time of 4 eps ~ 1e-15); give a smaller Wdot0")
     return np.concatenate([W0, Wd0])
+
+
+#: Shortest time (nondimensional) in which the initial velocity may cross the initial gap: the
+#: event root finder of solve_ivp works to an absolute time of 4 eps (~9e-16), so a crossing on a
+#: much shorter scale is located with a gap error of the order of the gap itself.
+MIN_CROSSING_TIME = 1e-12
 
 
 def _setup(rom, opt, contact_gap):

@@ -11,8 +11,8 @@ in exactly one of:
   gap > 0 (a run stops at the contact distance, which is > 0), frequencies real and positive where
   the equilibrium is reported stable, the resolved parameters present.
 
-Never a traceback, never exit 3 (an internal error). The number of examples is a quarter of the
-hypothesis profile's (tests/conftest.py): 25 per test by default, 250 with
+Never a traceback, never exit 3 (an internal error). The number of examples is the
+hypothesis profile's (tests/conftest.py): 25 per test by default, 500 with
 ``--hypothesis-profile=thorough``. The runs are kept short (small meshes, short times) so that a
 hostile value shows up as an error, not as an hour of computation.
 """
@@ -32,7 +32,7 @@ from hypothesis import strategies as st
 from deafm import Params, presets
 from deafm.cli import main
 
-N_EXAMPLES = max(5, settings().max_examples // 4)
+N_EXAMPLES = settings().max_examples
 
 FIELDS = [f.name for f in dataclasses.fields(Params)]
 PAPER = presets.paper()

@@ -80,7 +80,10 @@ def test_solver_failures_exit_1_with_one_paragraph(capsys, argv):
     rc, _, err = _run(capsys, argv)
     assert rc == 1
     lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("deafm: solver failure (StaticSolveError): Newton did not converge")
+    # Z = 1 nm is below the jump-to-contact separation: the static solve reports "no equilibrium"
+    # with its evidence, the fold located on the load path (deafm_fe.static)
+    assert len(lines) == 1 and lines[0].startswith("deafm: solver failure (StaticSolveError): no equilibrium")
+    assert "fold" in lines[0]
 
 
 def test_traceback_option_shows_the_stack(capsys):
@@ -176,7 +179,10 @@ def test_fe_energy_balance_is_explained_and_an_unresolved_run_fails(capsys):
     rc, out, _ = _run(capsys, ["fe", "simulate", "--n-elements", "8", "--t-end", "0.5", "--formulation",
                                "variational"])
     assert rc == 0 and "closes to the integrator's accuracy" in out
-    rc, out, err = _run(capsys, ["fe", "simulate", "--n-elements", "8", "--W0", "1"])
+    # the issue's --W0 1 (a tip two beam lengths away) is now refused up front, naming W0
+    rc, _, err = _run(capsys, ["fe", "simulate", "--n-elements", "8", "--W0", "1"])
+    assert rc == 2 and "W0 = 1.0" in err and "beam lengths" in err
+    rc, out, err = _run(capsys, ["fe", "simulate", "--n-elements", "8", "--W0", "0.01"])
     assert rc == 1 and "UNRESOLVED" in out and "not resolved" in err
 
 
