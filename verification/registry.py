@@ -15,18 +15,20 @@ A case is a module in :mod:`verification.cases` with
 
 Adding a case is adding a file. With ``DEAFM_VERIFY_STRICT_FP=1`` in the environment the cases run
 under ``np.errstate(all="raise")`` with RuntimeWarning as an error (what the test suite does). :func:`run_cases` runs the selection in ``jobs`` spawned worker processes
-(:class:`deafm.sweeps.executors.ProcessExecutor`, the sweep engine's executor layer; single-threaded BLAS), catches what a case raises (status 'error', traceback kept) and times each case.
+(spawned, single-threaded BLAS, SIGINT left to the parent, which kills them at once), catches what a case raises (status 'error', traceback kept) and times each case.
 """
 
 from __future__ import annotations
 
 import importlib
+import multiprocessing as mp
 import os
 import pkgutil
 import sys
 import time
 import traceback
 import warnings
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -260,7 +262,6 @@ def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, i
     saved = {k: os.environ.get(k) for k in _THREAD_VARS}
     os.environ.update({k: "1" for k in _THREAD_VARS})  # inherited by the workers (started lazily)
     try:
-        from deafm.sweeps.executors import ProcessExecutor  # the sweep engine's executor layer
 
         pool = ProcessPoolExecutor(max_workers=min(int(jobs), n) or 1, mp_context=mp.get_context("spawn"),
                                    initializer=_worker_init)
