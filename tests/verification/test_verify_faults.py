@@ -130,8 +130,11 @@ def _interrupted_runs(report, tmp_path, n_batches, seed):
             th.join(60)
             codes.append(res["code"])
             lags.append(res["lag"])
-            if res["code"] == 0:  # finished before the signal: the new report is in place
-                assert set(snapshot(f)) == set(b), res["err"]
+            # finished before the signal (exit 0), or the signal came after the swap -- the verdict
+            # line is printed after it -- and ended the process on its way out (-SIGINT): either way
+            # the new report is in place, complete, and nothing is left beside it
+            if res["code"] == 0 or "deafm verify: PASSED" in res["err"]:
+                assert set(snapshot(f)) == set(b) and siblings(f) == [], res["err"]
                 continue
             assert res["code"] == 130 and "left as it was before the run" in res["err"], res["err"]
             said.append(res["said"])
