@@ -23,7 +23,7 @@ from deafm_fe.transient import GeneralizedAlpha
 
 def measure(n, mode):
     tracemalloc.start()
-    fe = BeamFE(presets.paper(), n, "paper")
+    fe = BeamFE(presets.paper(), n, "paper", force=True)  # beyond MAX_ELEMENTS on purpose: cost, not accuracy
     s = fe.system
     # the start of tests/benchmarks/test_bench_fe.py (the equilibrium, a first-mode velocity) with a
     # small amplitude: at 65536 elements and more, larger motions and (at 10^5) the static solve
