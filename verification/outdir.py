@@ -92,10 +92,7 @@ class OutputFolder:
                                      f"this folder (lock {self.lock}); wait for it to end") from None
                 # stale: its run was killed; remove its lock and staging folder and retry
                 shutil.rmtree(self.parent / f".{self._name}.staging-{other}", ignore_errors=True)
-                try:
-                    self.lock.unlink()
-                except FileNotFoundError:
-                    pass
+                self.lock.unlink(missing_ok=True)
                 continue
             with os.fdopen(fd, "w") as fh:
                 fh.write(f"{self.pid}\n")
@@ -105,10 +102,7 @@ class OutputFolder:
 
     def _release(self) -> None:
         if self._locked:
-            try:
-                self.lock.unlink()
-            except FileNotFoundError:
-                pass
+            self.lock.unlink(missing_ok=True)
             self._locked = False
 
     # -- staging and swap ---------------------------------------------------------------------
