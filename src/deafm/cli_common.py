@@ -219,6 +219,12 @@ def _field_value(source: str, key: str, value):
         if low not in ("true", "false", "1", "0"):
             raise ValueError(f"{source}: stretching must be true or false, got {value!r}")
         return low in ("true", "1")
+    if key == "force_law":
+        from .params import FORCE_LAWS
+
+        if value not in FORCE_LAWS:
+            raise ValueError(f"{source}: force_law must be one of {FORCE_LAWS}, got {value!r}")
+        return value
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise ValueError(f"{source}: {key} must be a number, got {value!r}")
     try:

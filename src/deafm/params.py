@@ -19,6 +19,12 @@ c      nondimensional viscous damping (Eq. 18)              --
 phi_dc DC voltage                                           V
 phi_ac AC voltage amplitude                                 V
 Omega  nondimensional excitation frequency (Eq. 41)         --
+y_base base (holder) displacement amplitude: y_b = y_base    m
+       cos(Omega t) (not in the paper; docs/reference.md#base-excitation)
+force_law  tip-sample law: "vdw" (Eq. 9, the paper's) or     --
+       "dmt" (vdW outside a0, DMT contact inside)
+a0     intermolecular distance of the DMT law               m
+E_star reduced tip-sample modulus of the DMT law             Pa
 ====== ==================================================== ==========
 
 ``stretching`` switches the von Karman stretching term (the 51 mu A / 2 w'^4 energy of
@@ -36,11 +42,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Params", "Nondim"]
+__all__ = ["Params", "Nondim", "FORCE_LAWS"]
 
 # Allowed ranges: (lower bound, inclusive?) per field; None means any finite real.
-_POSITIVE = ("L", "b", "d", "mu", "R", "Z", "rho")
-_NONNEG = ("ell", "eps", "H", "c", "Omega")
+_POSITIVE = ("L", "b", "d", "mu", "R", "Z", "rho", "a0")
+_NONNEG = ("ell", "eps", "H", "c", "Omega", "y_base", "E_star")
+FORCE_LAWS = ("vdw", "dmt")
+#: a0 of the DMT law by default: 0.165 nm, the usual intermolecular distance of AFM simulators
+A0_DEFAULT = 0.165e-9
 _REAL = ("phi_dc", "phi_ac")
 
 
@@ -64,6 +73,14 @@ class Nondim:
     Omega: float
     V_DC: float
     V_AC: float
+    #: base amplitude y_base / L; the base moves as y_b(t) = Y cos(Omega t)
+    Y: float = 0.0
+    #: "vdw" or "dmt" (see :mod:`deafm.model`)
+    force_law: str = "vdw"
+    #: a0 / L, the DMT contact onset gap (set by Params.nondim)
+    a0: float = 0.0
+    #: DMT stiffness group (4/3) E* sqrt(R) L^(7/2) / (mu I): repulsion kappa (a0 - gap)^(3/2)
+    kappa: float = 0.0
     # (eps/mu)/d^2 * phi^2 split into its DC and AC voltages, for V(t)
     _v_scale: float = field(repr=False, default=0.0)
     _phi_dc: float = field(repr=False, default=0.0)
@@ -84,6 +101,20 @@ class Nondim:
         t = np.asarray(t, dtype=float)
         phi = self._phi_dc + self._phi_ac * np.cos(self.Omega * t)
         return -2.0 * self._v_scale * phi * self._phi_ac * self.Omega * np.sin(self.Omega * t)
+
+    def base(self, t):
+        """y_b(t) / L = Y cos(Omega t), the base (holder) displacement, nondimensional time t."""
+        return self.Y * np.cos(self.Omega * np.asarray(t, dtype=float))
+
+    def base_acceleration(self, t):
+        """d^2 y_b / dt^2 (nondimensional) = -Omega^2 Y cos(Omega t); the beam, in the coordinate
+        relative to the holder, carries the distributed inertial load -y_b'' per unit length."""
+        return -self.Omega**2 * self.base(t)
+
+    @property
+    def steady_base(self) -> bool:
+        """True when the base does not move (Y = 0 or Omega = 0)."""
+        return self.Y == 0.0 or self.Omega == 0.0
 
     @property
     def steady_voltage(self) -> bool:
@@ -115,6 +146,10 @@ class Params:
     phi_ac: float = 0.0
     Omega: float = 0.0
     stretching: bool = True
+    y_base: float = 0.0
+    force_law: str = "vdw"
+    a0: float = A0_DEFAULT
+    E_star: float = 0.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -122,6 +157,10 @@ class Params:
             if name == "stretching":
                 if not isinstance(value, (bool, np.bool_)):
                     raise ValueError(f"stretching must be True or False, got {value!r}")
+                continue
+            if name == "force_law":
+                if value not in FORCE_LAWS:
+                    raise ValueError(f"force_law must be one of {FORCE_LAWS}, got {value!r}")
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
                 raise ValueError(f"{name} must be a real number, got {value!r}")
@@ -133,6 +172,12 @@ class Params:
             if name in _NONNEG and not v >= 0:
                 raise ValueError(f"{name} must be >= 0, got {value!r}")
             object.__setattr__(self, name, v)
+        if self.force_law == "dmt" and not self.E_star > 0:
+            raise ValueError(f"E_star must be > 0 with force_law='dmt' (the DMT repulsion needs a "
+                             f"reduced modulus, Pa), got {self.E_star!r}")
+        if self.force_law == "dmt" and not self.a0 < self.Z:
+            raise ValueError(f"a0 must be < Z = {self.Z!r} m with force_law='dmt' (the tip starts out "
+                             f"of contact), got {self.a0!r}")
         self._check_groups()
 
     def _check_groups(self) -> None:
@@ -155,6 +200,10 @@ class Params:
             ("tip force at rest eta3 / (Z/L)^2 (Eq. 20)", ("H", "R", "Z", "L", "mu", "b", "d"),
              lambda: self.H * self.R / (6.0 * self.mu * self.I) / (self.Z / self.L) ** 2, False),
             ("time scale sqrt(rho A L^4 / (mu I)) (Eq. 18)", ("rho", "L", "mu", "d"), lambda: self.time_scale, True),
+            ("y_base / L", ("y_base", "L"), lambda: self.y_base / self.L, False),
+            ("a0 / L", ("a0", "L"), lambda: self.a0 / self.L, True),
+            ("DMT group kappa = (4/3) E* sqrt(R) L^(7/2) / (mu I)", ("E_star", "R", "L", "mu", "b", "d"),
+             lambda: self._kappa, False),
         )
         for label, fields, compute, positive in groups:
             try:
@@ -166,6 +215,13 @@ class Params:
                 what = "overflows" if not math.isfinite(value) else "underflows to 0"
                 raise ValueError(f"parameters {values}: the group {label} {what}; "
                                  "choose values whose derived groups are finite and nonzero")
+
+    @property
+    def _kappa(self) -> float:
+        """(4/3) E* sqrt(R) L^(7/2) / (mu I): the nondimensional DMT stiffness (0 with "vdw")."""
+        if self.force_law != "dmt":
+            return 0.0
+        return (4.0 / 3.0) * self.E_star * math.sqrt(self.R) * self.L**3.5 / (self.mu * self.I)
 
     # -- construction -------------------------------------------------------------------------
     def replace(self, **changes) -> "Params":
@@ -218,6 +274,10 @@ class Params:
             Omega=self.Omega,
             V_DC=V_DC,
             V_AC=V_AC,
+            Y=self.y_base / L,
+            force_law=self.force_law,
+            a0=self.a0 / L,
+            kappa=self._kappa,
             _v_scale=v_scale,
             _phi_dc=self.phi_dc,
             _phi_ac=self.phi_ac,
@@ -240,6 +300,14 @@ class Params:
     def to_hz(self, omega):
         """Nondimensional circular frequency -> Hz."""
         return self.to_rad_per_s(omega) / (2.0 * math.pi)
+
+    def force_to_newtons(self, F):
+        """Nondimensional force (the tip force of Eq. 20 is eta3 / gap^2) -> newtons: F mu I / L^2."""
+        return np.asarray(F, dtype=float) * (self.mu * self.I / self.L**2)
+
+    def stiffness_to_si(self, k):
+        """Nondimensional stiffness (force per nondimensional length) -> N/m: k mu I / L^3."""
+        return np.asarray(k, dtype=float) * (self.mu * self.I / self.L**3)
 
     def to_metres(self, w):
         """Nondimensional deflection (w/L) -> metres."""

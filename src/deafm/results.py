@@ -35,6 +35,8 @@ class Trajectory:
     (w = phi_1 W + f g for the ROM; the projection of w - f g on phi_1 for the FE); ``tip`` the tip
     deflection w(L) and ``gap`` = Z - w(L), both in metres. ``status``: 0 reached ``t_end``,
     1 stopped by ``event``, -1 solver failure (``message`` says why; arrays hold what was computed).
+    ``tip_abs`` the absolute tip position y_b(t) + w(L) (m; equal to ``tip`` without a base drive,
+    docs/reference.md#base-excitation), so that ``gap`` = Z - ``tip_abs``.
     ``Q``/``Qdot``: all generalised coordinates (n_dof, n_t), where the model has more than W.
     ``info``: solver counters (nfev, njev, nlu, n_steps, newton_iterations, ...).
     """
@@ -53,10 +55,15 @@ class Trajectory:
     Qdot: np.ndarray | None = None
     energy: dict[str, np.ndarray] | None = None
     snapshots: Any = None
+    tip_abs: np.ndarray | None = None
 
     def __post_init__(self):
+        if self.tip_abs is None:
+            # y_b(t) L + w(L): the holder position added to the relative tip deflection
+            self.tip_abs = np.asarray(self.tip, dtype=float) + self.params.to_metres(
+                self.params.nondim.base(self.t))
         check_finite("Trajectory", t=self.t, W=self.W, Wdot=self.Wdot, tip=self.tip, gap=self.gap,
-                     Q=self.Q, Qdot=self.Qdot)
+                     Q=self.Q, Qdot=self.Qdot, tip_abs=self.tip_abs)
 
     @property
     def success(self) -> bool:

@@ -324,7 +324,7 @@ def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, 
     F0 = s.external_force(0.0) if s.has_loads else 0.0
     a = lu.solve(F0 - s.c * (s.M @ v) - s.internal_force(u, 0.0))
     rec.add(0.0, u, v)
-    n_steps = int(math.ceil(t_end / dt - 1e-9))
+    n_steps = max(1, int(math.ceil(t_end / dt - 1e-9)))  # dt > t_end: one step to t_end
     event, status, message = None, 0, "reached t_end"
     cuts = {"n_cuts": 0, "dt_min": dt}
     t = 0.0

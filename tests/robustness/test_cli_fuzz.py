@@ -67,6 +67,8 @@ def set_item():
         base = getattr(PAPER, name)
         if isinstance(base, bool):
             return st.sampled_from(["true", "false", "maybe", "1"])
+        if isinstance(base, str):  # force_law
+            return st.sampled_from(["vdw", "dmt", "lj", "", "1"])
         scale = abs(base) if base else 1.0
         good = st.floats(-2, 2).map(lambda e: repr(scale * 10.0**e))
         return _mostly(good, st.sampled_from(HOSTILE))

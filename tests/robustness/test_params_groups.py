@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 
 from deafm import Params, presets
 
-FIELDS = ("L", "b", "d", "mu", "ell", "eps", "H", "R", "Z", "rho", "phi_dc", "phi_ac")
+FIELDS = ("L", "b", "d", "mu", "ell", "eps", "H", "R", "Z", "rho", "phi_dc", "phi_ac", "y_base", "a0",
+          "E_star")
 
 
 @pytest.mark.parametrize("field, value", [("L", 1e308), ("d", 1e-300), ("Z", 1e-300), ("mu", 1e-300),
@@ -29,16 +30,18 @@ def test_issue_cases_are_named_value_errors(field, value):
 
 def _groups_finite(p: Params) -> bool:
     nd = p.nondim
-    vals = [getattr(nd, f.name) for f in dataclasses.fields(nd)] + [p.time_scale, p.EI, nd.eta3 / nd.Z**2]
+    vals = [getattr(nd, f.name) for f in dataclasses.fields(nd) if f.name != "force_law"]
+    vals += [p.time_scale, p.EI, nd.eta3 / nd.Z**2]
     return all(math.isfinite(v) for v in vals) and nd.Z > 0 and p.time_scale > 0
 
 
 @settings(max_examples=200, deadline=None)
-@given(field=st.sampled_from(FIELDS), exponent=st.floats(-320, 308), sign=st.sampled_from([1.0, -1.0]))
-def test_accepted_params_have_finite_groups(field, exponent, sign):
+@given(field=st.sampled_from(FIELDS), exponent=st.floats(-320, 308), sign=st.sampled_from([1.0, -1.0]),
+       law=st.sampled_from(["vdw", "dmt"]))
+def test_accepted_params_have_finite_groups(field, exponent, sign, law):
     value = sign * 10.0**exponent
     try:
-        p = presets.paper().replace(**{field: value})
+        p = presets.paper(force_law=law, E_star=3e9).replace(**{field: value})
     except ValueError as exc:
         assert field in str(exc)  # the message names the offending field
         return

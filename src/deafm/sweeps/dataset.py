@@ -77,7 +77,7 @@ def assemble(grid, outputs: dict, records: dict, attrs: dict):
     if grid.is_list:
         for k in grid.keys:
             vals = [p[k] for p in grid.points]
-            coords[k] = (("point",), np.array(vals, dtype=str if k == "formulation" else None),
+            coords[k] = (("point",), np.array(vals, dtype=str if k in ("formulation", "force_law") else None),
                          {"units": _UNITS.get(k, "1")} if k in _UNITS else {})
         coords["point"] = (("point",), np.arange(n, dtype=np.int64))
     else:

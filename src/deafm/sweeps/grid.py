@@ -40,7 +40,7 @@ def parse_value(key: str, text: str, what: str = "grid"):
     """One value of ``key`` from text, typed: int for n_elements/n_modes, str for formulation,
     bool for stretching, float otherwise."""
     text = text.strip()
-    if key == "formulation":
+    if key in ("formulation", "force_law"):
         return text
     if key == "stretching":
         low = text.lower()
@@ -59,9 +59,9 @@ def _typed(key: str, values, what: str):
     values = list(values)
     if not values:
         raise ValueError(f"{what} {key}: no values given")
-    if key == "formulation":
+    if key in ("formulation", "force_law"):
         if not all(isinstance(v, str) for v in values):
-            raise ValueError(f"{what} formulation values must be strings, got {values!r}")
+            raise ValueError(f"{what} {key} values must be strings, got {values!r}")
         arr = np.array(values, dtype=str)
     elif key == "stretching":
         if not all(isinstance(v, (bool, np.bool_)) for v in values):
@@ -102,7 +102,7 @@ def axis_values(key: str, values, what: str = "grid"):
         body = values.strip()
         if ":" in body:
             parts = body.split(":")
-            if len(parts) != 3 or key in ("formulation", "stretching"):
+            if len(parts) != 3 or key in ("formulation", "stretching", "force_law"):
                 raise ValueError(f"{what} {key}={body!r}: a range is lo:hi:n (numeric keys only)")
             lo, hi = parse_value(key, parts[0], what), parse_value(key, parts[1], what)
             try:
