@@ -292,3 +292,11 @@ class BeamFE:
         from .periodic import backbone
 
         return backbone(self, amplitudes, **options)
+
+    def frequency_shift(self, Z, amplitude, **options):
+        """FM-AFM frequency shift Delta omega(Z, amplitude) of the undamped, unforced orbit against
+        the orbit without the tip force, with the first-order formula; see
+        :func:`deafm_fe.periodic.frequency_shift`."""
+        from .periodic import frequency_shift
+
+        return frequency_shift(self, Z, amplitude, **options)

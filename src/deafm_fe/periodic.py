@@ -110,3 +110,16 @@ def backbone(fe, amplitudes, *, harmonics=5, n_samples=None):
     s = FESystem(fe.system.with_params(fe.params.replace(c=0.0, phi_ac=0.0)))
     omega, _ = backbone_orbits(s, a.ravel() / fe.params.L, harmonics=harmonics, n_samples=n_samples)
     return omega.reshape(a.shape)
+
+
+def frequency_shift(fe, Z, amplitude, **options):
+    """FM-AFM frequency shift of the FE beam's first mode at separations ``Z`` and tip amplitudes
+    ``amplitude`` (m); see :func:`deafm.periodic.fmshift.frequency_shift` (``options``: harmonics,
+    n_samples, on_failure). The beam is re-parametrised at each Z without reassembly."""
+    from deafm.periodic.fmshift import frequency_shift as run
+
+    def build(p):
+        return FESystem(fe.system.with_params(p))
+
+    return run(build, fe.params, Z, amplitude, model=f"FE ({fe.n_elements} elements, {fe.formulation})",
+               **options)

@@ -190,6 +190,22 @@ def stability_chart(rom, *, Omega, phi_ac, model="full", **options):
     return run(_system(rom, model), Omega, phi_ac, parameter="phi_ac", **options)
 
 
+def frequency_shift(rom, Z, amplitude, **options):
+    """FM-AFM frequency shift of this ROM's first mode at separations ``Z`` and tip amplitudes
+    ``amplitude`` (m); see :func:`deafm.periodic.fmshift.frequency_shift` (``options``: harmonics,
+    n_samples, on_failure). The full model (Eq. 27) with a ROM of the same modes and formulation
+    at each Z (the lift f of Eq. 22 depends on Z)."""
+    from deafm.periodic.fmshift import frequency_shift as run
+
+    from .rom import ROM
+
+    def build(p):
+        return ROMSystem(ROM(p, rom.n_modes, rom.formulation, rom.coefficients.n_quad))
+
+    return run(build, rom.params, Z, amplitude, model=f"ROM ({rom.n_modes} mode(s), {rom.formulation})",
+               **options)
+
+
 # -- batched evaluation over time samples (used by the HB engine when present) --------------------
 
 def _lift_batch(nd, w1):

@@ -296,3 +296,11 @@ class ROM:
         from .periodic import stability_chart
 
         return stability_chart(self, Omega=Omega, phi_ac=phi_ac, **options)
+
+    def frequency_shift(self, Z, amplitude, **options):
+        """FM-AFM frequency shift Delta omega(Z, amplitude) of the undamped, unforced orbit against
+        the orbit without the tip force, with the first-order formula; see
+        :func:`deafm_rom.periodic.frequency_shift`."""
+        from .periodic import frequency_shift
+
+        return frequency_shift(self, Z, amplitude, **options)
