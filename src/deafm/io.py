@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "to_jsonable", "dump_json"]
+__all__ = ["atomic_write_bytes", "atomic_write_text", "to_jsonable", "dump_json", "csv_text"]
 
 
 def atomic_write_bytes(path, data: bytes) -> Path:
@@ -73,4 +73,20 @@ def dump_json(obj, path=None, indent: int = 2) -> str:
     text = json.dumps(to_jsonable(obj), indent=indent, allow_nan=False)
     if path is not None:
         atomic_write_text(path, text + "\n")
+    return text
+
+
+def csv_text(header, rows, path=None) -> str:
+    """CSV text of ``header`` and ``rows`` (cells already formatted, e.g. repr of floats); written
+    atomically to ``path`` when given."""
+    import csv
+    import io
+
+    buf = io.StringIO()
+    wr = csv.writer(buf, lineterminator="\n")
+    wr.writerow(list(header))
+    wr.writerows(rows)
+    text = buf.getvalue()
+    if path is not None:
+        atomic_write_text(path, text)
     return text

@@ -1,4 +1,5 @@
-"""``deafm fe modes|static|simulate|critical-voltage|convergence``: the FE model from the shell.
+"""``deafm fe modes|static|simulate|critical-voltage|convergence|frc|stability-chart|backbone|frequency-shift``:
+the FE model from the shell.
 
 The JSON of every subcommand carries the resolved parameters (``params``; ``--params`` of the output
 replays the run), the formulation, the mesh and the time scale, and uses the keys of ``deafm rom``:
@@ -328,6 +329,14 @@ def register(subparsers) -> None:
     p.add_argument("--harmonics", type=positive_int, default=5, help="harmonics H of the balance (default 5)")
     p.set_defaults(func=_backbone)
 
+    from deafm.periodic.cli import add_fmshift_args
+
+    p = sub.add_parser("frequency-shift", help="FM-AFM frequency shift against Z at fixed tip amplitudes, "
+                                               "with the first-order formula")
+    _common(p)
+    add_fmshift_args(p)
+    p.set_defaults(func=_fmshift)
+
 
 def _fe_header(fe):
     return {"params": fe.params.as_dict(), "formulation": fe.formulation, "n_elements": fe.n_elements}
@@ -357,3 +366,10 @@ def _backbone(args) -> int:
 
     fe = _fe(args)
     return run_backbone(args, fe, _fe_header(fe))
+
+
+def _fmshift(args) -> int:
+    from deafm.periodic.cli import run_fmshift
+
+    fe = _fe(args)
+    return run_fmshift(args, fe, _fe_header(fe))

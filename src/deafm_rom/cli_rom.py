@@ -7,6 +7,7 @@ Subcommands (all take --preset, --set KEY=VALUE, --json, --plot FILE, --n-modes,
 * ``static``       -- equilibrium, linearised frequencies and the Delta(Z) curve with its folds.
 * ``backbone``     -- Eq. 39, frequency versus amplitude.
 * ``frc``          -- Eq. 46 frequency response (corrected, or ``--printed``), jumps.
+* ``frequency-shift`` -- FM-AFM Delta f against Z at fixed tip amplitudes, with the first-order formula.
 
 ``--json`` prints SI values (metres, seconds, Hz: the unit ends the key, ``tip_m``, ``t_s``,
 ``f_hz``) beside the nondimensional ones (keys without a unit suffix: ``t``, ``W``, ``omega``), and
@@ -366,6 +367,13 @@ def _chart(args) -> int:
     return run_chart(args, rom, rom.coefficients.omega0, _header(rom))
 
 
+def _fmshift(args) -> int:
+    from deafm.periodic.cli import run_fmshift
+
+    rom = _rom(args)
+    return run_fmshift(args, rom, _header(rom))
+
+
 def _phi_ac_given(args) -> bool:
     """phi_ac set by --set or by the --params file (then 0 is meant)."""
     from deafm.cli_common import parse_set, read_params_file
@@ -453,3 +461,11 @@ def register(subparsers) -> None:
     _common(p)
     add_chart_args(p)
     p.set_defaults(func=_chart)
+
+    from deafm.periodic.cli import add_fmshift_args
+
+    p = sub.add_parser("frequency-shift", help="FM-AFM frequency shift against Z at fixed tip amplitudes, "
+                                               "with the first-order formula")
+    _common(p)
+    add_fmshift_args(p)
+    p.set_defaults(func=_fmshift)

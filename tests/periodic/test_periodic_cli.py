@@ -63,3 +63,19 @@ def test_rom_frc_shooting_agrees_with_hb(capsys, tmp_path):
     ref = np.interp(sh["Omega"], b["Omega"], b["amplitude_m"])
     assert np.max(np.abs(np.array(sh["amplitude_m"]) / ref - 1)) < 1e-3  # HB points interpolated
     assert len(list(csv.reader(f.read_text().splitlines()[1:]))) == 5  # header + 4 rows after the params line
+
+
+def test_frequency_shift_commands(capsys, tmp_path):
+    """deafm rom|fe frequency-shift: text, JSON with the grid, CSV one row per (Z, amplitude), plot."""
+    f, png = tmp_path / "fm.csv", tmp_path / "fm.png"
+    d = json.loads(_run(capsys, ["rom", "frequency-shift", "--n-z", "3", "--amplitude", "4e-9", "8e-9",
+                                 "--json", "--csv", str(f), "--plot", str(png)]).out)
+    assert len(d["Z"]) == 3 and len(d["amplitude"]) == 2 and d["params"]["c"] == 0.0
+    assert all(v < 0 for row in d["delta_f_hz"] for v in row)
+    rows = list(csv.DictReader(f.read_text().splitlines()[1:]))
+    assert len(rows) == 6 and float(rows[0]["Z_m"]) == d["Z"][0] and png.stat().st_size > 0
+    out = _run(capsys, ["fe", "frequency-shift", "--n-elements", "4", "--n-z", "2", "--amplitude", "5e-9",
+                        "--z-min", "8e-9", "--z-max", "30e-9"])
+    assert "first-order formula error" in out.out and "Z =        8 nm" in out.out
+    assert main(["rom", "frequency-shift", "--z-min", "3e-8", "--z-max", "2e-8"]) != 0
+    assert "--z-min" in capsys.readouterr().err

@@ -1,5 +1,6 @@
 """Command-line pieces of the periodic verbs, shared by ``deafm rom`` and ``deafm fe``:
-``frc --method hb`` (continued frequency response), ``stability-chart``, ``backbone`` (FE);
+``frc --method hb`` (continued frequency response), ``stability-chart``, ``backbone`` (FE),
+``frequency-shift`` (FM-AFM Delta f against Z, :mod:`.fmshift`);
 each with the shared ``--json``, ``--csv FILE`` and ``--plot FILE`` (:mod:`deafm.cli_common`).
 Continuations report their progress on stderr (:mod:`deafm.progress`: off with ``--quiet`` and when
 stderr is not a terminal, unless ``--progress``).
@@ -12,7 +13,8 @@ import numpy as np
 from deafm.cli_common import emit
 from deafm.progress import run_progress
 
-__all__ = ["add_branch_args", "add_chart_args", "run_frc", "run_chart", "run_backbone"]
+__all__ = ["add_branch_args", "add_chart_args", "add_fmshift_args", "run_frc", "run_chart", "run_backbone",
+           "run_fmshift"]
 
 
 def add_branch_args(p):
@@ -121,5 +123,57 @@ def run_backbone(args, fe, header) -> int:
 
         fig, ax = new_figure()
         plot_backbone(ax, a * 1e9, om, xlabel="tip amplitude (nm)")
+        save_figure(fig, args.plot)
+    return 0
+
+
+def add_fmshift_args(p):
+    p.add_argument("--amplitude", type=float, nargs="+", default=[5e-9, 10e-9],
+                   help="tip amplitudes (half peak-to-peak), m (default 5e-9 10e-9)")
+    p.add_argument("--z-min", type=float, default=None,
+                   help="nearest separation Z, m (default: the largest amplitude + 2 nm)")
+    p.add_argument("--z-max", type=float, default=60e-9, help="farthest separation Z, m (default 60e-9)")
+    p.add_argument("--n-z", type=int, default=12, help="separations, geometric in Z - z_min + 1 nm (default 12)")
+    p.add_argument("--harmonics", type=int, default=5, help="harmonics H of the balance (default 5)")
+    p.add_argument("--stop", action="store_true",
+                   help="keep the separations done when the free orbit is lost near the sample "
+                        "(default: fail there)")
+
+
+def fmshift_grid(args):
+    """The Z values of ``frequency-shift``: denser near the sample (geometric in Z - z_min + 1 nm)."""
+    if args.n_z < 2:
+        raise ValueError(f"--n-z must be >= 2, got {args.n_z}")
+    lo = args.z_min if args.z_min is not None else max(args.amplitude) + 2e-9
+    if not (np.isfinite(lo) and np.isfinite(args.z_max) and 0 < lo < args.z_max):
+        raise ValueError(f"need 0 < --z-min < --z-max (m), got {lo!r} and {args.z_max!r}")
+    return lo - 1e-9 + np.geomspace(1e-9, args.z_max - lo + 1e-9, args.n_z)
+
+
+def run_fmshift(args, model, header) -> int:
+    Z = fmshift_grid(args)
+    r = model.frequency_shift(Z, args.amplitude, harmonics=args.harmonics,
+                              on_failure="stop" if args.stop else "raise")
+    payload = dict(header, **r.to_dict())
+    lines = [f"FM-AFM frequency shift, {r.info['model']}, H = {args.harmonics}: k1 = {r.k1_n_per_m:.6g} N/m, "
+             f"f0 = {float(model.params.to_hz(r.omega0)):.8g} Hz (rho = {model.params.rho:g} kg/m^3)"]
+    for j, a in enumerate(r.amplitude):
+        fails = {lv: r.formula_fails_at(lv)[j] for lv in (0.01, 0.1)}
+        where = ", ".join(f"{lv:.0%} at Z = {z * 1e9:.4g} nm" if z is not None else f"{lv:.0%} not reached"
+                          for lv, z in fails.items())
+        lines.append(f"  A = {a * 1e9:.4g} nm (first-order formula error passes {where}):")
+        for i, z in enumerate(r.Z):
+            lines.append(f"    Z = {z * 1e9:8.4g} nm: delta f = {r.delta_f_hz[i, j]:.6g} Hz, relative "
+                         f"{r.relative[i, j]:.4e}, first order {r.first_order_delta_f_hz[i, j]:.6g} Hz "
+                         f"(error {r.formula_error[i, j]:+.2e}), min gap {r.min_gap[i, j] * 1e9:.4g} nm")
+    if "stopped" in r.info:
+        lines.append(f"  stopped: {r.info['stopped']}")
+    emit(args, payload, "\n".join(lines), table=r.table(), params=model.params)
+    if args.plot:
+        from deafm.plots import new_figure, save_figure
+
+        fig, ax = new_figure()
+        r.plot(ax)
+        ax.legend(fontsize=7)
         save_figure(fig, args.plot)
     return 0

@@ -7,15 +7,13 @@ Arrays over the grid have shape (len(Z), len(amplitude)), Z ascending. No field 
 
 from __future__ import annotations
 
-import csv
-import io as _io
 import json
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from deafm.errors import check_finite
-from deafm.io import atomic_write_text, dump_json
+from deafm.io import csv_text, dump_json
 
 __all__ = ["FrequencyShift", "GRID_FIELDS"]
 
@@ -119,19 +117,19 @@ class FrequencyShift:
     def from_json(cls, text: str) -> "FrequencyShift":
         return cls.from_dict(json.loads(text))
 
+    def table(self) -> dict:
+        """Columns, one row per (Z, amplitude): Z_m, amplitude_m, omega_far and the grid fields."""
+        i, j = np.meshgrid(np.arange(self.Z.size), np.arange(self.amplitude.size), indexing="ij")
+        i, j = i.ravel(), j.ravel()
+        cols = {"Z_m": self.Z[i], "amplitude_m": self.amplitude[j], "omega_far": self.omega_far[j]}
+        for n in GRID_FIELDS:
+            cols[_CSV_UNITS.get(n, n)] = getattr(self, n)[i, j]
+        return cols
+
     def to_csv(self, path=None) -> str:
-        """One row per (Z, amplitude): Z_m, amplitude_m, omega_far, the grid fields; atomic write."""
-        buf = _io.StringIO()
-        wr = csv.writer(buf, lineterminator="\n")
-        wr.writerow(["Z_m", "amplitude_m", "omega_far"] + [_CSV_UNITS.get(n, n) for n in GRID_FIELDS])
-        for i, z in enumerate(self.Z):
-            for j, a in enumerate(self.amplitude):
-                wr.writerow([repr(float(z)), repr(float(a)), repr(float(self.omega_far[j]))]
-                            + [repr(float(getattr(self, n)[i, j])) for n in GRID_FIELDS])
-        text = buf.getvalue()
-        if path is not None:
-            atomic_write_text(path, text)
-        return text
+        """CSV of :meth:`table` (floats written exactly); atomic write to ``path``."""
+        cols = self.table()
+        return csv_text(cols, ([repr(float(v)) for v in row] for row in zip(*cols.values())), path)
 
     def plot(self, ax=None, *, label=None, **line_kw):
         """|Delta f| (Hz) against Z (nm), log-log: computed (markers) and first-order formula (dashed)."""

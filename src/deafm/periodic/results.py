@@ -6,14 +6,12 @@ result holds NaN or inf (the constructors raise :class:`deafm.errors.NonFiniteRe
 
 from __future__ import annotations
 
-import csv
-import io as _io
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from deafm.errors import check_finite
-from deafm.io import atomic_write_text, dump_json
+from deafm.io import csv_text, dump_json
 
 __all__ = ["PeriodicOrbit", "Bifurcation", "Branch", "StabilityChart", "BIFURCATION_KINDS",
            "END_REASONS"]
@@ -118,15 +116,9 @@ class Branch:
 
     def to_csv(self, path=None) -> str:
         """CSV with columns parameter value, Omega, amplitude_m, stable; atomic write to ``path``."""
-        buf = _io.StringIO()
-        wr = csv.writer(buf, lineterminator="\n")
-        wr.writerow([self.parameter, "Omega", "amplitude_m", "stable"])
-        for v, om, a, s in zip(self.values, self.Omega, self.amplitude, self.stable):
-            wr.writerow([repr(float(v)), repr(float(om)), repr(float(a)), int(bool(s))])
-        text = buf.getvalue()
-        if path is not None:
-            atomic_write_text(path, text)
-        return text
+        rows = ([repr(float(v)), repr(float(om)), repr(float(a)), int(bool(s))]
+                for v, om, a, s in zip(self.values, self.Omega, self.amplitude, self.stable))
+        return csv_text([self.parameter, "Omega", "amplitude_m", "stable"], rows, path)
 
     def plot(self, ax=None, *, label=None, **line_kw):
         """Amplitude (nm) against the parameter: stable solid, unstable dashed, bifurcations marked."""
