@@ -77,8 +77,8 @@ class FrequencyShift:
     # -- where the formula fails ----------------------------------------------------------------
     def formula_fails_at(self, level: float) -> list:
         """Per amplitude, the Z (m) at which |formula_error| first reaches ``level`` coming from
-        far away (linear interpolation of log|error| in Z between grid points), or None if it
-        stays below on the whole grid."""
+        far away (linear interpolation of log|error| in Z between grid points), the farthest Z if
+        it is already there, or None if it stays below on the whole grid."""
         if not (isinstance(level, (int, float)) and np.isfinite(level) and level > 0):
             raise ValueError(f"level must be a finite number > 0, got {level!r}")
         out = []
