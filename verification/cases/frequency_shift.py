@@ -105,7 +105,7 @@ def run(ctx):
                        f"(limit from 200 nm: {es[-1]:.2e}); "
                        f"log-log slope of the gap-dependent error {slope:.2f} (Z^-3 expected); the rest is the "
                        f"amplitude's (A/g)^2 terms of the van der Waals integral"))
-    scans = {}
+    scans, grads = {}, {}
     for j, a in enumerate(AMPS):
         n = f"A = {a * 1e9:.0f} nm"
         with ctx.timer("ROM near-contact scans"):
@@ -121,6 +121,8 @@ def run(ctx):
                                      if z is not None else f"{lv:.0%} not reached" for lv, z in cross.items())
                            + f"; nearest orbit found at Z = {lost * 1e9:.3f} nm, gradient ratio |F'(g_min)| / k1 = "
                              f"{sc.gradient_ratio[0, 0]:.3g} there, error {sc.formula_error[0, 0]:+.3f}"))
+        g10 = float(np.interp(cross[0.1], sc.Z, sc.gradient_ratio[:, 0])) if cross[0.1] is not None else None
+        grads[a] = g10
         res.text.append(f"{n}: the first-order formula's error passes 1 % at Z = "
                         + ", 10 % at Z = ".join(f"{z * 1e9:.3f} nm" if z is not None else "(not reached)"
                                                 for z in cross.values())
@@ -136,18 +138,31 @@ def run(ctx):
                         source=f"FE, {n_el} elements, H = 9",
                         note=f"FE Delta f {rn.delta_f_hz[0, 0]:.1f} and {rn.delta_f_hz[1, 0]:.1f} Hz; the formula is "
                              f"off by {rn.formula_error[0, 0]:+.1%} and {rn.formula_error[1, 0]:+.1%} there"))
+    # the ROM's linear frequency about the static state against the point-load value k_ts / (2 k1)
+    Zl = 200e-9
+    lin = []
+    for m in (1, 4):
+        near, nofar = ROM(p.replace(Z=Zl), n_modes=m), ROM(p.replace(Z=Zl, H=0.0), n_modes=m)
+        q0 = near.tip(near.equilibrium().u)
+        w0 = float(np.real(nofar.frequencies(1)[0]))
+        kts = -2 * p.nondim.eta3 / (Zl / p.L - q0) ** 3
+        k1 = (r1 if m == 1 else r4).k1
+        lin.append((float(np.real(near.frequencies(1)[0])) / w0 - 1) / (kts / (2 * k1)) - 1)
     res.text.append(f"FE: k1 = {rf.k1_n_per_m:.5g} N/m, f0 = {float(p.to_hz(rf.omega0)):.7g} Hz (rho = {p.rho:g} kg/m^3); "
                     f"ROM 1 mode k1 = {r1.k1_n_per_m:.5g} N/m. At large gaps the ROM's formula error tends to "
                     f"{r1.formula_error[-1, 0]:+.2e} (1 mode) / {r4.formula_error[-1, 0]:+.2e} (4 modes) at 5 nm, "
                     f"the FE's to {rf.formula_error[-1, 0]:+.2e}: the extended-Galerkin lift carries the tip force "
-                    f"through Y1 and Y3 (Eq. 27-28), not as a point load, which shifts the ROM's linear frequency "
-                    f"by about 1.2e-3 of the point-load value.")
+                    f"through Y1 and Y3 (Eq. 27-28), not as a point load, so the ROM's linear frequency shift about "
+                    f"the static state at Z = 200 nm differs from the point-load value k_ts / (2 k1) by "
+                    f"{lin[0]:+.2e} (1 mode) and {lin[1]:+.2e} (4 modes).")
+    gtxt = ", ".join(f"{g:.2g} (A = {a * 1e9:.0f} nm)" for a, g in grads.items() if g is not None)
     res.text.append("Why the formula fails as the gap closes: its error is second order in the force gradient "
                     "(k_ts / (4 k1) for a linear law), and the gradient that matters is the one at the closest "
-                    "approach, growing as (Z - q0 - A)^-3; there the orbit is no longer a cosine (H = 5 is 2 % "
-                    "off at Z = 11 nm, A = 10 nm; H = 9 converges) and its mean moves towards the sample. The "
-                    "formula stays within 10 % until |F'(g_min)| / k1 is about 2-3: the force acts over a short "
-                    "arc of the orbit only.")
+                    "approach, growing as (Z - q0 - A)^-3; there the orbit is no longer a cosine (more harmonics "
+                    "are needed: H = 9 here) and its mean moves towards the sample (the mean shifts above). "
+                    f"At the 10 % crossing |F'(g_min)| / k1 is {gtxt}: the formula holds while the gradient at "
+                    "the closest approach is of the order of k1, since the force acts over a short arc of the "
+                    "orbit only.")
     res.tables.append({"title": f"Delta f (Hz) against Z, FE ({n_el} elements), ROM and the first-order formula",
                        "columns": ["Z (nm)", "A (nm)", "FE", "ROM 4 modes", "ROM 1 mode", "first order (FE k1)",
                                    "formula error (FE)"],
