@@ -173,6 +173,8 @@ def test_stop_near_contact_and_raise():
     (dict(Z=2e-8, amplitude=np.nan), "amplitude must be finite"),
     (dict(Z=2e-8, amplitude="x"), "amplitude must be a number"),
     (dict(Z=2e-8, amplitude=1e-9, on_failure="ignore"), "on_failure must be one of"),
+    (dict(Z=2e-8, amplitude=1e-9, harmonics=0), "harmonics must be an integer >= 1"),
+    (dict(Z=2e-8, amplitude=1e-9, force=3.0), "force must be None or a callable"),
 ])
 def test_bad_input(kw, match):
     with pytest.raises(ValueError, match=match):

@@ -189,6 +189,11 @@ def frequency_shift(build, params: Params, Z, amplitude, *, harmonics=5, n_sampl
     As = _lengths("amplitude", amplitude)
     if on_failure not in ON_FAILURE:
         raise ValueError(f"on_failure must be one of {ON_FAILURE}, got {on_failure!r}")
+    if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1:
+        raise ValueError(f"harmonics must be an integer >= 1 (the free orbit needs its first harmonic), "
+                         f"got {harmonics!r}")
+    if force is not None and not callable(force):
+        raise ValueError(f"force must be None or a callable force(g, k), got {force!r}")
     L = params.L
     far = build(far_params(params, Zs.max() + 2.0 * As.max()))
     k1, omega0, _ = tip_modal_stiffness(far)
