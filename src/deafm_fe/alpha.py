@@ -9,12 +9,14 @@ gamma = 1/2 - alpha_m + alpha_f, beta = (1 - alpha_m + alpha_f)^2 / 4, and the b
 solved for u_{n+1}. With a_{n+1} = c1 u_{n+1} + base and v_{n+1} = vbase + dt gamma a_{n+1}
 (Newmark) the residual is
 
-    R(u_{n+1}) = J_lin u_{n+1} + b + N(u_mid) - eta3 / (Z - w_mid(1))^2 e_tip,
+    R(u_{n+1}) = J_lin u_{n+1} + b + N(u_mid) - F(g_mid) e_tip,   g_mid = Z(t_mid) - y_b(t_mid) - w_mid(1),
 
 J_lin = [(1 - alpha_m) c1 + c gamma (1 - alpha_f)/(beta dt)] M + (1 - alpha_f)(eta K_b + beta2 V K_V)
-(constant while dt and V are), b fixed within the step, N the stretching term
-(:mod:`deafm_fe.kernels`). The exact tangent is J_lin + (1 - alpha_f)(dN/du + tip term), a band
-matrix (kl = ku = 3) factorised by LAPACK ``dgbsv`` in place.
+(constant while dt and V are), b fixed within the step (it carries the hooks and the inertial base
+load at t_mid = t_{n+1-alpha_f}), N the stretching term (:mod:`deafm_fe.kernels`), F the tip-sample
+law (:meth:`BeamSystem.tip_terms`; eta3 / g^2 under "vdw"), all at the step's mid time.
+The exact tangent is J_lin + (1 - alpha_f)(dN/du - dF/dw1 e_tip e_tip^T), a band matrix
+(kl = ku = 3) factorised by LAPACK ``dgbsv`` in place.
 
 :meth:`GeneralizedAlpha.step` is the fast path (band matrix-vector products by BLAS ``dgbmv``, fused
 kernels, preallocated Fortran-ordered band buffers); :meth:`GeneralizedAlpha.step_reference` is the
@@ -174,7 +176,7 @@ class GeneralizedAlpha:
         """
         s = self.s
         am, af, b, g, c = self.am, self.af, self.beta, self.gamma, s.c
-        tm = t + (1.0 - af) * dt
+        tm = self._tm = t + (1.0 - af) * dt
         self._coefficients(dt, s.voltage(tm))
         c1 = 1.0 / (b * dt * dt)
         c2 = (0.5 - b) / b
@@ -183,8 +185,8 @@ class GeneralizedAlpha:
         bvec = self._Mmv(mva)
         self._Bumv(u, 1.0, bvec)  # (-mc c1 M + af K_lin) u
         F = None
-        if s.has_loads:
-            F = s.external_force(tm)
+        if s.has_applied:
+            F = s.applied_force(tm)
             bvec -= F
         if not math.isfinite(blas.dasum(bvec)):  # idamax below skips NaN: test the inputs here
             raise NonFiniteForce(f"non-finite state or load at t = {t!r} (load hooks at t = {tm!r})")
@@ -195,10 +197,11 @@ class GeneralizedAlpha:
         shortened when it would close the mid-step gap by more than _GAP_SHRINK; the first iterate
         u1 = w and u_mid = (1 - af) u1 + af u (the kernel's evaluation point, when there is one)."""
         s, af, kern = self.s, self.af, self._kernel
-        tip, Z = s.tip, s.Z
+        tip = s.tip
         dpred = dt
-        if s.eta3 != 0.0 and (1.0 - af) * dt * v[tip] > _GAP_SHRINK * (Z - u[tip]):
-            dpred = dt * _GAP_SHRINK * (Z - u[tip]) / ((1.0 - af) * dt * v[tip])
+        g0 = s.tip_gap(u, self._tm) if s.singular and s.eta3 != 0.0 else None
+        if g0 is not None and g0 > 0 and (1.0 - af) * dt * v[tip] > _GAP_SHRINK * g0:
+            dpred = dt * _GAP_SHRINK * g0 / ((1.0 - af) * dt * v[tip])
         w = blas.daxpy(v, u.copy(), a=dpred)
         if kern is not None:
             umid = kern.mid  # updated in place by the Newton loop
@@ -209,17 +212,18 @@ class GeneralizedAlpha:
         return w, w.copy(), umid
 
     def _residual(self, u1, umid, bvec):
-        """(R(u1), mid-step gap or None): J_lin u1 + b + N(u_mid) - eta3 / gap^2 e_tip."""
+        """(R(u1), mid-step tip terms (g, F, dF/dw1) or None): J_lin u1 + b + N(u_mid) - F(g) e_tip."""
         s, kern = self.s, self._kernel
         r = self._Jmv(u1, 1.0, bvec.copy())
         if kern is not None:
             kern.force_mid(r)
-        if s.eta3 == 0.0:
+        if not s.has_tip:
             return r, None
-        gap = s.Z - umid[s.tip]
-        if not gap > 0:  # unreachable with the guard in _increment; kept against NaN
-            raise NewtonFailure(f"Newton iterate at the sample (mid-step gap {gap!r})")
-        r[s.tip] -= s.eta3 / (gap * gap)
+        try:
+            gap = s.tip_terms(umid, self._tm)
+        except ValueError as exc:  # vdw: unreachable with the guard in _increment; kept against NaN
+            raise NewtonFailure(f"Newton iterate at the sample ({exc})") from None
+        r[s.tip] -= gap[1]
         return r, gap
 
     def _increment(self, r, gap):
@@ -231,17 +235,17 @@ class GeneralizedAlpha:
             np.add(self._Jlin_T, kern.tangent_band_T(), out=J)
         else:
             J[...] = self._Jlin_T
-        if eta3 != 0.0:
-            J[self._tip_T] -= (1.0 - af) * 2.0 * eta3 / (gap * gap * gap)
+        if gap is not None:
+            J[self._tip_T] -= (1.0 - af) * gap[2]
         _, _, du, info = lapack.dgbsv(KL, KU, J.T, r, overwrite_ab=1, overwrite_b=1)
         if info != 0:
             raise NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
         if not math.isfinite(blas.dasum(du)):
             raise NewtonFailure("Newton increment is not finite")
-        if eta3 != 0.0:
+        if gap is not None and self.s.singular:
             step_tip = -(1.0 - af) * du[self.s.tip]  # decrease of the mid-step gap (u1 -= du)
-            if step_tip > _GAP_SHRINK * gap:
-                du *= _GAP_SHRINK * gap / step_tip
+            if step_tip > _GAP_SHRINK * gap[0]:
+                du *= _GAP_SHRINK * gap[0] / step_tip
                 return du, True
         return du, False
 
@@ -253,7 +257,7 @@ class GeneralizedAlpha:
         if self._kernel is not None:
             phys = max(phys, self._kernel.last_size())
         if gap is not None:
-            phys = max(phys, self.s.eta3 / (gap * gap))
+            phys = max(phys, abs(gap[1]))
         if F is not None:
             phys = max(phys, float(np.abs(F).max()))
         return phys
@@ -277,19 +281,19 @@ class GeneralizedAlpha:
         s = self.s
         ops = s.ops
         am, af, b, g = self.am, self.af, self.beta, self.gamma
-        tm = t + (1.0 - af) * dt
+        tm = self._tm = t + (1.0 - af) * dt
         V = s.voltage(tm)
         J_lin = np.ascontiguousarray(self._reference_J(dt, V))
-        F = s.external_force(tm) if s.has_loads else None
+        F = s.applied_force(tm) if s.has_applied else None
         c1 = 1.0 / (b * dt * dt)
         c2 = (0.5 - b) / b
         base = -c1 * (u + dt * v) - c2 * a  # a_{n+1} = c1 u_{n+1} + base
         vbase = v + dt * (1.0 - g) * a  # v_{n+1} = vbase + dt g a_{n+1}
         mconst = am * a + (s.c * af) * v
-        tip, eta3, Z = s.tip, s.eta3, s.Z
+        tip = s.tip
         d = dt * v  # predictor (_PREDICTOR_NOTE)
-        if eta3 != 0.0:
-            d = keep_gap(d, (1.0 - af) * d[tip], Z - u[tip])
+        if s.singular and s.eta3 != 0.0 and s.tip_gap(u, tm) > 0:
+            d = keep_gap(d, (1.0 - af) * d[tip], s.tip_gap(u, tm))
         u1 = u + d
         phys = roundoff = None
         mc = (1.0 - am) + (s.c * (1.0 - af)) * dt * g  # m = mc a_{n+1} + mconst2
@@ -332,7 +336,7 @@ class GeneralizedAlpha:
         forces at u_mid plus the mass term M m (m = the combination of accelerations and velocities
         of the balance), the tip force and -F; the size (largest summand) only if ``sized``."""
         s, ops = self.s, self.s.ops
-        tip, eta3 = s.tip, s.eta3
+        tip = s.tip
         ue = ops.local(umid)
         fe, _ = s.element_forces(ue, V, cache=cache)
         mloc = ops.local(m)
@@ -340,13 +344,15 @@ class GeneralizedAlpha:
         r = ops.scatter_vector(fe)
         size = max(abs(r).max(), abs(rm).max()) if sized else None
         r += rm
-        gap = s.Z - umid[tip]
-        if eta3 != 0.0:
-            if not gap > 0:  # unreachable with the guard in the increment; kept against NaN
-                raise NewtonFailure(f"Newton iterate at the sample (mid-step gap {gap!r})")
-            r[tip] -= eta3 / (gap * gap)
+        gap = None
+        if s.has_tip:
+            try:
+                gap = s.tip_terms(umid, self._tm)
+            except ValueError as exc:  # vdw: unreachable with the guard in the increment; kept against NaN
+                raise NewtonFailure(f"Newton iterate at the sample ({exc})") from None
+            r[tip] -= gap[1]
             if sized:
-                size = max(size, eta3 / (gap * gap))
+                size = max(size, abs(gap[1]))
         if F is not None:
             r -= F
             if sized:
@@ -356,18 +362,18 @@ class GeneralizedAlpha:
     def _reference_increment(self, J_lin, ue, cache, r, gap):
         """(du, damped) of the reference step: element tangents assembled into the band, ``dgbsv``,
         the gap guard."""
-        s, af, eta3 = self.s, self.af, self.s.eta3
+        s, af = self.s, self.af
         Ke = s.element_tangent(ue, cache)
         J = J_lin + (1.0 - af) * s.layout.from_elements(Ke) if Ke is not None else J_lin.copy()
-        if eta3 != 0.0:
-            J[s._tip_band] -= (1.0 - af) * 2.0 * eta3 / (gap * gap * gap)
+        if gap is not None:
+            J[s._tip_band] -= (1.0 - af) * gap[2]
         _, _, du, info = lapack.dgbsv(KL, KU, J, -r, overwrite_ab=True, overwrite_b=True)
         if info != 0:
             raise NewtonFailure(f"singular effective matrix (dgbsv info = {info})")
-        if eta3 != 0.0:
+        if gap is not None and s.singular:
             step_tip = (1.0 - af) * du[s.tip]  # decrease of the mid-step gap
-            if step_tip > _GAP_SHRINK * gap:
-                return keep_gap(du, step_tip, gap), True
+            if step_tip > _GAP_SHRINK * gap[0]:
+                return keep_gap(du, step_tip, gap[0]), True
         return du, False
 
     def _reference_J(self, dt, V):

@@ -187,8 +187,7 @@ class BeamFE:
 
         def jac_lam(u, z):
             r = np.zeros(s.n)
-            g = s.gap(u, z)
-            r[tip] = 2.0 * s.eta3 / g**3  # d/dZ of -eta3/(Z - w1)^2
+            r[tip] = s.tip_terms(u, 0.0, z)[2]  # d/dZ of -F(Z - y_b - w1) = dF/dw1
             return r
 
         def stop(u, z):

@@ -5,6 +5,9 @@ of the weak forms of Eq. 19-20 and its exact tangents; this adapter adds the exc
 ``at(**changes)`` (a parameter change without reassembly) and the static state. The load hooks
 (``load``, ``tip_load``) may depend on t in any way, which the harmonic-balance Omega-derivative
 does not allow (it assumes a dependence through Omega t only), so a beam with hooks is refused.
+The base drive (docs/reference.md#base-excitation) is carried by the system's residual: the gap
+Z - y_b(t) - w(1) and the inertial load Omega^2 Y cos(Omega t) int v dx depend on t through Omega t;
+the load's amplitude also depends on Omega itself (:meth:`FESystem.residual_Omega`).
 """
 
 from __future__ import annotations
@@ -58,8 +61,17 @@ class FESystem:
     def tip_value(self, u) -> float:
         return float(u[self.system.tip])
 
-    def gap(self, u) -> float:
-        return self.system.gap(u)
+    def gap(self, u, t: float = 0.0) -> float:
+        """Z - y_b(t) - w(1) (nondimensional); ValueError at g <= 0 only under "vdw"."""
+        return self.system.gap(u, t)
+
+    def residual_Omega(self, u, u_t, u_tt, t: float = 0.0):
+        """d R / d Omega at fixed phase Omega t: the base load Omega^2 Y cos(Omega t) depends on Omega
+        beyond its phase, by -2 Omega Y cos(Omega t) int v dx (zero without a base drive)."""
+        s = self.system
+        if not s.has_base:
+            return np.zeros(s.n)
+        return -(2.0 * s.Omega * s.base(t)) * s.base_vector
 
     def static_state(self) -> np.ndarray:
         """The equilibrium under the DC voltage alone (V = V_DC; BeamSystem.voltage(0) would add the

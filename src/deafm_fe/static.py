@@ -43,12 +43,12 @@ def force_scale(system, u, t=0.0):
     force and the applied loads; and || |eta K_b| |u| ||, the size of the summands that cancel in
     the bending force, which sets its round-off (inf-norms)."""
     phys = float(np.max(np.abs(system.K_bend @ u)))
-    if system.eta3 != 0.0:
-        g = system.Z - u[system.tip]
-        if g > 0:
-            phys = max(phys, system.eta3 / (g * g))
-    if system.has_loads:
-        phys = max(phys, float(np.max(np.abs(system.external_force(t)))))
+    if system.has_tip:
+        g = system.tip_gap(u, t)
+        if g > 0 or not system.singular:
+            phys = max(phys, abs(system.tip_terms(u, t)[1]))
+    if system.has_applied:
+        phys = max(phys, float(np.max(np.abs(system.applied_force(t)))))
     return phys, float(np.max(system.K_bend_abs @ np.abs(u)))
 
 
@@ -77,15 +77,18 @@ def _check(system, u0, tol, max_iter):
     u = np.zeros(n) if u0 is None else np.array(u0, dtype=float, copy=True)
     if u.shape != (n,):
         raise ValueError(f"u0 must have shape ({n},), got {u.shape}")
-    if system.eta3 != 0.0:
-        system.gap(u)  # raises for a start at or past contact
+    if system.has_tip:
+        system.gap(u)  # raises for a start at or past contact (only under the singular "vdw" law)
     return u
 
 
 def _newton(system, u, t, tol, max_iter, F, energy):
     """Line-search Newton from u; returns (u, info) or raises :class:`_Stall`."""
     norms, rel = [], []
-    tip, Z, contact = system.tip, system.Z, system.eta3 != 0.0
+    contact = system.singular and system.eta3 != 0.0
+
+    def ok_gap(v):  # the line search keeps a vdw tip off the sample; DMT needs no such limit
+        return not contact or system.tip_gap(v, t) > 0
 
     def resid(v):
         r, ab = system.force_and_tangent_band(v, t)
@@ -118,7 +121,7 @@ def _newton(system, u, t, tol, max_iter, F, energy):
         a, accepted = 1.0, False
         for _ in range(60):
             trial = u + a * du
-            if not contact or Z - trial[tip] > 0:
+            if ok_gap(trial):
                 rt, abt = resid(trial)
                 # the residual test also near the solution, where energy changes drop below rounding
                 ok = float(rt @ rt) <= (1.0 - 1e-4 * a) * r2
@@ -129,7 +132,7 @@ def _newton(system, u, t, tol, max_iter, F, energy):
                     break
             a *= 0.5
         if not accepted:
-            cause = "contact" if contact and not Z - (u + 2.0**-60 * du)[tip] > 0 else "stall"
+            cause = "contact" if not ok_gap(u + 2.0**-60 * du) else "stall"
             if rn <= _ROUND_OFF_STALL * floor:
                 cause = "round-off"
             raise _Stall(f"line search found no step that reduces the "
@@ -155,8 +158,9 @@ def _load_path(system, t, tol, F):
 
     Returns (u, info) or raises StaticSolveError with the evidence (fold) or the reason."""
     p = system.params
-    s0 = system.with_params(p.replace(H=0.0, phi_dc=0.0, phi_ac=0.0))  # the same beam, unloaded
-    tip, Z, contact = system.tip, system.Z, system.eta3 != 0.0
+    # the same beam, unloaded: no voltage, no tip force, no base
+    s0 = system.with_params(p.replace(H=0.0, phi_dc=0.0, phi_ac=0.0, y_base=0.0, force_law="vdw"))
+    tip, contact = system.tip, system.singular and system.eta3 != 0.0
     Fv = np.zeros(system.n) if F is None else F
 
     def parts(u):
@@ -177,7 +181,7 @@ def _load_path(system, t, tol, F):
         return f1 - Fv - f0
 
     def stop(u, lam):
-        return contact and not Z - u[tip] > 0
+        return contact and not system.tip_gap(u, t) > 0
 
     try:
         br = trace_branch(residual, jac_u, jac_lam, np.zeros(system.n), 0.0, lam_bounds=(-1.0, 1.0),
@@ -218,7 +222,7 @@ def solve_static(system, u0=None, t: float = 0.0, tol: float = 1e-12, max_iter: 
     skips the load path (the Newton failure is then reported as it is).
     """
     u = _check(system, u0, tol, max_iter)
-    F = system.external_force(t) if system.has_loads else None
+    F = system.applied_force(t) if system.has_applied else None
     energy = system.formulation == "variational"  # the loads are fixed at t: conservative
     try:
         return _newton(system, u, t, tol, max_iter, F, energy)

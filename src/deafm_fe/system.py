@@ -24,9 +24,11 @@ df/du = eta K_b + beta2 V K_V + dN/du - 2 eta3 / (Z - w(1))^3 e_tip e_tip^T.
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
 
+from deafm.model import law_force, law_potential
 from deafm.params import Params
 
 from .banded import KL, KU
@@ -73,6 +75,9 @@ class BeamSystem:
         self.M = self.ops.M
         self.M_band = self.ops.M_band
         self._tip_band = (KL + KU, self.tip)  # position of the (tip, tip) entry in band storage
+        # int v dx over the free Hermite functions: the shape of the uniform inertial base load
+        self.base_vector = self.ops.load_vector(np.ones_like(self.ops.xq))
+        self.Z_ramp = None  # (Z_start, Z_end, t_end) nondimensional, set by transient.simulate
         self._set_params(params)
 
     def _set_params(self, params: Params) -> None:
@@ -88,6 +93,13 @@ class BeamSystem:
         self.K_volt_band = self.beta2 * ops.KV_band[self.formulation]
         self._steady_V = float(nd.voltage(0.0)) if nd.steady_voltage else None
         self._lin_cache = None
+        self.Y, self.Omega = float(nd.Y), float(nd.Omega)
+        self.singular = nd.force_law == "vdw"
+        self.a0 = float(nd.a0)
+        #: a tip force acts: van der Waals with eta3 != 0, or DMT (its repulsion needs no H)
+        self.has_tip = self.eta3 != 0.0 or not self.singular
+        #: the base load Omega^2 Y cos(Omega t) is not identically zero
+        self.has_base = self.Y != 0.0 and self.Omega != 0.0
 
     def with_params(self, params: Params) -> "BeamSystem":
         """The same mesh, formulation and load hooks with other parameters (no reassembly)."""
@@ -105,15 +117,69 @@ class BeamSystem:
     def tip_value(self, u: np.ndarray) -> float:
         return float(u[self.tip])
 
-    def gap(self, u: np.ndarray, Z: float | None = None) -> float:
-        """Nondimensional gap Z - w(1) (``Z`` overrides the parameter); ValueError at or past contact."""
-        g = (self.Z if Z is None else Z) - float(u[self.tip])
-        if not g > 0:
-            raise ValueError(
-                f"tip-sample gap must be > 0 (tip deflection w(1) = {float(u[self.tip])!r} reaches "
-                f"Z = {(self.Z if Z is None else Z)!r}); the van der Waals law (Eq. 9) is singular at contact"
-            )
-        return g
+    def base(self, t: float = 0.0) -> float:
+        """y_b(t) / L = Y cos(Omega t), the holder displacement (docs/reference.md#base-excitation)."""
+        return self.Y * math.cos(self.Omega * t) if self.Y != 0.0 else 0.0
+
+    def base_rate(self, t: float = 0.0) -> float:
+        """d y_b / dt (nondimensional) = -Omega Y sin(Omega t)."""
+        return -self.Omega * self.Y * math.sin(self.Omega * t) if self.Y != 0.0 else 0.0
+
+    def separation(self, t: float = 0.0) -> float:
+        """Z(t): the parameter Z, or the linear approach/retract ramp of ``Z_ramp`` (nondimensional)."""
+        if self.Z_ramp is None:
+            return self.Z
+        z0, z1, te = self.Z_ramp
+        return z0 + (z1 - z0) * (t / te)
+
+    def separation_rate(self) -> float:
+        """dZ/dt of the ramp (0 without one)."""
+        if self.Z_ramp is None:
+            return 0.0
+        z0, z1, te = self.Z_ramp
+        return (z1 - z0) / te
+
+    def base_force(self, t: float = 0.0) -> np.ndarray:
+        """The inertial base load int s v dx with s = -y_b'' = Omega^2 Y cos(Omega t) (uniform in x;
+        docs/reference.md#base-excitation): the precomputed int v dx times that scalar."""
+        return (self.Omega * self.Omega * self.base(t)) * self.base_vector
+
+    def tip_gap(self, u: np.ndarray, t: float = 0.0, Z: float | None = None) -> float:
+        """Gap g = Z - y_b(t) - w(1) (Eq. 10 with a moving holder; ``Z`` overrides Z(t)), no check."""
+        return (self.separation(t) if Z is None else Z) - self.base(t) - float(u[self.tip])
+
+    def tip_terms(self, u: np.ndarray, t: float = 0.0, Z: float | None = None):
+        """(g, F, dF/dw1) of the tip-sample law at the state u and time t (Eq. 9, 20; ``force_law``):
+        g = Z - y_b(t) - w(1), F = F(g) towards the sample (:func:`deafm.model.law_force`), and
+        dF/dw1 = -F'(g) (2 eta3 / g^3 under "vdw"). The only place the FE evaluates the tip force.
+        ValueError at g <= 0 under the singular "vdw" law; (g, 0, 0) without a tip force.
+        """
+        g = self.tip_gap(u, t, Z)
+        if self.singular:
+            if not g > 0:
+                raise ValueError(
+                    f"tip-sample gap must be > 0 (tip deflection w(1) = {float(u[self.tip])!r}, holder "
+                    f"y_b = {self.base(t)!r}, Z = {(self.separation(t) if Z is None else Z)!r}: gap {g!r}); "
+                    "the van der Waals law (Eq. 9) is singular at contact")
+            if self.eta3 == 0.0:
+                return g, 0.0, 0.0
+            ig2 = self.eta3 / (g * g)  # the scalar vdw branch of law_force, inlined for the step loop
+            return g, ig2, 2.0 * ig2 / g
+        return g, float(law_force(self.nd, g, 0)), -float(law_force(self.nd, g, 1))
+
+    def tip_energy(self, u: np.ndarray, t: float = 0.0) -> float:
+        """U(g) of the tip-sample law at the gap of :meth:`tip_terms` (:func:`deafm.model.law_potential`)."""
+        if not self.has_tip:
+            return 0.0
+        g = self.tip_terms(u, t)[0]
+        return float(law_potential(self.nd, g))
+
+    def gap(self, u: np.ndarray, t: float = 0.0, Z: float | None = None) -> float:
+        """Nondimensional gap Z - y_b(t) - w(1) (``Z`` overrides Z(t)); ValueError at or past contact
+        only under the singular "vdw" law."""
+        if Z is None and not isinstance(t, (int, float, np.integer, np.floating)):
+            raise ValueError(f"t must be a number (time), got {t!r}")
+        return self.tip_terms(u, float(t), Z)[0] if self.singular else self.tip_gap(u, float(t), Z)
 
     def linear_band(self, V: float) -> np.ndarray:
         """Band array of eta K_b + beta2 V K_V (cached for the last V; do not modify)."""
@@ -178,9 +244,8 @@ class BeamSystem:
         u = np.asarray(u, dtype=float)
         fe, _ = self.element_forces(self.ops.local(u), self.voltage(t), tangent=False)
         f = self.ops.scatter_vector(fe)
-        if self.eta3 != 0.0:
-            g = self.gap(u, Z)
-            f[self.tip] -= self.eta3 / (g * g)
+        if self.has_tip:
+            f[self.tip] -= self.tip_terms(u, t, Z)[1]
         return f
 
     def force_and_tangent_band(self, u: np.ndarray, t: float = 0.0, Z: float | None = None):
@@ -194,10 +259,10 @@ class BeamSystem:
         f = self.ops.scatter_vector(fe)
         ab = self.linear_band(V)
         ab = ab + self.layout.from_elements(Ke) if Ke is not None else ab.copy()
-        if self.eta3 != 0.0:
-            g = self.gap(u, Z)
-            f[self.tip] -= self.eta3 / (g * g)
-            ab[self._tip_band] -= 2.0 * self.eta3 / (g * g * g)
+        if self.has_tip:
+            _, F, dF = self.tip_terms(u, t, Z)
+            f[self.tip] -= F
+            ab[self._tip_band] -= dF
         return f, ab
 
     def stiffness_tangent(self, u: np.ndarray, t: float = 0.0, fmt: str = "csc"):
@@ -226,11 +291,23 @@ class BeamSystem:
     def has_loads(self) -> bool:
         return self.load is not None or self.tip_load is not None
 
+    @property
+    def has_applied(self) -> bool:
+        """Hooks or a base load: F(t) + the base load is not identically zero."""
+        return self.has_loads or self.has_base
+
+    def applied_force(self, t: float = 0.0) -> np.ndarray:
+        """F(t) of the hooks plus the inertial base load (:meth:`base_force`)."""
+        F = self.external_force(t) if self.has_loads else np.zeros(self.n)
+        if self.has_base:
+            F += self.base_force(t)
+        return F
+
     def static_residual(self, u: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """f(u, t) - F(t): the residual of an equilibrium at time t."""
+        """f(u, t) - F(t) - base load: the residual of an equilibrium at time t."""
         r = self.internal_force(u, t)
-        if self.has_loads:
-            r -= self.external_force(t)
+        if self.has_applied:
+            r -= self.applied_force(t)
         return r
 
     # -- the semi-discrete system, public form --------------------------------------------------
