@@ -39,6 +39,7 @@ The method of lines locates it on the solver's dense output.
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -53,7 +54,8 @@ from deafm.threads import single_threaded_call
 
 from .alpha import GeneralizedAlpha, NewtonFailure, NonFiniteForce
 from .banded import BandedLU
-from .energy import ENERGY_KEYS, balance, energy_terms
+from .energy import ENERGY_KEYS, balance, energy_terms, power_load
+from .static import solve_static
 
 __all__ = ["simulate", "initial_state", "GeneralizedAlpha", "first_mode_projection", "OPTIONS"]
 
@@ -157,8 +159,9 @@ class _Recorder:
     def add(self, t, u, v):
         s = self.s
         w1 = u[s.tip]
-        f0 = lift_f(s.nd, w1) if s.eta3 else 0.0
-        f1 = lift_f(s.nd, w1, 1) if s.eta3 else 0.0
+        Zb = s.separation(t) - s.base(t)  # holder-frame separation Z(t) - y_b(t)
+        f0 = lift_f(s.nd, w1, Z=Zb) if s.has_tip else 0.0
+        f1 = lift_f(s.nd, w1, 1, Z=Zb) if s.has_tip else 0.0
         self.t.append(t)
         self.w1.append(w1)
         self.W.append(self.p1 @ u - f0 * self.Y1)
@@ -171,7 +174,7 @@ class _Recorder:
             self.pd.append(s.c * float(v @ Mv))
             Vdot = float(s.nd.voltage_rate(t))
             self.pv.append(-0.5 * s.beta2 * Vdot * e["_int_w1sq"])
-            self.pf.append(float(s.external_force(t) @ v) if s.has_loads else 0.0)
+            self.pf.append(power_load(s, u, v, t))
         if self.store_states:
             self.Q.append(u.copy())
             self.Qd.append(v.copy())
@@ -191,8 +194,10 @@ class _Recorder:
         if self.snap_every:
             snaps = {"t": np.asarray(self.snaps_t), "u": np.asarray(self.snaps_u), "x": s.nodes,
                      "w": np.asarray([np.concatenate(([0.0], q[0::2])) for q in self.snaps_u])}
+        yb = s.nd.base(t) if s.Y != 0.0 else 0.0
         return Trajectory(
-            t=t, W=np.asarray(self.W), Wdot=np.asarray(self.Wd), tip=w1 * L, gap=(s.Z - w1) * L,
+            t=t, W=np.asarray(self.W), Wdot=np.asarray(self.Wd), tip=w1 * L,
+            gap=(s.separation(t) - yb - w1) * L, tip_abs=(w1 + yb) * L,
             event=event, params=s.params, status=status, message=message, info=info,
             Q=np.asarray(self.Q).T if self.store_states else None,
             Qdot=np.asarray(self.Qd).T if self.store_states else None, energy=energy, snapshots=snaps)
@@ -213,7 +218,7 @@ def _default_dt(fe, u0):
 OPTIONS = {"dt": None, "w0": None, "w0dot": None, "state0": None, "scheme": "generalized-alpha",
            "rho_inf": 1.0, "rtol": 1e-8, "atol": 1e-14, "energy": True, "snapshots": None,
            "store_states": False, "newton_tol": 1e-10, "max_newton": 25, "max_step": np.inf,
-           "progress": None}
+           "progress": None, "Z_ramp": None}
 #: Options of the ROM's simulate that the FE cannot honour (named in the ValueError).
 _ROM_ONLY = ("model", "method", "t_eval", "keep_constant", "keep_vac2")
 
@@ -252,7 +257,11 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     ``dt`` fixed step (generalized-alpha; default T1/100) or initial step (method of lines).
     ``scheme``, ``rho_inf``, ``newton_tol``, ``max_newton`` (generalized-alpha), ``rtol``, ``atol``,
     ``max_step`` (method of lines). ``progress``: None or a callable ``progress(t / t_end)``, called
-    once per step (:class:`deafm.progress.Progress`). A ROM option (model, method, t_eval, ...) or
+    once per step (:class:`deafm.progress.Progress`). ``Z_ramp``: None or (Z_start, Z_end) in metres,
+    the tip-sample separation moving linearly from Z_start at t = 0 to Z_end at ``t_end`` (approach
+    or retract; the start is the equilibrium at Z_start unless an initial state is given).
+    Under ``force_law="dmt"`` there is no contact event (``contact_gap`` must stay the default) and
+    the steps are cut to end where the gap crosses a0 (:func:`_advance`; ``info["kinks"]``). A ROM option (model, method, t_eval, ...) or
     an unknown one raises ValueError.
     """
     o = _options(options)
@@ -263,6 +272,10 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     t_end = _number("t_end", t_end, "a finite number > 0")
     if dt is not None:
         dt = _number("dt", dt, "a finite number > 0 or None (T1/100)")
+    singular = fe.system.singular
+    if not singular and contact_gap != CONTACT_GAP:
+        raise ValueError(f"contact_gap = {contact_gap!r} has no meaning with force_law='dmt' (runs go through "
+                         f"contact, no contact event): leave it at the default {CONTACT_GAP!r} m")
     contact_gap = _number("contact_gap", contact_gap, "a finite number > 0 (metres)")
     if snapshots is not None and (isinstance(snapshots, bool) or not isinstance(snapshots, (int, np.integer))
                                   or snapshots < 1):
@@ -286,10 +299,16 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     s = fe.system
     L = s.params.L
     gc = contact_gap / L
+    Z_ramp = o["Z_ramp"]
+    if Z_ramp is not None:
+        s = _ramped(s, Z_ramp, t_end, gc)
+        if W0 is None and w0 is None and state0 is None:  # at rest at the equilibrium at Z_start
+            v_start = np.zeros(s.n) if w0dot is None else initial_state(fe, w0=np.zeros_like, w0dot=w0dot)[1]
+            state0, w0dot = (solve_static(s, None, 0.0)[0], v_start), None
     u0, v0 = initial_state(fe, W0, w0, w0dot, Wdot0, state0)
-    if not s.Z - u0[s.tip] > gc:
+    if singular and not s.tip_gap(u0, 0.0) > gc:
         raise ValueError(f"the initial state puts the tip within the contact distance: the initial gap must be "
-                         f"> contact_gap = {contact_gap!r} m, got {float((s.Z - u0[s.tip]) * L)!r} m")
+                         f"> contact_gap = {contact_gap!r} m, got {float(s.tip_gap(u0, 0.0) * L)!r} m")
     if not abs(float(u0[s.tip])) < DIVERGENCE_TIP:
         raise ValueError(f"the initial state puts the tip {abs(float(u0[s.tip])):.6g} beam lengths away: "
                          f"|w(1)| must be < {DIVERGENCE_TIP:g} (the divergence limit; the model is one of small "
@@ -300,33 +319,53 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     if progress is not None and not callable(progress):
         raise ValueError(f"progress must be None or a callable progress(fraction), got {progress!r}")
     rec = _Recorder(fe, energy, snapshots, store_states)
+    rec.s = s  # the system of this run (with the Z ramp, if any)
     if scheme == "generalized-alpha":
         return _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, progress)
     return _run_mol(fe, rec, u0, v0, t_end, dt, scheme, rtol, atol, gc, max_step, progress)
 
 
+def _ramped(system, Z_ramp, t_end, gc):
+    """A copy of ``system`` whose separation follows Z_ramp = (Z_start, Z_end) (metres) over [0, t_end]."""
+    L = system.params.L
+    ok = isinstance(Z_ramp, (tuple, list, np.ndarray)) and len(Z_ramp) == 2 and all(
+        not isinstance(z, (bool, np.bool_)) and isinstance(z, (int, float, np.integer, np.floating))
+        and math.isfinite(z) and z > 0 for z in Z_ramp)
+    if not ok:
+        raise ValueError(f"Z_ramp must be None or (Z_start, Z_end), two finite separations > 0 in metres, "
+                         f"got {Z_ramp!r}")
+    z0, z1 = (float(z) / L for z in Z_ramp)
+    if system.singular and not z0 - system.Y > gc:
+        raise ValueError(f"Z_ramp = {Z_ramp!r}: with force_law='vdw' the start Z_start - y_base must be > "
+                         f"contact_gap = {gc * L!r} m (out of contact), got {(z0 - system.Y) * L!r} m")
+    s = copy.copy(system)
+    s.Z_ramp = (z0, z1, float(t_end))
+    return s
+
+
 def _divergence_event(s, t, u):
     L = s.params.L
-    return Event("divergence", t, float((s.Z - u[s.tip]) * L),
+    return Event("divergence", t, float(s.tip_gap(u, t) * L),
                  f"diverged: the tip deflection |w(L)| grew to {abs(float(u[s.tip])):.3g} beam lengths "
                  f"(L = {L:.6g} m) at t = {t:.10g}: the motion is unbounded from this initial state, far "
                  "outside the small-deflection model (Eq. 19); the run was stopped there")
 
 
 def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, progress=None):
-    s = fe.system
+    s = rec.s
     if dt is None:
         dt = _default_dt(fe, u0)
     dt = float(dt)
     ga = GeneralizedAlpha(s, rho_inf, newton_tol, max_newton)
     lu = BandedLU(s.M_band)
     u, v = u0, v0
-    F0 = s.external_force(0.0) if s.has_loads else 0.0
+    F0 = s.applied_force(0.0) if s.has_applied else 0.0
     a = lu.solve(F0 - s.c * (s.M @ v) - s.internal_force(u, 0.0))
     rec.add(0.0, u, v)
     n_steps = max(1, int(math.ceil(t_end / dt - 1e-9)))  # dt > t_end: one step to t_end
     event, status, message = None, 0, "reached t_end"
-    cuts = {"n_cuts": 0, "dt_min": dt}
+    cuts = {"n_cuts": 0, "dt_min": dt, "kinks": 0, "at_kink": False,
+            "side": 1 if s.tip_gap(u0, 0.0) >= s.a0 else -1}
     t = 0.0
     for k in range(n_steps):
         t_next = min((k + 1) * dt, t_end)
@@ -353,7 +392,17 @@ def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, 
             "newton_iterations": int(np.sum(ga.newton_history)),
             "max_newton_iterations": int(np.max(ga.newton_history)) if ga.newton_history else 0,
             "n_dof": int(s.n), "formulation": s.formulation}
+    _law_info(s, info, cuts["kinks"])
     return rec.result(event, status, message, info)
+
+
+def _law_info(s, info, kinks):
+    """Add the tip law, the kink count (DMT) and the Z ramp (metres) to a run's info."""
+    info["force_law"] = s.nd.force_law
+    if not s.singular:
+        info["kinks"] = int(kinks)
+    if s.Z_ramp is not None:
+        info["Z_ramp"] = (s.Z_ramp[0] * s.params.L, s.Z_ramp[1] * s.params.L)
 
 
 # step cutting: a failed Newton solve halves the sub-step down to dt / 2^_MAX_CUTS; a sub-step that
@@ -381,8 +430,9 @@ def _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts):
             return f"step at t = {t:.10g} failed: {exc}"
         except (NewtonFailure, np.linalg.LinAlgError) as exc:
             failure = str(exc)
-        crossed = failure is None and not s.Z - u1[s.tip] > gc
+        crossed = failure is None and s.singular and not s.tip_gap(u1, t + h) > gc
         if failure is not None or (crossed and h > h_event):
+            cuts["at_kink"] = False
             if 0.5 * h < h_min:
                 return (f"step at t = {t:.10g} failed: Newton did not converge even at dt = {h:.3e} "
                         f"({_MAX_CUTS} halvings of dt = {dt:.3e}): {failure}")
@@ -395,6 +445,9 @@ def _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts):
             cuts["event_state"] = (ue, ve)
             return Event("contact", te, gc * L, f"tip reached the contact distance {gc * L:.4g} m "
                          f"(gap = Z - w(L)) at t = {te:.10g}")
+        if not s.singular and _kink_cut(s, t, u, v, u1, v1, h, h_event, cuts):
+            h *= cuts.pop("kink_fraction")  # redo the step so that it ends at the crossing of g = a0
+            continue
         t, u, v, a = t + h, u1, v1, a1
         remaining = t_next - t
         if remaining <= 1e-9 * dt:
@@ -406,25 +459,60 @@ def _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts):
             f"of dt = {dt:.3e} (smallest {cuts['dt_min']:.3e})")
 
 
-def _locate_contact(s, t, u, v, u1, v1, h, gc):
-    """Time and state where the gap reaches gc inside [t, t + h] (cubic Hermite tip motion)."""
+def _hermite_gap(s, t, u, v, u1, v1, h, level):
+    """gap(x) - level on [0, 1] over the step [t, t + h]: cubic Hermite tip motion, exact y_b, Z(t)."""
     w0_, w1_ = u[s.tip], u1[s.tip]
     d0, d1 = v[s.tip] * h, v1[s.tip] * h
 
     def gap_at(x):
         h00, h10 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x
         h01, h11 = -2 * x**3 + 3 * x**2, x**3 - x**2
-        return s.Z - (h00 * w0_ + h10 * d0 + h01 * w1_ + h11 * d1) - gc
+        tx = t + x * h
+        return s.separation(tx) - s.base(tx) - (h00 * w0_ + h10 * d0 + h01 * w1_ + h11 * d1) - level
 
+    return gap_at
+
+
+def _kink_cut(s, t, u, v, u1, v1, h, h_event, cuts):
+    """DMT step control at the kink g = a0 (docs/reference.md#tip-sample-laws): True (with
+    ``cuts['kink_fraction']``) when the step from t to t + h crosses a0 and must be redone to end at
+    the crossing, located like the contact event (cubic Hermite tip motion, Brent). A step that was
+    cut so (``cuts['at_kink']``), or whose crossing lies within h_event of its start, is accepted
+    and counted in ``cuts['kinks']``; the side of a0 the motion is on is carried in ``cuts['side']``."""
+    side1 = 1 if s.tip_gap(u1, t + h) >= s.a0 else -1
+    if cuts["at_kink"]:
+        cuts["at_kink"] = False
+        cuts["side"] = -cuts["side"]
+        cuts["kinks"] += 1
+        return False
+    if side1 == cuts["side"]:
+        return False
+    gap_at = _hermite_gap(s, t, u, v, u1, v1, h, s.a0)
+    g0, g1 = gap_at(0.0), gap_at(1.0)
+    if g0 * g1 < 0:
+        x = brentq(gap_at, 0.0, 1.0, xtol=1e-14)
+        if x * h > h_event and x < 1.0 - 1e-9:
+            cuts["kink_fraction"] = x
+            cuts["at_kink"] = True
+            return True
+    cuts["side"] = side1  # the crossing is at an end of the step (or not bracketed): accept it
+    cuts["kinks"] += 1
+    return False
+
+
+def _locate_contact(s, t, u, v, u1, v1, h, gc):
+    """Time and state where the gap reaches gc inside [t, t + h] (cubic Hermite tip motion)."""
+    gap_at = _hermite_gap(s, t, u, v, u1, v1, h, gc)
     x = brentq(gap_at, 0.0, 1.0, xtol=1e-14) if gap_at(0.0) > 0 else 0.0
     ue = u + x * (u1 - u)
-    ue[s.tip] = s.Z - gc
+    te = t + x * h
+    ue[s.tip] = s.separation(te) - s.base(te) - gc
     ve = v + x * (v1 - v)
-    return t + x * h, ue, ve
+    return te, ue, ve
 
 
 def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progress=None):
-    s = fe.system
+    s = rec.s
     L = s.params.L
     n = s.n
     lu = BandedLU(s.M_band)
@@ -436,8 +524,8 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progr
             progress(t / t_end)
         u, v = y[:n], y[n:]
         rhs = -s.internal_force(u, t) - s.c * (s.M @ v)
-        if s.has_loads:
-            rhs += s.external_force(t)
+        if s.has_applied:
+            rhs += s.applied_force(t)
         return np.concatenate((v, lu.solve(rhs)))
 
     def jac(t, y):
@@ -450,7 +538,12 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progr
         return J
 
     def contact(t, y):
-        return s.Z - y[s.tip] - gc
+        return s.tip_gap(y[:n], t) - gc if s.singular else 1.0
+
+    def kink(t, y):  # DMT: the crossings of g = a0, counted (the error control resolves them)
+        return s.tip_gap(y[:n], t) - s.a0
+
+    kink.terminal = False
 
     contact.terminal = True
     contact.direction = -1
@@ -463,7 +556,7 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progr
     options = {} if method in ("RK45", "DOP853", "RK23") else {"jac": jac}
     with np.errstate(under="ignore"):  # scipy's step-size logic takes nextafter(0): harmless underflow
         sol = solve_ivp(fun, (0.0, t_end), np.concatenate((u0, v0)), method=method, rtol=rtol, atol=atol,
-                        events=[contact, divergence], first_step=dt, max_step=max_step, **options)
+                        events=[contact, divergence, kink], first_step=dt, max_step=max_step, **options)
     for t, y in zip(sol.t, sol.y.T):
         rec.add(float(t), y[:n], y[n:])
     event = None
@@ -478,4 +571,5 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progr
         message = event.message
     info = {"n_steps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "scheme": method,
             "rtol": rtol, "atol": atol, "n_dof": int(n), "formulation": s.formulation}
+    _law_info(s, info, len(sol.t_events[2]))
     return rec.result(event, status, message, info)
