@@ -1,0 +1,149 @@
+"""Base excitation and the DMT law in the FE (docs/reference.md#base-excitation, #tip-sample-laws)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from deafm import presets
+from deafm.model import law_force
+from deafm_fe import BeamFE
+
+BETA1 = 1.8751040687119611  # first root of 1 + cos b cosh b = 0
+
+
+def exact_tip(eta, c, Omega, Y):
+    """Complex tip amplitude W(1) of eta W'''' - (Omega^2 - i c Omega) W = Omega^2 Y with
+    W(0) = W'(0) = W''(1) = W'''(1) = 0 (the clamped-free beam driven at the holder): W = W_p +
+    A cosh kx + B sinh kx + C cos kx + D sin kx, W_p = -Omega^2 Y / (Omega^2 - i c Omega),
+    k^4 = (Omega^2 - i c Omega) / eta; the four conditions are a 4x4 linear system in A..D."""
+    lam = Omega**2 - 1j * c * Omega
+    k = (lam / eta) ** 0.25
+    Wp = -Omega**2 * Y / lam
+    ch, sh, co, si = np.cosh(k), np.sinh(k), np.cos(k), np.sin(k)
+    A = np.array([[1, 0, 1, 0], [0, 1, 0, 1], [ch, sh, -co, -si], [sh, ch, si, -co]], dtype=complex)
+    a = np.linalg.solve(A, np.array([-Wp, 0, 0, 0], dtype=complex))
+    return a[0] * ch + a[1] * sh + a[2] * co + a[3] * si + Wp
+
+
+def linear_base(**kw):
+    return presets.paper(stretching=False, H=0.0, phi_dc=0.0, phi_ac=0.0, c=1.0, **kw)
+
+
+Y_BASE = 1e-10  # m: small amplitude (the beam is linear anyway without H and stretching)
+
+
+@pytest.mark.parametrize("formulation", ["paper", "variational"])
+@pytest.mark.parametrize("ratio", [0.5, 0.97, 1.0, 1.5])
+def test_transmissibility_hb_against_closed_form(formulation, ratio):
+    # 32 elements: the FE error is h^4 (below), 6.7e-7 at the peak, < 1e-7 away from it
+    p = linear_base()
+    nd = p.nondim
+    om1 = math.sqrt(nd.eta) * BETA1**2
+    Om = ratio * om1
+    fe = BeamFE(p.replace(y_base=Y_BASE, Omega=Om), 32, formulation)
+    orb = fe.periodic_orbit(Om, harmonics=3)
+    ex = exact_tip(nd.eta, nd.c, Om, Y_BASE / p.L) * p.L
+    assert abs(orb.harmonics[1] - ex) <= 1e-6 * abs(ex)
+    # linear: no mean, no higher harmonics (beyond the solver's residual)
+    assert np.all(np.abs(orb.harmonics[[0, 2, 3]]) <= 1e-9 * abs(ex))
+
+
+def test_transmissibility_converges_as_h4():
+    p = linear_base()
+    nd = p.nondim
+    om1 = math.sqrt(nd.eta) * BETA1**2
+    errs = []
+    for ne in (8, 16, 32):
+        s = BeamFE(p.replace(y_base=Y_BASE, Omega=om1), ne).system
+        M, K = s.M.toarray(), s.K_bend.toarray()
+        e = []
+        for Om in (0.9 * om1, om1, 2.0 * om1):
+            U = np.linalg.solve(-Om**2 * M + 1j * Om * nd.c * M + K, Om**2 * (Y_BASE / p.L) * s.base_vector)
+            ex = exact_tip(nd.eta, nd.c, Om, Y_BASE / p.L)
+            e.append(abs(U[s.tip] - ex) / abs(ex))
+        errs.append(max(e))
+    rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(np.abs(rates - 4.0) < 0.1), (errs, rates)
+
+
+def dmt_linear(**kw):
+    return presets.paper(stretching=False, phi_dc=0.0, phi_ac=0.0, force_law="dmt", E_star=1e9, **kw)
+
+
+@pytest.mark.parametrize("formulation", ["paper", "variational"])
+@pytest.mark.parametrize("delta", [0.01e-9, 0.5e-9, 2e-9])
+def test_dmt_static_indentation_closed_form(formulation, delta):
+    # no stretching, no voltage: the beam carries only the tip point load F, which cubic Hermite
+    # elements represent exactly, so w(1) = F / (3 eta) and the gap a0 - delta needs
+    # Z = a0 - delta + F(a0 - delta) / (3 eta)
+    p = dmt_linear()
+    nd = p.nondim
+    g = nd.a0 - delta / p.L
+    F = law_force(nd, g, 0)
+    Z = g + F / (3.0 * nd.eta)
+    fe = BeamFE(p.replace(Z=Z * p.L), 8, formulation)
+    s = fe.system
+    e = np.zeros(s.n)
+    e[s.tip] = 1.0
+    shape = np.linalg.solve(s.K_bend.toarray(), e)
+    guess = shape / shape[s.tip] * (Z - nd.a0 + 3.0 * delta / p.L)  # deeper in contact than the root
+    eq = fe.equilibrium(guess, tol=1e-14)
+    w1 = eq.u[s.tip]
+    assert s.tip_gap(eq.u) < nd.a0  # in contact
+    assert abs(w1 - F / (3.0 * nd.eta)) <= 1e-13 * abs(F / (3.0 * nd.eta))
+    assert eq.gap == pytest.approx((nd.a0 - delta / p.L) * p.L, rel=1e-7)
+    # exact tangent: quadratic convergence, r_{k+1} r_0 / r_k^2 bounded, over >= 3 iterations
+    r = eq.info["residual_norms"]
+    assert len(r) >= 4
+    q = r[2:] * r[0] / r[1:-1] ** 2
+    assert np.all(q[r[2:] > 1e-12 * r[0]] < 10.0), r
+    assert eq.stable
+
+
+def tapping(Z=5e-9, **kw):
+    # H / 100: the paper's Hamaker constant makes an adhesion that holds the tip on the sample
+    p = presets.paper(phi_dc=0.0, phi_ac=0.0, force_law="dmt", E_star=1e9, c=1.0, Z=Z)
+    om1 = math.sqrt(p.nondim.eta) * BETA1**2
+    return p.replace(H=p.H / 100, y_base=0.5e-9, Omega=om1, **kw), om1
+
+
+def test_dmt_tapping_run_goes_through_contact_with_a_closing_energy_balance():
+    p, om1 = tapping()
+    T = 2 * math.pi / om1
+    fe = BeamFE(p, 8, "variational")
+    defects = []
+    for N in (200, 400):
+        tr = fe.simulate(6 * T, dt=T / N)
+        assert tr.status == 0 and tr.event is None
+        assert tr.info["kinks"] >= 6 and tr.info["force_law"] == "dmt"
+        inside = tr.gap < p.a0
+        assert np.any(inside) and np.any(tr.gap < 0)  # through contact: indentation
+        assert np.count_nonzero(np.diff(inside.astype(int))) >= 4  # in and out again, repeatedly
+        np.testing.assert_allclose(tr.tip_abs, tr.tip + p.y_base * np.cos(om1 * tr.t), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(tr.gap, p.Z - tr.tip_abs, rtol=0, atol=1e-15)
+        E = tr.energy
+        scale = max(np.max(np.abs(E["total"])), np.max(np.abs(E["load_work"])), np.max(E["damping_work"]))
+        defects.append(np.max(np.abs(E["defect"])) / scale)
+    # measured: 2.0e-3 and 5.0e-4 (the trapezoidal works at the outputs, second order)
+    assert defects[0] < 4e-3 and defects[1] < 0.5 * defects[0], defects
+
+
+def test_time_domain_base_drive_reaches_the_hb_orbit():
+    p = presets.paper(phi_dc=0.0, phi_ac=0.0, c=8.0)  # vdw tip force and stretching on
+    om1 = math.sqrt(p.nondim.eta) * BETA1**2
+    Om = 0.95 * om1
+    fe = BeamFE(p.replace(y_base=1e-9, Omega=Om), 8, "variational")
+    orb = fe.periodic_orbit(Om, harmonics=5)
+    T = 2 * math.pi / Om
+    err = []
+    for N in (100, 200):
+        tr = fe.simulate(20 * T, dt=T / N, energy=False)  # transient decays as exp(-c t / 2): e^-13
+        tip, tt = tr.tip[-N - 1:-1], tr.t[-N - 1:-1]
+        X1 = 2.0 / N * np.sum(tip * np.exp(-1j * Om * tt))
+        err.append(abs(X1 - orb.harmonics[1]) / abs(orb.harmonics[1]))
+        # the mean (vdW pull, 3.3e-13 m): within the transient left, e^-13 = 2e-6 of the amplitude
+        assert abs(np.mean(tip) - orb.harmonics[0].real) <= 1e-5 * abs(orb.harmonics[1])
+    # generalized-alpha's phase error is O(dt^2): measured 3.1e-3 and 7.6e-4
+    assert err[0] < 5e-3
+    assert 3.5 < err[0] / err[1] < 4.5, err
