@@ -147,3 +147,137 @@ def test_time_domain_base_drive_reaches_the_hb_orbit():
     # generalized-alpha's phase error is O(dt^2): measured 3.1e-3 and 7.6e-4
     assert err[0] < 5e-3
     assert 3.5 < err[0] / err[1] < 4.5, err
+
+
+def _contact_state(fe, depth):
+    """A static-shaped state whose gap at t = 0 is a0 - depth (nondimensional)."""
+    s = fe.system
+    e = np.zeros(s.n)
+    e[s.tip] = 1.0
+    shape = np.linalg.solve(s.K_bend.toarray(), e)
+    return shape / shape[s.tip] * (s.separation(0.0) - s.base(0.0) - s.a0 + depth)
+
+
+@pytest.mark.parametrize("formulation", ["paper", "variational"])
+def test_fast_step_equals_reference_step_in_contact_with_a_base(formulation):
+    from deafm_fe.alpha import GeneralizedAlpha
+    from deafm_fe.banded import BandedLU
+
+    p, om1 = tapping()
+    fe = BeamFE(p.replace(phi_dc=5.0), 8, formulation)
+    s = fe.system
+    u = _contact_state(fe, 1e-5)
+    v = np.zeros(s.n)
+    v[s.tip] = 1e-4  # leaving contact: the step crosses the kink
+    a = BandedLU(s.M_band).solve(s.applied_force(0.0) - s.internal_force(u))
+    fast, ref = GeneralizedAlpha(s, 0.8), GeneralizedAlpha(s, 0.8)
+    t = 0.0
+    for dt in (2e-3, 2e-3, 5e-3):
+        out_f, out_r = fast.step(t, u, v, a, dt), ref.step_reference(t, u, v, a, dt)
+        assert out_f[3] == out_r[3]
+        for x, y in zip(out_f[:3], out_r[:3]):
+            assert np.abs(x - y).max() <= 1e-8 * np.abs(y).max()
+        u, v, a = out_r[:3]
+        t += dt
+
+
+def test_tangent_matches_central_differences_in_contact_and_with_a_base():
+    p, om1 = tapping()
+    fe = BeamFE(p.replace(stretching=False), 6, "variational")
+    s = fe.system
+    u = _contact_state(fe, 2e-5)
+    t = 0.3
+    assert s.tip_gap(u, t) < s.a0
+    K = s.stiffness_tangent(u, t, fmt="dense")
+    h = 1e-9
+    for j in (s.tip, s.tip - 2, 1):
+        du = np.zeros(s.n)
+        du[j] = h
+        fd = (s.internal_force(u + du, t) - s.internal_force(u - du, t)) / (2 * h)
+        assert np.abs(fd - K[:, j]).max() <= 1e-6 * np.abs(K[:, j]).max()
+    # the base enters the gap: y_b(t) shifts the force like Z
+    g, F, dF = s.tip_terms(u, t)
+    assert g == pytest.approx(p.Z / p.L - p.y_base / p.L * math.cos(om1 * t) - u[s.tip], rel=1e-14)
+    assert F == law_force(p.nondim, g, 0) and dF == -law_force(p.nondim, g, 1)
+
+
+def test_base_load_vector_and_static_offset():
+    # int v dx: the load vector of a unit distributed load gives the uniform-load tip deflection
+    # 1 / (8 eta) exactly (cubic Hermite reproduces it at the nodes); the static solve at Omega = 0
+    # holds the base at y_base (gap Z - y_base - w1)
+    p = presets.paper(stretching=False, H=0.0, phi_dc=0.0, phi_ac=0.0)
+    s = BeamFE(p, 5).system
+    u = np.linalg.solve(s.K_bend.toarray(), s.base_vector)
+    assert u[s.tip] == pytest.approx(1.0 / (8.0 * p.nondim.eta), rel=1e-12)
+    q = presets.paper(y_base=2e-9)
+    fe, fe0 = BeamFE(q, 8), BeamFE(q.replace(y_base=0.0, Z=q.Z - 2e-9), 8)
+    e, e0 = fe.equilibrium(), fe0.equilibrium()
+    np.testing.assert_allclose(e.u, e0.u, rtol=1e-12, atol=0)
+    assert np.all(fe.system.base_force(0.0) == 0.0)
+
+
+def test_z_ramp_run_records_the_separation():
+    p, om1 = tapping(Z=20e-9)
+    T = 2 * math.pi / om1
+    fe = BeamFE(p, 6, "variational")
+    tr = fe.simulate(4 * T, dt=T / 100, Z_ramp=(20e-9, 2e-9))
+    assert tr.status == 0 and tr.info["Z_ramp"] == (20e-9, 2e-9)
+    Zt = 20e-9 + (2e-9 - 20e-9) * tr.t / tr.t[-1]
+    np.testing.assert_allclose(tr.gap, Zt - tr.tip_abs, rtol=0, atol=1e-15)
+    assert tr.gap[:20].min() > p.a0 and tr.gap.min() < 0  # approaches, then taps
+    assert tr.info["kinks"] > 0
+    E = tr.energy  # the ramp's work on the tip potential is in load_work
+    scale = max(np.max(np.abs(E["total"])), np.max(np.abs(E["load_work"])), np.max(E["damping_work"]))
+    assert np.max(np.abs(E["defect"])) < 2e-2 * scale
+
+
+def test_method_of_lines_counts_kinks_and_agrees_with_alpha():
+    # starts pressed 2.3 nm into the sample, bounces out and taps again: 5 crossings of a0 in a period
+    p, om1 = tapping(Z=3e-9, stretching=False)
+    T = 2 * math.pi / om1
+    fe = BeamFE(p, 2, "variational")
+    ml = fe.simulate(T, W0=-4e-5, scheme="DOP853", rtol=1e-7, atol=1e-13, energy=False)
+    ga = fe.simulate(T, W0=-4e-5, dt=T / 3200, energy=False)
+    assert ml.status == 0 and ml.event is None and ml.gap.min() < 0
+    assert ml.info["kinks"] == ga.info["kinks"] == 5
+    # measured 9e-4 (against Radau at rtol 1e-9, DOP853 agrees to 2e-6); the Hertzian contact
+    # (F'' ~ (a0 - g)^-1/2) leaves generalized-alpha's convergence irregular: 2.3e-2, 3.5e-3,
+    # 4.6e-3, 9.0e-4, 3.6e-4 at T/400 ... T/6400, with or without the step cuts at the kink
+    assert abs(ml.tip[-1] - ga.tip[-1]) <= 2e-3 * abs(ml.tip[-1])
+
+
+def test_bad_input():
+    p, om1 = tapping()
+    fe = BeamFE(p, 4)
+    with pytest.raises(ValueError, match="contact_gap"):
+        fe.simulate(1.0, contact_gap=1e-9)
+    for bad in ((1e-9,), (np.nan, 1e-9), (1e-9, -1e-9), (0.0, 1e-9), "far", (True, 1e-9)):
+        with pytest.raises(ValueError, match="Z_ramp"):
+            fe.simulate(1.0, Z_ramp=bad)
+    v = BeamFE(presets.paper(y_base=1e-9), 4)
+    with pytest.raises(ValueError, match="Z_ramp"):  # vdw: a start at or inside contact
+        v.simulate(1.0, Z_ramp=(1e-9, 5e-9))
+    with pytest.raises(ValueError, match="gap"):
+        v.system.gap(np.full(v.system.n, 1.0), 0.0)
+    with pytest.raises(ValueError, match="t must be"):
+        v.system.gap(np.zeros(v.system.n), "now")
+    # dmt: no singularity, the gap may be negative
+    assert fe.system.gap(np.full(fe.system.n, 1.0), 0.0) < 0
+
+
+def test_periodic_adapter_gap_with_time():
+    from deafm_fe.periodic import FESystem
+
+    p = presets.paper(y_base=2e-9, Omega=30.0)
+    s = FESystem(BeamFE(p, 4).system)
+    u = np.zeros(s.n)
+    Y = 2e-9 / p.L
+    assert s.gap(u) == pytest.approx(p.Z / p.L - Y, rel=1e-14)
+    assert s.gap(u, math.pi / 30.0) == pytest.approx(p.Z / p.L + Y, rel=1e-14)
+    # the base load in the residual: R(0, 0, 0, t) at the tip = -F(g(t)) - Omega^2 Y cos(Omega t) b_tip
+    t = 0.01
+    r = s.residual(u, u, u, t)
+    g = s.gap(u, t)
+    b = s.system.base_vector
+    np.testing.assert_allclose(r, -p.nondim.eta3 / g**2 * np.eye(s.n)[s.system.tip]
+                               - 900.0 * Y * math.cos(0.3) * b, rtol=1e-12, atol=1e-20)
