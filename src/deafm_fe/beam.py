@@ -155,7 +155,7 @@ class BeamFE:
         L = self.params.L
         w1 = float(u[self.system.tip])
         info.update(stability=verdict, lam=lam)
-        return Equilibrium(u=u, tip=w1 * L, gap=(self.system.Z - w1) * L, stable=verdict == "stable", info=info)
+        return Equilibrium(u=u, tip=w1 * L, gap=self.system.tip_gap(u, t) * L, stable=verdict == "stable", info=info)
 
     def static_curve(self, Z, *, contact_gap: float = CONTACT_GAP, ds: float = 0.02, ds_max: float = 0.1,
                      tol: float = 1e-12, max_steps: int = 2000) -> StaticCurve:

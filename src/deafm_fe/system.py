@@ -2,10 +2,17 @@
 
 For free Hermite coefficients u (see :mod:`deafm_fe.operators`), the residual is
 
-    R(u, u_t, u_tt, t) = M u_tt + c M u_t + f(u, t) - F(t),
+    R(u, u_t, u_tt, t) = M u_tt + c M u_t + f(u, t) - F(t) - Omega^2 Y cos(Omega t) b,
 
-    f(u, t) = eta K_b u + beta2 V(t) K_V u + N(u) - eta3 / (Z - w(1))^2 e_tip,
-    F(t)    = int s(x, t) v dx + P(t) e_tip,
+    f(u, t) = eta K_b u + beta2 V(t) K_V u + N(u) - F_tip(g) e_tip,   g = Z(t) - y_b(t) - w(1),
+    F(t)    = int s(x, t) v dx + P(t) e_tip,   b = int v dx,
+
+F_tip the tip-sample law of ``force_law`` (eta3 / g^2 under "vdw", Eq. 20; DMT inside a0:
+:func:`deafm.model.law_force`, docs/reference.md#tip-sample-laws), evaluated only by
+:meth:`BeamSystem.tip_terms`; y_b(t) = Y cos(Omega t) the holder motion and Omega^2 Y cos(Omega t) b
+its inertial load (docs/reference.md#base-excitation; u is the deflection relative to the holder,
+so c M u_t damps the relative velocity); Z(t) = Z, or a linear ramp (``Z_ramp``, set by
+:func:`deafm_fe.transient.simulate`).
 
 with, per formulation (docs/reference.md#weak-forms),
 
@@ -18,7 +25,7 @@ Both have w''(1) = 0. ``load`` s(x, t) (distributed, positive towards the sample
 P(t) (a point force at x = 1, positive towards the sample) are the hooks for manufactured
 solutions: for a chosen w_m(x, t) take s from the strong form Eq. 19 and P from the natural
 condition above, each solved for the unknown load. The exact tangent is
-df/du = eta K_b + beta2 V K_V + dN/du - 2 eta3 / (Z - w(1))^3 e_tip e_tip^T.
+df/du = eta K_b + beta2 V K_V + dN/du - dF_tip/dw1 e_tip e_tip^T (dF_tip/dw1 = 2 eta3 / g^3 under "vdw").
 """
 
 from __future__ import annotations

@@ -35,6 +35,17 @@ interpolation of the tip motion; Newton iterates never cross the sample (their i
 limited to 75 % of the mid-step gap), so reaching contact is never a solver failure. Measured on
 Fig. 11 (8 elements, default dt = 1.52e-3): contact time within 1.4e-3 relative of dt = 1e-4.
 The method of lines locates it on the solver's dense output.
+
+Base drive and tip laws (docs/reference.md#base-excitation, #tip-sample-laws): the holder moves as
+y_b(t) = Y cos(Omega t); the system carries its inertial load and the gap Z(t) - y_b(t) - w(1), at
+the step's mid time in generalized-alpha. ``tip`` stays w(L), ``tip_abs`` = (y_b + w(1)) L and
+``gap`` = Z(t) - ``tip_abs``. Under ``force_law="dmt"`` there is no contact event: a step that ends
+on the other side of the kink g = a0 is redone to end at the crossing (located as the contact
+crossing is, cubic Hermite tip motion and Brent); ``info["kinks"]`` counts the crossings (the method
+of lines counts them with a non-terminal event; its error control resolves them). Measured on a
+tapping run (8 elements, T/200, DMT, E* = 1 GPa): energy-balance defect 2.0e-3 of the energies in
+play, 5.0e-4 at T/400 (tests/fe/test_base_dmt.py). Within a step a bounce back across a0 that
+ends on the same side is not seen.
 """
 
 from __future__ import annotations

@@ -281,3 +281,9 @@ def test_periodic_adapter_gap_with_time():
     b = s.system.base_vector
     np.testing.assert_allclose(r, -p.nondim.eta3 / g**2 * np.eye(s.n)[s.system.tip]
                                - 900.0 * Y * math.cos(0.3) * b, rtol=1e-12, atol=1e-20)
+
+
+def test_equilibrium_gap_counts_the_holder_offset():
+    q = presets.paper(y_base=2e-9)
+    e = BeamFE(q, 6).equilibrium()
+    assert e.gap == pytest.approx(q.Z - 2e-9 - e.tip, rel=1e-14)
