@@ -23,7 +23,7 @@ from .fourier import real_basis
 from .gauss import monodromy_from_stages, stage_times
 from .hb import check_subharmonic, embed_static, hb_residual, solve_hb
 from .hill import hill_multipliers
-from .protocol import check_system, length_scale, tangents_at
+from .protocol import base_at, check_system, gaps_at, length_scale, singular_law, tangents_at
 from .results import PeriodicOrbit
 from .shooting import solve_shooting
 
@@ -81,11 +81,18 @@ def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
     return mu[np.argsort(-np.abs(mu), kind="stable")], "monodromy"
 
 
-def _tip_and_gap(system, U):
+def _tip_gap_abs(system, U, t):
+    """tip w(1), gap Z - y_b(t) - w(1) and tip_abs = w(1) + y_b(t) at samples U (N, n), times t,
+    in metres (docs/reference.md#base-excitation). Under a singular law ("vdw") an orbit that
+    reaches the sample (gap <= 0 at a sample) is refused; under "dmt" the gap may be negative."""
     L = length_scale(system)
-    tip = np.array([system.tip_value(u) for u in U]) * L
-    gap = np.array([system.gap(u) for u in U]) * L
-    return tip, gap
+    tip = np.array([system.tip_value(u) for u in U])
+    gap = gaps_at(system, U, t)
+    if singular_law(system) and not np.all(gap > 0):
+        raise ValueError(f"the orbit reaches the sample: min gap {float(np.min(gap)) * L!r} m "
+                         f"(the tip law is singular at contact)")
+    tip_abs = tip + base_at(system, t)
+    return tip * L, gap * L, tip_abs * L
 
 
 def orbit_from_hb(system, basis, nu, x, *, stability="auto", info=None, n_out=None,
@@ -99,13 +106,10 @@ def orbit_from_hb(system, basis, nu, x, *, stability="auto", info=None, n_out=No
     c = np.reshape(x, (2 * H + 1, n))
     k = np.arange(1, H + 1)
     L = length_scale(system)
-    # the tip is linear in u and the gap is Z - tip (both models): series of the tip coefficients
+    # the states at the output phases, then the gap with the sample time (the holder moves)
+    U = c[0] + np.cos(np.outer(th, k)) @ c[1::2] + np.sin(np.outer(th, k)) @ c[2::2]
+    tip, gap, tip_abs = _tip_gap_abs(system, U, th / w)
     ctip = np.array([system.tip_value(ci) for ci in c])
-    tip = ctip[0] + np.cos(np.outer(th, k)) @ ctip[1::2] + np.sin(np.outer(th, k)) @ ctip[2::2]
-    Zg = system.gap(np.zeros(n))
-    gap = Zg - tip
-    if not np.all(gap > 0):
-        raise ValueError(f"the orbit reaches the sample: min gap {float(np.min(gap)) * L!r} m")
     X = np.empty(H + 1, complex)
     X[0] = ctip[0] * L
     X[1:] = (ctip[1::2] - 1j * ctip[2::2]) * L
@@ -114,10 +118,11 @@ def orbit_from_hb(system, basis, nu, x, *, stability="auto", info=None, n_out=No
     inf = dict(info or {})
     inf.update(method="hb", harmonics=H, subharmonic=nu, n_samples=basis.N, stability_method=how,
                x=np.array(x), state0=_state0_hb(c, w))
-    return PeriodicOrbit(Omega=Om, period=T, t=th / w, tip=tip * L, gap=gap * L,
+    return PeriodicOrbit(Omega=Om, period=T, t=th / w, tip=tip, gap=gap,
                          amplitude=half_peak_to_peak(X), harmonics=X, multipliers=mu,
                          stable=is_stable(mu) if mu.size else True,
-                         residual=float(np.max(np.abs(R))), info=inf)
+                         residual=float(np.max(np.abs(R))), info=inf, tip_abs=tip_abs,
+                         params=getattr(system, "params", None), system=system)
 
 
 def _state0_hb(c, w):
@@ -131,7 +136,7 @@ def orbit_from_shooting(system, nu, y, Phi, info) -> PeriodicOrbit:
     T = 2.0 * np.pi * nu / Om
     U = info["u_steps"][:-1]
     m = U.shape[0]
-    tip, gap = _tip_and_gap(system, U)
+    tip, gap, tip_abs = _tip_gap_abs(system, U, np.arange(m) * T / m)
     X = tip_harmonics(tip)
     mu = np.linalg.eigvals(Phi)
     mu = mu[np.argsort(-np.abs(mu), kind="stable")]
@@ -140,7 +145,8 @@ def orbit_from_shooting(system, nu, y, Phi, info) -> PeriodicOrbit:
                u_samples=U)
     return PeriodicOrbit(Omega=Om, period=T, t=np.arange(m) * T / m, tip=tip, gap=gap,
                          amplitude=half_peak_to_peak(X), harmonics=X, multipliers=mu,
-                         stable=is_stable(mu), residual=float(info["residual_history"][-1]), info=inf)
+                         stable=is_stable(mu), residual=float(info["residual_history"][-1]), info=inf,
+                         tip_abs=tip_abs, params=getattr(system, "params", None), system=system)
 
 
 def coefficients_from_orbit(orbit: PeriodicOrbit, n, basis, nu):

@@ -23,7 +23,7 @@ from deafm.errors import SolverError
 from .floquet import half_peak_to_peak
 from .fourier import real_basis
 from .hb import embed_static, hb_residual, samples
-from .protocol import dense, length_scale, tangents_at
+from .protocol import base_at, dense, length_scale, tangents_at
 
 __all__ = ["backbone_orbits", "linear_mode"]
 
@@ -77,11 +77,15 @@ def backbone_orbits(system, amplitudes, *, harmonics=5, n_samples=None):
     """Free orbits at tip amplitudes (half peak-to-peak, nondimensional) ``amplitudes``.
 
     Returns (omega (m,), orbits as dicts with x, omega, mu (the unfolding damping, ~0), amplitude).
-    ``system`` must be conservative and unforced (the verbs set c = 0 and phi_ac = 0).
+    ``system`` must be conservative and unforced (the verbs set c = 0 and phi_ac = 0; a moving
+    holder, y_base > 0, is refused with ValueError).
     """
     A = np.asarray(amplitudes, dtype=float).ravel()
     if A.size == 0 or not np.all(np.isfinite(A)) or np.any(A <= 0):
         raise ValueError(f"amplitudes must be finite and > 0, got {amplitudes!r}")
+    if np.any(base_at(system.at(Omega=1.0), np.linspace(0.0, 2.0 * np.pi, 8)) != 0.0):
+        raise ValueError("backbone_orbits needs an unforced system: the holder moves (y_base > 0); "
+                         "set y_base = 0 (docs/reference.md#base-excitation)")
     basis = real_basis(harmonics, n_samples)
     n = system.n
     u_s = system.static_state()

@@ -34,7 +34,7 @@ from deafm.errors import SolverError
 from .floquet import crossing_kind, is_stable
 from .fourier import real_basis
 from .hb import hb_residual, solve_hb
-from .protocol import length_scale
+from .protocol import gaps_at, length_scale, singular_law
 from .results import Bifurcation, Branch
 
 __all__ = ["PARAMETERS", "trace_orbits", "switch_branch"]
@@ -98,14 +98,16 @@ def _amplitude(system, x, basis):
     return half_peak_to_peak(X)
 
 
-def _min_gap(system, x, basis):
-    """Minimum nondimensional gap over a fine phase grid (the gap is Z - tip, tip linear in u)."""
-    ct = _tip_coeffs(system, x, basis)
+def _min_gap(system, x, basis, nu=1):
+    """Minimum nondimensional gap Z - y_b(t) - w(1) over a fine phase grid, with the sample time
+    of each phase (the holder may move: docs/reference.md#base-excitation)."""
+    n = system.n
+    c = np.reshape(x, (2 * basis.H + 1, n))
     th = np.linspace(0.0, 2.0 * np.pi, 8 * basis.N, endpoint=False)
     k = np.arange(1, basis.H + 1)
-    tip = ct[0] + np.cos(np.outer(th, k)) @ ct[1::2] + np.sin(np.outer(th, k)) @ ct[2::2]
-    Z = system.tip_value(np.zeros(system.n)) + system.gap(np.zeros(system.n))
-    return float(Z - np.max(tip))
+    U = c[0] + np.cos(np.outer(th, k)) @ c[1::2] + np.sin(np.outer(th, k)) @ c[2::2]
+    w = float(system.Omega) / nu
+    return float(np.min(gaps_at(system, U, th / w)))
 
 
 def _critical(mu_a, mu_b):
@@ -146,8 +148,11 @@ def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, Omega=None, 
         return is_stable(mu) if mu.size else True
 
     def stop(x, lam):
+        s = prob.system_at(lam)
+        if not singular_law(s):
+            return False  # "dmt": the orbit may go through contact (docs/reference.md#tip-sample-laws)
         try:
-            return _min_gap(prob.system_at(lam), x, basis) <= g_c
+            return _min_gap(s, x, basis, nu) <= g_c
         except ValueError:
             return True
 

@@ -19,7 +19,7 @@ import numpy as np
 from deafm.threads import single_threaded_call
 
 from .gauss import tableau
-from .protocol import dense
+from .protocol import base_at, dense
 from .results import StabilityChart
 
 __all__ = ["stability_chart", "row_monodromies"]
@@ -147,6 +147,10 @@ def stability_chart(system, Omega, values, *, parameter="phi_ac", n_steps=64, st
     The static state is the DC equilibrium of each row (``system.at(parameter=value).static_state()``)."""
     Omega = _check_grid("Omega", Omega, positive=True)
     values = _check_grid(parameter, values)
+    if np.any(base_at(system.at(Omega=1.0), np.linspace(0.0, 2.0 * np.pi, 8)) != 0.0):
+        # a moving holder forces the beam directly: there is no static trivial response to chart
+        raise ValueError("stability_chart needs a fixed holder (y_base = 0): with a base drive the "
+                         "static state is not a response (docs/reference.md#base-excitation)")
     if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 8:
         raise ValueError(f"n_steps must be an integer >= 8, got {n_steps!r}")
     nr, nc = values.size, Omega.size

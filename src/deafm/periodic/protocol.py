@@ -10,8 +10,10 @@ with attributes and methods
 * ``residual(u, u_t, u_tt, t) -> (n,)``;
 * ``tangents(u, u_t, u_tt, t) -> (K, C, M)`` -- the exact dR/du, dR/du_t, dR/du_tt (dense ndarray
   or scipy.sparse);
-* ``tip_value(u)`` -- nondimensional tip deflection w(1); ``gap(u)`` -- nondimensional gap
-  Z - w(1) (raises ValueError at or past contact);
+* ``tip_value(u)`` -- nondimensional tip deflection w(1), relative to the holder;
+  ``gap(u, t=0.0)`` -- nondimensional gap Z - y_b(t) - w(1) at time t (docs/reference.md#base-excitation;
+  raises ValueError at or past contact only under a singular law, "vdw": under "dmt" it may be
+  negative, docs/reference.md#tip-sample-laws);
 * ``params`` -- a :class:`deafm.params.Params` (lengths are reported in metres with ``params.L``)
   or None (length unit 1);
 * ``Omega`` -- the excitation frequency of the explicit time dependence; the residual must depend
@@ -20,6 +22,12 @@ with attributes and methods
 * ``at(**changes)`` -- the same system with parameters changed (at least ``Omega``);
 * ``static_state()`` -- the static equilibrium under the DC loads (the trivial response's centre).
 
+Optional: ``base_displacement(t)`` -- the nondimensional holder displacement y_b(t) (default
+``params.nondim.base(t)``, or 0 without params) and ``singular`` -- whether the tip law is singular
+at zero gap (default :func:`deafm.model.is_singular` of ``params.nondim``, or True without params);
+read through :func:`base_at` and :func:`singular_law`. A ``gap`` without the ``t`` keyword (the
+older protocol) is called without it (:func:`gap_at`) and must then have a fixed base.
+
 Optional, for speed: ``residual_batch(U, U_t, U_tt, t)`` and ``tangents_batch(...)`` evaluating N
 samples at once ((N, n) and three (N, n, n) arrays), used through :func:`residuals_at` /
 :func:`tangents_at`.
@@ -27,10 +35,13 @@ samples at once ((N, n) and three (N, n, n) arrays), used through :func:`residua
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["dense", "length_scale", "check_system", "REQUIRED", "residuals_at", "tangents_at"]
+__all__ = ["dense", "length_scale", "check_system", "REQUIRED", "residuals_at", "tangents_at",
+           "gap_at", "gaps_at", "base_at", "singular_law"]
 
 REQUIRED = ("n", "residual", "tangents", "tip_value", "gap", "Omega", "at", "static_state")
 
@@ -74,3 +85,54 @@ def tangents_at(system, U, Ut, Utt, t):
         for X, Y in zip(out, system.tangents(U[j], Ut[j], Utt[j], t[j])):
             X[j] = dense(Y)
     return out
+
+
+def _gap_takes_t(system) -> bool:
+    try:
+        return "t" in inspect.signature(system.gap).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+def gap_at(system, u, t=0.0) -> float:
+    """The nondimensional gap Z - y_b(t) - w(1) of state u at time t (``system.gap(u, t=t)``).
+
+    A system whose ``gap`` takes no ``t`` is only accepted with a fixed base (ValueError otherwise:
+    its gap would miss y_b(t))."""
+    if _gap_takes_t(system):
+        return float(system.gap(u, t=float(t)))
+    if np.any(base_at(system, np.atleast_1d(t)) != 0.0):
+        raise ValueError(f"system {type(system).__name__}.gap(u) takes no time t but the base moves "
+                         "(y_base > 0): implement gap(u, t=0.0) = Z - y_b(t) - w(1)")
+    return float(system.gap(u))
+
+
+def gaps_at(system, U, t) -> np.ndarray:
+    """:func:`gap_at` at N samples U (N, n), times t (N,)."""
+    t = np.broadcast_to(np.asarray(t, dtype=float), (len(U),))
+    return np.array([gap_at(system, U[j], t[j]) for j in range(len(U))])
+
+
+def base_at(system, t) -> np.ndarray:
+    """y_b(t) (nondimensional) of the system: its ``base_displacement`` method, else params.nondim.base, else 0."""
+    t = np.asarray(t, dtype=float)
+    fn = getattr(system, "base_displacement", None)
+    if callable(fn):
+        return np.asarray(fn(t), dtype=float) * np.ones_like(t)
+    p = getattr(system, "params", None)
+    if p is not None:
+        return np.asarray(p.nondim.base(t), dtype=float)
+    return np.zeros_like(t)
+
+
+def singular_law(system) -> bool:
+    """True when the tip law is singular at zero gap ("vdw"): an orbit must keep gap > 0."""
+    flag = getattr(system, "singular", None)
+    if flag is not None:
+        return bool(flag)
+    p = getattr(system, "params", None)
+    if p is None:
+        return True
+    from deafm.model import is_singular
+
+    return is_singular(p.nondim)

@@ -30,7 +30,11 @@ class PeriodicOrbit:
     ``amplitude`` half the peak-to-peak tip deflection (m); ``harmonics`` the complex Fourier
     coefficients X_k of the tip, tip(t) = Re sum_k X_k exp(i k (Omega/nu) t), k = 0..H (m);
     ``multipliers`` the Floquet multipliers; ``stable`` all |mu| < 1 (to 1e-9);
-    ``residual`` the final ||residual||_inf of the solver; ``info`` method, Newton history, state.
+    ``residual`` the final ||residual||_inf of the solver; ``info`` method, Newton history, state;
+    ``tip_abs`` (m) the absolute tip position w(L) + y_b(t) L at ``t``, so that gap = Z - tip_abs
+    (docs/reference.md#base-excitation; ``tip`` when not given); ``params`` the Params of the
+    system (None for a system without them); ``system`` the system the orbit solves (for
+    :meth:`observables`: the damping power u_t^T C u_t).
     """
 
     Omega: float
@@ -44,11 +48,24 @@ class PeriodicOrbit:
     stable: bool
     residual: float
     info: dict = field(default_factory=dict)
+    tip_abs: np.ndarray | None = None
+    params: object = field(default=None, repr=False, compare=False)
+    system: object = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
+        if self.tip_abs is None:
+            self.tip_abs = np.array(self.tip, dtype=float)
         check_finite("PeriodicOrbit", Omega=self.Omega, period=self.period, t=self.t, tip=self.tip,
                      gap=self.gap, amplitude=self.amplitude, harmonics=self.harmonics,
-                     multipliers=self.multipliers, residual=self.residual)
+                     multipliers=self.multipliers, residual=self.residual, tip_abs=self.tip_abs)
+
+    def observables(self, params=None):
+        """The AFM observables of this orbit (:class:`deafm.observables.Observables`): amplitude and
+        phase against the drive cos(Omega t), mean deflection, minimum gap, peak forces, energies
+        per cycle and the virial. ``params`` overrides the stored Params (required if none)."""
+        from deafm.observables import orbit_observables
+
+        return orbit_observables(self, params)
 
     @property
     def min_gap(self) -> float:
