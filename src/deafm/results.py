@@ -73,6 +73,14 @@ class Trajectory:
     def t_seconds(self) -> np.ndarray:
         return self.params.to_seconds(self.t)
 
+    def observables(self, periods: int = 1, samples_per_period: int = 256):
+        """AFM observables (:class:`deafm.observables.Observables`) of the steady state: the last
+        ``periods`` whole drive periods 2 pi / Omega, interpolated onto a uniform grid.
+        ValueError if the run is shorter, ended early or has no drive frequency."""
+        from .observables import trajectory_observables
+
+        return trajectory_observables(self, periods, samples_per_period)
+
 
 @dataclass
 class StaticCurve:
