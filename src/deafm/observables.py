@@ -225,11 +225,15 @@ def _orbit_states(orbit):
 
 def orbit_observables(orbit, params=None) -> Observables:
     """Observables of a :class:`deafm.periodic.results.PeriodicOrbit` (its period covers
-    ``subharmonic`` drive periods); E_damp from its system's C = dR/du_t when it has one."""
+    ``subharmonic`` drive periods); E_damp from its system's C = dR/du_t when it has one.
+    ``params`` overrides the orbit's Params; for an orbit of a system without Params (lengths
+    nondimensional) it is required and its L turns the lengths into metres."""
     p = orbit.params if params is None else params
     if p is None:
         raise ValueError("params must be given: this orbit's system has no Params (needed for the "
                          "force law and the units)")
+    # an orbit of a system without Params has nondimensional lengths (unit 1): params.L makes metres
+    scale = float(p.L) if orbit.params is None else 1.0
     power = None
     if orbit.system is not None:
         st = _orbit_states(orbit)
@@ -239,7 +243,8 @@ def orbit_observables(orbit, params=None) -> Observables:
             U, Ut, Utt = st
             _, C, _ = tangents_at(orbit.system, U, Ut, Utt, np.asarray(orbit.t, dtype=float))
             power = np.einsum("na,nab,nb->n", Ut, C, Ut)
-    return observables_from_samples(p, orbit.Omega, orbit.t, orbit.tip, orbit.gap, orbit.tip_abs, power)
+    return observables_from_samples(p, orbit.Omega, orbit.t, orbit.tip * scale, orbit.gap * scale,
+                                    orbit.tip_abs * scale, power)
 
 
 def trajectory_observables(traj, periods=1, samples_per_period=256) -> Observables:

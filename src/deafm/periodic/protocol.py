@@ -87,11 +87,18 @@ def tangents_at(system, U, Ut, Utt, t):
     return out
 
 
+_TAKES_T: dict = {}
+
+
 def _gap_takes_t(system) -> bool:
-    try:
-        return "t" in inspect.signature(system.gap).parameters
-    except (TypeError, ValueError):
-        return False
+    """Whether ``system.gap`` accepts the keyword t (cached per class)."""
+    key = type(system)
+    if key not in _TAKES_T:
+        try:
+            _TAKES_T[key] = "t" in inspect.signature(system.gap).parameters
+        except (TypeError, ValueError):
+            _TAKES_T[key] = False
+    return _TAKES_T[key]
 
 
 def gap_at(system, u, t=0.0) -> float:
