@@ -65,10 +65,13 @@ def test_min_gap_and_peak_forces_of_a_signal_into_dmt_contact():
     assert rep > 0
     assert ob.f_peak_att_N == pytest.approx(att, rel=1e-12)
     assert ob.f_peak_rep_N == pytest.approx(rep, rel=1e-12)
-    # conservative law: E_ts = 0 up to quadrature, against the loop's scale (peak force x range)
-    scale = (att + rep) * 2 * G
-    E_J = ob.E_ts_J
-    assert abs(E_J) < 1e-4 * scale
+    # conservative law: E_ts = 0 up to quadrature (an even-in-time signal gives 0 by symmetry, so
+    # the check uses an asymmetric one), against the loop's scale (peak forces x gap range)
+    t2 = _grid(Om, N=2048)
+    g2 = g0 + G * np.cos(Om * t2) + 0.25 * G * np.sin(2 * Om * t2 + 0.3)
+    ob2 = observables_from_samples(PD, Om, t2, P.Z - g2, g2)
+    scale = (ob2.f_peak_att_N + ob2.f_peak_rep_N) * (g2.max() - g2.min())
+    assert ob2.f_peak_rep_N > 0 and abs(ob2.E_ts_J) < 1e-7 * scale
     # the virial by hand: mean of F(g(t)) w(L, t), dimensional
     s = np.clip(PD.a0 - gap, 0.0, None)
     F = np.where(gap >= PD.a0, PD.H * PD.R / (6 * gap**2),
