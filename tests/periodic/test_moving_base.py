@@ -138,3 +138,14 @@ def test_trajectory_without_drive_frequency_raises():
     p1 = P.replace(Omega=1e5, phi_ac=0.0, y_base=0.0)
     with pytest.raises(ValueError, match="no drive"):
         _trajectory(p1, t, 1e-9 * np.cos(t)).observables()
+
+
+def test_vectorised_gaps_equal_the_systems_gap_at_each_sample():
+    from deafm.periodic.protocol import gap_at, gaps_at
+
+    osc = Oscillator(Y=0.3, Omega=1.7, Z=2.0)
+    rng = np.random.default_rng(3)
+    U, t = rng.uniform(-1, 1, (20, 1)), rng.uniform(0, 10, 20)
+    ref = np.array([osc.gap(U[j], t=t[j]) for j in range(20)])
+    assert np.max(np.abs(gaps_at(osc, U, t) - ref)) <= 1e-15 * 4
+    assert gap_at(osc, U[0], t[0]) == ref[0]

@@ -23,7 +23,7 @@ from .fourier import real_basis
 from .gauss import monodromy_from_stages, stage_times
 from .hb import check_subharmonic, embed_static, hb_residual, solve_hb
 from .hill import hill_multipliers
-from .protocol import base_at, check_system, gaps_at, length_scale, singular_law, tangents_at
+from .protocol import base_at, check_system, gaps_at, length_scale, singular_law, tangents_at, tip_vector
 from .results import PeriodicOrbit
 from .shooting import solve_shooting
 
@@ -86,7 +86,7 @@ def _tip_gap_abs(system, U, t):
     in metres (docs/reference.md#base-excitation). Under a singular law ("vdw") an orbit that
     reaches the sample (gap <= 0 at a sample) is refused; under "dmt" the gap may be negative."""
     L = length_scale(system)
-    tip = np.array([system.tip_value(u) for u in U])
+    tip = np.asarray(U, dtype=float) @ tip_vector(system) + system.tip_value(np.zeros(system.n))
     gap = gaps_at(system, U, t)
     if singular_law(system) and not np.all(gap > 0):
         raise ValueError(f"the orbit reaches the sample: min gap {float(np.min(gap)) * L!r} m "

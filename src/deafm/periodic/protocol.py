@@ -41,7 +41,7 @@ import numpy as np
 import scipy.sparse as sp
 
 __all__ = ["dense", "length_scale", "check_system", "REQUIRED", "residuals_at", "tangents_at",
-           "gap_at", "gaps_at", "base_at", "singular_law"]
+           "gap_at", "gaps_at", "base_at", "singular_law", "tip_vector"]
 
 REQUIRED = ("n", "residual", "tangents", "tip_value", "gap", "Omega", "at", "static_state")
 
@@ -114,10 +114,21 @@ def gap_at(system, u, t=0.0) -> float:
     return float(system.gap(u))
 
 
+def tip_vector(system) -> np.ndarray:
+    """The tip functional as a vector: w(1) = tip_vector . u (the tip is linear in u)."""
+    return np.array([system.tip_value(e) - system.tip_value(np.zeros(system.n)) for e in np.eye(system.n)])
+
+
 def gaps_at(system, U, t) -> np.ndarray:
-    """:func:`gap_at` at N samples U (N, n), times t (N,)."""
+    """The gap Z - y_b(t) - w(1) at N samples U (N, n), times t (N,), by the protocol's definition:
+    Z is read once from ``gap`` (Z = gap(0, 0) + w(1)(0) + y_b(0)), then y_b(t) and the linear tip
+    are subtracted sample by sample (vectorised; equal to :func:`gap_at` at each sample)."""
+    U = np.asarray(U, dtype=float)
     t = np.broadcast_to(np.asarray(t, dtype=float), (len(U),))
-    return np.array([gap_at(system, U[j], t[j]) for j in range(len(U))])
+    z0 = np.zeros(system.n)
+    Z = gap_at(system, z0, 0.0) + system.tip_value(z0) + float(base_at(system, 0.0))
+    tip = U @ tip_vector(system) + system.tip_value(z0)
+    return Z - base_at(system, t) - tip
 
 
 def base_at(system, t) -> np.ndarray:
