@@ -13,7 +13,10 @@ Its Jacobian is assembled in the frequency domain from the time-domain tangents 
     dRhat/dc = sum_j P[:, j] (K_j E[j] + w C_j E1[j] + w^2 M_j E2[j]),
 
 and, since the residual depends on t only through the phase Omega t (:mod:`.protocol`), the
-Omega-derivative at fixed phases is dRhat/dOmega = P (C_j u_t,j + 2 M_j u_tt,j) / Omega.
+Omega-derivative at fixed phases is dRhat/dOmega = P (C_j u_t,j + 2 M_j u_tt,j) / Omega, plus
+P (dR/dOmega)_j where the system also depends on Omega itself (the optional protocol member
+``residual_Omega``: the base drive's inertial load Omega^2 Y cos(Omega t),
+docs/reference.md#base-excitation).
 Newton's method with this Jacobian converges quadratically (tests/periodic).
 """
 
@@ -57,6 +60,9 @@ def hb_residual(system, basis: RealBasis, nu: int, x, jacobian: bool = True):
     K, C, M = tangents_at(system, U, Ut, Utt, t)
     A = np.stack([K, w * C, (w * w) * M])
     dOm = (np.einsum("Nab,Nb->Na", C, Ut) + 2.0 * np.einsum("Nab,Nb->Na", M, Utt)) / Om
+    explicit = getattr(system, "residual_Omega", None)
+    if explicit is not None:  # a base drive Omega^2 Y cos(Omega t): Omega beyond the phase
+        dOm = dOm + np.array([explicit(U[j], Ut[j], Utt[j], t[j]) for j in range(N)])
     Ebig = np.concatenate([basis.E, basis.E1, basis.E2])  # (3N, L)
     P3 = np.concatenate([basis.P, basis.P, basis.P], axis=1)  # (L, 3N)
     Wt = P3.T[:, :, None] * Ebig[:, None, :]  # (3N, L, L): P[l, j] E[j, m]

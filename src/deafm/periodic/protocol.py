@@ -28,6 +28,10 @@ at zero gap (default :func:`deafm.model.is_singular` of ``params.nondim``, or Tr
 read through :func:`base_at` and :func:`singular_law`. A ``gap`` without the ``t`` keyword (the
 older protocol) is called without it (:func:`gap_at`) and must then have a fixed base.
 
+Optional, for exactness: ``residual_Omega(u, u_t, u_tt, t) -> (n,)``, the derivative of R in Omega
+at fixed u, u_t, u_tt and phase Omega t, where the residual depends on Omega beyond the phase (a
+base drive's load Omega^2 Y cos(Omega t)); harmonic balance adds it to dRhat/dOmega.
+
 Optional, for speed: ``residual_batch(U, U_t, U_tt, t)`` and ``tangents_batch(...)`` evaluating N
 samples at once ((N, n) and three (N, n, n) arrays), used through :func:`residuals_at` /
 :func:`tangents_at`.
