@@ -26,6 +26,37 @@ accepted steps are unaffected down to that distance, and the event ends the run 
 Divergence: a second terminal event stops the run when the tip deflection |w(1)| reaches the
 beam length (:data:`DIVERGENCE_TIP`, nondimensional 1): status 1 with an Event of kind
 'divergence' and a message saying so, instead of a solver failure with values growing without bound.
+
+Base excitation, a moving sample and the DMT law (docs/reference.md#base-excitation, #tip-sample-laws)
+----------------------------------------------------------------------------------------------------
+With the holder at y_b(t) = Y cos(Omega t) and the sample at Z(t) (constant, or the linear
+``Z_ramp``), w stays the deflection relative to the holder and Eq. 19 gains the uniform inertial
+load s(t) = -y_b''(t) = Omega^2 Y cos(Omega t) on its right-hand side. The natural condition at
+the tip now carries F(g) with the gap g = Z(t) - y_b(t) - w1, so the lift of Eq. 22 is
+f(t) = -F(g) / eta, a function of the holder-frame separation Z_e(t) = Z(t) - y_b(t) minus w1 (for a
+fixed sample: of the absolute tip u = w1 + y_b). Writing f' = df/dw1 = F'(g)/eta, f'' = d^2f/dw1^2,
+and with Z_e' = Z' - y_b', Z_e'' = -y_b'' (the ramp is linear),
+
+    f_t  = f' (p.W' - Z_e') = f' (p.W' + v_e),                      v_e = y_b' - Z',
+    f_tt = f' (p.W'' + a_e) + f'' (p.W' + v_e)^2,                   a_e = y_b''
+
+(for a fixed sample u'' = p.W'' + y_b''). Substituting w = sum phi_m W_m + f g (Eq. 21, 26) into
+Eq. 19 with the load and projecting on phi_n (Eq. 25-27) -- the inertia int phi_n w_tt =
+W_n'' + Y1_n f_tt and the damping c int phi_n w_t = c (W_n' + Y1_n f_t), on the velocity relative
+to the holder as in Eq. 19 -- gives, with Y0_n = int_0^1 phi_n dx (:attr:`ROM.base_load`),
+
+    M(W) (W'' + c W') + Y1 [ f' (a_e + c v_e) + f'' (p.W' + v_e)^2 ] + R(W, V(t)) = s(t) Y0,
+
+f, f', f'' evaluated at g = Z_e(t) - w1. Both formulations project the inertia the same way, so this
+holds for "paper" and "variational" alike; the voltage V(t) of Eq. 40 acts at the same time. The
+Jacobian gains f'' (a_e + c v_e) Y1 p^T in dr/dW, and (p.W' + v_e) replaces p.W' in the
+velocity-squared terms. Without base drive and ramp (v_e = a_e = s = 0) this is Eq. 27 as before.
+
+Under ``force_law="dmt"`` there is no contact event (``contact_gap`` must stay the default) and
+no clipping: the law is defined at every gap. Its slope has a kink at g = a0 and its second
+derivative is unbounded just inside, so a terminal event on g - a0 ends each BDF segment at the
+kink and the integration restarts there from the event state (the event direction alternating);
+no step straddles the kink. ``info["kinks"]`` counts the restarts.
 """
 
 from __future__ import annotations
@@ -96,7 +127,7 @@ def _full_system_1(rom, z_floor, counter):
     def parts(t, yv):
         W, Wd = float(yv[0]), float(yv[1])
         w1 = p * W
-        if Z - w1 < z_floor:
+        if z_floor is not None and Z - w1 < z_floor:
             counter[0] += 1
         f, f1, f2, f3 = lift(w1, floor=z_floor)
         V = voltage(t)
@@ -121,36 +152,70 @@ def _full_system_1(rom, z_floor, counter):
     return fun, jac
 
 
-def _full_system(rom, z_floor, counter):
-    """Right-hand side and exact Jacobian of the full model (module docstring)."""
+class _Drive:
+    """The kinematic drives of the module docstring at nondimensional time t: the holder-frame
+    separation Z_e = Z(t) - y_b(t), v_e = y_b' - Z', a_e = y_b'' and the load s = -y_b''."""
+
+    def __init__(self, rom, Z_ramp_nd=None, t_end=1.0):
+        nd = rom.nd
+        self.Y, self.Om = float(nd.Y), float(nd.Omega)
+        self.moving_base = not nd.steady_base
+        if Z_ramp_nd is None:
+            self.Z0, self.rate = float(nd.Z), 0.0
+        else:
+            self.Z0 = float(Z_ramp_nd[0])
+            self.rate = (float(Z_ramp_nd[1]) - self.Z0) / t_end
+        self.steady = not self.moving_base and self.rate == 0.0
+
+    def Z(self, t):
+        return self.Z0 + self.rate * t
+
+    def base(self, t):
+        return self.Y * np.cos(self.Om * t) if self.moving_base else 0.0 * np.asarray(t, dtype=float)
+
+    def __call__(self, t):
+        """(Z_e, v_e, a_e, s) at scalar t."""
+        if not self.moving_base:
+            return self.Z0 + self.rate * t, -self.rate, 0.0, 0.0
+        cs, sn = math.cos(self.Om * t), math.sin(self.Om * t)
+        yb, ybd, ybdd = self.Y * cs, -self.Y * self.Om * sn, -self.Y * self.Om**2 * cs
+        return self.Z0 + self.rate * t - yb, ybd - self.rate, ybdd, -ybdd
+
+
+def _full_system(rom, z_floor, counter, drive=None):
+    """Right-hand side and exact Jacobian of the full model (module docstring), with the base
+    drive, the Z ramp (``drive``, a :class:`_Drive`) and either force law."""
     c, nd, p, n = rom.coefficients, rom.nd, rom.p, rom.n_modes
     Y1, damp = c.Y1, nd.c
+    Y0 = rom.base_load
     voltage = _voltage_function(rom)
     eye = np.eye(n)
+    drive = _Drive(rom) if drive is None else drive
 
     def parts(t, y):
         W, Wd = y[:n], y[n:]
         w1 = p @ W
-        if nd.Z - w1 < z_floor:
+        Ze, ve, ae, sb = drive(t)
+        if z_floor is not None and Ze - w1 < z_floor:
             counter[0] += 1
-        f, f1, f2, f3 = rom.lift(w1, floor=z_floor)
+        f, f1, f2, f3 = rom.lift(w1, Ze, floor=z_floor)
         V = voltage(t)
-        s = p @ Wd
+        s = p @ Wd + ve
         u = f1 * Y1
         denom = 1.0 + p @ u
-        r = Y1 * (f2 * s * s) + rom.force(W, V, f)
+        r = Y1 * (f1 * (ae + damp * ve) + f2 * s * s) + rom.force(W, V, f) - sb * Y0
         a = r - u * ((p @ r) / denom)  # M^{-1} r (Sherman-Morrison)
-        return W, Wd, f, f1, f2, f3, V, s, u, denom, a
+        return W, Wd, f, f1, f2, f3, V, s, u, denom, a, ae + damp * ve
 
     def fun(t, y):
-        W, Wd, *_, a = parts(t, y)
+        W, Wd, *_, a, _ = parts(t, y)
         return np.concatenate([Wd, -damp * Wd - a])
 
     def jac(t, y):
-        W, Wd, f, f1, f2, f3, V, s, u, denom, a = parts(t, y)
+        W, Wd, f, f1, f2, f3, V, s, u, denom, a, ace = parts(t, y)
         dRdW, dRdf = rom.force_jacobian(W, V, f, f1)
         Y1p = np.outer(Y1, p)
-        dr_dW = (f3 * s * s) * Y1p + dRdW + np.outer(dRdf, f1 * p) - (f2 * (p @ a)) * Y1p
+        dr_dW = (f3 * s * s + f2 * ace) * Y1p + dRdW + np.outer(dRdf, f1 * p) - (f2 * (p @ a)) * Y1p
         dr_dWd = (2.0 * f2 * s) * Y1p
 
         def minv(X):
@@ -205,7 +270,8 @@ _FE_ONLY = ("dt", "scheme", "rho_inf", "w0", "w0dot", "state0", "energy", "snaps
             "newton_tol", "max_newton")
 
 
-def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **options) -> Trajectory:
+def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=None,
+             **options) -> Trajectory:
     """Integrate the ROM from W(0) = W0, W'(0) = Wdot0 to nondimensional time ``t_end``.
 
     Parameters
@@ -215,6 +281,11 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **optio
         ``W0=None``: at rest (Wdot0 must be 0) at the static equilibrium (:meth:`ROM.equilibrium`).
     contact_gap : float
         Contact distance in metres at which the run stops (terminal event); must be in (0, Z).
+        Under ``force_law="dmt"`` there is no contact event: only the default is accepted.
+    Z_ramp : None or (Z_start, Z_end)
+        Separations in metres: Z(t) moves linearly from Z_start at t = 0 to Z_end at t_end (an
+        approach or retract ramp); the gap and the lift use Z(t) (``info["Z_ramp"]``). With
+        ``W0=None`` the run starts at the static equilibrium at Z_start.
     model : {"full", "cubic"}
         Eq. 27/35/42 with f exact, or the Taylor-expanded Eq. 37/45 (one mode only).
     method : {"BDF", "Radau", "LSODA"}
@@ -243,15 +314,77 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **optio
         all modes; ``info`` with nfev, njev, nlu, n_steps and the settings used.
     """
     t_end, contact_gap, opt = _check_options(rom, t_end, contact_gap, options)
-    y0 = _initial_state(rom, W0, Wdot0, contact_gap, opt)
-    fun, jac, events, counter = _setup(rom, opt, contact_gap)
+    ramp = _check_ramp(rom, Z_ramp, contact_gap, opt)
+    drive = _Drive(rom, None if ramp is None else (ramp[0] / rom.params.L, ramp[1] / rom.params.L), t_end)
+    y0 = _initial_state(rom, W0, Wdot0, contact_gap, opt, drive, ramp)
+    fun, jac, events, counter = _setup(rom, opt, contact_gap, drive)
     if opt["progress"] is not None:
         fun = _reporting(fun, opt["progress"], t_end)
-    # scipy's own step-size arithmetic may underflow harmlessly (nextafter at t = 0)
-    with np.errstate(under="ignore"):
-        sol = solve_ivp(fun, (0.0, t_end), y0, method=opt["method"], jac=jac, rtol=opt["rtol"],
-                        atol=opt["atol"], t_eval=opt["t_eval"], max_step=opt["max_step"], events=events)
-    return _result(rom, sol, opt, contact_gap, counter)
+    sol = _integrate(rom, fun, jac, events, y0, t_end, opt, drive)
+    opt["Z_ramp"] = ramp
+    return _result(rom, sol, opt, contact_gap, counter, drive)
+
+
+class _Solution:
+    """solve_ivp's solution of one or several segments joined (restarts at the DMT kink)."""
+
+    def __init__(self):
+        self.t, self.y = np.empty(0), None
+        self.nfev = self.njev = self.nlu = 0
+        self.status, self.message, self.kinks = 0, "", 0
+        self.t_events, self.y_events = [np.empty(0), np.empty(0)], [np.empty((0,)), np.empty((0,))]
+
+    def add(self, sol, first):
+        t, y = sol.t, sol.y
+        if not first and self.t.size and t.size and t[0] <= self.t[-1]:
+            t, y = t[1:], y[:, 1:]  # the restart point is the previous segment's last
+        self.t = np.concatenate([self.t, t])
+        self.y = y if self.y is None else np.column_stack([self.y, y])
+        self.nfev += sol.nfev
+        self.njev += sol.njev
+        self.nlu += sol.nlu
+
+
+def _integrate(rom, fun, jac, events, y0, t_end, opt, drive):
+    """solve_ivp to t_end; under "dmt" segment by segment, each ended by the kink event g = a0."""
+    kw = dict(method=opt["method"], jac=jac, rtol=opt["rtol"], atol=opt["atol"], max_step=opt["max_step"])
+    t_eval = opt["t_eval"]
+    if rom.nd.force_law != "dmt":
+        # scipy's own step-size arithmetic may underflow harmlessly (nextafter at t = 0)
+        with np.errstate(under="ignore"):
+            return solve_ivp(fun, (0.0, t_end), y0, t_eval=t_eval, events=events, **kw)
+    n, p, a0 = rom.n_modes, rom.p, rom.nd.a0
+
+    def kink(t, y):
+        return drive(t)[0] - p @ y[:n] - a0
+
+    kink.terminal = True
+    out = _Solution()
+    t0, y = 0.0, np.asarray(y0, dtype=float)
+    direction = -1 if kink(t0, y) >= 0 else 1
+    first = True
+    while True:
+        kink.direction = direction
+        te_ = None if t_eval is None else (t_eval[t_eval >= t0] if first else t_eval[t_eval > t0])
+        with np.errstate(under="ignore"):
+            sol = solve_ivp(fun, (t0, t_end), y, t_eval=te_, events=[kink, events[1]], **kw)
+        out.add(sol, first)
+        first = False
+        if sol.status == 1 and sol.t_events[0].size and float(sol.t_events[0][0]) < t_end:
+            if not float(sol.t_events[0][0]) > t0:  # a graze located at the restart point itself
+                out.status, out.message = -1, (f"the DMT kink event (g = a0) stalled at t = {t0!r}: the "
+                                               "tip grazes the contact onset; the run was stopped")
+                return out
+            out.kinks += 1
+            t0, y = float(sol.t_events[0][0]), np.asarray(sol.y_events[0][0], dtype=float)
+            direction = -direction
+            continue
+        out.status, out.message = sol.status, sol.message
+        if sol.status == 1 and sol.t_events[1].size:  # divergence: reported as event kind 1
+            out.t_events[1], out.y_events[1] = sol.t_events[1], sol.y_events[1]
+        elif sol.status == 1:
+            out.status = 0
+        return out
 
 
 def _reporting(fun, progress, t_end):
@@ -297,8 +430,20 @@ def _check_options(rom, t_end, contact_gap, options):
     if isinstance(max_step, bool) or not (isinstance(max_step, (int, float, np.integer, np.floating))
                                           and max_step > 0):
         raise ValueError(f"max_step must be > 0, got {max_step!r}")
-    contact_gap = _positive("contact_gap", contact_gap)
-    if contact_gap >= prm.Z:
+    if model == "cubic" and not rom.nd.steady_base:
+        raise ValueError(f"model='cubic' (Eq. 45) has no base excitation: y_base = {prm.y_base!r} m with "
+                         f"Omega = {prm.Omega!r}; use model='full'")
+    if model == "cubic" and rom.nd.force_law != "vdw":
+        raise ValueError(f"model='cubic' (Eq. 45, a Taylor expansion of the van der Waals lift about W = 0) "
+                         f"cannot represent contact: force_law = {rom.nd.force_law!r}; use model='full'")
+    if rom.nd.force_law == "dmt":
+        if contact_gap != CONTACT_GAP:
+            raise ValueError(f"contact_gap = {contact_gap!r} m has no meaning with force_law='dmt' (the run "
+                             "goes through contact, without a contact event); leave it at its default")
+        contact_gap = _positive("contact_gap", contact_gap)
+    else:
+        contact_gap = _positive("contact_gap", contact_gap)
+    if rom.nd.force_law == "vdw" and contact_gap >= prm.Z:
         raise ValueError(f"contact_gap must be < Z = {prm.Z!r} m, got {contact_gap!r}")
     if opt["progress"] is not None and not callable(opt["progress"]):
         raise ValueError(f"progress must be None or a callable progress(fraction), got {opt['progress']!r}")
@@ -343,21 +488,49 @@ def _cubic_equilibrium(rom, keep_constant):
     raise RuntimeError(f"cubic model: no rest state found near W = {W!r} (Newton did not converge)")
 
 
-def _initial_state(rom, W0, Wdot0, contact_gap, opt):
-    """y0 = (W0, Wdot0); W0 = None is the static equilibrium (of the model integrated) at rest."""
+def _check_ramp(rom, Z_ramp, contact_gap, opt):
+    """(Z_start, Z_end) in metres, checked, or None."""
+    if Z_ramp is None:
+        return None
+    try:
+        zs = tuple(float(z) for z in Z_ramp)
+    except (TypeError, ValueError):
+        zs = ()
+    if len(zs) != 2 or not all(math.isfinite(z) and z > 0 for z in zs):
+        raise ValueError(f"Z_ramp must be None or (Z_start, Z_end), two finite separations > 0 (metres), "
+                         f"got {Z_ramp!r}")
+    if opt["model"] == "cubic":
+        raise ValueError("Z_ramp needs model='full' (Eq. 45 is expanded about a fixed Z)")
+    if rom.nd.force_law == "vdw" and not zs[0] - rom.params.y_base > contact_gap:
+        raise ValueError(f"Z_ramp starts at or inside contact: Z_start - y_base = {zs[0] - rom.params.y_base!r} m "
+                         f"must be > contact_gap = {contact_gap!r} m under force_law='vdw'")
+    return zs
+
+
+def _initial_state(rom, W0, Wdot0, contact_gap, opt, drive=None, ramp=None):
+    """y0 = (W0, Wdot0); W0 = None is the static equilibrium (of the model integrated) at rest,
+    with y_b = 0 (at the DC state) and, with a ramp, at Z_start."""
     n = rom.n_modes
     if W0 is None:
         Wd0 = _state("Wdot0", Wdot0, n)
         if np.any(Wd0 != 0):
             raise ValueError(f"W0=None starts at rest at the static equilibrium: Wdot0 must be 0, "
                              f"got {Wdot0!r} (give W0 to start with a velocity)")
-        W0 = (rom.equilibrium().u if opt["model"] == "full"
-              else _cubic_equilibrium(rom, opt["keep_constant"]))
+        if ramp is not None and ramp[0] != rom.params.Z:
+            from .rom import ROM
+
+            start = ROM(rom.params.replace(Z=ramp[0]), n, rom.formulation, rom.coefficients.n_quad)
+            W0 = start.equilibrium().u
+        else:
+            W0 = (rom.equilibrium().u if opt["model"] == "full"
+                  else _cubic_equilibrium(rom, opt["keep_constant"]))
     else:
         W0 = _state("W0", W0, n)
         Wd0 = _state("Wdot0", Wdot0, n)
-    gap0 = float((rom.nd.Z - rom.p @ W0) * rom.params.L)
-    if not gap0 > contact_gap:
+    Ze0 = rom.nd.Z if drive is None else drive(0.0)[0]
+    gap0 = float((Ze0 - rom.p @ W0) * rom.params.L)
+    vdw = rom.nd.force_law == "vdw"
+    if vdw and not gap0 > contact_gap:
         raise ValueError(f"W0 puts the tip within the contact distance: the initial gap must be > "
                          f"contact_gap = {contact_gap!r} m, got {gap0!r} m")
     if not abs(float(rom.p @ W0)) < DIVERGENCE_TIP:
@@ -365,7 +538,7 @@ def _initial_state(rom, W0, Wdot0, contact_gap, opt):
                          f"(|w(1)| must be < {DIVERGENCE_TIP:g}, the divergence limit; the model is one of "
                          "small deflections)")
     v_tip = abs(float(rom.p @ Wd0)) * rom.params.L  # m per unit nondimensional time
-    if v_tip > 0 and not (gap0 - contact_gap) / v_tip > MIN_CROSSING_TIME:
+    if vdw and v_tip > 0 and not (gap0 - contact_gap) / v_tip > MIN_CROSSING_TIME:
         raise ValueError(f"Wdot0 = {Wd0.tolist()!r} would carry the tip across the initial gap "
                          f"({gap0:.6g} m) in {(gap0 - contact_gap) / v_tip:.3g} time units, below "
                          f"{MIN_CROSSING_TIME:g}: the contact event cannot be located on that scale (scipy "
@@ -379,19 +552,23 @@ def _initial_state(rom, W0, Wdot0, contact_gap, opt):
 MIN_CROSSING_TIME = 1e-12
 
 
-def _setup(rom, opt, contact_gap):
-    """(fun, jac, contact event, clipped-evaluation counter) for solve_ivp."""
+def _setup(rom, opt, contact_gap, drive):
+    """(fun, jac, [contact event, divergence event], clipped-evaluation counter) for solve_ivp."""
     n, L = rom.n_modes, rom.params.L
     counter = [0]
+    vdw = rom.nd.force_law == "vdw"
+    z_floor = 0.5 * contact_gap / L if vdw else None
     if opt["model"] == "full":
-        system = _full_system_1 if n == 1 else _full_system
-        fun, jac = system(rom, 0.5 * contact_gap / L, counter)
+        if n == 1 and drive.steady:
+            fun, jac = _full_system_1(rom, z_floor, counter)
+        else:
+            fun, jac = _full_system(rom, z_floor, counter, drive)
     else:
         fun, jac = _cubic_system(rom, opt["keep_constant"], opt["keep_vac2"])
-    Z_nd, p = rom.nd.Z, rom.p
+    p = rom.p
 
     def contact(t, y):
-        return (Z_nd - p @ y[:n]) * L - contact_gap
+        return (drive(t)[0] - p @ y[:n]) * L - contact_gap
 
     contact.terminal = True
     contact.direction = -1
@@ -404,9 +581,9 @@ def _setup(rom, opt, contact_gap):
     return fun, jac, [contact, divergence], counter
 
 
-def _result(rom, sol, opt, contact_gap, counter):
+def _result(rom, sol, opt, contact_gap, counter, drive):
     """The Trajectory of a solve_ivp solution (the event state appended on a t_eval grid)."""
-    n, prm, p, Z_nd = rom.n_modes, rom.params, rom.p, rom.nd.Z
+    n, prm, p = rom.n_modes, rom.params, rom.p
     L = prm.L
     t, Y = sol.t, sol.y
     event = None
@@ -416,7 +593,7 @@ def _result(rom, sol, opt, contact_gap, counter):
         if t.size == 0 or t[-1] < te:  # t_eval grid: append the event state
             t = np.append(t, te)
             Y = np.column_stack([Y, ye]) if Y.size else ye[:, None]
-        gap_e = float((Z_nd - p @ ye[:n]) * L)
+        gap_e = float((drive(te)[0] - p @ ye[:n]) * L)
         event = Event("contact", te, gap_e,
                       f"tip reached the contact distance {contact_gap:.6g} m at t = {te:.9g} "
                       f"(nondimensional; {prm.to_seconds(te):.6g} s), gap {gap_e:.6g} m")
@@ -425,7 +602,7 @@ def _result(rom, sol, opt, contact_gap, counter):
         if t.size == 0 or t[-1] < te:
             t = np.append(t, te)
             Y = np.column_stack([Y, ye]) if Y.size else ye[:, None]
-        gap_e = float((Z_nd - p @ ye[:n]) * L)
+        gap_e = float((drive(te)[0] - p @ ye[:n]) * L)
         event = Event("divergence", te, gap_e,
                       f"diverged: the tip deflection |w(L)| grew to the beam length L = {L:.6g} m at "
                       f"t = {te:.9g} (nondimensional; {prm.to_seconds(te):.6g} s): the motion is "
@@ -433,11 +610,16 @@ def _result(rom, sol, opt, contact_gap, counter):
                       "(Eq. 19); the run was stopped there")
     Q, Qd = Y[:n], Y[n:]
     w1 = p @ Q
+    yb = drive.base(t)
     info = dict(nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_steps=int(sol.t.size), method=opt["method"],
                 model=opt["model"], formulation=rom.formulation, n_modes=n, rtol=opt["rtol"],
                 atol=opt["atol"], contact_gap=contact_gap, n_clipped_rhs=counter[0],
-                keep_constant=opt["keep_constant"], keep_vac2=opt["keep_vac2"])
-    return Trajectory(t=t, W=Q[0].copy(), Wdot=Qd[0].copy(), tip=w1 * L, gap=(Z_nd - w1) * L,
+                keep_constant=opt["keep_constant"], keep_vac2=opt["keep_vac2"],
+                force_law=rom.nd.force_law, Z_ramp=opt.get("Z_ramp"), kinks=int(getattr(sol, "kinks", 0)))
+    if rom.nd.force_law == "dmt":
+        info["contact_gap"] = None  # no contact event under DMT
+    return Trajectory(t=t, W=Q[0].copy(), Wdot=Qd[0].copy(), tip=w1 * L, gap=(drive.Z(t) - yb - w1) * L,
+                      tip_abs=(w1 + yb) * L,
                       event=event, params=prm, status=status,
                       message=sol.message if event is None else event.message, info=info,
                       Q=Q, Qdot=Qd)

@@ -25,6 +25,7 @@ import numpy as np
 
 from .coefficients import FORMULATIONS, Coefficients, build_coefficients, cached_modes
 from deafm.constants import CONTACT_GAP
+from deafm.model import law_force
 from deafm.params import Params
 from deafm.shapes import Modes, g
 
@@ -143,22 +144,41 @@ class ROM:
     def lift(self, w1, Z=None, floor=None):
         """f(w1) of Eq. 22 and its first three w1-derivatives, as floats.
 
-        ``Z`` (nondimensional) defaults to the parameter's. With ``floor`` the gap is clipped at
-        ``floor`` (derivatives then 0): used inside the time integrator only, where the contact
-        event stops the run first. Without it a gap <= 0 raises ValueError.
+        f = -F(g) / eta with g = Z - w1 and F the tip force of ``params.force_law``
+        (:func:`deafm.model.law_force`, docs/reference.md#tip-sample-laws): -eta3 / (eta g^2) under
+        "vdw". ``Z`` (nondimensional) defaults to the parameter's; with a moving base pass
+        Z - y_b(t) (the lift then depends on the absolute tip w1 + y_b, docs/reference.md#base-excitation).
+        With ``floor`` (only under "vdw") the gap is clipped at ``floor`` (derivatives then 0): used
+        inside the time integrator only, where the contact event stops the run first. Without it
+        a gap <= 0 raises ValueError under "vdw"; "dmt" is defined at every gap.
         """
         Z = self.nd.Z if Z is None else Z
         z = Z - float(w1)
-        if floor is not None and z < floor:
-            k = -self.nd.eta3 / self.nd.eta
-            return k / floor**2, 0.0, 0.0, 0.0
-        if not z > 0:
-            raise ValueError(f"tip-sample gap must be > 0, got Z - w(1) = {z!r} (nondimensional); "
-                             "the van der Waals law (Eq. 9) is singular at contact")
-        k = -self.nd.eta3 / self.nd.eta
-        iz = 1.0 / z
-        iz2 = iz * iz
-        return k * iz2, 2.0 * k * iz2 * iz, 6.0 * k * iz2 * iz2, 24.0 * k * iz2 * iz2 * iz
+        nd = self.nd
+        if nd.force_law == "vdw":
+            if floor is not None and z < floor:
+                return -nd.eta3 / (nd.eta * floor**2), 0.0, 0.0, 0.0
+            if not z > 0:
+                raise ValueError(f"tip-sample gap must be > 0, got Z - w(1) = {z!r} (nondimensional); "
+                                 "the van der Waals law (Eq. 9) is singular at contact")
+        if not math.isfinite(z):
+            raise ValueError(f"tip-sample gap must be finite, got Z - w(1) = {z!r} (nondimensional)")
+        ie = 1.0 / nd.eta
+        # d^k f / dw1^k = -(-1)^k F^(k)(g) / eta  (g = Z - w1)
+        return (-law_force(nd, z, 0) * ie, law_force(nd, z, 1) * ie,
+                -law_force(nd, z, 2) * ie, law_force(nd, z, 3) * ie)
+
+    @property
+    def base_load(self) -> np.ndarray:
+        """Y0_n = int_0^1 phi_n dx: the projection (Eq. 25) of the uniform inertial load
+        s(t) = -y_b''(t) = Omega^2 Y cos(Omega t) of the moving base (docs/reference.md#base-excitation);
+        the modal load is s(t) Y0 (derivation in :mod:`deafm_rom.integrate`)."""
+        if getattr(self, "_Y0", None) is None:
+            from deafm.shapes import gauss_legendre
+
+            xq, wq = gauss_legendre(self.coefficients.n_quad)
+            self._Y0 = self.modes(xq, 0) @ wq
+        return self._Y0
 
     # -- generalised forces -------------------------------------------------------------------
     def force(self, W, V, f):
@@ -194,13 +214,14 @@ class ROM:
         return np.eye(self.n_modes) + f1 * np.outer(self.coefficients.Y1, self.p)
 
     # -- verbs (the contract of deafm.api.CantileverModel) ------------------------------------
-    def simulate(self, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **options):
+    def simulate(self, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=None, **options):
         """Time integration of the full (Eq. 27/35/42) or cubic (Eq. 37/45) model from W0, Wdot0
         (``W0=None``: at rest at the static equilibrium); see :func:`deafm_rom.integrate.simulate`
-        for ``options`` (model, method, rtol, atol, t_eval, max_step, keep_constant, keep_vac2)."""
+        for ``options`` (model, method, rtol, atol, t_eval, max_step, keep_constant, keep_vac2) and
+        ``Z_ramp`` (approach/retract); base drive (``y_base``) and ``force_law`` come from the params."""
         from .integrate import simulate
 
-        return simulate(self, t_end, W0=W0, Wdot0=Wdot0, contact_gap=contact_gap, **options)
+        return simulate(self, t_end, W0=W0, Wdot0=Wdot0, contact_gap=contact_gap, Z_ramp=Z_ramp, **options)
 
     def equilibrium(self, guess=None, *, tol=1e-12, max_iter=50):
         """Static equilibrium of Eq. 27 under the DC voltage (Newton, relative residual ``tol``);
