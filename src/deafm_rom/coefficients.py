@@ -39,6 +39,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from deafm.model import lift_f
 from deafm.params import Params
 from deafm.shapes import Modes, g, gauss_legendre
 
@@ -274,8 +275,9 @@ def build_coefficients(params: Params, n_modes: int = 1, formulation: str = "pap
     p1 = phi_tip[0]
     y = {k: float(np.ravel(v)[0]) for k, v in T.items()}
     y1 = float(Y1[0])
-    A = -eta3 / (Z**2 * eta)
-    B = -2.0 * eta3 * p1 / (Z**3 * eta)
+    # f and df/dW1 at W = 0 (gap Z, outside contact under "dmt": a0 < Z): -eta3/(eta Z^2), -2 eta3 p1/(eta Z^3)
+    A = float(lift_f(nd, 0.0, 0))
+    B = float(lift_f(nd, 0.0, 1)) * p1
     y56, y78 = y["Y5"] + y["Y6"], y["Y7"] + y["Y8"]
     M = 1.0 + B * y1
     C = nd.c * (1.0 + B * y1)

@@ -11,6 +11,16 @@ whose exact tangents are
     dR/dW'  = c M(W) + 2 f''(w1) (p . W') Y1 p^T,
     dR/dW'' = M(W).
 
+Base excitation y_b = Y cos(Omega t) and either force law (:mod:`deafm_rom.integrate` derives it):
+
+    R = M(W) (W'' + c W') + Y1 [f' (a_e + c v_e) + f'' (p.W' + v_e)^2] + R(W, V(t)) - s(t) Y0,
+
+v_e = y_b', a_e = y_b'', s = -y_b'', f and its w1-derivatives at the gap Z - y_b(t) - w1, all
+through Omega t only. Its tangents: dR/dW gains f'' (a_e + c v_e) Y1 p^T and p.W' + v_e replaces
+p.W' in the velocity-squared terms. Under "dmt" f'' is unbounded at the kink g = a0 (the law is not
+smooth there): Newton on an orbit that crosses a0 converges only as the time samples allow, not
+quadratically.
+
 ``model="cubic"``: Eq. 45 (one mode), as :func:`deafm_rom.integrate.simulate` integrates it by
 default (V_AC^2 term and constant load dropped):
 W'' + C_bar W' + omega0^2 W + alpha_q W^2 + alpha_c W^3 = F1 cos(Omega t) + (F2 + F3) cos(Omega t) W.
@@ -41,6 +51,13 @@ class ROMSystem:
             raise ValueError(f"model must be one of {MODELS}, got {model!r}")
         if model == "cubic" and rom.n_modes != 1:
             raise ValueError(f"model='cubic' (Eq. 37/45) is single-mode; this ROM has n_modes={rom.n_modes}")
+        chk = rom.params if params is None else params
+        if model == "cubic" and chk.y_base != 0:
+            raise ValueError(f"model='cubic' (Eq. 45) has no base excitation: y_base = {chk.y_base!r} m; "
+                             "use model='full'")
+        if model == "cubic" and chk.force_law != "vdw":
+            raise ValueError(f"model='cubic' (Eq. 45) expands the van der Waals lift about W = 0 and cannot "
+                             f"represent contact: force_law = {chk.force_law!r}; use model='full'")
         self.base = rom
         self.model = model
         self.params = rom.params if params is None else params
@@ -81,10 +98,19 @@ class ROMSystem:
     def tip_value(self, W) -> float:
         return float(self.p @ np.asarray(W, dtype=float))
 
-    def gap(self, W) -> float:
-        g = self.nd.Z - self.tip_value(W)
-        if not g > 0:
-            raise ValueError(f"tip-sample gap must be > 0, got Z - w(1) = {g!r} (nondimensional)")
+    def base_motion(self, t: float = 0.0):
+        """(y_b, y_b', y_b'') at nondimensional time t (docs/reference.md#base-excitation)."""
+        Y, Om = self.nd.Y, self.Omega
+        if Y == 0.0:
+            return 0.0, 0.0, 0.0
+        cs, sn = math.cos(Om * t), math.sin(Om * t)
+        return Y * cs, -Y * Om * sn, -Y * Om * Om * cs
+
+    def gap(self, W, t: float = 0.0) -> float:
+        """Z - y_b(t) - w1 (nondimensional); ValueError at g <= 0 only under "vdw"."""
+        g = self.nd.Z - self.base_motion(t)[0] - self.tip_value(W)
+        if self.nd.force_law == "vdw" and not g > 0:
+            raise ValueError(f"tip-sample gap must be > 0, got Z - y_b - w(1) = {g!r} (nondimensional)")
         return g
 
     def static_state(self) -> np.ndarray:
@@ -101,11 +127,14 @@ class ROMSystem:
             w = W[0]
             return np.array([W_tt[0] + (C * W_t[0] + (k0 + dv * G) * w + kq * w * w + kc * w**3
                                         + fA * dv) / M])
-        rom, Y1 = self.base, self.base.coefficients.Y1
-        f, f1, f2, _ = rom.lift(self.p @ W, self.nd.Z)
-        s = self.p @ W_t
-        acc = W_tt + self.nd.c * W_t
-        return acc + Y1 * (f1 * (self.p @ acc) + f2 * s * s) + rom.force(W, self.voltage(t), f)
+        rom, p, damp = self.base, self.p, self.nd.c
+        Y1 = rom.coefficients.Y1
+        yb, ybd, ybdd = self.base_motion(t)
+        f, f1, f2, _ = rom.lift(p @ W, self.nd.Z - yb)
+        s = p @ W_t + ybd
+        acc = W_tt + damp * W_t
+        r = acc + Y1 * (f1 * (p @ acc + ybdd + damp * ybd) + f2 * s * s) + rom.force(W, self.voltage(t), f)
+        return r + ybdd * rom.base_load if ybdd != 0.0 else r
 
     def tangents(self, W, W_t, W_tt, t: float = 0.0):
         W, W_t, W_tt = (np.asarray(a, dtype=float) for a in (W, W_t, W_tt))
@@ -117,14 +146,15 @@ class ROMSystem:
                     np.array([[C / M]]), np.array([[1.0]]))
         rom, p, c = self.base, self.p, self.nd.c
         Y1 = rom.coefficients.Y1
-        f, f1, f2, f3 = rom.lift(p @ W, self.nd.Z)
-        s = p @ W_t
+        yb, ybd, ybdd = self.base_motion(t)
+        f, f1, f2, f3 = rom.lift(p @ W, self.nd.Z - yb)
+        s = p @ W_t + ybd
         acc = W_tt + c * W_t
         V = self.voltage(t)
         dRdW, dRdf = rom.force_jacobian(W, V, f, f1)
         Y1p = np.outer(Y1, p)
         Mm = np.eye(self.n) + f1 * Y1p
-        K = (f2 * (p @ acc) + f3 * s * s) * Y1p + dRdW + np.outer(dRdf, f1 * p)
+        K = (f2 * (p @ acc + ybdd + c * ybd) + f3 * s * s) * Y1p + dRdW + np.outer(dRdf, f1 * p)
         return K, c * Mm + (2.0 * f2 * s) * Y1p, Mm
 
 
@@ -192,15 +222,25 @@ def stability_chart(rom, *, Omega, phi_ac, model="full", **options):
 
 # -- batched evaluation over time samples (used by the HB engine when present) --------------------
 
-def _lift_batch(nd, w1):
-    z = nd.Z - w1
-    if not np.all(z > 0):
+def _lift_batch(nd, w1, Z=None):
+    """f and its w1-derivatives at N samples, gap Z - w1 (Z default nd.Z; an array Z - y_b(t))."""
+    from deafm.model import law_force
+
+    z = (nd.Z if Z is None else Z) - w1
+    if nd.force_law == "vdw" and not np.all(z > 0):
         raise ValueError(f"tip-sample gap must be > 0, got min Z - w(1) = {float(np.min(z))!r} "
                          "(nondimensional); the van der Waals law (Eq. 9) is singular at contact")
-    k = -nd.eta3 / nd.eta
-    iz = 1.0 / z
-    iz2 = iz * iz
-    return k * iz2, 2.0 * k * iz2 * iz, 6.0 * k * iz2 * iz2, 24.0 * k * iz2 * iz2 * iz
+    ie = 1.0 / nd.eta
+    return (-ie * np.asarray(law_force(nd, z, 0)), ie * np.asarray(law_force(nd, z, 1)),
+            -ie * np.asarray(law_force(nd, z, 2)), ie * np.asarray(law_force(nd, z, 3)))
+
+
+def _base_batch(sys_, t):
+    """(y_b, y_b', y_b'') at the samples t."""
+    t = np.asarray(t, dtype=float)
+    Y, Om = sys_.nd.Y, sys_.Omega
+    cs, sn = np.cos(Om * t), np.sin(Om * t)
+    return Y * cs, -Y * Om * sn, -Y * Om * Om * cs
 
 
 def _voltage_batch(sys_, t):
@@ -215,15 +255,17 @@ def residual_batch(sys_, W, Wt, Wtt, t):
         dv = 2.0 * sys_._vs * sys_._dc * sys_._ac * np.cos(sys_.Omega * np.asarray(t))
         w = W[:, 0]
         return (Wtt[:, 0] + (C * Wt[:, 0] + (k0 + dv * G) * w + kq * w * w + kc * w**3 + fA * dv) / M)[:, None]
-    c, p = sys_.base.coefficients, sys_.p
-    f, f1, f2, _ = _lift_batch(sys_.nd, W @ p)
+    c, p, damp = sys_.base.coefficients, sys_.p, sys_.nd.c
+    yb, ybd, ybdd = _base_batch(sys_, t)
+    f, f1, f2, _ = _lift_batch(sys_.nd, W @ p, sys_.nd.Z - yb)
     V = _voltage_batch(sys_, t)
-    s = Wt @ p
-    acc = Wtt + sys_.nd.c * Wt
+    s = Wt @ p + ybd
+    acc = Wtt + damp * Wt
     R = (W @ c.Y2.T + np.outer(f, c.Y3) + np.outer(V * f, c.Y11) + np.outer(f**3, c.Y4)
          + (f * f)[:, None] * (W @ c.Y56.T) + f[:, None] * np.einsum("abc,Nb,Nc->Na", c.Y78s, W, W)
          + np.einsum("abcd,Nb,Nc,Nd->Na", c.Y9s, W, W, W) + V[:, None] * (W @ c.Y10.T))
-    return acc + np.outer(f1 * (acc @ p) + f2 * s * s, c.Y1) + R
+    return (acc + np.outer(f1 * (acc @ p + ybdd + damp * ybd) + f2 * s * s, c.Y1) + R
+            + np.outer(ybdd, sys_.base.base_load))
 
 
 def tangents_batch(sys_, W, Wt, Wtt, t):
@@ -236,9 +278,10 @@ def tangents_batch(sys_, W, Wt, Wtt, t):
         K = ((k0 + dv * G + 2.0 * kq * w + 3.0 * kc * w * w) / M)[:, None, None]
         return K, np.full((N, 1, 1), C / M), np.ones((N, 1, 1))
     c, p, damp = sys_.base.coefficients, sys_.p, sys_.nd.c
-    f, f1, f2, f3 = _lift_batch(sys_.nd, W @ p)
+    yb, ybd, ybdd = _base_batch(sys_, t)
+    f, f1, f2, f3 = _lift_batch(sys_.nd, W @ p, sys_.nd.Z - yb)
     V = _voltage_batch(sys_, t)
-    s = Wt @ p
+    s = Wt @ p + ybd
     acc = Wtt + damp * Wt
     Y78W = np.einsum("abc,Nc->Nab", c.Y78s, W)
     Y9WW = np.einsum("abcd,Nc,Nd->Nab", c.Y9s, W, W)
@@ -248,7 +291,7 @@ def tangents_batch(sys_, W, Wt, Wtt, t):
             + 2.0 * f[:, None] * (W @ c.Y56.T) + np.einsum("Nab,Nb->Na", Y78W, W))
     Y1p = np.outer(c.Y1, p)
     Mm = np.eye(n)[None] + f1[:, None, None] * Y1p[None]
-    K = ((f2 * (acc @ p) + f3 * s * s)[:, None, None] * Y1p[None] + dRdW
+    K = ((f2 * (acc @ p + ybdd + damp * ybd) + f3 * s * s)[:, None, None] * Y1p[None] + dRdW
          + dRdf[:, :, None] * (f1[:, None] * p[None])[:, None, :])
     return K, damp * Mm + (2.0 * f2 * s)[:, None, None] * Y1p[None], Mm
 

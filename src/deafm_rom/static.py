@@ -12,6 +12,11 @@ voltage load, docs/reference.md#weak-forms), so a general eigensolver is used: c
 negative ones (divergence) are reported, not hidden. An equilibrium is called stable when every
 eigenvalue is real and positive.
 
+Either force law (``params.force_law``, docs/reference.md#tip-sample-laws): f = -F(Z - w1) / eta
+through :func:`deafm.model.law_force`. Under "dmt" the equilibria may be in contact (gap < a0, an
+indentation, or a negative gap): nothing stops at the sample. The base drive does not act at rest
+(y_b = 0 at Omega = 0; equilibria are at the DC state with y_b = 0).
+
 The Section 7 curve (Fig. 12) is traced in the separation Z by pseudo-arclength continuation
 (:func:`deafm.continuation.trace_branch`), through the fold where the tip jumps to contact.
 """
@@ -95,7 +100,7 @@ def equilibrium(rom, guess=None, *, tol=1e-12, max_iter=50) -> Equilibrium:
         raise ValueError(f"tol must be a number in (0, 1), got {tol!r}")
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
         raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
-    if not rom.nd.Z - rom.tip(W) > 0:
+    if rom.nd.force_law == "vdw" and not rom.nd.Z - rom.tip(W) > 0:
         raise ValueError(f"guess puts the tip at or beyond the sample (w(1) = {rom.tip(W)!r} >= Z)")
     try:
         W, it, res, rel, steps = _newton(rom, W, tol, max_iter)
@@ -144,7 +149,7 @@ def _newton(rom, W, tol, max_iter):
         except np.linalg.LinAlgError as exc:
             raise _Stall(f"singular Jacobian at iteration {it}", "stall", res, W) from exc
         step = 1.0
-        while not Z - rom.tip(W + step * dW) > 0:
+        while rom.nd.force_law == "vdw" and not Z - rom.tip(W + step * dW) > 0:
             step *= 0.5
             if step < 1e-12:
                 raise _Stall("Newton step keeps crossing the sample", "contact", res, W)
@@ -175,7 +180,7 @@ def _load_path(rom):
         return V * (c.Y10 @ W + c.Y11 * (lam * f)) + dRdf * f
 
     def stop(W, lam):
-        return not Z - p @ W > 0
+        return rom.nd.force_law == "vdw" and not Z - p @ W > 0
 
     try:
         br = trace_branch(residual, jac_u, jac_lam, np.zeros(rom.n_modes), 0.0, lam_bounds=(-1.0, 1.0),
@@ -214,7 +219,7 @@ def frequencies(rom, k=1, *, about=None):
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
         raise ValueError(f"k must be an integer in [1, n_modes={n}], got {k!r}")
     W = equilibrium(rom).u if about is None else _modal_vector("about", about, n)
-    if not rom.nd.Z - rom.tip(W) > 0:
+    if rom.nd.force_law == "vdw" and not rom.nd.Z - rom.tip(W) > 0:
         raise ValueError(f"about puts the tip at or beyond the sample (gap {(rom.nd.Z - rom.tip(W)) * rom.params.L!r} m)")
     lam = linear_eigenvalues(rom, W)
     if _is_stable(lam):
@@ -262,8 +267,8 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
         _, dRdf = rom.force_jacobian(u, rom.nd.V_DC, f, f1)
         return -dRdf * f1
 
-    def stop(u, lam):
-        return (lam - p @ u) * L <= contact_gap
+    def stop(u, lam):  # under "dmt" the branch continues through contact (gap < a0)
+        return rom.nd.force_law == "vdw" and (lam - p @ u) * L <= contact_gap
 
     def stability(u, lam, J):
         return _is_stable(linear_eigenvalues(rom, u, lam))
