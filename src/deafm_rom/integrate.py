@@ -67,6 +67,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from deafm.constants import CONTACT_GAP
+from deafm.model import law_force
 from deafm.results import Event, Trajectory
 
 __all__ = ["simulate", "METHODS", "MODELS", "OPTIONS"]
@@ -114,14 +115,16 @@ def _voltage_function(rom):
     return voltage
 
 
-def _full_system_1(rom, z_floor, counter):
+def _full_system_1(rom, z_floor, counter, lift=None):
     """One-mode full model in scalar arithmetic (same equations as :func:`_full_system`)."""
     c, nd = rom.coefficients, rom.nd
     y = c.Y
     p = float(rom.p[0])
     Y1, Y2, Y3, Y4, Y10, Y11 = y["Y1"], y["Y2"], y["Y3"], y["Y4"], y["Y10"], y["Y11"]
     Y56, Y78, Y9 = float(c.Y56[0, 0]), float(c.Y78s[0, 0, 0]), float(c.Y9s[0, 0, 0, 0])
-    damp, Z, lift = nd.c, nd.Z, rom.lift
+    damp, Z = nd.c, nd.Z
+    lift = (lambda w1, floor=None: rom.lift(w1, floor=floor)) if lift is None else \
+        (lambda w1, floor=None, _l=lift: _l(w1, Z, floor=floor))
     voltage = _voltage_function(rom)
 
     def parts(t, yv):
@@ -182,7 +185,7 @@ class _Drive:
         return self.Z0 + self.rate * t - yb, ybd - self.rate, ybdd, -ybdd
 
 
-def _full_system(rom, z_floor, counter, drive=None):
+def _full_system(rom, z_floor, counter, drive=None, lift=None):
     """Right-hand side and exact Jacobian of the full model (module docstring), with the base
     drive, the Z ramp (``drive``, a :class:`_Drive`) and either force law."""
     c, nd, p, n = rom.coefficients, rom.nd, rom.p, rom.n_modes
@@ -191,6 +194,7 @@ def _full_system(rom, z_floor, counter, drive=None):
     voltage = _voltage_function(rom)
     eye = np.eye(n)
     drive = _Drive(rom) if drive is None else drive
+    lift = rom.lift if lift is None else lift
 
     def parts(t, y):
         W, Wd = y[:n], y[n:]
@@ -198,7 +202,7 @@ def _full_system(rom, z_floor, counter, drive=None):
         Ze, ve, ae, sb = drive(t)
         if z_floor is not None and Ze - w1 < z_floor:
             counter[0] += 1
-        f, f1, f2, f3 = rom.lift(w1, Ze, floor=z_floor)
+        f, f1, f2, f3 = lift(w1, Ze, floor=z_floor)
         V = voltage(t)
         s = p @ Wd + ve
         u = f1 * Y1
@@ -362,9 +366,11 @@ def _integrate(rom, fun, jac, events, y0, t_end, opt, drive):
     out = _Solution()
     t0, y = 0.0, np.asarray(y0, dtype=float)
     direction = -1 if kink(t0, y) >= 0 else 1
+    sided = events[1].sided
     first = True
     while True:
         kink.direction = direction
+        sided.side = "out" if direction == -1 else "in"
         te_ = None if t_eval is None else (t_eval[t_eval >= t0] if first else t_eval[t_eval > t0])
         with np.errstate(under="ignore"):
             sol = solve_ivp(fun, (t0, t_end), y, t_eval=te_, events=[kink, events[1]], **kw)
@@ -552,17 +558,54 @@ def _initial_state(rom, W0, Wdot0, contact_gap, opt, drive=None, ramp=None):
 MIN_CROSSING_TIME = 1e-12
 
 
+#: Inside contact the DMT law is evaluated at a0 - g >= S_IN a0: the lift's f'' ~ (a0 - g)^(-1/2)
+#: multiplies the tip velocity squared (the Y1 f'' (p.W')^2 term), an acceleration unbounded at the
+#: kink that BDF cannot start a segment on. The floor changes the force by at most
+#: kappa (S_IN a0)^(3/2) (about 1e-19 of eta3 / a0^2 at the defaults), far below the tolerances.
+S_IN = 1e-8
+
+
+class _SidedLift:
+    """The DMT lift of one side of the kink g = a0, for a BDF segment (module docstring): ``side``
+    "out" evaluates the van der Waals branch (smooth for every g > 0), "in" the DMT branch (at
+    a0 - g floored at S_IN a0). A restart state that rounding puts a hair on the
+    wrong side of a0 is then evaluated with the law of the side it is moving into, not the other
+    one; the event ends the segment where the laws switch."""
+
+    def __init__(self, rom):
+        import dataclasses
+
+        self.nd = rom.nd
+        self.nd_vdw = dataclasses.replace(rom.nd, force_law="vdw")
+        self.side = "out"
+        self.g_in = float(rom.nd.a0 * (1.0 - S_IN))
+        self.ie = 1.0 / rom.nd.eta
+
+    def __call__(self, w1, Z, floor=None):
+        g = Z - float(w1)
+        if self.side == "out":
+            if not g > 0:
+                raise ValueError(f"tip-sample gap must be > 0 on the van der Waals side, got {g!r}")
+            nd = self.nd_vdw
+        else:
+            nd, g = self.nd, min(g, self.g_in)
+        ie = self.ie
+        return (-law_force(nd, g, 0) * ie, law_force(nd, g, 1) * ie,
+                -law_force(nd, g, 2) * ie, law_force(nd, g, 3) * ie)
+
+
 def _setup(rom, opt, contact_gap, drive):
     """(fun, jac, [contact event, divergence event], clipped-evaluation counter) for solve_ivp."""
     n, L = rom.n_modes, rom.params.L
     counter = [0]
     vdw = rom.nd.force_law == "vdw"
     z_floor = 0.5 * contact_gap / L if vdw else None
+    sided = None if vdw else _SidedLift(rom)
     if opt["model"] == "full":
         if n == 1 and drive.steady:
-            fun, jac = _full_system_1(rom, z_floor, counter)
+            fun, jac = _full_system_1(rom, z_floor, counter, sided)
         else:
-            fun, jac = _full_system(rom, z_floor, counter, drive)
+            fun, jac = _full_system(rom, z_floor, counter, drive, sided)
     else:
         fun, jac = _cubic_system(rom, opt["keep_constant"], opt["keep_vac2"])
     p = rom.p
@@ -578,6 +621,7 @@ def _setup(rom, opt, contact_gap, drive):
 
     divergence.terminal = True
     divergence.direction = -1
+    divergence.sided = sided
     return fun, jac, [contact, divergence], counter
 
 
