@@ -67,7 +67,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from deafm.constants import CONTACT_GAP
-from deafm.model import law_force
+from .rom import lift_scalar
 from deafm.results import Event, Trajectory
 
 __all__ = ["simulate", "METHODS", "MODELS", "OPTIONS"]
@@ -573,25 +573,17 @@ class _SidedLift:
     one; the event ends the segment where the laws switch."""
 
     def __init__(self, rom):
-        import dataclasses
-
         self.nd = rom.nd
-        self.nd_vdw = dataclasses.replace(rom.nd, force_law="vdw")
         self.side = "out"
         self.g_in = float(rom.nd.a0 * (1.0 - S_IN))
-        self.ie = 1.0 / rom.nd.eta
 
     def __call__(self, w1, Z, floor=None):
         g = Z - float(w1)
         if self.side == "out":
             if not g > 0:
                 raise ValueError(f"tip-sample gap must be > 0 on the van der Waals side, got {g!r}")
-            nd = self.nd_vdw
-        else:
-            nd, g = self.nd, min(g, self.g_in)
-        ie = self.ie
-        return (-law_force(nd, g, 0) * ie, law_force(nd, g, 1) * ie,
-                -law_force(nd, g, 2) * ie, law_force(nd, g, 3) * ie)
+            return lift_scalar(self.nd, g, False)
+        return lift_scalar(self.nd, min(g, self.g_in), True)
 
 
 def _setup(rom, opt, contact_gap, drive):

@@ -5,12 +5,16 @@ The n-mode extended-Galerkin model (Eq. 21-28, Eq. 27/35/42 for one mode) is
     M(W) W'' + c M(W) W' + Y1 f''(w1) (p . W')^2 + R(W, V(t)) = 0,
     M(W) = I + f'(w1) Y1 p^T,   w1 = p . W,   p_n = phi_n(1),
 
-with f(w1) = -eta3 / (eta (Z - w1)^2) exact (Eq. 22) and the generalised restoring force
+with f(w1) = -F(Z - w1) / eta exact (Eq. 22; F the tip force of ``force_law``, -eta3 / (eta (Z - w1)^2)
+under "vdw", docs/reference.md#tip-sample-laws) and the generalised restoring force
 
     R(W, V) = Y2 W + Y3 f + Y4 f^3 + f^2 Y56 W + f Y78(W, W) + Y9(W, W, W) + V (Y10 W + Y11 f).
 
 (The Y1 f'' and c Y1 f' terms of Eq. 27 become the state-dependent mass M(W) and the
 velocity-squared term, since f'' (time) = f'(w1) p.W'' + f''(w1) (p.W')^2.)
+
+With a base drive y_b(t) the lift depends on the gap Z - y_b - w1 and the modal load s(t) Y0 appears
+(derivation in :mod:`.integrate`; docs/reference.md#base-excitation).
 
 The verbs delegate to one module each: :mod:`.integrate` (``simulate``), :mod:`.static`
 (``equilibrium``, ``frequencies``, ``static_curve``), :mod:`.multiple_scales` (``free_vibration``,
@@ -25,7 +29,6 @@ import numpy as np
 
 from .coefficients import FORMULATIONS, Coefficients, build_coefficients, cached_modes
 from deafm.constants import CONTACT_GAP
-from deafm.model import law_force
 from deafm.params import Params
 from deafm.shapes import Modes, g
 
@@ -51,6 +54,23 @@ def _physical_memory():
         return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     except (AttributeError, ValueError, OSError):  # pragma: no cover - not POSIX
         return None
+
+
+def lift_scalar(nd, g: float, inside: bool):
+    """f of Eq. 22 and its first three w1-derivatives at the scalar gap g: d^k f / dw1^k =
+    -(-1)^k F^(k)(g) / eta, F the law of :func:`deafm.model.law_force` written out in scalar
+    arithmetic (the integrator calls it at every right-hand side; the tests check it against
+    :func:`deafm.model.lift_f`). ``inside``: the DMT branch (g < a0), else van der Waals."""
+    ie = 1.0 / nd.eta
+    if inside:
+        s = nd.a0 - g
+        kap, rs = nd.kappa, math.sqrt(s)
+        return (-(nd.eta3 / nd.a0**2 - kap * s * rs) * ie, 1.5 * kap * rs * ie,
+                0.75 * kap / rs * ie, -0.375 * kap / (s * rs) * ie)
+    k = -nd.eta3 * ie
+    iz = 1.0 / g
+    iz2 = iz * iz
+    return k * iz2, 2.0 * k * iz2 * iz, 6.0 * k * iz2 * iz2, 24.0 * k * iz2 * iz2 * iz
 
 
 class ROM:
@@ -163,10 +183,7 @@ class ROM:
                                  "the van der Waals law (Eq. 9) is singular at contact")
         if not math.isfinite(z):
             raise ValueError(f"tip-sample gap must be finite, got Z - w(1) = {z!r} (nondimensional)")
-        ie = 1.0 / nd.eta
-        # d^k f / dw1^k = -(-1)^k F^(k)(g) / eta  (g = Z - w1)
-        return (-law_force(nd, z, 0) * ie, law_force(nd, z, 1) * ie,
-                -law_force(nd, z, 2) * ie, law_force(nd, z, 3) * ie)
+        return lift_scalar(nd, z, nd.force_law == "dmt" and z < nd.a0)
 
     @property
     def base_load(self) -> np.ndarray:

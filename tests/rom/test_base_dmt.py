@@ -211,3 +211,17 @@ def test_vdw_bad_input():
         ROMSystem(rom, "cubic")
     with pytest.raises(ValueError, match="Z_ramp"):
         rom.simulate(1.0, Z_ramp=(1.1e-9, 30e-9))  # Z_start - y_base below contact_gap
+
+
+@pytest.mark.parametrize("law", ["vdw", "dmt"])
+def test_rom_lift_matches_the_shared_law(law):
+    from deafm.model import lift_f
+
+    prm = presets.paper(force_law=law, E_star=1e9) if law == "dmt" else presets.paper()
+    rom = ROM(prm, 1)
+    nd = prm.nondim
+    for g in nd.a0 * np.array([0.2, 0.9, 1.0, 1.5, 30.0]) if law == "dmt" else nd.Z * np.array([0.1, 0.5, 1.0]):
+        w1 = nd.Z - g
+        got = rom.lift(w1)
+        for k in range(4):
+            assert got[k] == pytest.approx(float(lift_f(nd, w1, k)), rel=1e-12)
