@@ -5,12 +5,16 @@ The n-mode extended-Galerkin model (Eq. 21-28, Eq. 27/35/42 for one mode) is
     M(W) W'' + c M(W) W' + Y1 f''(w1) (p . W')^2 + R(W, V(t)) = 0,
     M(W) = I + f'(w1) Y1 p^T,   w1 = p . W,   p_n = phi_n(1),
 
-with f(w1) = -eta3 / (eta (Z - w1)^2) exact (Eq. 22) and the generalised restoring force
+with f(w1) = -F(Z - w1) / eta exact (Eq. 22; F the tip force of ``force_law``, -eta3 / (eta (Z - w1)^2)
+under "vdw", docs/reference.md#tip-sample-laws) and the generalised restoring force
 
     R(W, V) = Y2 W + Y3 f + Y4 f^3 + f^2 Y56 W + f Y78(W, W) + Y9(W, W, W) + V (Y10 W + Y11 f).
 
 (The Y1 f'' and c Y1 f' terms of Eq. 27 become the state-dependent mass M(W) and the
 velocity-squared term, since f'' (time) = f'(w1) p.W'' + f''(w1) (p.W')^2.)
+
+With a base drive y_b(t) the lift depends on the gap Z - y_b - w1 and the modal load s(t) Y0 appears
+(derivation in :mod:`.integrate`; docs/reference.md#base-excitation).
 
 The verbs delegate to one module each: :mod:`.integrate` (``simulate``), :mod:`.static`
 (``equilibrium``, ``frequencies``, ``static_curve``), :mod:`.multiple_scales` (``free_vibration``,
@@ -50,6 +54,23 @@ def _physical_memory():
         return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
     except (AttributeError, ValueError, OSError):  # pragma: no cover - not POSIX
         return None
+
+
+def lift_scalar(nd, g: float, inside: bool):
+    """f of Eq. 22 and its first three w1-derivatives at the scalar gap g: d^k f / dw1^k =
+    -(-1)^k F^(k)(g) / eta, F the law of :func:`deafm.model.law_force` written out in scalar
+    arithmetic (the integrator calls it at every right-hand side; the tests check it against
+    :func:`deafm.model.lift_f`). ``inside``: the DMT branch (g < a0), else van der Waals."""
+    ie = 1.0 / nd.eta
+    if inside:
+        s = nd.a0 - g
+        kap, rs = nd.kappa, math.sqrt(s)
+        return (-(nd.eta3 / nd.a0**2 - kap * s * rs) * ie, 1.5 * kap * rs * ie,
+                0.75 * kap / rs * ie, -0.375 * kap / (s * rs) * ie)
+    k = -nd.eta3 * ie
+    iz = 1.0 / g
+    iz2 = iz * iz
+    return k * iz2, 2.0 * k * iz2 * iz, 6.0 * k * iz2 * iz2, 24.0 * k * iz2 * iz2 * iz
 
 
 class ROM:
@@ -143,22 +164,38 @@ class ROM:
     def lift(self, w1, Z=None, floor=None):
         """f(w1) of Eq. 22 and its first three w1-derivatives, as floats.
 
-        ``Z`` (nondimensional) defaults to the parameter's. With ``floor`` the gap is clipped at
-        ``floor`` (derivatives then 0): used inside the time integrator only, where the contact
-        event stops the run first. Without it a gap <= 0 raises ValueError.
+        f = -F(g) / eta with g = Z - w1 and F the tip force of ``params.force_law``
+        (:func:`deafm.model.law_force`, docs/reference.md#tip-sample-laws): -eta3 / (eta g^2) under
+        "vdw". ``Z`` (nondimensional) defaults to the parameter's; with a moving base pass
+        Z - y_b(t) (the lift then depends on the absolute tip w1 + y_b, docs/reference.md#base-excitation).
+        With ``floor`` (only under "vdw") the gap is clipped at ``floor`` (derivatives then 0): used
+        inside the time integrator only, where the contact event stops the run first. Without it
+        a gap <= 0 raises ValueError under "vdw"; "dmt" is defined at every gap.
         """
         Z = self.nd.Z if Z is None else Z
         z = Z - float(w1)
-        if floor is not None and z < floor:
-            k = -self.nd.eta3 / self.nd.eta
-            return k / floor**2, 0.0, 0.0, 0.0
-        if not z > 0:
-            raise ValueError(f"tip-sample gap must be > 0, got Z - w(1) = {z!r} (nondimensional); "
-                             "the van der Waals law (Eq. 9) is singular at contact")
-        k = -self.nd.eta3 / self.nd.eta
-        iz = 1.0 / z
-        iz2 = iz * iz
-        return k * iz2, 2.0 * k * iz2 * iz, 6.0 * k * iz2 * iz2, 24.0 * k * iz2 * iz2 * iz
+        nd = self.nd
+        if nd.force_law == "vdw":
+            if floor is not None and z < floor:
+                return -nd.eta3 / (nd.eta * floor**2), 0.0, 0.0, 0.0
+            if not z > 0:
+                raise ValueError(f"tip-sample gap must be > 0, got Z - w(1) = {z!r} (nondimensional); "
+                                 "the van der Waals law (Eq. 9) is singular at contact")
+        if not math.isfinite(z):
+            raise ValueError(f"tip-sample gap must be finite, got Z - w(1) = {z!r} (nondimensional)")
+        return lift_scalar(nd, z, nd.force_law == "dmt" and z < nd.a0)
+
+    @property
+    def base_load(self) -> np.ndarray:
+        """Y0_n = int_0^1 phi_n dx: the projection (Eq. 25) of the uniform inertial load
+        s(t) = -y_b''(t) = Omega^2 Y cos(Omega t) of the moving base (docs/reference.md#base-excitation);
+        the modal load is s(t) Y0 (derivation in :mod:`deafm_rom.integrate`)."""
+        if getattr(self, "_Y0", None) is None:
+            from deafm.shapes import gauss_legendre
+
+            xq, wq = gauss_legendre(self.coefficients.n_quad)
+            self._Y0 = self.modes(xq, 0) @ wq
+        return self._Y0
 
     # -- generalised forces -------------------------------------------------------------------
     def force(self, W, V, f):
@@ -194,13 +231,14 @@ class ROM:
         return np.eye(self.n_modes) + f1 * np.outer(self.coefficients.Y1, self.p)
 
     # -- verbs (the contract of deafm.api.CantileverModel) ------------------------------------
-    def simulate(self, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **options):
+    def simulate(self, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=None, **options):
         """Time integration of the full (Eq. 27/35/42) or cubic (Eq. 37/45) model from W0, Wdot0
         (``W0=None``: at rest at the static equilibrium); see :func:`deafm_rom.integrate.simulate`
-        for ``options`` (model, method, rtol, atol, t_eval, max_step, keep_constant, keep_vac2)."""
+        for ``options`` (model, method, rtol, atol, t_eval, max_step, keep_constant, keep_vac2) and
+        ``Z_ramp`` (approach/retract); base drive (``y_base``) and ``force_law`` come from the params."""
         from .integrate import simulate
 
-        return simulate(self, t_end, W0=W0, Wdot0=Wdot0, contact_gap=contact_gap, **options)
+        return simulate(self, t_end, W0=W0, Wdot0=Wdot0, contact_gap=contact_gap, Z_ramp=Z_ramp, **options)
 
     def equilibrium(self, guess=None, *, tol=1e-12, max_iter=50):
         """Static equilibrium of Eq. 27 under the DC voltage (Newton, relative residual ``tol``);
