@@ -181,3 +181,15 @@ def test_bad_input(kw, match):
         ROM(P).frequency_shift(**kw)
     with pytest.raises(ValueError, match="level must be"):
         ROM(P).frequency_shift(30e-9, 1e-9).formula_fails_at(-1)
+
+
+def test_dmt_out_of_contact_equals_vdw():
+    """With "dmt" and the orbit out of contact the law is van der Waals: the shift and the formula
+    (by quadrature with the kink) equal the "vdw" ones (closed form)."""
+    rom = ROM(P, n_modes=2)
+    dmt = ROM(presets.tapping(), n_modes=2)
+    Z, A = [14e-9, 30e-9], [3e-9, 8e-9]
+    rv, rd = rom.frequency_shift(Z, A), dmt.frequency_shift(Z, A)
+    assert rd.info["force_law"] == "dmt" and np.all(rd.min_gap > presets.tapping().a0)
+    assert np.allclose(rd.delta_f_hz, rv.delta_f_hz, rtol=1e-9, atol=0)
+    assert np.allclose(rd.first_order_relative, rv.first_order_relative, rtol=1e-8, atol=0)
