@@ -163,6 +163,13 @@ def run(ctx):
                     f"At the 10 % crossing |F'(g_min)| / k1 is {gtxt}: the formula holds while the gradient at "
                     "the closest approach is of the order of k1, since the force acts over a short arc of the "
                     "orbit only.")
+    f_max = float(p.force_to_newtons(p.nondim.eta3 / (p.a0 / p.L) ** 2))
+    res.text.append("Stability (Giessibl, Rev. Mod. Phys. 75, 949 (2003): k A > max(-F_ts)): k1 A = "
+                    + ", ".join(f"{rf.k1_n_per_m * a * 1e9:.3g} nN (A = {a * 1e9:.0f} nm)" for a in AMPS)
+                    + f" against the attraction H R / (6 a0^2) = {f_max * 1e9:.3g} nN at a0 = {p.a0 * 1e9:.3g} nm: "
+                      "the condition fails, and the free orbits found end (the balance stops converging, as "
+                      "near the separatrix of the attractive well) with the closest gap still above a0 (the "
+                      "min gaps above), where the DMT law of presets.tapping is the van der Waals one.")
     res.tables.append({"title": f"Delta f (Hz) against Z, FE ({n_el} elements), ROM and the first-order formula",
                        "columns": ["Z (nm)", "A (nm)", "FE", "ROM 4 modes", "ROM 1 mode", "first order (FE k1)",
                                    "formula error (FE)"],

@@ -58,6 +58,16 @@ Where and why it fails as the gap closes (the ``frequency-shift`` verification c
   does not fall with the gap, of order (A / L)^2 times the beam's nonlinear coefficients;
 * with "dmt" the repulsive gradient (3/2) kappa (a0 - g)^(1/2) inside a0 is orders of magnitude
   above k1: in contact the formula is qualitative only (the HB orbit is then also non-smooth).
+
+Where the orbit itself is lost: the tip's potential k1 q^2 / 2 + U(Z - q) has a barrier (a
+separatrix) where the attraction F(Z - q) reaches the restoring force k1 (q - q_s); orbits whose
+closest approach nears it slow down without bound and the harmonic balance stops converging
+(SolverError; ``on_failure="stop"`` keeps the Z values done). With k1 A below the largest
+attraction (H R / (6 a0^2) at the contact distance) the orbit cannot reach contact at all --
+the stability condition k A > max(-F_ts) of F. J. Giessibl, Rev. Mod. Phys. 75, 949 (2003). At
+presets.paper() k1 A = 4.5 nN at A = 10 nm against 18 nN, so under "dmt" too the free orbits end
+in the attractive regime; orbits that enclose both wells and tap the repulsive wall are not
+reached by the amplitude continuation about the static state used here.
 """
 
 from __future__ import annotations
