@@ -136,6 +136,21 @@ class ROMSystem:
         r = acc + Y1 * (f1 * (p @ acc + ybdd + damp * ybd) + f2 * s * s) + rom.force(W, self.voltage(t), f)
         return r + ybdd * rom.base_load if ybdd != 0.0 else r
 
+    def residual_Omega(self, W, W_t, W_tt, t: float = 0.0):
+        """dR/dOmega at fixed W, W', W'' and phase Omega t (protocol, optional): the base terms
+        y_b' = -Y Omega sin(Omega t) and y_b'' = -Y Omega^2 cos(Omega t) depend on Omega beyond the
+        phase (d/dOmega: y_b'/Omega and 2 y_b''/Omega); y_b itself, V(t) and the cubic model do not."""
+        if self.model == "cubic" or self.nd.Y == 0.0:
+            return np.zeros(self.n)
+        W, W_t = np.asarray(W, dtype=float), np.asarray(W_t, dtype=float)
+        rom, p, damp, Om = self.base, self.p, self.nd.c, self.Omega
+        yb, ybd, ybdd = self.base_motion(t)
+        _, f1, f2, _ = rom.lift(p @ W, self.nd.Z - yb)
+        s = p @ W_t + ybd
+        d_ybd, d_ybdd = ybd / Om, 2.0 * ybdd / Om
+        return (rom.coefficients.Y1 * (f1 * (d_ybdd + damp * d_ybd) + 2.0 * f2 * s * d_ybd)
+                + d_ybdd * rom.base_load)
+
     def tangents(self, W, W_t, W_tt, t: float = 0.0):
         W, W_t, W_tt = (np.asarray(a, dtype=float) for a in (W, W_t, W_tt))
         if self.model == "cubic":
