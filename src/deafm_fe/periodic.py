@@ -119,6 +119,6 @@ def backbone(fe, amplitudes, *, harmonics=5, n_samples=None):
     a = np.asarray(amplitudes, dtype=float)
     if a.size == 0 or not np.all(np.isfinite(a)) or np.any(a <= 0):
         raise ValueError(f"amplitudes must be finite tip amplitudes > 0 in metres, got {amplitudes!r}")
-    s = FESystem(fe.system.with_params(fe.params.replace(c=0.0, phi_ac=0.0)))
+    s = FESystem(fe.system.with_params(fe.params.replace(c=0.0, phi_ac=0.0, y_base=0.0)))
     omega, _ = backbone_orbits(s, a.ravel() / fe.params.L, harmonics=harmonics, n_samples=n_samples)
     return omega.reshape(a.shape)
