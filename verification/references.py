@@ -320,3 +320,42 @@ def trapezoidal_frequency(omega: float, dt: float) -> float:
     if not (dt > 0 and omega >= 0):
         raise ValueError(f"need omega >= 0 and dt > 0, got omega = {omega!r}, dt = {dt!r}")
     return 2.0 / dt * math.atan(0.5 * omega * dt)
+
+
+def base_excited_tip(Omega: float, P: float, eta: float, c: float, k: float = 0.0,
+                     formulation: str = "paper") -> complex:
+    """Tip transmissibility W(1) / Y of the linear clamped-free beam driven at the holder (exact).
+
+    Derivation (docs/reference.md#base-excitation; the linearisation of derivation 1). The holder
+    moves as y_b = Y cos(Omega t); in the relative coordinate the beam carries the inertial load
+    Omega^2 Y cos(Omega t) per unit length, damping acts on the relative velocity, and the tip force
+    F(Z - y_b - w1) linearised is F0 + k (w1 + y_b). With w = Re(W(x) e^{i Omega t}) and
+    ``lam = Omega^2 - i c Omega``:
+
+        eta W'''' + P W'' - lam W = Omega^2 Y,   W(0) = W'(0) = 0,   W''(1) = 0,
+        eta W'''(1) [+ P W'(1), "variational"] + k (W(1) + Y) = 0.
+
+    W = W_p + h with the constant particular solution W_p = -Omega^2 Y / lam; h solves the
+    homogeneous equation with h(0) = -W_p, h'(0) = 0, h''(0) = a, h'''(0) = b, so
+    (h, h', h'', h''')(1) = expm(A) (-W_p, 0, a, b) with the companion matrix A of
+    h'''' = (lam h - P h'') / eta; the two tip conditions are a 2 x 2 linear system in (a, b).
+    Returns W(1) / Y (complex: its modulus is the tip amplitude per unit base amplitude, its
+    argument the phase against the holder)."""
+    _check_formulation(formulation)
+    if not (Omega > 0 and eta > 0 and c >= 0):
+        raise ValueError(f"need Omega > 0, eta > 0 and c >= 0, got Omega={Omega!r}, eta={eta!r}, c={c!r}")
+    lam = Omega * Omega - 1j * c * Omega
+    Wp = -Omega * Omega / lam  # per unit Y
+    A = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [lam / eta, 0, -P / eta, 0]], dtype=complex)
+    E = expm(A)
+    y_fixed = E[:, 0] * (-Wp)  # (h, h', h'', h''')(1) from h(0) = -W_p
+    Ea, Eb = E[:, 2], E[:, 3]
+    pv = P if formulation == "variational" else 0.0
+
+    def tip_rows(col, const):
+        return eta * col[3] + pv * col[1] + k * (col[0] + const)
+
+    M = np.array([[Ea[2], Eb[2]], [tip_rows(Ea, 0.0), tip_rows(Eb, 0.0)]])
+    rhs = -np.array([y_fixed[2], tip_rows(y_fixed, Wp + 1.0)])
+    a, b = np.linalg.solve(M, rhs)
+    return complex(Wp + y_fixed[0] + a * Ea[0] + b * Eb[0])
