@@ -98,3 +98,33 @@ def test_trapezoidal_frequency_against_the_stepped_oscillator():
     assert R.trapezoidal_frequency(omega, dt) / omega - 1 == pytest.approx(-(omega * dt) ** 2 / 12, rel=1e-3)
     with pytest.raises(ValueError, match="dt"):
         R.trapezoidal_frequency(omega, 0.0)
+
+
+def test_base_excited_tip_quasi_static_limits():
+    eta = 1.3
+    # no tip spring, no load, c = 0: the slow base acceleration is a uniform load Omega^2 Y, whose
+    # cantilever tip deflection is q / (8 eta) (Euler-Bernoulli, clamped-free)
+    Om = 1e-3
+    for form in R.FORMULATIONS:
+        assert R.base_excited_tip(Om, 0.0, eta, 0.0, 0.0, form).real == pytest.approx(Om**2 / (8 * eta), rel=1e-6)
+    # with the tip spring the holder's displacement loads the tip: F = k (w(1) + Y) and
+    # w(1) = F / (3 eta), so w(1) / Y -> k / (3 eta - k) as Omega -> 0
+    k = 0.4
+    T = R.base_excited_tip(1e-5, 0.0, eta, 0.0, k)
+    assert T.real == pytest.approx(k / (3 * eta - k), rel=1e-8) and abs(T.imag) < 1e-12
+
+
+@pytest.mark.parametrize("form", R.FORMULATIONS)
+def test_base_excited_tip_resonates_at_the_beam_frequency(form):
+    # light damping: |W(1)| peaks at the first eigenfrequency of the loaded beam with the tip spring
+    # (the characteristic determinant, another derivation) to O(c^2), with the phase lag 90 degrees
+    from scipy.optimize import minimize_scalar
+
+    eta, P, k, c = 1.0, 0.8, 0.3, 1e-4
+    om1 = R.beam_frequencies(1, P, eta, k, form)[0]
+    r = minimize_scalar(lambda w: -abs(R.base_excited_tip(w, P, eta, c, k, form)),
+                        bracket=(om1 - 1e-3, om1, om1 + 1e-3), tol=1e-12)
+    assert r.x == pytest.approx(om1, rel=1e-7)
+    assert abs(np.angle(R.base_excited_tip(om1, P, eta, c, k, form))) == pytest.approx(math.pi / 2, abs=1e-3)
+    with pytest.raises(ValueError, match="Omega"):
+        R.base_excited_tip(-1.0, P, eta, c, k, form)
