@@ -35,7 +35,7 @@ from ._common import finish, linear_loads, paper
 ID = "primary-resonance"
 TITLE = "Base-driven primary resonance: bent peak and folds, ROM (1-4 modes) vs FE, drive -> 0 and linear limits"
 ORDER = 158
-COST = lambda quick: 4.0 if quick else 40.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
+COST = lambda quick: 4.0 if quick else 18.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
 FORMS = ("paper", "variational")
 H = 3  # harmonics: the response is dominated by the first; H = 3 carries the cubic's third
 Z = 400e-9  # m: the sample far away (gap > 340 nm on every orbit)
@@ -176,11 +176,13 @@ def _frc(ctx, res, ROM, BeamFE, form, ax, branches):
                              + ", ".join(f"{o - om0:+.5f}" for o, _ in ff) + "; ROM 4: "
                              + ", ".join(f"{o - om0:+.5f}" for o, _ in fr) + "); the 4-mode truncation moves the "
                              "linear frequency by ~1e-5 omega0 (the linear-limit check), ~0.01 half-width"))
-        pf, pr = info["FE"]["peak"][1], info["ROM 4"]["peak"][1]
-        res.add(close(f"FE vs ROM (4 modes): peak amplitude, {form}", pr, pf, rtol=1e-3, basis="cross-model",
-                      units="m", source=f"FE ({N_FE} elements) frequency response, peak refined on the branch",
-                      note="the peak amplitude is set by damping and drive (~ y_base T(omega0)), which the truncation "
-                           "changes at the level of the linear transmissibility error (~1e-4 at 4 modes)"))
+        pf, pr = info["FE"]["folds"][-1][1], info["ROM 4"]["folds"][-1][1]
+        res.add(close(f"FE vs ROM (4 modes): peak amplitude, {form}", pr, pf, rtol=5e-4, basis="cross-model",
+                      units="m", source=f"FE ({N_FE} elements) frequency response: the amplitude at the upper fold",
+                      note="the top of the bent peak is taken at the upper fold, which the tracer locates exactly "
+                           "(the largest sampled amplitude is within ~1e-3 of it, a sampling error); the peak is set "
+                           "by damping and drive (~ y_base T(omega0)), which the 4-mode truncation changes at the "
+                           "level of the linear transmissibility error (4.5e-5 paper, 1.0e-4 variational)"))
         Om_fe, A_fe = info["FE"]["folds"][-1]
         with ctx.timer("FE backbone"):
             w_bb = float(BeamFE(p, N_FE, form).backbone(np.array([A_fe]), harmonics=H)[0])
@@ -198,8 +200,8 @@ def _frc(ctx, res, ROM, BeamFE, form, ax, branches):
                     + [x for o, a in f[:2] for x in (o - om0, a * 1e9)] + [v["peak"][0] - om0, v["peak"][1] * 1e9, v["n"]])
     res.tables.append({"title": f"Folds and peak, {form} (c = {c:g}, y_base = {p.y_base * 1e9:g} nm, omega0 = {om0:.6g})",
                        "columns": ["model", "folds", "fold 1 Omega - omega0", "fold 1 amplitude (nm)",
-                                   "fold 2 Omega - omega0", "fold 2 amplitude (nm)", "peak Omega - omega0",
-                                   "peak amplitude (nm)", "points"], "rows": rows})
+                                   "fold 2 Omega - omega0", "fold 2 amplitude (nm)", "largest sampled: Omega - omega0",
+                                   "largest sampled amplitude (nm)", "points"], "rows": rows})
     for k, b in out.items():
         b.plot(ax, label=k + (" el." if k == "FE" else " mode(s)"), lw=1.0)
     ax.axvline(om0, color="0.7", lw=0.6)
@@ -319,7 +321,7 @@ def run(ctx):
         f = info[top]["folds"]
         res.text.append(f"{form}: omega0 = {om0:.6g}; {top}: folds at Omega - omega0 = "
                         + ", ".join(f"{o - om0:+.5f} ({a * 1e9:.3f} nm)" for o, a in f)
-                        + f", peak {info[top]['peak'][1] * 1e9:.3f} nm at {info[top]['peak'][0] - om0:+.5f}"
+                        + f"; largest sampled amplitude {info[top]['peak'][1] * 1e9:.3f} nm at {info[top]['peak'][0] - om0:+.5f}"
                         + (f"; FE backbone at the upper fold amplitude {info['FE']['backbone'] - om0:+.5f}" if "FE" in info else ""))
     for form in _forms(ctx.quick):
         order, d = _drive_to_zero(ctx, res, ROM, form, axes[2], branches[form]["ROM 1"])
