@@ -64,7 +64,8 @@ def CHECKS(quick):
     top = _modes(quick)[-1]
     for f in FORMS:
         out += [f"bent peak with two folds (ROM {top} modes), {f}",
-                f"n_modes convergence: ROM 1 -> {top} fold Omegas approach, {f}",
+                (f"n_modes: ROM 1 vs 2 fold Omegas within a half-width, {f}" if quick else
+                 f"n_modes convergence: ROM 1 -> {top} fold Omegas approach the FE, {f}"),
                 f"linear limit: FE ({N_FE} el.) peak tip amplitude vs the exact base-excited beam, {f}",
                 f"linear limit: ROM {top} modes peak tip amplitude vs the exact base-excited beam, {f}",
                 f"linear limit: ROM error falls with the number of modes, {f}"]
@@ -161,12 +162,16 @@ def _frc(ctx, res, ROM, BeamFE, form, ax, branches):
 
     errs = {m: fold_err(f"ROM {m}") for m in _modes(quick)}
     seq = [errs[m] for m in _modes(quick)]
-    res.add(holds(f"n_modes convergence: ROM 1 -> {_modes(quick)[-1]} fold Omegas approach, {form}",
-                  bool(np.all(np.isfinite(seq)) and all(a > b for a, b in zip(seq, seq[1:]))),
-                  basis="consistency" if quick else "cross-model",
-                  source="FE (16 elements) folds" if not quick else f"{top} modes folds",
-                  note="largest |Omega_fold(ROM m) - Omega_fold(reference)|: "
-                       + ", ".join(f"{m} mode(s): {e:.2e}" for m, e in errs.items())))
+    detail = ("largest |Omega_fold(ROM m) - Omega_fold(" + ("FE" if not quick else top) + ")|: "
+              + ", ".join(f"{m} mode(s): {e:.2e}" for m, e in errs.items()) + f"; half-width c/2 = {c / 2:g}")
+    if quick:
+        res.add(at_most(f"n_modes: ROM 1 vs 2 fold Omegas within a half-width, {form}", errs[1] / (c / 2), 1.0,
+                        basis="consistency", source="the 2-mode ROM's folds",
+                        note=detail + " (the full run compares 1, 2 and 4 modes with the FE)"))
+    else:
+        res.add(holds(f"n_modes convergence: ROM 1 -> {_modes(quick)[-1]} fold Omegas approach the FE, {form}",
+                      bool(np.all(np.isfinite(seq)) and all(a > b for a, b in zip(seq, seq[1:]))),
+                      basis="cross-model", source=f"FE ({N_FE} elements) folds", note=detail))
     if not quick:
         ff, fr = info["FE"]["folds"], info["ROM 4"]["folds"]
         d = fold_err("ROM 4") / (c / 2)
@@ -174,8 +179,8 @@ def _frc(ctx, res, ROM, BeamFE, form, ax, branches):
                         source=f"FE ({N_FE} elements, the full PDE) frequency response",
                         note="largest fold-Omega difference in half-widths c/2 (FE: "
                              + ", ".join(f"{o - om0:+.5f}" for o, _ in ff) + "; ROM 4: "
-                             + ", ".join(f"{o - om0:+.5f}" for o, _ in fr) + "); the 4-mode truncation moves the "
-                             "linear frequency by ~1e-5 omega0 (the linear-limit check), ~0.01 half-width"))
+                             + ", ".join(f"{o - om0:+.5f}" for o, _ in fr) + "); 0.02 bounds the 4-mode truncation "
+                             "(the 2-mode ROM is off by ~0.05 half-width, the 1-mode by 0.2-0.4)"))
         pf, pr = info["FE"]["folds"][-1][1], info["ROM 4"]["folds"][-1][1]
         res.add(close(f"FE vs ROM (4 modes): peak amplitude, {form}", pr, pf, rtol=5e-4, basis="cross-model",
                       units="m", source=f"FE ({N_FE} elements) frequency response: the amplitude at the upper fold",
@@ -191,19 +196,20 @@ def _frc(ctx, res, ROM, BeamFE, form, ax, branches):
                         source="FE backbone (free undamped orbits, BeamFE.backbone) at the FE upper fold amplitude",
                         note=f"Omega_fold - omega_bb = {Om_fe - w_bb:+.3e} against the lean "
                              f"{Om_fe - om0:+.4f} (first-order multiple scales puts the peak on the backbone and the "
-                             "upper fold next to it; the offset falls with c, see the drive -> 0 series)"))
+                             "upper fold next to it; the offset falls as c^2, see the drive -> 0 series); the lean is ~10 "
+                             "half-widths, so a curve not bending along the backbone fails this"))
         info["FE"]["backbone"] = w_bb
     rows = []
     for k, v in info.items():
         f = v["folds"]
-        rows.append([f"{k}" + (" el." if k == "FE" else " modes"), len(f)]
+        rows.append([f"FE {N_FE} el." if k == "FE" else f"{k} modes", len(f)]
                     + [x for o, a in f[:2] for x in (o - om0, a * 1e9)] + [v["peak"][0] - om0, v["peak"][1] * 1e9, v["n"]])
     res.tables.append({"title": f"Folds and peak, {form} (c = {c:g}, y_base = {p.y_base * 1e9:g} nm, omega0 = {om0:.6g})",
                        "columns": ["model", "folds", "fold 1 Omega - omega0", "fold 1 amplitude (nm)",
                                    "fold 2 Omega - omega0", "fold 2 amplitude (nm)", "largest sampled: Omega - omega0",
                                    "largest sampled amplitude (nm)", "points"], "rows": rows})
     for k, b in out.items():
-        b.plot(ax, label=k + (" el." if k == "FE" else " mode(s)"), lw=1.0)
+        b.plot(ax, label=(f"FE {N_FE} el." if k == "FE" else k + " mode(s)"), lw=1.0)
     ax.axvline(om0, color="0.7", lw=0.6)
     ax.set_xlabel("Omega (nondimensional, Eq. 41)")
     ax.set_ylabel("tip amplitude (nm)")
@@ -333,7 +339,7 @@ def run(ctx):
     axes[2].set_xlabel("c (y_base scaled with it)")
     axes[2].set_ylabel("|Omega_fold - omega_backbone(A_fold)|")
     axes[2].set_title("drive -> 0: the top of the peak (upper fold) tends to the backbone", fontsize=8)
-    axes[2].legend(fontsize=7)
+    axes[2].legend(fontsize=6, loc="lower right")
     res.text.append("Parameters: paper(), phi_ac = 0, Z = 400 nm; paper BC c = 0.05, y_base = 0.04 nm; "
                     "variational c = 0.1, y_base = 0.09 nm; HB with H = 3.")
     finish(ctx, fig, "frc", "Base-driven primary resonance: ROM and FE frequency responses; the drive -> 0 limit")
