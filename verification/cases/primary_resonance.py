@@ -35,7 +35,7 @@ from ._common import finish, linear_loads, paper
 ID = "primary-resonance"
 TITLE = "Base-driven primary resonance: bent peak and folds, ROM (1-4 modes) vs FE, drive -> 0 and linear limits"
 ORDER = 158
-COST = lambda quick: 4.0 if quick else 18.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
+COST = lambda quick: 2.2 if quick else 10.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
 FORMS = ("paper", "variational")
 H = 3  # harmonics: the response is dominated by the first; H = 3 carries the cubic's third
 Z = 400e-9  # m: the sample far away (gap > 340 nm on every orbit)
@@ -91,7 +91,7 @@ def _params(ctx, form, factor=1.0, record=True, **changes):
     return presets.paper(**kw)
 
 
-def _range(rom1, form, A_design, c):
+def _range(rom1, A_design, c):
     """Omega range around the bent peak: the Eq. 39 shift at the design amplitude, with margins."""
     om0 = rom1.coefficients.omega0
     s = float(rom1.backbone(A_design / (abs(float(rom1.p[0])) * rom1.params.L))) - om0
@@ -136,7 +136,7 @@ def _frc(ctx, res, ROM, BeamFE, form, ax, branches):
     c = p.c
     rom1 = ROM(p, 1, form)
     om0 = rom1.coefficients.omega0
-    rng = _range(rom1, form, 50e-9, c)
+    rng = _range(rom1, 50e-9, c)
     out = {}
     for m in _modes(quick):
         with ctx.timer("ROM frequency responses"):
@@ -230,8 +230,12 @@ def _drive_to_zero(ctx, res, ROM, form, ax, first=None):
             br = first
         else:
             with ctx.timer("ROM frequency responses (drive -> 0)"):
-                br = rom1.frequency_response(_range(rom1, form, 50e-9, p.c), harmonics=H, switch=False, **STEP)
-        Om_pk, A_pk = _folds(br)[-1]
+                br = rom1.frequency_response(_range(rom1, 50e-9, p.c), harmonics=H, switch=False, **STEP)
+        folds = _folds(br)
+        if not folds:
+            raise RuntimeError(f"no fold on the one-mode response at c = {p.c!r}, y_base = {p.y_base!r} m "
+                               f"({form}): the series needs the bent peak ({br.end_reason})")
+        Om_pk, A_pk = folds[-1]
         with ctx.timer("ROM HB backbone"):
             w_hb = float(_hb_backbone(ROM, p, A_pk, 1, form)[0])
         w39 = float(rom1.backbone(A_pk / (abs(float(rom1.p[0])) * p.L)))
