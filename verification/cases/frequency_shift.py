@@ -21,7 +21,7 @@ from ._common import finish, paper
 
 ID = "frequency-shift"
 TITLE = "FM-AFM frequency shift against Z: FE, ROM and the first-order formula, where the formula fails"
-ORDER = 158
+ORDER = 160
 COST = lambda quick: 2.5 if quick else 15.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
 AMPS = (5e-9, 10e-9)
 LEVELS = (0.01, 0.1)
