@@ -41,6 +41,7 @@ from scipy.linalg import blas, lapack
 from deafm.threads import single_threaded_call
 from deafm.errors import SolverError
 
+from . import compiled
 from .banded import KL, KU, BandMatVec
 from .kernels import StretchKernel
 
@@ -108,6 +109,10 @@ class GeneralizedAlpha:
         self._kernel = StretchKernel(s, 1.0 - self.af) if s.beta1 != 0.0 else None
         self._J_T = np.empty_like(self._M_T)  # work array of the effective matrix (dgbsv in place)
         self._tip_T = (s.tip, KL + KU)  # (tip, tip) entry in the transposed band
+        #: run :meth:`step` as one compiled call (:mod:`deafm_fe.compiled`) when numba is present
+        #: and covers the system; False selects the numpy fast path (tests compare both)
+        self.compiled = compiled.supports(s)
+        self._cw = None
 
     def _coefficients(self, dt, V):
         """J_lin, K_lin and |J_lin| for this dt and V (cached while neither changes)."""
@@ -119,11 +124,12 @@ class GeneralizedAlpha:
         K = self._Kb_T + V * self._Kv_T if V != 0.0 else self._Kb_T
         J = cj * self._M_T
         J += (1.0 - af) * K
-        self._Jlin_T = J
+        self._Jlin_T, self._K_T = J, K
         # b's u-part: -mc c1 M + af K_lin, one product instead of two
         mc = (1.0 - self.am) + (s.c * (1.0 - af)) * dt * g
         Bu = (-mc / (b * dt * dt)) * self._M_T
         Bu += af * K
+        self._Bu_T = Bu
         self._Bumv = BandMatVec(Bu, s.layout)
         self._Jmv = BandMatVec(J, s.layout)
         self._Kmv = BandMatVec(K, s.layout)
@@ -132,6 +138,55 @@ class GeneralizedAlpha:
     @single_threaded_call  # banded BLAS/LAPACK of this size lose to threads (deafm.threads)
     def step(self, t, u, v, a, dt):
         """Advance (u, v, a) from t by dt; returns (u, v, a, Newton iterations)."""
+        if self.compiled:
+            return self._step_compiled(t, u, v, a, dt)
+        return self._step_numpy(t, u, v, a, dt)
+
+    def _compiled_work(self):
+        """Constant arrays and work space of :func:`deafm_fe.compiled.ga_step` (built once)."""
+        s, ops, n = self.s, self.s.ops, self.s.n
+        par = np.array([self.am, self.af, self.gamma, self.beta, s.c, 0.0, s.eta3, s.Z, s.beta1,
+                        self.newton_tol, _GAP_SHRINK])
+        ipar = np.array([s.tip, self.max_newton, s.formulation == "paper", s.has_loads, s.beta1 != 0.0],
+                        dtype=np.int64)
+        R = np.ascontiguousarray(np.stack(ops.R))  # (3, 4, nq): Hermite R_k[a, q] on [0, 1]
+        return dict(par=par, ipar=ipar, R=R, wq=np.ascontiguousarray(ops.wq), h=np.ascontiguousarray(ops.h),
+                    work=np.empty((4, n)), J=np.empty((n, 2 * KL + KU + 1)), piv=np.empty(n, dtype=np.int64),
+                    res=np.empty(self.max_newton + 1), zero=np.zeros(n))
+
+    def _step_compiled(self, t, u, v, a, dt):
+        """The step as one compiled call: the algorithm of :meth:`_step_numpy`."""
+        s = self.s
+        w = self._cw
+        if w is None:
+            w = self._cw = self._compiled_work()
+        tm = t + (1.0 - self.af) * dt
+        self._coefficients(dt, s.voltage(tm))
+        F = s.external_force(tm) if s.has_loads else w["zero"]
+        par = w["par"]
+        par[5] = dt
+        n = s.n
+        u1, v1, a1 = np.empty(n), np.empty(n), np.empty(n)
+        status, it, nres, rn, tol = compiled.ga_step(
+            u, v, a, F, self._Jlin_T, self._Bu_T, self._M_T, self._K_T, w["h"], w["R"], w["wq"], par,
+            w["ipar"], u1, v1, a1, w["work"], w["J"], w["piv"], w["res"])
+        self.last_residuals = w["res"][:nres].tolist()
+        if status:
+            if status == 1:
+                raise NonFiniteForce(f"non-finite state or load at t = {t!r} (load hooks at t = {tm!r})")
+            if status == 2:
+                raise NewtonFailure(f"Newton iterate at the sample (mid-step gap {rn!r})")
+            if status == 3:
+                raise NewtonFailure(f"singular effective matrix (dgbsv info = {int(rn)})")
+            if status == 4:
+                raise NewtonFailure("Newton increment is not finite")
+            raise NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "
+                                f"(||R||_inf = {rn:.3e}, tolerance {tol:.3e})")
+        self.newton_history.append(it)
+        return u1, v1, a1, it
+
+    def _step_numpy(self, t, u, v, a, dt):
+        """The fast step in numpy/BLAS calls (module docstring)."""
         bvec, F, c1, c2 = self._rhs(t, u, v, a, dt)
         w, u1, umid = self._predictor(u, v, dt)
         af, eta3, kern = self.af, self.s.eta3, self._kernel
@@ -191,22 +246,24 @@ class GeneralizedAlpha:
         return bvec, F, c1, c2
 
     def _predictor(self, u, v, dt):
-        """(w, u1, u_mid): w = u + dt v (_PREDICTOR_NOTE; kept for the Newmark update in _finish),
-        shortened when it would close the mid-step gap by more than _GAP_SHRINK; the first iterate
-        u1 = w and u_mid = (1 - af) u1 + af u (the kernel's evaluation point, when there is one)."""
+        """(w, u1, u_mid): w = u + dt v (the Newmark update in _finish needs it as it is); the
+        first iterate u1 = w (_PREDICTOR_NOTE), shortened to u + dpred v when it would close the
+        mid-step gap by more than _GAP_SHRINK, and u_mid = (1 - af) u1 + af u (the kernel's
+        evaluation point, when there is one)."""
         s, af, kern = self.s, self.af, self._kernel
         tip, Z = s.tip, s.Z
         dpred = dt
         if s.eta3 != 0.0 and (1.0 - af) * dt * v[tip] > _GAP_SHRINK * (Z - u[tip]):
             dpred = dt * _GAP_SHRINK * (Z - u[tip]) / ((1.0 - af) * dt * v[tip])
-        w = blas.daxpy(v, u.copy(), a=dpred)
+        w = blas.daxpy(v, u.copy(), a=dt)
+        u1 = w.copy() if dpred == dt else blas.daxpy(v, u.copy(), a=dpred)
         if kern is not None:
             umid = kern.mid  # updated in place by the Newton loop
             umid[...] = u
         else:
             umid = u.copy()
         blas.daxpy(v, umid, a=(1.0 - af) * dpred)
-        return w, w.copy(), umid
+        return w, u1, umid
 
     def _residual(self, u1, umid, bvec):
         """(R(u1), mid-step gap or None): J_lin u1 + b + N(u_mid) - eta3 / gap^2 e_tip."""

@@ -1,0 +1,300 @@
+"""The generalized-alpha step (Eq. 19-20, 40) as one compiled call: numba, optional.
+
+:meth:`deafm_fe.alpha.GeneralizedAlpha.step` runs :func:`ga_step` when numba is importable and the
+system is one it covers (:func:`supports`): the same algorithm as the numpy fast path of
+:mod:`deafm_fe.alpha` (predictor, Newton with the exact band tangent, gap guard, convergence test),
+written as loops over the elements and the band, so that a step is one pass over the element data
+per residual and tangent, whatever the mesh size, and costs one Python call. The band solve is
+banded LU with partial pivoting written out (:func:`_band_solve`, the algorithm of LAPACK's
+``dgbtf2``/``dgbtrs`` that the Python paths call through ``dgbsv``), so that the compiled code
+has no external call and numba can cache it on disk.
+
+Stretching term per element (docs/reference.md#weak-forms, :mod:`deafm_fe.kernels`), with
+w' = sum_b s_b u_b R1_b / h, w'' = sum_b s_b u_b R2_b / h^2 at the 5 Gauss points, s = (1, h, 1, h):
+
+* ``"paper"``:       N_a = -beta1 int w'^2 w'' v_a,  dN_a/du_b = -beta1 int (2 w' w'' B1_b + w'^2 B2_b) v_a
+* ``"variational"``: N_a = (beta1/3) int w'^3 v_a', dN_a/du_b = beta1 int w'^2 B1_b v_a'
+
+The van der Waals tip force -eta3 / gap^2 (Eq. 9) with a fixed base is the only tip law here;
+other laws and a moving base take the numpy path (:func:`supports`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["AVAILABLE", "supports", "ga_step", "STATUS"]
+
+try:  # optional: without numba the numpy fast path runs
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised only without numba
+    AVAILABLE = False
+else:
+    AVAILABLE = True
+
+#: ga_step's status codes (0: converged).
+STATUS = {1: "non-finite state or load", 2: "Newton iterate at the sample", 3: "singular effective matrix",
+          4: "Newton increment is not finite", 5: "no convergence"}
+_EPS = float(np.finfo(float).eps)
+
+
+def supports(system) -> bool:
+    """True when :func:`ga_step` covers ``system``: numba present, the van der Waals law (or no
+    tip force), a fixed base."""
+    nd = system.nd
+    law = getattr(nd, "force_law", "vdw")
+    fixed = getattr(nd, "steady_base", True)
+    return AVAILABLE and (law == "vdw" or system.eta3 == 0.0) and bool(fixed)
+
+
+if AVAILABLE:
+    @njit(cache=True, nogil=True)
+    def _band_solve(JT, x, piv):
+        """Solve A y = x in place by banded LU with partial pivoting (the algorithm of LAPACK's
+        dgbtf2 + dgbtrs, kl = ku = 3), A in the transposed LAPACK band JT (n, 10): A[i, j] at
+        JT[j, 6 + i - j], the first 3 columns (fill-in workspace) zero on entry; JT is overwritten
+        by the factors. Returns 0, or k + 1 when the k-th pivot is zero (singular)."""
+        n = x.shape[0]
+        ju = 0
+        for j in range(n):
+            km = 3 if j + 3 < n else n - 1 - j
+            p = 0
+            big = abs(JT[j, 6])
+            for i in range(1, km + 1):
+                if abs(JT[j, 6 + i]) > big:
+                    big = abs(JT[j, 6 + i])
+                    p = i
+            piv[j] = j + p
+            if JT[j, 6 + p] == 0.0:
+                return j + 1
+            top = j + 3 + p  # last column the pivot row reaches (ku + p past j)
+            if top > n - 1:
+                top = n - 1
+            if top > ju:
+                ju = top
+            if p:
+                for c in range(j, ju + 1):  # swap rows j and j + p on columns j..ju
+                    t = JT[c, 6 + j - c]
+                    JT[c, 6 + j - c] = JT[c, 6 + j + p - c]
+                    JT[c, 6 + j + p - c] = t
+            d = JT[j, 6]
+            for i in range(1, km + 1):
+                JT[j, 6 + i] /= d
+            for c in range(j + 1, ju + 1):
+                ajc = JT[c, 6 + j - c]
+                if ajc != 0.0:
+                    for i in range(1, km + 1):
+                        JT[c, 6 + j + i - c] -= JT[j, 6 + i] * ajc
+        for j in range(n):  # L: the interchanges and multipliers in order
+            k = piv[j]
+            if k != j:
+                t = x[j]
+                x[j] = x[k]
+                x[k] = t
+            km = 3 if j + 3 < n else n - 1 - j
+            xj = x[j]
+            for i in range(1, km + 1):
+                x[j + i] -= JT[j, 6 + i] * xj
+        for j in range(n - 1, -1, -1):  # U: bandwidth kl + ku = 6
+            x[j] /= JT[j, 6]
+            xj = x[j]
+            lo = j - 6 if j >= 6 else 0
+            for i in range(lo, j):
+                x[i] -= JT[j, 6 + i - j] * xj
+        return 0
+
+    @njit(cache=True, nogil=True)
+    def _band_mv(AT, x, y, absolute):
+        """y += A x (|A| |x| if ``absolute``) for the transposed LAPACK band AT (n, 10)."""
+        n = x.shape[0]
+        for j in range(n):
+            xj = abs(x[j]) if absolute else x[j]
+            lo = j - 3 if j >= 3 else 0
+            hi = j + 4 if j + 4 <= n else n
+            for i in range(lo, hi):
+                c = AT[j, 6 + i - j]
+                y[i] += (abs(c) if absolute else c) * xj
+
+    @njit(cache=True, nogil=True)
+    def _stretch(x, h, R, wq, beta1, paper, tf, r, J, tangent):
+        """Add N(x) to r (``tangent`` False) or tf dN/du(x) to the transposed band J (True);
+        returns max |element entry of N| (the size of N, for the tolerance)."""
+        ne = h.shape[0]
+        nq = wq.shape[0]
+        ue = np.empty(4)
+        sa = np.empty(4)
+        fe = np.empty(4)
+        Ke = np.empty((4, 4))
+        big = 0.0
+        for e in range(ne):
+            he = h[e]
+            sa[0] = 1.0
+            sa[1] = he
+            sa[2] = 1.0
+            sa[3] = he
+            g0 = 2 * e - 2
+            for b in range(4):
+                g = g0 + b
+                ue[b] = x[g] * sa[b] if g >= 0 else 0.0
+            fe[:] = 0.0
+            Ke[:, :] = 0.0
+            for q in range(nq):
+                w1 = (ue[0] * R[1, 0, q] + ue[1] * R[1, 1, q] + ue[2] * R[1, 2, q] + ue[3] * R[1, 3, q]) / he
+                if paper:
+                    w2 = (ue[0] * R[2, 0, q] + ue[1] * R[2, 1, q] + ue[2] * R[2, 2, q]
+                          + ue[3] * R[2, 3, q]) / (he * he)
+                    if tangent:
+                        c1 = -2.0 * beta1 * wq[q] * w1 * w2  # (v, du') term: h * h^-1
+                        c2 = -beta1 * wq[q] * w1 * w1 / he  # (v, du'') term: h * h^-2
+                        for a in range(4):
+                            for b in range(4):
+                                Ke[a, b] += R[0, a, q] * (c1 * R[1, b, q] + c2 * R[2, b, q])
+                    else:
+                        c = -beta1 * wq[q] * he * w1 * w1 * w2
+                        for a in range(4):
+                            fe[a] += c * R[0, a, q]
+                else:
+                    if tangent:
+                        c = beta1 * wq[q] * w1 * w1 / he  # (v', du'): h * h^-2
+                        for a in range(4):
+                            for b in range(4):
+                                Ke[a, b] += R[1, a, q] * c * R[1, b, q]
+                    else:
+                        c = (beta1 / 3.0) * wq[q] * w1 * w1 * w1  # (v'): h * h^-1
+                        for a in range(4):
+                            fe[a] += c * R[1, a, q]
+            for a in range(4):
+                ga = g0 + a
+                if ga < 0:
+                    continue
+                if tangent:
+                    for b in range(4):
+                        gb = g0 + b
+                        if gb >= 0:
+                            J[gb, 6 + ga - gb] += tf * sa[a] * sa[b] * Ke[a, b]
+                else:
+                    f = sa[a] * fe[a]
+                    r[ga] += f
+                    if abs(f) > big:
+                        big = abs(f)
+        return big
+
+    @njit(cache=True, nogil=True)
+    def _absmax(x):
+        m = 0.0
+        for i in range(x.shape[0]):
+            ax = abs(x[i])
+            if ax > m or ax != ax:  # NaN propagates
+                m = ax
+                if ax != ax:
+                    return ax
+        return m
+
+    @njit(cache=True, nogil=True)
+    def ga_step(u, v, a, F, Jlin, Bu, M, K, h, R, wq, par, ipar, u1, v1, a1, work, J, piv, res):
+        """One generalized-alpha step; writes u1, v1, a1 and the residual history ``res``.
+
+        par = (am, af, gamma, beta, c, dt, eta3, Z, beta1, newton_tol, gap_shrink);
+        ipar = (tip, max_newton, paper, has_F, has_stretch).
+        Returns (status, iterations, number of residuals, last ||R||_inf, tolerance)."""
+        am, af, g, b, c, dt = par[0], par[1], par[2], par[3], par[4], par[5]
+        eta3, Z, beta1, tol, shrink = par[6], par[7], par[8], par[9], par[10]
+        tip, max_newton, paper, has_F, has_st = ipar[0], ipar[1], ipar[2] != 0, ipar[3] != 0, ipar[4] != 0
+        n = u.shape[0]
+        bvec, umid, r, du = work[0], work[1], work[2], work[3]
+        tf = 1.0 - af
+        c1 = 1.0 / (b * dt * dt)
+        c2 = (0.5 - b) / b
+        mc = (1.0 - am) + (c * tf) * dt * g
+        # b = M (mc base + am a + c af v + c (1 - af) vbase) + (-mc c1 M + af K_lin) u - F
+        ka = -mc * c2 + am + c * tf * dt * (1.0 - g)
+        kv = -mc * c1 * dt + c
+        for i in range(n):
+            du[i] = ka * a[i] + kv * v[i]  # du as scratch: the mass combination
+            bvec[i] = -F[i] if has_F else 0.0
+        _band_mv(M, du, bvec, False)
+        _band_mv(Bu, u, bvec, False)
+        s = 0.0
+        for i in range(n):
+            s += bvec[i]
+        if not np.isfinite(s):
+            return 1, 0, 0, 0.0, 0.0
+        # predictor u + dt v, shortened when it would close the mid-step gap by more than `shrink`
+        dpred = dt
+        if eta3 != 0.0 and tf * dt * v[tip] > shrink * (Z - u[tip]):
+            dpred = dt * shrink * (Z - u[tip]) / (tf * dt * v[tip])
+        for i in range(n):
+            u1[i] = u[i] + dpred * v[i]
+            umid[i] = u[i] + tf * dpred * v[i]
+        phys = 0.0
+        floor = -1.0
+        rn = np.inf
+        nres = 0
+        iters = 0
+        for it in range(max_newton + 1):
+            iters = it
+            r[:] = bvec
+            _band_mv(Jlin, u1, r, False)
+            nsize = _stretch(umid, h, R, wq, beta1, paper, tf, r, J, False) if has_st else 0.0
+            gap = Z - umid[tip]
+            if eta3 != 0.0:
+                if not gap > 0.0:
+                    return 2, it, nres, gap, 0.0
+                r[tip] -= eta3 / (gap * gap)
+            if it == 0:
+                # physical size of the balance at the predictor: |K_lin u_mid|, |N|, tip force, |F|
+                du[:] = 0.0
+                _band_mv(K, umid, du, False)
+                phys = max(_absmax(du), nsize)
+                if eta3 != 0.0:
+                    phys = max(phys, eta3 / (gap * gap))
+                if has_F:
+                    phys = max(phys, _absmax(F))
+            rn = _absmax(r)
+            res[nres] = rn
+            nres += 1
+            done = rn <= tol * phys
+            if not done and it > 0:
+                # round-off floor 64 eps (|J_lin| |u1|)_inf, only after a Newton correction
+                if floor < 0.0:
+                    du[:] = 0.0
+                    _band_mv(Jlin, u1, du, True)
+                    floor = 64.0 * _EPS * _absmax(du)
+                done = rn <= tol * phys + floor
+            if done:
+                break
+            if it == max_newton:
+                return 5, it, nres, rn, tol * phys
+            J[:, :] = Jlin
+            if has_st:
+                _stretch(umid, h, R, wq, beta1, paper, tf, r, J, True)
+            if eta3 != 0.0:
+                J[tip, 6] -= tf * 2.0 * eta3 / (gap * gap * gap)
+            du[:] = r
+            info = _band_solve(J, du, piv)
+            if info != 0:
+                return 3, it, nres, float(info), 0.0
+            s = 0.0
+            for i in range(n):
+                s += abs(du[i])
+            if not np.isfinite(s):
+                return 4, it, nres, rn, 0.0
+            damped = False
+            if eta3 != 0.0:
+                step_tip = -tf * du[tip]  # decrease of the mid-step gap (u1 -= du)
+                if step_tip > shrink * gap:
+                    k = shrink * gap / step_tip
+                    for i in range(n):
+                        du[i] *= k
+                    damped = True
+            for i in range(n):
+                u1[i] -= du[i]
+                umid[i] -= tf * du[i]
+            if not damped and _absmax(du) <= tol * _absmax(u1):
+                iters = it + 1  # converged by the increment: the residual left is O(|du|^2)
+                break
+        # Newmark: a1 = c1 (u1 - u - dt v) - c2 a, v1 = v + dt ((1 - g) a + g a1)
+        for i in range(n):
+            a1[i] = c1 * (u1[i] - u[i] - dt * v[i]) - c2 * a[i]
+            v1[i] = v[i] + dt * ((1.0 - g) * a[i] + g * a1[i])
+        return 0, iters, nres, rn, tol * phys
