@@ -146,30 +146,32 @@ class GeneralizedAlpha:
         """Constant arrays and work space of :func:`deafm_fe.compiled.ga_step` (built once)."""
         s, ops, n = self.s, self.s.ops, self.s.n
         par = np.array([self.am, self.af, self.gamma, self.beta, s.c, 0.0, s.eta3, s.Z, s.beta1,
-                        self.newton_tol, _GAP_SHRINK])
+                        self.newton_tol, _GAP_SHRINK, s.eta, 0.0])
         ipar = np.array([s.tip, self.max_newton, s.formulation == "paper", s.has_loads, s.beta1 != 0.0],
                         dtype=np.int64)
         R = np.ascontiguousarray(np.stack(ops.R))  # (3, 4, nq): Hermite R_k[a, q] on [0, 1]
-        return dict(par=par, ipar=ipar, R=R, wq=np.ascontiguousarray(ops.wq), h=np.ascontiguousarray(ops.h),
+        W = np.ascontiguousarray(np.stack([ops.M_ref_T.T, ops.Kb_ref_T.T, ops.KV_ref_T[s.formulation].T]))
+        return dict(par=par, ipar=ipar, R=R, W=W, wq=np.ascontiguousarray(ops.wq), h=np.ascontiguousarray(ops.h),
                     work=np.empty((4, n)), J=np.empty((n, 2 * KL + KU + 1)), piv=np.empty(n, dtype=np.int64),
                     res=np.empty(self.max_newton + 1), zero=np.zeros(n))
 
     def _step_compiled(self, t, u, v, a, dt):
-        """The step as one compiled call: the algorithm of :meth:`_step_numpy`."""
+        """The step as one compiled call: the algorithm of :meth:`_step_numpy`, the linear part
+        element by element (no band products; the floor from the element summands)."""
         s = self.s
         w = self._cw
         if w is None:
             w = self._cw = self._compiled_work()
         tm = t + (1.0 - self.af) * dt
-        self._coefficients(dt, s.voltage(tm))
         F = s.external_force(tm) if s.has_loads else w["zero"]
         par = w["par"]
         par[5] = dt
+        par[12] = s.beta2 * s.voltage(tm)
         n = s.n
         u1, v1, a1 = np.empty(n), np.empty(n), np.empty(n)
         status, it, nres, rn, tol = compiled.ga_step(
-            u, v, a, F, self._Jlin_T, self._Bu_T, self._M_T, self._K_T, w["h"], w["R"], w["wq"], par,
-            w["ipar"], u1, v1, a1, w["work"], w["J"], w["piv"], w["res"])
+            u, v, a, F, w["h"], w["R"], w["wq"], w["W"], par, w["ipar"], u1, v1, a1, w["work"], w["J"],
+            w["piv"], w["res"])
         self.last_residuals = w["res"][:nres].tolist()
         if status:
             if status == 1:
@@ -177,7 +179,7 @@ class GeneralizedAlpha:
             if status == 2:
                 raise NewtonFailure(f"Newton iterate at the sample (mid-step gap {rn!r})")
             if status == 3:
-                raise NewtonFailure(f"singular effective matrix (dgbsv info = {int(rn)})")
+                raise NewtonFailure(f"singular effective matrix (banded LU: zero pivot {int(rn)})")
             if status == 4:
                 raise NewtonFailure("Newton increment is not finite")
             raise NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "

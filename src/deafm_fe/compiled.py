@@ -48,7 +48,7 @@ def supports(system) -> bool:
 
 
 if AVAILABLE:
-    @njit(cache=True, nogil=True)
+    @njit(cache=True, nogil=True, error_model="numpy")
     def _band_solve(JT, x, piv):
         """Solve A y = x in place by banded LU with partial pivoting (the algorithm of LAPACK's
         dgbtf2 + dgbtrs, kl = ku = 3), A in the transposed LAPACK band JT (n, 10): A[i, j] at
@@ -103,19 +103,66 @@ if AVAILABLE:
                 x[i] -= JT[j, 6 + i - j] * xj
         return 0
 
-    @njit(cache=True, nogil=True)
-    def _band_mv(AT, x, y, absolute):
-        """y += A x (|A| |x| if ``absolute``) for the transposed LAPACK band AT (n, 10)."""
-        n = x.shape[0]
-        for j in range(n):
-            xj = abs(x[j]) if absolute else x[j]
-            lo = j - 3 if j >= 3 else 0
-            hi = j + 4 if j + 4 <= n else n
-            for i in range(lo, hi):
-                c = AT[j, 6 + i - j]
-                y[i] += (abs(c) if absolute else c) * xj
+    @njit(cache=True, nogil=True, error_model="numpy")
+    def _linear(x, y, h, W, cM, cK, eta, bV, absolute):
+        """y += sum_e (cM M_e + cK K_e) x_e (|.| |x_e| if ``absolute``), element by element:
+        M_e = h (s s^T) W00, K_e = (s s^T) (eta / h^3 W22 + beta2 V / h WV) (Eq. 18's groups on
+        the unit forms of :mod:`deafm_fe.operators`; W = (W00, W22, WV) on the reference element).
+        The element matrix is rebuilt only where h changes (once on a uniform mesh)."""
+        ne = h.shape[0]
+        xe = np.empty(4)
+        C = np.empty((4, 4))
+        hprev = -1.0
+        for e in range(ne):
+            he = h[e]
+            if he != hprev:
+                _element_matrix(C, he, W, cM, cK, eta, bV, absolute)
+                hprev = he
+            g0 = 2 * e - 2
+            for b in range(4):
+                g = g0 + b
+                xe[b] = (abs(x[g]) if absolute else x[g]) if g >= 0 else 0.0
+            for a in range(4):
+                ga = g0 + a
+                if ga >= 0:
+                    y[ga] += C[a, 0] * xe[0] + C[a, 1] * xe[1] + C[a, 2] * xe[2] + C[a, 3] * xe[3]
 
-    @njit(cache=True, nogil=True)
+    @njit(cache=True, nogil=True, error_model="numpy")
+    def _element_matrix(C, he, W, cM, cK, eta, bV, absolute):
+        """C = (s s^T) (cM h W00 + cK (eta / h^3 W22 + beta2 V / h WV)), s = (1, h, 1, h)."""
+        m = cM * he
+        kb = cK * eta / (he * he * he)
+        kv = cK * bV / he
+        for a in range(4):
+            sa_a = he if a % 2 else 1.0
+            for b in range(4):
+                sa_b = he if b % 2 else 1.0
+                c = sa_a * sa_b * (m * W[0, a, b] + kb * W[1, a, b] + kv * W[2, a, b])
+                C[a, b] = abs(c) if absolute else c
+
+    @njit(cache=True, nogil=True, error_model="numpy")
+    def _linear_band(J, h, W, cM, cK, eta, bV):
+        """J = sum_e (cM M_e + cK K_e) in the transposed LAPACK band J (n, 10), fill-in columns zero."""
+        J[:, :] = 0.0
+        ne = h.shape[0]
+        C = np.empty((4, 4))
+        hprev = -1.0
+        for e in range(ne):
+            he = h[e]
+            if he != hprev:
+                _element_matrix(C, he, W, cM, cK, eta, bV, False)
+                hprev = he
+            g0 = 2 * e - 2
+            for a in range(4):
+                ga = g0 + a
+                if ga < 0:
+                    continue
+                for b in range(4):
+                    gb = g0 + b
+                    if gb >= 0:
+                        J[gb, 6 + ga - gb] += C[a, b]
+
+    @njit(cache=True, nogil=True, error_model="numpy")
     def _stretch(x, h, R, wq, beta1, paper, tf, r, J, tangent):
         """Add N(x) to r (``tangent`` False) or tf dN/du(x) to the transposed band J (True);
         returns max |element entry of N| (the size of N, for the tolerance)."""
@@ -179,7 +226,7 @@ if AVAILABLE:
                         big = abs(f)
         return big
 
-    @njit(cache=True, nogil=True)
+    @njit(cache=True, nogil=True, error_model="numpy")
     def _absmax(x):
         m = 0.0
         for i in range(x.shape[0]):
@@ -190,15 +237,17 @@ if AVAILABLE:
                     return ax
         return m
 
-    @njit(cache=True, nogil=True)
-    def ga_step(u, v, a, F, Jlin, Bu, M, K, h, R, wq, par, ipar, u1, v1, a1, work, J, piv, res):
+    @njit(cache=True, nogil=True, error_model="numpy")
+    def ga_step(u, v, a, F, h, R, wq, W, par, ipar, u1, v1, a1, work, J, piv, res):
         """One generalized-alpha step; writes u1, v1, a1 and the residual history ``res``.
 
-        par = (am, af, gamma, beta, c, dt, eta3, Z, beta1, newton_tol, gap_shrink);
+        h: element lengths; R (3, 4, nq): Hermite R_k[a, q] on [0, 1]; wq: Gauss weights on [0, 1];
+        W (3, 4, 4): the reference element matrices (W00, W22, WV) of :func:`_linear`;
+        par = (am, af, gamma, beta, c, dt, eta3, Z, beta1, newton_tol, gap_shrink, eta, beta2 V);
         ipar = (tip, max_newton, paper, has_F, has_stretch).
         Returns (status, iterations, number of residuals, last ||R||_inf, tolerance)."""
         am, af, g, b, c, dt = par[0], par[1], par[2], par[3], par[4], par[5]
-        eta3, Z, beta1, tol, shrink = par[6], par[7], par[8], par[9], par[10]
+        eta3, Z, beta1, tol, shrink, eta, bV = par[6], par[7], par[8], par[9], par[10], par[11], par[12]
         tip, max_newton, paper, has_F, has_st = ipar[0], ipar[1], ipar[2] != 0, ipar[3] != 0, ipar[4] != 0
         n = u.shape[0]
         bvec, umid, r, du = work[0], work[1], work[2], work[3]
@@ -206,14 +255,15 @@ if AVAILABLE:
         c1 = 1.0 / (b * dt * dt)
         c2 = (0.5 - b) / b
         mc = (1.0 - am) + (c * tf) * dt * g
+        cj = (1.0 - am) * c1 + c * g * tf / (b * dt)  # J_lin = cj M + (1 - af) K_lin
         # b = M (mc base + am a + c af v + c (1 - af) vbase) + (-mc c1 M + af K_lin) u - F
         ka = -mc * c2 + am + c * tf * dt * (1.0 - g)
         kv = -mc * c1 * dt + c
         for i in range(n):
             du[i] = ka * a[i] + kv * v[i]  # du as scratch: the mass combination
             bvec[i] = -F[i] if has_F else 0.0
-        _band_mv(M, du, bvec, False)
-        _band_mv(Bu, u, bvec, False)
+        _linear(du, bvec, h, W, 1.0, 0.0, eta, bV, False)
+        _linear(u, bvec, h, W, -mc * c1, af, eta, bV, False)
         s = 0.0
         for i in range(n):
             s += bvec[i]
@@ -234,7 +284,7 @@ if AVAILABLE:
         for it in range(max_newton + 1):
             iters = it
             r[:] = bvec
-            _band_mv(Jlin, u1, r, False)
+            _linear(u1, r, h, W, cj, tf, eta, bV, False)
             nsize = _stretch(umid, h, R, wq, beta1, paper, tf, r, J, False) if has_st else 0.0
             gap = Z - umid[tip]
             if eta3 != 0.0:
@@ -244,7 +294,7 @@ if AVAILABLE:
             if it == 0:
                 # physical size of the balance at the predictor: |K_lin u_mid|, |N|, tip force, |F|
                 du[:] = 0.0
-                _band_mv(K, umid, du, False)
+                _linear(umid, du, h, W, 0.0, 1.0, eta, bV, False)
                 phys = max(_absmax(du), nsize)
                 if eta3 != 0.0:
                     phys = max(phys, eta3 / (gap * gap))
@@ -255,17 +305,18 @@ if AVAILABLE:
             nres += 1
             done = rn <= tol * phys
             if not done and it > 0:
-                # round-off floor 64 eps (|J_lin| |u1|)_inf, only after a Newton correction
+                # round-off floor 64 eps max_i sum_e |J_e| |u1_e|, the size of the summands that
+                # cancel in the linear part (inertia against bending), only after a Newton correction
                 if floor < 0.0:
                     du[:] = 0.0
-                    _band_mv(Jlin, u1, du, True)
+                    _linear(u1, du, h, W, cj, tf, eta, bV, True)
                     floor = 64.0 * _EPS * _absmax(du)
                 done = rn <= tol * phys + floor
             if done:
                 break
             if it == max_newton:
                 return 5, it, nres, rn, tol * phys
-            J[:, :] = Jlin
+            _linear_band(J, h, W, cj, tf, eta, bV)
             if has_st:
                 _stretch(umid, h, R, wq, beta1, paper, tf, r, J, True)
             if eta3 != 0.0:

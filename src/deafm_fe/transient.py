@@ -148,7 +148,7 @@ class _Recorder:
         self.energy = energy
         self.snap_every = snapshots
         self.store_states = store_states
-        self.t, self.w1, self.W, self.Wd = [], [], [], []
+        self.t, self.w1, self.pu, self.pvel, self.vtip = [], [], [], [], []
         self.terms = {k: [] for k in ENERGY_KEYS}
         self.pd, self.pv, self.pf = [], [], []
         self.Q, self.Qd, self.snaps_t, self.snaps_u = [], [], [], []
@@ -156,13 +156,12 @@ class _Recorder:
 
     def add(self, t, u, v):
         s = self.s
-        w1 = u[s.tip]
-        f0 = lift_f(s.nd, w1) if s.eta3 else 0.0
-        f1 = lift_f(s.nd, w1, 1) if s.eta3 else 0.0
         self.t.append(t)
-        self.w1.append(w1)
-        self.W.append(self.p1 @ u - f0 * self.Y1)
-        self.Wd.append(self.p1 @ v - f1 * v[s.tip] * self.Y1)
+        self.w1.append(u[s.tip])
+        # W = p1 . u - f(w1) Y1 and its rate: the lift f (Eq. 22) for all outputs at once in result()
+        self.pu.append(self.p1 @ u)
+        self.pvel.append(self.p1 @ v)
+        self.vtip.append(v[s.tip])
         if self.energy:
             e = energy_terms(s, u, v, t)
             for k in ENERGY_KEYS:
@@ -184,6 +183,10 @@ class _Recorder:
         s, L = self.s, self.s.params.L
         t = np.asarray(self.t)
         w1 = np.asarray(self.w1)
+        f0 = lift_f(s.nd, w1) if s.eta3 else 0.0
+        f1 = lift_f(s.nd, w1, 1) if s.eta3 else 0.0
+        W = np.asarray(self.pu) - f0 * self.Y1
+        Wd = np.asarray(self.pvel) - f1 * np.asarray(self.vtip) * self.Y1
         energy = None
         if self.energy:
             energy = balance(s, t, self.terms, self.pd, self.pv, self.pf)
@@ -192,7 +195,7 @@ class _Recorder:
             snaps = {"t": np.asarray(self.snaps_t), "u": np.asarray(self.snaps_u), "x": s.nodes,
                      "w": np.asarray([np.concatenate(([0.0], q[0::2])) for q in self.snaps_u])}
         return Trajectory(
-            t=t, W=np.asarray(self.W), Wdot=np.asarray(self.Wd), tip=w1 * L, gap=(s.Z - w1) * L,
+            t=t, W=W, Wdot=Wd, tip=w1 * L, gap=(s.Z - w1) * L,
             event=event, params=s.params, status=status, message=message, info=info,
             Q=np.asarray(self.Q).T if self.store_states else None,
             Qdot=np.asarray(self.Qd).T if self.store_states else None, energy=energy, snapshots=snaps)

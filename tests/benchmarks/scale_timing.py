@@ -1,6 +1,6 @@
 """Timing script for the FE scale benchmark (run as a child process, default environment).
 
-``python scale_timing.py '[1024, 8192]' fast|unpinned`` prints JSON: for each size the best mean
+``python scale_timing.py '[1024, 8192]' fast|numpy|unpinned`` prints JSON: for each size the best mean
 seconds per generalized-alpha step (paper problem, 10 steps x 5 rounds), the BLAS
 thread count seen inside the step, and the bytes per element held by the model and the stepper
 (tracemalloc, the traced peak of building them divided by n_elements).
@@ -37,7 +37,8 @@ def measure(n, mode):
     a = BandedLU(s.M_band).solve(-s.internal_force(u))
     start = (u, v, a)
     ga = GeneralizedAlpha(s)
-    step = ga.step if mode == "fast" else GeneralizedAlpha.step.__wrapped__.__get__(ga)
+    ga.compiled = ga.compiled and mode != "numpy"  # "numpy": the numpy fast path, for before/after
+    step = ga.step if mode in ("fast", "numpy") else GeneralizedAlpha.step.__wrapped__.__get__(ga)
     t, dt = 0.0, 1.6e-3
     try:
         u, v, a, _ = step(t, u, v, a, dt)
@@ -48,7 +49,8 @@ def measure(n, mode):
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         ga1 = GeneralizedAlpha(s, max_newton=1)
-        f = ga1.step if mode == "fast" else GeneralizedAlpha.step.__wrapped__.__get__(ga1)
+        ga1.compiled = ga1.compiled and mode != "numpy"
+        f = ga1.step if mode in ("fast", "numpy") else GeneralizedAlpha.step.__wrapped__.__get__(ga1)
         best = np.inf
         for _ in range(5):
             t0 = time.perf_counter()
@@ -76,7 +78,7 @@ def measure(n, mode):
             continue
         best = min(best, (time.perf_counter() - t0) / 10)
     return {"n_elements": n, "seconds_per_step": best, "bytes_per_element": peak / n,
-            "newton_mean": float(np.mean(ga.newton_history)), "failed_rounds": failures, "converged": True}
+            "compiled": bool(ga.compiled), "newton_mean": float(np.mean(ga.newton_history)), "failed_rounds": failures, "converged": True}
 
 
 if __name__ == "__main__":

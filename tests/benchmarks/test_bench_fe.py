@@ -38,9 +38,12 @@ def _start(n):
     return fe, s, [0.0, u, v, a]
 
 
-def _stepper(n, dt=1.6e-3, reference=False):
+def _stepper(n, dt=1.6e-3, reference=False, path="compiled"):
     fe, s, state = _start(n)
     ga = GeneralizedAlpha(s)
+    if path == "compiled" and not ga.compiled:
+        pytest.skip("numba not installed: no compiled step")
+    ga.compiled = path == "compiled"
     fun = ga.step_reference if reference else ga.step
 
     def step():
@@ -51,9 +54,12 @@ def _stepper(n, dt=1.6e-3, reference=False):
     return step, ga
 
 
+@pytest.mark.parametrize("path", ["compiled", "numpy"])
 @pytest.mark.parametrize("n", SIZES)
-def test_nonlinear_step(benchmark, n):
-    step, ga = _stepper(n)
+def test_nonlinear_step(benchmark, n, path):
+    # "compiled": GeneralizedAlpha.step as one numba call (deafm_fe.compiled); "numpy": the numpy
+    # fast path it replaces (the "before", measured in the same run)
+    step, ga = _stepper(n, path=path)
     step()
     benchmark.extra_info["n_elements"] = n
     benchmark(step)
@@ -124,6 +130,62 @@ def test_opensees_linear_newmark(benchmark, n):
     ops.analyze(1, dt)
     benchmark.extra_info["n_elements"] = n
     benchmark(lambda: ops.analyze(1, dt))
+
+
+def test_opensees_linear_newmark_200_steps(benchmark):
+    # the anchor as a user runs it: 200 steps inside one analyze() call (per step = benchmark / 200)
+    ops = pytest.importorskip("openseespy.opensees")
+    p = presets.paper()
+    n = 32
+    E, A, Iz, L = 52 * p.mu, p.A, p.I, p.L
+    ops.wipe()
+    ops.model("basic", "-ndm", 2, "-ndf", 3)
+    for i in range(n + 1):
+        ops.node(i + 1, L * i / n, 0.0, "-mass", p.rho * A * L / n, p.rho * A * L / n, 0.0)
+    ops.fix(1, 1, 1, 1)
+    ops.geomTransf("Linear", 1)
+    for i in range(n):
+        ops.element("elasticBeamColumn", i + 1, i + 1, i + 2, A, E, Iz, 1)
+    ops.timeSeries("Constant", 1)
+    ops.pattern("Plain", 1, 1)
+    ops.load(n + 1, 0.0, 1e-9, 0.0)
+    ops.constraints("Plain")
+    ops.numberer("Plain")
+    ops.system("BandGeneral")
+    ops.test("NormDispIncr", 1e-12, 10)
+    ops.algorithm("Linear")
+    ops.integrator("Newmark", 0.5, 0.25)
+    ops.analysis("Transient")
+    ops.analyze(1, 1e-8)
+    benchmark.extra_info.update(n_elements=n, steps=200)
+    benchmark(lambda: ops.analyze(200, 1e-8))
+
+
+@pytest.mark.parametrize("path", ["compiled", "numpy"])
+def test_simulate_step_32(benchmark, path):
+    # the step as a user runs it: simulate() over 200 steps (recorder, sub-step logic, checks),
+    # energy recording off (OpenSees records nothing either); time per step = benchmark / 200
+    from deafm_fe import transient
+
+    fe = BeamFE(presets.paper(), 32, "paper")
+    if path == "numpy":
+        orig = transient.GeneralizedAlpha
+
+        class NumpyStep(orig):
+            def __init__(self, *args, **kwargs):
+                super().__init__(*args, **kwargs)
+                self.compiled = False
+
+        transient.GeneralizedAlpha = NumpyStep
+    try:
+        run = lambda: transient.simulate(fe, 200 * 1.6e-3, W0=1e-4, dt=1.6e-3, energy=False)  # noqa: E731
+        tr = run()
+        assert tr.status == 0 and tr.info["n_steps"] == 200
+        benchmark.extra_info.update(n_elements=32, steps=200)
+        benchmark(run)
+    finally:
+        if path == "numpy":
+            transient.GeneralizedAlpha = orig
 
 
 _TIMING_SCRIPT = """

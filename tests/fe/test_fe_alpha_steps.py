@@ -64,7 +64,8 @@ def test_generalized_alpha_order_two_on_a_manufactured_solution(formulation):
     assert abs(tips[0] - tips[1]) > 1e-3 * abs(tips[1])
 
 
-def test_newton_in_a_step_converges_quadratically():
+@pytest.mark.parametrize("path", ["compiled", "numpy"])
+def test_newton_in_a_step_converges_quadratically(path):
     p = presets.paper(c=0.1, phi_ac=20.0, Omega=5.0)
     s, P = mms_loads(p.nondim, "paper")
     fe = BeamFE(p, 16, "paper", load=s, tip_load=P)
@@ -75,6 +76,9 @@ def test_newton_in_a_step_converges_quadratically():
     u, v = initial_state(fe, w0=lambda x: 3.0 * w_m(x))  # 3x the shape, dt = 0.05: a far first iterate
     a = BandedLU(sys_.M_band).solve(sys_.external_force(0.0) - sys_.internal_force(u))
     ga = GeneralizedAlpha(sys_, newton_tol=1e-15)
+    if path == "compiled" and not ga.compiled:
+        pytest.skip("numba not installed: no compiled step")
+    ga.compiled = path == "compiled"
     ga.step(0.0, u, v, a, 0.05)
     r = np.array(ga.last_residuals)
     r = r / r[0]

@@ -32,14 +32,23 @@ def _fe(case):
     return BeamFE(p, c.pop("n", 32), c.pop("formulation", "paper"), mesh=c.pop("mesh", None), **c)
 
 
+def _fast(s, rho_inf, path):
+    ga = GeneralizedAlpha(s, rho_inf)
+    if path == "compiled" and not ga.compiled:
+        pytest.skip("numba not installed (or the system not covered): no compiled step")
+    ga.compiled = path == "compiled"
+    return ga
+
+
+@pytest.mark.parametrize("path", ["compiled", "numpy"])
 @pytest.mark.parametrize("rho_inf", [1.0, 0.6])
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_fast_step_equals_reference_step(case, rho_inf):
+def test_fast_step_equals_reference_step(case, rho_inf, path):
     fe = _fe(case)
     s = fe.system
     u, v = initial_state(fe, W0=2e-4, Wdot0=5e-3)
     a = BandedLU(s.M_band).solve(s.external_force(0.0) - s.c * (s.M @ v) - s.internal_force(u))
-    fast, ref = GeneralizedAlpha(s, rho_inf), GeneralizedAlpha(s, rho_inf)
+    fast, ref = _fast(s, rho_inf, path), GeneralizedAlpha(s, rho_inf)
     t = 0.0
     for dt in (2e-3, 2e-3, 5e-4, 8e-3):  # dt changes: the cached effective matrix is rebuilt
         out_f = fast.step(t, u, v, a, dt)
@@ -73,3 +82,56 @@ def test_stretch_kernel_equals_element_routines(formulation, mesh):
     band = np.ascontiguousarray(k.tangent_band_T().T)
     ref = 0.7 * s.layout.from_elements(Ke)
     assert np.abs(band - ref).max() <= 1e-13 * np.abs(ref).max()  # same products, other order
+
+
+@pytest.mark.parametrize("path", ["compiled", "numpy"])
+@pytest.mark.parametrize("formulation", ["paper", "variational"])
+def test_shortened_predictor_step_equals_reference(formulation, path):
+    # a tip velocity towards the sample large enough that u + dt v would close the mid-step gap by
+    # more than 75 %: the predictor is shortened. The defect (numpy fast path): the Newmark update
+    # then used the shortened predictor for u + dt v, so v1, a1 were off by c1 (dt - dpred) v
+    fe = BeamFE(presets.paper(), 12, formulation)
+    s = fe.system
+    u, v = initial_state(fe, W0=2e-4)
+    m = s.ops.interpolate(lambda x: x * x, lambda x: 2 * x)  # tip value 1
+    dt = 2e-3
+    v = v + m * (0.9 * (s.Z - u[s.tip]) / ((1.0 - 0.5) * dt))  # rho_inf = 1: 1 - af = 1/2
+    a = BandedLU(s.M_band).solve(-s.c * (s.M @ v) - s.internal_force(u))
+    fast, ref = _fast(s, 1.0, path), GeneralizedAlpha(s, 1.0)
+    assert (1.0 - fast.af) * dt * v[s.tip] > 0.75 * (s.Z - u[s.tip])  # the guard is active
+    out_f = fast.step(0.0, u, v, a, dt)
+    rf = np.array(fast.last_residuals)
+    out_r = ref.step_reference(0.0, u, v, a, dt)
+    rr = np.array(ref.last_residuals)
+    # the same residuals while both iterate; here the last one (2.7e-10 of ||R_0|| = 15) is below
+    # the reference's round-off floor but not below the fast paths' (other summand estimates), so
+    # these take one more increment and stop on its size: 3 iterations against 2 (measured)
+    k = min(len(rf), len(rr))
+    np.testing.assert_allclose(rf[:k], rr[:k], rtol=1e-5, atol=1e-10 * rr[0])
+    assert out_r[3] <= out_f[3] <= out_r[3] + 1
+    for x, y in zip(out_f[:3], out_r[:3]):
+        assert np.abs(x - y).max() <= 1e-8 * np.abs(y).max()
+
+
+def test_compiled_step_failures_are_the_numpy_steps():
+    # a non-finite load and a singular matrix end the compiled step with the same exceptions
+    from deafm_fe.alpha import NewtonFailure, NonFiniteForce
+
+    fe = BeamFE(presets.paper(), 8, load=lambda x, t: np.full_like(x, np.nan))
+    s = fe.system
+    u = np.zeros(s.n)
+    for path in ("compiled", "numpy"):
+        ga = _fast(s, 1.0, path)
+        with pytest.raises(NonFiniteForce, match="non-finite state or load"):
+            ga.step(0.0, u, u, u, 1e-3)
+    fe = BeamFE(presets.paper(), 8)
+    s = fe.system
+    u, v = initial_state(fe, W0=2e-4)
+    a = np.zeros(s.n)
+    for path in ("compiled", "numpy"):
+        ga = GeneralizedAlpha(s, max_newton=0)
+        if path == "compiled" and not ga.compiled:
+            continue
+        ga.compiled = path == "compiled"
+        with pytest.raises(NewtonFailure, match="did not converge in 0 iterations"):
+            ga.step(0.0, u, v, a, 1e-2)
