@@ -16,10 +16,12 @@ J_lin = [(1 - alpha_m) c1 + c gamma (1 - alpha_f)/(beta dt)] M + (1 - alpha_f)(e
 (:mod:`deafm_fe.kernels`). The exact tangent is J_lin + (1 - alpha_f)(dN/du + tip term), a band
 matrix (kl = ku = 3) factorised by LAPACK ``dgbsv`` in place.
 
-:meth:`GeneralizedAlpha.step` is the fast path (band matrix-vector products by BLAS ``dgbmv``, fused
-kernels, preallocated Fortran-ordered band buffers); :meth:`GeneralizedAlpha.step_reference` is the
-same step written with the element routines of :class:`~deafm_fe.system.BeamSystem`, for reading
-and for the tests, which check that both give the same iterates to round-off.
+:meth:`GeneralizedAlpha.step` is the fast path: one compiled call (:mod:`deafm_fe.compiled`, numba)
+where numba is installed and covers the system, else the numpy fast path (band matrix-vector products
+by BLAS ``dgbmv``, fused kernels, preallocated Fortran-ordered band buffers; ``ga.compiled = False``
+selects it); :meth:`GeneralizedAlpha.step_reference` is the same step written with the element
+routines of :class:`~deafm_fe.system.BeamSystem`, for reading and for the tests, which check that
+every path gives the same iterates to round-off.
 
 Newton details shared by both:
 
@@ -135,10 +137,9 @@ class GeneralizedAlpha:
         self._Kmv = BandMatVec(K, s.layout)
         self._Jabs_mv = BandMatVec(np.abs(J), s.layout)
 
-    @single_threaded_call  # banded BLAS/LAPACK of this size lose to threads (deafm.threads)
     def step(self, t, u, v, a, dt):
         """Advance (u, v, a) from t by dt; returns (u, v, a, Newton iterations)."""
-        if self.compiled:
+        if self.compiled:  # no BLAS inside: no thread limits to set (~10 us at the top level)
             return self._step_compiled(t, u, v, a, dt)
         return self._step_numpy(t, u, v, a, dt)
 
@@ -187,6 +188,7 @@ class GeneralizedAlpha:
         self.newton_history.append(it)
         return u1, v1, a1, it
 
+    @single_threaded_call  # banded BLAS/LAPACK of this size lose to threads (deafm.threads)
     def _step_numpy(self, t, u, v, a, dt):
         """The fast step in numpy/BLAS calls (module docstring)."""
         bvec, F, c1, c2 = self._rhs(t, u, v, a, dt)

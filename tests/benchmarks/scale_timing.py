@@ -1,6 +1,8 @@
 """Timing script for the FE scale benchmark (run as a child process, default environment).
 
-``python scale_timing.py '[1024, 8192]' fast|numpy|unpinned`` prints JSON: for each size the best mean
+``python scale_timing.py '[1024, 8192]' fast|numpy|unpinned`` (``fast``: ``GeneralizedAlpha.step``,
+compiled where numba is; ``numpy``: the numpy fast path; ``unpinned``: that path without the
+one-thread BLAS limit) prints JSON: for each size the best mean
 seconds per generalized-alpha step (paper problem, 10 steps x 5 rounds), the BLAS
 thread count seen inside the step, and the bytes per element held by the model and the stepper
 (tracemalloc, the traced peak of building them divided by n_elements).
@@ -38,7 +40,7 @@ def measure(n, mode):
     start = (u, v, a)
     ga = GeneralizedAlpha(s)
     ga.compiled = ga.compiled and mode != "numpy"  # "numpy": the numpy fast path, for before/after
-    step = ga.step if mode in ("fast", "numpy") else GeneralizedAlpha.step.__wrapped__.__get__(ga)
+    step = ga.step if mode in ("fast", "numpy") else GeneralizedAlpha._step_numpy.__wrapped__.__get__(ga)
     t, dt = 0.0, 1.6e-3
     try:
         u, v, a, _ = step(t, u, v, a, dt)
@@ -50,7 +52,7 @@ def measure(n, mode):
         tracemalloc.stop()
         ga1 = GeneralizedAlpha(s, max_newton=1)
         ga1.compiled = ga1.compiled and mode != "numpy"
-        f = ga1.step if mode in ("fast", "numpy") else GeneralizedAlpha.step.__wrapped__.__get__(ga1)
+        f = ga1.step if mode in ("fast", "numpy") else GeneralizedAlpha._step_numpy.__wrapped__.__get__(ga1)
         best = np.inf
         for _ in range(5):
             t0 = time.perf_counter()
