@@ -163,8 +163,9 @@ if AVAILABLE:
                         J[gb, 6 + ga - gb] += C[a, b]
 
     @njit(cache=True, nogil=True, error_model="numpy")
-    def _stretch(x, h, R, wq, beta1, paper, tf, r, J, tangent):
-        """Add N(x) to r (``tangent`` False) or tf dN/du(x) to the transposed band J (True);
+    def _stretch(x, h, R, wq, beta1, paper, tf, r, J, tangent, W, cM, cK, eta, bV):
+        """Add N(x) to r (``tangent`` False), or set the transposed band J (True) to the effective
+        matrix sum_e (cM M_e + cK K_e) + tf dN/du(x) (:func:`_linear`), in one pass over the elements;
         returns max |element entry of N| (the size of N, for the tolerance)."""
         ne = h.shape[0]
         nq = wq.shape[0]
@@ -172,9 +173,16 @@ if AVAILABLE:
         sa = np.empty(4)
         fe = np.empty(4)
         Ke = np.empty((4, 4))
+        C = np.empty((4, 4))
+        hprev = -1.0
         big = 0.0
+        if tangent:
+            J[:, :] = 0.0
         for e in range(ne):
             he = h[e]
+            if tangent and he != hprev:
+                _element_matrix(C, he, W, cM, cK, eta, bV, False)
+                hprev = he
             sa[0] = 1.0
             sa[1] = he
             sa[2] = 1.0
@@ -218,7 +226,7 @@ if AVAILABLE:
                     for b in range(4):
                         gb = g0 + b
                         if gb >= 0:
-                            J[gb, 6 + ga - gb] += tf * sa[a] * sa[b] * Ke[a, b]
+                            J[gb, 6 + ga - gb] += tf * sa[a] * sa[b] * Ke[a, b] + C[a, b]
                 else:
                     f = sa[a] * fe[a]
                     r[ga] += f
@@ -285,7 +293,7 @@ if AVAILABLE:
             iters = it
             r[:] = bvec
             _linear(u1, r, h, W, cj, tf, eta, bV, False)
-            nsize = _stretch(umid, h, R, wq, beta1, paper, tf, r, J, False) if has_st else 0.0
+            nsize = _stretch(umid, h, R, wq, beta1, paper, tf, r, J, False, W, cj, tf, eta, bV) if has_st else 0.0
             gap = Z - umid[tip]
             if eta3 != 0.0:
                 if not gap > 0.0:
@@ -316,9 +324,10 @@ if AVAILABLE:
                 break
             if it == max_newton:
                 return 5, it, nres, rn, tol * phys
-            _linear_band(J, h, W, cj, tf, eta, bV)
-            if has_st:
-                _stretch(umid, h, R, wq, beta1, paper, tf, r, J, True)
+            if has_st:  # J_lin + (1 - af) dN/du, one pass
+                _stretch(umid, h, R, wq, beta1, paper, tf, r, J, True, W, cj, tf, eta, bV)
+            else:
+                _linear_band(J, h, W, cj, tf, eta, bV)
             if eta3 != 0.0:
                 J[tip, 6] -= tf * 2.0 * eta3 / (gap * gap * gap)
             du[:] = r
