@@ -105,16 +105,23 @@ class GeneralizedAlpha:
         self.newton_history = []
         self.last_residuals = []  # ||R||_inf per Newton iteration of the last step (for tests)
         self._key = None
+        self._kernel = None
+        self._numpy_ready = False  # the numpy path's band copies and kernel, built on its first step
+        #: run :meth:`step` as one compiled call (:mod:`deafm_fe.compiled`) when numba is present
+        #: and covers the system; False selects the numpy fast path (tests compare both)
+        self.compiled = compiled.supports(s)
+        self._cw = None
+
+    def _setup_numpy(self):
+        """Band copies, products and the stretching kernel of the numpy fast path (once)."""
+        s = self.s
         lay = s.layout
         self._M_T, self._Kb_T, self._Kv_T = (_band_T(x) for x in (s.M_band, s.K_bend_band, s.K_volt_band))
         self._Mmv, self._Kbmv, self._Kvmv = (BandMatVec(x, lay) for x in (self._M_T, self._Kb_T, self._Kv_T))
         self._kernel = StretchKernel(s, 1.0 - self.af) if s.beta1 != 0.0 else None
         self._J_T = np.empty_like(self._M_T)  # work array of the effective matrix (dgbsv in place)
         self._tip_T = (s.tip, KL + KU)  # (tip, tip) entry in the transposed band
-        #: run :meth:`step` as one compiled call (:mod:`deafm_fe.compiled`) when numba is present
-        #: and covers the system; False selects the numpy fast path (tests compare both)
-        self.compiled = compiled.supports(s)
-        self._cw = None
+        self._numpy_ready = True
 
     def _coefficients(self, dt, V):
         """J_lin, K_lin and |J_lin| for this dt and V (cached while neither changes)."""
@@ -191,6 +198,8 @@ class GeneralizedAlpha:
     @single_threaded_call  # banded BLAS/LAPACK of this size lose to threads (deafm.threads)
     def _step_numpy(self, t, u, v, a, dt):
         """The fast step in numpy/BLAS calls (module docstring)."""
+        if not self._numpy_ready:
+            self._setup_numpy()
         bvec, F, c1, c2 = self._rhs(t, u, v, a, dt)
         w, u1, umid = self._predictor(u, v, dt)
         af, eta3, kern = self.af, self.s.eta3, self._kernel
