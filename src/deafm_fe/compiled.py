@@ -142,8 +142,8 @@ if AVAILABLE:
 
     @njit(cache=True, nogil=True, error_model="numpy")
     def _linear_band(J, h, W, cM, cK, eta, bV):
-        """J = sum_e (cM M_e + cK K_e) in the transposed LAPACK band J (n, 10), fill-in columns zero."""
-        J[:, :] = 0.0
+        """J = sum_e (cM M_e + cK K_e) in the transposed LAPACK band J (n, 10), fill-in columns zero
+        (every entry is written: J needs no clearing before)."""
         ne = h.shape[0]
         C = np.empty((4, 4))
         hprev = -1.0
@@ -152,6 +152,8 @@ if AVAILABLE:
             if he != hprev:
                 _element_matrix(C, he, W, cM, cK, eta, bV, False)
                 hprev = he
+            J[2 * e, :] = 0.0  # first reached here: zeroed in cache (see _stretch)
+            J[2 * e + 1, :] = 0.0
             g0 = 2 * e - 2
             for a in range(4):
                 ga = g0 + a
@@ -176,13 +178,16 @@ if AVAILABLE:
         C = np.empty((4, 4))
         hprev = -1.0
         big = 0.0
-        if tangent:
-            J[:, :] = 0.0
         for e in range(ne):
             he = h[e]
-            if tangent and he != hprev:
-                _element_matrix(C, he, W, cM, cK, eta, bV, False)
-                hprev = he
+            if tangent:
+                if he != hprev:
+                    _element_matrix(C, he, W, cM, cK, eta, bV, False)
+                    hprev = he
+                # columns 2e, 2e + 1 are first reached here (element e + 1 adds to them after):
+                # zero them now, while in cache, instead of a pass over J before the loop
+                J[2 * e, :] = 0.0
+                J[2 * e + 1, :] = 0.0
             sa[0] = 1.0
             sa[1] = he
             sa[2] = 1.0
