@@ -177,9 +177,12 @@ class GeneralizedAlpha:
         par[12] = s.beta2 * s.voltage(tm)
         n = s.n
         u1, v1, a1 = np.empty(n), np.empty(n), np.empty(n)
-        status, it, nres, rn, tol = compiled.ga_step(
-            u, v, a, F, w["h"], w["R"], w["wq"], w["W"], par, w["ipar"], u1, v1, a1, w["work"], w["J"],
-            w["piv"], w["res"])
+        args = (u, v, a, F, w["h"], w["R"], w["wq"], w["W"], par, w["ipar"], u1, v1, a1, w["work"], w["J"],
+                w["piv"], w["res"])
+        if compiled.loaded():
+            status, it, nres, rn, tol = compiled.ga_step(*args)
+        else:  # the first call loads the kernels: SIGINT is held back meanwhile (compiled.first_call)
+            status, it, nres, rn, tol = compiled.first_call(compiled.ga_step, *args)
         self.last_residuals = w["res"][:nres].tolist()
         if status:
             if status == 1:

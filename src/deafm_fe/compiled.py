@@ -21,6 +21,9 @@ other laws and a moving base take the numpy path (:func:`supports`).
 
 from __future__ import annotations
 
+import signal
+import threading
+
 import numpy as np
 
 __all__ = ["AVAILABLE", "supports", "ga_step", "STATUS"]
@@ -38,13 +41,45 @@ STATUS = {1: "non-finite state or load", 2: "Newton iterate at the sample", 3: "
 _EPS = float(np.finfo(float).eps)
 
 
+_loaded = False
+
+
+def loaded() -> bool:
+    """True once :func:`first_call` has run the kernels in this process."""
+    return _loaded
+
+
+def first_call(fun, *args):
+    """``fun(*args)`` with SIGINT held back while numba loads (or compiles) the kernels, on the
+    first call in a process: numba does that under its compiler lock, and a KeyboardInterrupt
+    raised inside leaves the lock released twice ("RuntimeError: release unlocked lock"), which
+    callers would take for a solver failure. A signal that came meanwhile is handed to the
+    previous handler when the call returns (a KeyboardInterrupt under Python's default one)."""
+    global _loaded
+    if _loaded or threading.current_thread() is not threading.main_thread():
+        return fun(*args)
+    got = []
+    old = signal.signal(signal.SIGINT, lambda signum, frame: got.append((signum, frame)))
+    try:
+        out = fun(*args)
+        _loaded = True
+    finally:
+        signal.signal(signal.SIGINT, old)
+    if got:
+        if callable(old):
+            old(*got[0])
+        elif old == signal.SIG_DFL:
+            signal.raise_signal(signal.SIGINT)
+    return out
+
+
 def supports(system) -> bool:
     """True when :func:`ga_step` covers ``system``: numba present, the van der Waals law (or no
-    tip force), a fixed base."""
+    tip force) and no base displacement at all (Y = 0: even a constant y_b = Y at Omega = 0 moves
+    the gap, docs/reference.md#base-excitation, and ga_step's gap is Z - w(1))."""
     nd = system.nd
     law = getattr(nd, "force_law", "vdw")
-    fixed = getattr(nd, "steady_base", True)
-    return AVAILABLE and (law == "vdw" or system.eta3 == 0.0) and bool(fixed)
+    return AVAILABLE and (law == "vdw" or system.eta3 == 0.0) and getattr(nd, "Y", 0.0) == 0.0
 
 
 if AVAILABLE:

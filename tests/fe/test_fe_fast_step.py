@@ -135,3 +135,15 @@ def test_compiled_step_failures_are_the_numpy_steps():
         ga.compiled = path == "compiled"
         with pytest.raises(NewtonFailure, match="did not converge in 0 iterations"):
             ga.step(0.0, u, v, a, 1e-2)
+
+
+def test_compiled_step_only_where_it_covers_the_model():
+    # ga_step has the van der Waals law and a fixed base only: the DMT law or any base
+    # displacement (even constant, Omega = 0) must take the numpy path
+    from deafm_fe import compiled
+
+    if not compiled.AVAILABLE:
+        pytest.skip("numba not installed")
+    assert GeneralizedAlpha(BeamFE(presets.paper(), 4).system).compiled
+    for kw in (dict(force_law="dmt", E_star=1e9), dict(y_base=1e-9), dict(y_base=1e-9, Omega=0.0)):
+        assert not GeneralizedAlpha(BeamFE(presets.paper(**kw), 4).system).compiled, kw
