@@ -161,7 +161,7 @@ class _Recorder:
         self.energy = energy
         self.snap_every = snapshots
         self.store_states = store_states
-        self.t, self.w1, self.W, self.Wd = [], [], [], []
+        self.t, self.w1, self.pu, self.pvel, self.vtip = [], [], [], [], []
         self.terms = {k: [] for k in ENERGY_KEYS}
         self.pd, self.pv, self.pf = [], [], []
         self.Q, self.Qd, self.snaps_t, self.snaps_u = [], [], [], []
@@ -169,14 +169,12 @@ class _Recorder:
 
     def add(self, t, u, v):
         s = self.s
-        w1 = u[s.tip]
-        Zb = s.separation(t) - s.base(t)  # holder-frame separation Z(t) - y_b(t)
-        f0 = lift_f(s.nd, w1, Z=Zb) if s.has_tip else 0.0
-        f1 = lift_f(s.nd, w1, 1, Z=Zb) if s.has_tip else 0.0
         self.t.append(t)
-        self.w1.append(w1)
-        self.W.append(self.p1 @ u - f0 * self.Y1)
-        self.Wd.append(self.p1 @ v - f1 * v[s.tip] * self.Y1)
+        self.w1.append(u[s.tip])
+        # W = p1 . u - f(w1) Y1 and its rate: the lift f (Eq. 22) for all outputs at once in result()
+        self.pu.append(self.p1 @ u)
+        self.pvel.append(self.p1 @ v)
+        self.vtip.append(v[s.tip])
         if self.energy:
             e = energy_terms(s, u, v, t)
             for k in ENERGY_KEYS:
@@ -198,6 +196,12 @@ class _Recorder:
         s, L = self.s, self.s.params.L
         t = np.asarray(self.t)
         w1 = np.asarray(self.w1)
+        yb = s.nd.base(t) if s.Y != 0.0 else 0.0
+        Zb = s.separation(t) - yb  # holder-frame separation Z(t) - y_b(t)
+        f0 = lift_f(s.nd, w1, Z=Zb) if s.has_tip else 0.0
+        f1 = lift_f(s.nd, w1, 1, Z=Zb) if s.has_tip else 0.0
+        W = np.asarray(self.pu) - f0 * self.Y1
+        Wd = np.asarray(self.pvel) - f1 * np.asarray(self.vtip) * self.Y1
         energy = None
         if self.energy:
             energy = balance(s, t, self.terms, self.pd, self.pv, self.pf)
@@ -205,9 +209,8 @@ class _Recorder:
         if self.snap_every:
             snaps = {"t": np.asarray(self.snaps_t), "u": np.asarray(self.snaps_u), "x": s.nodes,
                      "w": np.asarray([np.concatenate(([0.0], q[0::2])) for q in self.snaps_u])}
-        yb = s.nd.base(t) if s.Y != 0.0 else 0.0
         return Trajectory(
-            t=t, W=np.asarray(self.W), Wdot=np.asarray(self.Wd), tip=w1 * L,
+            t=t, W=W, Wdot=Wd, tip=w1 * L,
             gap=(s.separation(t) - yb - w1) * L, tip_abs=(w1 + yb) * L,
             event=event, params=s.params, status=status, message=message, info=info,
             Q=np.asarray(self.Q).T if self.store_states else None,

@@ -1,6 +1,8 @@
 """Timing script for the FE scale benchmark (run as a child process, default environment).
 
-``python scale_timing.py '[1024, 8192]' fast|unpinned`` prints JSON: for each size the best mean
+``python scale_timing.py '[1024, 8192]' fast|numpy|unpinned`` (``fast``: ``GeneralizedAlpha.step``,
+compiled where numba is; ``numpy``: the numpy fast path; ``unpinned``: that path without the
+one-thread BLAS limit) prints JSON: for each size the best mean
 seconds per generalized-alpha step (paper problem, 10 steps x 5 rounds), the BLAS
 thread count seen inside the step, and the bytes per element held by the model and the stepper
 (tracemalloc, the traced peak of building them divided by n_elements).
@@ -37,7 +39,8 @@ def measure(n, mode):
     a = BandedLU(s.M_band).solve(-s.internal_force(u))
     start = (u, v, a)
     ga = GeneralizedAlpha(s)
-    step = ga.step if mode == "fast" else GeneralizedAlpha.step.__wrapped__.__get__(ga)
+    ga.compiled = ga.compiled and mode != "numpy"  # "numpy": the numpy fast path, for before/after
+    step = ga.step if mode in ("fast", "numpy") else GeneralizedAlpha._step_numpy.__wrapped__.__get__(ga)
     t, dt = 0.0, 1.6e-3
     try:
         u, v, a, _ = step(t, u, v, a, dt)
@@ -48,7 +51,8 @@ def measure(n, mode):
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         ga1 = GeneralizedAlpha(s, max_newton=1)
-        f = ga1.step if mode == "fast" else GeneralizedAlpha.step.__wrapped__.__get__(ga1)
+        ga1.compiled = ga1.compiled and mode != "numpy"
+        f = ga1.step if mode in ("fast", "numpy") else GeneralizedAlpha._step_numpy.__wrapped__.__get__(ga1)
         best = np.inf
         for _ in range(5):
             t0 = time.perf_counter()
@@ -66,17 +70,23 @@ def measure(n, mode):
     for _ in range(5):
         u, v, a = start
         t = 0.0
-        t0 = time.perf_counter()
+        done, spent = 0, 0.0
         try:
             for _ in range(10):
+                t0 = time.perf_counter()
                 u, v, a, _ = step(t, u, v, a, dt)
+                spent += time.perf_counter() - t0
                 t += dt
+                done += 1
         except RuntimeError:
+            # at 65536 elements and more the fp64 solve is round-off (cond(J) ~ n^4): the state
+            # drifts and a later step may fail; the steps that succeeded until then are timed
             failures += 1
-            continue
-        best = min(best, (time.perf_counter() - t0) / 10)
+        if done >= 3:
+            best = min(best, spent / done)
     return {"n_elements": n, "seconds_per_step": best, "bytes_per_element": peak / n,
-            "newton_mean": float(np.mean(ga.newton_history)), "failed_rounds": failures, "converged": True}
+            "compiled": bool(ga.compiled), "newton_mean": float(np.mean(ga.newton_history)),
+            "failed_rounds": failures, "converged": True}
 
 
 if __name__ == "__main__":
