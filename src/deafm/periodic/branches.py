@@ -201,7 +201,7 @@ def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, Omega=None, 
     bifs.sort(key=lambda b: b.index)
     info = {k: br.info[k] for k in ("n_steps", "n_rejected", "newton_iterations", "reason")}
     info.update(residual_history=br.info["residual_history"], harmonics=basis.H, subharmonic=nu,
-                n_samples=basis.N)
+                n_samples=basis.N, fold_states=[(float(f.lam), np.array(f.u)) for f in br.folds])
     return Branch(parameter=parameter, values=np.array(br.lam, float), Omega=np.array(oms),
                   amplitude=np.array(amps), stable=np.array(stable, bool), bifurcations=bifs,
                   end_reason=end, orbits=orbits, info=info)

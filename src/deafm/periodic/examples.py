@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Oscillator"]
+__all__ = ["Oscillator", "TipOscillator"]
 
 
 @dataclass(frozen=True)
@@ -65,3 +65,73 @@ class Oscillator:
 
     def static_state(self):
         return np.zeros(1)
+
+
+@dataclass(frozen=True)
+class TipOscillator:
+    """A forced oscillator above a sample with a smooth attractive/repulsive tip force (a test
+    case for approach curves: the gap g = Z - u closes as Z falls, no contact singularity)::
+
+        u'' + c u' + k u = F cos(Omega t) + h / g^2 - h s^6 / g^8,   g = Z - u.
+
+    The h / g^2 term pulls towards the sample (van der Waals-like), the s^6 / g^8 term pushes
+    back (a stiff repulsive core below g ~ s), which makes the AM approach curve bistable.
+    """
+
+    c: float = 0.02
+    k: float = 1.0
+    F: float = 0.02
+    h: float = 1e-3
+    s: float = 0.05
+    Omega: float = 1.0
+    Z: float = 3.0
+    params: None = None
+    n: int = 1
+
+    def __post_init__(self):
+        for f in ("c", "k", "F", "h", "s", "Omega", "Z"):
+            v = getattr(self, f)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+                    or not math.isfinite(v):
+                raise ValueError(f"{f} must be a finite real number, got {v!r}")
+
+    def at(self, **changes):
+        return dataclasses.replace(self, **changes)
+
+    def force(self, g, d=0):
+        """The tip force F_ts(g) towards the sample (d = 0) or its d-th derivative in g (d = 1)."""
+        h, s6 = self.h, self.s**6
+        if d == 0:
+            return h / g**2 - h * s6 / g**8
+        return -2.0 * h / g**3 + 8.0 * h * s6 / g**9
+
+    def gap(self, u):
+        g = self.Z - float(u[0])
+        if not g > 0:
+            raise ValueError(f"gap must be > 0, got Z - u = {g!r}")
+        return g
+
+    def tip_value(self, u):
+        return float(u[0])
+
+    def residual(self, u, u_t, u_tt, t=0.0):
+        g = self.gap(u)
+        return np.array([u_tt[0] + self.c * u_t[0] + self.k * u[0] - self.F * math.cos(self.Omega * t)
+                         - self.force(g)])
+
+    def tangents(self, u, u_t=None, u_tt=None, t=0.0):
+        g = self.gap(u)
+        # d/du of -F_ts(Z - u) is +F_ts'(g)
+        return np.array([[self.k + self.force(g, 1)]]), np.array([[self.c]]), np.array([[1.0]])
+
+    def static_state(self):
+        """k u = F_ts(Z - u) by Newton from u = 0 (the branch connected to the far sample)."""
+        u = 0.0
+        for _ in range(100):
+            g = self.Z - u
+            r = self.k * u - self.force(g)
+            du = -r / (self.k + self.force(g, 1))
+            u += du
+            if abs(du) <= 1e-15 * max(abs(u), 1e-300) or abs(r) == 0.0:
+                return np.array([u])
+        raise ValueError(f"no static state of the TipOscillator at Z = {self.Z!r}")
