@@ -280,6 +280,14 @@ class BeamFE:
 
         return continuation(self, parameter, value_range, **options)
 
+    def approach_curve(self, Z, **options):
+        """Amplitude-modulation approach curve over Z = (Z_far, Z_near) or an array of separations
+        (m); an :class:`deafm.periodic.approach_result.ApproachCurve`. See
+        :func:`deafm.periodic.approach.approach_curve`."""
+        from .periodic import approach_curve
+
+        return approach_curve(self, Z, **options)
+
     def stability_chart(self, *, Omega, phi_ac, **options):
         """Floquet stability chart of the static equilibrium; see :func:`deafm.periodic.chart.stability_chart`."""
         from .periodic import stability_chart

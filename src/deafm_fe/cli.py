@@ -321,6 +321,13 @@ def register(subparsers) -> None:
     add_chart_args(p)
     p.set_defaults(func=_chart)
 
+    from deafm.periodic.cli import add_approach_args
+
+    p = sub.add_parser("approach", help="AM approach curve: amplitude and phase against Z (continuation, folds)")
+    _common(p)
+    add_approach_args(p)
+    p.set_defaults(func=_approach)
+
     p = sub.add_parser("backbone", help="free undamped orbits continued in amplitude (nonlinear normal mode)")
     _common(p)
     p.add_argument("--a-max", type=float, default=20e-9, help="largest tip amplitude, m (default 20 nm)")
@@ -350,6 +357,14 @@ def _chart(args) -> int:
 
     fe = _fe(args)
     return run_chart(args, fe, _omega1(fe), _fe_header(fe))
+
+
+def _approach(args) -> int:
+    from deafm.periodic.cli import run_approach
+
+    fe = _fe(args)
+    return run_approach(args, fe, lambda prm: BeamFE(prm, fe.n_elements, fe.formulation),
+                        lambda m: float(np.real(m.frequencies(1)[0])), _fe_header(fe))
 
 
 def _backbone(args) -> int:

@@ -91,6 +91,14 @@ def continuation(fe, parameter, value_range, **options):
     return run(FESystem(fe.system), parameter, value_range, **options)
 
 
+def approach_curve(fe, Z, **options):
+    """:func:`deafm.periodic.approach.approach_curve` on the FE beam: the AM approach curve over
+    ``Z`` = (Z_far, Z_near) or an array of separations (m) at the beam's drive and Omega."""
+    from deafm.periodic.approach import approach_curve as run
+
+    return run(FESystem(fe.system), Z, **options)
+
+
 def stability_chart(fe, *, Omega, phi_ac, **options):
     from deafm.periodic.chart import stability_chart as run
 

@@ -7,6 +7,7 @@ Subcommands (all take --preset, --set KEY=VALUE, --json, --plot FILE, --n-modes,
 * ``static``       -- equilibrium, linearised frequencies and the Delta(Z) curve with its folds.
 * ``backbone``     -- Eq. 39, frequency versus amplitude.
 * ``frc``          -- Eq. 46 frequency response (corrected, or ``--printed``), jumps.
+* ``approach``     -- AM approach curve: amplitude, phase, min gap against Z, folds, approach/retract.
 
 ``--json`` prints SI values (metres, seconds, Hz: the unit ends the key, ``tip_m``, ``t_s``,
 ``f_hz``) beside the nondimensional ones (keys without a unit suffix: ``t``, ``W``, ``omega``), and
@@ -366,6 +367,14 @@ def _chart(args) -> int:
     return run_chart(args, rom, rom.coefficients.omega0, _header(rom))
 
 
+def _approach(args) -> int:
+    from deafm.periodic.cli import run_approach
+
+    rom = _rom(args)
+    return run_approach(args, rom, lambda prm: ROM(prm, n_modes=rom.n_modes, formulation=rom.formulation),
+                        lambda m: float(np.real(m.frequencies(1)[0])), _header(rom))
+
+
 def _phi_ac_given(args) -> bool:
     """phi_ac set by --set or by the --params file (then 0 is meant)."""
     from deafm.cli_common import parse_set, read_params_file
@@ -453,3 +462,10 @@ def register(subparsers) -> None:
     _common(p)
     add_chart_args(p)
     p.set_defaults(func=_chart)
+
+    from deafm.periodic.cli import add_approach_args
+
+    p = sub.add_parser("approach", help="AM approach curve: amplitude and phase against Z (continuation, folds)")
+    _common(p)
+    add_approach_args(p)
+    p.set_defaults(func=_approach)

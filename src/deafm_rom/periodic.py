@@ -184,6 +184,14 @@ def continuation(rom, parameter, value_range, *, model="full", **options):
     return run(_system(rom, model), parameter, value_range, **options)
 
 
+def approach_curve(rom, Z, *, model="full", **options):
+    """:func:`deafm.periodic.approach.approach_curve` on this ROM: the AM approach curve over
+    ``Z`` = (Z_far, Z_near) or an array of separations (m) at the ROM's drive and Omega."""
+    from deafm.periodic.approach import approach_curve as run
+
+    return run(_system(rom, model), Z, **options)
+
+
 def stability_chart(rom, *, Omega, phi_ac, model="full", **options):
     from deafm.periodic.chart import stability_chart as run
 

@@ -290,6 +290,15 @@ class ROM:
 
         return continuation(self, parameter, value_range, **options)
 
+    def approach_curve(self, Z, **options):
+        """Amplitude-modulation approach curve (the periodic orbit continued in Z, with folds,
+        stability and the approach/retract paths) over Z = (Z_far, Z_near) or an array of
+        separations (m); an :class:`deafm.periodic.approach_result.ApproachCurve`. See
+        :func:`deafm_rom.periodic.approach_curve`."""
+        from .periodic import approach_curve
+
+        return approach_curve(self, Z, **options)
+
     def stability_chart(self, *, Omega, phi_ac, **options):
         """Floquet stability chart of the static equilibrium over (Omega, phi_ac); see
         :func:`deafm_rom.periodic.stability_chart`."""

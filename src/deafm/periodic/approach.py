@@ -122,6 +122,7 @@ def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stabi
                       contact_gap=contact_gap, progress=progress, tol=tol)
     L = length_scale(system)
     obs = np.array([orbit_observables(o, L) for o in br.orbits]).reshape(-1, 4)
+    obs[:, 1] = _unwrap(obs[:, 1])  # continuous along the branch (the first value in [-90, 270))
     folds, fold_obs = [], {}
     for (z, x), b in zip(br.info["fold_states"], [b for b in br.bifurcations if b.kind == "fold"]):
         o = _orbit_at(system.at(Z=z, Omega=Om), basis, x, "none")
@@ -254,6 +255,13 @@ def sweep_path(ctx, direction, start=None):
     return _path(direction, rows, jumps, end), ((i, step) if end == "range done" else None)
 
 
+def _unwrap(deg):
+    """Phases (deg) made continuous: each within 180 deg of its predecessor."""
+    return np.degrees(np.unwrap(np.radians(np.asarray(deg, dtype=float))))
+
+
 def _path(direction, rows, jumps, end) -> ApproachPath:
     cols = list(zip(*rows)) if rows else [()] * 7
+    if rows:
+        cols[2] = tuple(_unwrap(cols[2]))
     return ApproachPath(direction, *cols[:5], stable=cols[5], jump=cols[6], jumps=jumps, end=end)

@@ -178,19 +178,31 @@ class ApproachCurve:
             isinstance(source, str) and not source.lstrip().startswith("{")) else source
         return cls.from_dict(json.loads(text))
 
+    def table(self) -> dict:
+        """The columns :data:`CSV_COLUMNS`: the branch rows (``curve`` = branch), then the approach
+        and retract paths, then the folds (``curve`` = fold; Z and amplitude, the rest None)."""
+        cols = {k: [] for k in CSV_COLUMNS}
+        for name, c in (("branch", self), ("approach", self.approach), ("retract", self.retract)):
+            n = len(c)
+            cols["curve"] += [name] * n
+            for k, v in zip(CSV_COLUMNS[1:6], (c.Z, c.amplitude, c.phase, c.min_gap, c.mean_deflection)):
+                cols[k] += [float(x) for x in v]
+            cols["stable"] += [int(bool(x)) for x in c.stable]
+            cols["jump"] += [int(bool(x)) for x in getattr(c, "jump", np.zeros(n, bool))]
+        for z, a in self.folds:
+            for k, v in zip(CSV_COLUMNS, ("fold", z, a, None, None, None, None, None)):
+                cols[k].append(v)
+        return cols
+
     def to_csv(self, path=None) -> str:
-        """One table (columns :data:`CSV_COLUMNS`): the branch rows (``curve`` = branch), then the
-        approach and retract paths, then the folds (``curve`` = fold, amplitude only). Atomic write
-        to ``path``. Path ends and jump causes are in the JSON only."""
+        """CSV of :meth:`table` (floats exact by repr; empty cells for None); atomic write to
+        ``path``. Path ends and jump causes are in the JSON only."""
         buf = _io.StringIO()
         wr = csv.writer(buf, lineterminator="\n")
         wr.writerow(CSV_COLUMNS)
-        for name, c in (("branch", self), ("approach", self.approach), ("retract", self.retract)):
-            jump = getattr(c, "jump", np.zeros(len(c), bool))
-            for row in zip(c.Z, c.amplitude, c.phase, c.min_gap, c.mean_deflection, c.stable, jump):
-                wr.writerow([name] + [repr(float(v)) for v in row[:5]] + [int(bool(row[5])), int(bool(row[6]))])
-        for z, a in self.folds:
-            wr.writerow(["fold", repr(z), repr(a), "", "", "", 0, 0])
+        t = self.table()
+        for row in zip(*t.values()):
+            wr.writerow(["" if v is None else repr(v) if isinstance(v, float) else v for v in row])
         text = buf.getvalue()
         if path is not None:
             atomic_write_text(path, text)
@@ -226,7 +238,7 @@ class ApproachCurve:
         for zf, af in self.folds:
             ax_a.plot([zf * 1e9], [af * 1e9], "o", mfc="none", color="k")
         if paths:
-            for p, mark in ((self.approach, "v"), (self.retract, "^")):
+            for p in (self.approach, self.retract):
                 for j in p.jumps:
                     ax_a.annotate("", xy=(j.Z * 1e9, j.amplitude_to * 1e9),
                                   xytext=(j.Z * 1e9, j.amplitude_from * 1e9),

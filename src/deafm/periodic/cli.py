@@ -1,5 +1,6 @@
 """Command-line pieces of the periodic verbs, shared by ``deafm rom`` and ``deafm fe``:
-``frc --method hb`` (continued frequency response), ``stability-chart``, ``backbone`` (FE);
+``frc --method hb`` (continued frequency response), ``stability-chart``, ``backbone`` (FE),
+``approach`` (the AM approach curve, :mod:`deafm.periodic.approach`);
 each with the shared ``--json``, ``--csv FILE`` and ``--plot FILE`` (:mod:`deafm.cli_common`).
 Continuations report their progress on stderr (:mod:`deafm.progress`: off with ``--quiet`` and when
 stderr is not a terminal, unless ``--progress``).
@@ -12,7 +13,8 @@ import numpy as np
 from deafm.cli_common import emit
 from deafm.progress import run_progress
 
-__all__ = ["add_branch_args", "add_chart_args", "run_frc", "run_chart", "run_backbone"]
+__all__ = ["add_branch_args", "add_chart_args", "add_approach_args", "run_frc", "run_chart", "run_backbone",
+           "run_approach"]
 
 
 def add_branch_args(p):
@@ -121,5 +123,69 @@ def run_backbone(args, fe, header) -> int:
 
         fig, ax = new_figure()
         plot_backbone(ax, a * 1e9, om, xlabel="tip amplitude (nm)")
+        save_figure(fig, args.plot)
+    return 0
+
+
+def add_approach_args(p):
+    p.add_argument("--z-far", type=float, default=None,
+                   help="separation where the approach starts, m (default: the parameters' Z)")
+    p.add_argument("--z-near", type=float, default=None,
+                   help="separation where it ends, m (default 0.1 x --z-far)")
+    p.add_argument("--omega", type=float, default=None,
+                   help="drive frequency Omega (nondimensional, Eq. 41; default: the parameters' Omega, "
+                        "or the free linear frequency omega1 at --z-far when that is 0)")
+    p.add_argument("--harmonics", type=int, default=9, help="harmonics H of the balance (default 9)")
+    p.add_argument("--max-points", type=int, default=400, help="continuation points at most (default 400)")
+
+
+def run_approach(args, model, rebuild, omega1, header, **verb_options) -> int:
+    """``approach``: the curve of ``rebuild(params)`` (a model at the resolved Z_far and Omega);
+    ``omega1(model)`` the free linear frequency used when no drive frequency is set."""
+    from deafm.cli_common import fmt
+
+    p = model.params
+    z_far = p.Z if args.z_far is None else args.z_far
+    z_near = 0.1 * z_far if args.z_near is None else args.z_near
+    for name, z in (("--z-far", z_far), ("--z-near", z_near)):
+        if not (np.isfinite(z) and z > 0):
+            raise ValueError(f"{name} must be a finite separation > 0 in metres, got {fmt(z)}")
+    if not z_near < z_far:
+        raise ValueError(f"--z-near must be below --z-far, got {fmt(z_near)} >= {fmt(z_far)}")
+    at_far = rebuild(p.replace(Z=z_far))
+    if args.omega is not None:
+        om, om_source = args.omega, "--omega"
+    elif p.Omega > 0:
+        om, om_source = p.Omega, "parameters"
+    else:
+        om, om_source = omega1(at_far), "free linear frequency omega1 at Z_far"
+    if not (np.isfinite(om) and om > 0):
+        raise ValueError(f"--omega must be a finite drive frequency > 0 (nondimensional), got {fmt(om)}")
+    m = rebuild(p.replace(Z=z_far, Omega=float(om)))
+    with run_progress(args, "approach curve (continuation in Z)"):
+        ac = m.approach_curve((z_far, z_near), harmonics=args.harmonics, max_points=args.max_points,
+                              **verb_options)
+    prm = m.params
+    payload = dict(header, Omega=float(om), Omega_hz=float(prm.to_hz(om)), Omega_source=om_source,
+                   curve=ac.to_dict())
+    lines = [f"AM approach curve ({prm.force_law}, H = {args.harmonics}) at Omega = {om:.8g} "
+             f"({prm.to_hz(om):.6g} Hz, {om_source}), y_base = {prm.y_base:.4g} m, "
+             f"phi_ac = {prm.phi_ac:.4g} V",
+             f"  Z from {z_far:.4g} m to {z_near:.4g} m: {len(ac)} points, end: {ac.end_reason}"
+             + (" (an orbit reached the contact distance; Eq. 9 is singular at zero gap)"
+                if ac.end_reason == "contact" else ""),
+             f"  free amplitude {ac.amplitude[0]:.6g} m, phase {ac.phase[0]:.4g} deg"]
+    for z, a in ac.folds:
+        lines.append(f"  fold at Z = {z:.6g} m, amplitude {a:.6g} m")
+    for path in (ac.approach, ac.retract):
+        js = ", ".join(f"Z = {j.Z:.6g} m ({j.amplitude_from:.4g} -> {j.amplitude_to:.4g} m)"
+                       for j in path.jumps) or "none"
+        lines.append(f"  {path.direction}: {len(path)} states, jumps: {js}, end: {path.end}")
+    emit(args, payload, "\n".join(lines), table=ac.table(), params=prm)
+    if args.plot:
+        from deafm.plots import new_figure, save_figure
+
+        fig, axes = new_figure(2, 1, figsize=(6.0, 6.0), sharex=True)
+        ac.plot(axes)
         save_figure(fig, args.plot)
     return 0
