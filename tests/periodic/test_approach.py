@@ -156,3 +156,20 @@ def test_bad_options():
         ramp_jumps([1.0, 2.0], [1.0, 2.0], 0.0)
     with pytest.raises(ValueError, match="holds no full drive period"):
         per_period(np.linspace(0, 1, 20), np.zeros(20), 1.0, np.ones(20))
+
+
+def test_exact_dz_column_against_a_central_difference(curve):
+    """The tracer's dRhat/dZ from the system's residual_dZ against differencing the HB residual."""
+    from deafm.periodic.branches import hb_residual_dZ
+    from deafm.periodic.fourier import real_basis
+    from deafm.periodic.hb import hb_residual
+
+    basis = real_basis(9)
+    o = curve.orbits[len(curve) // 2]  # on the unstable middle branch, where the force is strong
+    z = float(curve.Z[len(curve) // 2])
+    x = o.info["x"]
+    exact = hb_residual_dZ(TOY.at(Z=z), basis, 1, x)
+    h = 1e-6
+    fd = (hb_residual(TOY.at(Z=z + h), basis, 1, x, jacobian=False)[0]
+          - hb_residual(TOY.at(Z=z - h), basis, 1, x, jacobian=False)[0]) / (2 * h)
+    assert np.max(np.abs(exact - fd)) <= 1e-7 * np.max(np.abs(exact))

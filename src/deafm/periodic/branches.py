@@ -3,8 +3,10 @@ location and branch switching.
 
 The HB equations Rhat(x, lam) = 0 (:mod:`.hb`) are traced by the core's tracer
 :func:`deafm.continuation.trace_branch` (Keller's bordered corrector, step control, fold
-location), with the exact dRhat/dx and, for lam = Omega, the exact dRhat/dOmega; for the other
-parameters (phi_ac, phi_dc, Z, c) dRhat/dlam is a central difference (step 1e-6 relative).
+location), with the exact dRhat/dx and, for lam = Omega, the exact dRhat/dOmega; for lam = Z the
+exact dRhat/dZ when the system has the optional ``residual_dZ`` (:func:`hb_residual_dZ`); for the
+other parameters (phi_ac, phi_dc, c, and Z otherwise) dRhat/dlam is a central difference (step 1e-6
+relative).
 
 Along the branch the multipliers of every point are computed (Hill or variational monodromy).
 A change in the number of multipliers outside the unit circle between two points marks a
@@ -33,7 +35,7 @@ from deafm.errors import SolverError
 
 from .floquet import crossing_kind, is_stable
 from .fourier import real_basis
-from .hb import hb_residual, solve_hb
+from .hb import hb_residual, samples, solve_hb
 from .protocol import length_scale
 from .results import Bifurcation, Branch
 
@@ -78,8 +80,27 @@ class _HBProblem:
     def jac_lam(self, x, lam):
         if self.parameter == "Omega":
             return self._full(x, lam)[2]
+        s = self.system_at(lam)
+        if self.parameter == "Z" and hasattr(s, "residual_dZ"):
+            return hb_residual_dZ(s, self.basis, self.nu, x)
         h = 1e-6 * max(abs(lam), 1e-6)
         return (self.residual(x, lam + h) - self.residual(x, lam - h)) / (2.0 * h)
+
+
+def hb_residual_dZ(system, basis, nu, x):
+    """Exact dRhat/dZ (Z in metres, ``Params.Z``) = P dR/dZ at the HB phases, from the system's
+    optional ``residual_dZ(u, u_t, u_tt, t)`` (or ``residual_dZ_batch``): dR/d(nondimensional Z),
+    divided here by the length scale."""
+    n = system.n
+    w = float(system.Omega) / nu
+    U, Ut, Utt = samples(basis, x, n, w)
+    t = basis.theta / w
+    batch = getattr(system, "residual_dZ_batch", None)
+    if batch is not None:
+        Rz = np.asarray(batch(U, Ut, Utt, t), dtype=float)
+    else:
+        Rz = np.array([system.residual_dZ(U[j], Ut[j], Utt[j], t[j]) for j in range(len(t))])
+    return (basis.P @ Rz).ravel() / length_scale(system)
 
 
 def _tip_coeffs(system, x, basis):

@@ -124,6 +124,10 @@ class TipOscillator:
         # d/du of -F_ts(Z - u) is +F_ts'(g)
         return np.array([[self.k + self.force(g, 1)]]), np.array([[self.c]]), np.array([[1.0]])
 
+    def residual_dZ(self, u, u_t=None, u_tt=None, t=0.0):
+        """dR/dZ at fixed u: -F_ts'(g) (the optional protocol member for continuation in Z)."""
+        return np.array([-self.force(self.gap(u), 1)])
+
     def static_state(self):
         """k u = F_ts(Z - u) by Newton from u = 0 (the branch connected to the far sample)."""
         u = 0.0

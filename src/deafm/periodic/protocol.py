@@ -20,6 +20,10 @@ with attributes and methods
 * ``at(**changes)`` -- the same system with parameters changed (at least ``Omega``);
 * ``static_state()`` -- the static equilibrium under the DC loads (the trivial response's centre).
 
+Optional, for continuation in Z: ``residual_dZ(u, u_t, u_tt, t) -> (n,)``, the exact dR/dZ at fixed
+u with Z nondimensional (Eq. 18; and ``residual_dZ_batch(U, U_t, U_tt, t) -> (N, n)``); without it
+the tracer differences the residual in Z.
+
 Optional, for speed: ``residual_batch(U, U_t, U_tt, t)`` and ``tangents_batch(...)`` evaluating N
 samples at once ((N, n) and three (N, n, n) arrays), used through :func:`residuals_at` /
 :func:`tangents_at`.
