@@ -82,6 +82,18 @@ class FESystem:
         return self._u_static.copy()
 
 
+def _residual_dZ(self, u, u_t=None, u_tt=None, t: float = 0.0):
+    """dR/dZ (Z nondimensional) at fixed u: Z enters only the tip force F(g), g = Z - y_b(t) - w(1),
+    subtracted at the tip DOF, so dR/dZ = -F'(g) e_tip = (dF/dw1) e_tip (:meth:`BeamSystem.tip_terms`)."""
+    r = np.zeros(self.n)
+    if self.system.has_tip:
+        r[self.system.tip] = self.system.tip_terms(np.asarray(u, dtype=float), float(t))[2]
+    return r
+
+
+FESystem.residual_dZ = _residual_dZ
+
+
 # -- the verbs of BeamFE (beam.py delegates here) -----------------------------------------------
 
 def periodic_orbit(fe, Omega, **options):

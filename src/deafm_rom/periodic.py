@@ -321,3 +321,31 @@ def tangents_batch(sys_, W, Wt, Wtt, t):
 
 ROMSystem.residual_batch = residual_batch
 ROMSystem.tangents_batch = tangents_batch
+
+
+def residual_dZ_batch(sys_, W, Wt, Wtt, t):
+    """dR/dZ (Z nondimensional) at N samples at fixed (W, W', W''): the full model depends on Z only
+    through f(w1) of Eq. 22, a function of the gap Z - y_b(t) - w1, so each d/dZ of f, f', f'' is
+    minus the next w1-derivative: dR/dZ = -[f'' (p . (W'' + c W') + y_b'' + c y_b') + f''' s^2] Y1
+    - f' dR/df, s = p . W' + y_b' (the tracer's exact column for continuation in Z)."""
+    if sys_.model == "cubic":
+        raise ValueError("model='cubic' (Eq. 45) has Z inside its coefficients: continue the full model in Z")
+    c, p, damp = sys_.base.coefficients, sys_.p, sys_.nd.c
+    yb, ybd, ybdd = _base_batch(sys_, t)
+    f, f1, f2, f3 = _lift_batch(sys_.nd, W @ p, sys_.nd.Z - yb)
+    V = _voltage_batch(sys_, t)
+    s = Wt @ p + ybd
+    acc = Wtt + damp * Wt
+    dRdf = (c.Y3[None] + np.outer(V, c.Y11) + np.outer(3.0 * f * f, c.Y4)
+            + 2.0 * f[:, None] * (W @ c.Y56.T) + np.einsum("abc,Nb,Nc->Na", c.Y78s, W, W))
+    return -np.outer(f2 * (acc @ p + ybdd + damp * ybd) + f3 * s * s, c.Y1) - f1[:, None] * dRdf
+
+
+def residual_dZ(sys_, W, W_t, W_tt, t=0.0):
+    """dR/dZ at one sample (:func:`residual_dZ_batch`)."""
+    return residual_dZ_batch(sys_, np.atleast_2d(W), np.atleast_2d(W_t), np.atleast_2d(W_tt),
+                             np.atleast_1d(float(t)))[0]
+
+
+ROMSystem.residual_dZ_batch = residual_dZ_batch
+ROMSystem.residual_dZ = residual_dZ

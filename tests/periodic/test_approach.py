@@ -135,6 +135,7 @@ def test_far_from_the_sample_the_linear_response():
     k, cc, Om = TOY.k, TOY.c, TOY.Omega
     assert c.amplitude[0] == pytest.approx(TOY.F / math.hypot(k - Om**2, cc * Om), rel=1e-9)
     assert c.phase[0] == pytest.approx(math.degrees(math.atan2(cc * Om, k - Om**2)), abs=1e-7)
+    assert np.all((c.phase > 0) & (c.phase < 90))  # below resonance: a lag under 90 degrees
 
 
 @pytest.mark.parametrize("Z, match", [((1.0, 1.2), "Z_far > Z_near"), ((1.0,), "at least two"),
@@ -155,7 +156,11 @@ def test_bad_options():
     with pytest.raises(ValueError, match="min_step"):
         ramp_jumps([1.0, 2.0], [1.0, 2.0], 0.0)
     with pytest.raises(ValueError, match="holds no full drive period"):
-        per_period(np.linspace(0, 1, 20), np.zeros(20), 1.0, np.ones(20))
+        per_period(np.linspace(0, 1, 20), np.zeros(20), 2 * math.pi * 19 / 32, np.ones(20))
+    with pytest.raises(ValueError, match="whole number"):
+        per_period(np.linspace(0, 10, 101), np.zeros(101), 1.0, np.ones(101))
+    with pytest.raises(ValueError, match="uniformly"):
+        per_period(np.array([0.0, 1.0, 3.0]), np.zeros(3), 1.0, np.ones(3))
 
 
 def test_exact_dz_column_against_a_central_difference(curve):

@@ -27,6 +27,7 @@ import numpy as np
 
 from deafm.constants import CONTACT_GAP
 from deafm.errors import SolverError
+from deafm.observables import first_harmonic
 from deafm.threads import single_threaded_call
 
 from .api import _start, check_omega, hb_multipliers, orbit_from_hb
@@ -34,7 +35,7 @@ from .approach_result import ApproachCurve, ApproachPath, Jump
 from .floquet import is_stable
 from .fourier import real_basis
 from .hb import solve_hb
-from .protocol import check_system, length_scale
+from .protocol import check_system, length_scale, singular_law
 
 __all__ = ["approach_curve", "sweep_path", "z_range", "orbit_observables"]
 
@@ -69,15 +70,11 @@ def _force_law(system):
 
 
 def orbit_observables(orbit, length=1.0):
-    """(first-harmonic amplitude |X_1| (m), phase lag of X_1 behind cos(Omega t) in degrees in
-    [-90, 270), mean tip deflection X_0 (m), minimum gap (m)) of a sub-harmonic-1 orbit."""
-    X = np.asarray(orbit.harmonics)
-    lag = -math.degrees(math.atan2(X[1].imag, X[1].real))
-    return float(abs(X[1])), (lag + 90.0) % 360.0 - 90.0, float(X[0].real), float(orbit.min_gap)
-
-
-def _orbit_at(prob_system, basis, x, stability):
-    return orbit_from_hb(prob_system, basis, 1, x, stability=stability)
+    """(first-harmonic amplitude |X_1|, phase lag behind cos(Omega t) in degrees in [0, 360), mean
+    tip deflection, minimum gap) of a sub-harmonic-1 orbit, lengths in the orbit's units (m with
+    Params): :func:`deafm.observables.first_harmonic` of its uniform tip samples over one period."""
+    mean, amp, lag = first_harmonic(orbit.t, orbit.tip, orbit.Omega)
+    return amp, lag, mean, float(orbit.min_gap)
 
 
 @single_threaded_call  # small dense LU/eig: BLAS threads cost 5-50x here (deafm.threads)
@@ -89,10 +86,16 @@ def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stabi
 
     ``method`` "hb" (harmonic balance with ``harmonics`` H and ``n_samples`` AFT phases; shooting
     gives single orbits, not branches); ``stability`` as in :func:`.api.periodic_orbit`; ``start``
-    a PeriodicOrbit at Z_far (default: the orbit nearest the static state there). The branch stops
+    a PeriodicOrbit at Z_far (default: the orbit nearest the static state there). A branch stops
     where the minimum gap falls to ``contact_gap`` (m; default the contact distance
     :data:`deafm.constants.CONTACT_GAP` for "vdw", none for "dmt", whose law is defined through
-    contact). ``max_points``, ``ds``, ``ds_max`` (fraction of the Z range), ``tol``: the tracer's.
+    contact). ``max_points`` (per traced branch), ``ds``, ``ds_max`` (fractions of the Z range),
+    ``tol``: the tracer's.
+
+    The branch traced down from Z_far is branch 0. When the slow approach leaves it without
+    reaching Z_near (a jump with no stable state of branch 0 to land on: with "dmt", typically the
+    jump into contact of a soft cantilever), the orbit nearest the static state at Z_near (the
+    contact state) is traced back up to Z_far as branch 1, and both sweeps use both branches.
     """
     from .branches import trace_orbits
 
@@ -112,34 +115,53 @@ def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stabi
     if cap is not None:
         ds_max = min(ds_max, cap)
         ds = min(ds, ds_max)
-    basis = real_basis(harmonics, n_samples)
-    s_far = system.at(Z=Z_far, Omega=Om)
     if start is not None and int(start.info.get("subharmonic", 1)) != 1:
         raise ValueError("start must be a subharmonic-1 orbit (the AM response at the drive frequency)")
-    x0 = _start(s_far, start, basis, 1, Om)
-    br = trace_orbits(system, "Z", (Z_near, Z_far), x0, Z_far, basis, 1, Omega=Om, direction=-1,
-                      ds=ds, ds_max=ds_max, max_points=max_points, stability=stability,
-                      contact_gap=contact_gap, progress=progress, tol=tol)
+    basis = real_basis(harmonics, n_samples)
     L = length_scale(system)
-    obs = np.array([orbit_observables(o, L) for o in br.orbits]).reshape(-1, 4)
-    obs[:, 1] = _unwrap(obs[:, 1])  # continuous along the branch (the first value in [-90, 270))
-    folds, fold_obs = [], {}
-    for (z, x), b in zip(br.info["fold_states"], [b for b in br.bifurcations if b.kind == "fold"]):
-        o = _orbit_at(system.at(Z=z, Omega=Om), basis, x, "none")
-        fold_obs[b.index] = (z, orbit_observables(o, L))
-        folds.append((z, fold_obs[b.index][1][0]))
-    bifs = [(b.kind, b.value, fold_obs[b.index][1][0] if b.kind == "fold" and b.index in fold_obs
-             else float(np.interp(b.value, *_sorted_pair(br.values, obs[:, 0], b.index))))
-            for b in br.bifurcations]
-    ctx = _PathContext(system, Om, basis, stability, br, obs, fold_obs, L)
+    opts = dict(ds=ds, ds_max=ds_max, max_points=max_points, stability=stability, contact_gap=contact_gap,
+                progress=progress, tol=tol)
+
+    def trace(z0, x0, direction):
+        return trace_orbits(system, "Z", (Z_near, Z_far), x0, z0, basis, 1, Omega=Om, direction=direction,
+                            **opts)
+
+    branches = [trace(Z_far, _start(system.at(Z=Z_far, Omega=Om), start, basis, 1, Om), -1)]
+    ctx = _PathContext(system, Om, basis, stability, branches, L, (Z_near, Z_far))
     app, last = sweep_path(ctx, "approach")
+    if app.end == "no stable state" and not singular_law(system.at(Z=Z_near, Omega=Om)):
+        br1 = _near_branch(system, Om, basis, Z_near, ctx, trace)
+        if br1 is not None:
+            branches.append(br1)
+            ctx = _PathContext(system, Om, basis, stability, branches, L, (Z_near, Z_far))
+            app, last = sweep_path(ctx, "approach")
     ret, _ = sweep_path(ctx, "retract", start=last)
-    info = {k: br.info[k] for k in ("n_steps", "n_rejected", "newton_iterations", "harmonics", "n_samples")}
-    info.update(force_law=law, Z_far_m=Z_far, Z_near_m=Z_near, contact_gap_m=float(contact_gap)
-                if math.isfinite(contact_gap) else "none")
-    return ApproachCurve(Omega=Om, Z=br.values, amplitude=obs[:, 0], phase=obs[:, 1], min_gap=obs[:, 3],
-                         mean_deflection=obs[:, 2], stable=br.stable, folds=folds, bifurcations=bifs,
-                         approach=app, retract=ret, end_reason=br.end_reason, orbits=br.orbits, info=info)
+    info = {k: sum(b.info[k] for b in branches) for k in ("n_steps", "n_rejected", "newton_iterations")}
+    info.update(harmonics=basis.H, n_samples=basis.N, force_law=law, Z_far_m=Z_far, Z_near_m=Z_near,
+                contact_gap_m=float(contact_gap) if math.isfinite(contact_gap) else "none",
+                n_branches=len(branches), branch_ends=", ".join(b.end_reason for b in branches))
+    obs = ctx.obs
+    return ApproachCurve(Omega=Om, Z=ctx.Z, amplitude=obs[:, 0], phase=obs[:, 1], min_gap=obs[:, 3],
+                         mean_deflection=obs[:, 2], stable=ctx.stable, folds=ctx.folds,
+                         bifurcations=ctx.bifurcations, approach=app, retract=ret,
+                         end_reason=branches[0].end_reason, orbits=ctx.orbits, branch=ctx.branch, info=info)
+
+
+def _near_branch(system, Om, basis, Z_near, ctx, trace):
+    """Branch 1: the orbit nearest the static state at Z_near traced up to Z_far, or None when it
+    cannot be found or is a state of branch 0 already (the same orbit at Z_near)."""
+    try:
+        x1 = _start(system.at(Z=Z_near, Omega=Om), None, basis, 1, Om)
+    except (SolverError, ValueError):
+        return None
+    at_near = [k for k in range(len(ctx.Z)) if abs(ctx.Z[k] - Z_near) <= 1e-12 * abs(Z_near)]
+    scale = max(float(np.max(np.abs(x1))), 1e-300)
+    if any(np.max(np.abs(ctx.orbits[k].info["x"] - x1)) <= 1e-6 * scale for k in at_near):
+        return None
+    try:
+        return trace(Z_near, x1, 1)
+    except SolverError:
+        return None
 
 
 def _sorted_pair(Z, y, i):
@@ -150,16 +172,40 @@ def _sorted_pair(Z, y, i):
 
 
 class _PathContext:
-    """What :func:`sweep_path` needs of a traced branch."""
+    """The traced branches laid end to end (``branch`` the id per point; no segment joins the last
+    point of one to the first of the next), their observables, folds and bifurcations."""
 
-    def __init__(self, system, Omega, basis, stability, br, obs, fold_obs, L):
-        self.system, self.Omega, self.basis, self.stability = system, Omega, basis, stability
-        self.Z, self.stable, self.obs, self.L = np.asarray(br.values), np.asarray(br.stable), obs, L
-        self.orbits, self.end_reason, self.fold_obs = br.orbits, br.end_reason, fold_obs
-        self.bifs = br.bifurcations
+    def __init__(self, system, Omega, basis, stability, branches, L, bounds):
+        self.system, self.Omega, self.basis, self.stability, self.L = system, Omega, basis, stability, L
+        self.bounds = bounds
+        self.Z = np.concatenate([b.values for b in branches])
+        self.stable = np.concatenate([b.stable for b in branches])
+        self.branch = np.concatenate([np.full(len(b), i) for i, b in enumerate(branches)])
+        self.orbits = [o for b in branches for o in b.orbits]
+        self.ends = [b.end_reason for b in branches]
+        obs = [np.array([orbit_observables(o, L) for o in b.orbits]).reshape(-1, 4) for b in branches]
+        for o in obs:
+            o[:, 1] = _unwrap(o[:, 1])  # continuous along each branch (its first value in [0, 360))
+        self.obs = np.concatenate(obs)
+        self.fold_obs, self.folds, self.bifurcations, self.bifs = {}, [], [], []
+        off = 0
+        for b, ob in zip(branches, obs):
+            for (z, x), f in zip(b.info["fold_states"], [f for f in b.bifurcations if f.kind == "fold"]):
+                o = orbit_from_hb(system.at(Z=z, Omega=Omega), basis, 1, x, stability="none")
+                self.fold_obs[off + f.index] = (z, orbit_observables(o, L))
+            for f in b.bifurcations:
+                i = off + f.index
+                a = (self.fold_obs[i][1][0] if f.kind == "fold" and i in self.fold_obs
+                     else float(np.interp(f.value, *_sorted_pair(b.values, ob[:, 0], f.index))))
+                self.bifurcations.append((f.kind, f.value, a))
+                self.bifs.append((f.kind, f.value, i))
+                if f.kind == "fold":
+                    self.folds.append((f.value, a))
+            off += len(b)
+        self.breaks = set(np.nonzero(np.diff(self.branch))[0])  # no segment (k, k + 1) there
 
     def landing(self, k, z):
-        """The converged, stability-checked orbit at Z = z started between branch points k, k+1."""
+        """The converged, stability-checked orbit at Z = z started between points k, k+1."""
         Z = self.Z
         w = (z - Z[k]) / (Z[k + 1] - Z[k])
         xa, xb = self.orbits[k].info["x"], self.orbits[k + 1].info["x"]
@@ -180,21 +226,29 @@ class _PathContext:
         if lo in self.fold_obs:
             z, ob = self.fold_obs[lo]
             return z, ob, "fold"
-        for b in self.bifs:
-            if b.index == lo and b.kind != "fold":
+        for kind, value, idx in self.bifs:
+            if idx == lo and kind != "fold":
                 dz = self.Z[j] - self.Z[i]
-                w = min(max((b.value - self.Z[i]) / dz, 0.0), 1.0) if dz != 0 else 0.0
-                return b.value, tuple((1 - w) * self.obs[i] + w * self.obs[j]), b.kind
+                w = min(max((value - self.Z[i]) / dz, 0.0), 1.0) if dz != 0 else 0.0
+                return value, tuple((1 - w) * self.obs[i] + w * self.obs[j]), kind
         cause = "fold" if (self.Z[j] - self.Z[i]) * d <= 0 else "stability loss"
         return float(self.Z[i]), tuple(self.obs[i]), cause
 
+    def end_at(self, i, d):
+        """Why a sweep moving Z in direction d stops at the end point i of a branch."""
+        target = self.bounds[0] if d < 0 else self.bounds[1]
+        if abs(self.Z[i] - target) <= 1e-9 * (self.bounds[1] - self.bounds[0]):
+            return "range done"
+        reason = self.ends[int(self.branch[i])]
+        return "contact" if reason == "contact" else "branch ended"
+
 
 def _landing_segment(ctx, z, i_dep, step, exclude):
-    """The branch segment (k, k + 1) with both ends stable that brackets Z = z, nearest the
-    departure index i_dep in the traversal direction ``step`` first, then the other way."""
+    """The segment (k, k + 1) with both ends stable that brackets Z = z, nearest the departure
+    index i_dep in the traversal direction ``step`` first, then the other way."""
     Z, st = ctx.Z, ctx.stable
     cands = [k for k in range(len(Z) - 1) if st[k] and st[k + 1] and k not in exclude
-             and (Z[k] - z) * (Z[k + 1] - z) <= 0 and Z[k] != Z[k + 1]]
+             and k not in ctx.breaks and (Z[k] - z) * (Z[k + 1] - z) <= 0 and Z[k] != Z[k + 1]]
     if not cands:
         return None
     ahead = [k for k in cands if (k - i_dep) * step > 0]
@@ -203,11 +257,11 @@ def _landing_segment(ctx, z, i_dep, step, exclude):
 
 
 def sweep_path(ctx, direction, start=None):
-    """The states of a slow sweep along the branch in ``ctx`` (see the module docstring) and
-    where it stopped: (ApproachPath, (index, step) of its last branch point or None).
-    ``direction`` "approach": from the first branch point (Z_far) with Z falling; "retract": from
+    """The states of a slow sweep over the branches of ``ctx`` (see the module docstring) and
+    where it stopped: (ApproachPath, (index, step) of its last point or None).
+    ``direction`` "approach": from the first point (Z_far) with Z falling; "retract": from
     ``start`` = (index, step) of the approach's end with Z rising (None: the approach did not
-    reach Z_near, so there is no retract state: an empty path ending like the approach)."""
+    reach Z_near, so there is no retract state: an empty path ending with "no stable state")."""
     Z, st, obs = ctx.Z, ctx.stable, ctx.obs
     n = len(Z)
     d = -1.0 if direction == "approach" else 1.0
@@ -229,11 +283,8 @@ def sweep_path(ctx, direction, start=None):
     end, used = "branch ended", set()
     for _ in range(4 * n):
         j = i + step
-        if not 0 <= j < n:  # the branch ends here
-            if direction == "retract" or ctx.end_reason == "range done":
-                end = "range done"
-            else:
-                end = "contact" if ctx.end_reason == "contact" else "branch ended"
+        if not 0 <= j < n or min(i, j) in ctx.breaks:  # this branch ends here
+            end = ctx.end_at(i, d)
             break
         if min(i, j) not in ctx.fold_obs and st[j] and (Z[j] - Z[i]) * d > 0:
             add(Z[j], obs[j], True)

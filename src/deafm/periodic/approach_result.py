@@ -104,7 +104,9 @@ class ApproachCurve:
 
     Per branch point: ``Z`` (m), ``amplitude`` (m, first harmonic), ``phase`` (deg, lag behind
     the drive), ``min_gap`` (m), ``mean_deflection`` (m, the zeroth harmonic of the tip),
-    ``stable`` (Floquet). ``folds`` the turning points in Z as (Z, amplitude) pairs (m);
+    ``stable`` (Floquet), ``branch`` the traced branch it belongs to (0: down from Z_far; 1: up
+    from Z_near, when the approach jumped off branch 0, :func:`deafm.periodic.approach.approach_curve`;
+    consecutive points of one branch are neighbours on it). ``folds`` the turning points in Z as (Z, amplitude) pairs (m);
     ``bifurcations`` every located point as (kind, Z, amplitude); ``approach``/``retract`` the
     :class:`ApproachPath` of a slow sweep each way; ``end_reason`` why the branch ended (one of
     :data:`deafm.periodic.results.END_REASONS`: "contact" for "vdw" when an orbit reaches the
@@ -125,6 +127,7 @@ class ApproachCurve:
     retract: ApproachPath
     end_reason: str
     orbits: list = field(default_factory=list)
+    branch: np.ndarray | None = None
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -133,6 +136,9 @@ class ApproachCurve:
         for name in ("Z", "amplitude", "phase", "min_gap", "mean_deflection"):
             setattr(self, name, np.asarray(getattr(self, name), dtype=float))
         self.stable = np.asarray(self.stable, dtype=bool)
+        self.branch = np.zeros(self.Z.shape, int) if self.branch is None else np.asarray(self.branch, int)
+        if self.branch.shape != self.Z.shape:
+            raise ValueError(f"branch must have the shape of Z {self.Z.shape}, got {self.branch.shape}")
         self.folds = [(float(z), float(a)) for z, a in self.folds]
         self.bifurcations = [(str(k), float(z), float(a)) for k, z, a in self.bifurcations]
         check_finite("ApproachCurve", Omega=self.Omega, Z=self.Z, amplitude=self.amplitude,
@@ -151,7 +157,7 @@ class ApproachCurve:
     def to_dict(self) -> dict:
         return {"Omega": self.Omega, "Z_m": self.Z, "amplitude_m": self.amplitude, "phase_deg": self.phase,
                 "min_gap_m": self.min_gap, "mean_deflection_m": self.mean_deflection,
-                "stable": self.stable, "folds": [dict(Z_m=z, amplitude_m=a) for z, a in self.folds],
+                "stable": self.stable, "branch": self.branch, "folds": [dict(Z_m=z, amplitude_m=a) for z, a in self.folds],
                 "bifurcations": [dict(kind=k, Z_m=z, amplitude_m=a) for k, z, a in self.bifurcations],
                 "approach": self.approach.to_dict(), "retract": self.retract.to_dict(),
                 "end_reason": self.end_reason,
@@ -161,6 +167,7 @@ class ApproachCurve:
     def from_dict(cls, d) -> "ApproachCurve":
         return cls(Omega=float(d["Omega"]), Z=d["Z_m"], amplitude=d["amplitude_m"], phase=d["phase_deg"],
                    min_gap=d["min_gap_m"], mean_deflection=d["mean_deflection_m"], stable=d["stable"],
+                   branch=d.get("branch"),
                    folds=[(f["Z_m"], f["amplitude_m"]) for f in d["folds"]],
                    bifurcations=[(b["kind"], b["Z_m"], b["amplitude_m"]) for b in d["bifurcations"]],
                    approach=ApproachPath.from_dict(d["approach"]),
@@ -232,9 +239,15 @@ class ApproachCurve:
         if axes is None:
             _, axes = new_figure(2, 1, figsize=(6.0, 6.0), sharex=True)
         ax_a, ax_p = axes
-        z = self.Z * 1e9
-        _split_plot(ax_a, z, self.amplitude * 1e9, self.stable, label=label, **line_kw)
-        _split_plot(ax_p, z, self.phase, self.stable, label=label, **line_kw)
+        color = line_kw.pop("color", None)
+        for b in np.unique(self.branch):
+            m = self.branch == b
+            z = self.Z[m] * 1e9
+            (ln,) = ax_a.plot([], [], color=color)
+            color = ln.get_color()
+            _split_plot(ax_a, z, self.amplitude[m] * 1e9, self.stable[m], label=label if b == 0 else None,
+                        color=color, **line_kw)
+            _split_plot(ax_p, z, self.phase[m], self.stable[m], color=color, **line_kw)
         for zf, af in self.folds:
             ax_a.plot([zf * 1e9], [af * 1e9], "o", mfc="none", color="k")
         if paths:

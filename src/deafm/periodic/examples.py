@@ -25,6 +25,15 @@ import numpy as np
 __all__ = ["Oscillator", "TipOscillator"]
 
 
+def _check_reals(obj, names):
+    """ValueError naming the first field of ``names`` that is not a finite real number."""
+    for f in names:
+        v = getattr(obj, f)
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
+                or not math.isfinite(v):
+            raise ValueError(f"{f} must be a finite real number, got {v!r}")
+
+
 @dataclass(frozen=True)
 class Oscillator:
     c: float = 0.0
@@ -41,11 +50,7 @@ class Oscillator:
     singular: bool = True
 
     def __post_init__(self):
-        for f in ("c", "k", "gamma", "alpha", "F", "eps", "Omega", "Z", "Y"):
-            v = getattr(self, f)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
-                    or not math.isfinite(v):
-                raise ValueError(f"{f} must be a finite real number, got {v!r}")
+        _check_reals(self, ("c", "k", "gamma", "alpha", "F", "eps", "Omega", "Z", "Y"))
 
     def at(self, **changes):
         return dataclasses.replace(self, **changes)
@@ -100,11 +105,7 @@ class TipOscillator:
     n: int = 1
 
     def __post_init__(self):
-        for f in ("c", "k", "F", "h", "s", "Omega", "Z"):
-            v = getattr(self, f)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) \
-                    or not math.isfinite(v):
-                raise ValueError(f"{f} must be a finite real number, got {v!r}")
+        _check_reals(self, ("c", "k", "F", "h", "s", "Omega", "Z"))
 
     def at(self, **changes):
         return dataclasses.replace(self, **changes)

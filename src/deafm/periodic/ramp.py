@@ -1,12 +1,12 @@
 """Amplitude and phase per drive period of a time history under a slow Z ramp, and its jumps.
 
 The time-domain counterpart of an approach curve (:mod:`.approach`): integrate the model while
-Z moves linearly and slowly (``simulate(..., Z_ramp=(Z_start, Z_end))``), then fit, over each
-drive period T = 2 pi / Omega (Eq. 41), the tip signal by least squares with
-a_0 + a cos(Omega t) + b sin(Omega t): the first-harmonic amplitude hypot(a, b), the phase lag
-atan2(b, a) behind cos(Omega t) (degrees, in [-90, 270) like :func:`.approach.orbit_observables`)
-and the mean a_0. A jump of the slow sweep is a run of periods over which the amplitude changes by
-more than a threshold per period (the slow drift of the stable state changes it far less).
+Z moves linearly and slowly (``simulate(..., Z_ramp=(Z_start, Z_end))``), sampled uniformly with a
+whole number of samples per drive period T = 2 pi / Omega (Eq. 41), then take over each period the
+first harmonic of the tip signal (:func:`deafm.observables.first_harmonic`): the amplitude |X_1|,
+the phase lag behind cos(Omega t) (degrees, in [0, 360)) and the mean. A jump of the slow sweep is a
+run of periods over which the amplitude changes by more than a threshold per period (the slow drift
+of the stable state changes it far less).
 """
 
 from __future__ import annotations
@@ -15,15 +15,17 @@ import math
 
 import numpy as np
 
+from deafm.observables import first_harmonic
 from deafm.periodic.approach_result import Jump
 
 __all__ = ["per_period", "ramp_jumps"]
 
 
 def per_period(t, tip, Omega, Z, *, t_min=0.0) -> dict:
-    """Per full drive period from ``t_min``: ``t`` (window centre), ``Z`` (mean over the window),
-    ``amplitude``, ``phase`` (deg), ``mean`` -- ndarrays. ``t`` nondimensional (increasing), ``tip``
-    the tip signal, ``Z`` an array like ``t`` or a callable Z(t). At least 8 samples per period."""
+    """Per full drive period from the first sample at or after ``t_min``: ``t`` (window centre),
+    ``Z`` (mean over the window), ``amplitude``, ``phase`` (deg), ``mean`` -- ndarrays. ``t``
+    nondimensional, uniform, with a whole number (>= 8) of samples per period 2 pi / Omega;
+    ``tip`` the tip signal; ``Z`` an array like ``t`` or a callable Z(t)."""
     t = np.asarray(t, dtype=float)
     y = np.asarray(tip, dtype=float)
     if t.ndim != 1 or y.shape != t.shape or t.size < 2 or not np.all(np.diff(t) > 0):
@@ -33,36 +35,34 @@ def per_period(t, tip, Omega, Z, *, t_min=0.0) -> dict:
     z = np.asarray(Z(t) if callable(Z) else Z, dtype=float)
     if z.shape != t.shape:
         raise ValueError(f"Z must be a callable or an array of the shape of t {t.shape}, got {z.shape}")
+    dt = float(t[-1] - t[0]) / (t.size - 1)
+    if np.max(np.abs(np.diff(t) - dt)) > 1e-9 * max(dt, abs(t[-1])):
+        raise ValueError("t must be uniformly spaced (e.g. simulate(..., t_eval=n) with n points)")
     T = 2.0 * math.pi / Omega
-    t0 = max(float(t_min), float(t[0]))
-    n_per = int(math.floor((t[-1] - t0) / T + 1e-9))
+    m = T / dt
+    if abs(m - round(m)) > 1e-6 * m or round(m) < 8:
+        raise ValueError(f"the sampling must hold a whole number >= 8 of samples per drive period; "
+                         f"T / dt = {m!r}")
+    m = int(round(m))
+    i0 = int(np.searchsorted(t, t_min - 1e-9 * dt))
+    n_per = (t.size - i0) // m
     if n_per < 1:
-        raise ValueError(f"the history from t_min = {t0!r} to {t[-1]!r} holds no full drive period T = {T!r}")
+        raise ValueError(f"the history from t_min = {t_min!r} to {t[-1]!r} holds no full drive period T = {T!r}")
     out = {k: np.empty(n_per) for k in ("t", "Z", "amplitude", "phase", "mean")}
-    edges = t0 + T * np.arange(n_per + 1)
-    idx = np.searchsorted(t, edges)
     for k in range(n_per):
-        sl = slice(idx[k], idx[k + 1])
-        tk = t[sl]
-        if tk.size < 8:
-            raise ValueError(f"period {k} holds {tk.size} samples; at least 8 per drive period are needed")
-        A = np.column_stack([np.ones_like(tk), np.cos(Omega * tk), np.sin(Omega * tk)])
-        (a0, a, b), *_ = np.linalg.lstsq(A, y[sl], rcond=None)
-        lag = math.degrees(math.atan2(b, a))
-        out["t"][k] = 0.5 * (edges[k] + edges[k + 1])
+        sl = slice(i0 + k * m, i0 + (k + 1) * m)
+        out["mean"][k], out["amplitude"][k], out["phase"][k] = first_harmonic(t[sl], y[sl], Omega)
+        out["t"][k] = float(t[sl][0]) + 0.5 * T
         out["Z"][k] = float(np.mean(z[sl]))
-        out["amplitude"][k] = math.hypot(a, b)
-        out["phase"][k] = (lag + 90.0) % 360.0 - 90.0
-        out["mean"][k] = a0
     return out
 
 
 def ramp_jumps(Z, amplitude, min_step, *, settle=10) -> list:
     """The jumps of a per-period amplitude record: runs of consecutive periods whose amplitude
     changes by more than ``min_step`` each, runs fewer than ``settle`` periods apart merged into one
-    (the ringing of the transient after a jump). Each is a :class:`Jump` at the Z of the largest
-    change in it (the midpoint of its two periods), from the amplitude before it to the one after
-    it (cause "ramp")."""
+    (the ringing of the transient after a jump). Each is a :class:`Jump` (cause "ramp") from the
+    amplitude before it to the one ``settle`` periods after it (or at the record's end), located at
+    the Z where the amplitude first crosses half-way between the two (linear between periods)."""
     Z = np.asarray(Z, dtype=float)
     A = np.asarray(amplitude, dtype=float)
     if Z.shape != A.shape or Z.ndim != 1:
@@ -73,13 +73,18 @@ def ramp_jumps(Z, amplitude, min_step, *, settle=10) -> list:
         raise ValueError(f"settle must be an integer number of periods >= 1, got {settle!r}")
     dA = np.diff(A)
     big = np.nonzero(np.abs(dA) > min_step)[0]
-    jumps, groups = [], []
+    groups = []
     for k in big:
         if groups and k - groups[-1][-1] <= settle:
             groups[-1].append(k)
         else:
             groups.append([k])
+    jumps = []
     for g in groups:
-        m = g[int(np.argmax(np.abs(dA[g])))]
-        jumps.append(Jump(0.5 * float(Z[m] + Z[m + 1]), float(A[g[0]]), float(A[g[-1] + 1]), "ramp"))
+        a0, a1 = float(A[g[0]]), float(A[min(g[-1] + 1 + settle, A.size - 1)])
+        half = 0.5 * (a0 + a1)
+        s = np.sign(a1 - a0)
+        k = g[0] + int(np.argmax((A[g[0]:] - half) * s >= 0))  # first period past half-way
+        w = (half - A[k - 1]) / (A[k] - A[k - 1]) if A[k] != A[k - 1] else 1.0
+        jumps.append(Jump(float(Z[k - 1] + w * (Z[k] - Z[k - 1])), a0, a1, "ramp"))
     return jumps
