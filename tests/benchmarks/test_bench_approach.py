@@ -13,20 +13,19 @@ from deafm import presets
 from deafm_fe import BeamFE
 from deafm_rom import ROM
 
-P = presets.tapping()
 Z = (20e-9, 2e-9)
 OPTS = dict(harmonics=9, max_points=80, ds=1.0 / 80, ds_max=1.0 / 80)
 
 
 def test_rom_approach(benchmark):
-    rom = ROM(P, n_modes=1)
+    rom = ROM(presets.tapping(), n_modes=1)
     ac = benchmark.pedantic(lambda: rom.approach_curve(Z, **OPTS), rounds=3, iterations=1)
     assert len(ac) == 80
     assert benchmark.stats.stats.mean < 1.0
 
 
 def test_fe_approach(benchmark):
-    fe = BeamFE(P, n_elements=16)
+    fe = BeamFE(presets.tapping(), n_elements=16)
     ac = benchmark.pedantic(lambda: fe.approach_curve(Z, **OPTS), rounds=1, iterations=1)
     assert len(ac) == 80
     assert benchmark.stats.stats.mean < 20.0
