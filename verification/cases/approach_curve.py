@@ -78,8 +78,8 @@ def run(ctx):
     curves = {}
     for law in ("dmt", "vdw"):
         with ctx.timer(f"ROM approach curves ({law})"):
-            curves[("ROM 1", law)] = ROM(p.replace(force_law=law)).approach_curve(WINDOW, harmonics=H, ds_max=step)
-    c, a0 = curves[("ROM 1", "dmt")], p.a0
+            curves[("ROM 1 mode", law)] = ROM(p.replace(force_law=law)).approach_curve(WINDOW, harmonics=H, ds_max=step)
+    c, a0 = curves[("ROM 1 mode", "dmt")], p.a0
     zA, aA = _fold(c)
     app, ret = c.approach, c.retract
     landed = np.nonzero(app.jump)[0]
@@ -99,7 +99,7 @@ def run(ctx):
                   basis="consistency", source="the retract path from Z_near on the stuck branch",
                   note=f"at Z = 2.5 nm: {a_app * 1e9:.3f} nm approaching, {a_ret * 1e9:.4f} nm retracting; "
                        "the pull-off (adhesion 18 nN against the 0.17 N/m lever) lies beyond the window's top"))
-    v = curves[("ROM 1", "vdw")]
+    v = curves[("ROM 1 mode", "vdw")]
     zv = _fold(v)[0]
     res.add(holds("ROM vdw: the approach ends at the fold (jump to contact, the law singular past it)",
                   v.approach.end == "no stable state" and len(v.folds) == 1 and v.info["n_branches"] == 1,
@@ -112,19 +112,19 @@ def run(ctx):
     if not ctx.quick:
         BeamFE = ctx.fe_class()
         with ctx.timer("ROM 2 modes approach curve"):
-            curves[("ROM 2", "dmt")] = ROM(p, n_modes=2).approach_curve(WINDOW, harmonics=H, ds_max=0.05)
+            curves[("ROM 2 modes", "dmt")] = ROM(p, n_modes=2).approach_curve(WINDOW, harmonics=H, ds_max=0.05)
         with ctx.timer(f"FE approach curve ({N_FE} elements)"):
             curves[("FE", "vdw")] = BeamFE(p.replace(force_law="vdw"), N_FE).approach_curve(
                 FE_WINDOW, harmonics=7, ds_max=0.1)
         fe = curves[("FE", "vdw")]
         zF = _fold(fe)[0]
-        for label, key, tol in (("2 modes", ("ROM 2", "dmt"), 2e-3), ("1 mode", ("ROM 1", "dmt"), 2e-2)):
+        for label, key, tol in (("2 modes", ("ROM 2 modes", "dmt"), 2e-3), ("1 mode", ("ROM 1 mode", "dmt"), 2e-2)):
             res.add(close(f"ROM ({label}) vs FE: jump-in fold location", _fold(curves[key])[0], zF, rtol=tol,
                           units="m", basis="cross-model", source=f"FE, {N_FE} elements, H = 7 ('vdw': the same "
                           "orbit out of contact)",
                           note="the ROM's modal truncation of the static lift and the tip stiffness; 2 modes "
                                "resolve it to ~4e-4, 1 mode to ~1e-2"))
-        r2 = curves[("ROM 2", "dmt")]
+        r2 = curves[("ROM 2 modes", "dmt")]
         b0 = (r2.branch == 0) & r2.stable
         f0 = fe.stable & (np.arange(len(fe)) < np.argmin(fe.Z))
         za = 2.5e-9
@@ -177,8 +177,8 @@ def _figure(ctx, curves):
 
     fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     for (m, law), c in curves.items():
-        c.plot(axes, label=f"{m}{' modes' if m.startswith('ROM 2') else ''}, {law}")
+        c.plot(axes, label=f"{m}, {law}")
     axes[0].legend(fontsize=7)
     axes[0].set_yscale("log")
-    finish(ctx, fig, "approach", "Approach curves at presets.tapping(): amplitude and phase lag vs Z "
-                                 "(solid stable, dashed unstable; arrows: the jumps of a slow approach)")
+    finish(ctx, fig, "approach", "presets.tapping(): amplitude and phase lag vs Z (solid stable, dashed "
+                                 "unstable, arrows: slow-approach jumps)")
