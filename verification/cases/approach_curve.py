@@ -146,7 +146,7 @@ def run(ctx):
                             f"{(zv - z_c) * 1e9:.4f} nm must be below one amplitude relaxation time 2 / c of the ramp "
                             f"({relax * 1e9:.3f} nm); a jump before the fold would fail"))
         res.text.append(f"FE ({N_FE} elements) fold at {zF * 1e9:.4f} nm; ROM 2 modes "
-                        f"{_fold(curves[('ROM 2', 'dmt')])[0] * 1e9:.4f} nm, 1 mode {zA * 1e9:.4f} nm.")
+                        f"{_fold(curves[('ROM 2 modes', 'dmt')])[0] * 1e9:.4f} nm, 1 mode {zA * 1e9:.4f} nm.")
     res.tables.append({"title": "Jump-in folds and jumps (nm)",
                        "columns": ["model", "law", "fold Z", "fold amplitude", "approach jumps", "branches", "end"],
                        "rows": [[m, law, _fold(cv)[0] * 1e9, _fold(cv)[1] * 1e9,
