@@ -27,7 +27,8 @@ from ..checks import close, holds, within
 from ._common import finish
 
 ID = "approach-curve"
-TITLE = "AM approach curves: amplitude and phase vs Z, jump into contact and bistability (ROM 1-2 modes, FE), ramp vs fold"
+TITLE = ("AM approach curves: amplitude and phase vs Z, jump into contact and bistability (ROM 1-2 modes, FE), "
+         "ramp vs fold")
 ORDER = 158
 COST = lambda quick: 3.0 if quick else 30.0  # rough run time (s), quick / full
 WINDOW = (3e-9, 1.5e-9)  # the jump into contact lies near 1.95 nm
@@ -128,8 +129,11 @@ def run(ctx):
         b0 = (r2.branch == 0) & r2.stable
         f0 = fe.stable & (np.arange(len(fe)) < np.argmin(fe.Z))
         za = 2.5e-9
-        amp = (np.interp(za, r2.Z[b0][::-1], r2.amplitude[b0][::-1]), np.interp(za, fe.Z[f0][::-1], fe.amplitude[f0][::-1]))
-        ph = (np.interp(za, r2.Z[b0][::-1], r2.phase[b0][::-1]), np.interp(za, fe.Z[f0][::-1], fe.phase[f0][::-1]))
+        def at(c, m, y):  # a stable, Z-monotone part of a branch interpolated to za
+            return float(np.interp(za, c.Z[m][::-1], y[m][::-1]))
+
+        amp = (at(r2, b0, r2.amplitude), at(fe, f0, fe.amplitude))
+        ph = (at(r2, b0, r2.phase), at(fe, f0, fe.phase))
         err = max(abs(amp[0] / amp[1] - 1), abs(ph[0] - ph[1]) / 90.0)
         res.add(close("ROM (2 modes) vs FE: amplitude and phase at Z = 2.5 nm", err, 0.0, atol=2e-2,
                       basis="cross-model", source=f"FE, {N_FE} elements, branch points interpolated to Z",

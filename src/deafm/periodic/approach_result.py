@@ -106,7 +106,8 @@ class ApproachCurve:
     the drive), ``min_gap`` (m), ``mean_deflection`` (m, the zeroth harmonic of the tip),
     ``stable`` (Floquet), ``branch`` the traced branch it belongs to (0: down from Z_far; 1: up
     from Z_near, when the approach jumped off branch 0, :func:`deafm.periodic.approach.approach_curve`;
-    consecutive points of one branch are neighbours on it). ``folds`` the turning points in Z as (Z, amplitude) pairs (m);
+    consecutive points of one branch are neighbours on it). ``folds`` the turning points in Z as
+    (Z, amplitude) pairs (m);
     ``bifurcations`` every located point as (kind, Z, amplitude); ``approach``/``retract`` the
     :class:`ApproachPath` of a slow sweep each way; ``end_reason`` why the branch ended (one of
     :data:`deafm.periodic.results.END_REASONS`: "contact" for "vdw" when an orbit reaches the
@@ -157,7 +158,8 @@ class ApproachCurve:
     def to_dict(self) -> dict:
         return {"Omega": self.Omega, "Z_m": self.Z, "amplitude_m": self.amplitude, "phase_deg": self.phase,
                 "min_gap_m": self.min_gap, "mean_deflection_m": self.mean_deflection,
-                "stable": self.stable, "branch": self.branch, "folds": [dict(Z_m=z, amplitude_m=a) for z, a in self.folds],
+                "stable": self.stable, "branch": self.branch,
+                "folds": [dict(Z_m=z, amplitude_m=a) for z, a in self.folds],
                 "bifurcations": [dict(kind=k, Z_m=z, amplitude_m=a) for k, z, a in self.bifurcations],
                 "approach": self.approach.to_dict(), "retract": self.retract.to_dict(),
                 "end_reason": self.end_reason,
