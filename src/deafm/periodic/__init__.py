@@ -12,9 +12,13 @@ The engine works on the protocol of :mod:`.protocol` (``n``, ``residual``, ``tan
 * :mod:`.floquet`   -- multipliers -> stability verdict and crossing kind;
 * :mod:`.branches`  -- pseudo-arclength continuation of HB orbits, bifurcations, branch switching;
 * :mod:`.chart`     -- stability (Ince-Strutt) chart of the static equilibrium;
+* :mod:`.approach`  -- AM approach curves: the orbit continued in Z, approach/retract paths;
+* :mod:`.approach_result` -- ``ApproachCurve``, ``ApproachPath``, ``Jump``;
+* :mod:`.ramp`      -- first harmonic per drive period of a Z-ramp history, and its jumps;
 * :mod:`.api`       -- the verbs the models delegate to;
 * :mod:`.results`   -- ``PeriodicOrbit``, ``Branch``, ``Bifurcation``, ``StabilityChart``;
-* :mod:`.examples`  -- Duffing and Mathieu oscillators satisfying the protocol (test cases).
+* :mod:`.examples`  -- Duffing and Mathieu oscillators and a tip oscillator satisfying the protocol
+  (test cases).
 """
 
 from .results import Bifurcation, Branch, PeriodicOrbit, StabilityChart
