@@ -7,6 +7,9 @@ Subcommands (all take --preset, --set KEY=VALUE, --json, --plot FILE, --n-modes,
 * ``static``       -- equilibrium, linearised frequencies and the Delta(Z) curve with its folds.
 * ``backbone``     -- Eq. 39, frequency versus amplitude.
 * ``frc``          -- Eq. 46 frequency response (corrected, or ``--printed``), jumps.
+* ``frequency-shift`` -- FM-AFM Delta f against Z at fixed tip amplitudes, with the first-order formula.
+
+
 * ``approach``     -- AM approach curve: amplitude, phase, min gap against Z, folds, approach/retract.
 
 ``--json`` prints SI values (metres, seconds, Hz: the unit ends the key, ``tip_m``, ``t_s``,
@@ -367,6 +370,13 @@ def _chart(args) -> int:
     return run_chart(args, rom, rom.coefficients.omega0, _header(rom))
 
 
+def _fmshift(args) -> int:
+    from deafm.periodic.cli import run_fmshift
+
+    rom = _rom(args)
+    return run_fmshift(args, rom, _header(rom))
+
+
 def _approach(args) -> int:
     from deafm.periodic.cli import run_approach
 
@@ -462,6 +472,14 @@ def register(subparsers) -> None:
     _common(p)
     add_chart_args(p)
     p.set_defaults(func=_chart)
+
+    from deafm.periodic.cli import add_fmshift_args
+
+    p = sub.add_parser("frequency-shift", help="FM-AFM frequency shift against Z at fixed tip amplitudes, "
+                                               "with the first-order formula")
+    _common(p)
+    add_fmshift_args(p)
+    p.set_defaults(func=_fmshift)
 
     from deafm.periodic.cli import add_approach_args
 
