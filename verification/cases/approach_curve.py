@@ -116,12 +116,12 @@ def run(ctx):
             curves[("ROM 2 modes", "dmt")] = ROM(p, n_modes=2).approach_curve(WINDOW, harmonics=H, ds_max=0.05)
         with ctx.timer(f"FE approach curve ({N_FE} elements)"):
             curves[("FE", "vdw")] = BeamFE(p.replace(force_law="vdw"), N_FE).approach_curve(
-                FE_WINDOW, harmonics=7, ds_max=0.1)
+                FE_WINDOW, harmonics=5, ds_max=0.1)  # H = 7 moves the fold by < 1e-12
         fe = curves[("FE", "vdw")]
         zF = _fold(fe)[0]
         for label, key, tol in (("2 modes", ("ROM 2 modes", "dmt"), 2e-3), ("1 mode", ("ROM 1 mode", "dmt"), 2e-2)):
             res.add(close(f"ROM ({label}) vs FE: jump-in fold location", _fold(curves[key])[0], zF, rtol=tol,
-                          units="m", basis="cross-model", source=f"FE, {N_FE} elements, H = 7 ('vdw': the same "
+                          units="m", basis="cross-model", source=f"FE, {N_FE} elements, H = 5 ('vdw': the same "
                           "orbit out of contact)",
                           note="the ROM's modal truncation of the static lift and the tip stiffness; 2 modes "
                                "resolve it to ~4e-4, 1 mode to ~1e-2"))
