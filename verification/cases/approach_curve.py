@@ -30,7 +30,7 @@ ID = "approach-curve"
 TITLE = ("AM approach curves: amplitude and phase vs Z, jump into contact and bistability (ROM 1-2 modes, FE), "
          "ramp vs fold")
 ORDER = 158
-COST = lambda quick: 3.0 if quick else 30.0  # rough run time (s), quick / full
+COST = lambda quick: 2.0 if quick else 9.0  # rough run time (s), quick / full (measured 1.7 and 8.5 s)
 WINDOW = (3e-9, 1.5e-9)  # the jump into contact lies near 1.95 nm
 Z_FREE = 60e-9  # the preset's Z: far from the sample
 N_FE = 16
