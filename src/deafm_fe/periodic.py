@@ -82,6 +82,18 @@ class FESystem:
         return self._u_static.copy()
 
 
+def _residual_dZ(self, u, u_t=None, u_tt=None, t: float = 0.0):
+    """dR/dZ (Z nondimensional) at fixed u: Z enters only the tip force F(g), g = Z - y_b(t) - w(1),
+    subtracted at the tip DOF, so dR/dZ = -F'(g) e_tip = (dF/dw1) e_tip (:meth:`BeamSystem.tip_terms`)."""
+    r = np.zeros(self.n)
+    if self.system.has_tip:
+        r[self.system.tip] = self.system.tip_terms(np.asarray(u, dtype=float), float(t))[2]
+    return r
+
+
+FESystem.residual_dZ = _residual_dZ
+
+
 # -- the verbs of BeamFE (beam.py delegates here) -----------------------------------------------
 
 def periodic_orbit(fe, Omega, **options):
@@ -101,6 +113,14 @@ def continuation(fe, parameter, value_range, **options):
     from deafm.periodic.api import continuation as run
 
     return run(FESystem(fe.system), parameter, value_range, **options)
+
+
+def approach_curve(fe, Z, **options):
+    """:func:`deafm.periodic.approach.approach_curve` on the FE beam: the AM approach curve over
+    ``Z`` = (Z_far, Z_near) or an array of separations (m) at the beam's drive and Omega."""
+    from deafm.periodic.approach import approach_curve as run
+
+    return run(FESystem(fe.system), Z, **options)
 
 
 def stability_chart(fe, *, Omega, phi_ac, **options):

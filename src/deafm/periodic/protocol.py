@@ -32,6 +32,10 @@ Optional, for exactness: ``residual_Omega(u, u_t, u_tt, t) -> (n,)``, the deriva
 at fixed u, u_t, u_tt and phase Omega t, where the residual depends on Omega beyond the phase (a
 base drive's load Omega^2 Y cos(Omega t)); harmonic balance adds it to dRhat/dOmega.
 
+Optional, for continuation in Z: ``residual_dZ(u, u_t, u_tt, t) -> (n,)``, the exact dR/dZ at fixed
+u with Z nondimensional (Eq. 18; and ``residual_dZ_batch(U, U_t, U_tt, t) -> (N, n)``); without it
+the tracer differences the residual in Z.
+
 Optional, for speed: ``residual_batch(U, U_t, U_tt, t)`` and ``tangents_batch(...)`` evaluating N
 samples at once ((N, n) and three (N, n, n) arrays), used through :func:`residuals_at` /
 :func:`tangents_at`.
