@@ -332,14 +332,17 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=
 class _Solution:
     """solve_ivp's solution of one or several segments joined (restarts at the DMT kink)."""
 
-    def __init__(self):
+    def __init__(self, ny):
+        self.ny = ny
         self.t, self.y = np.empty(0), None
         self.nfev = self.njev = self.nlu = 0
         self.status, self.message, self.kinks = 0, "", 0
         self.t_events, self.y_events = [np.empty(0), np.empty(0)], [np.empty((0,)), np.empty((0,))]
 
     def add(self, sol, first):
-        t, y = sol.t, sol.y
+        # a segment between two kinks may hold no t_eval point: scipy then gives empty lists
+        t = np.asarray(sol.t, dtype=float)
+        y = np.asarray(sol.y, dtype=float).reshape(self.ny, t.size)
         if not first and self.t.size and t.size and t[0] <= self.t[-1]:
             t, y = t[1:], y[:, 1:]  # the restart point is the previous segment's last
         self.t = np.concatenate([self.t, t])
@@ -363,8 +366,8 @@ def _integrate(rom, fun, jac, events, y0, t_end, opt, drive):
         return drive(t)[0] - p @ y[:n] - a0
 
     kink.terminal = True
-    out = _Solution()
     t0, y = 0.0, np.asarray(y0, dtype=float)
+    out = _Solution(y.size)
     direction = -1 if kink(t0, y) >= 0 else 1
     sided = events[1].sided
     first = True

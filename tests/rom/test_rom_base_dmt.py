@@ -225,3 +225,18 @@ def test_rom_lift_matches_the_shared_law(law):
         got = rom.lift(w1)
         for k in range(4):
             assert got[k] == pytest.approx(float(lift_f(nd, w1, k)), rel=1e-12)
+
+
+def test_dmt_ramp_with_sparse_output_keeps_segments_without_output_points():
+    """A segment between two kinks that holds no t_eval point used to crash the join (scipy gives
+    empty lists there); 7 output points over 3 tapping periods with several kinks."""
+    import numpy as np
+
+    from deafm import presets
+    from deafm_rom import ROM
+
+    p = presets.tapping()
+    T = 2 * np.pi / p.Omega
+    tr = ROM(p, 1).simulate(3 * T, Z_ramp=(3e-9, 1.0e-9), t_eval=np.linspace(0, 3 * T, 7))
+    assert tr.status == 0 and tr.t.size == 7
+    assert tr.info["kinks"] >= 2 and tr.gap.min() < 0  # it did go through contact
