@@ -1,10 +1,13 @@
-"""``deafm verify [--quick] [--only ID ...] [--out DIR] [--jobs N] [--baseline FILE]``.
+"""``deafm verify [--quick] [--only ID ...] [--out DIR] [--jobs N | --dask local [--jobs N] |
+--scheduler ADDRESS] [--baseline FILE]``.
 
 Runs the verification cases, writes ``DIR/index.html``, ``DIR/results.json`` and the figures, prints
 progress on stderr and returns a non-zero exit code when a check fails, a case raises, a case does
 not produce a check it declares, a module of deafm / deafm_rom / deafm_fe fails to import, or (with
 ``--baseline``) a value drifted beyond its tolerance from the earlier results.json. The verdict
-line counts the checks by basis (independent, cross-model, consistency).
+line counts the checks by basis (independent, cross-model, consistency). The cases run on the
+executors of the sweeps (:mod:`deafm.sweeps.executors`): ``--jobs N`` local worker processes, or
+Dask; the report is the same, but for its timings, whatever the executor and the job count.
 
 Under faults (:mod:`verification.outdir`): the baseline is read and its structure checked before
 anything runs; the report is built in a sibling staging folder and swapped in at the end, so
@@ -36,6 +39,10 @@ def register(subparsers) -> None:
                    "(default: ./verification-report)")
     p.add_argument("--jobs", type=int, default=min(os.cpu_count() or 1, 4), metavar="N",
                    help="run cases in N worker processes (default: the number of CPUs, at most 4)")
+    ex = p.add_mutually_exclusive_group()
+    ex.add_argument("--dask", metavar="local", help="run the cases on a Dask LocalCluster of --jobs workers")
+    ex.add_argument("--scheduler", metavar="ADDRESS", help="run the cases on a running Dask cluster, "
+                    "e.g. tcp://host:8786 (its workers need deafm installed)")
     p.add_argument("--baseline", metavar="FILE", default=None, type=input_file("baseline results.json"),
                    help="earlier results.json: flag checks whose value drifted beyond tolerance")
     p.add_argument("--list", action="store_true", help="list the case ids and exit")
@@ -44,7 +51,7 @@ def register(subparsers) -> None:
 
 def main(args) -> int:
     from . import baseline as bl
-    from .registry import case_ids, import_failures, load_case, run_cases
+    from .registry import case_executor, case_ids, import_failures, load_case, run_cases
     from .outdir import OutputFolder
     from .report import build_results, failed, headline, write_report
 
@@ -59,16 +66,21 @@ def main(args) -> int:
         load_case(cid)  # ValueError naming the unknown id and the known ones
     base = bl.load_baseline(args.baseline) if args.baseline else None  # schema and structure, now
     out = Path(args.out)
+    dask, scheduler = getattr(args, "dask", None), getattr(args, "scheduler", None)
+    executor = None
     try:
         with OutputFolder(out) as folder:
+            executor = case_executor(args.jobs, len(ids), dask, scheduler)
+            where = f"{executor.n_workers} job(s)" if executor.name == "processes" else \
+                f"{executor.n_workers} Dask worker(s)"
             print(f"deafm verify: {len(ids)} cases, {'quick' if args.quick else 'full'} variant, "
-                  f"{args.jobs} job(s), output in {out}", file=sys.stderr, flush=True)
+                  f"{where}, output in {out}", file=sys.stderr, flush=True)
             t0 = time.perf_counter()
             # a module of deafm_* that fails to import fails the run; checked in a thread meanwhile
             broken: dict = {}
             probe = threading.Thread(target=lambda: broken.update(import_failures()), daemon=True)
             probe.start()
-            cases = run_cases(ids, folder.staging, quick=args.quick, jobs=args.jobs)
+            cases = run_cases(ids, folder.staging, quick=args.quick, executor=executor)
             probe.join()
             wall = time.perf_counter() - t0
             results = build_results(cases, quick=args.quick, wall_time=wall, jobs=args.jobs,
@@ -82,6 +94,9 @@ def main(args) -> int:
     except KeyboardInterrupt:
         print(f"deafm verify: interrupted; {out} is left as it was before the run", file=sys.stderr)
         return 130
+    finally:
+        if executor is not None:
+            executor.close()
     page = out / "index.html"
     s = results["summary"]
     b = results.get("baseline") or {}

@@ -14,21 +14,24 @@ A case is a module in :mod:`verification.cases` with
   of itself unseen).
 
 Adding a case is adding a file. With ``DEAFM_VERIFY_STRICT_FP=1`` in the environment the cases run
-under ``np.errstate(all="raise")`` with RuntimeWarning as an error (what the test suite does). :func:`run_cases` runs the selection in ``jobs`` spawned worker processes
-(spawned, single-threaded BLAS, SIGINT left to the parent, which kills them at once), catches what a case raises (status 'error', traceback kept) and times each case.
+under ``np.errstate(all="raise")`` with RuntimeWarning as an error (what the test suite does).
+:func:`run_cases` runs the selection on an executor of :mod:`deafm.sweeps.executors` -- the one the
+sweeps use: ``jobs`` spawned worker processes by default (single-threaded BLAS, SIGINT left to the
+parent, which kills them at once), or a Dask cluster -- longest first, catches what a case raises
+(status 'error', traceback kept) and times each case. The workers send their figures back with
+their results and only this process writes files, so that the report is the same wherever the
+cases ran and no worker writes after an interrupt.
 """
 
 from __future__ import annotations
 
 import importlib
-import multiprocessing as mp
 import os
 import pkgutil
 import sys
 import time
 import traceback
 import warnings
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -36,22 +39,23 @@ import numpy as np
 
 from .checks import CaseResult
 
-_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-
-__all__ = ["Context", "case_ids", "load_case", "expected_checks", "import_failures", "run_case", "run_cases"]
+__all__ = ["Context", "case_ids", "load_case", "expected_checks", "import_failures", "run_case", "case_task",
+           "case_executor", "run_cases"]
 
 
 class Context:
     """What a case gets: the output folder, the quick flag, figure saving and timers.
 
     The models are imported plainly: a model that fails to import makes the case raise (status
-    'error'), it never turns part of a case into a note."""
+    'error'), it never turns part of a case into a note. With ``out_dir=None`` the figures are kept
+    in :attr:`files` ({name: PNG bytes}) for the caller to write (what the workers do)."""
 
     def __init__(self, case_id: str, out_dir, quick: bool = False):
         self.case_id = case_id
-        self.out_dir = Path(out_dir)
+        self.out_dir = None if out_dir is None else Path(out_dir)
         self.quick = bool(quick)
         self.result = CaseResult(id=case_id, quick=self.quick)
+        self.files: dict[str, bytes] = {}
 
     def rom_class(self):
         from deafm_rom.rom import ROM
@@ -64,18 +68,22 @@ class Context:
         return BeamFE
 
     def save_figure(self, fig, name: str) -> str:
-        """Save ``fig`` as ``<case>-<name>.png`` in the output folder (atomically) and record it."""
+        """Save ``fig`` as ``<case>-<name>.png`` in the output folder (atomically; or in
+        :attr:`files` when there is none) and record it."""
         import io
 
         import matplotlib.pyplot as plt
-
-        from deafm.io import atomic_write_bytes
 
         fname = f"{self.case_id}-{name}.png"
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=90)
         plt.close(fig)
-        atomic_write_bytes(self.out_dir / fname, buf.getvalue())
+        if self.out_dir is None:
+            self.files[fname] = buf.getvalue()
+        else:
+            from deafm.io import atomic_write_bytes
+
+            atomic_write_bytes(self.out_dir / fname, buf.getvalue())
         self.result.figures.append(fname)
         return fname
 
@@ -168,14 +176,29 @@ def import_failures(packages=("deafm", "deafm_rom", "deafm_fe")) -> dict[str, st
     return out
 
 
-def run_case(case_id: str, out_dir, quick: bool = False) -> dict:
-    """Run one case and return its CaseResult as a dict (picklable, for the process pool)."""
+def _strict_from_env() -> bool:
+    return os.environ.get("DEAFM_VERIFY_STRICT_FP") == "1"
+
+
+def run_case(case_id: str, out_dir, quick: bool = False, strict: bool | None = None) -> dict:
+    """Run one case, write its figures into ``out_dir`` and return its CaseResult as a dict.
+    ``strict``: the floating-point discipline (default: ``DEAFM_VERIFY_STRICT_FP=1``)."""
+    from deafm.io import atomic_write_bytes
+
+    res, files = case_task(case_id, quick, _strict_from_env() if strict is None else strict)
+    for fname, data in files.items():
+        atomic_write_bytes(Path(out_dir) / fname, data)
+    return res
+
+
+def case_task(case_id: str, quick: bool, strict: bool) -> tuple[dict, dict]:
+    """One case as an executor task: ``(CaseResult as a dict, {figure name: PNG bytes})``, all
+    picklable; nothing is written (the caller writes the figures)."""
     import matplotlib
 
     matplotlib.use("Agg")
     mod = load_case(case_id)
-    ctx = Context(case_id, out_dir, quick)
-    strict = os.environ.get("DEAFM_VERIFY_STRICT_FP") == "1"
+    ctx = Context(case_id, None, quick)
     ctx.result.title = getattr(mod, "TITLE", "")
     t0 = time.perf_counter()
     try:
@@ -200,7 +223,7 @@ def run_case(case_id: str, out_dir, quick: bool = False) -> dict:
             res.status, res.error = "error", str(exc)
     if not res.title:
         res.title = getattr(mod, "TITLE", "")
-    return res.as_dict()
+    return res.as_dict(), {f: ctx.files[f] for f in res.figures if f in ctx.files}
 
 
 def case_cost(case_id: str, quick: bool) -> float:
@@ -210,36 +233,31 @@ def case_cost(case_id: str, quick: bool) -> float:
     return float(cost(quick) if callable(cost) else cost)
 
 
-def _worker_init() -> None:
-    """Workers ignore SIGINT: the parent decides (Ctrl-C reaches the whole process group) and
-    kills them (:func:`_kill_pool`), so no worker finishes its case and writes after an interrupt."""
-    import signal
+def case_executor(jobs: int, n_cases: int | None = None, dask: str | None = None,
+                  scheduler: str | None = None):
+    """The executor for ``deafm verify``: ``jobs`` local worker processes (at most one per case;
+    isolated even for one job), or a Dask ``LocalCluster`` (``dask="local"``, ``jobs`` workers) or
+    running scheduler (``scheduler=ADDRESS``) -- :func:`deafm.sweeps.executors.make_executor`."""
+    from deafm.sweeps.executors import MODELS, make_executor
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _kill_pool(pool) -> None:
-    """Kill the pool's worker processes at once and wait (briefly) until they are gone."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())  # no public handle on them
-    for proc in procs:
-        try:
-            proc.kill()
-        except (OSError, ValueError):
-            pass
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        try:
-            proc.join(1.0)
-        except (OSError, ValueError, AssertionError):
-            pass
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    n = jobs if n_cases is None else max(1, min(jobs, n_cases))
+    return make_executor(n, dask, scheduler, serial_for_one=False, preload=(MODELS, __name__))
 
 
-def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, isolate: bool = True) -> list[dict]:
-    """Run the cases ``ids`` (in that order in the result), ``jobs`` worker processes at a time
-    (``isolate=False``: all in this process, one after the other).
+def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, isolate: bool = True,
+              executor=None) -> list[dict]:
+    """Run the cases ``ids`` (in that order in the result) on ``executor`` (any executor of
+    :mod:`deafm.sweeps.executors`; the caller closes it), or by default on ``jobs`` worker
+    processes (``isolate=False``: all in this process, one after the other). The figures are
+    written into ``out_dir`` here, as each case's result arrives.
 
     ``progress(i, n, result_dict)`` is called as each case finishes (default: a line on stderr).
     """
+    from deafm.io import atomic_write_bytes
+    from deafm.sweeps.executors import SerialExecutor
+
     ids = list(ids)
     for cid in ids:
         load_case(cid)  # unknown ids fail before anything runs
@@ -247,41 +265,31 @@ def run_cases(ids, out_dir, quick: bool = False, jobs: int = 1, progress=None, i
         def progress(i, n, r):
             ok = f"{r['n_passed']}/{r['n_checks']} checks" if r["status"] == "ok" else r["status"].upper()
             print(f"[{i}/{n}] {r['id']:<20s} {ok:<16s} {r['elapsed']:6.2f} s", file=sys.stderr, flush=True)
-    results: dict[str, dict] = {}
-    n = len(ids)
-    if jobs < 1:
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
-    if not isolate:
-        for i, cid in enumerate(ids, 1):
-            results[cid] = run_case(cid, out_dir, quick)
-            progress(i, n, results[cid])
-        return [results[cid] for cid in ids]
-    # Worker processes are spawned with single-threaded BLAS: the models make many tiny dense
-    # solves, for which OpenBLAS threads only contend (a FE static curve: 4.9 s threaded vs
-    # 0.65 s single-threaded on this 2-core machine under load).
-    saved = {k: os.environ.get(k) for k in _THREAD_VARS}
-    os.environ.update({k: "1" for k in _THREAD_VARS})  # inherited by the workers (started lazily)
+    n = len(ids)
+    own = executor is None
+    if own:
+        # worker processes run single-threaded BLAS: the models make many tiny dense solves, for
+        # which OpenBLAS threads only contend (a FE static curve: 4.9 s threaded vs 0.65 s
+        # single-threaded on this 2-core machine under load)
+        executor = case_executor(jobs, n) if isolate else SerialExecutor()
+    # longest first (a case's COST, its rough run time in seconds): the workers then end with the
+    # short cases instead of waiting on a long one started last (list scheduling)
+    order = sorted(ids, key=lambda cid: -case_cost(cid, quick))
+    strict = _strict_from_env()
+    results: dict[str, dict] = {}
     try:
-
-        pool = ProcessPoolExecutor(max_workers=min(int(jobs), n) or 1, mp_context=mp.get_context("spawn"),
-                                   initializer=_worker_init)
-        try:
-            # longest first (a case's COST, its rough run time in seconds): the pool then ends with
-            # the short cases instead of waiting on a long one started last (list scheduling)
-            order = sorted(ids, key=lambda cid: -case_cost(cid, quick))
-            futures = {pool.submit(run_case, cid, str(out_dir), quick): cid for cid in order}
-            for i, fut in enumerate(as_completed(futures), 1):
-                cid = futures[fut]
-                results[cid] = fut.result()
-                progress(i, n, results[cid])
-        except BaseException:  # KeyboardInterrupt above all: stop the workers now, not after their case
-            _kill_pool(pool)
-            raise
-        pool.shutdown()
+        it = executor.imap(case_task, [(cid, bool(quick), strict) for cid in order])
+        for i, (k, (res, files)) in enumerate(it, 1):
+            for fname, data in files.items():
+                atomic_write_bytes(Path(out_dir) / fname, data)
+            results[order[k]] = res
+            progress(i, n, res)
+    except BaseException:  # KeyboardInterrupt above all: stop the workers now, not after their case
+        executor.kill()
+        raise
     finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+        if own:
+            executor.close()
     return [results[cid] for cid in ids]

@@ -1,74 +1,245 @@
-"""Where sweep points run: in this process, in local worker processes, or on a Dask cluster.
+"""Where tasks run: in this process, in local worker processes, or on a Dask cluster.
 
-Every executor has ``n_workers``, ``submit_all(fn, jobs)`` -- an iterator over the results of
-``fn(*args)`` for each ``args`` in ``jobs``, in the order they finish -- and ``close()``; the sweep
-engine stores each result as it arrives and sorts by point index, so the executor and the worker
-count never change the Dataset.
+The sweep engine (:mod:`.engine`) and ``deafm verify`` (``verification.registry``) run on the same
+executors. A task is a picklable top-level callable and a tuple of picklable arguments; every
+executor has
 
-* :class:`SerialExecutor` -- this process, one point after the other (``--jobs 1``).
-* :class:`ProcessExecutor` -- ``jobs`` spawned worker processes (``--jobs N``), BLAS pinned to one
-  thread in each (:func:`deafm.threads.pin_threads`).
+* ``n_workers`` and ``name``;
+* ``imap(fn, jobs)`` -- start ``fn(*args)`` for every ``args`` of ``jobs``, in that order (a caller
+  that knows the costs puts the longest first), and yield ``(k, result)`` as each one finishes,
+  ``k`` the position of ``args`` in ``jobs``. An exception raised by ``fn`` is raised here. Leaving
+  the iteration early -- an exception or Ctrl-C in the caller, ``close()`` on the iterator --
+  stops what is still running (:meth:`kill`);
+* ``submit_all(fn, jobs)`` -- the results alone, in the order they finish;
+* ``start()`` -- start the workers now rather than on first use; ``kill()`` -- stop every task now;
+  ``close()``; and the context-manager protocol (``with ProcessExecutor(2) as ex: ...``).
+
+Callers sort what comes back by ``k`` (the sweep by point index, verify by case id), so neither
+the executor nor the worker count can change their output.
+
+* :class:`SerialExecutor` -- this process, one task after the other (``--jobs 1`` of a sweep).
+* :class:`ProcessExecutor` -- ``jobs`` spawned worker processes (``--jobs N``), started once and
+  kept: BLAS/OpenMP at one thread (environment at spawn and :func:`deafm.threads.pin_threads`),
+  SIGINT ignored (the parent decides and kills them), the model packages imported once at start.
 * :class:`DaskExecutor` -- Dask ``distributed``: an existing cluster (``--scheduler ADDRESS``) or a
   ``LocalCluster`` of worker processes with one thread each (``--dask local``). Optional extra
   ``deafm[dask]``. The workers need this package installed, not a shared file system: results
-  come back to the client, which writes the journal.
+  come back to the client, which writes every file.
 """
 
 from __future__ import annotations
 
 import os
+import time
+from contextlib import contextmanager
 
-__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor"]
+__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "THREAD_VARS"]
+
+# the thread-count variables of OpenBLAS, OpenMP and MKL, set to 1 in the environment of spawned
+# workers, so that a BLAS loaded after start-up is single-threaded from its first call too
+THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+MODELS = "models"  # preload token: every model of the deafm.models entry-point group
 
 
-class SerialExecutor:
+class _Base:
     n_workers = 1
-    name = "serial"
+    name = "base"
 
     def submit_all(self, fn, jobs):
-        for args in jobs:
-            yield fn(*args)
+        for _, res in self.imap(fn, jobs):
+            yield res
+
+    def start(self):
+        return self
+
+    def kill(self):
+        pass
 
     def close(self):
         pass
 
+    def __enter__(self):
+        return self.start()
 
-def _init_worker():
+    def __exit__(self, *exc):
+        self.close()
+
+
+class SerialExecutor(_Base):
+    """This process, one task after the other, in the order given."""
+
+    name = "serial"
+
+    def imap(self, fn, jobs):
+        for k, args in enumerate(jobs):
+            yield k, fn(*args)
+
+
+def _preload(names) -> None:
+    """Import the modules ``names`` (``MODELS``: every registered model class). A warm-up only: a
+    module that fails to import here is left alone, and fails the task that needs it with its own
+    message (a worker that died of it would take every task down with it)."""
+    import importlib
+
+    for name in names:
+        try:
+            if name == MODELS:
+                from .models import load_model, model_names
+
+                for m in model_names():
+                    try:
+                        load_model(m)
+                    except Exception:  # noqa: BLE001 - see the docstring
+                        pass
+            else:
+                importlib.import_module(name)
+        except Exception:  # noqa: BLE001 - see the docstring
+            pass
+
+
+def _init_worker(preload=()) -> None:
+    """A worker's start: SIGINT ignored (Ctrl-C reaches the whole process group; the parent kills
+    the workers), the modules of ``preload`` imported, every loaded BLAS pinned to one thread."""
+    import signal
+
     from ..threads import pin_threads
 
-    pin_threads()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _preload(preload)
+    pin_threads()  # after the imports: the BLAS libraries they loaded are pinned too
 
 
-class ProcessExecutor:
-    """A pool of ``jobs`` spawned processes (spawn: no state inherited from the parent)."""
+def _worker_pid(hold: float) -> int:
+    time.sleep(hold)
+    return os.getpid()
+
+
+@contextmanager
+def _thread_env(enabled: bool):
+    """The thread variables at 1 in os.environ for the block (spawned children copy the
+    environment when they start), restored afterwards."""
+    if not enabled:
+        yield
+        return
+    saved = {k: os.environ.get(k) for k in THREAD_VARS}
+    os.environ.update({k: "1" for k in THREAD_VARS})
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _kill_pool(pool) -> None:
+    """Kill the pool's worker processes at once and wait (briefly) until they are gone."""
+    kill = getattr(pool, "kill_workers", None)  # Python >= 3.14
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # older: no public handle
+    if kill is not None:
+        try:
+            kill()
+        except (OSError, ValueError, RuntimeError):
+            pass
+    for proc in procs:
+        try:
+            proc.kill()
+        except (OSError, ValueError, AttributeError):
+            pass
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        try:
+            proc.join(1.0)
+        except (OSError, ValueError, AssertionError):
+            pass
+
+
+class ProcessExecutor(_Base):
+    """A pool of ``jobs`` spawned worker processes (spawn: no state inherited from the parent),
+    started once (:meth:`start`, or on first use) and reused by every :meth:`imap` until
+    :meth:`close`. ``preload``: modules each worker imports when it starts (default: the
+    registered model packages), so that no task pays for them. ``pin_blas``: workers run with
+    BLAS/OpenMP at one thread (the default; False leaves their environment alone)."""
 
     name = "processes"
 
-    def __init__(self, jobs: int):
+    def __init__(self, jobs: int, preload=(MODELS,), pin_blas: bool = True):
         if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
             raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+        if isinstance(preload, str) or not all(isinstance(p, str) for p in preload):
+            raise ValueError(f"preload must be a sequence of module names, got {preload!r}")
         self.n_workers = jobs
+        self.preload = tuple(preload)
+        self.pin_blas = bool(pin_blas)
+        self.startup_seconds = None  # wall time of the last start(), workers ready
         self._pool = None
 
-    def submit_all(self, fn, jobs):
+    def _ensure_pool(self):
         import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures import ProcessPoolExecutor
 
         if self._pool is None:
-            self._pool = ProcessPoolExecutor(self.n_workers, mp_context=mp.get_context("spawn"),
-                                             initializer=_init_worker)
-        futures = [self._pool.submit(fn, *args) for args in jobs]
+            with _thread_env(self.pin_blas):
+                self._pool = ProcessPoolExecutor(self.n_workers, mp_context=mp.get_context("spawn"),
+                                                 initializer=_init_worker, initargs=(self.preload,))
+        return self._pool
+
+    def start(self, timeout: float = 300.0):
+        """Start every worker now and return once each has run its start-up (imports done)."""
+        from concurrent.futures import wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        if self._pool is not None:
+            return self
+        t0 = time.perf_counter()
+        pool = self._ensure_pool()
+        seen = set()
+        try:
+            while len(seen) < self.n_workers:
+                if time.perf_counter() - t0 > timeout:
+                    raise RuntimeError(f"{len(seen)} of {self.n_workers} worker processes started in {timeout} s")
+                # n tasks at once make the pool spawn its n workers; each holds its worker a little,
+                # so a worker that is ready cannot answer for one that is still importing
+                with _thread_env(self.pin_blas):
+                    futs = [pool.submit(_worker_pid, 0.02) for _ in range(self.n_workers)]
+                wait(futs)
+                seen.update(f.result() for f in futs)
+        except BrokenProcessPool as exc:
+            self.kill()
+            raise RuntimeError(f"a worker process failed to start (preload {self.preload!r}): {exc}") from None
+        except BaseException:
+            self.kill()
+            raise
+        self.startup_seconds = time.perf_counter() - t0
+        return self
+
+    def imap(self, fn, jobs):
+        from concurrent.futures import as_completed
+
+        pool = self._ensure_pool()
+        with _thread_env(self.pin_blas):  # the pool spawns its workers as tasks come in
+            futures = {pool.submit(fn, *args): k for k, args in enumerate(jobs)}
+        finished = False
         try:
             for fut in as_completed(futures):
-                yield fut.result()
+                yield futures[fut], fut.result()
+            finished = True
         finally:
-            for fut in futures:
-                fut.cancel()
+            if not finished:  # Ctrl-C, an error, or the caller stopped iterating: stop the workers now
+                self.kill()
+
+    def kill(self):
+        """Kill the workers at once (running tasks are lost); the next use starts a fresh pool."""
+        if self._pool is not None:
+            pool, self._pool = self._pool, None
+            _kill_pool(pool)
 
     def close(self):
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
+            pool, self._pool = self._pool, None
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _import_distributed():
@@ -79,17 +250,20 @@ def _import_distributed():
     return distributed
 
 
-class DaskExecutor:
+class DaskExecutor(_Base):
     """Dask ``distributed``: ``DaskExecutor(address)`` connects to a running scheduler;
     ``DaskExecutor(n_workers=N)`` starts a ``LocalCluster`` of N worker processes, one thread each,
-    and stops it on :meth:`close`. ``client=`` uses an existing ``distributed.Client``."""
+    and stops it on :meth:`close`. ``client=`` uses an existing ``distributed.Client``. Every worker
+    is pinned to one BLAS thread and imports ``preload`` (default: the model packages) at start."""
 
     name = "dask"
 
-    def __init__(self, address: str | None = None, n_workers: int | None = None, client=None):
+    def __init__(self, address: str | None = None, n_workers: int | None = None, client=None,
+                 preload=(MODELS,)):
         distributed = _import_distributed()
         self._cluster = None
         self._own_client = client is None
+        self._futures = []
         if client is not None:
             self.client = client
         elif address:
@@ -104,22 +278,39 @@ class DaskExecutor:
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
                 raise ValueError(f"n_workers must be an integer >= 1, got {n_workers!r}")
             self._cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                     dashboard_address=None)
+                                                     dashboard_address=None, env={k: "1" for k in THREAD_VARS})
             self.client = distributed.Client(self._cluster)
-        self.client.run(_init_worker)  # pin the BLAS pools of every worker to one thread
+        self.client.run(_dask_worker_init, tuple(preload))
         self.n_workers = max(1, len(self.client.scheduler_info().get("workers", {})))
 
-    def submit_all(self, fn, jobs):
+    def imap(self, fn, jobs):
         distributed = _import_distributed()
-        futures = [self.client.submit(fn, *args, pure=False) for args in jobs]
-        ac = distributed.as_completed(futures)
+        futures = {}
+        for k, args in enumerate(jobs):
+            futures[self.client.submit(fn, *args, pure=False)] = k
+        self._futures = list(futures)
+        finished = False
         try:
-            for fut in ac:
+            for fut in distributed.as_completed(list(futures)):
                 res = fut.result()
+                k = futures[fut]
                 fut.release()
-                yield res
+                yield k, res
+            finished = True
         finally:
-            self.client.cancel([f for f in futures if not f.done()])
+            if not finished:
+                self.kill()
+            self._futures = []
+
+    def kill(self):
+        """Cancel every task of the running :meth:`imap` (a task already on a worker runs to its end
+        there; its result is dropped)."""
+        pending = [f for f in self._futures if not f.done()]
+        if pending:
+            try:
+                self.client.cancel(pending, force=True)
+            except Exception:  # noqa: BLE001 - a client already closing has nothing left to cancel
+                pass
 
     def close(self):
         if self._own_client:
@@ -129,20 +320,30 @@ class DaskExecutor:
             self._cluster = None
 
 
-def make_executor(jobs: int | None = None, dask: str | None = None, scheduler: str | None = None):
+def _dask_worker_init(preload=()) -> None:
+    """On every Dask worker: the modules of ``preload`` imported, BLAS pinned to one thread (the
+    worker's own threads and signals belong to Dask: nothing else is changed)."""
+    from ..threads import pin_threads
+
+    _preload(preload)
+    pin_threads()
+
+
+def make_executor(jobs: int | None = None, dask: str | None = None, scheduler: str | None = None,
+                  serial_for_one: bool = True, preload=(MODELS,)):
     """The executor of the command-line options: ``--scheduler ADDRESS`` (a running Dask
     cluster), ``--dask local`` (a LocalCluster of ``jobs`` or cpu-count workers), or ``--jobs N``
-    local processes (serial for N = 1, the default)."""
+    local processes (for N = 1, the default, this process unless ``serial_for_one`` is False)."""
     if scheduler is not None and dask is not None:
         raise ValueError("give either --scheduler ADDRESS or --dask local, not both")
     if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     if scheduler is not None:
-        return DaskExecutor(address=scheduler)
+        return DaskExecutor(address=scheduler, preload=preload)
     if dask is not None:
         if dask != "local":
             raise ValueError(f"--dask takes 'local' (a LocalCluster), got {dask!r}; for a running cluster use --scheduler ADDRESS")
-        return DaskExecutor(n_workers=jobs)
-    if jobs is None or jobs == 1:
+        return DaskExecutor(n_workers=jobs, preload=preload)
+    if (jobs is None or jobs == 1) and serial_for_one:
         return SerialExecutor()
-    return ProcessExecutor(jobs)
+    return ProcessExecutor(jobs or 1, preload=preload)
