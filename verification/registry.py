@@ -203,9 +203,11 @@ def case_task(case_id: str, quick: bool, strict: bool) -> tuple[dict, dict]:
     t0 = time.perf_counter()
     try:
         fn = getattr(mod, "quick", None) if quick else None
-        with np.errstate(**({"all": "raise"} if strict else {})), warnings.catch_warnings():
-            if strict:  # the test suite's floating-point discipline (tests/conftest.py), in the workers too
-                warnings.simplefilter("error", RuntimeWarning)
+        # strict: the test suite's floating-point discipline (tests/conftest.py), in the workers too;
+        # otherwise numpy's defaults, whatever the calling process set: the same in every executor
+        fp = {"all": "raise"} if strict else {"divide": "warn", "over": "warn", "invalid": "warn", "under": "ignore"}
+        with np.errstate(**fp), warnings.catch_warnings():
+            warnings.simplefilter("error" if strict else "default", RuntimeWarning)
             res = (fn or mod.run)(ctx)
         if res is None:
             res = ctx.result

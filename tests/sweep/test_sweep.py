@@ -161,6 +161,13 @@ def test_dask_localcluster_equals_local_processes_bitwise():
         pids = dx.client.run(os.getpid)
         assert len(set(pids.values())) == 2 and os.getpid() not in pids.values()  # real worker processes
         das = sweep("equilibrium", grid, model="fe", executor=dx, progress=None)
+        # the executor layer itself: (position, result) pairs, a task's error raised, BLAS pinned
+        import operator
+
+        assert dict(dx.imap(operator.add, [(k, 10 * k) for k in range(6)])) == {k: 11 * k for k in range(6)}
+        with pytest.raises(ZeroDivisionError):
+            list(dx.imap(operator.truediv, [(1.0, 1.0), (1.0, 0.0)]))
+        assert set(dx.client.run(os.environ.get, "OPENBLAS_NUM_THREADS").values()) == {"1"}
     finally:
         dx.close()
     assert bitwise_equal(loc, das)
