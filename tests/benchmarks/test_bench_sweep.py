@@ -1,15 +1,23 @@
 """Sweep engine and FE scale benchmarks of issue 10 (``pytest tests/benchmarks --benchmark-only``).
 
-* ``test_fe_sweep_two_workers``: a 64-point FE simulate sweep (16 elements) on 1 and 2 local
-  worker processes; the speed-up (bar: >= 1.8 on a 2-core machine) in extra_info.
-* ``test_dask_overhead_per_point``: 64 cheap points (ROM equilibrium) on a 1-worker Dask
-  LocalCluster against the same points in this process: the per-point overhead.
+* ``test_fe_sweep_two_workers``: the 64-point FE sweep (task ``simulate``, t_end = 1, W0 = 1e-4,
+  16 elements, phi_dc 0..140 V x Z 50..85 nm, 8 x 8) on 1 and 2 local worker processes, as a user
+  runs it (journal and netCDF file written). Each side gets a started pool (workers spawned, model
+  packages imported: :meth:`ProcessExecutor.start`) and one warm-up sweep of one simulate point per
+  worker; then the same 64 points are timed, 1 and 2 workers alternating, twice each, best of two.
+  The speed-up (bar: >= 1.8 on 2 cores) is in extra_info with where the rest goes: the points' own
+  time (their ``elapsed`` in the journal), the wait at the end, the start-up (not timed), the
+  journal write and the machine's own ceiling for two processes at the time of the run.
+* ``test_dask_overhead_per_point``: the same worker count (2) through local processes and a Dask
+  LocalCluster: a trivial task (``operator.add``, 400 tasks: the round trip) and the real one (32
+  of the FE points above through the sweep engine); the added wall time per point.
 * ``test_fe_step_scale``: the generalized-alpha step at 1024, 8192, 65536 and 10^5 elements in the
   default environment (BLAS threads as the user has them), with the single-threaded kernels of
   :mod:`deafm.threads` and without them (the "before"); growth factors and bytes per element.
 """
 
 import json
+import operator
 import os
 import subprocess
 import sys
@@ -18,22 +26,34 @@ from pathlib import Path
 
 import pytest
 
-from deafm.sweeps import DaskExecutor, ProcessExecutor, SerialExecutor, sweep
+from deafm.sweeps import DaskExecutor, ProcessExecutor, run_sweep
+from deafm.sweeps.journal import Journal, journal_dir
 
 FE_GRID = {"phi_dc": "0:140:8", "Z": "50e-9:85e-9:8"}
 FE_OPTS = {"t_end": 1.0}
+FE_MODEL = {"n_elements": 16}
 
 
-def _timed_fe_sweep(jobs):
-    ex = ProcessExecutor(jobs)
-    try:
-        sweep("equilibrium", {"phi_dc": [0.0, 1.0]}, model="fe", executor=ex, progress=None)  # start the workers
-        t0 = time.perf_counter()
-        ds = sweep("simulate", FE_GRID, model="fe", model_options={"n_elements": 16}, options=FE_OPTS,
-                   executor=ex, progress=None)
-        return time.perf_counter() - t0, ds
-    finally:
-        ex.close()
+def _fe_sweep(ex, out, grid=FE_GRID):
+    t0 = time.perf_counter()
+    ds, stats = run_sweep("simulate", grid, model="fe", model_options=FE_MODEL, options=FE_OPTS, executor=ex,
+                          out=out, progress=None)
+    return time.perf_counter() - t0, ds, stats
+
+
+def _point_seconds(out, n):
+    """The points' own wall time in the workers (model built, task run), from the journal."""
+    j = Journal.open(journal_dir(out))
+    return [j.read(i)["elapsed"] for i in range(n)]
+
+
+def _started(n):
+    ex = ProcessExecutor(n).start()
+    # one simulate point per worker first: the FE transient path's lazy imports and first calls
+    warm = {"phi_dc": [float(k) for k in range(n)]}
+    run_sweep("simulate", warm, model="fe", model_options=FE_MODEL, options={"t_end": 0.05}, executor=ex,
+              progress=None)
+    return ex
 
 
 _SOLO = """
@@ -42,6 +62,7 @@ from deafm import presets
 from deafm_fe import BeamFE
 from deafm.threads import pin_threads
 pin_threads()
+BeamFE(presets.paper(), 16).simulate(0.05, W0=1e-4)
 t = time.perf_counter()
 for phi in range(0, 80, 10):
     BeamFE(presets.paper(phi_dc=float(phi)), 16).simulate(1.0, W0=1e-4)
@@ -62,40 +83,81 @@ def _machine_ceiling():
     return 2.0 * alone / pair
 
 
-def test_fe_sweep_two_workers(benchmark):
-    def run():
-        t1, d1 = _timed_fe_sweep(1)
-        t2, d2 = _timed_fe_sweep(2)
-        return t1, t2, d1, d2
+def test_fe_sweep_two_workers(benchmark, tmp_path):
+    pools = {1: _started(1), 2: _started(2)}
+    rounds = {1: [], 2: []}
+    data = {}
 
-    t1, t2, d1, d2 = benchmark.pedantic(run, rounds=1, iterations=1)
+    def run():
+        for r in range(2):
+            for n in (1, 2):
+                out = tmp_path / f"w{n}-r{r}.nc"
+                wall, ds, stats = _fe_sweep(pools[n], out)
+                rounds[n].append(wall)
+                data[n, r] = (ds, _point_seconds(out, stats.n_points))
+
+    try:
+        benchmark.pedantic(run, rounds=1, iterations=1)
+    finally:
+        startup = {n: pools[n].startup_seconds for n in pools}
+        for ex in pools.values():
+            ex.close()
+    t1, t2 = min(rounds[1]), min(rounds[2])
+    r2 = rounds[2].index(t2)
+    work2 = sum(data[2, r2][1])  # the points' own time on 2 workers
+    work1 = sum(data[1, rounds[1].index(t1)][1])
     ceiling = _machine_ceiling()
-    benchmark.extra_info.update(seconds_1_worker=t1, seconds_2_workers=t2, speedup=t1 / t2, n_points=64,
-                                machine_ceiling=ceiling, load_average=os.getloadavg())
-    assert d1.identical(d2) and (d1.status == "ok").all()
+    benchmark.extra_info.update(
+        n_points=64, task="simulate t_end=1 W0=1e-4", n_elements=16, seconds_1_worker=t1, seconds_2_workers=t2,
+        all_rounds={str(n): v for n, v in rounds.items()}, speedup=t1 / t2, machine_ceiling=ceiling,
+        speedup_over_ceiling=(t1 / t2) / ceiling,
+        points_seconds_1_worker=work1, points_seconds_2_workers=work2,
+        # wall time on 2 workers beyond an even split of the points' own time: the wait for the
+        # last point, dispatch, results, journal, the netCDF file
+        overhead_2_workers=t2 - work2 / 2, overhead_1_worker=t1 - work1,
+        startup_seconds=startup, load_average=os.getloadavg())
+    ref = data[1, 0][0]
+    for (n, r), (ds, _) in data.items():
+        assert ds.identical(ref) and (ds.status == "ok").all(), (n, r)
     assert t1 / t2 >= 1.8
 
 
-def test_dask_overhead_per_point(benchmark):
+def test_dask_overhead_per_point(benchmark, tmp_path):
     pytest.importorskip("distributed")
-    grid = {"phi_dc": "0:63:64"}
+    n_workers = 2
+    trivial = [(k, k) for k in range(400)]
+    grid = {"phi_dc": "0:140:4", "Z": "50e-9:85e-9:8"}  # 32 of the FE points
+
+    def timed(ex):
+        list(ex.imap(operator.add, trivial[:8]))  # warm
+        t0 = time.perf_counter()
+        assert len(list(ex.imap(operator.add, trivial))) == len(trivial)
+        tt = time.perf_counter() - t0
+        _fe_sweep(ex, None, {"phi_dc": [0.0, 1.0]})  # warm: one simulate per worker
+        tr, ds, _ = _fe_sweep(ex, None, grid)
+        return tt, tr, ds
 
     def run():
-        t0 = time.perf_counter()
-        sweep("equilibrium", grid, model="rom", executor=SerialExecutor(), progress=None)
-        ts = time.perf_counter() - t0
-        dx = DaskExecutor(n_workers=1)
+        px = ProcessExecutor(n_workers).start()
         try:
-            sweep("equilibrium", {"phi_dc": [0.5]}, model="rom", executor=dx, progress=None)  # warm the worker
-            t0 = time.perf_counter()
-            sweep("equilibrium", grid, model="rom", executor=dx, progress=None)
-            td = time.perf_counter() - t0
+            p = timed(px)
+        finally:
+            px.close()
+        dx = DaskExecutor(n_workers=n_workers)
+        try:
+            d = timed(dx)
         finally:
             dx.close()
-        return ts, td
+        return p, d
 
-    ts, td = benchmark.pedantic(run, rounds=1, iterations=1)
-    benchmark.extra_info.update(serial_seconds=ts, dask_seconds=td, overhead_per_point=(td - ts) / 64)
+    (pt, pr, pds), (dt, dr, dds) = benchmark.pedantic(run, rounds=1, iterations=1)
+    benchmark.extra_info.update(
+        n_workers=n_workers, trivial_tasks=len(trivial), trivial_seconds_processes=pt, trivial_seconds_dask=dt,
+        trivial_per_task_processes=pt / len(trivial), trivial_per_task_dask=dt / len(trivial),
+        real_points=32, real_seconds_processes=pr, real_seconds_dask=dr,
+        dask_overhead_per_point_trivial=(dt - pt) / len(trivial), dask_overhead_per_point_real=(dr - pr) / 32,
+        load_average=os.getloadavg())
+    assert pds.identical(dds)
 
 
 def test_fe_step_scale(benchmark):

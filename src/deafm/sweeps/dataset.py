@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["assemble", "write", "load", "ENGINE", "versions"]
+__all__ = ["assemble", "write", "load", "warm_writer", "ENGINE", "versions"]
 
 ENGINE = "h5netcdf"
 
@@ -94,6 +94,20 @@ def assemble(grid, outputs: dict, records: dict, attrs: dict):
             if d not in coords:
                 coords[d] = ((d,), np.arange(1, size + 1, dtype=np.int64))
     return xr.Dataset(variables, coords=coords, attrs=attrs)
+
+
+def warm_writer() -> None:
+    """Import what the first :func:`write` of a process needs -- h5py and h5netcdf, and
+    ``dask.distributed`` where dask is installed (xarray's writer asks dask which scheduler is
+    active, which imports it: ~0.4 s of a 2-core machine when idle, 0.9 s loaded) -- so that a
+    sweep can do it while its points run instead of after the last one."""
+    import importlib
+
+    for name in ("xarray", "h5py", "h5netcdf", "dask.distributed"):
+        try:
+            importlib.import_module(name)
+        except Exception:  # noqa: BLE001 - a warm-up only: write() reports what is missing
+            pass
 
 
 def write(ds, path) -> Path:

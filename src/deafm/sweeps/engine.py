@@ -138,6 +138,12 @@ def run_sweep(task, grid, base=None, model="rom", executor=None, options=None, m
 
         ex = SerialExecutor()
     computed = failed = 0
+    warm = None
+    if out is not None and todo:  # the file writer's imports while the points run, not after them
+        import threading
+
+        warm = threading.Thread(target=_ds.warm_writer, name="deafm-sweep-warm-writer", daemon=True)
+        warm.start()
     try:
         if todo:
             for rec in ex.submit_all(run_point, ((job, i, g.point(i)) for i in todo)):
@@ -150,6 +156,8 @@ def run_sweep(task, grid, base=None, model="rom", executor=None, options=None, m
     finally:
         if own:
             ex.close()
+    if warm is not None:
+        warm.join()
     ds = _ds.assemble(g, outputs, records, attrs)
     if out is not None:
         _ds.write(ds, out)

@@ -284,16 +284,21 @@ class DaskExecutor(_Base):
         self.n_workers = max(1, len(self.client.scheduler_info().get("workers", {})))
 
     def imap(self, fn, jobs):
+        import functools
+
         distributed = _import_distributed()
-        futures = {}
-        for k, args in enumerate(jobs):
-            futures[self.client.submit(fn, *args, pure=False)] = k
-        self._futures = list(futures)
+        jobs = [tuple(a) for a in jobs]
+        if not jobs:
+            return
+        # one map call (tasks keep their order of submission) and results gathered in batches: a
+        # submit and a result() call per task cost ~3x more round trips to the scheduler
+        futures = self.client.map(functools.partial(_apply, fn), jobs, pure=False)
+        self._futures = futures
+        position = {f.key: k for k, f in enumerate(futures)}
         finished = False
         try:
-            for fut in distributed.as_completed(list(futures)):
-                res = fut.result()
-                k = futures[fut]
+            for fut, res in distributed.as_completed(futures, with_results=True):
+                k = position[fut.key]
                 fut.release()
                 yield k, res
             finished = True
@@ -318,6 +323,10 @@ class DaskExecutor(_Base):
         if self._cluster is not None:
             self._cluster.close()
             self._cluster = None
+
+
+def _apply(fn, args):
+    return fn(*args)
 
 
 def _dask_worker_init(preload=()) -> None:

@@ -64,6 +64,16 @@ class Journal:
         for tmp in self.folder.glob(".p*.tmp"):  # leftovers of a write cut by a kill
             tmp.unlink(missing_ok=True)
 
+    @classmethod
+    def open(cls, folder) -> "Journal":
+        """The journal in ``folder`` under its own manifest's identity (to read its records)."""
+        manifest = Path(folder) / "manifest.json"
+        try:
+            identity = json.loads(manifest.read_text())["identity"]
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ValueError(f"{folder} is not a sweep journal (manifest.json: {exc})") from None
+        return cls(folder, identity)
+
     def path(self, index: int) -> Path:
         return self.folder / f"p{index:08d}.npz"
 
