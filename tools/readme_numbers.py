@@ -260,9 +260,21 @@ def render_performance(n: dict) -> str:
     b, f, q = n["bench"], n["full"], n["quick"]
     bm = b["benchmarks"]
     med = lambda name: bm[name]["median"]
-    sizes = lambda stem: sorted(int(k[len(stem) + 1:-1]) for k in bm if k.startswith(stem + "["))
-    row = lambda stem, ns: " / ".join(_t(med(f"{stem}[{k}]")) for k in ns)
-    fe_n = sizes("test_nonlinear_step")
+    def sizes(stem, variant=None):
+        """Sizes n of the parametrised benchmarks stem[n] (variant None) or stem[n-variant]."""
+        out = []
+        for k in bm:
+            if k.startswith(stem + "["):
+                n, _, var = k[len(stem) + 1:-1].partition("-")
+                if (var or None) == variant:
+                    out.append(int(n))
+        return sorted(out)
+
+    def row(stem, ns, variant=None):
+        return " / ".join(_t(med(f"{stem}[{k}{'-' + variant if variant else ''}]")) for k in ns)
+
+    fe_n = sizes("test_nonlinear_step", "compiled")
+    np_n = sizes("test_nonlinear_step", "numpy")
     lines = [
         f"Medians of one pytest-benchmark run on {_date(b['datetime'])},\n{_where(b['machine'])} "
         f"(`docs/numbers/benchmarks.json`);\nother processes may have shared the machine.\n",
@@ -273,8 +285,10 @@ def render_performance(n: dict) -> str:
         f"| ROM, 10 time units of Fig. 2, full model, BDF / LSODA | {_t(med('test_bench_simulate_fig2'))} / "
         f"{_t(med('test_bench_simulate_fig2_lsoda'))} |",
         f"| Eq. 46 frequency-response curve, 1000 points | {_t(med('test_bench_frequency_response'))} |",
-        f"| FE nonlinear generalized-alpha step (exact Newton), {' / '.join(map(str, fe_n))} elements | "
-        f"{row('test_nonlinear_step', fe_n)} |",
+        f"| FE nonlinear generalized-alpha step (exact Newton), compiled, {' / '.join(map(str, fe_n))} elements | "
+        f"{row('test_nonlinear_step', fe_n, 'compiled')} |",
+        f"| same step, numpy path, {' / '.join(map(str, np_n))} elements | "
+        f"{row('test_nonlinear_step', np_n, 'numpy')} |",
     ]
     ref_n = sizes("test_nonlinear_step_reference")
     if ref_n:
@@ -287,6 +301,19 @@ def render_performance(n: dict) -> str:
     lin_n = [k for k in sizes("test_linear_newmark_baseline") if k in (32, 256)]
     lines.append(f"| same run: our linear Newmark baseline, {' / '.join(map(str, lin_n))} elements | "
                  f"{row('test_linear_newmark_baseline', lin_n)} |")
+    if "test_simulate_step_32[compiled]" in bm and "test_opensees_linear_newmark_200_steps" in bm:
+        lines.append(f"| 200 steps at 32 elements: `simulate` (compiled step) / OpenSees `analyze(200)` | "
+                     f"{_t(med('test_simulate_step_32[compiled]'))} / "
+                     f"{_t(med('test_opensees_linear_newmark_200_steps'))} |")
+    sw = bm.get("test_fe_sweep_two_workers", {}).get("extra_info", {})
+    if sw:
+        lines.append(f"| 64-point FE sweep, 1 / 2 local workers (speed-up {sw['speedup']:.2f}; two independent "
+                     f"processes measured {sw['machine_ceiling']:.2f}x at that moment) | "
+                     f"{_t(sw['seconds_1_worker'])} / {_t(sw['seconds_2_workers'])} |")
+    dk = bm.get("test_dask_overhead_per_point", {}).get("extra_info", {})
+    if dk:
+        lines.append(f"| Dask LocalCluster overhead per task, trivial / 16-element FE point (2 workers) | "
+                     f"{_t(dk['dask_overhead_per_point_trivial'])} / {_t(dk['dask_overhead_per_point_real'])} |")
     lines.append(f"| `deafm verify` full / `--quick` (wall time, {f['jobs']} / {q['jobs']} jobs; "
                  f"{_date(f['created'])}) | {_t(f['summary']['wall_time'])} / {_t(q['summary']['wall_time'])} |")
     lin = bm.get("test_step_cost_grows_linearly", {}).get("extra_info", {})
