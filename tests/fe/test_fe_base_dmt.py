@@ -97,7 +97,9 @@ def test_dmt_static_indentation_closed_form(formulation, delta):
     r = eq.info["residual_norms"]
     assert len(r) >= 4
     q = r[2:] * r[0] / r[1:-1] ** 2
-    assert np.all(q[r[2:] > 1e-12 * r[0]] < 10.0), r
+    # iterates at the round-off floor (~1e-12 r_0 here; 1.3e-12 measured with the floor pins) say
+    # nothing about the rate: only those above 1e-10 r_0 count
+    assert np.all(q[r[2:] > 1e-10 * r[0]] < 10.0), r
     assert eq.stable
 
 

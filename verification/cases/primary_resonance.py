@@ -289,9 +289,13 @@ def _linear_limit(ctx, res, ROM, BeamFE, form):
     r = minimize_scalar(lambda Om: -T(Om), bracket=(grid[j - 1], grid[j], grid[j + 1]), tol=1e-10)
     Om, Tpk = float(r.x), float(-r.fun)
     pa = p.replace(Omega=Om)
+    # tol: Newton's update is scaled by max |x| (the static state); at the undamped-like peak the
+    # HB Jacobian is ill-conditioned (c = 0.05) and the update's round-off floor is ~4e-11 with the
+    # oldest supported numpy/scipy (measured in the floors environment; 1e-11 is met with newer
+    # ones). 1e-9 still leaves the first harmonic converged far below the 1e-6 being checked.
     with ctx.timer("linear limit (FE, ROM orbits)"):
-        fe = abs(BeamFE(pa, N_FE, form).periodic_orbit(Om, harmonics=H).harmonics[1]) / Y_LIN
-        rom = {m: abs(ROM(pa, m, form).periodic_orbit(Om, harmonics=H).harmonics[1]) / Y_LIN
+        fe = abs(BeamFE(pa, N_FE, form).periodic_orbit(Om, harmonics=H, tol=1e-9).harmonics[1]) / Y_LIN
+        rom = {m: abs(ROM(pa, m, form).periodic_orbit(Om, harmonics=H, tol=1e-9).harmonics[1]) / Y_LIN
                for m in _modes(ctx.quick)}
     res.add(close(f"linear limit: FE ({N_FE} el.) peak tip amplitude vs the exact base-excited beam, {form}",
                   fe, Tpk, rtol=1e-6, basis="independent",
