@@ -39,7 +39,7 @@ def _html_without_timings(folder: Path, data: dict) -> str:
             cuts.append("<p>Timings: " + ", ".join(f"{k} {t:.3f} s" for k, t in c["timings"].items()) + "</p>")
     for cut in cuts:
         assert cut in html, cut  # the page renders what results.json says
-        html = html.replace(cut, "")
+        html = html.replace(cut, "", 1)  # once: two cases may show the same elapsed time
     return html
 
 
