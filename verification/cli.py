@@ -18,6 +18,7 @@ the same DIR is refused while the first holds its lock.
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import threading
 import time
@@ -68,6 +69,8 @@ def main(args) -> int:
     out = Path(args.out)
     dask, scheduler = getattr(args, "dask", None), getattr(args, "scheduler", None)
     executor = None
+    late: list = []  # a Ctrl-C after the new report is in place: reported, and the verdict still printed
+    previous = None
     try:
         with OutputFolder(out) as folder:
             executor = case_executor(args.jobs, len(ids), dask, scheduler)
@@ -91,6 +94,8 @@ def main(args) -> int:
                 results["baseline"] = cmp
             write_report(results, folder.staging)
             folder.commit()
+            if threading.current_thread() is threading.main_thread():
+                previous = signal.signal(signal.SIGINT, lambda signum, frame: late.append(signum))
     except KeyboardInterrupt:
         print(f"deafm verify: interrupted; {out} is left as it was before the run", file=sys.stderr)
         return 130
@@ -130,4 +135,10 @@ def main(args) -> int:
                   file=sys.stderr)
         for m in results["baseline"]["missing"]:
             print(f"  missing {m}: in the baseline, not in this run (renamed or dropped)", file=sys.stderr)
+    if previous is not None:
+        signal.signal(signal.SIGINT, previous)
+    if late:
+        print(f"deafm verify: interrupted after the report was complete; {out} holds the new report",
+              file=sys.stderr)
+        return 130
     return 1 if failed(results) else 0
