@@ -119,6 +119,13 @@ class ROMSystem:
         return np.asarray(self.rom.equilibrium().u, dtype=float)
 
     # -- the residual form ---------------------------------------------------------------------
+    def _lift_at(self, W, W_t, t):
+        """(y_b', y_b'', lift, s) at time t: the base motion's rate and acceleration, the lift f of
+        Eq. 22 with its first three w1-derivatives at the gap Z - y_b(t) - w1, and the absolute tip
+        rate s = p.W' + y_b' (module docstring)."""
+        yb, ybd, ybdd = self.base_motion(t)
+        return ybd, ybdd, self.base.lift(self.p @ W, self.nd.Z - yb), self.p @ W_t + ybd
+
     def residual(self, W, W_t, W_tt, t: float = 0.0):
         W, W_t, W_tt = (np.asarray(a, dtype=float) for a in (W, W_t, W_tt))
         if self.model == "cubic":
@@ -129,9 +136,7 @@ class ROMSystem:
                                         + fA * dv) / M])
         rom, p, damp = self.base, self.p, self.nd.c
         Y1 = rom.coefficients.Y1
-        yb, ybd, ybdd = self.base_motion(t)
-        f, f1, f2, _ = rom.lift(p @ W, self.nd.Z - yb)
-        s = p @ W_t + ybd
+        ybd, ybdd, (f, f1, f2, _), s = self._lift_at(W, W_t, t)
         acc = W_tt + damp * W_t
         r = acc + Y1 * (f1 * (p @ acc + ybdd + damp * ybd) + f2 * s * s) + rom.force(W, self.voltage(t), f)
         return r + ybdd * rom.base_load if ybdd != 0.0 else r
@@ -143,10 +148,8 @@ class ROMSystem:
         if self.model == "cubic" or self.nd.Y == 0.0:
             return np.zeros(self.n)
         W, W_t = np.asarray(W, dtype=float), np.asarray(W_t, dtype=float)
-        rom, p, damp, Om = self.base, self.p, self.nd.c, self.Omega
-        yb, ybd, ybdd = self.base_motion(t)
-        _, f1, f2, _ = rom.lift(p @ W, self.nd.Z - yb)
-        s = p @ W_t + ybd
+        rom, damp, Om = self.base, self.nd.c, self.Omega
+        ybd, ybdd, (_, f1, f2, _), s = self._lift_at(W, W_t, t)
         d_ybd, d_ybdd = ybd / Om, 2.0 * ybdd / Om
         return (rom.coefficients.Y1 * (f1 * (d_ybdd + damp * d_ybd) + 2.0 * f2 * s * d_ybd)
                 + d_ybdd * rom.base_load)
@@ -161,9 +164,7 @@ class ROMSystem:
                     np.array([[C / M]]), np.array([[1.0]]))
         rom, p, c = self.base, self.p, self.nd.c
         Y1 = rom.coefficients.Y1
-        yb, ybd, ybdd = self.base_motion(t)
-        f, f1, f2, f3 = rom.lift(p @ W, self.nd.Z - yb)
-        s = p @ W_t + ybd
+        ybd, ybdd, (f, f1, f2, f3), s = self._lift_at(W, W_t, t)
         acc = W_tt + c * W_t
         V = self.voltage(t)
         dRdW, dRdf = rom.force_jacobian(W, V, f, f1)

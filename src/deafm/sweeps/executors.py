@@ -51,13 +51,14 @@ class _Base:
             yield res
 
     def start(self):
+        """Nothing to start for an in-process executor; pools override this."""
         return self
 
     def kill(self):
-        pass
+        """In-process work has no workers to kill; pools override this."""
 
     def close(self):
-        pass
+        """In-process work holds no resources; pools override this."""
 
     def __enter__(self):
         return self.start()
