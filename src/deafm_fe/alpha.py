@@ -159,11 +159,15 @@ class GeneralizedAlpha:
                         self.newton_tol, _GAP_SHRINK, s.eta, 0.0])
         ipar = np.array([s.tip, self.max_newton, s.formulation == "paper", s.has_loads, s.beta1 != 0.0],
                         dtype=np.int64)
-        R = np.ascontiguousarray(np.stack(ops.R))  # (3, 4, nq): Hermite R_k[a, q] on [0, 1]
-        W = np.ascontiguousarray(np.stack([ops.M_ref_T.T, ops.Kb_ref_T.T, ops.KV_ref_T[s.formulation].T]))
-        return dict(par=par, ipar=ipar, R=R, W=W, wq=np.ascontiguousarray(ops.wq), h=np.ascontiguousarray(ops.h),
-                    work=np.empty((4, n)), J=np.empty((n, 2 * KL + KU + 1)), piv=np.empty(n, dtype=np.int64),
-                    res=np.empty(self.max_newton + 1), zero=np.zeros(n))
+        key = ("compiled", s.formulation)
+        if key not in ops._P:  # mesh constants, kept on the operators
+            W = np.ascontiguousarray(np.stack([ops.M_ref_T.T, ops.Kb_ref_T.T, ops.KV_ref_T[s.formulation].T]))
+            ops._P[key] = (compiled.tables(ops, s.formulation), W, np.ascontiguousarray(ops.wq),
+                           np.ascontiguousarray(ops.h))
+        T, W, wq, h = ops._P[key]
+        return dict(par=par, ipar=ipar, T=T, W=W, wq=wq, h=h, work=np.empty((4, n)), J=np.empty((n, 2 * KL + KU + 1)),
+                    Jlin=np.empty((n, 2 * KL + KU + 1)), jkey=np.full(3, np.nan),
+                    piv=np.empty(n, dtype=np.int64), res=np.empty(self.max_newton + 1), zero=np.zeros(n))
 
     def _step_compiled(self, t, u, v, a, dt):
         """The step as one compiled call: the algorithm of :meth:`_step_numpy`, the linear part
@@ -179,9 +183,9 @@ class GeneralizedAlpha:
         par[12] = s.beta2 * s.voltage(tm)
         n = s.n
         u1, v1, a1 = np.empty(n), np.empty(n), np.empty(n)
-        args = (u, v, a, F, w["h"], w["R"], w["wq"], w["W"], par, w["ipar"], u1, v1, a1, w["work"], w["J"],
-                w["piv"], w["res"])
-        if compiled.loaded():
+        args = (u, v, a, F, w["h"], w["T"], w["wq"], w["W"], par, w["ipar"], u1, v1, a1, w["work"], w["J"],
+                w["Jlin"], w["jkey"], w["piv"], w["res"])
+        if compiled.loaded(compiled.ga_step):
             status, it, nres, rn, tol = compiled.ga_step(*args)
         else:  # the first call loads the kernels: SIGINT is held back meanwhile (compiled.first_call)
             status, it, nres, rn, tol = compiled.first_call(compiled.ga_step, *args)
@@ -199,6 +203,38 @@ class GeneralizedAlpha:
                                 f"(||R||_inf = {rn:.3e}, tolerance {tol:.3e})")
         self.newton_history.append(it)
         return u1, v1, a1, it
+
+    def run_compiled(self, u, v, a, k0, k1, dt, t_end, bV, gc, p1, keep=False):
+        """Steps k0 .. k1 - 1 of a fixed-step run (t_k = min(k dt, t_end)) from (u, v, a) at t_k0,
+        in one compiled call (:func:`deafm_fe.compiled.ga_run`): the steps :meth:`step` takes, for a
+        system with no load hooks, stopping before a step that fails or ends within ``gc`` of the
+        sample and after one that diverges. ``bV``: beta2 V(t_mid) per step, or one value (steady).
+
+        Returns (reason, m, (u, v, a), rec, states): ga_run's reason and accepted step count, the
+        state after them, rec (m, 5) = (t, w(1), p1 . u, p1 . v, w_t(1)) per accepted step, and
+        states (m, 2, n) = (u, v) per accepted step if ``keep`` (else None)."""
+        if not (self.compiled and not self.s.has_loads):
+            raise ValueError("run_compiled needs the compiled step (numba, compiled.supports) and no load hooks")
+        w = self._cw
+        if w is None:
+            w = self._cw = self._compiled_work()
+        n, count = self.s.n, k1 - k0
+        S = np.empty((2, 3, n))
+        S[0, 0], S[0, 1], S[0, 2] = u, v, a
+        rec = np.empty((count, 5))
+        its = np.zeros(count, dtype=np.int64)
+        states = np.empty((count if keep else 1, 2, n))
+        bV = np.ascontiguousarray(bV, dtype=float).reshape(-1)
+        args = (S, k0, k1, float(dt), float(t_end), bV, w["zero"], w["h"], w["T"], w["wq"], w["W"], w["par"],
+                w["ipar"], w["work"], w["J"], w["Jlin"], w["jkey"], w["piv"], w["res"], float(gc),
+                np.ascontiguousarray(p1, dtype=float), rec, its, bool(keep), states)
+        if compiled.loaded(compiled.ga_run):
+            reason, m, slot = compiled.ga_run(*args)
+        else:
+            reason, m, slot = compiled.first_call(compiled.ga_run, *args)
+        self.newton_history.extend(its[:m].tolist())
+        out = S[slot]
+        return reason, m, (out[0].copy(), out[1].copy(), out[2].copy()), rec[:m], states[:m] if keep else None
 
     @single_threaded_call  # banded BLAS/LAPACK of this size lose to threads (deafm.threads)
     def _step_numpy(self, t, u, v, a, dt):

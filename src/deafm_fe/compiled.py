@@ -7,7 +7,16 @@ written as loops over the elements and the band, so that a step is one pass over
 per residual and tangent, whatever the mesh size, and costs one Python call. The band solve is
 banded LU with partial pivoting written out (:func:`_band_solve`, the algorithm of LAPACK's
 ``dgbtf2``/``dgbtrs`` that the Python paths call through ``dgbsv``), so that the compiled code
-has no external call and numba can cache it on disk.
+has no external call and numba can cache it on disk. :func:`ga_run` takes a run of such steps
+(fixed step, no load hooks) in one call, recording the scalar outputs (and the states when the
+recorder needs them): :func:`deafm_fe.transient.simulate` leaves it for the step that fails, reaches
+the contact distance or diverges, which its Python driver handles as before.
+
+The element tangent is the sum over the Gauss points of two scaled (16,) tables of pair products
+(:func:`tables`), the linear part of the effective matrix is assembled once per (dt, V) and copied,
+and the multipliers are scaled by the pivot's reciprocal (as dgbtf2 does): measured at 32 elements,
+8.5 us per step against 11 us with per-point 4 x 4 products, the linear part assembled per
+iteration and division by the pivot.
 
 Stretching term per element (docs/reference.md#weak-forms, :mod:`deafm_fe.kernels`), with
 w' = sum_b s_b u_b R1_b / h, w'' = sum_b s_b u_b R2_b / h^2 at the 5 Gauss points, s = (1, h, 1, h):
@@ -26,7 +35,7 @@ import threading
 
 import numpy as np
 
-__all__ = ["AVAILABLE", "supports", "ga_step", "STATUS"]
+__all__ = ["AVAILABLE", "supports", "ga_step", "ga_run", "tables", "STATUS"]
 
 try:  # optional: without numba the numpy fast path runs
     from numba import njit
@@ -41,12 +50,12 @@ STATUS = {1: "non-finite state or load", 2: "Newton iterate at the sample", 3: "
 _EPS = float(np.finfo(float).eps)
 
 
-_loaded = False
+_loaded = set()
 
 
-def loaded() -> bool:
-    """True once :func:`first_call` has run the kernels in this process."""
-    return _loaded
+def loaded(fun) -> bool:
+    """True once :func:`first_call` has run the kernel ``fun`` in this process."""
+    return fun in _loaded
 
 
 def first_call(fun, *args):
@@ -55,14 +64,13 @@ def first_call(fun, *args):
     raised inside leaves the lock released twice ("RuntimeError: release unlocked lock"), which
     callers would take for a solver failure. A signal that came meanwhile is handed to the
     previous handler when the call returns (a KeyboardInterrupt under Python's default one)."""
-    global _loaded
-    if _loaded or threading.current_thread() is not threading.main_thread():
+    if fun in _loaded or threading.current_thread() is not threading.main_thread():
         return fun(*args)
     got = []
     old = signal.signal(signal.SIGINT, lambda signum, frame: got.append((signum, frame)))
     try:
         out = fun(*args)
-        _loaded = True
+        _loaded.add(fun)
     finally:
         signal.signal(signal.SIGINT, old)
     if got:
@@ -73,13 +81,27 @@ def first_call(fun, *args):
     return out
 
 
+def tables(ops, formulation: str) -> np.ndarray:
+    """The (nq, 44) quadrature table of the compiled kernels, one row per Gauss point q on [0, 1]:
+    R0[a, q], R1[a, q], R2[a, q] (Hermite functions and derivatives, columns 0-11), then the pair
+    products of the element tangent, R0[a] R1[b] and R0[a] R2[b] ("paper") or R1[a] R1[b] and
+    zeros ("variational"), 16 columns each (a-major)."""
+    R = [np.asarray(r) for r in ops.R]
+    if formulation == "paper":
+        P1, P2 = ops.pair_table(0, 1), ops.pair_table(0, 2)
+    else:
+        P1 = ops.pair_table(1, 1)
+        P2 = np.zeros_like(P1)
+    return np.ascontiguousarray(np.hstack([R[0].T, R[1].T, R[2].T, P1, P2]))
+
+
 def supports(system) -> bool:
-    """True when :func:`ga_step` covers ``system``: numba present, the van der Waals law (or no
-    tip force), no separation ramp (Z_ramp) and no base displacement at all (Y = 0: even a constant y_b = Y at Omega = 0 moves
+    """True when :func:`ga_step` covers ``system``: numba present, the van der Waals law (with
+    eta3 = 0: no tip force; a "dmt" law acts in contact even then), no separation ramp (Z_ramp) and no base displacement at all (Y = 0: even a constant y_b = Y at Omega = 0 moves
     the gap, docs/reference.md#base-excitation, and ga_step's gap is Z - w(1))."""
     nd = system.nd
     law = getattr(nd, "force_law", "vdw")
-    return (AVAILABLE and (law == "vdw" or system.eta3 == 0.0) and getattr(nd, "Y", 0.0) == 0.0
+    return (AVAILABLE and law == "vdw" and getattr(nd, "Y", 0.0) == 0.0
             and getattr(system, "Z_ramp", None) is None)  # a ramp moves Z(t): the numpy path has it
 
 
@@ -87,9 +109,10 @@ if AVAILABLE:
     @njit(cache=True, nogil=True, error_model="numpy")
     def _band_solve(JT, x, piv):
         """Solve A y = x in place by banded LU with partial pivoting (the algorithm of LAPACK's
-        dgbtf2 + dgbtrs, kl = ku = 3), A in the transposed LAPACK band JT (n, 10): A[i, j] at
-        JT[j, 6 + i - j], the first 3 columns (fill-in workspace) zero on entry; JT is overwritten
-        by the factors. Returns 0, or k + 1 when the k-th pivot is zero (singular)."""
+        dgbtf2 + dgbtrs, kl = ku = 3: the multipliers scaled by the pivot's reciprocal, as dgbtf2
+        does), A in the transposed LAPACK band JT (n, 10): A[i, j] at JT[j, 6 + i - j], the first 3
+        columns (fill-in workspace) zero on entry; JT is overwritten by the factors. Returns 0, or
+        k + 1 when the k-th pivot is zero (singular)."""
         n = x.shape[0]
         ju = 0
         for j in range(n):
@@ -113,12 +136,25 @@ if AVAILABLE:
                     t = JT[c, 6 + j - c]
                     JT[c, 6 + j - c] = JT[c, 6 + j + p - c]
                     JT[c, 6 + j + p - c] = t
-            d = JT[j, 6]
-            for i in range(1, km + 1):
-                JT[j, 6 + i] /= d
-            for c in range(j + 1, ju + 1):
-                ajc = JT[c, 6 + j - c]
-                if ajc != 0.0:
+            rd = 1.0 / JT[j, 6]
+            if km == 3:  # the interior columns, written out: three multipliers, three updates each
+                l1 = JT[j, 7] * rd
+                l2 = JT[j, 8] * rd
+                l3 = JT[j, 9] * rd
+                JT[j, 7] = l1
+                JT[j, 8] = l2
+                JT[j, 9] = l3
+                for c in range(j + 1, ju + 1):
+                    o = 6 + j - c
+                    ajc = JT[c, o]
+                    JT[c, o + 1] -= l1 * ajc
+                    JT[c, o + 2] -= l2 * ajc
+                    JT[c, o + 3] -= l3 * ajc
+            else:
+                for i in range(1, km + 1):
+                    JT[j, 6 + i] *= rd
+                for c in range(j + 1, ju + 1):
+                    ajc = JT[c, 6 + j - c]
                     for i in range(1, km + 1):
                         JT[c, 6 + j + i - c] -= JT[j, 6 + i] * ajc
         for j in range(n):  # L: the interchanges and multipliers in order
@@ -188,7 +224,7 @@ if AVAILABLE:
             if he != hprev:
                 _element_matrix(C, he, W, cM, cK, eta, bV, False)
                 hprev = he
-            J[2 * e, :] = 0.0  # first reached here: zeroed in cache (see _stretch)
+            J[2 * e, :] = 0.0  # first reached here: zeroed while in cache
             J[2 * e + 1, :] = 0.0
             g0 = 2 * e - 2
             for a in range(4):
@@ -201,79 +237,87 @@ if AVAILABLE:
                         J[gb, 6 + ga - gb] += C[a, b]
 
     @njit(cache=True, nogil=True, error_model="numpy")
-    def _stretch(x, h, R, wq, beta1, paper, tf, r, J, tangent, W, cM, cK, eta, bV):
-        """Add N(x) to r (``tangent`` False), or set the transposed band J (True) to the effective
-        matrix sum_e (cM M_e + cK K_e) + tf dN/du(x) (:func:`_linear`), in one pass over the elements;
-        returns max |element entry of N| (the size of N, for the tolerance)."""
+    def _stretch_force(x, h, T, wq, beta1, paper, r):
+        """Add N(x) to r in one pass over the elements; returns max |element entry of N| (the size
+        of N, for the tolerance). T: the quadrature table of :func:`tables`."""
         ne = h.shape[0]
         nq = wq.shape[0]
-        ue = np.empty(4)
-        sa = np.empty(4)
         fe = np.empty(4)
-        Ke = np.empty((4, 4))
-        C = np.empty((4, 4))
-        hprev = -1.0
         big = 0.0
+        x1 = 0.0  # rotation DOF of the element's left node (0 at the clamp), unscaled
+        x0 = 0.0
         for e in range(ne):
             he = h[e]
-            if tangent:
-                if he != hprev:
-                    _element_matrix(C, he, W, cM, cK, eta, bV, False)
-                    hprev = he
-                # columns 2e, 2e + 1 are first reached here (element e + 1 adds to them after):
-                # zero them now, while in cache, instead of a pass over J before the loop
-                J[2 * e, :] = 0.0
-                J[2 * e + 1, :] = 0.0
-            sa[0] = 1.0
-            sa[1] = he
-            sa[2] = 1.0
-            sa[3] = he
             g0 = 2 * e - 2
-            for b in range(4):
-                g = g0 + b
-                ue[b] = x[g] * sa[b] if g >= 0 else 0.0
-            fe[:] = 0.0
-            Ke[:, :] = 0.0
+            u0, u1, u2, u3 = x0, x1 * he, x[g0 + 2], x[g0 + 3] * he  # s_b u_b, s = (1, h, 1, h)
+            ih = 1.0 / he
+            fe[0] = fe[1] = fe[2] = fe[3] = 0.0
             for q in range(nq):
-                w1 = (ue[0] * R[1, 0, q] + ue[1] * R[1, 1, q] + ue[2] * R[1, 2, q] + ue[3] * R[1, 3, q]) / he
+                w1 = (u0 * T[q, 4] + u1 * T[q, 5] + u2 * T[q, 6] + u3 * T[q, 7]) * ih
+                if paper:  # -beta1 int w'^2 w'' v_a: h * h^-1 * h^-2 ... = c R0[a]
+                    w2 = (u0 * T[q, 8] + u1 * T[q, 9] + u2 * T[q, 10] + u3 * T[q, 11]) * (ih * ih)
+                    c = -beta1 * wq[q] * he * w1 * w1 * w2
+                    for a in range(4):
+                        fe[a] += c * T[q, a]
+                else:  # (beta1 / 3) int w'^3 v_a': h * h^-1 = c R1[a]
+                    c = (beta1 / 3.0) * wq[q] * w1 * w1 * w1
+                    for a in range(4):
+                        fe[a] += c * T[q, 4 + a]
+            for a in range(4):
+                ga = g0 + a
+                if ga >= 0:
+                    f = (he if a % 2 else 1.0) * fe[a]
+                    r[ga] += f
+                    if abs(f) > big:
+                        big = abs(f)
+            x0 = x[g0 + 2]
+            x1 = x[g0 + 3]
+        return big
+
+    @njit(cache=True, nogil=True, error_model="numpy")
+    def _stretch_tangent(x, h, T, wq, beta1, paper, tf, J, Jlin):
+        """J = Jlin + tf dN/du(x) in the transposed band (Jlin: the linear part, :func:`_linear_band`),
+        one pass over the elements. The element tangent is sum_q of two scaled (16,) tables of T
+        (R0[a] R1[b], R0[a] R2[b] for "paper"; R1[a] R1[b] for "variational")."""
+        ne = h.shape[0]
+        nq = wq.shape[0]
+        n = x.shape[0]
+        for i in range(n):
+            for k in range(10):
+                J[i, k] = Jlin[i, k]
+        Ke = np.empty(16)
+        x1 = 0.0
+        x0 = 0.0
+        for e in range(ne):
+            he = h[e]
+            g0 = 2 * e - 2
+            u0, u1, u2, u3 = x0, x1 * he, x[g0 + 2], x[g0 + 3] * he
+            ih = 1.0 / he
+            for k in range(16):
+                Ke[k] = 0.0
+            for q in range(nq):
+                w1 = (u0 * T[q, 4] + u1 * T[q, 5] + u2 * T[q, 6] + u3 * T[q, 7]) * ih
                 if paper:
-                    w2 = (ue[0] * R[2, 0, q] + ue[1] * R[2, 1, q] + ue[2] * R[2, 2, q]
-                          + ue[3] * R[2, 3, q]) / (he * he)
-                    if tangent:
-                        c1 = -2.0 * beta1 * wq[q] * w1 * w2  # (v, du') term: h * h^-1
-                        c2 = -beta1 * wq[q] * w1 * w1 / he  # (v, du'') term: h * h^-2
-                        for a in range(4):
-                            for b in range(4):
-                                Ke[a, b] += R[0, a, q] * (c1 * R[1, b, q] + c2 * R[2, b, q])
-                    else:
-                        c = -beta1 * wq[q] * he * w1 * w1 * w2
-                        for a in range(4):
-                            fe[a] += c * R[0, a, q]
+                    w2 = (u0 * T[q, 8] + u1 * T[q, 9] + u2 * T[q, 10] + u3 * T[q, 11]) * (ih * ih)
+                    c1 = -2.0 * beta1 * wq[q] * w1 * w2  # (v, du') term: h * h^-1
+                    c2 = -beta1 * wq[q] * w1 * w1 * ih  # (v, du'') term: h * h^-2
+                    for k in range(16):
+                        Ke[k] += c1 * T[q, 12 + k] + c2 * T[q, 28 + k]
                 else:
-                    if tangent:
-                        c = beta1 * wq[q] * w1 * w1 / he  # (v', du'): h * h^-2
-                        for a in range(4):
-                            for b in range(4):
-                                Ke[a, b] += R[1, a, q] * c * R[1, b, q]
-                    else:
-                        c = (beta1 / 3.0) * wq[q] * w1 * w1 * w1  # (v'): h * h^-1
-                        for a in range(4):
-                            fe[a] += c * R[1, a, q]
+                    c = beta1 * wq[q] * w1 * w1 * ih  # (v', du'): h * h^-2
+                    for k in range(16):
+                        Ke[k] += c * T[q, 12 + k]
             for a in range(4):
                 ga = g0 + a
                 if ga < 0:
                     continue
-                if tangent:
-                    for b in range(4):
-                        gb = g0 + b
-                        if gb >= 0:
-                            J[gb, 6 + ga - gb] += tf * sa[a] * sa[b] * Ke[a, b] + C[a, b]
-                else:
-                    f = sa[a] * fe[a]
-                    r[ga] += f
-                    if abs(f) > big:
-                        big = abs(f)
-        return big
+                sa = tf * (he if a % 2 else 1.0)
+                for b in range(4):
+                    gb = g0 + b
+                    if gb >= 0:
+                        J[gb, 6 + ga - gb] += sa * (he if b % 2 else 1.0) * Ke[4 * a + b]
+            x0 = x[g0 + 2]
+            x1 = x[g0 + 3]
 
     @njit(cache=True, nogil=True, error_model="numpy")
     def _absmax(x):
@@ -287,13 +331,15 @@ if AVAILABLE:
         return m
 
     @njit(cache=True, nogil=True, error_model="numpy")
-    def ga_step(u, v, a, F, h, R, wq, W, par, ipar, u1, v1, a1, work, J, piv, res):
+    def ga_step(u, v, a, F, h, T, wq, W, par, ipar, u1, v1, a1, work, J, Jlin, jkey, piv, res):
         """One generalized-alpha step; writes u1, v1, a1 and the residual history ``res``.
 
-        h: element lengths; R (3, 4, nq): Hermite R_k[a, q] on [0, 1]; wq: Gauss weights on [0, 1];
+        h: element lengths; T (nq, 44): the quadrature table of :func:`tables`; wq: Gauss weights on [0, 1];
         W (3, 4, 4): the reference element matrices (W00, W22, WV) of :func:`_linear`;
         par = (am, af, gamma, beta, c, dt, eta3, Z, beta1, newton_tol, gap_shrink, eta, beta2 V);
-        ipar = (tip, max_newton, paper, has_F, has_stretch).
+        ipar = (tip, max_newton, paper, has_F, has_stretch); Jlin (n, 10): the linear part of the
+        effective matrix, kept between calls and rebuilt when (cj, 1 - af, beta2 V), held in jkey
+        (3,), change (NaN in jkey: build it).
         Returns (status, iterations, number of residuals, last ||R||_inf, tolerance)."""
         am, af, g, b, c, dt = par[0], par[1], par[2], par[3], par[4], par[5]
         eta3, Z, beta1, tol, shrink, eta, bV = par[6], par[7], par[8], par[9], par[10], par[11], par[12]
@@ -334,7 +380,7 @@ if AVAILABLE:
             iters = it
             r[:] = bvec
             _linear(u1, r, h, W, cj, tf, eta, bV, False)
-            nsize = _stretch(umid, h, R, wq, beta1, paper, tf, r, J, False, W, cj, tf, eta, bV) if has_st else 0.0
+            nsize = _stretch_force(umid, h, T, wq, beta1, paper, r) if has_st else 0.0
             gap = Z - umid[tip]
             if eta3 != 0.0:
                 if not gap > 0.0:
@@ -365,10 +411,13 @@ if AVAILABLE:
                 break
             if it == max_newton:
                 return 5, it, nres, rn, tol * phys
+            if not (jkey[0] == cj and jkey[1] == tf and jkey[2] == bV):  # dt or V changed
+                _linear_band(Jlin, h, W, cj, tf, eta, bV)
+                jkey[0], jkey[1], jkey[2] = cj, tf, bV
             if has_st:  # J_lin + (1 - af) dN/du, one pass
-                _stretch(umid, h, R, wq, beta1, paper, tf, r, J, True, W, cj, tf, eta, bV)
+                _stretch_tangent(umid, h, T, wq, beta1, paper, tf, J, Jlin)
             else:
-                _linear_band(J, h, W, cj, tf, eta, bV)
+                J[:, :] = Jlin
             if eta3 != 0.0:
                 J[tip, 6] -= tf * 2.0 * eta3 / (gap * gap * gap)
             du[:] = r
@@ -399,3 +448,58 @@ if AVAILABLE:
             a1[i] = c1 * (u1[i] - u[i] - dt * v[i]) - c2 * a[i]
             v1[i] = v[i] + dt * ((1.0 - g) * a[i] + g * a1[i])
         return 0, iters, nres, rn, tol * phys
+
+    @njit(cache=True, nogil=True, error_model="numpy")
+    def ga_run(S, k0, k1, dt, t_end, bV, zero, h, T, wq, W, par, ipar, work, J, Jlin, jkey, piv, res, gc, p1,
+               rec, its, keep, states):
+        """Steps k0 .. k1 - 1 of a fixed-step run, t_k = min(k dt, t_end), each by :func:`ga_step`
+        exactly as :func:`deafm_fe.transient.simulate` takes them when no step is cut (no load hooks:
+        F = ``zero``). S (2, 3, n): the state (u, v, a) at t_k0 in S[0], the other slot the next
+        state. bV: beta2 V(t_mid) of each step (length k1 - k0), or one value for a steady voltage.
+        After each accepted step m: rec[m] = (t, w(1), p1 . u, p1 . v, w_t(1)), its[m] the Newton
+        iterations, and if ``keep`` states[m] = (u, v).
+
+        Returns (reason, m, slot): m steps accepted, the state after them in S[slot]; reason 0: all
+        taken; 1: step k0 + m failed (ga_step's status in its[m]: the caller cuts it); 2: step
+        k0 + m would end within gc of the sample (not accepted: the caller locates the contact);
+        3: step k0 + m - 1 left |w(1)| >= 1 (diverged: accepted and recorded, the caller stops)."""
+        n = S.shape[2]
+        tip = ipar[0]
+        Z = par[7]
+        c = 0
+        t = k0 * dt if k0 * dt < t_end else t_end
+        for m in range(k1 - k0):
+            k = k0 + m
+            t_next = (k + 1) * dt if (k + 1) * dt < t_end else t_end
+            hk = t_next - t
+            par[5] = hk
+            par[12] = bV[m] if bV.shape[0] > 1 else bV[0]
+            st = S[c]
+            nx = S[1 - c]
+            status, it, nres, rn, tol = ga_step(st[0], st[1], st[2], zero, h, T, wq, W, par, ipar, nx[0], nx[1],
+                                                nx[2], work, J, Jlin, jkey, piv, res)
+            if status != 0:
+                its[m] = status
+                return 1, m, c
+            if not (Z - 0.0) - nx[0, tip] > gc:  # tip_gap(u1) = (Z - y_b) - w(1) with y_b = 0
+                return 2, m, c
+            pu = 0.0
+            pv = 0.0
+            for i in range(n):
+                pu += p1[i] * nx[0, i]
+                pv += p1[i] * nx[1, i]
+            rec[m, 0] = t_next
+            rec[m, 1] = nx[0, tip]
+            rec[m, 2] = pu
+            rec[m, 3] = pv
+            rec[m, 4] = nx[1, tip]
+            its[m] = it
+            if keep:
+                for i in range(n):
+                    states[m, 0, i] = nx[0, i]
+                    states[m, 1, i] = nx[1, i]
+            c = 1 - c
+            t = t_next
+            if not abs(nx[0, tip]) < 1.0:  # DIVERGENCE_TIP of deafm_fe.transient
+                return 3, m + 1, c
+        return 0, k1 - k0, c

@@ -51,6 +51,7 @@ ends on the same side is not seen.
 from __future__ import annotations
 
 import copy
+import functools
 import math
 
 import numpy as np
@@ -112,18 +113,16 @@ def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None):
         Wd = float(Wdot0)
         if not (math.isfinite(W0) and math.isfinite(Wd)):
             raise ValueError(f"W0 and Wdot0 must be finite, got {W0!r}, {Wd!r}")
-        m = Modes(1)
-        w1 = float(m.tip(0)[0]) * W0
+        phi, dphi, gx, dgx, tip1 = _first_mode_nodes(s.ops)
+        w1 = tip1 * W0
         if not abs(w1) < DIVERGENCE_TIP:
             raise ValueError(f"W0 = {W0!r} puts the tip {abs(w1):.6g} beam lengths away: |phi_1(1) W0| must be "
                              f"< {DIVERGENCE_TIP:g} (the divergence limit; the model is one of small deflections)")
         f0 = float(lift_f(s.nd, w1)) if s.eta3 else 0.0
         f1 = float(lift_f(s.nd, w1, 1)) if s.eta3 else 0.0
-        u0 = ops.interpolate(lambda x: m(x, 0)[0] * W0 + f0 * g_lift(x, 0),
-                             lambda x: m(x, 1)[0] * W0 + f0 * g_lift(x, 1))
-        fd = f1 * float(m.tip(0)[0]) * Wd
-        v0 = ops.interpolate(lambda x: m(x, 0)[0] * Wd + fd * g_lift(x, 0),
-                             lambda x: m(x, 1)[0] * Wd + fd * g_lift(x, 1))
+        u0 = ops.interpolate(lambda x: phi * W0 + f0 * gx, lambda x: dphi * W0 + f0 * dgx)
+        fd = f1 * tip1 * Wd
+        v0 = ops.interpolate(lambda x: phi * Wd + fd * gx, lambda x: dphi * Wd + fd * dgx)
         if w0dot is not None:
             raise ValueError("w0dot goes with w0; with W0 give Wdot0")
         return u0, v0
@@ -142,14 +141,33 @@ def initial_state(fe, W0=None, w0=None, w0dot=None, Wdot0=0.0, state0=None):
     return u0, v0
 
 
+@functools.lru_cache(maxsize=1)
+def _mode1():
+    return Modes(1)
+
+
+def _first_mode_nodes(ops):
+    """phi_1, phi_1', g, g' at the free nodes and phi_1(1), computed once per mesh (kept on ops):
+    the Hermite interpolation data of the ROM's initial shape (Eq. 21-26)."""
+    out = getattr(ops, "_first_mode_nodes", None)
+    if out is None:
+        m, x = _mode1(), ops.nodes[1:]
+        out = (m(x, 0)[0], m(x, 1)[0], g_lift(x, 0), g_lift(x, 1), float(m.tip(0)[0]))
+        ops._first_mode_nodes = out
+    return out
+
+
 def first_mode_projection(fe):
-    """(p1, Y1): W = p1 . u - f(w1) Y1 is int (w - f g) phi_1 dx (phi_1 orthonormal, Eq. 26)."""
+    """(p1, Y1): W = p1 . u - f(w1) Y1 is int (w - f g) phi_1 dx (phi_1 orthonormal, Eq. 26);
+    computed once per mesh (kept on the operators)."""
     ops = fe.system.ops
-    m = Modes(1)
-    phi = m(ops.xq.ravel(), 0)[0].reshape(ops.xq.shape)
-    p1 = ops.load_vector(phi)
-    Y1 = float(np.sum(ops.dx * phi * g_lift(ops.xq, 0)))
-    return p1, Y1
+    out = getattr(ops, "_first_mode_projection", None)
+    if out is None:
+        phi = _mode1()(ops.xq.ravel(), 0)[0].reshape(ops.xq.shape)
+        p1 = ops.load_vector(phi)
+        p1.setflags(write=False)
+        out = ops._first_mode_projection = (p1, float(np.sum(ops.dx * phi * g_lift(ops.xq, 0))))
+    return out[0].copy(), out[1]
 
 
 class _Recorder:
@@ -166,6 +184,21 @@ class _Recorder:
         self.pd, self.pv, self.pf = [], [], []
         self.Q, self.Qd, self.snaps_t, self.snaps_u = [], [], [], []
         self.count = 0
+
+    @property
+    def needs_states(self) -> bool:
+        """Whether :meth:`add` needs every state (energy, snapshots, stored states), not only
+        the scalar series of :meth:`extend`."""
+        return bool(self.energy or self.snap_every or self.store_states)
+
+    def extend(self, rows):
+        """Append the scalar series of several outputs at once, rows (m, 5) = (t, w(1), p1 . u,
+        p1 . v, w_t(1)) (only when :attr:`needs_states` is False)."""
+        if self.needs_states:
+            raise ValueError("this recorder needs every state (energy, snapshots or store_states): use add()")
+        for lst, col in zip((self.t, self.w1, self.pu, self.pvel, self.vtip), rows.T):
+            lst.extend(col.tolist())
+        self.count += len(rows)
 
     def add(self, t, u, v):
         s = self.s
@@ -271,7 +304,8 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     ``dt`` fixed step (generalized-alpha; default T1/100) or initial step (method of lines).
     ``scheme``, ``rho_inf``, ``newton_tol``, ``max_newton`` (generalized-alpha), ``rtol``, ``atol``,
     ``max_step`` (method of lines). ``progress``: None or a callable ``progress(t / t_end)``, called
-    once per step (:class:`deafm.progress.Progress`). ``Z_ramp``: None or (Z_start, Z_end) in metres,
+    once per step, or once per block of steps taken in one compiled call (at least every 1 % of
+    the run; :class:`deafm.progress.Progress`). ``Z_ramp``: None or (Z_start, Z_end) in metres,
     the tip-sample separation moving linearly from Z_start at t = 0 to Z_end at ``t_end`` (approach
     or retract; the start is the equilibrium at Z_start unless an initial state is given).
     Under ``force_law="dmt"`` there is no contact event (``contact_gap`` must stay the default) and
@@ -381,7 +415,26 @@ def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, 
     cuts = {"n_cuts": 0, "dt_min": dt, "kinks": 0, "at_kink": False,
             "side": 1 if s.tip_gap(u0, 0.0) >= s.a0 else -1}
     t = 0.0
-    for k in range(n_steps):
+    fast = ga.compiled and not s.has_loads and _CHUNK_STEPS > 0  # uncut steps in compiled calls (_run_compiled)
+    chunk = max(1, min(_CHUNK_STEPS, _CHUNK_VALUES // (2 * s.n)))
+    if progress is not None:  # a report at least every 1 % of the run
+        chunk = max(1, min(chunk, n_steps // 100))
+    k = 0
+    while k < n_steps:
+        if fast:
+            reason, m, state, t_fast = _run_compiled(ga, s, rec, u, v, a, k, min(n_steps, k + chunk), dt,
+                                                     t_end, gc)
+            if m:
+                (u, v, a), t, k = state, t_fast, k + m
+            if reason == 3:
+                event = _divergence_event(s, t, u)
+                status, message = 1, event.message
+                break
+            if m and progress is not None:
+                progress(t / t_end)
+            if reason == 0:
+                continue
+            # reason 1 or 2: step k failed or reaches contact; _advance takes it (cuts, contact)
         t_next = min((k + 1) * dt, t_end)
         out = _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts)
         if isinstance(out, str):
@@ -394,6 +447,7 @@ def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, 
             break
         u, v, a = out
         t = t_next
+        k += 1
         rec.add(t, u, v)
         if not abs(float(u[s.tip])) < DIVERGENCE_TIP:
             event = _divergence_event(s, t, u)
@@ -408,6 +462,36 @@ def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, 
             "n_dof": int(s.n), "formulation": s.formulation}
     _law_info(s, info, cuts["kinks"])
     return rec.result(event, status, message, info)
+
+
+#: steps per compiled call of the fast loop (a Ctrl-C waits for the call: ~10 ms at 32 elements;
+#: 0: every step through _advance), and the state values kept per call when the recorder needs
+#: every state (energy, snapshots)
+_CHUNK_STEPS = 1024
+_CHUNK_VALUES = 1 << 21
+
+
+def _run_compiled(ga, s, rec, u, v, a, k0, k1, dt, t_end, gc):
+    """Steps k0 .. k1 - 1 by :meth:`GeneralizedAlpha.run_compiled`, recorded: the steps
+    :func:`_advance` takes when nothing is cut (same calls of the same compiled step, so the same
+    states bit for bit). Returns (reason, accepted steps, (u, v, a), t) (compiled.ga_run's reasons)."""
+    af = ga.af
+    if s._steady_V is not None:
+        bV = np.array([s.beta2 * s._steady_V])
+    else:  # beta2 V(t_mid) per step, with the step times of _run_alpha and _advance
+        bV = np.empty(k1 - k0)
+        for m, k in enumerate(range(k0, k1)):
+            t0, t1 = min(k * dt, t_end), min((k + 1) * dt, t_end)
+            bV[m] = s.beta2 * s.voltage(t0 + (1.0 - af) * (t1 - t0))
+    keep = rec.needs_states
+    reason, m, state, rows, states = ga.run_compiled(u, v, a, k0, k1, dt, t_end, bV, gc, rec.p1, keep)
+    if keep:
+        for i in range(m):
+            rec.add(float(rows[i, 0]), states[i, 0], states[i, 1])
+    else:
+        rec.extend(rows)
+    t = float(rows[m - 1, 0]) if m else min(k0 * dt, t_end)
+    return reason, m, state, t
 
 
 def _law_info(s, info, kinks):

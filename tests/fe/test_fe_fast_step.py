@@ -145,5 +145,7 @@ def test_compiled_step_only_where_it_covers_the_model():
     if not compiled.AVAILABLE:
         pytest.skip("numba not installed")
     assert GeneralizedAlpha(BeamFE(presets.paper(), 4).system).compiled
-    for kw in (dict(force_law="dmt", E_star=1e9), dict(y_base=1e-9), dict(y_base=1e-9, Omega=0.0)):
+    # DMT with H = 0 still has its contact repulsion (eta3 = 0 is no tip force only under "vdw")
+    for kw in (dict(force_law="dmt", E_star=1e9), dict(force_law="dmt", E_star=1e9, H=0.0), dict(y_base=1e-9),
+               dict(y_base=1e-9, Omega=0.0)):
         assert not GeneralizedAlpha(BeamFE(presets.paper(**kw), 4).system).compiled, kw

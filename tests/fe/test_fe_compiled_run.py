@@ -1,0 +1,90 @@
+"""simulate's compiled run of uncut steps (deafm_fe.compiled.ga_run) against the same run taken
+step by step (one compiled ga_step call per step through _advance): the same states bit for bit,
+whatever makes the run leave the compiled loop (chunk ends, Newton failures and cuts, contact,
+divergence, an AC voltage, recorders that need every state)."""
+
+import numpy as np
+import pytest
+
+from deafm import presets
+from deafm_fe import BeamFE, compiled, transient
+from deafm_fe.alpha import GeneralizedAlpha
+
+pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba not installed: no compiled run")
+
+CASES = {
+    # free vibration about the DC equilibrium, chunks of 7 steps: 29 chunk joins
+    "paper": (lambda: BeamFE(presets.paper(), 8, "paper"), 0.3, dict(W0=1e-4, dt=1.5e-3)),
+    "variational": (lambda: BeamFE(presets.paper(), 8, "variational"), 0.3, dict(W0=1e-4, dt=1.5e-3)),
+    # V(t) changes every step: beta2 V(t_mid) is passed per step
+    "ac+damping": (lambda: BeamFE(presets.paper(c=0.3, phi_ac=20.0, Omega=5.0), 8), 0.3,
+                   dict(W0=1e-4, dt=1.5e-3)),
+    # one Newton iteration allowed: steps fail in the loop and _advance cuts them
+    "cuts": (lambda: BeamFE(presets.paper(), 8, "paper"), 0.1, dict(W0=3e-4, dt=6e-3, max_newton=1)),
+    # below the fold separation: the step that reaches the contact distance leaves the loop
+    "contact": (lambda: BeamFE(presets.ref42(Z=1.2e-9), 4), 5.0, dict(W0=0.0)),
+    # above the divergence voltage: the loop stops after the step that passes one beam length
+    "divergence": (lambda: BeamFE(presets.paper(H=0.0, stretching=False, phi_dc=300.0), 8, "variational"),
+                   20.0, dict(W0=1e-3)),
+}
+
+
+def _pair(monkeypatch, case, **extra):
+    make, t_end, kw = CASES[case]
+    fe = make()
+    assert GeneralizedAlpha(fe.system).compiled
+    kw = dict(kw, **extra)
+    monkeypatch.setattr(transient, "_CHUNK_STEPS", 7)
+    fast = fe.simulate(t_end, **kw)
+    monkeypatch.setattr(transient, "_CHUNK_STEPS", 0)  # 0: every step through _advance
+    slow = fe.simulate(t_end, **kw)
+    return fast, slow
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_compiled_run_equals_the_run_step_by_step(monkeypatch, case):
+    fast, slow = _pair(monkeypatch, case, energy=False)
+    assert fast.status == slow.status and fast.message == slow.message
+    assert (fast.event is None) == (slow.event is None)
+    if fast.event is not None:
+        assert fast.event.kind == slow.event.kind and fast.event.t == slow.event.t
+    for key in ("n_steps", "n_step_cuts", "dt_min", "newton_iterations", "max_newton_iterations"):
+        assert fast.info[key] == slow.info[key], key
+    # the states: the same compiled step with the same inputs
+    for name in ("t", "tip", "gap", "tip_abs"):
+        assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
+    # W = p1 . u - f Y1: p1 . u summed in a loop against BLAS ddot, round-off apart (64 terms:
+    # a few eps of sum |p1_i u_i| <= |p1|_2 |u|_2)
+    for name in ("W", "Wdot"):
+        a, b = getattr(fast, name), getattr(slow, name)
+        assert np.max(np.abs(a - b)) <= 1e-13 * np.max(np.abs(b)), name
+    expected = {"paper": 0, "variational": 0, "ac+damping": 0, "cuts": 0, "contact": 1, "divergence": 1}[case]
+    assert fast.status == expected
+    if case == "cuts":
+        assert fast.info["n_step_cuts"] > 0  # the failures really happened inside the loop
+
+
+def test_compiled_run_with_recorders_of_every_state(monkeypatch):
+    # energy, snapshots and stored states: the loop hands every state to the recorder
+    fast, slow = _pair(monkeypatch, "ac+damping", energy=True, snapshots=4, store_states=True)
+    assert np.array_equal(fast.Q, slow.Q) and np.array_equal(fast.Qdot, slow.Qdot)
+    assert np.array_equal(fast.snapshots["u"], slow.snapshots["u"])
+    for key in ("total", "defect", "damping_work", "voltage_work"):
+        assert np.array_equal(fast.energy[key], slow.energy[key]), key
+
+
+def test_progress_is_reported_through_the_compiled_run(monkeypatch):
+    make, t_end, kw = CASES["paper"]
+    seen = []
+    monkeypatch.setattr(transient, "_CHUNK_STEPS", 16)
+    tr = make().simulate(t_end, energy=False, progress=seen.append, **kw)
+    assert tr.status == 0
+    assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0) and len(seen) >= tr.info["n_steps"] // 16
+
+
+def test_run_compiled_refuses_what_it_does_not_cover():
+    fe = BeamFE(presets.paper(), 4, load=lambda x, t: 0.0 * x)
+    ga = GeneralizedAlpha(fe.system)
+    z = np.zeros(fe.system.n)
+    with pytest.raises(ValueError, match="no load hooks"):
+        ga.run_compiled(z, z, z, 0, 3, 1e-3, 1.0, [0.0], 1e-3, z)
