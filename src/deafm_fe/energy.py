@@ -29,7 +29,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["energy_terms", "ENERGY_KEYS", "balance", "power_load"]
+from deafm.model import law_force, law_potential
+
+__all__ = ["energy_terms", "energy_block", "ENERGY_KEYS", "balance", "power_load"]
 
 ENERGY_KEYS = ("kinetic", "bending", "stretching", "electric", "tip")
 
@@ -47,6 +49,48 @@ def energy_terms(system, u: np.ndarray, v: np.ndarray, t: float = 0.0) -> dict:
         "tip": system.tip_energy(u, t),
     }
     out["_int_w1sq"] = int_w1sq
+    return out
+
+
+def energy_block(system, t, U: np.ndarray, V: np.ndarray) -> dict:
+    """:func:`energy_terms` and the three powers of :func:`balance` (damping c v.Mv, voltage
+    -(beta2/2) dV/dt int w'^2, load :func:`power_load`) at m states at once: t (m,), U, V (m, n);
+    arrays of length m under the keys of ENERGY_KEYS, "_int_w1sq", "power_damping",
+    "power_voltage" and "power_load". The same formulas with the sums taken along the state axis
+    (equal to the state-by-state values to round-off)."""
+    s, ops, nd = system, system.ops, system.nd
+    t = np.asarray(t, dtype=float)
+    m = len(t)
+    padded = np.zeros((m, s.n + 2))
+    padded[:, 2:] = U
+    ue = padded[:, ops._gidx]  # (m, ne, 4)
+    w1q = ((ue * ops.sa) @ ops.R[1]) / ops.h[:, None]  # (m, ne, nq)
+    w1sq = w1q * w1q
+    int_w1sq = np.sum(ops.dx * w1sq, axis=(1, 2))
+    MV = (s.M @ V.T).T
+    volt = np.full(m, s._steady_V) if s._steady_V is not None else np.asarray(nd.voltage(t), dtype=float)
+    out = {"kinetic": 0.5 * np.einsum("ij,ij->i", V, MV),
+           "bending": 0.5 * np.einsum("ij,ij->i", U, (s.K_bend @ U.T).T),
+           "stretching": s.beta1 / 12.0 * np.sum(ops.dx * w1sq * w1sq, axis=(1, 2)) if s.beta1 else np.zeros(m),
+           "electric": -0.5 * s.beta2 * volt * int_w1sq, "_int_w1sq": int_w1sq,
+           "power_damping": s.c * np.einsum("ij,ij->i", V, MV),
+           "power_voltage": -0.5 * s.beta2 * np.asarray(nd.voltage_rate(t), dtype=float) * int_w1sq}
+    pf = np.zeros(m)
+    if s.has_loads:  # hooks: one call per state
+        pf += np.array([float(s.external_force(ti) @ vi) for ti, vi in zip(t, V)])
+    yb = s.Y * np.cos(s.Omega * t) if s.Y != 0.0 else 0.0
+    if s.has_base:  # Omega^2 y_b (int v dx) . v
+        pf += (s.Omega * s.Omega * yb) * (V @ s.base_vector)
+    if s.has_tip:
+        Zt = s.Z if s.Z_ramp is None else s.Z_ramp[0] + (s.Z_ramp[1] - s.Z_ramp[0]) * (t / s.Z_ramp[2])
+        g = Zt - yb - U[:, s.tip]
+        out["tip"] = np.asarray(law_potential(nd, g), dtype=float) * np.ones(m)
+        rate = s.separation_rate() - (-s.Omega * s.Y * np.sin(s.Omega * t) if s.Y != 0.0 else 0.0)
+        if np.any(rate != 0.0):
+            pf += np.asarray(law_force(nd, g, 0), dtype=float) * rate
+    else:
+        out["tip"] = np.zeros(m)
+    out["power_load"] = pf
     return out
 
 

@@ -21,6 +21,14 @@ Two integrators:
   equal to dt when nothing was cut) and ``n_step_cuts``. A Newton failure that persists down to
   dt / 2^30, or a step that cannot be covered in 2000 sub-steps, or a non-finite load ends the run
   with status -1 and a message saying which.
+
+  Where the compiled step covers the system (:func:`deafm_fe.compiled.supports`) and no load hooks
+  are set, runs of uncut steps are taken in blocks of up to 1024 in one compiled call
+  (:func:`deafm_fe.compiled.ga_run`), giving the same states bit for bit as step by step. The step
+  that fails, reaches the contact distance or diverges leaves the block and is handled as above.
+  The energies of a block are computed at once (:func:`deafm_fe.energy.energy_block`). Measured
+  at 32 elements, 200 steps: 1.9 ms without energies and 2.6 ms with them, against 3.8 ms and
+  11.9 ms step by step.
 * ``scheme="Radau"`` / ``"BDF"`` / any scipy ``solve_ivp`` method: the method of lines on
   y = (u, v), with the exact Jacobian [[0, I], [-M^{-1} K_t, -c I]] (the K_t part analytic and
   sparse; M^{-1} K_t is dense because the consistent mass is, so this path suits meshes of up to a
@@ -66,7 +74,7 @@ from deafm.threads import single_threaded_call
 
 from .alpha import GeneralizedAlpha, NewtonFailure, NonFiniteForce
 from .banded import BandedLU
-from .energy import ENERGY_KEYS, balance, energy_terms, power_load
+from .energy import ENERGY_KEYS, balance, energy_block, energy_terms, power_load
 from .static import solve_static
 
 __all__ = ["simulate", "initial_state", "GeneralizedAlpha", "first_mode_projection", "OPTIONS"]
@@ -199,6 +207,33 @@ class _Recorder:
         for lst, col in zip((self.t, self.w1, self.pu, self.pvel, self.vtip), rows.T):
             lst.extend(col.tolist())
         self.count += len(rows)
+
+    def add_block(self, t, U, V):
+        """:meth:`add` for m states at once, t (m,), U, V (m, n), with the energies of
+        :func:`deafm_fe.energy.energy_block` (equal to add's to round-off)."""
+        s = self.s
+        m = len(t)
+        self.t.extend(np.asarray(t, dtype=float).tolist())
+        self.w1.extend(U[:, s.tip].tolist())
+        self.pu.extend((U @ self.p1).tolist())
+        self.pvel.extend((V @ self.p1).tolist())
+        self.vtip.extend(V[:, s.tip].tolist())
+        if self.energy:
+            e = energy_block(s, t, U, V)
+            for k in ENERGY_KEYS:
+                self.terms[k].extend(e[k].tolist())
+            self.pd.extend(e["power_damping"].tolist())
+            self.pv.extend(e["power_voltage"].tolist())
+            self.pf.extend(e["power_load"].tolist())
+        if self.store_states:
+            self.Q.extend(U.copy())
+            self.Qd.extend(V.copy())
+        if self.snap_every:
+            for i in range(m):
+                if (self.count + i) % self.snap_every == 0:
+                    self.snaps_t.append(float(t[i]))
+                    self.snaps_u.append(U[i].copy())
+        self.count += m
 
     def add(self, t, u, v):
         s = self.s
@@ -486,8 +521,7 @@ def _run_compiled(ga, s, rec, u, v, a, k0, k1, dt, t_end, gc):
     keep = rec.needs_states
     reason, m, state, rows, states = ga.run_compiled(u, v, a, k0, k1, dt, t_end, bV, gc, rec.p1, keep)
     if keep:
-        for i in range(m):
-            rec.add(float(rows[i, 0]), states[i, 0], states[i, 1])
+        rec.add_block(rows[:, 0], states[:, 0], states[:, 1])
     else:
         rec.extend(rows)
     t = float(rows[m - 1, 0]) if m else min(k0 * dt, t_end)

@@ -65,12 +65,52 @@ def test_compiled_run_equals_the_run_step_by_step(monkeypatch, case):
 
 
 def test_compiled_run_with_recorders_of_every_state(monkeypatch):
-    # energy, snapshots and stored states: the loop hands every state to the recorder
+    # energy, snapshots and stored states: the loop hands every state to the recorder, which
+    # takes the energies of a block at once (energy_block)
     fast, slow = _pair(monkeypatch, "ac+damping", energy=True, snapshots=4, store_states=True)
     assert np.array_equal(fast.Q, slow.Q) and np.array_equal(fast.Qdot, slow.Qdot)
     assert np.array_equal(fast.snapshots["u"], slow.snapshots["u"])
-    for key in ("total", "defect", "damping_work", "voltage_work"):
-        assert np.array_equal(fast.energy[key], slow.energy[key]), key
+    assert np.array_equal(fast.snapshots["t"], slow.snapshots["t"])
+    scale = np.max(np.abs(slow.energy["total"]))
+    for key in ("kinetic", "bending", "stretching", "electric", "tip", "total", "defect", "damping_work",
+                "voltage_work", "load_work"):
+        # block sums against state-by-state ones: round-off of the energies (1e-12 of the largest)
+        assert np.max(np.abs(fast.energy[key] - slow.energy[key])) <= 1e-12 * scale, key
+
+
+BLOCK_CASES = {
+    "paper": dict(p={}),
+    "ac+damping": dict(p=dict(c=0.3, phi_ac=20.0, Omega=5.0)),
+    "base+dmt": dict(p=dict(y_base=2e-9, Omega=3.0, force_law="dmt", E_star=1e9, Z=3e-9)),
+    "hooks": dict(p={}, load=lambda x, t: 1e-3 * np.sin(3 * x) * np.cos(7 * t), tip_load=lambda t: 1e-4 * t),
+    "no-tip": dict(p=dict(H=0.0, stretching=False)),
+    "ramp": dict(p={}, ramp=(60e-9, 40e-9)),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BLOCK_CASES))
+def test_energy_block_equals_energy_terms_state_by_state(case):
+    from deafm_fe.energy import energy_block, energy_terms, power_load
+
+    c = dict(BLOCK_CASES[case])
+    fe = BeamFE(presets.paper(**c.pop("p")), 6, **{k: v for k, v in c.items() if k != "ramp"})
+    s = fe.system
+    if "ramp" in c:
+        s = transient._ramped(s, c["ramp"], 2.0, 0.165e-9 / s.params.L)  # gc nondimensional
+    rng = np.random.default_rng(3)
+    m = 9
+    U = 1e-5 * rng.standard_normal((m, s.n))
+    V = 1e-3 * rng.standard_normal((m, s.n))
+    t = np.linspace(0.0, 2.0, m)
+    blk = energy_block(s, t, U, V)
+    for i in range(m):
+        e = energy_terms(s, U[i], V[i], t[i])
+        one = dict(e, power_damping=s.c * float(V[i] @ (s.M @ V[i])),
+                   power_voltage=-0.5 * s.beta2 * float(s.nd.voltage_rate(t[i])) * e["_int_w1sq"],
+                   power_load=power_load(s, U[i], V[i], t[i]))
+        for key, val in one.items():
+            # the same formula summed in another order: a few eps of the summands' size
+            assert blk[key][i] == pytest.approx(val, rel=1e-12, abs=1e-300), (key, i)
 
 
 def test_progress_is_reported_through_the_compiled_run(monkeypatch):
