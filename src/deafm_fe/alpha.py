@@ -166,7 +166,6 @@ class GeneralizedAlpha:
                            np.ascontiguousarray(ops.h))
         T, W, wq, h = ops._P[key]
         return dict(par=par, ipar=ipar, T=T, W=W, wq=wq, h=h, work=np.empty((4, n)), J=np.empty((n, 2 * KL + KU + 1)),
-                    Jlin=np.empty((n, 2 * KL + KU + 1)), jkey=np.full(3, np.nan),
                     piv=np.empty(n, dtype=np.int64), res=np.empty(self.max_newton + 1), zero=np.zeros(n))
 
     def _step_compiled(self, t, u, v, a, dt):
@@ -184,7 +183,7 @@ class GeneralizedAlpha:
         n = s.n
         u1, v1, a1 = np.empty(n), np.empty(n), np.empty(n)
         args = (u, v, a, F, w["h"], w["T"], w["wq"], w["W"], par, w["ipar"], u1, v1, a1, w["work"], w["J"],
-                w["Jlin"], w["jkey"], w["piv"], w["res"])
+                w["piv"], w["res"])
         if compiled.loaded(compiled.ga_step):
             status, it, nres, rn, tol = compiled.ga_step(*args)
         else:  # the first call loads the kernels: SIGINT is held back meanwhile (compiled.first_call)
@@ -226,7 +225,7 @@ class GeneralizedAlpha:
         states = np.empty((count if keep else 1, 2, n))
         bV = np.ascontiguousarray(bV, dtype=float).reshape(-1)
         args = (S, k0, k1, float(dt), float(t_end), bV, w["zero"], w["h"], w["T"], w["wq"], w["W"], w["par"],
-                w["ipar"], w["work"], w["J"], w["Jlin"], w["jkey"], w["piv"], w["res"], float(gc),
+                w["ipar"], w["work"], w["J"], w["piv"], w["res"], float(gc),
                 np.ascontiguousarray(p1, dtype=float), rec, its, bool(keep), states)
         if compiled.loaded(compiled.ga_run):
             reason, m, slot = compiled.ga_run(*args)

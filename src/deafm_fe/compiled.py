@@ -13,10 +13,12 @@ recorder needs them): :func:`deafm_fe.transient.simulate` leaves it for the step
 the contact distance or diverges, which its Python driver handles as before.
 
 The element tangent is the sum over the Gauss points of two scaled (16,) tables of pair products
-(:func:`tables`), the linear part of the effective matrix is assembled once per (dt, V) and copied,
-and the multipliers are scaled by the pivot's reciprocal (as dgbtf2 does): measured at 32 elements,
-8.5 us per step against 11 us with per-point 4 x 4 products, the linear part assembled per
-iteration and division by the pivot.
+(:func:`tables`), and the multipliers are scaled by the pivot's reciprocal (as dgbtf2 does):
+measured at 32 elements, about 8.5 us per step against 11 us with per-point 4 x 4 products and
+division by the pivot. Tried and left out: a copy of the linear part kept between steps (as fast
+at 32 elements, twice the band's memory traffic at 8192 and more), and factorising the band a few
+columns behind its assembly in one streaming pass (1.1x slower at 32 elements, no gain measured
+at 65536).
 
 Stretching term per element (docs/reference.md#weak-forms, :mod:`deafm_fe.kernels`), with
 w' = sum_b s_b u_b R1_b / h, w'' = sum_b s_b u_b R2_b / h^2 at the 5 Gauss points, s = (1, h, 1, h):
@@ -115,6 +117,7 @@ if AVAILABLE:
         k + 1 when the k-th pivot is zero (singular)."""
         n = x.shape[0]
         ju = 0
+        swapped = False
         for j in range(n):
             km = 3 if j + 3 < n else n - 1 - j
             p = 0
@@ -132,6 +135,7 @@ if AVAILABLE:
             if top > ju:
                 ju = top
             if p:
+                swapped = True
                 for c in range(j, ju + 1):  # swap rows j and j + p on columns j..ju
                     t = JT[c, 6 + j - c]
                     JT[c, 6 + j - c] = JT[c, 6 + j + p - c]
@@ -157,20 +161,20 @@ if AVAILABLE:
                     ajc = JT[c, 6 + j - c]
                     for i in range(1, km + 1):
                         JT[c, 6 + j + i - c] -= JT[j, 6 + i] * ajc
-        for j in range(n):  # L: the interchanges and multipliers in order
-            k = piv[j]
-            if k != j:
+            # L: step j of the forward substitution (the interchange, then the multipliers) while
+            # column j is in cache; it needs steps < j only, so the order is dgbtrs' own
+            if p:
                 t = x[j]
-                x[j] = x[k]
-                x[k] = t
-            km = 3 if j + 3 < n else n - 1 - j
+                x[j] = x[j + p]
+                x[j + p] = t
             xj = x[j]
             for i in range(1, km + 1):
                 x[j + i] -= JT[j, 6 + i] * xj
-        for j in range(n - 1, -1, -1):  # U: bandwidth kl + ku = 6
+        wu = 6 if swapped else 3  # U: bandwidth kl + ku = 6, or ku = 3 when no rows were swapped
+        for j in range(n - 1, -1, -1):
             x[j] /= JT[j, 6]
             xj = x[j]
-            lo = j - 6 if j >= 6 else 0
+            lo = j - wu if j >= wu else 0
             for i in range(lo, j):
                 x[i] -= JT[j, 6 + i - j] * xj
         return 0
@@ -237,61 +241,124 @@ if AVAILABLE:
                         J[gb, 6 + ga - gb] += C[a, b]
 
     @njit(cache=True, nogil=True, error_model="numpy")
-    def _stretch_force(x, h, T, wq, beta1, paper, r):
-        """Add N(x) to r in one pass over the elements; returns max |element entry of N| (the size
-        of N, for the tolerance). T: the quadrature table of :func:`tables`."""
+    def _residual(u1, umid, b, r, h, T, wq, W, cM, cK, eta, bV, beta1, paper, has_st, want_k, k):
+        """r = b + sum_e (cM M_e + cK K_e) u1_e + N(umid) in one pass over the elements (each entry
+        of r starts from b when first reached), and if ``want_k`` k = K_lin umid (the stiffness
+        part alone, for the physical size of the balance); returns max |element entry of N| (the
+        size of N, for the tolerance), 0 without stretching."""
         ne = h.shape[0]
         nq = wq.shape[0]
         fe = np.empty(4)
+        C = np.empty((4, 4))
+        Ck = np.empty((4, 4))
+        hprev = -1.0
         big = 0.0
-        x1 = 0.0  # rotation DOF of the element's left node (0 at the clamp), unscaled
-        x0 = 0.0
+        m1 = 0.0  # umid's rotation DOF of the element's left node (0 at the clamp), unscaled
+        m0 = 0.0
+        a0 = 0.0  # u1's DOFs of the element's left node
+        a1 = 0.0
         for e in range(ne):
             he = h[e]
+            if he != hprev:
+                _element_matrix(C, he, W, cM, cK, eta, bV, False)
+                if want_k:
+                    _element_matrix(Ck, he, W, 0.0, 1.0, eta, bV, False)
+                hprev = he
             g0 = 2 * e - 2
-            u0, u1, u2, u3 = x0, x1 * he, x[g0 + 2], x[g0 + 3] * he  # s_b u_b, s = (1, h, 1, h)
-            ih = 1.0 / he
+            r[g0 + 2] = b[g0 + 2]  # first reached here
+            r[g0 + 3] = b[g0 + 3]
+            if want_k:
+                k[g0 + 2] = 0.0
+                k[g0 + 3] = 0.0
+            a2 = u1[g0 + 2]
+            a3 = u1[g0 + 3]
             fe[0] = fe[1] = fe[2] = fe[3] = 0.0
-            for q in range(nq):
-                w1 = (u0 * T[q, 4] + u1 * T[q, 5] + u2 * T[q, 6] + u3 * T[q, 7]) * ih
-                if paper:  # -beta1 int w'^2 w'' v_a: h * h^-1 * h^-2 ... = c R0[a]
-                    w2 = (u0 * T[q, 8] + u1 * T[q, 9] + u2 * T[q, 10] + u3 * T[q, 11]) * (ih * ih)
-                    c = -beta1 * wq[q] * he * w1 * w1 * w2
-                    for a in range(4):
-                        fe[a] += c * T[q, a]
-                else:  # (beta1 / 3) int w'^3 v_a': h * h^-1 = c R1[a]
-                    c = (beta1 / 3.0) * wq[q] * w1 * w1 * w1
-                    for a in range(4):
-                        fe[a] += c * T[q, 4 + a]
+            if has_st:
+                w0_, w1_, w2_, w3_ = m0, m1 * he, umid[g0 + 2], umid[g0 + 3] * he  # s_b u_b, s = (1, h, 1, h)
+                ih = 1.0 / he
+                for q in range(nq):
+                    d1 = (w0_ * T[q, 4] + w1_ * T[q, 5] + w2_ * T[q, 6] + w3_ * T[q, 7]) * ih
+                    if paper:  # -beta1 int w'^2 w'' v_a: c R0[a]
+                        d2 = (w0_ * T[q, 8] + w1_ * T[q, 9] + w2_ * T[q, 10] + w3_ * T[q, 11]) * (ih * ih)
+                        c = -beta1 * wq[q] * he * d1 * d1 * d2
+                        for a in range(4):
+                            fe[a] += c * T[q, a]
+                    else:  # (beta1 / 3) int w'^3 v_a': c R1[a]
+                        c = (beta1 / 3.0) * wq[q] * d1 * d1 * d1
+                        for a in range(4):
+                            fe[a] += c * T[q, 4 + a]
             for a in range(4):
                 ga = g0 + a
                 if ga >= 0:
                     f = (he if a % 2 else 1.0) * fe[a]
-                    r[ga] += f
+                    r[ga] += (C[a, 0] * a0 + C[a, 1] * a1 + C[a, 2] * a2 + C[a, 3] * a3) + f
                     if abs(f) > big:
                         big = abs(f)
-            x0 = x[g0 + 2]
-            x1 = x[g0 + 3]
+                    if want_k:
+                        k[ga] += (Ck[a, 0] * m0 + Ck[a, 1] * m1 + Ck[a, 2] * umid[g0 + 2]
+                                  + Ck[a, 3] * umid[g0 + 3])
+            m0 = umid[g0 + 2]
+            m1 = umid[g0 + 3]
+            a0 = a2
+            a1 = a3
         return big
 
     @njit(cache=True, nogil=True, error_model="numpy")
-    def _stretch_tangent(x, h, T, wq, beta1, paper, tf, J, Jlin):
-        """J = Jlin + tf dN/du(x) in the transposed band (Jlin: the linear part, :func:`_linear_band`),
-        one pass over the elements. The element tangent is sum_q of two scaled (16,) tables of T
-        (R0[a] R1[b], R0[a] R2[b] for "paper"; R1[a] R1[b] for "variational")."""
+    def _rhs(u, v, a, F, has_F, bvec, h, W, ka, kv, cu, af, eta, bV):
+        """bvec = sum_e [M_e (ka a + kv v)_e + (cu M_e + af K_e) u_e] - F in one pass over the
+        elements (each entry starts from -F, or 0, when first reached)."""
+        ne = h.shape[0]
+        Cm = np.empty((4, 4))
+        Cu = np.empty((4, 4))
+        xm = np.empty(4)
+        xu = np.empty(4)
+        hprev = -1.0
+        for e in range(ne):
+            he = h[e]
+            if he != hprev:
+                _element_matrix(Cm, he, W, 1.0, 0.0, eta, bV, False)
+                _element_matrix(Cu, he, W, cu, af, eta, bV, False)
+                hprev = he
+            g0 = 2 * e - 2
+            for i in range(2, 4):  # first reached here
+                bvec[g0 + i] = -F[g0 + i] if has_F else 0.0
+            for i in range(4):
+                gi = g0 + i
+                if gi >= 0:
+                    xm[i] = ka * a[gi] + kv * v[gi]
+                    xu[i] = u[gi]
+                else:
+                    xm[i] = 0.0
+                    xu[i] = 0.0
+            for i in range(4):
+                gi = g0 + i
+                if gi >= 0:
+                    bvec[gi] += ((Cm[i, 0] * xm[0] + Cm[i, 1] * xm[1] + Cm[i, 2] * xm[2] + Cm[i, 3] * xm[3])
+                                 + (Cu[i, 0] * xu[0] + Cu[i, 1] * xu[1] + Cu[i, 2] * xu[2] + Cu[i, 3] * xu[3]))
+
+    @njit(cache=True, nogil=True, error_model="numpy")
+    def _stretch_tangent(x, h, T, wq, beta1, paper, tf, J, W, cM, cK, eta, bV):
+        """J = sum_e (cM M_e + cK K_e) + tf dN/du(x) in the transposed band (:func:`_linear`), one
+        pass over the elements and over J (no clearing before: each column is zeroed when first
+        reached). The element tangent is sum_q of two scaled (16,) tables of T (R0[a] R1[b],
+        R0[a] R2[b] for "paper"; R1[a] R1[b] for "variational")."""
         ne = h.shape[0]
         nq = wq.shape[0]
-        n = x.shape[0]
-        for i in range(n):
-            for k in range(10):
-                J[i, k] = Jlin[i, k]
         Ke = np.empty(16)
-        x1 = 0.0
+        C = np.empty((4, 4))
+        hprev = -1.0
+        x1 = 0.0  # rotation DOF of the element's left node (0 at the clamp), unscaled
         x0 = 0.0
         for e in range(ne):
             he = h[e]
+            if he != hprev:
+                _element_matrix(C, he, W, cM, cK, eta, bV, False)
+                hprev = he
             g0 = 2 * e - 2
-            u0, u1, u2, u3 = x0, x1 * he, x[g0 + 2], x[g0 + 3] * he
+            for k in range(10):  # columns 2e, 2e + 1 are first reached here
+                J[2 * e, k] = 0.0
+                J[2 * e + 1, k] = 0.0
+            u0, u1, u2, u3 = x0, x1 * he, x[g0 + 2], x[g0 + 3] * he  # s_b u_b, s = (1, h, 1, h)
             ih = 1.0 / he
             for k in range(16):
                 Ke[k] = 0.0
@@ -315,7 +382,7 @@ if AVAILABLE:
                 for b in range(4):
                     gb = g0 + b
                     if gb >= 0:
-                        J[gb, 6 + ga - gb] += sa * (he if b % 2 else 1.0) * Ke[4 * a + b]
+                        J[gb, 6 + ga - gb] += sa * (he if b % 2 else 1.0) * Ke[4 * a + b] + C[a, b]
             x0 = x[g0 + 2]
             x1 = x[g0 + 3]
 
@@ -331,15 +398,13 @@ if AVAILABLE:
         return m
 
     @njit(cache=True, nogil=True, error_model="numpy")
-    def ga_step(u, v, a, F, h, T, wq, W, par, ipar, u1, v1, a1, work, J, Jlin, jkey, piv, res):
+    def ga_step(u, v, a, F, h, T, wq, W, par, ipar, u1, v1, a1, work, J, piv, res):
         """One generalized-alpha step; writes u1, v1, a1 and the residual history ``res``.
 
         h: element lengths; T (nq, 44): the quadrature table of :func:`tables`; wq: Gauss weights on [0, 1];
         W (3, 4, 4): the reference element matrices (W00, W22, WV) of :func:`_linear`;
         par = (am, af, gamma, beta, c, dt, eta3, Z, beta1, newton_tol, gap_shrink, eta, beta2 V);
-        ipar = (tip, max_newton, paper, has_F, has_stretch); Jlin (n, 10): the linear part of the
-        effective matrix, kept between calls and rebuilt when (cj, 1 - af, beta2 V), held in jkey
-        (3,), change (NaN in jkey: build it).
+        ipar = (tip, max_newton, paper, has_F, has_stretch).
         Returns (status, iterations, number of residuals, last ||R||_inf, tolerance)."""
         am, af, g, b, c, dt = par[0], par[1], par[2], par[3], par[4], par[5]
         eta3, Z, beta1, tol, shrink, eta, bV = par[6], par[7], par[8], par[9], par[10], par[11], par[12]
@@ -354,11 +419,7 @@ if AVAILABLE:
         # b = M (mc base + am a + c af v + c (1 - af) vbase) + (-mc c1 M + af K_lin) u - F
         ka = -mc * c2 + am + c * tf * dt * (1.0 - g)
         kv = -mc * c1 * dt + c
-        for i in range(n):
-            du[i] = ka * a[i] + kv * v[i]  # du as scratch: the mass combination
-            bvec[i] = -F[i] if has_F else 0.0
-        _linear(du, bvec, h, W, 1.0, 0.0, eta, bV, False)
-        _linear(u, bvec, h, W, -mc * c1, af, eta, bV, False)
+        _rhs(u, v, a, F, has_F, bvec, h, W, ka, kv, -mc * c1, af, eta, bV)
         s = 0.0
         for i in range(n):
             s += bvec[i]
@@ -378,18 +439,14 @@ if AVAILABLE:
         iters = 0
         for it in range(max_newton + 1):
             iters = it
-            r[:] = bvec
-            _linear(u1, r, h, W, cj, tf, eta, bV, False)
-            nsize = _stretch_force(umid, h, T, wq, beta1, paper, r) if has_st else 0.0
+            nsize = _residual(u1, umid, bvec, r, h, T, wq, W, cj, tf, eta, bV, beta1, paper, has_st, it == 0, du)
             gap = Z - umid[tip]
             if eta3 != 0.0:
                 if not gap > 0.0:
                     return 2, it, nres, gap, 0.0
                 r[tip] -= eta3 / (gap * gap)
             if it == 0:
-                # physical size of the balance at the predictor: |K_lin u_mid|, |N|, tip force, |F|
-                du[:] = 0.0
-                _linear(umid, du, h, W, 0.0, 1.0, eta, bV, False)
+                # physical size of the balance at the predictor: |K_lin u_mid| (in du), |N|, tip force, |F|
                 phys = max(_absmax(du), nsize)
                 if eta3 != 0.0:
                     phys = max(phys, eta3 / (gap * gap))
@@ -411,36 +468,40 @@ if AVAILABLE:
                 break
             if it == max_newton:
                 return 5, it, nres, rn, tol * phys
-            if not (jkey[0] == cj and jkey[1] == tf and jkey[2] == bV):  # dt or V changed
-                _linear_band(Jlin, h, W, cj, tf, eta, bV)
-                jkey[0], jkey[1], jkey[2] = cj, tf, bV
             if has_st:  # J_lin + (1 - af) dN/du, one pass
-                _stretch_tangent(umid, h, T, wq, beta1, paper, tf, J, Jlin)
+                _stretch_tangent(umid, h, T, wq, beta1, paper, tf, J, W, cj, tf, eta, bV)
             else:
-                J[:, :] = Jlin
+                _linear_band(J, h, W, cj, tf, eta, bV)
             if eta3 != 0.0:
                 J[tip, 6] -= tf * 2.0 * eta3 / (gap * gap * gap)
-            du[:] = r
-            info = _band_solve(J, du, piv)
+            info = _band_solve(J, r, piv)  # in place: r is the increment from here on
             if info != 0:
                 return 3, it, nres, float(info), 0.0
             s = 0.0
+            dmax = 0.0
             for i in range(n):
-                s += abs(du[i])
+                ad = abs(r[i])
+                s += ad
+                if ad > dmax:
+                    dmax = ad
             if not np.isfinite(s):
                 return 4, it, nres, rn, 0.0
             damped = False
             if eta3 != 0.0:
-                step_tip = -tf * du[tip]  # decrease of the mid-step gap (u1 -= du)
+                step_tip = -tf * r[tip]  # decrease of the mid-step gap (u1 -= increment)
                 if step_tip > shrink * gap:
                     k = shrink * gap / step_tip
                     for i in range(n):
-                        du[i] *= k
+                        r[i] *= k
                     damped = True
+            umax = 0.0
             for i in range(n):
-                u1[i] -= du[i]
-                umid[i] -= tf * du[i]
-            if not damped and _absmax(du) <= tol * _absmax(u1):
+                u1[i] -= r[i]
+                umid[i] -= tf * r[i]
+                au = abs(u1[i])
+                if au > umax:
+                    umax = au
+            if not damped and dmax <= tol * umax:
                 iters = it + 1  # converged by the increment: the residual left is O(|du|^2)
                 break
         # Newmark: a1 = c1 (u1 - u - dt v) - c2 a, v1 = v + dt ((1 - g) a + g a1)
@@ -450,8 +511,8 @@ if AVAILABLE:
         return 0, iters, nres, rn, tol * phys
 
     @njit(cache=True, nogil=True, error_model="numpy")
-    def ga_run(S, k0, k1, dt, t_end, bV, zero, h, T, wq, W, par, ipar, work, J, Jlin, jkey, piv, res, gc, p1,
-               rec, its, keep, states):
+    def ga_run(S, k0, k1, dt, t_end, bV, zero, h, T, wq, W, par, ipar, work, J, piv, res, gc, p1, rec, its,
+               keep, states):
         """Steps k0 .. k1 - 1 of a fixed-step run, t_k = min(k dt, t_end), each by :func:`ga_step`
         exactly as :func:`deafm_fe.transient.simulate` takes them when no step is cut (no load hooks:
         F = ``zero``). S (2, 3, n): the state (u, v, a) at t_k0 in S[0], the other slot the next
@@ -477,7 +538,7 @@ if AVAILABLE:
             st = S[c]
             nx = S[1 - c]
             status, it, nres, rn, tol = ga_step(st[0], st[1], st[2], zero, h, T, wq, W, par, ipar, nx[0], nx[1],
-                                                nx[2], work, J, Jlin, jkey, piv, res)
+                                                nx[2], work, J, piv, res)
             if status != 0:
                 its[m] = status
                 return 1, m, c

@@ -128,3 +128,43 @@ def test_run_compiled_refuses_what_it_does_not_cover():
     z = np.zeros(fe.system.n)
     with pytest.raises(ValueError, match="no load hooks"):
         ga.run_compiled(z, z, z, 0, 3, 1e-3, 1.0, [0.0], 1e-3, z)
+
+
+@pytest.mark.parametrize("n, pivoting", [(4, True), (13, True), (64, True), (64, False), (201, True)])
+def test_band_solve_against_dense_lu(n, pivoting):
+    # the hand-written banded LU (kl = ku = 3, partial pivoting) against numpy's dense solve: random
+    # bands, diagonally dominant (no interchange) or with small diagonals (interchanges at most steps)
+    from deafm_fe.compiled import _band_solve
+
+    rng = np.random.default_rng(n + pivoting)
+    A = np.zeros((n, n))
+    for d in range(-3, 4):
+        A += np.diag(rng.standard_normal(n - abs(d)), d)
+    if pivoting:
+        A[np.arange(n), np.arange(n)] *= 1e-3
+    else:
+        A += np.diag(10.0 + np.abs(A).sum(axis=1))
+    JT = np.zeros((n, 10))
+    for i in range(n):
+        for j in range(max(0, i - 3), min(n, i + 4)):
+            JT[j, 6 + i - j] = A[i, j]
+    # the fill-in columns: zero on entry with interchanges; without any, never read (the back
+    # substitution then uses bandwidth ku = 3), so NaN there must not reach the solution
+    JT[:, :3] = 0.0 if pivoting else np.nan
+    b = rng.standard_normal(n)
+    x = b.copy()
+    piv = np.empty(n, dtype=np.int64)
+    assert _band_solve(JT, x, piv) == 0
+    ref = np.linalg.solve(A, b)
+    # backward-stable both: the difference is round-off times the condition number
+    assert np.max(np.abs(x - ref)) <= 1e-12 * np.linalg.cond(A) * np.max(np.abs(ref))
+    assert (np.any(piv != np.arange(n))) == pivoting
+
+
+def test_band_solve_reports_a_zero_pivot():
+    from deafm_fe.compiled import _band_solve
+
+    JT = np.zeros((5, 10))
+    JT[:, 6] = [1.0, 2.0, 0.0, 1.0, 1.0]
+    x = np.ones(5)
+    assert _band_solve(JT, x, np.empty(5, dtype=np.int64)) == 3  # the third pivot (k = 2) is zero
