@@ -113,8 +113,9 @@ if AVAILABLE:
         """Solve A y = x in place by banded LU with partial pivoting (the algorithm of LAPACK's
         dgbtf2 + dgbtrs, kl = ku = 3: the multipliers scaled by the pivot's reciprocal, as dgbtf2
         does), A in the transposed LAPACK band JT (n, 10): A[i, j] at JT[j, 6 + i - j], the first 3
-        columns (fill-in workspace) zero on entry; JT is overwritten by the factors. Returns 0, or
-        k + 1 when the k-th pivot is zero (singular)."""
+        columns the fill-in workspace (any values on entry: zeroed at the first interchange, never
+        read before it); JT is overwritten by the factors. Returns 0, or k + 1 when the k-th pivot
+        is zero (singular)."""
         n = x.shape[0]
         ju = 0
         swapped = False
@@ -135,7 +136,12 @@ if AVAILABLE:
             if top > ju:
                 ju = top
             if p:
-                swapped = True
+                if not swapped:  # the first interchange: the fill-in columns come into use, zeroed now
+                    swapped = True  # (never read or written before it: no clearing for each solve)
+                    for c in range(n):
+                        JT[c, 0] = 0.0
+                        JT[c, 1] = 0.0
+                        JT[c, 2] = 0.0
                 for c in range(j, ju + 1):  # swap rows j and j + p on columns j..ju
                     t = JT[c, 6 + j - c]
                     JT[c, 6 + j - c] = JT[c, 6 + j + p - c]
@@ -355,7 +361,7 @@ if AVAILABLE:
                 _element_matrix(C, he, W, cM, cK, eta, bV, False)
                 hprev = he
             g0 = 2 * e - 2
-            for k in range(10):  # columns 2e, 2e + 1 are first reached here
+            for k in range(3, 10):  # columns 2e, 2e + 1 are first reached here (fill-in: _band_solve)
                 J[2 * e, k] = 0.0
                 J[2 * e + 1, k] = 0.0
             u0, u1, u2, u3 = x0, x1 * he, x[g0 + 2], x[g0 + 3] * he  # s_b u_b, s = (1, h, 1, h)

@@ -148,9 +148,9 @@ def test_band_solve_against_dense_lu(n, pivoting):
     for i in range(n):
         for j in range(max(0, i - 3), min(n, i + 4)):
             JT[j, 6 + i - j] = A[i, j]
-    # the fill-in columns: zero on entry with interchanges; without any, never read (the back
-    # substitution then uses bandwidth ku = 3), so NaN there must not reach the solution
-    JT[:, :3] = 0.0 if pivoting else np.nan
+    # the fill-in columns are never read before the first interchange, which zeroes them (and
+    # without one the back substitution uses bandwidth ku = 3): NaN there must not reach x
+    JT[:, :3] = np.nan
     b = rng.standard_normal(n)
     x = b.copy()
     piv = np.empty(n, dtype=np.int64)
