@@ -50,6 +50,18 @@ class FESystem:
         s = self.system
         return s.stiffness_tangent(u, t, fmt="dense"), s.c * self._M, self._M
 
+    def residual_batch(self, U, Ut, Utt, t):
+        """R at N samples at once (:meth:`BeamSystem.residual_batch`)."""
+        return self.system.residual_batch(U, Ut, Utt, t)
+
+    def tangents_batch(self, U, Ut, Utt, t):
+        """(K, C, M), each (N, n, n), at N samples: the dense tangents of :meth:`tangents` at once."""
+        N = len(t)
+        K = self.system.stiffness_tangent_batch(U, t)
+        M = self._M
+        shape = (N,) + M.shape
+        return K, np.broadcast_to(self.system.c * M, shape), np.broadcast_to(M, shape)
+
     @property
     def _M(self):
         M = getattr(self.system, "_periodic_M_dense", None)

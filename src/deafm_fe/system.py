@@ -327,6 +327,95 @@ class BeamSystem:
         """Exact (dR/du, dR/du_t, dR/du_tt) = (df/du, c M, M) as scipy.sparse matrices."""
         return self.stiffness_tangent(u, t), (self.c * self.M).tocsc(), self.M.tocsc()
 
+    # -- the same at N states at once (the periodic engine's samples) -----------------------------
+    def _batch_terms(self, U, t, tangent: bool):
+        """Element force vectors (N, ne, 4) of bending + voltage + stretching at the N states U
+        (N, n) and times t (N,), the stretching tangents (N, ne, 4, 4) or None, the voltages (N,)
+        and the tip terms (g, F, dF/dw1), each (N,): :meth:`element_forces` and :meth:`tip_terms`
+        with a leading sample axis (the same formulas, summed in numpy's order)."""
+        ops = self.ops
+        N = len(t)
+        padded = np.zeros((N, self.n + 2))
+        padded[:, 2:] = U
+        ue = padded[:, ops._gidx]  # (N, ne, 4)
+        us = ue * ops.sa
+        h = ops.h
+        V = np.full(N, self._steady_V) if self._steady_V is not None else np.asarray(self.nd.voltage(t), dtype=float)
+        fe = (self.eta / h**3)[:, None] * (us @ ops.Kb_ref_T)
+        if np.any(V != 0.0):
+            fe += (self.beta2 * V)[:, None, None] / h[:, None] * (us @ ops.KV_ref_T[self.formulation])
+        fe *= ops.sa
+        Ke = None
+        if self.beta1 != 0.0:
+            w1 = ops.fields(ue, 1)
+            if self.formulation == "paper":
+                w2 = ops.fields(ue, 2)
+                fe -= ops.element_vectors(self.beta1 * w1 * w1 * w2, 0)
+                terms = [(-2.0 * self.beta1 * w1 * w2, 0, 1), (-self.beta1 * w1 * w1, 0, 2)]
+            else:
+                fe += ops.element_vectors((self.beta1 / 3.0) * w1**3, 1)
+                terms = [(self.beta1 * w1 * w1, 1, 1)]
+            if tangent:
+                Ke = sum((X * ops._pair_weights(k, l)) @ ops.pair_table(k, l) for X, k, l in terms)
+                Ke = (Ke * ops._ss).reshape(N, -1, 4, 4)
+        g = F = dF = np.zeros(N)
+        if self.has_tip:
+            yb = self.Y * np.cos(self.Omega * t) if self.Y != 0.0 else 0.0
+            Zt = self.Z if self.Z_ramp is None else self.Z_ramp[0] + (self.Z_ramp[1] - self.Z_ramp[0]) * (t / self.Z_ramp[2])
+            g = Zt - yb - U[:, self.tip]
+            if self.singular and not np.all(g > 0):
+                j = int(np.argmin(g))
+                raise ValueError(f"tip-sample gap must be > 0 (at sample {j}: tip deflection w(1) = "
+                                 f"{float(U[j, self.tip])!r}, gap {float(g[j])!r}); the van der Waals law "
+                                 "(Eq. 9) is singular at contact")
+            F = np.asarray(law_force(self.nd, g, 0), dtype=float) * np.ones(N)
+            dF = -np.asarray(law_force(self.nd, g, 1), dtype=float) * np.ones(N)
+        return fe, Ke, V, (g, F, dF)
+
+    def residual_batch(self, U, Ut, Utt, t) -> np.ndarray:
+        """:meth:`residual` at N states at once: U, Ut, Utt (N, n), t (N,) -> (N, n); equal to the
+        state-by-state values to round-off."""
+        U, Ut, Utt = (np.asarray(X, dtype=float) for X in (U, Ut, Utt))
+        t = np.asarray(t, dtype=float)
+        fe, _, _, (g, F, _) = self._batch_terms(U, t, tangent=False)
+        N, n = len(t), self.n
+        R = np.zeros((N, n + 2))  # padded DOFs [clamp w, clamp w', u]: element e at 2e .. 2e + 3
+        R[:, :n] = fe[:, :, :2].reshape(N, n)
+        R[:, 2:] += fe[:, :, 2:].reshape(N, n)
+        R = R[:, 2:]
+        R += (self.M @ (Utt + self.c * Ut).T).T
+        if self.has_tip:
+            R[:, self.tip] -= F
+        if self.has_loads:
+            R -= np.array([self.external_force(tj) for tj in t])
+        if self.has_base:
+            R -= (self.Omega * self.Omega * self.Y * np.cos(self.Omega * t))[:, None] * self.base_vector
+        return R
+
+    def stiffness_tangent_batch(self, U, t) -> np.ndarray:
+        """Dense df/du (:meth:`stiffness_tangent`) at N states at once: (N, n, n)."""
+        U = np.asarray(U, dtype=float)
+        t = np.asarray(t, dtype=float)
+        _, Ke, V, (_, _, dF) = self._batch_terms(U, t, tangent=True)
+        N, n = len(t), self.n
+        dense = getattr(self, "_dense_lin", None)
+        if dense is None:
+            dense = self._dense_lin = (self.layout.to_dense(self.K_bend_band), self.layout.to_dense(self.K_volt_band))
+        K = np.broadcast_to(dense[0], (N, n, n)).copy()
+        if np.any(V != 0.0):
+            K += V[:, None, None] * dense[1]
+        if Ke is not None:
+            # scatter-add the element matrices: even and odd elements each touch disjoint DOFs
+            idx = self.ops._gidx  # into the padded DOFs [clamp w, clamp w', u]
+            Kp = np.zeros((N, n + 2, n + 2))
+            for par in (0, 1):
+                sel = idx[par::2]
+                Kp[:, sel[:, :, None], sel[:, None, :]] += Ke[:, par::2]
+            K += Kp[:, 2:, 2:]
+        if self.has_tip:
+            K[:, self.tip, self.tip] -= dF  # f[tip] -= F(g): df/dw1 = -dF/dw1 (tip_terms)
+        return K
+
     # -- fields ---------------------------------------------------------------------------------
     def field(self, u, x, k: int = 0) -> np.ndarray:
         """k-th x-derivative of w at points x (k = 0, 1, 2)."""
