@@ -185,14 +185,14 @@ def test_a_killed_sweep_resumes_without_recomputing_or_losing_points(tmp_path):
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
-            if jdir.exists() and len(list(jdir.glob("p*.npz"))) >= 3:
+            if jdir.exists() and len(list(jdir.glob("p*.npy"))) >= 3:
                 break
             assert proc.poll() is None, "the sweep ended before it could be killed"
             time.sleep(0.05)
         os.killpg(proc.pid, signal.SIGKILL)  # the command and its workers, mid-sweep
     finally:
         proc.wait()
-    before = {p.name: p.read_bytes() for p in jdir.glob("p*.npz")}
+    before = {p.name: p.read_bytes() for p in jdir.glob("p*.npy")}
     assert 3 <= len(before) < 10 and not out.exists()
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
@@ -200,7 +200,7 @@ def test_a_killed_sweep_resumes_without_recomputing_or_losing_points(tmp_path):
     assert (n, reused, computed, failed) == (10, len(before), 10 - len(before), 0)
     for name, data in before.items():  # what was stored is kept as it was: not computed again
         assert (jdir / name).read_bytes() == data
-    assert len(list(jdir.glob("p*.npz"))) == 10
+    assert len(list(jdir.glob("p*.npy"))) == 10
     ds = load(out)
     assert (ds.status == "ok").all() and ds.phi_dc.size == 10
     fresh = sweep("simulate", {"phi_dc": "0:90:10"}, model="rom", options={"t_end": 0.1}, progress=None)

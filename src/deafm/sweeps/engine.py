@@ -28,7 +28,7 @@ from .tasks import check_options, get_task
 
 __all__ = ["sweep", "run_sweep", "SweepStats"]
 
-FORMAT = 1  # journal and Dataset layout version
+FORMAT = 2  # journal and Dataset layout version (2: one .npy record per point)
 
 
 @dataclass

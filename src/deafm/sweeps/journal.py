@@ -5,8 +5,11 @@ For ``--out chart.nc`` the journal is the folder ``chart.nc.points/``:
 * ``manifest.json`` -- the sweep's identity (task, model, base parameters, model keys, options,
   grid, package versions) and its hash. A rerun with the same identity resumes; a different one
   is refused (ValueError), so that points of two different sweeps never mix.
-* ``p00000042.npz`` -- point 42: its status, message, outputs and wall time, written atomically
-  (temporary file, fsync, rename), so a killed sweep leaves only whole points behind.
+* ``p00000042.npy`` -- point 42: its status, message, outputs and wall time as one record of a
+  structured array (one field per item; ``np.load`` reads it without pickle), written atomically
+  (temporary file, fsync, rename), so a killed sweep leaves only whole points behind. (One .npy
+  rather than an .npz of one array per item: the zip container cost ~1.7 ms of the main process per
+  point, which competes with the workers for the CPUs; the .npy costs ~0.1 ms.)
 
 The netCDF file is assembled from the journal when every point is done; the journal is kept (it is
 what a later rerun reuses) and may be deleted once the file is written.
@@ -26,7 +29,7 @@ from ..io import atomic_write_bytes, atomic_write_text
 
 __all__ = ["Journal", "journal_dir"]
 
-_NAME = re.compile(r"^p(\d{8})\.npz$")
+_NAME = re.compile(r"^p(\d{8})\.npy$")
 
 
 def journal_dir(out) -> Path:
@@ -75,7 +78,7 @@ class Journal:
         return cls(folder, identity)
 
     def path(self, index: int) -> Path:
-        return self.folder / f"p{index:08d}.npz"
+        return self.folder / f"p{index:08d}.npy"
 
     def indices(self) -> set:
         """Indices of the points on disk."""
@@ -87,14 +90,23 @@ class Journal:
         return out
 
     def write(self, record: dict) -> None:
-        arrays = {f"v_{k}": v for k, v in record["values"].items()}
+        items = [("status", np.str_(record["status"])), ("message", np.str_(record["message"])),
+                 ("elapsed", np.float64(record.get("elapsed", 0.0)))]
+        items += [(f"v_{k}", np.asarray(v)) for k, v in record["values"].items()]
+        # an empty string is '<U0', which a structured field cannot hold: one character, read back as ''
+        items = [(name, np.asarray(a)) for name, a in items]
+        items = [(name, a.astype("U1") if a.dtype.kind == "U" and a.dtype.itemsize == 0 else a) for name, a in items]
+        dtype = np.dtype([(name, a.dtype, a.shape) for name, a in items])
+        rec = np.empty((), dtype=dtype)
+        for name, a in items:
+            rec[name] = a
         buf = io.BytesIO()
-        np.savez(buf, status=np.str_(record["status"]), message=np.str_(record["message"]),
-                 elapsed=np.float64(record.get("elapsed", 0.0)), **arrays)
+        np.save(buf, rec, allow_pickle=False)
         atomic_write_bytes(self.path(record["index"]), buf.getvalue())
 
     def read(self, index: int) -> dict:
-        with np.load(self.path(index), allow_pickle=False) as z:
-            values = {k[2:]: z[k] for k in z.files if k.startswith("v_")}
-            return {"index": index, "status": str(z["status"]), "message": str(z["message"]),
-                    "elapsed": float(z["elapsed"]), "values": values}
+        rec = np.load(self.path(index), allow_pickle=False)
+        names = rec.dtype.names
+        values = {k[2:]: np.array(rec[k]) for k in names if k.startswith("v_")}
+        return {"index": index, "status": str(rec["status"]), "message": str(rec["message"]),
+                "elapsed": float(rec["elapsed"]), "values": values}
