@@ -18,8 +18,9 @@ __all__ = ["Event", "Trajectory", "StaticCurve", "Equilibrium"]
 
 @dataclass(frozen=True)
 class Event:
-    """Something that ended a run early. ``kind`` is 'contact' (gap fell to the contact distance) or
-    'divergence' (the tip deflection grew to the beam length: an unbounded motion)."""
+    """Something that ended a run early. ``kind`` is 'contact' (gap fell to the contact distance),
+    'divergence' (the tip deflection grew to the beam length: an unbounded motion) or, for the ROM,
+    'singular-mass' (its mass matrix I + f' Y1 p^T became singular near the sample)."""
 
     kind: str
     t: float  # nondimensional time

@@ -77,6 +77,12 @@ MODELS = ("full", "cubic")
 _RTOL_MIN = 100 * np.finfo(float).eps  # scipy's floor for rtol in BDF/Radau/LSODA
 #: Nondimensional tip deflection |w(1)| at which a run is stopped as diverged (one beam length).
 DIVERGENCE_TIP = 1.0
+#: det M(W) = 1 + f'(w1) p . Y1 (Sherman-Morrison's denominator) at which a run is stopped with a
+#: "singular-mass" event: 1 far from the sample, it falls as f' grows near it and reaches 0 at a
+#: gap the extended-Galerkin lift cannot pass (with 2 modes under "vdw": 0.262 nm, above the
+#: contact distance); at 1e-2 the accelerations are amplified 100-fold and the run is ended
+#: cleanly instead of by a step-size failure of the integrator.
+MASS_FLOOR = 1e-2
 
 
 def _positive(name, value):
@@ -337,7 +343,8 @@ class _Solution:
         self.t, self.y = np.empty(0), None
         self.nfev = self.njev = self.nlu = 0
         self.status, self.message, self.kinks = 0, "", 0
-        self.t_events, self.y_events = [np.empty(0), np.empty(0)], [np.empty((0,)), np.empty((0,))]
+        self.t_events = [np.empty(0), np.empty(0), np.empty(0)]
+        self.y_events = [np.empty((0,)), np.empty((0,)), np.empty((0,))]
 
     def add(self, sol, first):
         # a segment between two kinks may hold no t_eval point: scipy then gives empty lists
@@ -376,7 +383,7 @@ def _integrate(rom, fun, jac, events, y0, t_end, opt, drive):
         sided.side = "out" if direction == -1 else "in"
         te_ = None if t_eval is None else (t_eval[t_eval >= t0] if first else t_eval[t_eval > t0])
         with np.errstate(under="ignore"):
-            sol = solve_ivp(fun, (t0, t_end), y, t_eval=te_, events=[kink, events[1]], **kw)
+            sol = solve_ivp(fun, (t0, t_end), y, t_eval=te_, events=[kink, *events[1:]], **kw)
         out.add(sol, first)
         first = False
         if sol.status == 1 and sol.t_events[0].size and float(sol.t_events[0][0]) < t_end:
@@ -391,6 +398,8 @@ def _integrate(rom, fun, jac, events, y0, t_end, opt, drive):
         out.status, out.message = sol.status, sol.message
         if sol.status == 1 and sol.t_events[1].size:  # divergence: reported as event kind 1
             out.t_events[1], out.y_events[1] = sol.t_events[1], sol.y_events[1]
+        elif sol.status == 1 and len(sol.t_events) > 2 and sol.t_events[2].size:  # singular mass: kind 2
+            out.t_events[2], out.y_events[2] = sol.t_events[2], sol.y_events[2]
         elif sol.status == 1:
             out.status = 0
         return out
@@ -617,7 +626,24 @@ def _setup(rom, opt, contact_gap, drive):
     divergence.terminal = True
     divergence.direction = -1
     divergence.sided = sided
-    return fun, jac, [contact, divergence], counter
+    events = [contact, divergence]
+    lift = sided if sided is not None else rom.lift
+    pY1 = float(p @ np.atleast_1d(np.asarray(rom.coefficients.Y["Y1"], dtype=float)))
+    # the cubic model's mass is constant (checked on build). Under "vdw" f' = -2 eta3 / (eta g^3),
+    # so det M = 1 + f' p.Y1 reaches MASS_FLOOR only if p.Y1 > 0, at g^3 = 2 eta3 p.Y1 / (eta (1 -
+    # MASS_FLOOR)); below the contact distance the contact event always comes first: no event then
+    g_mass = math.inf
+    if vdw:
+        g_mass = math.cbrt(2.0 * rom.nd.eta3 * pY1 / (rom.nd.eta * (1.0 - MASS_FLOOR))) if pY1 > 0 else 0.0
+    if opt["model"] == "full" and g_mass * L > contact_gap:
+
+        def mass(t, y):  # det M(W) - MASS_FLOOR
+            return 1.0 + lift(p @ y[:n], drive(t)[0], floor=z_floor)[1] * pY1 - MASS_FLOOR
+
+        mass.terminal = True
+        mass.direction = -1
+        events.append(mass)
+    return fun, jac, events, counter
 
 
 def _result(rom, sol, opt, contact_gap, counter, drive):
@@ -647,6 +673,18 @@ def _result(rom, sol, opt, contact_gap, counter, drive):
                       f"t = {te:.9g} (nondimensional; {prm.to_seconds(te):.6g} s): the motion is "
                       "unbounded from this initial state, far outside the small-deflection model "
                       "(Eq. 19); the run was stopped there")
+    elif sol.status == 1 and len(sol.t_events) > 2 and sol.t_events[2].size:
+        te, ye = float(sol.t_events[2][0]), sol.y_events[2][0]
+        if t.size == 0 or t[-1] < te:
+            t = np.append(t, te)
+            Y = np.column_stack([Y, ye]) if Y.size else ye[:, None]
+        gap_e = float((drive(te)[0] - p @ ye[:n]) * L)
+        event = Event("singular-mass", te, gap_e,
+                      f"the ROM's mass matrix I + f'(w1) Y1 p^T became singular (det = 1 + f' p.Y1 fell to "
+                      f"{MASS_FLOOR:g}) at t = {te:.9g} (nondimensional; {prm.to_seconds(te):.6g} s), gap "
+                      f"{gap_e:.6g} m: the extended-Galerkin lift (Eq. 21-26) with {n} mode(s) cannot be "
+                      "continued this close to the sample; the run was stopped there (more modes move the "
+                      "singular gap towards the sample; the FE has no such limit)")
     Q, Qd = Y[:n], Y[n:]
     w1 = p @ Q
     yb = drive.base(t)
