@@ -432,6 +432,13 @@ def _predict_correct(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, rn, ds_mi
         try:
             un, ln, it, hist = _corrector(prob, u + h * tu * su, lam + h * tl * sl, su, sl, tu, tl,
                                           h, tol, max_newton, (u, lam), rn)
+            # the corrector moves within the hyperplane normal to the tangent; a landing farther from
+            # the predictor than the step itself is another branch (seen at the DMT contact onset,
+            # where F'' is unbounded): the step was too long
+            du_s = (un - (u + h * tu * su)) / su
+            dl_s = (ln - (lam + h * tl * sl)) / sl
+            if np.sqrt(du_s @ du_s + dl_s * dl_s) > h:
+                raise ContinuationError("the corrector landed farther from the predictor than the step length")
             tun, tln, Jn = _tangent(prob, un, ln, su, sl, tu, tl)
             if tun @ tu + tln * tl < 0.8:  # turned by > ~37 degrees: the step was too long
                 raise ContinuationError("tangent turned too much in one step")

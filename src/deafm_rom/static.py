@@ -234,7 +234,8 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
 
     ``Z``: separations in metres; the branch is traced from max(Z) towards smaller Z, through the
     fold (jump to contact) and back along the unstable branch until Z leaves [min(Z), max(Z)] or the
-    gap reaches ``contact_gap``. Returns a :class:`StaticCurve` in continuation order (metres),
+    gap reaches ``contact_gap`` (under "dmt": until the contact onset a0, where F'' is unbounded and
+    the continuation ends with a 'ds_min' reason; :meth:`equilibrium` solves in contact). Returns a :class:`StaticCurve` in continuation order (metres),
     ``folds`` as (Z, Delta) pairs located to solver precision; ``info['W']`` the modal amplitudes.
     Raises ValueError (naming Z) when there is no equilibrium at max(Z) to start from.
     """
@@ -267,7 +268,8 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
         _, dRdf = rom.force_jacobian(u, rom.nd.V_DC, f, f1)
         return -dRdf * f1
 
-    def stop(u, lam):  # under "dmt" the branch continues through contact (gap < a0)
+    def stop(u, lam):  # under "dmt" no stop: the branch is followed to the contact onset g = a0,
+        # where F'' is unbounded and the smooth continuation ends (reason 'ds_min')
         return rom.nd.force_law == "vdw" and (lam - p @ u) * L <= contact_gap
 
     def stability(u, lam, J):
