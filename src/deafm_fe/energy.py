@@ -37,27 +37,18 @@ ENERGY_KEYS = ("kinetic", "bending", "stretching", "electric", "tip")
 
 
 def energy_terms(system, u: np.ndarray, v: np.ndarray, t: float = 0.0) -> dict:
-    """The five energies of the module docstring at one state (nondimensional)."""
-    ops = system.ops
-    w1q = ops.at_points(u, 1)
-    int_w1sq = float(np.sum(ops.dx * w1q * w1q))
-    out = {
-        "kinetic": 0.5 * float(v @ (system.M @ v)),
-        "bending": 0.5 * float(u @ (system.K_bend @ u)),
-        "stretching": system.beta1 / 12.0 * float(np.sum(ops.dx * w1q**4)) if system.beta1 else 0.0,
-        "electric": -0.5 * system.beta2 * system.voltage(t) * int_w1sq,
-        "tip": system.tip_energy(u, t),
-    }
-    out["_int_w1sq"] = int_w1sq
-    return out
+    """The five energies of the module docstring at one state (nondimensional), and
+    ``"_int_w1sq"`` = int w'^2 (:func:`energy_block` at one state)."""
+    e = energy_block(system, [float(t)], np.asarray(u, dtype=float)[None], np.asarray(v, dtype=float)[None])
+    return {k: float(e[k][0]) for k in (*ENERGY_KEYS, "_int_w1sq")}
 
 
 def energy_block(system, t, U: np.ndarray, V: np.ndarray) -> dict:
     """:func:`energy_terms` and the three powers of :func:`balance` (damping c v.Mv, voltage
     -(beta2/2) dV/dt int w'^2, load :func:`power_load`) at m states at once: t (m,), U, V (m, n);
     arrays of length m under the keys of ENERGY_KEYS, "_int_w1sq", "power_damping",
-    "power_voltage" and "power_load". The same formulas with the sums taken along the state axis
-    (equal to the state-by-state values to round-off)."""
+    "power_voltage" and "power_load". The one implementation of these formulas: :func:`energy_terms`
+    and :func:`power_load` are it at one state."""
     s, ops, nd = system, system.ops, system.nd
     t = np.asarray(t, dtype=float)
     m = len(t)
@@ -95,13 +86,10 @@ def energy_block(system, t, U: np.ndarray, V: np.ndarray) -> dict:
 
 
 def power_load(system, u: np.ndarray, v: np.ndarray, t: float = 0.0) -> float:
-    """dW_F/dt of the module docstring: hooks, base load and the moving holder/sample."""
-    p = float(system.applied_force(t) @ v) if system.has_applied else 0.0
-    if system.has_tip:
-        rate = system.separation_rate() - system.base_rate(t)
-        if rate != 0.0:
-            p += system.tip_terms(u, t)[1] * rate
-    return p
+    """dW_F/dt of the module docstring: hooks, base load and the moving holder/sample
+    (:func:`energy_block` at one state)."""
+    e = energy_block(system, [float(t)], np.asarray(u, dtype=float)[None], np.asarray(v, dtype=float)[None])
+    return float(e["power_load"][0])
 
 
 def balance(system, t, terms: dict, power_damping, power_voltage, power_load) -> dict:

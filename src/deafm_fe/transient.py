@@ -74,7 +74,7 @@ from deafm.threads import single_threaded_call
 
 from .alpha import GeneralizedAlpha, NewtonFailure, NonFiniteForce
 from .banded import BandedLU
-from .energy import ENERGY_KEYS, balance, energy_block, energy_terms, power_load
+from .energy import ENERGY_KEYS, balance, energy_block
 from .static import solve_static
 
 __all__ = ["simulate", "initial_state", "GeneralizedAlpha", "first_mode_projection", "OPTIONS"]
@@ -208,6 +208,14 @@ class _Recorder:
             lst.extend(col.tolist())
         self.count += len(rows)
 
+    def _add_energies(self, e):
+        """Append the energies and powers of :func:`deafm_fe.energy.energy_block` (any number of states)."""
+        for k in ENERGY_KEYS:
+            self.terms[k].extend(e[k].tolist())
+        self.pd.extend(e["power_damping"].tolist())
+        self.pv.extend(e["power_voltage"].tolist())
+        self.pf.extend(e["power_load"].tolist())
+
     def add_block(self, t, U, V):
         """:meth:`add` for m states at once, t (m,), U, V (m, n), with the energies of
         :func:`deafm_fe.energy.energy_block` (equal to add's to round-off)."""
@@ -219,12 +227,7 @@ class _Recorder:
         self.pvel.extend((V @ self.p1).tolist())
         self.vtip.extend(V[:, s.tip].tolist())
         if self.energy:
-            e = energy_block(s, t, U, V)
-            for k in ENERGY_KEYS:
-                self.terms[k].extend(e[k].tolist())
-            self.pd.extend(e["power_damping"].tolist())
-            self.pv.extend(e["power_voltage"].tolist())
-            self.pf.extend(e["power_load"].tolist())
+            self._add_energies(energy_block(s, t, U, V))
         if self.store_states:
             self.Q.extend(U.copy())
             self.Qd.extend(V.copy())
@@ -244,14 +247,7 @@ class _Recorder:
         self.pvel.append(self.p1 @ v)
         self.vtip.append(v[s.tip])
         if self.energy:
-            e = energy_terms(s, u, v, t)
-            for k in ENERGY_KEYS:
-                self.terms[k].append(e[k])
-            Mv = s.M @ v
-            self.pd.append(s.c * float(v @ Mv))
-            Vdot = float(s.nd.voltage_rate(t))
-            self.pv.append(-0.5 * s.beta2 * Vdot * e["_int_w1sq"])
-            self.pf.append(power_load(s, u, v, t))
+            self._add_energies(energy_block(s, [t], u[None], v[None]))
         if self.store_states:
             self.Q.append(u.copy())
             self.Qd.append(v.copy())

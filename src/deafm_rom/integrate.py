@@ -653,38 +653,27 @@ def _result(rom, sol, opt, contact_gap, counter, drive):
     t, Y = sol.t, sol.y
     event = None
     status = {0: 0, 1: 1}.get(sol.status, -1)
-    if sol.status == 1 and sol.t_events[0].size:
-        te, ye = float(sol.t_events[0][0]), sol.y_events[0][0]
+    # the terminal events of _setup, in its order: contact, divergence, singular mass (when added)
+    fired = [k for k in range(len(sol.t_events)) if sol.t_events[k].size] if sol.status == 1 else []
+    if fired:
+        k = fired[0]
+        te, ye = float(sol.t_events[k][0]), sol.y_events[k][0]
         if t.size == 0 or t[-1] < te:  # t_eval grid: append the event state
             t = np.append(t, te)
             Y = np.column_stack([Y, ye]) if Y.size else ye[:, None]
         gap_e = float((drive(te)[0] - p @ ye[:n]) * L)
-        event = Event("contact", te, gap_e,
-                      f"tip reached the contact distance {contact_gap:.6g} m at t = {te:.9g} "
-                      f"(nondimensional; {prm.to_seconds(te):.6g} s), gap {gap_e:.6g} m")
-    elif sol.status == 1 and sol.t_events[1].size:
-        te, ye = float(sol.t_events[1][0]), sol.y_events[1][0]
-        if t.size == 0 or t[-1] < te:
-            t = np.append(t, te)
-            Y = np.column_stack([Y, ye]) if Y.size else ye[:, None]
-        gap_e = float((drive(te)[0] - p @ ye[:n]) * L)
-        event = Event("divergence", te, gap_e,
-                      f"diverged: the tip deflection |w(L)| grew to the beam length L = {L:.6g} m at "
-                      f"t = {te:.9g} (nondimensional; {prm.to_seconds(te):.6g} s): the motion is "
-                      "unbounded from this initial state, far outside the small-deflection model "
-                      "(Eq. 19); the run was stopped there")
-    elif sol.status == 1 and len(sol.t_events) > 2 and sol.t_events[2].size:
-        te, ye = float(sol.t_events[2][0]), sol.y_events[2][0]
-        if t.size == 0 or t[-1] < te:
-            t = np.append(t, te)
-            Y = np.column_stack([Y, ye]) if Y.size else ye[:, None]
-        gap_e = float((drive(te)[0] - p @ ye[:n]) * L)
-        event = Event("singular-mass", te, gap_e,
-                      f"the ROM's mass matrix I + f'(w1) Y1 p^T became singular (det = 1 + f' p.Y1 fell to "
-                      f"{MASS_FLOOR:g}) at t = {te:.9g} (nondimensional; {prm.to_seconds(te):.6g} s), gap "
-                      f"{gap_e:.6g} m: the extended-Galerkin lift (Eq. 21-26) with {n} mode(s) cannot be "
-                      "continued this close to the sample; the run was stopped there (more modes move the "
-                      "singular gap towards the sample; the FE has no such limit)")
+        when = f"t = {te:.9g} (nondimensional; {prm.to_seconds(te):.6g} s)"
+        kind, text = [
+            ("contact", f"tip reached the contact distance {contact_gap:.6g} m at {when}, gap {gap_e:.6g} m"),
+            ("divergence", f"diverged: the tip deflection |w(L)| grew to the beam length L = {L:.6g} m at "
+                           f"{when}: the motion is unbounded from this initial state, far outside the "
+                           "small-deflection model (Eq. 19); the run was stopped there"),
+            ("singular-mass", f"the ROM's mass matrix I + f'(w1) Y1 p^T became singular (det = 1 + f' p.Y1 "
+                              f"fell to {MASS_FLOOR:g}) at {when}, gap {gap_e:.6g} m: the extended-Galerkin "
+                              f"lift (Eq. 21-26) with {n} mode(s) cannot be continued this close to the "
+                              "sample; the run was stopped there (more modes move the singular gap towards "
+                              "the sample; the FE has no such limit)")][k]
+        event = Event(kind, te, gap_e, text)
     Q, Qd = Y[:n], Y[n:]
     w1 = p @ Q
     yb = drive.base(t)

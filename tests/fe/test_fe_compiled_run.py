@@ -89,8 +89,11 @@ BLOCK_CASES = {
 
 
 @pytest.mark.parametrize("case", sorted(BLOCK_CASES))
-def test_energy_block_equals_energy_terms_state_by_state(case):
-    from deafm_fe.energy import energy_block, energy_terms, power_load
+def test_energy_block_against_the_energies_written_out_state_by_state(case):
+    # the reference: each term of deafm_fe.energy's docstring from the system's own operators at
+    # one state (sparse M and K_b, the field's slope at the Gauss points, the tip law through
+    # tip_terms / tip_energy, the hooks' and base's applied force)
+    from deafm_fe.energy import energy_block
 
     c = dict(BLOCK_CASES[case])
     fe = BeamFE(presets.paper(**c.pop("p")), 6, **{k: v for k, v in c.items() if k != "ramp"})
@@ -103,12 +106,21 @@ def test_energy_block_equals_energy_terms_state_by_state(case):
     V = 1e-3 * rng.standard_normal((m, s.n))
     t = np.linspace(0.0, 2.0, m)
     blk = energy_block(s, t, U, V)
+    ops = s.ops
     for i in range(m):
-        e = energy_terms(s, U[i], V[i], t[i])
-        one = dict(e, power_damping=s.c * float(V[i] @ (s.M @ V[i])),
-                   power_voltage=-0.5 * s.beta2 * float(s.nd.voltage_rate(t[i])) * e["_int_w1sq"],
-                   power_load=power_load(s, U[i], V[i], t[i]))
-        for key, val in one.items():
+        u, v, ti = U[i], V[i], t[i]
+        w1q = ops.at_points(u, 1)
+        int_w1sq = float(np.sum(ops.dx * w1q * w1q))
+        rate = s.separation_rate() - s.base_rate(ti)
+        load = float(s.applied_force(ti) @ v) if s.has_applied else 0.0
+        if s.has_tip and rate != 0.0:
+            load += s.tip_terms(u, ti)[1] * rate
+        ref = {"kinetic": 0.5 * float(v @ (s.M @ v)), "bending": 0.5 * float(u @ (s.K_bend @ u)),
+               "stretching": s.beta1 / 12.0 * float(np.sum(ops.dx * w1q**4)),
+               "electric": -0.5 * s.beta2 * s.voltage(ti) * int_w1sq, "tip": s.tip_energy(u, ti),
+               "_int_w1sq": int_w1sq, "power_damping": s.c * float(v @ (s.M @ v)),
+               "power_voltage": -0.5 * s.beta2 * float(s.nd.voltage_rate(ti)) * int_w1sq, "power_load": load}
+        for key, val in ref.items():
             # the same formula summed in another order: a few eps of the summands' size
             assert blk[key][i] == pytest.approx(val, rel=1e-12, abs=1e-300), (key, i)
 
@@ -128,7 +140,6 @@ def test_run_compiled_refuses_what_it_does_not_cover():
     z = np.zeros(fe.system.n)
     with pytest.raises(ValueError, match="no load hooks"):
         ga.run_compiled(z, z, z, 0, 3, 1e-3, 1.0, [0.0], 1e-3, z)
-
 
 @pytest.mark.parametrize("n, pivoting", [(4, True), (13, True), (64, True), (64, False), (201, True)])
 def test_band_solve_against_dense_lu(n, pivoting):
