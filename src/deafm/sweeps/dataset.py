@@ -1,4 +1,5 @@
-"""The sweep's result as an ``xarray.Dataset``, and its file (netCDF-4 through h5netcdf).
+"""The sweep's result as an ``xarray.Dataset``, and its file (netCDF-4 through netCDF4, the
+Unidata library).
 
 Dimensions: one per swept key, in the order given (or ``point`` for a list of points), then the
 task's own (``mode`` for frequencies). Coordinates: the swept values (SI units, as in
@@ -26,7 +27,9 @@ import numpy as np
 
 __all__ = ["assemble", "write", "load", "warm_writer", "ENGINE", "versions"]
 
-ENGINE = "h5netcdf"
+# the Unidata netCDF-C library's binding, not h5netcdf (pure Python over h5py): a 64-point sweep's
+# file is written in ~12 ms of CPU against ~80 ms, the part of a sweep that runs after its last point
+ENGINE = "netcdf4"
 
 _UNITS = {"L": "m", "b": "m", "d": "m", "mu": "Pa", "ell": "m", "eps": "F/m", "H": "J", "R": "m", "Z": "m",
           "rho": "kg/m^3", "c": "1", "phi_dc": "V", "phi_ac": "V", "Omega": "1"}
@@ -97,13 +100,13 @@ def assemble(grid, outputs: dict, records: dict, attrs: dict):
 
 
 def warm_writer() -> None:
-    """Import what the first :func:`write` of a process needs -- h5py and h5netcdf, and
+    """Import what the first :func:`write` of a process needs -- netCDF4, and
     ``dask.distributed`` where dask is installed (xarray's writer asks dask which scheduler is
     active, which imports it: ~0.4 s of a 2-core machine when idle, 0.9 s loaded) -- so that a
     sweep can do it while its points run instead of after the last one."""
     import importlib
 
-    for name in ("xarray", "h5py", "h5netcdf", "dask.distributed"):
+    for name in ("xarray", "netCDF4", "dask.distributed"):
         try:
             importlib.import_module(name)
         except Exception:  # noqa: BLE001 - a warm-up only: write() reports what is missing
