@@ -4,7 +4,9 @@
   16 elements, phi_dc 0..140 V x Z 50..85 nm, 8 x 8) on 1 and 2 local worker processes, as a user
   runs it (journal and netCDF file written). Each side gets a started pool (workers spawned, model
   packages imported: :meth:`ProcessExecutor.start`) and one warm-up sweep of one simulate point per
-  worker; then the same 64 points are timed, 1 and 2 workers alternating, twice each, best of two.
+  worker; then the same 64 points are timed, 1 and 2 workers alternating, five times each, best of five (the same work took
+  0.73 s in one run and 1.0 s in the next on this shared 2-CPU machine: the best round is the
+  machine at its own speed).
   The speed-up (bar: >= 1.8 on 2 cores) is in extra_info with where the rest goes: the points' own
   time (their ``elapsed`` in the journal), the wait at the end, the start-up (not timed), the
   journal write and the machine's own ceiling for two processes at the time of the run.
@@ -32,6 +34,7 @@ from deafm.sweeps.journal import Journal, journal_dir
 FE_GRID = {"phi_dc": "0:140:8", "Z": "50e-9:85e-9:8"}
 FE_OPTS = {"t_end": 1.0}
 FE_MODEL = {"n_elements": 16}
+ROUNDS = 5
 
 
 def _fe_sweep(ex, out, grid=FE_GRID):
@@ -89,7 +92,7 @@ def test_fe_sweep_two_workers(benchmark, tmp_path):
     data = {}
 
     def run():
-        for r in range(2):
+        for r in range(ROUNDS):
             for n in (1, 2):
                 out = tmp_path / f"w{n}-r{r}.nc"
                 wall, ds, stats = _fe_sweep(pools[n], out)
