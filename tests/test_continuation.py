@@ -232,3 +232,61 @@ def test_default_stability_sparse_and_dense_agree():
     assert default_stability(None, 0.0, sp.diags(d, format="csc")) is True
     d[3] = -1.0
     assert default_stability(None, 0.0, sp.diags(d, format="csc")) is False
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. A kink: R continuous, its Jacobian jumping across k(u, lam) = u0 - a = 0.
+#    R = [u0 - lam + kappa max(0, u0 - a), u1 - u0^2]: the branch is u0 = lam below the kink and
+#    lam = (1 + kappa) u0 - kappa a above it (u1 = u0^2 throughout). With kappa < -1, d lam/ds changes
+#    sign at the kink (a fold of kind "kink"); with kappa > -1 it does not.
+
+def _kinked(kappa, a=0.5):
+    R = lambda u, lam: np.array([u[0] - lam + kappa * max(0.0, u[0] - a), u[1] - u[0] ** 2])
+    Ju = lambda u, lam: np.array([[1.0 + kappa * (u[0] > a), 0.0], [-2.0 * u[0], 1.0]])
+    Jl = lambda u, lam: np.array([-1.0, 0.0])
+    kink = lambda u, lam: (u[0] - a, np.array([1.0, 0.0]), 0.0)
+    return R, Ju, Jl, kink
+
+
+@pytest.mark.parametrize("kappa", [-3.0, -1.5, 1.0, 4.0])
+def test_branch_crosses_a_kink_on_the_closed_form(kappa):
+    a = 0.5
+    R, Ju, Jl, kink = _kinked(kappa, a)
+    br = trace_branch(R, Ju, Jl, np.zeros(2), 0.0, lam_bounds=(-1.0, 1.0), direction=1, ds=0.05, ds_max=0.1,
+                      scale_lam=1.0, kink=kink)
+    u0 = br.u[:, 0]
+    exact = np.where(u0 > a, (1 + kappa) * u0 - kappa * a, u0)
+    assert br.info["reason"] == "lam_bounds"
+    assert np.max(np.abs(br.lam - exact)) < 1e-12  # corrector tolerance 1e-12 (scaled), round-off
+    assert np.max(np.abs(br.u[:, 1] - u0 ** 2)) < 1e-12
+    # one point on the kink, to Newton's precision, and the branch went past it
+    assert len(br.info["kinks"]) == 1
+    i = br.info["kinks"][0]["index"]
+    assert abs(br.u[i, 0] - a) < 1e-13 and abs(br.lam[i] - a) < 1e-13
+    # the far end: lam at its bound on the side the slope (1 + kappa) says, past the kink
+    assert br.lam[-1] == (1.0 if kappa > -1 else -1.0)
+    assert u0[-1] > a + 0.09 and abs(u0[-1] - (br.lam[-1] + kappa * a) / (1 + kappa)) < 1e-12
+    kink_folds = [f for f in br.folds if f.kind == "kink"]
+    if kappa < -1:  # d lam/ds changes sign at the kink: the fold is the kink point itself
+        assert len(kink_folds) == 1 and kink_folds[0].index == i and kink_folds[0].lam == br.lam[i]
+        assert np.all(br.stable[:i]) and not np.any(br.stable[i + 1:])  # dR/du0 = 1 + kappa < 0 past it
+    else:
+        assert not kink_folds and np.all(br.stable)
+    assert not [f for f in br.folds if f.kind == "smooth"]
+
+
+def test_without_the_kink_hook_the_reversing_branch_stalls_at_the_kink():
+    # what the hook is for: the smooth corrector cannot turn the corner (the tangent turns by
+    # more than the step control allows at every step size), so the trace ends there
+    R, Ju, Jl, _ = _kinked(-3.0)
+    br = trace_branch(R, Ju, Jl, np.zeros(2), 0.0, lam_bounds=(-1.0, 1.0), direction=1, ds=0.05, ds_max=0.1,
+                      scale_lam=1.0)
+    assert br.info["reason"].startswith("ds_min") and br.u[:, 0].max() <= 0.5 + 1e-6
+    assert br.info["kinks"] == []
+
+
+def test_kink_hook_bad_return_is_a_clear_error():
+    R, Ju, Jl, _ = _kinked(1.0)
+    with pytest.raises(ValueError, match="kink must return"):
+        trace_branch(R, Ju, Jl, np.zeros(2), 0.0, lam_bounds=(-1.0, 1.0), direction=1, scale_lam=1.0,
+                     kink=lambda u, lam: (u[0] - 0.5, np.array([1.0]), 0.0))

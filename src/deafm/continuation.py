@@ -17,6 +17,15 @@ order 1e-8 next to lam of order 1e-3) weigh alike. Each step:
    with the caller's exact Jacobians (so convergence is quadratic);
 3. step control on the number of Newton iterations; halving on failure down to ``ds_min``.
 
+A kink is where R is continuous but its Jacobian jumps across a smooth surface k(u, lam) = 0 (the
+DMT contact onset g = a0: the tip stiffness jumps from the van der Waals H R / (3 a0^3) to the
+contact's 0). Newton cannot cross it (its iterates hop between the two Jacobians), so with
+``kink`` given the trace stops the smooth steps at the surface instead: when a predictor would
+cross it, or a step has crossed it, the point on the surface is found by Newton on
+{R = 0, k = 0}; the branch goes on from there along the tangent of the far side's Jacobian,
+oriented into the far side. A crossing where d lam / ds changes sign is a fold of kind "kink"
+(the DMT pull-off point).
+
 A fold is a point where d lam / ds changes sign between two accepted points. It is located by
 root finding (Brent) on the lam-component of the tangent as a function of the arclength from the
 point before it, each evaluation a fully converged corrector; the result is accurate to the
@@ -58,6 +67,9 @@ class FoldPoint:
     u: np.ndarray
     lam: float
     index: int
+    #: "smooth" (d lam/ds passes through zero) or "kink" (d lam/ds changes sign across a kink, the
+    #: fold is the crossing point itself)
+    kind: str = "smooth"
 
 
 @dataclass
@@ -66,7 +78,8 @@ class Branch:
     order; ``folds`` the turning points found; ``info``: ``n_steps`` (accepted), ``n_rejected``,
     ``newton_iterations`` (total), ``reason`` (why the trace ended), ``residual_history`` (per
     accepted step, the list of ||R||_inf over the corrector iterations), ``scale_u``, ``scale_lam``,
-    ``unrefined_folds`` (sign changes of d lam/ds whose refinement failed: their lam interval)."""
+    ``unrefined_folds`` (sign changes of d lam/ds whose refinement failed: their lam interval),
+    ``kinks`` (the crossings of the kink surface: branch index and lam)."""
 
     u: np.ndarray
     lam: np.ndarray
@@ -256,7 +269,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
                  ds_max: float = 0.2, direction: int = -1, max_steps: int = 2000,
                  tol: float = 1e-12, stop: Callable | None = None, stability: Callable | None = None,
                  scale_u=None, scale_lam: float | None = None, max_newton: int = 12,
-                 newton_target: int = 4, locate_folds: bool = True) -> Branch:
+                 newton_target: int = 4, locate_folds: bool = True, kink: Callable | None = None) -> Branch:
     """Trace the equilibrium branch R(u, lam) = 0 from (u0, lam0) by pseudo-arclength continuation.
 
     Parameters
@@ -274,6 +287,8 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
         (or, when the start is u = 0, the size of the initial tangent du/dlam times scale_lam).
         The u-part of the arclength is the RMS of u / scale_u, so ds does not depend on n.
     scale_lam : default |lam0| (1 when lam0 = 0).
+    kink : ``kink(u, lam) -> (k, dk/du (n,), dk/dlam)``, a smooth function whose zero set is where
+        R's Jacobian jumps (module docstring); the trace crosses it at a point it puts on it.
 
     Raises :class:`StartError` (a :class:`ContinuationError`) when u0 cannot be corrected at lam0.
 
@@ -300,14 +315,57 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
     h = float(ds)
     report = current_progress()  # the caller's deafm.progress callback, if any (a count: the length is unknown)
 
+    side = 0.0  # the sign of kink(u, lam) on the present piece (0: no kink, or not yet known)
+    kinks: list[dict] = []
+    if kink is not None:
+        side = _kink_side(prob, kink, u, lam)
+
     for _ in range(int(max_steps)):
         if report is not None:
             report(None, f"{len(U)} points, lam = {lam:.6g}")
-        step, h, rejected = _predict_correct(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, rn, ds_min)
-        n_rejected += rejected
-        if isinstance(step, str):
-            reason = step
-            break
+        crossed = None
+        if side and _kink_side(prob, kink, u + h * tu * su, lam + h * tl * sl) == -side:
+            crossed = "predictor"  # this step would cross the kink: go to it instead
+        else:
+            step, h, rejected = _predict_correct(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, rn, ds_min)
+            n_rejected += rejected
+            if isinstance(step, str):
+                if not side:
+                    reason = step
+                    break
+                crossed = step  # the step failed: is the kink just ahead?
+            elif side and _kink_side(prob, kink, step[0], step[1]) == -side:
+                crossed = "step"
+        if crossed is not None:
+            # the kink ahead within the step tried, or within ds_max when the step failed
+            reach = h if crossed in ("predictor", "step") else ds_max
+            out = _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, reach)
+            if isinstance(out, str):
+                reason = f"kink: {out}" if crossed in ("predictor", "step") else f"{crossed} (kink: {out})"
+                break
+            uk, lk, it, tuk_near, tlk_near, tun, tln, Jk = out
+            n_newton += it
+            if locate_folds and tl * tlk_near < 0:  # a smooth fold before the crossing
+                _record_fold(prob, u, lam, tu, tl, _scaled_distance(u, lam, uk, lk, su, sl), su, sl, tol,
+                             max_newton, len(U) - 1, rn, lk, (lo, hi), folds, unrefined)
+            if not lo <= lk <= hi:
+                n_newton += _land_on_bound(prob, u, lam, uk, lk, lo if lk < lo else hi, su, sl, tol, max_newton,
+                                           rn, stop, stability, U, LAM, STAB)
+                reason = "lam_bounds"
+                break
+            if stop is not None and stop(uk, lk):
+                reason = "stop"
+                break
+            u, lam, tu, tl = uk, lk, tun, tln
+            U.append(u.copy())
+            LAM.append(lam)
+            STAB.append(bool(stability(u, lam, Jk)))
+            kinks.append({"index": len(U) - 1, "lam": float(lam)})
+            if locate_folds and tlk_near * tln < 0:
+                folds.append(FoldPoint(u=u.copy(), lam=float(lam), index=len(U) - 1, kind="kink"))
+            side = -side
+            h = float(np.clip(ds, ds_min, ds_max))
+            continue
         un, ln, it, hist, tun, tln, Jn = step
         n_newton += it
 
@@ -338,7 +396,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
 
     info = {"n_steps": len(U) - 1, "n_rejected": n_rejected, "newton_iterations": n_newton,
             "reason": reason, "residual_history": hist_all, "scale_u": su / rn, "scale_lam": sl,
-            "ds_final": h, "nfev": prob.nfev, "njev": prob.njev, "unrefined_folds": unrefined}
+            "ds_final": h, "nfev": prob.nfev, "njev": prob.njev, "unrefined_folds": unrefined, "kinks": kinks}
     return Branch(u=np.array(U), lam=np.array(LAM), stable=np.array(STAB, dtype=bool), folds=folds,
                   info=info)
 
@@ -491,3 +549,83 @@ def _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index, wu):
     s_star = brentq(f, 0.0, h, xtol=1e-15 * max(h, 1e-300), rtol=4 * _EPS, maxiter=200)
     us, ls, _ = point(s_star)
     return FoldPoint(u=us, lam=float(ls), index=index)
+
+
+# --------------------------------------------------------------------------------------------
+# crossing a kink surface k(u, lam) = 0
+
+def _kink_eval(prob, kink, u, lam):
+    k, ku, kl = prob._call(kink, u, lam)
+    ku = np.asarray(ku, dtype=float).reshape(-1)
+    if ku.shape != (prob.n,) or not np.all(np.isfinite(ku)) or not np.isfinite(k) or not np.isfinite(kl):
+        raise ValueError(f"kink must return a finite (k, dk/du of shape ({prob.n},), dk/dlam), got k = {k!r}")
+    return float(k), ku, float(kl)
+
+
+def _kink_side(prob, kink, u, lam) -> float:
+    if kink is None:
+        return 0.0
+    return float(np.sign(_kink_eval(prob, kink, u, lam)[0]))
+
+
+def _scaled_distance(u, lam, u2, lam2, su, sl):
+    du, dl = (u2 - u) / su, (lam2 - lam) / sl
+    return float(np.sqrt(du @ du + dl * dl))
+
+
+def _on_kink(prob, kink, u, lam, su, sl, tol, max_iter, wu):
+    """Newton on {R(u, lam) = 0, k(u, lam) = 0} from (u, lam): the branch's point on the surface.
+    Near the surface the iterates may use either side's Jacobian; both are exact there up to the
+    jump, which the k-row makes harmless once the iterate is on the surface (semismooth Newton)."""
+    prev = step = np.inf
+    for it in range(1, max_iter + 1):
+        r = prob.R(u, lam)
+        k, ku, kl = _kink_eval(prob, kink, u, lam)
+        Ju, Jl = prob.J(u, lam)
+        du, dl = _bordered_solve(Ju, Jl, ku * su, kl * sl, -r, -k, su, sl)
+        u = u + du * su
+        lam = lam + dl * sl
+        step = max(wu * float(np.max(np.abs(du))) if du.size else 0.0, abs(dl))
+        if step <= tol or (it > 2 and step > 0.5 * prev and step <= np.sqrt(tol)):
+            return u, lam, it
+        prev = step
+    raise ContinuationError(f"the point on the kink surface did not converge in {max_iter} iterations "
+                            f"(last scaled update {step:.3e})")
+
+
+def _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, reach):
+    """From (u, lam) on the side ``side``: the point on the kink surface ahead along the tangent
+    (within the scaled arclength ``reach``) and the far side's unit tangent there. Returns (u*,
+    lam*, iterations, near tangent (tu, tl), far tangent (tu, tl), J_u far) or a message saying
+    why not."""
+    k, ku, kl = _kink_eval(prob, kink, u, lam)
+    rate = float(ku @ (tu * su) + kl * tl * sl)  # dk/ds along the tangent
+    if not rate * side < 0:
+        return "the tangent does not point towards the kink surface"
+    s_star = -k / rate
+    if s_star > reach:
+        return f"the kink surface is {s_star:.3g} ahead along the tangent, beyond the reach {reach:.3g}"
+    try:
+        uk, lk, it = _on_kink(prob, kink, u + s_star * tu * su, lam + s_star * tl * sl, su, sl, tol,
+                              4 * max_newton, rn)
+        d = max(_scaled_distance(u, lam, uk, lk, su, sl), 1e-300)
+        if d > 2.0 * max(reach, s_star):  # Newton found another branch's crossing
+            return f"the point on the kink surface is {d:.3g} away, more than twice the reach {reach:.3g}"
+        # one-sided Jacobians at the crossing: a step of 1e-7 of the way to it, either side
+        eps = 1e-7 * d
+        tdir_u, tdir_l = (uk - u) / su / d, (lk - lam) / sl / d
+        near = (uk - eps * tdir_u * su, lk - eps * tdir_l * sl)
+        far = (uk + eps * tdir_u * su, lk + eps * tdir_l * sl)
+        tu_n, tl_n, _ = _tangent(prob, near[0], near[1], su, sl, tu, tl)
+        tu_f, tl_f, Jf = _tangent(prob, far[0], far[1], su, sl, tu, tl)
+    except ContinuationError as exc:
+        return str(exc)
+    # into the far side: dk/ds of the new tangent has the sign of the approach's
+    rate_f = float(ku @ (tu_f * su) + kl * tl_f * sl)
+    if rate_f * rate < 0:
+        tu_f, tl_f = -tu_f, -tl_f
+    elif rate_f == 0.0:
+        return "the far side's tangent runs along the kink surface"
+    if _kink_side(prob, kink, uk + tu_f * su * eps, lk + tl_f * sl * eps) == side:
+        return "the far side's tangent leads back to the near side"
+    return uk, lk, it, tu_n, tl_n, tu_f, tl_f, Jf
