@@ -163,7 +163,12 @@ class BeamFE:
 
         ``Z`` (metres): the separations to cover -- an array or (Z_min, Z_max); the branch is
         traced from max(Z) downward through the jump-to-contact fold and ends where it leaves
-        [min(Z), max(Z)] or the gap reaches ``contact_gap`` (m). Stability at each point from the
+        [min(Z), max(Z)] or the gap reaches ``contact_gap`` (m). Under "dmt" the gap has no such
+        stop: the branch crosses the contact onset g = a0, where the tip stiffness jumps (a kink of
+        :func:`deafm.continuation.trace_branch`, listed in ``info['kinks']``; where Z turns there
+        it is the pull-off fold, kind "kink"), and follows the contact branch until Z leaves the
+        range or falls to a0 (below which :class:`~deafm.params.Params` admits no DMT separation,
+        and the point's stability could not be classified). Stability at each point from the
         spectrum of the exact tangent (:func:`deafm_fe.stability.classify`); folds located by
         :func:`deafm.continuation.trace_branch`. Result in metres.
         """
@@ -190,15 +195,25 @@ class BeamFE:
             r[tip] = s.tip_terms(u, 0.0, z)[2]  # d/dZ of -F(Z - y_b - w1) = dF/dw1
             return r
 
+        dmt = self.params.force_law == "dmt"
+        a0 = self.params.nondim.a0
+
         def stop(u, z):
-            return z - u[tip] <= g_c
+            return z <= a0 if dmt else z - u[tip] <= g_c
+
+        e_tip = np.zeros(s.n)
+        e_tip[tip] = -1.0
+
+        def kink(u, z):  # g - a0, g = Z - w(1)
+            return z - u[tip] - a0, e_tip, 1.0
 
         def stability(u, z, J):
             return classify(s.with_params(self.params.replace(Z=z * L)), u)[0] == "stable"
 
         u0, _ = solve_static(s.with_params(self.params.replace(Z=hi * L)))
         br = trace_branch(residual, jac_u, jac_lam, u0, hi, lam_bounds=(lo, hi), ds=ds, ds_max=ds_max,
-                          direction=-1, max_steps=max_steps, tol=tol, stop=stop, stability=stability)
+                          direction=-1, max_steps=max_steps, tol=tol, stop=stop, stability=stability,
+                          kink=kink if dmt else None)
         Zb = br.lam * L
         delta = (br.lam - br.u[:, tip]) * L
         folds = [(f.lam * L, (f.lam - f.u[tip]) * L) for f in br.folds]

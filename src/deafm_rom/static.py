@@ -234,9 +234,12 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
 
     ``Z``: separations in metres; the branch is traced from max(Z) towards smaller Z, through the
     fold (jump to contact) and back along the unstable branch until Z leaves [min(Z), max(Z)] or the
-    gap reaches ``contact_gap`` (under "dmt": until the contact onset a0, where F'' is unbounded and
-    the continuation ends with a 'ds_min' reason; :meth:`equilibrium` solves in contact). Returns a :class:`StaticCurve` in continuation order (metres),
-    ``folds`` as (Z, Delta) pairs located to solver precision; ``info['W']`` the modal amplitudes.
+    gap reaches ``contact_gap``. Under "dmt" there is no contact stop: the branch crosses the contact
+    onset g = a0, where the tip stiffness jumps (a kink of :func:`deafm.continuation.trace_branch`,
+    a point put on it, listed in ``info['kinks']``), and goes on along the contact branch; where Z
+    turns there, the onset is the pull-off fold (kind "kink"). Returns a :class:`StaticCurve` in
+    continuation order (metres), ``folds`` as (Z, Delta) pairs located to solver precision;
+    ``info['W']`` the modal amplitudes.
     Raises ValueError (naming Z) when there is no equilibrium at max(Z) to start from.
     """
     try:
@@ -268,9 +271,13 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
         _, dRdf = rom.force_jacobian(u, rom.nd.V_DC, f, f1)
         return -dRdf * f1
 
-    def stop(u, lam):  # under "dmt" no stop: the branch is followed to the contact onset g = a0,
-        # where F'' is unbounded and the smooth continuation ends (reason 'ds_min')
-        return rom.nd.force_law == "vdw" and (lam - p @ u) * L <= contact_gap
+    dmt = rom.nd.force_law == "dmt"
+
+    def stop(u, lam):  # under "dmt" no stop: the branch goes on into contact
+        return not dmt and (lam - p @ u) * L <= contact_gap
+
+    def kink(u, lam):  # g - a0, g = Z - w(1) = lam - p . u (Eq. 10)
+        return lam - p @ u - rom.nd.a0, -p, 1.0
 
     def stability(u, lam, J):
         return _is_stable(linear_eigenvalues(rom, u, lam))
@@ -278,7 +285,7 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
     try:
         branch = trace_branch(residual, jac_u, jac_lam, np.zeros(n), hi, lam_bounds=(lo, hi), ds=ds,
                               ds_max=ds_max, direction=-1, max_steps=max_steps, tol=tol, stop=stop,
-                              stability=stability)
+                              stability=stability, kink=kink if dmt else None)
     except StartError as exc:
         raise ValueError(f"Z: no equilibrium reachable from the undeflected beam at max(Z) = "
                          f"{hi * L!r} m (below the jump-to-contact separation?); the branch must start "

@@ -103,6 +103,31 @@ def test_dmt_static_indentation_closed_form(formulation, delta):
     assert eq.stable
 
 
+
+@pytest.mark.parametrize("formulation", ["paper", "variational"])
+def test_dmt_static_curve_goes_through_contact_on_the_closed_form(formulation):
+    # the same exact beam (tip point load F only): every point of the static curve, free or in
+    # contact, has Z = Delta + F(Delta) / (3 eta). Past the jump-in fold the unstable branch meets
+    # the contact onset Delta = a0, where the tip stiffness jumps; Z turns there (the pull-off
+    # point, Z* = a0 + F(a0) / (3 eta)) and the stable contact branch follows to min(Z)
+    p = dmt_linear(Z=60e-9)
+    nd = p.nondim
+    curve = BeamFE(p, 4, formulation).static_curve(np.array([0.5e-9, 60e-9]))
+    D = curve.delta / p.L
+    Z_closed = (D + np.asarray(law_force(nd, D)) / (3.0 * nd.eta)) * p.L
+    assert np.max(np.abs(curve.Z - Z_closed) / curve.Z) < 1e-11  # corrector tol 1e-12 (scaled), round-off
+    assert curve.info["reason"] == "lam_bounds" and curve.Z[-1] == pytest.approx(0.5e-9, rel=1e-12)
+    assert np.sum(D < nd.a0) >= 10 and D.min() < 0  # well into contact: the tip indents past g = 0
+    (i_kink,) = [k["index"] for k in curve.info["kinks"]]
+    assert D[i_kink] == pytest.approx(nd.a0, rel=1e-12)
+    (jump, pull) = curve.folds
+    assert pull == (curve.Z[i_kink], curve.delta[i_kink])
+    assert pull[0] == pytest.approx((nd.a0 + law_force(nd, nd.a0) / (3.0 * nd.eta)) * p.L, rel=1e-12)
+    d_jump = curve.delta > jump[1] * (1 + 1e-6)
+    between = (curve.delta < jump[1] * (1 - 1e-6)) & (np.arange(D.size) < i_kink)
+    assert np.all(curve.stable[d_jump & (np.arange(D.size) < i_kink)]) and not np.any(curve.stable[between])
+    assert np.all(curve.stable[i_kink + 1:])  # contact: the repulsion stiffens the tip
+
 def tapping(Z=5e-9, **kw):
     # H / 100: the paper's Hamaker constant makes an adhesion that holds the tip on the sample
     p = presets.paper(phi_dc=0.0, phi_ac=0.0, force_law="dmt", E_star=1e9, c=1.0, Z=Z)

@@ -242,23 +242,27 @@ def test_dmt_ramp_with_sparse_output_keeps_segments_without_output_points():
     assert tr.info["kinks"] >= 2 and tr.gap.min() < 0  # it did go through contact
 
 
-def test_dmt_static_curve_ends_at_the_contact_onset_without_a_jump():
-    # at the DMT contact onset g = a0 (F'' unbounded) the continuation cannot go on smoothly. It used
-    # to land on the free branch at max(Z) in one step (a last point 60 nm from its predecessor); a
-    # corrector landing farther from the predictor than the step is now a rejected step, so the
-    # branch ends there with a ds_min reason, on the ROM's linear law Z = Delta + F(Delta) / k
+def test_dmt_static_curve_goes_through_the_contact_onset_on_the_linear_law():
+    # at the DMT contact onset g = a0 the tip stiffness jumps, and the smooth corrector cannot
+    # cross (it once leapt to the free branch at max(Z), then stalled there with ds_min). The trace
+    # now puts a point on the onset and follows the contact branch: every point, free or in
+    # contact, on the ROM's linear law Z = Delta + F(Delta) / k, with the pull-off fold at the
+    # onset, Z* = a0 + F(a0) / k
     prm = _dmt(Z=60e-9)
     nd = prm.nondim
     rom = ROM(prm, 4)
     c = rom.coefficients
     k = nd.eta / (rom.p @ np.linalg.solve(c.Y2, c.Y3))
     curve = rom.static_curve(np.array([0.2e-9, 60e-9]))
-    assert curve.info["reason"].startswith("ds_min") and len(curve.folds) == 1
+    assert curve.info["reason"] == "lam_bounds" and curve.Z[-1] == pytest.approx(0.2e-9, rel=1e-12)
     jumps = np.hypot(np.diff(curve.Z), np.diff(curve.delta))
     assert np.max(jumps) < 0.1 * 60e-9  # no leap to another branch (ds_max = 0.1 in scaled arclength)
-    assert curve.delta[-1] == pytest.approx(nd.a0 * prm.L, rel=1e-3)
     D = curve.delta / prm.L
-    away = D > nd.a0 * (1 + 1e-3)  # the last few points sit on the kink, where F'' is unbounded
-    assert np.sum(away) > 0.9 * D.size
-    err = np.abs(curve.Z - (D + np.asarray(law_force(nd, D)) / k) * prm.L)[away]
+    err = np.abs(curve.Z - (D + np.asarray(law_force(nd, D)) / k) * prm.L)
     assert np.max(err) <= 1e-9 * 60e-9  # the corrector's tolerance (1e-12, scaled) and round-off
+    assert np.sum(D < nd.a0) >= 10
+    (i_kink,) = [kk["index"] for kk in curve.info["kinks"]]
+    assert D[i_kink] == pytest.approx(nd.a0, rel=1e-12)
+    assert len(curve.folds) == 2 and curve.folds[1] == (curve.Z[i_kink], curve.delta[i_kink])
+    assert curve.folds[1][0] == pytest.approx((nd.a0 + law_force(nd, nd.a0) / k) * prm.L, rel=1e-9)
+    assert np.all(curve.stable[i_kink + 1:])
