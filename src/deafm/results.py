@@ -89,7 +89,8 @@ class StaticCurve:
 
     Points are ordered along the traced branch (continuation order, so Z is not monotone past a
     fold). ``stable`` flags each point; ``folds`` lists (Z, Delta) where the branch turns
-    (jump to contact), located to solver precision.
+    (jump to contact; under "dmt" also the pull-off at the contact onset g = a0, a point of
+    ``info['kinks']``), located to solver precision.
     """
 
     Z: np.ndarray
