@@ -24,6 +24,8 @@ from .results import StabilityChart
 
 __all__ = ["stability_chart", "row_monodromies"]
 
+_BATCH_BYTES = 64e6  # the step matrices of a batch of Omegas (FE, 16 elements: ~13 Omegas a batch)
+
 
 def _check_grid(name, a, positive=False):
     try:
@@ -55,35 +57,45 @@ class _Row:
                 self.K[k, i], self.C[k, i], self.M[k, i] = Kt, Ct, Mt
 
     def multipliers(self, Omegas):
-        """Eigenvalues of the monodromy, (len(Omegas), 2n), for each Omega."""
-        n, s, a, b, c = self.n, self.stages, self.a, self.b, self.c
-        Om = np.asarray(Omegas, dtype=float)
+        """Eigenvalues of the monodromy, (len(Omegas), 2n), for each Omega: every step of every
+        Omega in one batched solve (in chunks of at most ~:data:`_BATCH_BYTES` of step matrices),
+        then the product of the step matrices in step order."""
+        Om = np.asarray(Omegas, dtype=float).ravel()
+        n, s, N = self.n, self.stages, self.n_steps
+        per = 8 * N * (s * n) * (s * n + 2 * n) * 2  # G, rhs and their solve, bytes per Omega
+        chunk = max(1, int(_BATCH_BYTES // per))
+        out = [self._multipliers(Om[i:i + chunk]) for i in range(0, Om.size, chunk)]
+        return np.concatenate(out) if out else np.zeros((0, 2 * n), complex)
+
+    def _multipliers(self, Om):
+        n, s, N, a, b, c = self.n, self.stages, self.n_steps, self.a, self.b, self.c
         m = Om.size
-        h = (2.0 * np.pi / Om) / self.n_steps  # (m,)
+        h = (2.0 * np.pi / Om) / N  # (m,)
         a2 = a @ a
+        K, C, M = self.K[None], self.C[None], self.M[None]  # (1, N, s, n, n)
+        # G[m, k, i, :, j, :] = h^2 (a a)_ij K_ki + h a_ij C_ki + delta_ij M_ki (module docstring of .gauss)
+        hh = (h * h)[:, None, None, None, None, None]
+        h1 = h[:, None, None, None, None, None]
+        G = hh * a2[None, None, :, None, :, None] * K[:, :, :, :, None, :] \
+            + h1 * a[None, None, :, None, :, None] * C[:, :, :, :, None, :]
+        for i in range(s):
+            G[:, :, i, :, i, :] += M[:, :, i]
+        rhs = np.empty((m, N, s, n, 2 * n))
+        rhs[..., :n] = K
+        rhs[..., n:] = (h[:, None] * c[None, :])[:, None, :, None, None] * K + C
+        X = -np.linalg.solve(G.reshape(m, N, s * n, s * n), rhs.reshape(m, N, s * n, 2 * n))
+        X = X.reshape(m, N, s, n, 2 * n)
+        S = np.zeros((m, N, 2 * n, 2 * n))
         beta = (b @ a)[None, :] * (h * h)[:, None]  # (m, s)
-        Phi = np.broadcast_to(np.eye(2 * n), (m, 2 * n, 2 * n)).copy()
+        S[:, :, :n] = np.einsum("ms,mksab->mkab", beta, X)
+        S[:, :, n:] = h[:, None, None, None] * np.einsum("s,mksab->mkab", b, X)
         eye = np.eye(n)
-        for k in range(self.n_steps):
-            G = np.zeros((m, s * n, s * n))
-            rhs = np.zeros((m, s * n, 2 * n))
-            for i in range(s):
-                Ki, Ci, Mi = self.K[k, i], self.C[k, i], self.M[k, i]
-                for j in range(s):
-                    blk = (h * h * a2[i, j])[:, None, None] * Ki + (h * a[i, j])[:, None, None] * Ci
-                    if i == j:
-                        blk = blk + Mi
-                    G[:, i * n:(i + 1) * n, j * n:(j + 1) * n] = blk
-                rhs[:, i * n:(i + 1) * n, :n] = Ki
-                rhs[:, i * n:(i + 1) * n, n:] = (h * c[i])[:, None, None] * Ki + Ci
-            X = -np.linalg.solve(G, rhs).reshape(m, s, n, 2 * n)
-            S = np.zeros((m, 2 * n, 2 * n))
-            S[:, :n] = np.einsum("ms,msab->mab", beta, X)
-            S[:, :n, :n] += eye
-            S[:, :n, n:] += h[:, None, None] * eye
-            S[:, n:] = h[:, None, None] * np.einsum("s,msab->mab", b, X)
-            S[:, n:, n:] += eye
-            Phi = S @ Phi
+        S[:, :, :n, :n] += eye
+        S[:, :, :n, n:] += h[:, None, None, None] * eye
+        S[:, :, n:, n:] += eye
+        Phi = S[:, 0]
+        for k in range(1, N):
+            Phi = S[:, k] @ Phi
         return np.linalg.eigvals(Phi)
 
 
