@@ -336,8 +336,22 @@ def tangents_batch(sys_, W, Wt, Wtt, t):
     return K, damp * Mm + (2.0 * f2 * s)[:, None, None] * Y1p[None], Mm
 
 
+def residual_Omega_batch(sys_, W, Wt, Wtt, t):
+    """dR/dOmega at N samples, (N, n) (the same terms as ROMSystem.residual_Omega)."""
+    N, n = W.shape
+    if sys_.model == "cubic" or sys_.nd.Y == 0.0:
+        return np.zeros((N, n))
+    c, p, damp, Om = sys_.base.coefficients, sys_.p, sys_.nd.c, sys_.Omega
+    yb, ybd, ybdd = _base_batch(sys_, t)
+    _, f1, f2, _ = _lift_batch(sys_.nd, W @ p, sys_.nd.Z - yb)
+    s = Wt @ p + ybd
+    d_ybd, d_ybdd = ybd / Om, 2.0 * ybdd / Om
+    return np.outer(f1 * (d_ybdd + damp * d_ybd) + 2.0 * f2 * s * d_ybd, c.Y1) + np.outer(d_ybdd, sys_.base.base_load)
+
+
 ROMSystem.residual_batch = residual_batch
 ROMSystem.tangents_batch = tangents_batch
+ROMSystem.residual_Omega_batch = residual_Omega_batch
 
 
 def residual_dZ_batch(sys_, W, Wt, Wtt, t):

@@ -61,8 +61,11 @@ def hb_residual(system, basis: RealBasis, nu: int, x, jacobian: bool = True):
     A = np.stack([K, w * C, (w * w) * M])
     dOm = (np.einsum("Nab,Nb->Na", C, Ut) + 2.0 * np.einsum("Nab,Nb->Na", M, Utt)) / Om
     explicit = getattr(system, "residual_Omega", None)
+    batch = getattr(system, "residual_Omega_batch", None)
     prm = getattr(system, "params", None)
-    if explicit is not None and not (prm is not None and getattr(prm, "y_base", None) == 0.0):  # a base drive Omega^2 Y cos(Omega t): Omega beyond the phase
+    if batch is not None:  # a base drive Omega^2 Y cos(Omega t): Omega beyond the phase
+        dOm = dOm + np.asarray(batch(U, Ut, Utt, t), dtype=float)
+    elif explicit is not None and not (prm is not None and getattr(prm, "y_base", None) == 0.0):
         dOm = dOm + np.array([explicit(U[j], Ut[j], Utt[j], t[j]) for j in range(N)])
     Ebig = np.concatenate([basis.E, basis.E1, basis.E2])  # (3N, L)
     P3 = np.concatenate([basis.P, basis.P, basis.P], axis=1)  # (L, 3N)

@@ -30,7 +30,8 @@ older protocol) is called without it (:func:`gap_at`) and must then have a fixed
 
 Optional, for exactness: ``residual_Omega(u, u_t, u_tt, t) -> (n,)``, the derivative of R in Omega
 at fixed u, u_t, u_tt and phase Omega t, where the residual depends on Omega beyond the phase (a
-base drive's load Omega^2 Y cos(Omega t)); harmonic balance adds it to dRhat/dOmega.
+base drive's load Omega^2 Y cos(Omega t)); harmonic balance adds it to dRhat/dOmega
+(``residual_Omega_batch(U, U_t, U_tt, t) -> (N, n)``, when present, at all samples at once).
 
 Optional, for continuation in Z: ``residual_dZ(u, u_t, u_tt, t) -> (n,)``, the exact dR/dZ at fixed
 u with Z nondimensional (Eq. 18; and ``residual_dZ_batch(U, U_t, U_tt, t) -> (N, n)``); without it
