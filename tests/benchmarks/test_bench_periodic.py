@@ -68,6 +68,9 @@ def test_fe_brute_force_point(benchmark):
     def run():
         return fe_O.simulate(n_per * T, dt=T / 200, energy=False)
 
+    # warm: the compiled step (deafm_fe.compiled) is loaded on its first call (~0.5 s here), once
+    # per process, not once per point of a 200-point brute-force curve
+    fe_O.simulate(T, dt=T / 200, energy=False)
     traj = benchmark.pedantic(run, rounds=1, iterations=1)
     last = traj.t >= traj.t[-1] - 2 * T
     amp_bf = 0.5 * (traj.tip[last].max() - traj.tip[last].min())
