@@ -318,7 +318,11 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
     side = 0.0  # the sign of kink(u, lam) on the present piece (0: no kink, or not yet known)
     kinks: list[dict] = []
     if kink is not None:
-        side = _kink_side(prob, kink, u, lam)
+        k0, ku, kl = _kink_eval(prob, kink, u, lam)
+        rate = float(ku @ (tu * su) + kl * tl * sl)
+        side = float(np.sign(k0))
+        if rate != 0.0 and abs(k0 / rate) <= 1e-9 * h:
+            side = float(np.sign(rate))  # a start on the surface (to round-off): the piece the tangent enters
 
     for _ in range(int(max_steps)):
         if report is not None:

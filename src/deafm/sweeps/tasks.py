@@ -13,7 +13,8 @@ frequencies         omega_re, omega_im (dim ``mode``, k values): linearised circ
 equilibrium         tip, gap (m) and stable of the static equilibrium under phi_dc (Eq. 34)
 critical_voltage    phi_cr (V), V_cr (Eq. 34), P_over_eta, kind (FE only)
 static_curve        n_folds, fold_Z, fold_delta (m): the first jump-to-contact fold of
-                    Delta(Z) (Section 7, Fig. 12), n_points of the traced branch
+                    Delta(Z) (Section 7, Fig. 12), n_points of the traced branch; under
+                    "dmt" n_folds counts the pull-off at the contact onset too
 simulate            run_status (0 t_end, 1 contact, -1 failure), t_last, contact,
                     contact_time (Eq. 18 time; NaN where ``contact`` is False), tip_min,
                     tip_max, gap_min (m), W_max (max |W|), n_out (output samples)
