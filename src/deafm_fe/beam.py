@@ -139,10 +139,16 @@ class BeamFE:
         return self.system.field(u, xa, k)
 
     # -- static ---------------------------------------------------------------------------------
-    def equilibrium(self, guess=None, *, tol: float = 1e-12, max_iter: int = 50, t: float = 0.0) -> Equilibrium:
-        """Static equilibrium under V(t) (the DC voltage at t = 0) by line-search Newton from ``guess``
-        (a coefficient vector, default the undeflected beam). ``tol`` is the relative force residual
-        of :mod:`deafm.api` (:func:`deafm_fe.static.solve_static`).
+    def equilibrium(self, guess=None, *, tol: float = 1e-12, max_iter: int = 50, t: float | None = None) -> Equilibrium:
+        """Static equilibrium by line-search Newton from ``guess`` (a coefficient vector, default the
+        undeflected beam). ``tol`` is the relative force residual of :mod:`deafm.api`
+        (:func:`deafm_fe.static.solve_static`).
+
+        By default (``t=None``) the equilibrium at rest, as the ROM's: with Omega > 0 the DC voltage
+        alone (Eq. 34) and the holder at its mean position, without the AC part of V(t) or the base
+        drive's displacement and inertial load; with Omega = 0 every load is static and acts as it
+        is (the holder held at y_base). ``t`` (nondimensional time) gives instead the quasi-static
+        snapshot with every load as it is at t (V(t), y_b(t), -y_b''(t)).
 
         Returns :class:`deafm.results.Equilibrium` with ``u`` the free coefficient vector,
         ``tip``/``gap`` in metres, ``stable`` from the linearised spectrum, and ``info`` holding
@@ -150,12 +156,18 @@ class BeamFE:
         """
         if guess is not None:
             guess = self._state("guess", guess)
-        u, info = solve_static(self.system, guess, t, tol, max_iter)
-        verdict, lam = classify(self.system, u)
+        if t is None and self.params.Omega != 0.0:
+            s, t = self.system.with_params(self.params.replace(phi_ac=0.0, y_base=0.0)), 0.0
+        elif t is None:
+            s, t = self.system, 0.0
+        else:
+            s, t = self.system, float(t)
+        u, info = solve_static(s, guess, t, tol, max_iter)
+        verdict, lam = classify(s, u)
         L = self.params.L
-        w1 = float(u[self.system.tip])
+        w1 = float(u[s.tip])
         info.update(stability=verdict, lam=lam)
-        return Equilibrium(u=u, tip=w1 * L, gap=self.system.tip_gap(u, t) * L, stable=verdict == "stable", info=info)
+        return Equilibrium(u=u, tip=w1 * L, gap=s.tip_gap(u, t) * L, stable=verdict == "stable", info=info)
 
     def static_curve(self, Z, *, contact_gap: float = CONTACT_GAP, ds: float = 0.02, ds_max: float = 0.1,
                      tol: float = 1e-12, max_steps: int = 2000) -> StaticCurve:

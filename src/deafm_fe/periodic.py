@@ -86,10 +86,11 @@ class FESystem:
         return -(2.0 * s.Omega * s.base(t)) * s.base_vector
 
     def static_state(self) -> np.ndarray:
-        """The equilibrium under the DC voltage alone (V = V_DC; BeamSystem.voltage(0) would add the
-        AC amplitude)."""
+        """The equilibrium at rest: the DC voltage alone (V = V_DC; BeamSystem.voltage(0) would add
+        the AC amplitude) and the holder at its mean position (no base displacement or inertial
+        load), as :meth:`BeamFE.equilibrium` and the ROM's."""
         if self._u_static is None:
-            dc = self.system.with_params(self.params.replace(phi_ac=0.0))
+            dc = self.system.with_params(self.params.replace(phi_ac=0.0, y_base=0.0))
             self._u_static, _ = solve_static(dc)
         return self._u_static.copy()
 

@@ -14,7 +14,10 @@ When Newton from the start stalls, the equilibrium is sought along the load path
 (voltage V, tip force eta3 / (Z - w(1))^2, the hooks F) scaled by a load fraction lam from the
 unloaded beam (u = 0 at lam = 0) to lam = 1, by pseudo-arclength continuation
 (:func:`deafm.continuation.trace_branch`; R is affine in lam). "No equilibrium" is reported only
-with the evidence: a fold (limit point) of that path at lam < 1, located to solver precision. A
+with the evidence: a fold (limit point) of that path at lam < 1, located to solver precision.
+Under "dmt" the path goes on past such a fold through the contact onset (a kink) and the
+equilibrium in contact at lam = 1 is the answer (below the jump-in separation the free state is
+gone; the tip rests on the sample). A
 Newton stall at the round-off floor (a mesh too fine for double precision: the h^-4 conditioning
 of the bending operator) is reported as such, not as a fold.
 """
@@ -183,16 +186,28 @@ def _load_path(system, t, tol, F):
     def stop(u, lam):
         return contact and not system.tip_gap(u, t) > 0
 
+    # under "dmt" the path goes on past the jump-in fold, back along the unstable branch to the
+    # contact onset g = a0 (a kink: the tip stiffness jumps) and on along the contact branch
+    dmt = p.force_law == "dmt" and system.eta3 != 0.0
+    e_tip = np.zeros(system.n)
+    e_tip[tip] = -1.0
+
+    def kink(u, lam):
+        return system.tip_gap(u, t) - p.nondim.a0, e_tip, 0.0
+
     try:
         br = trace_branch(residual, jac_u, jac_lam, np.zeros(system.n), 0.0, lam_bounds=(-1.0, 1.0),
                           ds=0.05, ds_max=0.25, direction=1, max_steps=400, tol=1e-10, stop=stop,
-                          stability=lambda u, lam, J: True)
+                          stability=lambda u, lam, J: True, kink=kink if dmt else None)
     except ContinuationError as exc:
         raise StaticSolveError(f"no equilibrium found: the load continuation could not start ({exc})",
                                cause="stall") from exc
     folds = [f for f in br.folds if 0.0 < f.lam < 1.0]
     info = {"load_continuation": {"steps": br.info["n_steps"], "reason": br.info["reason"],
-                                  "lam_reached": float(br.lam[-1])}}
+                                  "lam_reached": float(br.lam[-1]), "kinks": len(br.info["kinks"])}}
+    if dmt and br.lam[-1] == 1.0:  # reached in contact, past the folds
+        info["load_continuation"]["folds"] = [float(f.lam) for f in folds]
+        return br.u[-1], info
     if folds:
         f = folds[0]
         raise StaticSolveError(

@@ -8,6 +8,7 @@ import pytest
 from deafm import presets
 from deafm.model import law_force
 from deafm_fe import BeamFE
+from deafm_rom import ROM
 
 BETA1 = 1.8751040687119611  # first root of 1 + cos b cosh b = 0
 
@@ -230,17 +231,36 @@ def test_tangent_matches_central_differences_in_contact_and_with_a_base():
 
 def test_base_load_vector_and_static_offset():
     # int v dx: the load vector of a unit distributed load gives the uniform-load tip deflection
-    # 1 / (8 eta) exactly (cubic Hermite reproduces it at the nodes); the static solve at Omega = 0
-    # holds the base at y_base (gap Z - y_base - w1)
+    # 1 / (8 eta) exactly (cubic Hermite reproduces it at the nodes); with Omega = 0 the holder is
+    # held at y_base (gap Z - y_base - w1), at rest and in the snapshot at t = 0 alike; driven
+    # (Omega > 0), the equilibrium at rest (the default, the ROM's) has the holder at its mean, 0
     p = presets.paper(stretching=False, H=0.0, phi_dc=0.0, phi_ac=0.0)
     s = BeamFE(p, 5).system
     u = np.linalg.solve(s.K_bend.toarray(), s.base_vector)
     assert u[s.tip] == pytest.approx(1.0 / (8.0 * p.nondim.eta), rel=1e-12)
     q = presets.paper(y_base=2e-9)
     fe, fe0 = BeamFE(q, 8), BeamFE(q.replace(y_base=0.0, Z=q.Z - 2e-9), 8)
-    e, e0 = fe.equilibrium(), fe0.equilibrium()
+    e, e0 = fe.equilibrium(t=0.0), fe0.equilibrium()
     np.testing.assert_allclose(e.u, e0.u, rtol=1e-12, atol=0)
     assert np.all(fe.system.base_force(0.0) == 0.0)
+    np.testing.assert_array_equal(fe.equilibrium().u, e.u)
+    driven = BeamFE(q.replace(Omega=40.0), 8)
+    rest = driven.equilibrium()
+    np.testing.assert_array_equal(rest.u, BeamFE(q.replace(y_base=0.0, Omega=40.0), 8).equilibrium().u)
+    assert rest.gap == pytest.approx(q.Z - rest.tip, rel=1e-15)
+
+
+def test_equilibrium_at_rest_is_the_roms():
+    # the shared verb means the same on both models: the DC voltage alone and the holder at rest,
+    # whatever phi_ac and the base drive (here the tapping preset: base drive at resonance, DMT),
+    # in and out of contact; the snapshot at t = 0 carries V(0) and the base load and differs
+    for p in (presets.paper(phi_ac=20.0, Omega=40.0), presets.tapping(Z=10e-9), presets.tapping(Z=1e-9)):
+        fe, rom = BeamFE(p, 16).equilibrium(), ROM(p, n_modes=4).equilibrium()
+        # modal truncation of the 4-mode ROM: ~1e-6 of the deflection here, far below the
+        # snapshot's offset (y_b(0) and the inertial load: 1e-2 of the gap at Z = 10 nm)
+        assert fe.gap == pytest.approx(rom.gap, rel=1e-5, abs=1e-16)
+        snap = BeamFE(p, 16).equilibrium(t=0.0)
+        assert abs(snap.gap - fe.gap) > 1e-3 * abs(fe.gap) or p.y_base == 0.0
 
 
 def test_z_ramp_run_records_the_separation():

@@ -26,8 +26,6 @@ NEAR = (3e-9, 1.5e-9)  # the soft lever (0.17 N/m) jumps into contact near Z = 1
 @pytest.mark.parametrize("model", ["rom", "fe"])
 def test_dz_column_against_a_central_difference(model, law, Z):
     p = presets.tapping(force_law=law, Z=Z)
-    if model == "fe" and Z < 1.9e-9:
-        pytest.skip("the FE static solver stops at the jump to contact (no contact start state)")
     m = ROM(p, n_modes=2) if model == "rom" else BeamFE(p, 6)
     s = ROMSystem(m) if model == "rom" else FESystem(m.system)
     x = m.periodic_orbit(p.Omega, harmonics=5).info["x"]
