@@ -80,10 +80,16 @@ def _machine_ceiling():
         return float(subprocess.run([sys.executable, "-c", _SOLO], capture_output=True, text=True,
                                     check=True).stdout)
 
-    alone = solo()
-    procs = [subprocess.Popen([sys.executable, "-c", _SOLO], stdout=subprocess.PIPE, text=True) for _ in range(2)]
-    pair = max(float(p.communicate()[0]) for p in procs)
-    return 2.0 * alone / pair
+    def pair():
+        procs = [subprocess.Popen([sys.executable, "-c", _SOLO], stdout=subprocess.PIPE, text=True) for _ in range(2)]
+        return max(float(p.communicate()[0]) for p in procs)
+
+    # best of three each, alternating: one of each gave 1.25x to 2.87x on this shared machine
+    alone, both = [], []
+    for _ in range(3):
+        alone.append(solo())
+        both.append(pair())
+    return 2.0 * min(alone) / min(both)
 
 
 def test_fe_sweep_two_workers(benchmark, tmp_path):
