@@ -167,8 +167,8 @@ def _unstable_note(omega0_sq, K, Gamma, M, params, G1) -> str:
                  f"phi_cr = {phi_cr:.6g} V (V_cr = -K/(Y10 + B Y11) = {V_cr:.6g})")
     elif not K > 0:
         cause = ("the stiffness K (with the van der Waals terms B Y3 + ...) is not positive: the tip "
-                 "force gradient exceeds the beam stiffness (separation Z below the jump-to-contact "
-                 "distance)")
+                 f"force gradient exceeds the beam stiffness (the separation Z = {params.Z:.6g} m is below "
+                 "the jump-to-contact distance)")
     else:
         cause = "K + Gamma <= 0"
     return f"{head}; likely cause: {cause}"

@@ -99,6 +99,19 @@ def assemble(grid, outputs: dict, records: dict, attrs: dict):
     return xr.Dataset(variables, coords=coords, attrs=attrs)
 
 
+def _import_engine() -> None:
+    """Import netCDF4 (the file engine) with Cython's binary-compatibility warning "numpy.ndarray
+    size changed" silenced: its wheels are built against a newer numpy than the oldest one it runs
+    on (1.7.x with numpy 2.0.2), whose ndarray struct is larger than the compiled-in size -- a
+    harmless difference, and the warning numpy itself silences for its dtype and ufunc types.
+    Everything else about the import, including its failure, is left as it is."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="numpy.ndarray size changed", category=RuntimeWarning)
+        import netCDF4  # noqa: F401
+
+
 def warm_writer() -> None:
     """Import what the first :func:`write` of a process needs -- netCDF4, and
     ``dask.distributed`` where dask is installed (xarray's writer asks dask which scheduler is
@@ -108,7 +121,7 @@ def warm_writer() -> None:
 
     for name in ("xarray", "netCDF4", "dask.distributed"):
         try:
-            importlib.import_module(name)
+            _import_engine() if name == "netCDF4" else importlib.import_module(name)
         except Exception:  # noqa: BLE001 - a warm-up only: write() reports what is missing
             pass
 
@@ -120,6 +133,7 @@ def write(ds, path) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
     try:
+        _import_engine()
         ds.to_netcdf(tmp, engine=ENGINE)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
@@ -138,6 +152,7 @@ def load(path):
     path = Path(path)
     if not path.exists():
         raise ValueError(f"sweep file {str(path)!r} does not exist")
+    _import_engine()
     return xr.load_dataset(path, engine=ENGINE)
 
 
