@@ -347,7 +347,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
             if isinstance(out, str):
                 reason = f"kink: {out}" if crossed in ("predictor", "step") else f"{crossed} (kink: {out})"
                 break
-            uk, lk, it, tuk_near, tlk_near, tun, tln, Jk = out
+            uk, lk, it, hist, tuk_near, tlk_near, tun, tln, Jk = out
             n_newton += it
             if locate_folds and tl * tlk_near < 0:  # a smooth fold before the crossing
                 _record_fold(prob, u, lam, tu, tl, _scaled_distance(u, lam, uk, lk, su, sl), su, sl, tol,
@@ -364,6 +364,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
             U.append(u.copy())
             LAM.append(lam)
             STAB.append(bool(stability(u, lam, Jk)))
+            hist_all.append(hist)
             kinks.append({"index": len(U) - 1, "lam": float(lam)})
             if locate_folds and tlk_near * tln < 0:
                 folds.append(FoldPoint(u=u.copy(), lam=float(lam), index=len(U) - 1, kind="kink"))
@@ -582,8 +583,10 @@ def _on_kink(prob, kink, u, lam, su, sl, tol, max_iter, wu):
     Near the surface the iterates may use either side's Jacobian; both are exact there up to the
     jump, which the k-row makes harmless once the iterate is on the surface (semismooth Newton)."""
     prev = step = np.inf
+    hist = []
     for it in range(1, max_iter + 1):
         r = prob.R(u, lam)
+        hist.append(float(np.max(np.abs(r))))
         k, ku, kl = _kink_eval(prob, kink, u, lam)
         Ju, Jl = prob.J(u, lam)
         du, dl = _bordered_solve(Ju, Jl, ku * su, kl * sl, -r, -k, su, sl)
@@ -591,7 +594,8 @@ def _on_kink(prob, kink, u, lam, su, sl, tol, max_iter, wu):
         lam = lam + dl * sl
         step = max(wu * float(np.max(np.abs(du))) if du.size else 0.0, abs(dl))
         if step <= tol or (it > 2 and step > 0.5 * prev and step <= np.sqrt(tol)):
-            return u, lam, it
+            hist.append(float(np.max(np.abs(prob.R(u, lam)))))
+            return u, lam, it, hist
         prev = step
     raise ContinuationError(f"the point on the kink surface did not converge in {max_iter} iterations "
                             f"(last scaled update {step:.3e})")
@@ -600,8 +604,8 @@ def _on_kink(prob, kink, u, lam, su, sl, tol, max_iter, wu):
 def _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, reach):
     """From (u, lam) on the side ``side``: the point on the kink surface ahead along the tangent
     (within the scaled arclength ``reach``) and the far side's unit tangent there. Returns (u*,
-    lam*, iterations, near tangent (tu, tl), far tangent (tu, tl), J_u far) or a message saying
-    why not."""
+    lam*, iterations, residual history, near tangent (tu, tl), far tangent (tu, tl), J_u far) or a
+    message saying why not."""
     k, ku, kl = _kink_eval(prob, kink, u, lam)
     rate = float(ku @ (tu * su) + kl * tl * sl)  # dk/ds along the tangent
     if not rate * side < 0:
@@ -610,7 +614,7 @@ def _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, r
     if s_star > reach:
         return f"the kink surface is {s_star:.3g} ahead along the tangent, beyond the reach {reach:.3g}"
     try:
-        uk, lk, it = _on_kink(prob, kink, u + s_star * tu * su, lam + s_star * tl * sl, su, sl, tol,
+        uk, lk, it, hist = _on_kink(prob, kink, u + s_star * tu * su, lam + s_star * tl * sl, su, sl, tol,
                               4 * max_newton, rn)
         d = max(_scaled_distance(u, lam, uk, lk, su, sl), 1e-300)
         if d > 2.0 * max(reach, s_star):  # Newton found another branch's crossing
@@ -632,4 +636,4 @@ def _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, r
         return "the far side's tangent runs along the kink surface"
     if _kink_side(prob, kink, uk + tu_f * su * eps, lk + tl_f * sl * eps) == side:
         return "the far side's tangent leads back to the near side"
-    return uk, lk, it, tu_n, tl_n, tu_f, tl_f, Jf
+    return uk, lk, it, hist, tu_n, tl_n, tu_f, tl_f, Jf
