@@ -292,16 +292,21 @@ def test_kink_hook_bad_return_is_a_clear_error():
                      kink=lambda u, lam: (u[0] - 0.5, np.array([1.0]), 0.0))
 
 
-def test_a_branch_that_crosses_the_kink_there_and_back():
-    # psi(u0) = u0 + kappa max(0, u0 - a) = phi(lam) = 1 - (lam - 1)^2: as lam runs over [0, 2], phi
-    # rises through a to 1 and falls back, so the branch crosses u0 = a twice, at
-    # lam = 1 -+ sqrt(1 - a); u0 = phi below the kink and (phi + kappa a) / (1 + kappa) above it
-    a, kappa = 0.5, 2.0
+def _there_and_back(a=0.5, kappa=2.0):
+    """psi(u0) = u0 + kappa max(0, u0 - a) = phi(lam) = 1 - (lam - 1)^2: as lam runs over [0, 2], phi
+    rises through a to 1 and falls back, so the branch crosses u0 = a twice, at lam = 1 -+ sqrt(1 - a);
+    u0 = phi below the kink and (phi + kappa a) / (1 + kappa) above it (u1 = u0^2)."""
     phi = lambda lam: 1.0 - (lam - 1.0) ** 2
     R = lambda u, lam: np.array([u[0] + kappa * max(0.0, u[0] - a) - phi(lam), u[1] - u[0] ** 2])
     Ju = lambda u, lam: np.array([[1.0 + kappa * (u[0] > a), 0.0], [-2.0 * u[0], 1.0]])
     Jl = lambda u, lam: np.array([2.0 * (lam - 1.0), 0.0])
     kink = lambda u, lam: (u[0] - a, np.array([1.0, 0.0]), 0.0)
+    return R, Ju, Jl, kink, phi
+
+
+def test_a_branch_that_crosses_the_kink_there_and_back():
+    a, kappa = 0.5, 2.0
+    R, Ju, Jl, kink, phi = _there_and_back(a, kappa)
     br = trace_branch(R, Ju, Jl, np.zeros(2), 0.0, lam_bounds=(-0.5, 2.0), direction=1, ds=0.05, ds_max=0.1,
                       scale_lam=1.0, kink=kink)
     assert br.info["reason"] == "lam_bounds" and br.lam[-1] == 2.0
@@ -316,12 +321,8 @@ def test_a_branch_that_crosses_the_kink_there_and_back():
 def test_a_start_on_the_kink_takes_the_side_its_tangent_enters():
     # the there-and-back branch started exactly on its first crossing (k = 0): the present piece is
     # the one the tangent enters, so the second crossing is still found and put on the surface
-    a, kappa = 0.5, 2.0
-    phi = lambda lam: 1.0 - (lam - 1.0) ** 2
-    R = lambda u, lam: np.array([u[0] + kappa * max(0.0, u[0] - a) - phi(lam), u[1] - u[0] ** 2])
-    Ju = lambda u, lam: np.array([[1.0 + kappa * (u[0] > a), 0.0], [-2.0 * u[0], 1.0]])
-    Jl = lambda u, lam: np.array([2.0 * (lam - 1.0), 0.0])
-    kink = lambda u, lam: (u[0] - a, np.array([1.0, 0.0]), 0.0)
+    a = 0.5
+    R, Ju, Jl, kink, _ = _there_and_back(a)
     lam1 = 1 - np.sqrt(1 - a)
     br = trace_branch(R, Ju, Jl, np.array([a, a * a]), lam1, lam_bounds=(-0.5, 2.0), direction=1, ds=0.05,
                       ds_max=0.1, scale_lam=1.0, kink=kink)

@@ -347,36 +347,16 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
             if isinstance(out, str):
                 reason = f"kink: {out}" if crossed in ("predictor", "step") else f"{crossed} (kink: {out})"
                 break
-            uk, lk, it, hist, tuk_near, tlk_near, tun, tln, Jk = out
-            n_newton += it
-            if locate_folds and tl * tlk_near < 0:  # a smooth fold before the crossing
-                _record_fold(prob, u, lam, tu, tl, _scaled_distance(u, lam, uk, lk, su, sl), su, sl, tol,
-                             max_newton, len(U) - 1, rn, lk, (lo, hi), folds, unrefined)
-            if not lo <= lk <= hi:
-                n_newton += _land_on_bound(prob, u, lam, uk, lk, lo if lk < lo else hi, su, sl, tol, max_newton,
-                                           rn, stop, stability, U, LAM, STAB)
-                reason = "lam_bounds"
-                break
-            if stop is not None and stop(uk, lk):
-                reason = "stop"
-                break
-            u, lam, tu, tl = uk, lk, tun, tln
-            U.append(u.copy())
-            LAM.append(lam)
-            STAB.append(bool(stability(u, lam, Jk)))
-            hist_all.append(hist)
-            kinks.append({"index": len(U) - 1, "lam": float(lam)})
-            if locate_folds and tlk_near * tln < 0:
-                folds.append(FoldPoint(u=u.copy(), lam=float(lam), index=len(U) - 1, kind="kink"))
-            side = -side
-            h = float(np.clip(ds, ds_min, ds_max))
-            continue
-        un, ln, it, hist, tun, tln, Jn = step
+            un, ln, it, hist, tl_end, tun, tln, Jn = out
+            step_len = _scaled_distance(u, lam, un, ln, su, sl)
+        else:
+            un, ln, it, hist, tun, tln, Jn = step
+            step_len, tl_end = h, tln  # tl_end: d lam/ds at the end of the smooth piece
         n_newton += it
 
         # fold between (u, lam) and (un, ln)? (kept if inside lam_bounds, even when the step ends the trace)
-        if locate_folds and tl * tln < 0:
-            _record_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, len(U) - 1, rn, ln, (lo, hi),
+        if locate_folds and tl * tl_end < 0:
+            _record_fold(prob, u, lam, tu, tl, step_len, su, sl, tol, max_newton, len(U) - 1, rn, ln, (lo, hi),
                          folds, unrefined)
 
         if not lo <= ln <= hi:  # land exactly on the bound and end
@@ -393,6 +373,14 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
         LAM.append(lam)
         STAB.append(bool(stability(u, lam, Jn)))
         hist_all.append(hist)
+
+        if crossed is not None:  # a point on the kink: the far side from here, with the first step
+            kinks.append({"index": len(U) - 1, "lam": float(lam)})
+            if locate_folds and tl_end * tl < 0:
+                folds.append(FoldPoint(u=u.copy(), lam=float(lam), index=len(U) - 1, kind="kink"))
+            side = -side
+            h = float(np.clip(ds, ds_min, ds_max))
+            continue
 
         # step control on Newton iterations
         h = float(np.clip(h * np.clip(newton_target / max(it, 1), 0.5, 2.0), ds_min, ds_max))
@@ -604,8 +592,8 @@ def _on_kink(prob, kink, u, lam, su, sl, tol, max_iter, wu):
 def _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, reach):
     """From (u, lam) on the side ``side``: the point on the kink surface ahead along the tangent
     (within the scaled arclength ``reach``) and the far side's unit tangent there. Returns (u*,
-    lam*, iterations, residual history, near tangent (tu, tl), far tangent (tu, tl), J_u far) or a
-    message saying why not."""
+    lam*, iterations, residual history, the near side's d lam/ds, the far side's tangent (tu, tl)
+    and J_u) or a message saying why not."""
     k, ku, kl = _kink_eval(prob, kink, u, lam)
     rate = float(ku @ (tu * su) + kl * tl * sl)  # dk/ds along the tangent
     if not rate * side < 0:
@@ -624,7 +612,7 @@ def _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, r
         tdir_u, tdir_l = (uk - u) / su / d, (lk - lam) / sl / d
         near = (uk - eps * tdir_u * su, lk - eps * tdir_l * sl)
         far = (uk + eps * tdir_u * su, lk + eps * tdir_l * sl)
-        tu_n, tl_n, _ = _tangent(prob, near[0], near[1], su, sl, tu, tl)
+        _, tl_n, _ = _tangent(prob, near[0], near[1], su, sl, tu, tl)
         tu_f, tl_f, Jf = _tangent(prob, far[0], far[1], su, sl, tu, tl)
     except ContinuationError as exc:
         return str(exc)
@@ -636,4 +624,4 @@ def _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, r
         return "the far side's tangent runs along the kink surface"
     if _kink_side(prob, kink, uk + tu_f * su * eps, lk + tl_f * sl * eps) == side:
         return "the far side's tangent leads back to the near side"
-    return uk, lk, it, hist, tu_n, tl_n, tu_f, tl_f, Jf
+    return uk, lk, it, hist, tl_n, tu_f, tl_f, Jf
