@@ -60,7 +60,7 @@ def test_bad_grid_is_a_valueerror_naming_it(grid, words):
     ("frequencies", {"kk": 2}, "rom", ["'kk'", "allowed: k"]),
     ("frequencies", {"k": 0}, "rom", ["option k", ">= 1"]),
     ("simulate", {"t_end": -1}, "rom", ["t_end", "> 0"]),
-    ("periodic_orbit", {}, "rom", ["periodic_orbit", "not available"]),
+    ("verify", {}, "rom", ["verify", "not available"]),
     ("critical_voltage", {}, "rom", ["critical_voltage", "rom"]),
     ("frequencies", {}, "nosuch", ["model", "nosuch", "rom"]),
 ])

@@ -27,14 +27,14 @@ __all__ = ["stability_chart", "row_monodromies"]
 _BATCH_BYTES = 64e6  # the step matrices of a batch of Omegas (FE, 16 elements: ~13 Omegas a batch)
 
 
-def _check_grid(name, a, positive=False):
+def _check_grid(name, a, positive=False, min_size=2):
     try:
         a = np.asarray(a, dtype=float).ravel()
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be an array of numbers, got {a!r}") from None
-    if a.size < 2 or not np.all(np.isfinite(a)) or np.any(np.diff(a) <= 0) or (positive and a[0] <= 0):
-        raise ValueError(f"{name} must be a strictly increasing finite array of >= 2 values"
-                         f"{' > 0' if positive else ''}, got {a!r}")
+    if a.size < min_size or not np.all(np.isfinite(a)) or np.any(np.diff(a) <= 0) or (positive and a[0] <= 0):
+        raise ValueError(f"{name} must be a strictly increasing finite array of >= {min_size} value"
+                         f"{'s' if min_size > 1 else ''}{' > 0' if positive else ''}, got {a!r}")
     return a
 
 
@@ -157,8 +157,8 @@ def stability_chart(system, Omega, values, *, parameter="phi_ac", n_steps=64, st
                     bisection_iterations=36, progress=False) -> StabilityChart:
     """The chart over ``Omega`` (columns) and ``values`` of ``parameter`` (rows; phi_ac by default).
     The static state is the DC equilibrium of each row (``system.at(parameter=value).static_state()``)."""
-    Omega = _check_grid("Omega", Omega, positive=True)
-    values = _check_grid(parameter, values)
+    Omega = _check_grid("Omega", Omega, positive=True)  # >= 2 columns: the edges lie between them
+    values = _check_grid(parameter, values, min_size=1)  # rows are independent: one is a chart row
     if np.any(base_at(system.at(Omega=1.0), np.linspace(0.0, 2.0 * np.pi, 8)) != 0.0):
         # a moving holder forces the beam directly: there is no static trivial response to chart
         raise ValueError("stability_chart needs a fixed holder (y_base = 0): with a base drive the "

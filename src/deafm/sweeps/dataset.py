@@ -53,8 +53,9 @@ def _np_dtype(dtype: str):
     return {"f8": np.float64, "i8": np.int64, "bool": np.bool_, "str": object}[dtype]
 
 
-def assemble(grid, outputs: dict, records: dict, attrs: dict):
-    """The Dataset from ``records`` {index: record} (missing indices: status 'missing')."""
+def assemble(grid, outputs: dict, records: dict, attrs: dict, task_coords=None):
+    """The Dataset from ``records`` {index: record} (missing indices: status 'missing');
+    ``task_coords`` {dim: (values, attrs)} of the task's own dimensions (default 1, 2, ...)."""
     import xarray as xr
 
     shape, dims = grid.shape, grid.dims
@@ -95,7 +96,11 @@ def assemble(grid, outputs: dict, records: dict, attrs: dict):
         variables[name] = (dims + tuple(xdims), data[name].reshape(shape + tuple(xshape)), dict(vattrs))
         for d, size in zip(xdims, xshape):
             if d not in coords:
-                coords[d] = ((d,), np.arange(1, size + 1, dtype=np.int64))
+                if d in (task_coords or {}):
+                    values, cattrs = task_coords[d]
+                    coords[d] = ((d,), np.asarray(values, dtype=float), dict(cattrs))
+                else:
+                    coords[d] = ((d,), np.arange(1, size + 1, dtype=np.int64))
     return xr.Dataset(variables, coords=coords, attrs=attrs)
 
 

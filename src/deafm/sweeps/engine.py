@@ -158,7 +158,7 @@ def run_sweep(task, grid, base=None, model="rom", executor=None, options=None, m
             ex.close()
     if warm is not None:
         warm.join()
-    ds = _ds.assemble(g, outputs, records, attrs)
+    ds = _ds.assemble(g, outputs, records, attrs, t.coords(opts))
     if out is not None:
         _ds.write(ds, out)
     n_failed = sum(r["status"] != "ok" for r in records.values())

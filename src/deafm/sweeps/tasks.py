@@ -1,8 +1,9 @@
 """What a sweep computes at each point: the tasks, their options and their outputs.
 
 Each task calls a model only through the shared contract (``frequencies(k)``, ``equilibrium()``,
-``static_curve(Z)``, ``simulate(t_end, W0=..., contact_gap=...)``, ``critical_voltage()``) and
-returns fixed-shape arrays, so that the points stack into one labelled N-d array.
+``static_curve(Z)``, ``simulate(t_end, W0=..., contact_gap=...)``, ``critical_voltage()`` and the
+periodic verbs ``periodic_orbit``, ``frequency_response``, ``stability_chart``, ``approach_curve``)
+and returns fixed-shape arrays, so that the points stack into one labelled N-d array.
 
 ==================  ======================================================================
 task                outputs (beside the point's ``status`` and ``message``)
@@ -18,7 +19,21 @@ static_curve        n_folds, fold_Z, fold_delta (m): the first jump-to-contact f
 simulate            run_status (0 t_end, 1 contact, -1 failure), t_last, contact,
                     contact_time (Eq. 18 time; NaN where ``contact`` is False), tip_min,
                     tip_max, gap_min (m), W_max (max |W|), n_out (output samples)
+periodic_orbit      at the point's Omega: amplitude, first_harmonic, phase_deg, mean_deflection,
+                    min_gap (m), stable, max_multiplier, residual, harmonic_amplitude
+                     (dim ``harmonic``, k = 0..H)
+frequency_response  a row: the branch over (Omega_lo, Omega_hi) padded along
+                    ``branch_point`` (Omega_branch, amplitude, stable; n_points real),
+                    peak_amplitude, peak_Omega, n_folds, fold_Omega (dim ``fold``, 2)
+stability_chart     a row at the point's phi_ac: max_multiplier, unstable (dim
+                    ``chart_Omega``, its coordinate the row's Omegas), n_edges,
+                    edge_Omega, edge_kind (dim ``edge``)
+approach_curve      over (Z_far, Z_near): Z_branch, branch, amplitude, phase_deg, min_gap,
+                    stable (padded along ``branch_point``), n_folds and the first jump of
+                    the slow approach and retract (Z, amplitudes from and to, counts)
 ==================  ======================================================================
+
+The periodic tasks are those of :mod:`.periodic_tasks`.
 
 A value with no meaning at a point is NaN only where a flag beside it says so (``contact``,
 ``n_folds`` = 0); at a failed point every float output is NaN, integers -1 and flags False, and
@@ -33,6 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..constants import CONTACT_GAP
+from . import periodic_tasks as _pt
 
 __all__ = ["Task", "TASKS", "UNAVAILABLE", "get_task", "check_options"]
 
@@ -40,7 +56,7 @@ __all__ = ["Task", "TASKS", "UNAVAILABLE", "get_task", "check_options"]
 @dataclass(frozen=True)
 class Option:
     default: object
-    kind: type  # int, float or bool
+    kind: type  # int, float, bool or str
     check: object = None  # callable(value) -> bool
     allowed: str = ""
     optional: bool = False  # None allowed (then not passed to the model)
@@ -59,6 +75,12 @@ class Task:
 
     def run(self, model, opts) -> dict:
         return _RUNNERS[self.name](model, opts)
+
+    def coords(self, opts) -> dict:
+        """Coordinate values of the task's own dimensions, {dim: (values, attrs)}, where they
+        are not just 1, 2, ...: the Omegas of a stability-chart row."""
+        fun = _pt.PERIODIC_COORDS.get(self.name)
+        return {} if fun is None else fun(opts)
 
 
 def _pos(x):
@@ -152,9 +174,11 @@ def _run_simulate(model, opts):
 
 
 _OUTPUTS = {"frequencies": _outputs_frequencies, "equilibrium": _outputs_equilibrium,
-            "critical_voltage": _outputs_critical, "static_curve": _outputs_static, "simulate": _outputs_simulate}
+            "critical_voltage": _outputs_critical, "static_curve": _outputs_static, "simulate": _outputs_simulate,
+            **_pt.PERIODIC_OUTPUTS}
 _RUNNERS = {"frequencies": _run_frequencies, "equilibrium": _run_equilibrium,
-            "critical_voltage": _run_critical, "static_curve": _run_static, "simulate": _run_simulate}
+            "critical_voltage": _run_critical, "static_curve": _run_static, "simulate": _run_simulate,
+            **_pt.PERIODIC_RUNNERS}
 
 TASKS = {
     "frequencies": Task("frequencies", "k lowest linearised frequencies about the equilibrium", "frequencies",
@@ -177,13 +201,12 @@ TASKS = {
                       "atol": Option(None, float, _pos, "a tolerance > 0", optional=True)}),
 }
 
-#: tasks of the issue that the models cannot compute yet, with the reason given to the user
+TASKS.update(_pt.make_tasks(Task, Option))
+
+#: names a user may try that are not sweep tasks, with the reason given to the user
 UNAVAILABLE = {
-    "periodic_orbit": "the models have no periodic-orbit solver yet",
-    "frequency_response": "no frequency-response rows: the models have no periodic-orbit continuation yet",
-    "stability_chart": "no stability-chart rows: the models have no periodic-orbit stability yet",
-    "approach_curve": "the models have no approach-curve solver yet",
-    "verify": "verification cases run through `deafm verify`, not as sweep points",
+    "verify": "verification cases run through `deafm verify` (on the same executors: --jobs, --dask, "
+              "--scheduler), not as sweep points",
 }
 
 
@@ -200,6 +223,10 @@ def _convert(task, key, value, opt):
         if opt.optional:
             return None
         raise ValueError(f"option {key} of task {task} must be {opt.allowed}, got None")
+    if opt.kind is str:
+        if not isinstance(value, str) or (opt.check is not None and not opt.check(value)):
+            raise ValueError(f"option {key} of task {task} must be {opt.allowed}, got {value!r}")
+        return value
     if opt.kind is bool:
         if isinstance(value, str) and value.lower() in ("true", "false", "1", "0"):
             return value.lower() in ("true", "1")
@@ -228,4 +255,8 @@ def check_options(task: Task, options) -> dict:
     if unknown:
         allowed = ", ".join(task.options) or "none"
         raise ValueError(f"unknown option(s) {', '.join(map(repr, unknown))} for task {task.name}; allowed: {allowed}")
-    return {k: _convert(task.name, k, options.get(k, o.default), o) for k, o in task.options.items()}
+    out = {k: _convert(task.name, k, options.get(k, o.default), o) for k, o in task.options.items()}
+    cross = _pt.PERIODIC_CHECKS.get(task.name)
+    if cross is not None:
+        cross(out)
+    return out
