@@ -51,4 +51,16 @@ def test_chart_rejects_bad_grids():
     with pytest.raises(ValueError, match="Omega"):
         stability_chart(Oscillator(), [2.0, 1.0], [0.1, 0.2], parameter="eps")
     with pytest.raises(ValueError, match="eps"):
-        stability_chart(Oscillator(), [1.0, 2.0], [0.1], parameter="eps")
+        stability_chart(Oscillator(), [1.0, 2.0], [0.2, 0.1], parameter="eps")
+    with pytest.raises(ValueError, match="eps"):
+        stability_chart(Oscillator(), [1.0, 2.0], [], parameter="eps")
+    with pytest.raises(ValueError, match="Omega"):
+        stability_chart(Oscillator(), [1.0], [0.1], parameter="eps")  # the edges lie between columns
+
+
+def test_one_row_is_the_row_of_a_larger_chart():
+    # rows are independent (a sweep's stability_chart task computes one row a point)
+    Om = np.linspace(1.6, 2.4, 9)
+    two = stability_chart(Oscillator(), Om, [0.1, 0.4], parameter="eps")
+    one = stability_chart(Oscillator(), Om, [0.4], parameter="eps")
+    assert np.array_equal(one.max_multiplier[0], two.max_multiplier[1])
