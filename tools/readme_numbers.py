@@ -314,6 +314,11 @@ def render_performance(n: dict) -> str:
     if dk:
         lines.append(f"| Dask LocalCluster overhead per task, trivial / 16-element FE point (2 workers) | "
                      f"{_t(dk['dask_overhead_per_point_trivial'])} / {_t(dk['dask_overhead_per_point_real'])} |")
+    th = bm.get("test_hb_dense_solves_on_threads", {}).get("extra_info", {})
+    if th:
+        lines.append(f"| FE periodic orbit, 64 elements, H = 7 ({th['unknowns']} HB unknowns): dense solves on "
+                     f"{th['blas_threads']} BLAS threads / one thread for everything | {_t(th['seconds_threads'])} / "
+                     f"{_t(th['seconds_one_thread'])} |")
     lines.append(f"| `deafm verify` full / `--quick` (wall time, {f['jobs']} / {q['jobs']} jobs; "
                  f"{_date(f['created'])}) | {_t(f['summary']['wall_time'])} / {_t(q['summary']['wall_time'])} |")
     lin = bm.get("test_step_cost_grows_linearly", {}).get("extra_info", {})

@@ -44,6 +44,7 @@ from scipy.optimize import brentq
 
 from .progress import current as current_progress
 from .errors import SolverError
+from .threads import dense_threads
 
 __all__ = ["trace_branch", "Branch", "FoldPoint", "default_stability", "solve_at", "ContinuationError",
            "StartError"]
@@ -135,7 +136,8 @@ def _bordered_solve(Ju, Jl, row_u, row_l, rhs_top, rhs_bot, su, sl):
         M[n, :n] = row_u
         M[n, n] = row_l
         try:
-            x = np.linalg.solve(M, np.concatenate([rhs_top, [rhs_bot]]))
+            with dense_threads(M.shape[0]):  # BLAS threads pay from ~1000 unknowns (deafm.threads)
+                x = np.linalg.solve(M, np.concatenate([rhs_top, [rhs_bot]]))
         except np.linalg.LinAlgError as exc:
             raise ContinuationError(f"bordered matrix is singular ({exc})") from exc
     if not np.all(np.isfinite(x)):

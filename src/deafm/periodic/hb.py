@@ -24,10 +24,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from deafm.api import ROUND_OFF_FACTOR
 from deafm.errors import SolverError
+from deafm.threads import dense_threads
 
 from .fourier import RealBasis
 from .protocol import residuals_at, tangents_at
+
+_EPS = float(np.finfo(float).eps)
 
 __all__ = ["samples", "hb_residual", "solve_hb", "embed_static", "check_subharmonic"]
 
@@ -87,7 +91,13 @@ def solve_hb(system, basis: RealBasis, nu: int, x0, *, tol: float = 1e-11, max_i
     """Newton's method on Rhat(x) = 0 from x0. Returns (x, info) with ``residual_history``
     (||Rhat||_inf per iterate), ``update_history`` (scaled ||dx||_inf), ``iterations``.
 
-    Converged when the update falls below ``tol`` times max(|x|_inf, tiny). A trial iterate at or
+    Converged when the update falls below ``tol`` times max(|x|_inf, tiny), or, once the updates
+    stop shrinking (one no smaller than half the one before), when ||Rhat||_inf is at its
+    round-off floor 64 eps max_i sum_j |J_ij| |x_j| (the size of the linear part's summands, which
+    cancel in Rhat): a further update would be round-off. The FE's condition number grows as
+    n_elements^4, so from ~24 elements the updates wander at 1e-11..1e-10 of |x| with the residual
+    at 1e-16 (measured at 32 elements, H = 3: never below tol = 1e-11 in 40 iterations); ``info``
+    says which test ended it (``converged_by`` "update" or "round-off"). A trial iterate at or
     past contact (the residual raises ValueError) is halved back towards the last iterate.
     Raises :class:`deafm.errors.SolverError` with the histories when it does not converge.
     """
@@ -97,7 +107,8 @@ def solve_hb(system, basis: RealBasis, nu: int, x0, *, tol: float = 1e-11, max_i
     for it in range(1, max_iter + 1):
         hist.append(float(np.max(np.abs(R))))
         try:
-            dx = np.linalg.solve(J, -R)
+            with dense_threads(J.shape[0]):  # BLAS threads pay from ~1000 unknowns (deafm.threads)
+                dx = np.linalg.solve(J, -R)
         except (np.linalg.LinAlgError, ValueError) as exc:
             raise SolverError(f"harmonic balance: singular Jacobian at iteration {it} ({exc})",
                               residual_history=hist, update_history=upd) from exc
@@ -115,10 +126,15 @@ def solve_hb(system, basis: RealBasis, nu: int, x0, *, tol: float = 1e-11, max_i
                               residual_history=hist, update_history=upd)
         x = xn
         upd.append(float(np.max(np.abs(lam * dx))) / scale)
-        if upd[-1] <= tol and lam == 1.0:
+        by, floor = ("update" if upd[-1] <= tol and lam == 1.0 else None), None
+        if by is None and lam == 1.0 and len(upd) >= 2 and upd[-1] > 0.5 * upd[-2]:
+            floor = ROUND_OFF_FACTOR * _EPS * float(np.max(np.abs(J) @ np.abs(x)))
+            if float(np.max(np.abs(R))) <= floor:
+                by = "round-off"
+        if by is not None:
             hist.append(float(np.max(np.abs(R))))
             return x, {"iterations": it, "residual_history": hist, "update_history": upd,
-                       "jacobian": J}
+                       "jacobian": J, "converged_by": by, "residual_floor": floor}
     raise SolverError(f"harmonic balance did not converge in {max_iter} Newton iterations "
                       f"(last scaled update {upd[-1]:.3e}, tol {tol:.1e})",
                       residual_history=hist, update_history=upd)

@@ -42,7 +42,7 @@ def run_point(job: dict, index: int, assignment: dict) -> dict:
     record = {"index": int(index), "status": "ok", "message": "", "values": {}}
     try:
         # the same floating-point settings in every executor (numpy's defaults), whatever the caller set
-        with single_threaded(), np.errstate(divide="warn", over="warn", invalid="warn", under="ignore"), \
+        with single_threaded(strict=True), np.errstate(divide="warn", over="warn", invalid="warn", under="ignore"), \
                 warnings.catch_warnings():
             warnings.simplefilter("default", RuntimeWarning)
             pkw = {k: v for k, v in assignment.items() if k not in MODEL_KEYS}
