@@ -90,7 +90,8 @@ class StaticCurve:
     Points are ordered along the traced branch (continuation order, so Z is not monotone past a
     fold). ``stable`` flags each point; ``folds`` lists (Z, Delta) where the branch turns
     (jump to contact; under "dmt" also the pull-off at the contact onset g = a0, a point of
-    ``info['kinks']``), located to solver precision.
+    ``info['kinks']``), located to solver precision; ``info['fold_kinds']`` says which is which
+    ("fold": a smooth turn, the jump to contact; "kink": the turn at the contact onset, the pull-off).
     """
 
     Z: np.ndarray

@@ -231,7 +231,7 @@ class BeamFE:
         folds = [(f.lam * L, (f.lam - f.u[tip]) * L) for f in br.folds]
         return StaticCurve(Z=Zb, delta=delta, stable=np.asarray(br.stable, bool), folds=folds,
                            info=dict(br.info, formulation=self.formulation, n_elements=self.n_elements,
-                                     contact_gap=contact_gap))
+                                     contact_gap=contact_gap, fold_kinds=[f.kind for f in br.folds]))
 
     # -- modal ----------------------------------------------------------------------------------
     def _about(self, about):

@@ -294,6 +294,6 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
     folds = [(float(fp.lam * L), float((fp.lam - p @ fp.u) * L)) for fp in branch.folds]
     info = dict(branch.info)
     info.update(W=branch.u, folds_W=[fp.u for fp in branch.folds], contact_gap=contact_gap,
-                formulation=rom.formulation, n_modes=n)
+                formulation=rom.formulation, n_modes=n, fold_kinds=[fp.kind for fp in branch.folds])
     return StaticCurve(Z=branch.lam * L, delta=(branch.lam - w1) * L, stable=branch.stable,
                        folds=folds, info=info)

@@ -266,3 +266,22 @@ def test_command_line_on_a_running_scheduler(tmp_path, capsys):
     assert code == 0
     ref = sweep("equilibrium", {"phi_dc": "0:90:4"}, model="rom", progress=None)
     assert bitwise_equal(load(out), ref)
+
+
+def test_static_curve_pulloff_against_the_closed_form():
+    # under "dmt" the branch turns at the contact onset g = a0: for the linear beam with a tip load
+    # only (no stretching, no voltage; 4 Hermite elements are exact for it) the pull-off separation
+    # is Z* = a0 + F(a0) / (3 eta), F the DMT force at a0 (the last free point)
+    from deafm.model import law_force
+
+    p = presets.paper(stretching=False, phi_dc=0.0, phi_ac=0.0, force_law="dmt", E_star=1e9)
+    nd = p.nondim
+    z_pull = (nd.a0 + law_force(nd, nd.a0) / (3 * nd.eta)) * p.L
+    ds = sweep("static_curve", {"Z": [60e-9, 70e-9]}, model="fe", base=p, model_options={"n_elements": 4},
+               options={"Z_min": 0.5e-9}, progress=None)
+    assert ds.has_pulloff.values.all() and (ds.n_folds == 2).all()
+    assert np.allclose(ds.pulloff_Z.values, z_pull, rtol=1e-10, atol=0)
+    assert np.allclose(ds.pulloff_delta.values, p.a0, rtol=1e-10, atol=0)
+    vdw = sweep("static_curve", {"Z": [10e-9]}, model="fe", base=presets.ref42(), model_options={"n_elements": 4},
+                options={"Z_min": 1e-9}, progress=None)
+    assert not vdw.has_pulloff.item() and np.isnan(vdw.pulloff_Z.item())  # no contact onset under vdW

@@ -43,10 +43,9 @@ def exact_beam():
 
 
 def _kink_fold(curve):
-    """The (Z, Delta) fold at the branch's kink point (NaN pair when there is none)."""
-    idx = [k["index"] for k in curve.info.get("kinks", [])]
-    for z, d in curve.folds:
-        if idx and z == curve.Z[idx[0]]:
+    """The (Z, Delta) fold at the branch's kink point, the pull-off (NaN pair when there is none)."""
+    for (z, d), kind in zip(curve.folds, curve.info["fold_kinds"]):
+        if kind == "kink":
             return z, d
     return float("nan"), float("nan")
 

@@ -28,7 +28,7 @@ from .tasks import check_options, get_task
 
 __all__ = ["sweep", "run_sweep", "SweepStats"]
 
-FORMAT = 2  # journal and Dataset layout version (2: one .npy record per point)
+FORMAT = 3  # journal and Dataset layout version (2: one .npy record per point; 3: static_curve pull-off)
 
 
 @dataclass

@@ -13,9 +13,10 @@ frequencies         omega_re, omega_im (dim ``mode``, k values): linearised circ
                     a complex pair is flutter, an imaginary value divergence
 equilibrium         tip, gap (m) and stable of the static equilibrium under phi_dc (Eq. 34)
 critical_voltage    phi_cr (V), V_cr (Eq. 34), P_over_eta, kind (FE only)
-static_curve        n_folds, fold_Z, fold_delta (m): the first jump-to-contact fold of
-                    Delta(Z) (Section 7, Fig. 12), n_points of the traced branch; under
-                    "dmt" n_folds counts the pull-off at the contact onset too
+static_curve        n_folds, fold_Z, fold_delta (m): the first fold of Delta(Z) (the jump to
+                    contact, Section 7, Fig. 12), n_points of the traced branch; under "dmt"
+                    n_folds counts the pull-off at the contact onset too, and has_pulloff,
+                    pulloff_Z, pulloff_delta (m) give it
 simulate            run_status (0 t_end, 1 contact, -1 failure), t_last, contact,
                     contact_time (Eq. 18 time; NaN where ``contact`` is False), tip_min,
                     tip_max, gap_min (m), W_max (max |W|), n_out (output samples)
@@ -131,7 +132,10 @@ def _outputs_static(opts):
     return {"n_folds": ((), (), "i8", {"long_name": "folds (jumps to contact) on the traced branch"}),
             "fold_Z": ((), (), "f8", {"units": "m", "long_name": "separation Z at the first fold (NaN: none)"}),
             "fold_delta": ((), (), "f8", {"units": "m", "long_name": "gap Delta at the first fold (NaN: none)"}),
-            "n_points": ((), (), "i8", {"long_name": "points on the traced branch"})}
+            "n_points": ((), (), "i8", {"long_name": "points on the traced branch"}),
+            "has_pulloff": ((), (), "bool", {"long_name": "the branch turns at the contact onset (DMT pull-off)"}),
+            "pulloff_Z": ((), (), "f8", {"units": "m", "long_name": "separation Z at the pull-off (NaN: none)"}),
+            "pulloff_delta": ((), (), "f8", {"units": "m", "long_name": "gap Delta at the pull-off (a0; NaN: none)"})}
 
 
 def _run_static(model, opts):
@@ -143,8 +147,12 @@ def _run_static(model, opts):
     sc = model.static_curve(np.array([z_min, z_max]))
     nan = math.nan
     fz, fd = (sc.folds[0] if sc.folds else (nan, nan))
+    kinds = sc.info.get("fold_kinds", ["fold"] * len(sc.folds))
+    pull = [f for f, k in zip(sc.folds, kinds) if k == "kink"]
+    pz, pd = pull[0] if pull else (nan, nan)
     return {"n_folds": np.int64(len(sc.folds)), "fold_Z": np.float64(fz), "fold_delta": np.float64(fd),
-            "n_points": np.int64(len(sc.Z))}
+            "n_points": np.int64(len(sc.Z)), "has_pulloff": np.bool_(bool(pull)), "pulloff_Z": np.float64(pz),
+            "pulloff_delta": np.float64(pd)}
 
 
 def _outputs_simulate(opts):
