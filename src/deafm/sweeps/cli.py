@@ -26,7 +26,8 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "sweep", help="parameter sweep over a grid, on local processes or Dask",
         description="Run a task at every point of a parameter grid; results to a netCDF Dataset.",
-        epilog="tasks: " + ", ".join(TASKS) + "; not available yet: " + ", ".join(UNAVAILABLE),
+        epilog="tasks: " + ", ".join(TASKS) + ". Not sweep tasks: "
+               + "; ".join(f"{k} ({v})" for k, v in UNAVAILABLE.items()),
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("task", metavar="TASK", help="one of: " + ", ".join(TASKS))
     p.add_argument("--model", required=True, help="model name (entry points deafm.models: rom, fe)")
