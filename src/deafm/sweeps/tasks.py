@@ -129,7 +129,8 @@ def _run_critical(model, opts):
 
 
 def _outputs_static(opts):
-    return {"n_folds": ((), (), "i8", {"long_name": "folds (jumps to contact) on the traced branch"}),
+    return {"n_folds": ((), (), "i8", {"long_name": "folds on the traced branch (jumps to contact; under dmt "
+                                                  "the pull-off too)"}),
             "fold_Z": ((), (), "f8", {"units": "m", "long_name": "separation Z at the first fold (NaN: none)"}),
             "fold_delta": ((), (), "f8", {"units": "m", "long_name": "gap Delta at the first fold (NaN: none)"}),
             "n_points": ((), (), "i8", {"long_name": "points on the traced branch"}),
