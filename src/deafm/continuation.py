@@ -208,23 +208,40 @@ def _corrector(prob, u, lam, su, sl, row_u, row_l, target, tol, max_iter, anchor
     accepts iterates far less accurate than Newton can reach.)
     """
     ua, la = anchor
+
+    def border(u, lam):
+        return row_u @ ((u - ua) / su) + row_l * (lam - la) / sl - target, row_u, row_l
+
+    return _bordered_newton(prob, u, lam, su, sl, border, tol, max_iter, wu, "corrector")
+
+
+def rounding_floor(step, prev, it, tol) -> bool:
+    """Newton's rounding-floor acceptance shared by the solvers of the project: from the third
+    update on, an update that did not halve (``step > prev / 2``) while below sqrt(tol) is the
+    floor that rounding keeps the iterates on (fine FE meshes: cond ~ n_elements^4)."""
+    return it > 2 and step > 0.5 * prev and step <= np.sqrt(tol)
+
+
+def _bordered_newton(prob, u, lam, su, sl, border, tol, max_iter, wu, what):
+    """Newton on {R(u, lam) = 0, b(u, lam) = 0}, ``border(u, lam)`` -> (b, db/du~, db/dlam~) in
+    scaled coordinates; converged when the scaled update <= tol or at the rounding floor
+    (:func:`rounding_floor`). Returns (u, lam, n_iter, residual_norms)."""
     hist = []
-    prev = np.inf
-    step = np.inf
+    prev = step = np.inf
     for it in range(1, max_iter + 1):
         r = prob.R(u, lam)
         hist.append(float(np.max(np.abs(r))))
+        c, row_u, row_l = border(u, lam)
         Ju, Jl = prob.J(u, lam)
-        c = row_u @ ((u - ua) / su) + row_l * (lam - la) / sl - target
         du, dl = _bordered_solve(Ju, Jl, row_u, row_l, -r, -c, su, sl)
         u = u + du * su
         lam = lam + dl * sl
         step = max(wu * float(np.max(np.abs(du))) if du.size else 0.0, abs(dl))
-        if step <= tol or (it > 2 and step > 0.5 * prev and step <= np.sqrt(tol)):
+        if step <= tol or rounding_floor(step, prev, it, tol):
             hist.append(float(np.max(np.abs(prob.R(u, lam)))))
             return u, lam, it, hist
         prev = step
-    raise ContinuationError(f"corrector did not converge in {max_iter} iterations "
+    raise ContinuationError(f"{what} did not converge in {max_iter} iterations "
                             f"(last scaled update {step:.3e}, tol {tol:.1e})")
 
 
@@ -572,23 +589,11 @@ def _on_kink(prob, kink, u, lam, su, sl, tol, max_iter, wu):
     """Newton on {R(u, lam) = 0, k(u, lam) = 0} from (u, lam): the branch's point on the surface.
     Near the surface the iterates may use either side's Jacobian; both are exact there up to the
     jump, which the k-row makes harmless once the iterate is on the surface (semismooth Newton)."""
-    prev = step = np.inf
-    hist = []
-    for it in range(1, max_iter + 1):
-        r = prob.R(u, lam)
-        hist.append(float(np.max(np.abs(r))))
+    def border(u, lam):
         k, ku, kl = _kink_eval(prob, kink, u, lam)
-        Ju, Jl = prob.J(u, lam)
-        du, dl = _bordered_solve(Ju, Jl, ku * su, kl * sl, -r, -k, su, sl)
-        u = u + du * su
-        lam = lam + dl * sl
-        step = max(wu * float(np.max(np.abs(du))) if du.size else 0.0, abs(dl))
-        if step <= tol or (it > 2 and step > 0.5 * prev and step <= np.sqrt(tol)):
-            hist.append(float(np.max(np.abs(prob.R(u, lam)))))
-            return u, lam, it, hist
-        prev = step
-    raise ContinuationError(f"the point on the kink surface did not converge in {max_iter} iterations "
-                            f"(last scaled update {step:.3e})")
+        return k, ku * su, kl * sl
+
+    return _bordered_newton(prob, u, lam, su, sl, border, tol, max_iter, wu, "the point on the kink surface")
 
 
 def _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, reach):

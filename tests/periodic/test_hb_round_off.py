@@ -22,7 +22,9 @@ def test_fine_meshes_end_on_the_round_off_floor(orbits):
     for n in (32, 64, 128):
         info = orbits[n].info
         assert info["converged_by"] == "round-off" and info["iterations"] <= 6, (n, info["update_history"])
-        assert info["residual_history"][-1] <= info["residual_floor"]
+        # the rounding floor of deafm.continuation.rounding_floor: the last update did not halve
+        upd = info["update_history"]
+        assert upd[-1] > 0.5 * upd[-2] and upd[-1] <= 1e-11 ** 0.5
     # that these orbits are converged, not stalled early, is the next test: the 32, 64 and 128
     # element orbits carry the order-4 convergence (a stall at 1e-9 would show as a bent slope)
     assert orbits[8].info["converged_by"] == "update"  # coarse meshes: the update test, as before

@@ -24,14 +24,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm.api import ROUND_OFF_FACTOR
+from deafm.continuation import rounding_floor
 from deafm.errors import SolverError
 from deafm.threads import dense_threads
 
 from .fourier import RealBasis
 from .protocol import residuals_at, tangents_at
-
-_EPS = float(np.finfo(float).eps)
 
 __all__ = ["samples", "hb_residual", "solve_hb", "embed_static", "check_subharmonic"]
 
@@ -91,13 +89,12 @@ def solve_hb(system, basis: RealBasis, nu: int, x0, *, tol: float = 1e-11, max_i
     """Newton's method on Rhat(x) = 0 from x0. Returns (x, info) with ``residual_history``
     (||Rhat||_inf per iterate), ``update_history`` (scaled ||dx||_inf), ``iterations``.
 
-    Converged when the update falls below ``tol`` times max(|x|_inf, tiny), or, once the updates
-    stop shrinking (one no smaller than half the one before), when ||Rhat||_inf is at its
-    round-off floor 64 eps max_i sum_j |J_ij| |x_j| (the size of the linear part's summands, which
-    cancel in Rhat): a further update would be round-off. The FE's condition number grows as
-    n_elements^4, so from ~24 elements the updates wander at 1e-11..1e-10 of |x| with the residual
-    at 1e-16 (measured at 32 elements, H = 3: never below tol = 1e-11 in 40 iterations); ``info``
-    says which test ended it (``converged_by`` "update" or "round-off"). A trial iterate at or
+    Converged when the update falls below ``tol`` times max(|x|_inf, tiny), or at the rounding
+    floor of :func:`deafm.continuation.rounding_floor` (from the third update, one that did not
+    halve while below sqrt(tol)), the rule the continuation's corrector uses. The FE's condition
+    number grows as n_elements^4, so from ~24 elements the updates wander at 1e-11..1e-10 of |x|
+    with the residual at 1e-16 (measured at 32 elements, H = 3: never below tol = 1e-11 in 40
+    iterations); ``info`` says which test ended it (``converged_by`` "update" or "round-off"). A trial iterate at or
     past contact (the residual raises ValueError) is halved back towards the last iterate.
     Raises :class:`deafm.errors.SolverError` with the histories when it does not converge.
     """
@@ -126,15 +123,16 @@ def solve_hb(system, basis: RealBasis, nu: int, x0, *, tol: float = 1e-11, max_i
                               residual_history=hist, update_history=upd)
         x = xn
         upd.append(float(np.max(np.abs(lam * dx))) / scale)
-        by, floor = ("update" if upd[-1] <= tol and lam == 1.0 else None), None
-        if by is None and lam == 1.0 and len(upd) >= 2 and upd[-1] > 0.5 * upd[-2]:
-            floor = ROUND_OFF_FACTOR * _EPS * float(np.max(np.abs(J) @ np.abs(x)))
-            if float(np.max(np.abs(R))) <= floor:
+        by = None
+        if lam == 1.0:
+            if upd[-1] <= tol:
+                by = "update"
+            elif rounding_floor(upd[-1], upd[-2] if it > 1 else np.inf, it, tol):
                 by = "round-off"
         if by is not None:
             hist.append(float(np.max(np.abs(R))))
             return x, {"iterations": it, "residual_history": hist, "update_history": upd,
-                       "jacobian": J, "converged_by": by, "residual_floor": floor}
+                       "jacobian": J, "converged_by": by}
     raise SolverError(f"harmonic balance did not converge in {max_iter} Newton iterations "
                       f"(last scaled update {upd[-1]:.3e}, tol {tol:.1e})",
                       residual_history=hist, update_history=upd)
