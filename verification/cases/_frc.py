@@ -4,8 +4,8 @@ The curves are Eq. 46 (corrected: alpha_c in kappa, (C/2)^2; and as printed: alp
 C^2) from the ROM's :meth:`~deafm_rom.rom.ROM.frequency_response`. They are checked against
 steady states computed here from time integration, by shooting: the periodic orbit of period
 2 pi / Omega of the single-mode Taylor model is found by Newton on the stroboscopic map (each
-evaluation is a DOP853 integration over one forcing period), and its first-harmonic amplitude is
-compared with the formula. Two models are shot:
+evaluation is a DOP853 integration over one forcing period, with the variational equations for
+the exact Jacobian), and its first-harmonic amplitude is compared with the formula. Two models are shot:
 
 * Eq. 45 itself, W'' + C W' + omega0^2 W + alpha_q W^2 + alpha_c W^3 = F1 cos(Omega t)
   + (F2 + F3) cos(Omega t) W -- the equation Eq. 46 claims to solve (errata 4, 5, 6);
@@ -63,17 +63,23 @@ def package_amplitude(rom, sigma, printed=False):
 
 def cubic_rhs(co, Omega, vac2=None, parametric=True):
     """Right-hand side of Eq. 45 (and, with ``vac2`` = (coefficient of W, constant), the V_AC^2
-    terms); ``parametric=False`` drops (F2 + F3) cos(Omega t) W, as Eq. 46 does (erratum 6)."""
+    terms); ``parametric=False`` drops (F2 + F3) cos(Omega t) W, as Eq. 46 does (erratum 6).
+
+    The state is (W, V) followed by the 2 x 2 variational matrix d(W, V)/d(W0, V0), row-major:
+    the monodromy the shooting's Newton needs comes out of the same integration."""
     om2, aq, ac, C, F1 = co.omega0**2, co.alpha_q, co.alpha_c, co.C_bar, co.F1
     F23 = co.F2 + co.F3 if parametric else 0.0
 
     def f(t, y):
-        W, V = y
+        W, V, a, b, c, d = y
         cs = math.cos(Omega * t)
         acc = -C * V - om2 * W - aq * W * W - ac * W**3 + F1 * cs + F23 * cs * W
+        k = -om2 - 2.0 * aq * W - 3.0 * ac * W * W + F23 * cs  # d acc / dW
         if vac2 is not None:
             acc -= cs * cs * (vac2[0] * W + vac2[1])
-        return [V, acc]
+            k -= cs * cs * vac2[0]
+        # d/dt [[a, b], [c, d]] = [[0, 1], [k, -C]] [[a, b], [c, d]]
+        return [V, acc, c, d, k * a - C * c, k * b - C * d]
 
     return f
 
@@ -87,32 +93,36 @@ def vac2_terms(rom):
 
 
 def shoot(f, Omega, y0, scale):
-    """Periodic orbit of period 2 pi / Omega by Newton on the stroboscopic map; returns the
-    first-harmonic amplitude, the residual and the iterations. ``scale`` sets the size of W."""
+    """Periodic orbit of period 2 pi / Omega by Newton on the stroboscopic map P, with the exact
+    Jacobian dP/dy0 from the variational equations integrated alongside (:func:`cubic_rhs`);
+    returns the first-harmonic amplitude, the residual and the iterations. ``scale`` sets the
+    size of W."""
     T = 2 * math.pi / Omega
     # the map from t = T to 2 T is the map from 0 to T (T-periodic forcing); starting at T keeps
     # scipy's first-step logic away from denormals at t = 0
     tt = T + np.linspace(0.0, T, N_HARM + 1)[:-1]
+    # absolute tolerances: the state at 1e-12 of its size, the variational matrix (entries of
+    # order 1, Omega and 1/Omega) at 1e-12 of each entry's size
+    atol = 1e-12 * np.array([scale, scale * Omega, 1.0, 1.0 / Omega, Omega, 1.0])
+    eye = [1.0, 0.0, 0.0, 1.0]
 
-    def P(y):
-        s = solve_ivp(f, (T, 2 * T), y, method="DOP853", rtol=1e-12, atol=1e-12 * scale, t_eval=tt)
-        end = solve_ivp(f, (T, 2 * T), y, method="DOP853", rtol=1e-12, atol=1e-12 * scale)
-        return end.y[:, -1], s.y[0]
+    def P(y, samples=False):
+        s = solve_ivp(f, (T, 2 * T), [y[0], y[1], *eye], method="DOP853", rtol=1e-12, atol=atol,
+                      t_eval=tt if samples else None)
+        if samples:  # t_eval changes nothing in the steps, only what is returned
+            end = solve_ivp(f, (T, 2 * T), [y[0], y[1], *eye], method="DOP853", rtol=1e-12, atol=atol)
+            return end.y[:2, -1], s.y[0]
+        return s.y[:2, -1], s.y[2:, -1].reshape(2, 2)
 
     y = np.array(y0, dtype=float)
     sc = np.array([scale, scale * Omega])
     for it in range(12):
-        Py, _ = P(y)
+        Py, M = P(y)
         r = Py - y
         if np.max(np.abs(r / sc)) < 1e-10:
             break
-        J = np.empty((2, 2))
-        for j in range(2):
-            dy = np.zeros(2)
-            dy[j] = 1e-6 * sc[j]
-            J[:, j] = (P(y + dy)[0] - Py) / dy[j]
-        y = y - np.linalg.solve(J - np.eye(2), r)
-    Py, W = P(y)
+        y = y - np.linalg.solve(M - np.eye(2), r)
+    Py, W = P(y, samples=True)
     res = float(np.max(np.abs((Py - y) / sc)))
     a1 = 2.0 * abs(np.sum(W * np.exp(-1j * Omega * (tt - T)))) / N_HARM
     return a1, res, it
