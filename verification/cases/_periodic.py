@@ -1,5 +1,5 @@
-"""Helpers of the periodic-response cases (not a case): time-domain steady states of the ROM (BDF)
-and the FE (generalized-alpha) for the brute-force sweeps, and HB coefficients from time samples."""
+"""Helpers of the periodic-response cases (not a case): time-domain steady states of the ROM
+(``ROM.simulate``) and the FE (generalized-alpha) for the brute-force sweeps, and HB coefficients from time samples."""
 
 from __future__ import annotations
 
@@ -32,9 +32,9 @@ def _half_p2p(x):
     return 0.5 * float(np.max(x) - np.min(x))
 
 
-def rom_station(rom_at, Omega, W, Wd, *, chunk=25, max_chunks=16, change=2e-4, rtol=1e-8):
+def rom_station(rom_at, Omega, W, Wd, *, chunk=25, max_chunks=16, change=2e-4, rtol=1e-8, method="BDF"):
     """Integrate the ROM built at ``Omega`` (``rom_at(Omega)``) from (W, Wd) in chunks of ``chunk``
-    forcing periods (BDF, ``rom.simulate``) until the tip amplitude over the last two periods
+    forcing periods (``rom.simulate`` with ``method``, BDF by default) until the tip amplitude over the last two periods
     changes by less than ``change`` (relative) from one chunk to the next, or contact.
 
     Returns a dict: amplitude (m), contact (bool), W, Wd (final state, phase 0), periods, history."""
@@ -44,7 +44,7 @@ def rom_station(rom_at, Omega, W, Wd, *, chunk=25, max_chunks=16, change=2e-4, r
     for k in range(max_chunks):
         t_end = chunk * T
         t_eval = np.concatenate([[0.0], np.linspace(t_end - 2 * T, t_end, 401)])
-        tr = rom.simulate(t_end, W0=W, Wdot0=Wd, method="BDF", rtol=rtol, atol=1e-14, t_eval=t_eval)
+        tr = rom.simulate(t_end, W0=W, Wdot0=Wd, method=method, rtol=rtol, atol=1e-14, t_eval=t_eval)
         if tr.status == 1:
             return {"amplitude": float("nan"), "contact": True, "W": None, "Wd": None,
                     "periods": (k + 1) * chunk, "history": hist}

@@ -4,7 +4,7 @@
   of harmonics H, against shooting (Gauss collocation with the monodromy matrix) on the same orbit:
   the ROM (one mode, full model) and the FE (both in the variational formulation).
 * Floquet multipliers: Hill's method on the HB orbit against the monodromy matrix of shooting.
-* Brute force: stepped frequency sweeps integrated in time to steady state (ROM: BDF,
+* Brute force: stepped frequency sweeps integrated in time to steady state (ROM: LSODA,
   ``ROM.simulate``; FE: generalized-alpha, ``BeamFE.simulate``), each station started from the
   previous one's final state at phase 0. The case is the principal parametric tongue of the
   variational formulation (hardening) with c = 1 and phi_ac = 40 V: a stable period-doubled branch
@@ -14,7 +14,7 @@
   upper period-doubling edge (down from above the tongue).
 
 References: the other solver (HB vs shooting), the other stability method (Hill vs monodromy), time
-integration by a different integrator (BDF / generalized-alpha vs HB continuation).
+integration by a different integrator (LSODA / generalized-alpha vs HB continuation).
 """
 
 from __future__ import annotations
@@ -201,7 +201,7 @@ def sweep(ctx, res, label, station, hb_at, fold, pd_hi, stations, first_state, n
 
 
 def _note(label, r):
-    base = ("BDF rtol 1e-7, chunks of 25 periods until the amplitude changes < 2e-4; slow-flow decay "
+    base = ("LSODA rtol 1e-10, chunks of 25 periods until the amplitude changes < 2e-4; slow-flow decay "
             "at c/2 is oscillatory, so the last chunk is within ~1e-3") if label == "ROM" else (
         "generalized-alpha at T/200: period error (omega h)^2 / 12 = 2e-5 shifts the response by "
         "dA/dOmega * 0.0015, up to 2.5e-3 of the amplitude near the tongue's edge (measured 7.5e-3..1e-2 at T/100); "
@@ -218,7 +218,10 @@ def run(ctx):
     with ctx.timer("ROM continuation"):
         # H = 9: near the fold the orbit passes within ~1 nm of the sample, and with H = 7 the branch
         # misses the fold altogether (it runs on past 75.8)
-        br = rom.frequency_response((73.8, 75.8 if ctx.quick else 78.2), harmonics=9, max_points=400)
+        # quick: twice the arclength step (28 + 89 points instead of 52 + 141; the bifurcation and the
+        # child's fold land on the same Omega to 1e-8, both being located by bisection, not by the step)
+        br = rom.frequency_response((73.8, 75.8 if ctx.quick else 78.2), harmonics=9, max_points=400,
+                                    ds_max=0.04 if ctx.quick else 0.02)
     pds = [b.Omega for b in br.bifurcations if b.kind == "period-doubling"]
     child = pd_child(br)
     fold = min(b.Omega for b in child.bifurcations if b.kind == "fold")
@@ -238,7 +241,9 @@ def run(ctx):
         return roms[Om]
 
     W_s = rom.equilibrium().u
-    sweep(ctx, res, "ROM", lambda Om, s: rom_station(rom_at, Om, *s, rtol=1e-7), hb_rom, fold, pds[-1],
+    # LSODA (ODEPACK's Adams/BDF switch): the same steady states as scipy's BDF to 2e-6 (BDF at
+    # rtol 1e-7 against LSODA at 1e-10, at 74.8), five times as fast per station here
+    sweep(ctx, res, "ROM", lambda Om, s: rom_station(rom_at, Om, *s, rtol=1e-10, method="LSODA"), hb_rom, fold, pds[-1],
           stations, (W_s + SEED, np.zeros(1)), lambda r: (r["W"] + 0.0, r["Wd"]), (W_s, np.zeros(1)))
     # ROM solvers on the orbit at 74.8
     g = hb_rom(74.8, True)
