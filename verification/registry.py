@@ -70,20 +70,19 @@ class Context:
     def save_figure(self, fig, name: str) -> str:
         """Save ``fig`` as ``<case>-<name>.png`` in the output folder (atomically; or in
         :attr:`files` when there is none) and record it."""
-        import io
-
         import matplotlib.pyplot as plt
 
+        from deafm.plots import render
+
         fname = f"{self.case_id}-{name}.png"
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=90)
+        png = render(fig, "png", dpi=90)
         plt.close(fig)
         if self.out_dir is None:
-            self.files[fname] = buf.getvalue()
+            self.files[fname] = png
         else:
             from deafm.io import atomic_write_bytes
 
-            atomic_write_bytes(self.out_dir / fname, buf.getvalue())
+            atomic_write_bytes(self.out_dir / fname, png)
         self.result.figures.append(fname)
         return fname
 

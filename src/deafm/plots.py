@@ -18,7 +18,7 @@ import numpy as np
 from . import signals
 from .io import atomic_write_bytes
 
-__all__ = ["new_figure", "save_figure", "response_figure", "plot_time_history", "plot_phase", "plot_poincare", "plot_fft",
+__all__ = ["new_figure", "render", "save_figure", "response_figure", "plot_time_history", "plot_phase", "plot_poincare", "plot_fft",
            "plot_backbone", "plot_frc", "plot_static_curve"]
 
 NM = 1e9  # metres -> nanometres
@@ -41,16 +41,30 @@ def new_figure(nrows: int = 1, ncols: int = 1, figsize=(6.0, 4.0), **subplot_kw)
     return fig, fig.subplots(nrows, ncols, **subplot_kw)
 
 
+def render(fig, fmt: str = "png", dpi: int = 150, **savefig_kw) -> bytes:
+    """``fig`` rendered in memory as ``fmt`` bytes, drawn once.
+
+    ``Figure.tight_layout`` leaves a placeholder layout engine behind, and ``savefig`` then draws
+    the figure twice (a layout pass, then the rendering) although the placeholder moves nothing.
+    It is dropped here, so the image is the same and costs one draw; a real engine (constrained,
+    tight) is kept."""
+    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+
+    if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
+        fig.set_layout_engine(None)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi, **savefig_kw)
+    return buf.getvalue()
+
+
 def save_figure(fig, path, dpi: int = 150, **savefig_kw) -> Path:
-    """Render ``fig`` in memory and write it to ``path`` atomically (temporary file in the same
-    folder, then ``os.replace``); the format follows the suffix (.png, .pdf, .svg)."""
+    """Render ``fig`` in memory (:func:`render`) and write it to ``path`` atomically (temporary
+    file in the same folder, then ``os.replace``); the format follows the suffix (.png, .pdf, .svg)."""
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"
     if fmt not in ("png", "pdf", "svg"):
         raise ValueError(f"path must end in .png, .pdf or .svg, got {str(path)!r}")
-    buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=dpi, **savefig_kw)
-    return atomic_write_bytes(path, buf.getvalue())
+    return atomic_write_bytes(path, render(fig, fmt, dpi, **savefig_kw))
 
 
 def _is_traj(obj) -> bool:
