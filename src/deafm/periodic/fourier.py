@@ -10,6 +10,7 @@ matrix because N is small).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -35,6 +36,17 @@ class RealBasis:
     E2: np.ndarray
     P: np.ndarray
     D: np.ndarray  # (L, L) d/dtheta on coefficients
+
+    @cached_property
+    def jacobian_weights(self) -> np.ndarray:
+        """(L^2, 3N): column (i N + j) holds P[l, j] F_i[j, m] at row (l L + m), F = (E, E1, E2) --
+        the weights that carry the time-domain tangents (K, w C, w^2 M)_j into the HB Jacobian
+        (:func:`deafm.periodic.hb.hb_residual`); built once per basis, (3N L^2) numbers."""
+        L, N = 2 * self.H + 1, self.N
+        Ebig = np.concatenate([self.E, self.E1, self.E2])  # (3N, L)
+        P3 = np.concatenate([self.P, self.P, self.P], axis=1)  # (L, 3N)
+        Wt = P3.T[:, :, None] * Ebig[:, None, :]  # (3N, L, L): P[l, j] E[j, m]
+        return Wt.reshape(3 * N, L * L).T
 
 
 def real_basis(H: int, N: int | None = None) -> RealBasis:

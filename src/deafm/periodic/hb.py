@@ -69,10 +69,7 @@ def hb_residual(system, basis: RealBasis, nu: int, x, jacobian: bool = True):
         dOm = dOm + np.asarray(batch(U, Ut, Utt, t), dtype=float)
     elif explicit is not None and not (prm is not None and getattr(prm, "y_base", None) == 0.0):
         dOm = dOm + np.array([explicit(U[j], Ut[j], Utt[j], t[j]) for j in range(N)])
-    Ebig = np.concatenate([basis.E, basis.E1, basis.E2])  # (3N, L)
-    P3 = np.concatenate([basis.P, basis.P, basis.P], axis=1)  # (L, 3N)
-    Wt = P3.T[:, :, None] * Ebig[:, None, :]  # (3N, L, L): P[l, j] E[j, m]
-    J4 = (Wt.reshape(3 * N, L * L).T @ A.reshape(3 * N, n * n)).reshape(L, L, n, n)
+    J4 = (basis.jacobian_weights @ A.reshape(3 * N, n * n)).reshape(L, L, n, n)
     J4 = J4.transpose(0, 2, 1, 3)  # (l, a, m, b)
     return Rhat, J4.reshape(L * n, L * n), (basis.P @ dOm).ravel()
 
