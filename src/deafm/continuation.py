@@ -118,9 +118,18 @@ def default_stability(u, lam, J) -> bool:
 # --------------------------------------------------------------------------------------------
 # linear algebra of the bordered system
 
+#: A sparse J_u of at most this many unknowns is bordered and solved dense: below it LAPACK's LU
+#: beats SuperLU's setup (measured on the FE tangent, bordered: 73 against 293 us at 32 unknowns,
+#: 321 against 427 us at 128; at 256 the sparse LU is the faster, 0.7 against 2.6 ms).
+DENSE_BORDERED_MAX = 128
+
+
 def _bordered_solve(Ju, Jl, row_u, row_l, rhs_top, rhs_bot, su, sl):
-    """Solve [[Ju diag(su), Jl sl], [row_u^T, row_l]] [a; b] = [rhs_top; rhs_bot]."""
+    """Solve [[Ju diag(su), Jl sl], [row_u^T, row_l]] [a; b] = [rhs_top; rhs_bot] (a sparse Ju of
+    at most :data:`DENSE_BORDERED_MAX` unknowns as a dense matrix)."""
     n = Jl.shape[0]
+    if sp.issparse(Ju) and n <= DENSE_BORDERED_MAX:
+        Ju = Ju.toarray()
     if sp.issparse(Ju):
         M = _bordered_csc(Ju, Jl, row_u, row_l, su, sl)
         try:

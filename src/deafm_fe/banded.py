@@ -65,15 +65,26 @@ class BandLayout:
         return A
 
     def to_sparse(self, ab: np.ndarray) -> sp.csc_matrix:
-        n = self.n
-        diags, offsets = [], []
-        for off in range(-KU, KL + 1):
-            if abs(off) >= n:  # a diagonal that does not exist on a tiny system (n = 2: one element)
-                continue
-            j = np.arange(max(0, -off), min(n, n - off))
-            diags.append(ab[KL + KU + off, j])
-            offsets.append(-off)
-        return sp.diags(diags, offsets, shape=(n, n), format="csc")
+        """CSC matrix of a band array: every entry of the band (|i - j| <= 3), explicit zeros
+        included, columns in order and rows sorted in each -- one gather through a pattern built
+        once per layout (:meth:`_csc_pattern`)."""
+        indptr, indices, gather = self._csc_pattern()
+        data = np.ascontiguousarray(ab, dtype=float).reshape(-1)[gather]
+        return sp.csc_matrix((data, indices, indptr), shape=(self.n, self.n))
+
+    def _csc_pattern(self):
+        """(indptr, indices, gather) of the band in CSC order: column j holds rows
+        max(0, j - 3) .. min(n - 1, j + 3), and A[i, j] = ab.ravel()[gather] at ab[kl + ku + i - j, j]."""
+        pat = getattr(self, "_csc", None)
+        if pat is None:
+            n = self.n
+            j = np.repeat(np.arange(n), 2 * KL + 1)
+            i = j + np.tile(np.arange(-KU, KL + 1), n)
+            keep = (i >= 0) & (i < n)
+            i, j = i[keep], j[keep]
+            indptr = np.concatenate([[0], np.cumsum(np.bincount(j, minlength=n))])
+            pat = self._csc = (indptr.astype(np.int32), i.astype(np.int32), (KL + KU + i - j) * n + j)
+        return pat
 
 
 def banded_solve(ab: np.ndarray, b: np.ndarray) -> np.ndarray:
