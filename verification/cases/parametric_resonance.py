@@ -65,13 +65,16 @@ def run(ctx):
         w0 = ROM(p, n_modes=1, formulation=form).coefficients.omega0
         Om = np.linspace(0.97 * 2 * w0, 1.03 * 2 * w0, 9)
         edges = {}
+        # halvings of the grid step (0.56): 24 (quick) put an edge within 3e-8, 30 within 5e-10 --
+        # both far inside the 5e-6 omega0 = 2e-4 of the comparison with the HB period doublings
+        bis = 24 if ctx.quick else 30
         with ctx.timer("charts at 20 V"):
             for model, m in _models(ctx.quick):
                 ch = ROM(p, n_modes=m, formulation=form).stability_chart(Omega=Om, phi_ac=rows, model=model,
-                                                                           bisection_iterations=30)
+                                                                           bisection_iterations=bis)
                 edges[f"ROM {m} mode(s), {model}"] = _edges(ch)
             edges[f"FE {n} elements"] = _edges(BeamFE(p, n_elements=n, formulation=form).stability_chart(
-                Omega=Om, phi_ac=rows, bisection_iterations=30))
+                Omega=Om, phi_ac=rows, bisection_iterations=bis))
         fe_e, r4 = edges[f"FE {n} elements"], edges["ROM 4 mode(s), full"]
         res.add(close(f"FE vs ROM (4 modes) tongue edges at 20 V, {form}",
                       max(abs(a - b) for a, b in zip(fe_e, r4)) / w0, 0.0, atol=1e-4, basis="cross-model",

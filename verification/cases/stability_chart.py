@@ -112,10 +112,13 @@ def run(ctx):
         # i.e. 0.4% of Omega): the chart only sees a tongue wider than its grid spacing
         half = 0.015 if form == "paper" else 0.04
         Om = np.linspace((1 - half) * 2 * w1, (1 + half) * 2 * w1, n_om)
+        # quick: 24 halvings put an edge within 2e-8 of Omega (grid step / 2^24), 5000 times finer
+        # than the 1e-4 the comparison allows; the full run keeps the default 36
+        bis = {"bisection_iterations": 24} if ctx.quick else {}
         with ctx.timer("ROM charts"):
-            cr = ROM(p, n_modes=4, formulation=form).stability_chart(Omega=Om, phi_ac=rows)
+            cr = ROM(p, n_modes=4, formulation=form).stability_chart(Omega=Om, phi_ac=rows, **bis)
         with ctx.timer("FE charts"):
-            cf = BeamFE(p, n_elements=n, formulation=form).stability_chart(Omega=Om, phi_ac=rows)
+            cf = BeamFE(p, n_elements=n, formulation=form).stability_chart(Omega=Om, phi_ac=rows, **bis)
         er, ef = _edges(cr), _edges(cf)
         diffs = [max(abs(a - b) for a, b in zip(er[r], ef[r])) / w1 for r in er if r in ef and len(er[r]) == len(ef[r])]
         same_rows = sorted(er) == sorted(ef)
