@@ -328,3 +328,37 @@ def test_a_start_on_the_kink_takes_the_side_its_tangent_enters():
                       ds_max=0.1, scale_lam=1.0, kink=kink)
     assert br.info["reason"] == "lam_bounds"
     assert [round(k["lam"], 12) for k in br.info["kinks"]] == [round(1 + np.sqrt(1 - a), 12)]
+
+
+def test_small_sparse_bordered_systems_solved_dense_agree_with_superlu(monkeypatch):
+    """A sparse J_u of at most DENSE_BORDERED_MAX unknowns is solved dense (LAPACK); SuperLU,
+    forced by a threshold of 0, gives the same fold to solver precision, and a larger system
+    still goes through SuperLU."""
+    import deafm.continuation as cont
+
+    N = 60
+    assert N <= cont.DENSE_BORDERED_MAX
+    dense_path = _bratu_fold(N, True)
+    monkeypatch.setattr(cont, "DENSE_BORDERED_MAX", 0)
+    superlu = _bratu_fold(N, True)
+    assert len(dense_path.folds) == len(superlu.folds) == 1
+    assert abs(dense_path.folds[0].lam - superlu.folds[0].lam) < 1e-10 * superlu.folds[0].lam
+    monkeypatch.undo()
+    # one bordered solve of a well-conditioned sparse system both ways: equal to round-off
+    rng = np.random.default_rng(3)
+    n = 100
+    J = sp.diags([rng.uniform(2, 3, n), rng.uniform(-0.5, 0.5, n - 1), rng.uniform(-0.5, 0.5, n - 1)],
+                 [0, 1, -1], format="csc")
+    args = (J, rng.standard_normal(n), rng.standard_normal(n), 5.0, rng.standard_normal(n), 0.3, 1.7, 0.9)
+    a1, b1 = cont._bordered_solve(*args)
+    monkeypatch.setattr(cont, "DENSE_BORDERED_MAX", 0)
+    calls = []
+    real_splu = cont.spla.splu
+    monkeypatch.setattr(cont.spla, "splu", lambda M: calls.append(M.shape) or real_splu(M))
+    a2, b2 = cont._bordered_solve(*args)
+    assert calls == [(n + 1, n + 1)]
+    assert np.max(np.abs(a1 - a2)) < 1e-13 * np.max(np.abs(a2)) and abs(b1 - b2) < 1e-13 * abs(b2)
+    # above the threshold SuperLU is used whatever the caller's size
+    monkeypatch.setattr(cont, "DENSE_BORDERED_MAX", n - 1)
+    cont._bordered_solve(*args)
+    assert calls == [(n + 1, n + 1)] * 2

@@ -102,3 +102,38 @@ def test_bad_input(tmp_path, traj):
         plot_backbone(ax, np.ones(3), np.ones(4))
     with pytest.raises(ValueError, match="stable"):
         plot_frc(ax, np.ones(3), np.ones(3), stable=[True])
+
+
+def test_render_draws_once_and_gives_the_same_image(monkeypatch):
+    """After tight_layout, savefig would draw twice (a layout pass for the placeholder engine it
+    leaves, then the rendering); render drops the placeholder: one draw, the same PNG bytes."""
+    import io
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from deafm.plots import new_figure, render
+
+    def make():  # as the verification figures are made: no engine, then tight_layout
+        fig = Figure(figsize=(5, 3))
+        FigureCanvasAgg(fig)
+        ax = fig.subplots()
+        ax.semilogy(np.linspace(0, 1, 50), np.geomspace(1e-9, 1e-6, 50), label="x")
+        ax.set_title("t")
+        ax.legend()
+        fig.tight_layout()
+        return fig
+
+    fig = make()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=80)  # matplotlib's own path, for the reference bytes
+    draws = []
+    real = Figure.draw
+    monkeypatch.setattr(Figure, "draw", lambda self, r: draws.append(1) or real(self, r))
+    out = render(make(), "png", dpi=80)
+    assert len(draws) == 1
+    assert out == buf.getvalue()
+    # a real layout engine is kept (new_figure's constrained layout needs its pass)
+    fig, ax = new_figure()
+    render(fig, "png", dpi=50)
+    assert fig.get_layout_engine() is not None
