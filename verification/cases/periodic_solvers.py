@@ -30,7 +30,7 @@ from ._periodic import BRUTE, fe_station, hb_coefficients, pd_child, rom_station
 ID = "periodic-solvers"
 TITLE = "Periodic orbits: HB vs shooting, Hill vs monodromy, brute-force sweeps vs continuation (ROM and FE)"
 ORDER = 150
-COST = lambda quick: 11.0 if quick else 74.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
+COST = lambda quick: 5.0 if quick else 74.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
 FORM = "variational"
 SEED = 2e-5  # modal perturbation of the static state at the first station (tip ~1 nm)
 

@@ -35,7 +35,7 @@ from ._common import finish, linear_loads, paper
 ID = "primary-resonance"
 TITLE = "Base-driven primary resonance: bent peak and folds, ROM (1-4 modes) vs FE, drive -> 0 and linear limits"
 ORDER = 157
-COST = lambda quick: 2.2 if quick else 10.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
+COST = lambda quick: 3.2 if quick else 10.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
 FORMS = ("paper", "variational")
 H = 3  # harmonics: the response is dominated by the first; H = 3 carries the cubic's third
 Z = 400e-9  # m: the sample far away (gap > 340 nm on every orbit)

@@ -23,7 +23,7 @@ from ._common import finish, paper
 ID = "stability-chart"
 TITLE = "Stability chart of the static equilibrium: ROM vs FE (both formulations), Mathieu limit"
 ORDER = 152
-COST = lambda quick: 6.0 if quick else 37.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
+COST = lambda quick: 3.0 if quick else 37.0  # rough run time (s), quick / full: long cases start first (registry.case_cost)
 FORMS = ("paper", "variational")
 
 
