@@ -107,12 +107,11 @@ def shoot(f, Omega, y0, scale):
     eye = [1.0, 0.0, 0.0, 1.0]
 
     def P(y, samples=False):
+        # dense output changes nothing in the steps: the end state is the same, and the samples
+        # of W over the period come from the same run
         s = solve_ivp(f, (T, 2 * T), [y[0], y[1], *eye], method="DOP853", rtol=1e-12, atol=atol,
-                      t_eval=tt if samples else None)
-        if samples:  # t_eval changes nothing in the steps, only what is returned
-            end = solve_ivp(f, (T, 2 * T), [y[0], y[1], *eye], method="DOP853", rtol=1e-12, atol=atol)
-            return end.y[:2, -1], s.y[0]
-        return s.y[:2, -1], s.y[2:, -1].reshape(2, 2)
+                      dense_output=samples)
+        return s.y[:2, -1], (s.sol(tt)[0] if samples else s.y[2:, -1].reshape(2, 2))
 
     y = np.array(y0, dtype=float)
     sc = np.array([scale, scale * Omega])

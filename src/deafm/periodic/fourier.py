@@ -41,7 +41,9 @@ class RealBasis:
     def jacobian_weights(self) -> np.ndarray:
         """(L^2, 3N): column (i N + j) holds P[l, j] F_i[j, m] at row (l L + m), F = (E, E1, E2) --
         the weights that carry the time-domain tangents (K, w C, w^2 M)_j into the HB Jacobian
-        (:func:`deafm.periodic.hb.hb_residual`); built once per basis, (3N L^2) numbers."""
+        (:func:`deafm.periodic.hb.hb_residual`); the first N columns, the E block, are the projection
+        c -> P (X_j (E c)_j) of Hill's method (:mod:`deafm.periodic.hill`). Built once per basis,
+        (3N L^2) numbers."""
         L, N = 2 * self.H + 1, self.N
         Ebig = np.concatenate([self.E, self.E1, self.E2])  # (3N, L)
         P3 = np.concatenate([self.P, self.P, self.P], axis=1)  # (L, 3N)

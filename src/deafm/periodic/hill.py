@@ -96,6 +96,6 @@ def _project(basis: RealBasis, Xs):
     """(L n, L n) matrix of c -> P (X_j (E c)_j): multiplication by the sampled X(t), projected."""
     N, n, _ = Xs.shape
     L = basis.E.shape[1]
-    W = basis.P.T[:, :, None] * basis.E[:, None, :]  # (N, L, L)
-    T = (W.reshape(N, L * L).T @ Xs.reshape(N, n * n)).reshape(L, L, n, n)
+    W = basis.jacobian_weights[:, :N]  # (L^2, N): P[l, j] E[j, m], the E block of the HB weights
+    T = (W @ Xs.reshape(N, n * n)).reshape(L, L, n, n)
     return T.transpose(0, 2, 1, 3).reshape(L * n, L * n)
