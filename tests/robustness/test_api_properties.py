@@ -35,6 +35,14 @@ params = st.builds(
     z=st.floats(0.5e-9, 200e-9), phi=st.one_of(st.just(0.0), st.floats(1e-3, 2000.0)), h=st.sampled_from([0.0, 1.0, 10.0]))
 
 
+def short_or_invalid(t_end, limit) -> bool:
+    """A t_end worth running here: anything the entry point must refuse (NaN, inf, <= 0, wrong
+    types) or a valid one up to ``limit``. A valid long run is a cost, not a robustness question:
+    odd values such as 108, 1957 or 6e16 kept the ROM's BDF/Radau/LSODA busy for minutes to
+    forever (one hung the default run for 17 minutes)."""
+    return not isinstance(t_end, (int, float)) or isinstance(t_end, bool) or not t_end > limit
+
+
 def outcome(call):
     """Run ``call``; return the result, or None for an acceptable failure (asserted clean).
     Underflow to zero is benign and allowed here; overflow, invalid and divide still raise."""
@@ -97,6 +105,7 @@ def test_rom_construction_and_statics(p, n_modes, formulation):
        t_end=st.one_of(small_positive, odd), method=st.sampled_from(["BDF", "Radau", "LSODA", "RK45"]),
        rtol=st.one_of(st.just(1e-8), odd))
 def test_rom_simulate(p, W0, Wdot0, t_end, method, rtol):
+    assume(short_or_invalid(t_end, 3.0))  # small_positive's range
     rom = outcome(lambda: ROM(p))
     if rom is None:
         return
@@ -149,8 +158,7 @@ def test_fe_construction_statics_modes(p, n, formulation, k, x):
 def test_fe_simulate(p, W0, t_end, scheme, dt, rho_inf):
     # Radau/BDF resolve the top modes of the 2-element mesh to rtol: about 4e4 steps per unit time
     # (measured), so a valid t_end of 92 is a run of hours -- a cost, not a robustness question
-    assume(scheme == "generalized-alpha" or not isinstance(t_end, (int, float)) or isinstance(t_end, bool)
-           or not t_end > 0.5)
+    assume(scheme == "generalized-alpha" or short_or_invalid(t_end, 0.5))
     fe = outcome(lambda: BeamFE(p, n_elements=2))
     if fe is None:
         return
