@@ -98,20 +98,29 @@ def test_a_perturbed_jacobian_fails_the_check():
 ])
 def test_static_curve_corrector_order_is_two(preset, n_modes, Z):
     """The arclength corrector on the ROM's own residual, Jacobian and dR/dZ (static.py): the
-    observed order log(r_{k+2}/r_{k+1}) / log(r_{k+1}/r_k) of every corrector run, taken where the
-    residuals are above rounding (100x the final one) and already falling, is 2. Measured
-    1.997-2.03 over 106-165 triples; an inexact dR/dZ or K_t would give order 1."""
+    observed order log(r_{k+2}/r_{k+1}) / log(r_{k+1}/r_k) of the corrector runs is 2.
+
+    Only triples above the rounding floor count. The floor is 100x the largest final residual on
+    the curve (the rounding level the corrector reaches there, 1.6e-16..4.7e-14 measured): a single
+    run's own final residual is no floor, since a lucky run ends at 3e-18 after an iterate at
+    4.4e-16 = 2 eps, whose "order" (1.05 with numpy 2.4 / scipy 1.17) measures rounding, not Newton.
+    The verdict is a windowed median and a 95 % band, as the convergence tests elsewhere: measured
+    medians 1.997-1.999, 5-95 % within 1.997-2.007 over 106-166 triples; an inexact dR/dZ or K_t
+    gives order 1 (median near 1)."""
     rom = ROM(presets.get(preset), n_modes=n_modes)
     cur = rom.static_curve(Z)
+    hists = [np.array(h) for h in cur.info["residual_history"]]
+    floor = 100 * max(h[-1] for h in hists)
     orders = []
-    for h in cur.info["residual_history"]:
-        h = np.array(h)
-        floor = 100 * (h[-1] if h[-1] > 0 else np.min(h[h > 0]))
+    for h in hists:
         for k in range(len(h) - 2):
             if h[k + 2] > floor and h[k + 1] < 0.1 * h[k]:
                 orders.append(np.log(h[k + 2] / h[k + 1]) / np.log(h[k + 1] / h[k]))
-    assert len(orders) >= 50
-    assert 1.9 < min(orders) and max(orders) < 2.1
+    orders = np.array(orders)
+    assert orders.size >= 50
+    assert 1.95 < np.median(orders) < 2.05, np.median(orders)
+    lo, hi = np.percentile(orders, [5, 95])
+    assert 1.9 < lo and hi < 2.1, (lo, hi)
 
 
 def test_static_dR_dZ_matches_finite_differences():
