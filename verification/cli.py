@@ -17,8 +17,10 @@ the same DIR is refused while the first holds its lock.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -50,9 +52,38 @@ def register(subparsers) -> None:
     p.set_defaults(func=main)
 
 
+_PROBE = ("import json, sys; from verification.registry import import_failures; "
+          "json.dump(import_failures(), sys.stdout)")
+
+
+def _start_import_probe() -> subprocess.Popen:
+    """A child that imports every module of deafm, deafm_rom and deafm_fe, with this process's
+    ``sys.path`` (the same modules: an installed package, a checkout or a mutated copy)."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    return subprocess.Popen([sys.executable, "-c", _PROBE], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+
+
+def _import_probe_result(probe: subprocess.Popen, timeout: float = 300.0) -> dict:
+    """``{module: error}`` from the probe; a probe that crashes or hangs is itself a failure."""
+    try:
+        out, err = probe.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        probe.kill()
+        probe.communicate()
+        return {"<import probe>": f"did not finish within {timeout:.0f} s"}
+    if probe.returncode != 0:
+        last = (err or "").strip().splitlines()[-1:] or [f"exit code {probe.returncode}"]
+        return {"<import probe>": last[0]}
+    try:
+        return dict(json.loads(out))
+    except ValueError as exc:
+        return {"<import probe>": f"unreadable answer ({exc})"}
+
+
 def main(args) -> int:
     from . import baseline as bl
-    from .registry import case_executor, case_ids, import_failures, load_case, run_cases
+    from .registry import case_executor, case_ids, load_case, run_cases
     from .outdir import OutputFolder
     from .report import build_results, failed, headline, write_report
 
@@ -68,7 +99,7 @@ def main(args) -> int:
     base = bl.load_baseline(args.baseline) if args.baseline else None  # schema and structure, now
     out = Path(args.out)
     dask, scheduler = getattr(args, "dask", None), getattr(args, "scheduler", None)
-    executor = None
+    executor = probe = None
     late: list = []  # a Ctrl-C after the new report is in place: reported, and the verdict still printed
     previous = None
     try:
@@ -79,12 +110,12 @@ def main(args) -> int:
             print(f"deafm verify: {len(ids)} cases, {'quick' if args.quick else 'full'} variant, "
                   f"{where}, output in {out}", file=sys.stderr, flush=True)
             t0 = time.perf_counter()
-            # a module of deafm_* that fails to import fails the run; checked in a thread meanwhile
-            broken: dict = {}
-            probe = threading.Thread(target=lambda: broken.update(import_failures()), daemon=True)
-            probe.start()
+            # a module of deafm_* that fails to import fails the run; checked meanwhile in a child
+            # process of its own (not a thread: imports racing the main thread's under Ctrl-C
+            # deadlocked on an import lock), killed with the run
+            probe = _start_import_probe()
             cases = run_cases(ids, folder.staging, quick=args.quick, executor=executor)
-            probe.join()
+            broken = _import_probe_result(probe)
             wall = time.perf_counter() - t0
             results = build_results(cases, quick=args.quick, wall_time=wall, jobs=args.jobs,
                                     import_errors=broken)
@@ -102,6 +133,9 @@ def main(args) -> int:
     finally:
         if executor is not None:
             executor.close()
+        if probe is not None and probe.poll() is None:
+            probe.kill()
+            probe.wait()
     page = out / "index.html"
     s = results["summary"]
     b = results.get("baseline") or {}

@@ -93,9 +93,12 @@ def test_an_error_or_leaving_early_stops_the_workers_and_the_executor_recovers(p
     # a new pool on the next use; leaving its iteration early kills the running tasks at once
     it = pool2.imap(time.sleep, [(0.0,), (60.0,), (60.0,)])
     assert next(it) == (0, None)
-    t0 = time.perf_counter()
+    workers = list(pool2._pool._processes.values())
+    assert workers
     it.close()  # what an exception or Ctrl-C in the caller does to the iteration
-    assert time.perf_counter() - t0 < 5.0
+    # the workers running the 60 s tasks are killed, not waited for: dead when close() returns
+    # (a structural check; no wall-clock bound in the default run)
+    assert not any(w.is_alive() for w in workers), [w.pid for w in workers]
     assert sorted(r for _, r in pool2.imap(operator.truediv, [(1.0, 2.0), (3.0, 4.0)])) == [0.5, 0.75]
 
 

@@ -43,9 +43,16 @@ def test_baseline_with_the_wrong_structure_is_refused_before_the_run(tmp_path, c
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(data))
     out = tmp_path / "out"
-    t0 = time.perf_counter()
-    assert main(["verify", "--quick", "--only", "fig12", "--out", str(out), "--baseline", str(bad)]) == 2
-    assert time.perf_counter() - t0 < 1.0  # fig12 alone takes ~2 s: nothing ran
+    from verification import registry
+
+    ran = []
+    mp = pytest.MonkeyPatch()
+    mp.setattr(registry, "run_cases", lambda *a, **k: ran.append(a) or [])
+    try:
+        assert main(["verify", "--quick", "--only", "fig12", "--out", str(out), "--baseline", str(bad)]) == 2
+    finally:
+        mp.undo()
+    assert ran == []  # refused before any case ran (no wall-clock bound: the run is never started)
     err = capsys.readouterr().err
     assert "cases[0].checks must be a list" in err and "not its structure" in err
     assert not out.exists()
@@ -100,6 +107,20 @@ def _interrupt(proc, delay, out):
     out.update(code=proc.returncode, err="".join(lines), said=said, lag=time.perf_counter() - sent)
 
 
+def _kill_group(proc):
+    """SIGKILL the process group of ``proc`` (started with ``start_new_session``): the run and any
+    worker or probe it left behind; then reap ``proc``."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass  # the whole group has already ended
+    try:
+        proc.wait(timeout=30)
+    finally:
+        if proc.stderr is not None:
+            proc.stderr.close()
+
+
 def _interrupted_runs(report, tmp_path, n_batches, seed):
     """``4 n_batches`` runs, 4 at a time, each into its own copy of a finished report, interrupted
     at a random moment of the run (0 to 2.5 s after it started; FAST takes ~2-4 s: the worker's
@@ -116,18 +137,29 @@ def _interrupted_runs(report, tmp_path, n_batches, seed):
             shutil.copytree(report, f)
         before = [snapshot(f) for f in folders]
         assert all("results.json" in b and any(k.endswith(".png") for k in b) for b in before)
-        runs = []
-        for f in folders:
-            proc = subprocess.Popen([sys.executable, "-c", "import sys; from deafm.cli import main; "
-                                     "sys.exit(main(sys.argv[1:]))", "verify", "--quick", "--only", *FAST,
-                                     "--jobs", "1", "--out", str(f)],
-                                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
-            res = {}
-            th = threading.Thread(target=_interrupt, args=(proc, rng.uniform(0.0, 2.5), res))
-            th.start()
-            runs.append((th, res))
+        runs, procs = [], []
+        try:
+            for f in folders:
+                # a session of its own: the run and every process it starts are one group, killed
+                # together below whatever happens (an orphaned worker holding the stderr pipe hung
+                # the suite after its summary once)
+                proc = subprocess.Popen([sys.executable, "-c", "import sys; from deafm.cli import main; "
+                                         "sys.exit(main(sys.argv[1:]))", "verify", "--quick", "--only", *FAST,
+                                         "--jobs", "1", "--out", str(f)],
+                                        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env,
+                                        start_new_session=True)
+                procs.append(proc)
+                res = {}
+                th = threading.Thread(target=_interrupt, args=(proc, rng.uniform(0.0, 2.5), res), daemon=True)
+                th.start()
+                runs.append((th, res))
+            for th, _ in runs:
+                th.join(90)
+        finally:
+            for proc in procs:
+                _kill_group(proc)
         for (th, res), f, b in zip(runs, folders, before):
-            th.join(60)
+            assert not th.is_alive() and "code" in res, f"run into {f} did not end within 90 s of its start"
             codes.append(res["code"])
             lags.append(res["lag"])
             # finished before the signal (exit 0), or the signal came after the swap -- the verdict
@@ -156,7 +188,9 @@ def _check_timing(said, lags):
 def test_sigint_at_random_moments_leaves_the_folder_exactly_as_before(report, tmp_path):
     codes, said, lags = _interrupted_runs(report, tmp_path, 1, seed=9)
     assert codes.count(130) >= 3, codes
-    _check_timing(said, lags)
+    # every interrupted run reached its own "interrupted" line (workers killed, staging removed) and
+    # ended; how fast is timed in the slow variant only (no wall-clock bound in the default run)
+    assert all(s is not None for s in said), said
 
 
 @pytest.mark.slow

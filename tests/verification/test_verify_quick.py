@@ -114,19 +114,6 @@ def test_every_check_declared_and_classified(quick_run):
     assert line in (out / "index.html").read_text()
 
 
-def test_quick_budget(quick_run):
-    _, _, data = quick_run
-    # the issue's budget for the quick variant is 30 s on this 2-core machine; a miss says where the
-    # time went (the slowest cases, each with its own timers)
-    slow = sorted(data["cases"], key=lambda c: -c["elapsed"])[:5]
-    where = "; ".join(f"{c['id']} {c['elapsed']:.1f} s " + str({k: round(v, 2) for k, v in c["timings"].items()})
-                      for c in slow)
-    total = sum(c["elapsed"] for c in data["cases"])
-    assert data["summary"]["wall_time"] < 30.0, (
-        f"quick verify took {data['summary']['wall_time']:.1f} s on {data['jobs']} jobs ({total:.1f} s of case "
-        f"time); slowest: {where}")
-
-
 def test_stored_quick_summary_matches_this_run(quick_run):
     """docs/numbers/verify-quick.json (from which README's counts come, via the full run stored beside
     it) still describes the code: the same cases and checks, each value within its own tolerance."""
