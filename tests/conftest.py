@@ -44,3 +44,36 @@ def _strict_floating_point():
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+def _run_in_session(cmd, *, timeout, **kwargs):
+    """``subprocess.run`` in a session of its own whose whole process group is SIGKILLed when the
+    call ends by a timeout or any error: no worker the command started outlives a failing test."""
+    import os
+    import signal
+    import subprocess
+
+    kwargs.setdefault("capture_output", True)
+    kwargs.setdefault("text", True)
+    proc = subprocess.Popen(cmd, start_new_session=True, stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE if kwargs.pop("capture_output") else None,
+                            stderr=subprocess.PIPE if "stderr" not in kwargs else kwargs.pop("stderr"),
+                            **kwargs)
+    ok = False
+    try:
+        out, err = proc.communicate(timeout=timeout)
+        ok = True
+        return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+    finally:
+        if not ok:
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+            proc.communicate()
+
+
+@pytest.fixture
+def run_in_session():
+    """:func:`_run_in_session`: a command run in its own process group, killed whole on failure."""
+    return _run_in_session

@@ -3,7 +3,6 @@ broken import in deafm_* fails `deafm verify` instead of quietly dropping checks
 
 import json
 import os
-import subprocess
 import sys
 import textwrap
 import types
@@ -44,14 +43,14 @@ def _env_with_broken(tmp_path, module):
     return env
 
 
-def test_broken_lazy_fe_import_fails_verify(tmp_path):
+def test_broken_lazy_fe_import_fails_verify(tmp_path, run_in_session):
     # deafm_fe.transient is imported only when the FE simulates: the old Context.optional turned
     # exactly this into a note ("FE comparison omitted") and the case stayed green
     out = tmp_path / "out"
     env = _env_with_broken(tmp_path, "deafm_fe.transient")
     cmd = [sys.executable, "-c", "import sys; from deafm.cli import main; sys.exit(main())",
            "verify", "--quick", "--only", "fig04", "--jobs", "1", "--out", str(out)]
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    proc = run_in_session(cmd, env=env, timeout=300)
     assert proc.returncode == 1, proc.stderr[-2000:]
     data = json.loads((out / "results.json").read_text())
     s = data["summary"]
@@ -65,22 +64,22 @@ def test_broken_lazy_fe_import_fails_verify(tmp_path):
     assert "FAILED" in page and "failed to import" in page
 
 
-def test_broken_fe_beam_import_fails_verify(tmp_path):
+def test_broken_fe_beam_import_fails_verify(tmp_path, run_in_session):
     # deafm_fe.beam is imported by deafm_fe itself: the dispatcher refuses to start (non-zero), and
     # the verify command reached directly reports the import failure and the case error
     env = _env_with_broken(tmp_path, "deafm_fe.beam")
     direct = ("import argparse, sys\nfrom verification import cli\np = argparse.ArgumentParser()\n"
               "cli.register(p.add_subparsers())\nsys.exit(cli.main(p.parse_args(sys.argv[1:])))")
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-c", direct, "verify", "--quick", "--only", "fig12", "--jobs", "1",
-                           "--out", str(out)], env=env, capture_output=True, text=True, timeout=300)
+    proc = run_in_session([sys.executable, "-c", direct, "verify", "--quick", "--only", "fig12", "--jobs", "1",
+                           "--out", str(out)], env=env, timeout=300)
     assert proc.returncode == 1, proc.stderr[-2000:]
     data = json.loads((out / "results.json").read_text())
     # the package itself fails (its __init__ imports beam); the message names the broken module
     assert "deafm_fe.beam deliberately broken" in data["summary"]["import_errors"]["deafm_fe"]
     assert data["cases"][0]["status"] == "error"
-    full = subprocess.run([sys.executable, "-c", "import sys; from deafm.cli import main; sys.exit(main())",
-                           "verify", "--list"], env=env, capture_output=True, text=True, timeout=120)
+    full = run_in_session([sys.executable, "-c", "import sys; from deafm.cli import main; sys.exit(main())",
+                           "verify", "--list"], env=env, timeout=120)
     assert full.returncode != 0 and "deliberately broken" in full.stderr
 
 
