@@ -187,6 +187,15 @@ def run_child(argv, copy: Path, timeout: float, log: Path):
     return rc, time.monotonic() - t0, log.read_text(errors="replace")
 
 
+def installed_commands_missing() -> list:
+    """The entry points verify needs that this interpreter's installed metadata lacks (the copy's
+    modules are imported by name, but the commands and models are found through entry points)."""
+    from importlib.metadata import entry_points
+
+    need = {"deafm.commands": "verify", "deafm.models": "fe"}
+    return [f"{g}:{n}" for g, n in need.items() if n not in {ep.name for ep in entry_points(group=g)}]
+
+
 def check_imports(text: str, copy: Path) -> None:
     found = {}
     for line in text.splitlines():
@@ -289,8 +298,8 @@ def run_one(m: Mutant | None, work: Path, opts) -> dict:
 
 
 def _fmt_failed(r) -> str:
-    if r["verdict"] in ("unit", "missed") and r.get("selection") is not None:
-        return "; ".join(r["failed"]) if r["failed"] else ""
+    if "selection" in r:  # unit mode: the FAILED/ERROR lines of pytest
+        return "\n      ".join(r["failed"])
     by = {}
     for f in r["failed"]:
         by.setdefault(f["basis"], []).append(f"{f['case']}/{f['check']}")
@@ -411,6 +420,12 @@ def main(argv=None) -> int:
         print(f"{len(mutants)} mutants")
         return 0
     opts.mutants = mutants
+    missing = installed_commands_missing()
+    if missing:
+        print(f"mutate: refused: this interpreter ({sys.executable}) does not have deafm installed "
+              f"(no entry points {missing}); verify finds its commands and models through them. "
+              "Activate the environment where `pip install -e .` was run.", file=sys.stderr)
+        return 2
     try:  # every anchor applies to the current tree before anything runs
         for m in mutants:
             check_anchor(m, ROOT)
@@ -429,6 +444,7 @@ def main(argv=None) -> int:
             print(f"mutate: refused: {exc}", file=sys.stderr)
             return 2
         if base["verdict"] != "missed":
+            opts.keep = True
             why = _fmt_failed(base) or f"exit {base['rc']}"
             print(f"mutate: refused: the unmutated copy does not pass ({base['verdict']}, exit {base['rc']}): "
                   f"{why}\n  log: {work / 'baseline' / 'log.txt'}", file=sys.stderr)
