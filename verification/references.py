@@ -359,3 +359,390 @@ def base_excited_tip(Omega: float, P: float, eta: float, c: float, k: float = 0.
     rhs = -np.array([y_fixed[2], tip_rows(y_fixed, Wp + 1.0)])
     a, b = np.linalg.solve(M, rhs)
     return complex(Wp + y_fixed[0] + a * Ea[0] + b * Eb[0])
+
+
+# ================================================================================================
+# Issue 18 (honest independence): references from the Params fields alone
+# ================================================================================================
+r"""Independent references computed from the raw :class:`~deafm.params.Params` fields (L, b, d, mu,
+ell, eps, H, R, Z, rho, c, phi_dc, phi_ac, y_base, a0, E_star, stretching) and nothing else in
+``src/``: the groups of Eq. 18, the first clamped-free mode and the lift g (Eq. 23) written out
+here, the single-mode Galerkin integrals Y1..Y11 (Eq. 28) by Gauss-Legendre quadrature of our own,
+the groups of Eq. 31, 33, 37 and 44-45, the damped Mathieu tongue by a Magnus integrator of our
+own, the dimensional Hertz/DMT tip law with the exact point-loaded cantilever, and the FM-AFM
+first-order frequency shift with the exact beam's tip-referred modal stiffness.
+
+Derivation 4 (exact beam with the DMT law).  With no voltage and no stretching the static beam is
+``EI w'''' = 0`` with a tip point load F (positive towards the sample), so the tip deflection is
+``F / k``, ``k = 3 EI / L^3`` (Euler-Bernoulli cantilever), and in the DE model the bending stiffness
+is ``EI = (eta1 + eta2) mu I = 52 mu I + 2 mu A ell^2`` (Eq. 7, 16 and 18). With the gap D the
+equilibrium is ``Z = D + F(D) / k``. The dimensional law (docs/reference.md#tip-sample-laws,
+Derjaguin, Muller and Toporov, J. Colloid Interface Sci. 53, 314 (1975)):
+``F(D) = H R / (6 D^2)`` for D >= a0 (van der Waals attraction, Eq. 9), and
+``F(D) = H R / (6 a0^2) - (4/3) E* sqrt(R) (a0 - D)^(3/2)`` for D < a0 (the adhesion at a0 less the
+Hertz repulsion). The energy ``k w^2 / 2 - int F dw`` has the second derivative ``k + F'(D)``
+(dD/dw = -1), so a point is stable exactly when ``dZ/dD = 1 + F'(D) / k > 0``. The contact onset
+D = a0 is the pull-off point ``Z* = a0 + F(a0) / k``; on the contact branch (D < a0) dZ/dD > 1, so
+D(Z) is unique there and found by bracketing.
+
+Derivation 5 (damped Mathieu equation).  Eq. 45 linearised about W = 0 (the drive F1 does not
+enter the stability) is ``W'' + C W' + omega0^2 (1 + eps cos(Omega t)) W = 0`` with
+``eps = -(F2 + F3) / omega0^2``. ``W = exp(-C t / 2) u`` gives the undamped Hill equation
+``u'' + (omega0^2 (1 + eps cos(Omega t)) - C^2 / 4) u = 0`` whose monodromy has determinant 1; the
+multipliers of W are those of u times exp(-C T / 2), T = 2 pi / Omega. W loses stability where
+``|tr M_u| = 2 cosh(C T / 2)``: ``tr M_u = -2 cosh(C T / 2)`` bounds the principal region (Omega near
+2 omega0, multiplier -1), ``+2 cosh(C T / 2)`` the first (Omega near omega0, +1). First-order
+averaging gives the principal width ``2 sqrt((eps omega0 / 2)^2 - C^2)``
+(Nayfeh & Mook 1979, Sec. 5.7). M_u is computed by the fourth-order Magnus integrator with two
+Gauss points (Iserles & Norsett 1999), each step the exponential of a traceless 2 x 2 matrix in
+closed form: ``exp(S) = cosh(s) I + sinh(s) / s S``, ``s^2 = -det S``.
+
+Derivation 6 (FM-AFM first-order shift, Giessibl, Phys. Rev. B 56, 16010 (1997)).  The tip
+coordinate q of the first mode, ``m1 q'' + k1 q = F(Z - q)``, orbits as ``q = q0 + A cos(theta)``;
+balancing the first harmonic, ``Delta omega / omega1 = -(1 / (2 pi k1 A)) int_0^{2 pi}
+F(g0 - A cos(theta)) cos(theta) dtheta`` with g0 = Z - q0, and for ``F = eta3 / g^2``
+(``int cos / (g0 - A cos)^2 = 2 pi A / (g0^2 - A^2)^(3/2)``):
+``Delta omega / omega1 = -eta3 / (k1 (g0^2 - A^2)^(3/2))`` (nondimensional). The modal mass referred
+to the tip is ``m1 = int X Y / (X(1) Y(1))`` with X the first mode of the linear beam
+``eta X'''' + P X'' = lam X`` (P = beta2 V_DC, derivation 1, k = 0) and Y its adjoint: Y = X for the
+variational (self-adjoint) formulation; for the paper's follower load, integrating
+``int (eta X'''' + P X'') Y`` by parts with the conditions of X leaves
+``[X' (eta Y'' + P Y) - X (eta Y''' + P Y')]_{x=1}``, so Y(0) = Y'(0) = 0,
+``eta Y''(1) + P Y(1) = 0`` and ``eta Y'''(1) + P Y'(1) = 0``. Then ``k1 = omega1^2 m1``. The static
+q0 at Z solves ``q0 = s F(Z - q0)`` with s the linear tip compliance of the loaded beam
+(:func:`static_tip_deflection`).
+"""
+
+from dataclasses import dataclass as _dataclass
+
+from scipy.integrate import quad as _quad
+
+
+@_dataclass(frozen=True)
+class Groups:
+    """The groups of Eq. 18 (and Eq. 41) computed here from the Params fields."""
+
+    area: float  # A = b d (m^2)
+    inertia: float  # I = b d^3 / 12 (m^4)
+    eta: float  # eta1 + eta2 = 52 + 2 A ell^2 / I
+    beta1: float  # 306 A L^2 / I (0 without stretching)
+    beta2: float  # A L^2 / I
+    eta3: float  # H R / (6 mu I)
+    V_DC: float  # (eps / mu) (phi_dc / d)^2
+    VdVa: float  # V_DC V_AC = (eps / mu) phi_dc phi_ac / d^2
+    V_AC: float  # phi_ac / phi_dc
+    Z: float  # Z / L
+    c: float
+    time_scale: float  # sqrt(rho A L^4 / (mu I)), s per unit nondimensional time
+    EI: float  # (eta1 + eta2) mu I, N m^2
+
+
+def groups(p) -> Groups:
+    """Eq. 18 and 41 from the raw fields of ``p`` (nothing computed by deafm)."""
+    A, I = p.b * p.d, p.b * p.d**3 / 12.0
+    eta = 52.0 + 2.0 * A * p.ell**2 / I
+    v = p.eps / p.mu / p.d**2
+    return Groups(area=A, inertia=I, eta=eta, beta1=306.0 * A * p.L**2 / I if p.stretching else 0.0,
+                  beta2=A * p.L**2 / I, eta3=p.H * p.R / (6.0 * p.mu * I), V_DC=v * p.phi_dc**2,
+                  VdVa=v * p.phi_dc * p.phi_ac, V_AC=p.phi_ac / p.phi_dc if p.phi_dc else 0.0, Z=p.Z / p.L,
+                  c=p.c, time_scale=math.sqrt(p.rho * A * p.L**4 / (p.mu * I)), EI=eta * p.mu * I)
+
+
+@lru_cache(maxsize=1)
+def _mode1_constants():
+    """(b1, s1, norm) of phi_1 = cos(b x) - cosh(b x) + s (sinh(b x) - sin(b x)) (docs/reference.md#mode-shapes):
+    cos b cosh b = -1 solved here; the norm makes int phi^2 = 1 (Gauss quadrature below)."""
+    b = brentq(lambda x: math.cos(x) * math.cosh(x) + 1.0, 1.5, 2.5, xtol=1e-15, rtol=1e-15)
+    s = (math.cosh(b) + math.cos(b)) / (math.sinh(b) + math.sin(b))
+    x, w = _gauss()
+    raw = np.cos(b * x) - np.cosh(b * x) + s * (np.sinh(b * x) - np.sin(b * x))
+    return b, s, math.sqrt(float(w @ raw**2))
+
+
+@lru_cache(maxsize=1)
+def _gauss(n: int = 60):
+    """Gauss-Legendre nodes and weights on [0, 1] (n = 60: exact for these entire integrands to
+    round-off; checked against adaptive quadrature in tests/verification)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+def mode1(x, k: int = 0):
+    """k-th derivative (k = 0..4) of the first clamped-free mode, phi_1(1) = -2, int phi_1^2 = 1."""
+    b, s, nrm = _mode1_constants()
+    bx = b * np.asarray(x, dtype=float)
+    c, sn, ch, sh = np.cos(bx), np.sin(bx), np.cosh(bx), np.sinh(bx)
+    trig = [(c, sn), (-sn, c), (-c, -sn), (sn, -c), (c, sn)][k]  # (d^k cos, d^k sin) / b^k
+    hyp = (ch, sh) if k % 2 == 0 else (sh, ch)  # (d^k cosh, d^k sinh) / b^k
+    return b**k * (trig[0] - hyp[0] + s * (hyp[1] - trig[1])) / nrm
+
+
+def lift_g(x, k: int = 0):
+    """k-th derivative of the lift g(x) = -x^2/6 + x^3/2 - x^4/2 + x^5/6 (Eq. 23)."""
+    poly = np.polynomial.Polynomial([0.0, 0.0, -1.0 / 6.0, 0.5, -0.5, 1.0 / 6.0])
+    return (poly.deriv(k) if k else poly)(np.asarray(x, dtype=float))
+
+
+def single_mode_coefficients(p, formulation: str = "paper") -> dict:
+    """Y1..Y11 (Eq. 28) and the groups of Eq. 31, 33, 37, 44-45 for ``p``, computed here.
+
+    The "variational" formulation replaces Y9 by (beta1 / 3) int phi'^4 and Y10 by
+    -beta2 int phi'^2 (docs/reference.md#variational; the g terms are unchanged since g'(1) = 0).
+    Returns a dict with the Y's and A, B, M, C, K, Knq, Knc, Gamma1, K1, omega0, alpha_q, alpha_c,
+    C_bar, F1, F2, F3 (Eq. 44-45: F1 = -2 V_DC V_AC Y11 A / M, F2 = -2 V_DC V_AC Y10 / M,
+    F3 = -2 V_DC V_AC Y11 B / M), phi_tip = phi_1(1), and eps = -(F2 + F3) / omega0^2."""
+    _check_formulation(formulation)
+    G = groups(p)
+    eta, b1, b2 = G.eta, G.beta1, G.beta2
+    x, w = _gauss()
+    ph = [mode1(x, k) for k in range(5)]
+    g = [lift_g(x, k) for k in range(5)]
+    I = lambda f: float(w @ f)
+    Y = {"Y1": I(g[0] * ph[0]), "Y2": I(eta * ph[0] * ph[4]), "Y3": I(eta * g[4] * ph[0]),
+         "Y4": -I(b1 * ph[0] * g[1] ** 2 * g[2]), "Y5": -I(2 * b1 * ph[0] * g[1] * g[2] * ph[1]),
+         "Y6": -I(b1 * ph[0] * g[1] ** 2 * ph[2]), "Y7": -I(b1 * ph[0] * g[2] * ph[1] ** 2),
+         "Y8": -I(2 * b1 * ph[0] * g[1] * ph[1] * ph[2]), "Y9": I(-b1 * ph[0] * ph[1] ** 2 * ph[2]),
+         "Y10": I(b2 * ph[0] * ph[2]), "Y11": I(b2 * ph[0] * g[2])}
+    if formulation == "variational":
+        Y["Y9"] = I(b1 / 3.0 * ph[1] ** 4)
+        Y["Y10"] = -I(b2 * ph[1] ** 2)
+    phi_tip = float(mode1(1.0))
+    Z, e3, V = G.Z, G.eta3, G.V_DC
+    A = -e3 / (Z**2 * eta)  # Eq. 31
+    B = -2.0 * e3 * phi_tip / (Z**3 * eta)
+    M = 1.0 + B * Y["Y1"]  # Eq. 33
+    C = G.c * M
+    K = Y["Y2"] + B * Y["Y3"] + 3 * A**2 * B * Y["Y4"] + A**2 * (Y["Y5"] + Y["Y6"])
+    Knq = 3 * A * B**2 * Y["Y4"] + 2 * A * B * (Y["Y5"] + Y["Y6"]) + A * (Y["Y7"] + Y["Y8"])
+    Knc = B**3 * Y["Y4"] + B**2 * (Y["Y5"] + Y["Y6"]) + B * (Y["Y7"] + Y["Y8"]) + Y["Y9"]
+    Gamma1 = V * Y["Y10"] + B * V * Y["Y11"]
+    om2 = (K + Gamma1) / M
+    if not om2 > 0:
+        raise ValueError(f"omega0^2 = (K + Gamma1) / M = {om2!r} is not positive (phi_dc = {p.phi_dc!r} V is past "
+                         "the single-mode critical voltage)")
+    F1b, F2b, F3b = -2 * G.VdVa * Y["Y11"] * A, -2 * G.VdVa * Y["Y10"], -2 * G.VdVa * Y["Y11"] * B
+    out = dict(Y)
+    out.update(A=A, B=B, M=M, C=C, K=K, Knq=Knq, Knc=Knc, Gamma1=Gamma1, K1=A * V * Y["Y11"],
+               omega0=math.sqrt(om2), alpha_q=Knq / M, alpha_c=Knc / M, C_bar=C / M, F1=F1b / M, F2=F2b / M,
+               F3=F3b / M, phi_tip=phi_tip)
+    out["eps"] = -(out["F2"] + out["F3"]) / om2
+    return out
+
+
+def backbone_coefficient(omega0: float, alpha_q: float, alpha_c: float) -> float:
+    """kappa of omega = omega0 + kappa a^2 (Eq. 39; Eq. 46 corrected, erratum E4):
+    (9 alpha_c omega0^2 - 10 alpha_q^2) / (24 omega0^3)."""
+    return (9.0 * alpha_c * omega0**2 - 10.0 * alpha_q**2) / (24.0 * omega0**3)
+
+
+def _expm_traceless(S):
+    """exp of traceless 2 x 2 matrices S (..., 2, 2) in closed form (derivation 5)."""
+    s2 = -(S[..., 0, 0] * S[..., 1, 1] - S[..., 0, 1] * S[..., 1, 0])  # s^2 = -det S
+    s = np.sqrt(s2.astype(complex))
+    sh = np.where(np.abs(s) < 1e-8, 1.0 + s2 / 6.0, np.sinh(s) / np.where(s == 0, 1.0, s)).real
+    ch = np.cosh(s).real
+    out = S * sh[..., None, None]
+    out[..., 0, 0] += ch
+    out[..., 1, 1] += ch
+    return out
+
+
+def hill_monodromy_trace(Omega: float, omega0: float, eps: float, c: float, n_steps: int = 400) -> float:
+    """tr M_u of ``u'' + (omega0^2 (1 + eps cos(Omega t)) - c^2 / 4) u = 0`` over T = 2 pi / Omega by the
+    fourth-order Magnus method with ``n_steps`` steps (derivation 5)."""
+    T = 2.0 * math.pi / Omega
+    h = T / n_steps
+    t0 = np.arange(n_steps) * h
+    r = math.sqrt(3.0) / 6.0
+    q = lambda t: omega0**2 * (1.0 + eps * np.cos(Omega * t)) - 0.25 * c * c
+    q1, q2 = q(t0 + (0.5 - r) * h), q(t0 + (0.5 + r) * h)
+    # A(t) = [[0, 1], [-q, 0]]; Omega4 = h/2 (A1 + A2) + sqrt(3) h^2 / 12 [A2, A1]
+    # [A2, A1] = A2 A1 - A1 A2 = [[q2 - q1, 0], [0, q1 - q2]]
+    S = np.zeros((n_steps, 2, 2))
+    S[:, 0, 1] = h
+    S[:, 1, 0] = -0.5 * h * (q1 + q2)
+    d = math.sqrt(3.0) * h * h / 12.0 * (q2 - q1)
+    S[:, 0, 0], S[:, 1, 1] = d, -d
+    E = _expm_traceless(S)
+    Mt = np.eye(2)
+    for k in range(n_steps):
+        Mt = E[k] @ Mt
+    return float(Mt[0, 0] + Mt[1, 1])
+
+
+def damped_mathieu_edges(omega0: float, eps: float, c: float, region: str = "principal",
+                         n_steps: int = 400, xtol: float = 1e-12) -> tuple[float, float]:
+    """The two edges (Omega_lower, Omega_upper) of the instability region of the damped Mathieu
+    equation ``W'' + c W' + omega0^2 (1 + eps cos(Omega t)) W = 0`` (derivation 5): ``region`` =
+    "principal" (Omega near 2 omega0, multiplier -1) or "first" (Omega near omega0, +1). Raises
+    ValueError when the region is closed (the damping too large) at its centre."""
+    if region not in ("principal", "first"):
+        raise ValueError(f"region must be 'principal' or 'first', got {region!r}")
+    sgn, centre = (-1.0, 2.0 * omega0) if region == "principal" else (1.0, omega0)
+
+    def h(Om):  # > 0 inside the region
+        return sgn * hill_monodromy_trace(Om, omega0, eps, c, n_steps) - 2.0 * math.cosh(math.pi * c / Om)
+
+    # the centre of the region shifts by O(eps^2): search the few points about the nominal centre
+    width = abs(eps) * omega0 / 2.0 if region == "principal" else eps * eps * omega0
+    probes = centre + width * np.linspace(-0.5, 0.5, 11)
+    vals = [h(x) for x in probes]
+    i = int(np.argmax(vals))
+    if vals[i] <= 0:
+        raise ValueError(f"the {region} region is closed: eps = {eps!r}, c = {c!r}, omega0 = {omega0!r}")
+    mid = float(probes[i])
+    edges = []
+    for direction in (-1.0, 1.0):
+        step = width if width > 0 else 1e-3 * omega0
+        a = mid
+        b = mid + direction * step
+        while h(b) > 0:
+            a, b = b, b + direction * step
+            if abs(b - mid) > 0.5 * centre:
+                raise ValueError(f"no edge of the {region} region found within {0.5 * centre!r} of its centre")
+        edges.append(brentq(h, min(a, b), max(a, b), xtol=xtol, rtol=4 * np.finfo(float).eps))
+    return edges[0], edges[1]
+
+
+def averaged_tongue_width(omega0: float, eps: float, c: float) -> float:
+    """First-order averaging width of the principal region, 2 sqrt((eps omega0 / 2)^2 - c^2) (derivation 5)."""
+    d = (eps * omega0 / 2.0) ** 2 - c * c
+    if d < 0:
+        raise ValueError(f"the principal region is closed at eps = {eps!r}, c = {c!r}")
+    return 2.0 * math.sqrt(d)
+
+
+# -- derivation 4: the exact beam under the dimensional DMT law -----------------------------------
+
+def _check_exact_beam(p):
+    if p.stretching or p.phi_dc != 0.0 or p.phi_ac != 0.0:
+        raise ValueError("the exact beam needs stretching=False and phi_dc = phi_ac = 0 (a linear "
+                         f"cantilever under a tip point load), got stretching={p.stretching!r}, "
+                         f"phi_dc={p.phi_dc!r}, phi_ac={p.phi_ac!r}")
+    if not p.E_star > 0:
+        raise ValueError(f"E_star must be > 0 for the DMT law, got {p.E_star!r}")
+
+
+def dmt_force_si(D, p, deriv: int = 0):
+    """Dimensional DMT tip force (N, positive towards the sample) at the gap D (m), or its
+    derivative dF/dD (``deriv`` = 1, N/m); derivation 4 and docs/reference.md#tip-sample-laws."""
+    D = np.asarray(D, dtype=float)
+    HR6, a0, kap = p.H * p.R / 6.0, p.a0, 4.0 / 3.0 * p.E_star * math.sqrt(p.R)
+    inside = D < a0
+    Dout = np.where(inside, a0, D)
+    pen = np.where(inside, a0 - D, 0.0)
+    if deriv == 0:
+        return np.where(inside, HR6 / a0**2 - kap * pen**1.5, HR6 / Dout**2)
+    if deriv == 1:
+        return np.where(inside, 1.5 * kap * np.sqrt(pen), -2.0 * HR6 / Dout**3)
+    raise ValueError(f"deriv must be 0 or 1, got {deriv!r}")
+
+
+def exact_beam_stiffness_si(p) -> float:
+    """Static tip stiffness 3 EI / L^3 (N/m) of the Euler-Bernoulli cantilever, EI = (52 + 2 A ell^2 / I) mu I."""
+    return 3.0 * groups(p).EI / p.L**3
+
+
+def exact_beam_Z(D, p):
+    """Separation Z (m) of the equilibrium with gap D (m): Z = D + F(D) / k (derivation 4)."""
+    _check_exact_beam(p)
+    return np.asarray(D, dtype=float) + dmt_force_si(D, p) / exact_beam_stiffness_si(p)
+
+
+def exact_beam_slope(D, p):
+    """dZ/dD = 1 + F'(D) / k: the equilibrium at D is stable exactly where this is > 0."""
+    _check_exact_beam(p)
+    return 1.0 + dmt_force_si(D, p, 1) / exact_beam_stiffness_si(p)
+
+
+def exact_beam_pull_off(p) -> float:
+    """Pull-off separation Z* = a0 + F(a0) / k (m) at the contact onset D = a0 (derivation 4)."""
+    return float(exact_beam_Z(p.a0, p))
+
+
+def exact_beam_contact_gap(Z, p):
+    """The gap D(Z) < a0 (m) of the contact-branch equilibrium at separation Z (m), Z < Z*
+    (unique there: dZ/dD > 1); by Brent's method on Z(D) = Z (derivation 4)."""
+    _check_exact_beam(p)
+    z_star = exact_beam_pull_off(p)
+    out = []
+    for z in np.atleast_1d(np.asarray(Z, dtype=float)):
+        if not z < z_star:
+            raise ValueError(f"Z = {z!r} m is not below the pull-off Z* = {z_star!r} m: no contact branch there")
+        lo = p.a0 - (z_star - z)  # dZ/dD > 1 below a0, so Z(lo) <= z
+        out.append(brentq(lambda d: float(exact_beam_Z(d, p)) - z, lo, p.a0, xtol=1e-22, rtol=1e-15))
+    return np.array(out) if np.ndim(Z) else out[0]
+
+
+# -- derivation 6: the FM-AFM first-order shift with the exact beam -------------------------------
+
+def _mode_from_transfer(lam, P, eta, x, ab):
+    """X(x) for the initial data (X, X', X'', X''')(0) = (0, 0, a, b): exp(A x) applied to it, with the
+    companion matrix A of eta X'''' + P X'' = lam X diagonalised once (its four roots are distinct
+    for lam > 0: a real pair and an imaginary pair)."""
+    Acomp = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1], [lam / eta, 0, -P / eta, 0]], dtype=float)
+    r, V = np.linalg.eig(Acomp)
+    coef = np.linalg.solve(V, np.array([0.0, 0.0, ab[0], ab[1]], dtype=complex))
+    xs = np.atleast_1d(np.asarray(x, dtype=float))
+    return (np.exp(np.outer(xs, r)) * coef) @ V[0]  # the first component, X(x)
+
+
+def exact_tip_modal_stiffness(p, formulation: str = "paper") -> tuple[float, float]:
+    """(k1, omega1): the tip-referred modal stiffness omega1^2 int X Y / (X(1) Y(1)) of the first mode
+    of the linear beam with the voltage load (no tip force) and its frequency, nondimensional
+    (derivation 6; X the mode, Y the adjoint mode)."""
+    _check_formulation(formulation)
+    G = groups(p)
+    P, eta = G.beta2 * G.V_DC, G.eta
+    # the first root of D(lam): below the bare beam's eta b1^4 for a compressive P >= 0 (the
+    # load lowers it), searched on [0, 2 eta b1^4] (beam_frequencies would also locate the flutter
+    # load first, which costs seconds)
+    b1 = _mode1_constants()[0]
+    roots = _lam_roots(P, eta, 0.0, formulation, 2.0 * eta * b1**4, n_grid=200, positive_only=True)
+    if roots.size == 0:
+        raise ValueError(f"no first eigenvalue found below 2 eta b1^4 at P = {P!r} ({formulation})")
+    lam = float(roots[0])
+    om1 = math.sqrt(lam)
+    T = _transfer(lam, P, eta)[0]  # rows X, X', X'', X''' at 1; columns a, b
+    # X: X''(1) = 0 (and the tip shear condition, singular at lam): null vector of the row X''(1)
+    ab_x = np.array([-T[2, 1], T[2, 0]])
+    if formulation == "variational":
+        ab_y = ab_x
+    else:
+        r1 = eta * T[2] + P * T[0]  # eta Y''(1) + P Y(1)
+        ab_y = np.array([-r1[1], r1[0]])
+    x, w = _gauss()
+    X = _mode_from_transfer(lam, P, eta, x, ab_x).real
+    Y = _mode_from_transfer(lam, P, eta, x, ab_y).real
+    m1 = float(w @ (X * Y)) / (float(T[0] @ ab_x) * float(T[0] @ ab_y))
+    return lam * m1, om1
+
+
+def exact_static_tip(p, Z: float | None = None, formulation: str = "paper") -> float:
+    """Static tip deflection q0 (nondimensional, w/L) at the separation ``Z`` (m; default p.Z) of the
+    linear beam with the voltage load under the van der Waals force eta3 / (Z - q0)^2 (fixed point)."""
+    G = groups(p)
+    s = static_tip_deflection(1.0, G.beta2 * G.V_DC, G.eta, 0.0, formulation)
+    z = (p.Z if Z is None else Z) / p.L
+    q = 0.0
+    for _ in range(100):
+        q_new = s * G.eta3 / (z - q) ** 2
+        if abs(q_new - q) <= 1e-15 * abs(q_new):
+            return q_new
+        q = q_new
+    raise ValueError(f"static tip deflection at Z = {z * p.L!r} m did not converge (past the snap-in)")
+
+
+def fm_first_order_shift_hz(p, Z, A, formulation: str = "paper"):
+    """First-order FM-AFM frequency shift Delta f (Hz) at separations ``Z`` (m) and tip amplitude ``A``
+    (m), van der Waals law, with the exact beam's k1, omega1 and q0 (derivation 6):
+    Delta omega / omega1 = -eta3 / (k1 (g0^2 - a^2)^(3/2)), g0 = Z/L - q0, a = A/L.
+    Returns (delta_f_hz, k1, q0 per Z)."""
+    G = groups(p)
+    k1, om1 = exact_tip_modal_stiffness(p, formulation)
+    f1 = om1 / (2.0 * math.pi * G.time_scale)
+    Zs = np.atleast_1d(np.asarray(Z, dtype=float))
+    q0 = np.array([exact_static_tip(p, z, formulation) for z in Zs])
+    g0, a = Zs / p.L - q0, A / p.L
+    rel = -G.eta3 / (k1 * (g0 * g0 - a * a) ** 1.5)
+    return rel * f1, k1, q0
