@@ -746,3 +746,31 @@ def fm_first_order_shift_hz(p, Z, A, formulation: str = "paper"):
     g0, a = Zs / p.L - q0, A / p.L
     rel = -G.eta3 / (k1 * (g0 * g0 - a * a) ** 1.5)
     return rel * f1, k1, q0
+
+
+def exact_linear_frequency(p, k: float = 0.0, formulation: str = "paper") -> float:
+    """First circular frequency (nondimensional) of the linear beam with the voltage load P = beta2 V_DC
+    and a linearised tip spring k = dF/dw1 (derivation 1; k > 0 is the van der Waals attraction's
+    negative spring), the first root of D(lam) searched on [0, 2 eta b1^4] (no flutter search)."""
+    G = groups(p)
+    P, eta = G.beta2 * G.V_DC, G.eta
+    b1 = _mode1_constants()[0]
+    roots = _lam_roots(P, eta, k, formulation, 2.0 * eta * b1**4, n_grid=200, positive_only=True)
+    if roots.size == 0:
+        raise ValueError(f"no first eigenvalue found below 2 eta b1^4 at P = {P!r}, k = {k!r} ({formulation})")
+    return math.sqrt(float(roots[0]))
+
+
+def fm_linear_law_error(p, Z, formulation: str = "paper"):
+    """The first-order formula's relative error in the small-amplitude limit, exactly: the
+    first-order shift -k / (2 k1) of the linearised tip spring k = 2 eta3 / g0^3 (g0 = Z/L - q0)
+    against the exact frequency change of the beam with that spring (all its modes, not only the
+    single-mode sqrt(1 - k / k1), whose remainder is k / (4 k1)); derivation 6. One value per Z."""
+    G = groups(p)
+    k1, om1 = exact_tip_modal_stiffness(p, formulation)
+    out = []
+    for z in np.atleast_1d(np.asarray(Z, dtype=float)):
+        g0 = z / p.L - exact_static_tip(p, z, formulation)
+        k = 2.0 * G.eta3 / g0**3
+        out.append((-k / (2.0 * k1)) / (exact_linear_frequency(p, k, formulation) / om1 - 1.0) - 1.0)
+    return np.array(out)

@@ -4,10 +4,14 @@ elements) and the ROM (1 and 4 modes), against the first-order perturbation form
 as the gap closes. The paper's parameters with its van der Waals law (c = 0, phi_ac = 0: the
 undamped, unforced orbit of FM-AFM).
 
-References: the first-order formula, a closed form for F = eta3 / g^2 evaluated with the model's
-tip-referred modal stiffness k1 and static deflection q0 (independent); its second-order
-remainder k_ts / (4 k1), the exact linear-law result (independent); the ROM with 4 modes against
-the FE (cross-model). Where the formula fails (1 % and 10 %) is measured on the ROM with 4 modes
+References: the first-order formula, a closed form for F = eta3 / g^2 evaluated in
+:mod:`verification.references` (derivation 6) with the exact beam's tip-referred modal stiffness k1
+(first mode and adjoint mode of the loaded beam), frequency and static deflection q0, all from the
+Params fields (independent: nothing of deafm.periodic.fmshift or of the models' k1, q0 is used);
+its second-order remainder against the exact linear-law result, the first-order shift -k / (2 k1)
+of the linearised tip spring against the exact frequency of the beam with that spring (all modes;
+the single-mode remainder k / (4 k1) misses the higher modes' 13 %; independent); the ROM with 4
+modes against the FE (cross-model). Where the formula fails (1 % and 10 %) is measured on the ROM with 4 modes
 and H = 9 (converged to 1e-4 there) and reported with the force-gradient ratio at the closest
 approach.
 """
@@ -17,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..checks import at_most, close, holds
+from ..references import fm_first_order_shift_hz, fm_linear_law_error
 from ._common import finish, paper
 
 ID = "frequency-shift"
@@ -50,7 +55,7 @@ def CHECKS(quick):
         out += [f"FE vs the first-order formula at Z >= 40 nm, {n}",
                 f"ROM (4 modes) vs FE: Delta f over Z = 12..{'40' if quick else '60'} nm, {n}",
                 f"the formula's error passes 1 % and 10 % before the orbit is lost, {n}"]
-    out.append(f"{_small(quick)[0]} formula error less its large-gap limit = second-order term k_ts / (4 k1), A = 1 nm")
+    out.append(f"{_small(quick)[0]} formula error less its large-gap limit vs the exact linear-law error, A = 1 nm")
     if not quick:
         out.append("ROM (4 modes) vs FE near contact (H = 9): Delta f at Z = 11 and 12 nm, A = 10 nm")
     return tuple(out)
@@ -78,33 +83,41 @@ def run(ctx):
     far = Z >= 40e-9
     for j, a in enumerate(AMPS):
         n = f"A = {a * 1e9:.0f} nm"
-        e = float(np.max(np.abs(rf.formula_error[far, j])))
-        res.add(at_most(f"FE vs the first-order formula at Z >= 40 nm, {n}", e, 2e-3, basis="independent",
-                        source="first-order formula -I(A) / (2 pi k1 A), closed form for van der Waals "
-                               "(deafm.periodic.fmshift), with the FE's k1 and static q0",
+        with ctx.timer("first-order formula (references)"):
+            ref_hz = fm_first_order_shift_hz(p, Z[far], a)[0]
+        e = float(np.max(np.abs(ref_hz / rf.delta_f_hz[far, j] - 1)))
+        bound = 2.5e-5 * (a / 1e-9) ** 2
+        res.add(at_most(f"FE vs the first-order formula at Z >= 40 nm, {n}", e, bound, basis="independent",
+                        source="first-order formula -eta3 / (k1 (g0^2 - A^2)^(3/2)) with the exact beam's k1, "
+                               "omega1 and static q0 from the Params fields (verification.references, derivation 6)",
                         note="largest |first order / computed - 1|; the floor that does not fall with the gap is "
-                             "the beam's own nonlinearity at amplitude A, ~7e-6 (A / nm)^2 (measured at 1, 5, 10 nm)"))
+                             "the beam's own nonlinearity at amplitude A, ~6e-6 (A / nm)^2 (measured 1.5e-4 at 5 nm, "
+                             "5.4e-4 at 10 nm, quick); bound 2.5e-5 (A / nm)^2, about 4x that (was 2e-3 at both)"))
         d = float(np.max(np.abs(r4.delta_f_hz[:, j] / rf.delta_f_hz[:, j] - 1)))
         res.add(at_most(f"ROM (4 modes) vs FE: Delta f over Z = 12..{Z.max() * 1e9:.0f} nm, {n}", d, 1e-3,
                         basis="cross-model", source=f"FE, {n_el} elements, H = 5",
-                        note=f"largest relative difference; ROM 1 mode: "
+                        note=f"largest relative difference (measured 2.2e-4); ROM 1 mode: "
                              f"{np.max(np.abs(r1.delta_f_hz[:, j] / rf.delta_f_hz[:, j] - 1)):.2e} (modal truncation)"))
     # the second-order remainder at a small amplitude (the beam's own nonlinearity ~ A^2 is then 7e-6)
     who, Zs = _small(ctx.quick)
     with ctx.timer("FE frequency shifts" if who == "FE" else "ROM frequency shifts"):
         rs = (fe if who == "FE" else rom4).frequency_shift(Zs, 1e-9)
-    es = rs.formula_error[:, 0]
-    gap_part = es[:-1] - es[-1]
-    kts4 = -2 * p.nondim.eta3 / ((Zs[:-1] - rs.q0[:-1]) / p.L) ** 3 / rs.k1 / 4
+    with ctx.timer("first-order formula (references)"):
+        es = fm_first_order_shift_hz(p, Zs, 1e-9)[0] / rs.delta_f_hz[:, 0] - 1
+        lin = fm_linear_law_error(p, Zs)
+    gap_part, lin_part = es[:-1] - es[-1], lin[:-1] - lin[-1]
     slope = float(np.polyfit(np.log(Zs[:-1]), np.log(np.abs(gap_part)), 1)[0])
-    res.add(close(f"{who} formula error less its large-gap limit = second-order term k_ts / (4 k1), A = 1 nm",
-                  float(np.max(np.abs(gap_part / kts4 - 1))), 0.0, atol=0.25, basis="independent",
-                  source="the exact linear law: omega/omega0 = sqrt(1 + k_ts/k1), remainder of the first order "
-                         "-(k_ts/k1)^2 / 8, i.e. a relative error k_ts / (4 k1), k_ts = -2 eta3 / (Z - q0)^3",
+    res.add(close(f"{who} formula error less its large-gap limit vs the exact linear-law error, A = 1 nm",
+                  float(np.max(np.abs(gap_part / lin_part - 1))), 0.0, atol=0.1, basis="independent",
+                  source="the exact linear law: first-order shift -k / (2 k1) of the tip spring k = 2 eta3 / g0^3 "
+                         "against the exact frequency of the loaded beam with that spring (characteristic "
+                         "equation, all modes; verification.references.fm_linear_law_error)",
                   note=f"largest relative difference at Z = {', '.join(f'{z * 1e9:.0f}' for z in Zs[:-1])} nm "
-                       f"(limit from 200 nm: {es[-1]:.2e}); "
-                       f"log-log slope of the gap-dependent error {slope:.2f} (Z^-3 expected); the rest is the "
-                       f"amplitude's (A/g)^2 terms of the van der Waals integral"))
+                       f"(limit from 200 nm: {es[-1]:.2e}); log-log slope of the gap-dependent error {slope:.2f} "
+                       "(Z^-3 expected). Measured 0.023-0.037: the orbit's mean shift ~9 (A/g)^2 at 20 nm and, at "
+                       "40 nm, the solver's precision on a gap part 1e-5 of the shift; 0.1 is 3x that. The old "
+                       "reference k_ts / (4 k1) (one mode) missed the higher modes' second-order term, 13 %, "
+                       "and passed at atol 0.25 with 0.16 measured"))
     scans, grads = {}, {}
     for j, a in enumerate(AMPS):
         n = f"A = {a * 1e9:.0f} nm"

@@ -9,8 +9,12 @@ exceeds about 2 c / omega0. The paper's Fig. 6-9 and Eq. 46 look only at the pri
 
 References: the FE edges against the ROM's (cross-model); the edges of the trivial branch by HB
 continuation with Hill's multipliers against those of the stability chart of the static state
-(another solver, cross-model); the tongue's width against first-order averaging of the damped
-Mathieu equation, 2 sqrt((eps omega0 / 2)^2 - c^2) (independent, to O(eps)).
+(another solver, cross-model); the one-mode cubic model's tongue edges against the exact edges of
+the damped Mathieu equation W'' + C W' + omega0^2 (1 + eps cos(Omega t)) W = 0, with omega0,
+eps = -(F2 + F3) / omega0^2 and C from our own quadrature of Eq. 28 and Eq. 31-45, and its Floquet
+edges by a Magnus integrator of our own (:mod:`verification.references`, derivation 5;
+independent); and those eps, omega0 against the ROM's coefficients (independent). First-order
+averaging, 2 sqrt((eps omega0 / 2)^2 - C^2), is reported beside the exact width.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import math
 import numpy as np
 
 from ..checks import close, holds
+from ..references import averaged_tongue_width, damped_mathieu_edges, single_mode_coefficients
 from ._common import finish, paper
 from ._periodic import pd_child
 
@@ -39,7 +44,8 @@ def CHECKS(quick):
     for f in FORMS:
         out += [f"FE vs ROM (4 modes) tongue edges at 20 V, {f}",
                 f"ROM trivial-branch period doublings (HB, Hill) vs chart edges, {f}",
-                f"tongue width (cubic ROM) vs damped-Mathieu averaging, {f}"]
+                f"tongue edges (cubic ROM) vs the exact damped-Mathieu edges, {f}",
+                f"Mathieu depth eps = -(F2 + F3) / omega0^2: ROM coefficients vs own quadrature, {f}"]
     out += ["paper BC: the period-doubled branch is subcritical, unstable and ends at contact",
             "variational BC: the period-doubled branch is supercritical and stable up to a fold"]
     return tuple(out)
@@ -91,18 +97,37 @@ def run(ctx):
         e1 = edges["ROM 1 mode(s), full"]
         res.add(close(f"ROM trivial-branch period doublings (HB, Hill) vs chart edges, {form}",
                       max(abs(a - b) for a, b in zip(pd, e1)) / w0 if len(pd) == 2 else float("nan"), 0.0,
-                      atol=5e-6, basis="cross-model",
+                      atol=5e-8, basis="cross-model",
                       source="stability chart: Gauss monodromy about the static state, bisection per row",
                       note="the trivial HB orbit carries the small forced response, which the chart's linearisation "
-                           "about the static state leaves out: a difference of ~1e-6 relative"))
+                           "about the static state leaves out: measured 1.6e-8 (quick and full, both formulations); "
+                           "5e-8 is 3x that (was 5e-6)"))
         co = ROM(p, n_modes=1, formulation=form).coefficients
-        eps = abs(co.F2 + co.F3) / co.omega0**2
-        width_avg = 2.0 * math.sqrt((eps * co.omega0 / 2.0) ** 2 - p.c**2)
+        own = single_mode_coefficients(p, form)  # Eq. 28, 31-45 from the Params fields (references)
+        eps = abs(own["eps"])
+        res.add(close(f"Mathieu depth eps = -(F2 + F3) / omega0^2: ROM coefficients vs own quadrature, {form}",
+                      -(co.F2 + co.F3) / co.omega0**2, own["eps"], rtol=1e-12, basis="independent",
+                      source="Eq. 28 (60-point Gauss of our own phi_1, g) and Eq. 31-45 (verification.references)",
+                      note="two quadratures of the same entire integrands: measured 1.4e-14"))
+        with ctx.timer("damped Mathieu edges (references)"):
+            ex = damped_mathieu_edges(own["omega0"], own["eps"], own["C_bar"])
+        width_avg = averaged_tongue_width(own["omega0"], own["eps"], own["C_bar"])
         ec = edges["ROM 1 mode(s), cubic"]
-        res.add(close(f"tongue width (cubic ROM) vs damped-Mathieu averaging, {form}", ec[1] - ec[0], width_avg,
-                      rtol=eps, basis="independent",
-                      source="first-order averaging: 2 sqrt((eps omega0 / 2)^2 - c^2), eps = |F2 + F3| / omega0^2",
-                      note=f"eps = {eps:.4g}: the next order is O(eps) relative"))
+        e_err = max(abs(a - b) for a, b in zip(ec, ex)) / own["omega0"]
+        res.add(close(f"tongue edges (cubic ROM) vs the exact damped-Mathieu edges, {form}", e_err, 0.0,
+                      atol=5e-8, basis="independent",
+                      source="Floquet edges |tr M| = 2 cosh(C T / 2) of the damped Mathieu equation with omega0, "
+                             "eps, C of our own quadrature (4th-order Magnus, 400 steps: 1e-12)",
+                      note=f"largest |Omega_chart - Omega_exact| / omega0; measured 1.6e-8 in both formulations "
+                           "(both edges of the chart lie ~6.5e-7 below the exact ones: the chart's discretisation of "
+                           f"the monodromy; its {bis} bisection halvings of the 0.6 grid step leave "
+                           f"{0.62 / 2**bis / own['omega0']:.0e}); 5e-8 is 3x that. The old check (width vs "
+                           "first-order averaging at rtol = eps) allowed 1000-6700x its error"))
+        res.tables.append({"title": f"Principal tongue of the one-mode cubic model, {form}: edges (Omega)",
+                           "columns": ["source", "lower", "upper", "width"],
+                           "rows": [["chart (ROM, cubic, 1 mode)", ec[0], ec[1], ec[1] - ec[0]],
+                                    ["damped Mathieu, exact (references)", ex[0], ex[1], ex[1] - ex[0]],
+                                    ["first-order averaging", None, None, width_avg]]})
         child = pd_child(br)
         if form == "paper":
             ok = (child is not None and child.end_reason == "contact" and not child.stable[0]

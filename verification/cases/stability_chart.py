@@ -6,8 +6,9 @@ of the monodromy matrix of the linearised system (Gauss collocation per row, bou
 per row and joined into curves). References: the FE chart against the ROM's (4 modes: the ROM's
 truncation is then below the FE mesh error; cross-model), and, in the undamped limit, the cubic
 single-mode model Eq. 45 about W = 0, which is a Mathieu equation
-W'' + omega0^2 (1 + eps cos(Omega t)) W = 0 with eps = -(F2 + F3) / omega0^2, against the transition
-curves of scipy.special.mathieu_a / mathieu_b (independent): the principal region (Omega near
+W'' + omega0^2 (1 + eps cos(Omega t)) W = 0 with eps = -(F2 + F3) / omega0^2 (omega0 and eps from
+our own quadrature of Eq. 28, 31-45 in :mod:`verification.references`, not the ROM's coefficients),
+against the transition curves of scipy.special.mathieu_a / mathieu_b (independent): the principal region (Omega near
 2 omega0, a_1 / b_1, multiplier -1) and the first region (Omega near omega0, a_2 / b_2, +1).
 """
 
@@ -18,6 +19,7 @@ from scipy.optimize import brentq
 from scipy.special import mathieu_a, mathieu_b
 
 from ..checks import close
+from ..references import single_mode_coefficients
 from ._common import finish, paper
 
 ID = "stability-chart"
@@ -59,11 +61,10 @@ def _transition(eps, r, fn, lo, hi):
 def mathieu(ctx, res, ROM, p, form, rows, region):
     """Undamped cubic single-mode chart against the Mathieu transition curves."""
     r_order, kind = (1, "period-doubling") if region == "principal" else (2, "fold")
-    eps = []
-    for ph in rows:
-        co = ROM(p.replace(phi_ac=float(ph)), n_modes=1, formulation=form).coefficients
-        eps.append(-(co.F2 + co.F3) / co.omega0**2)
-    w0 = ROM(p, n_modes=1, formulation=form).coefficients.omega0
+    # eps and omega0 from our own quadrature of Eq. 28 and Eq. 31-45 (verification.references),
+    # not from the ROM's coefficients
+    eps = [single_mode_coefficients(p.replace(phi_ac=float(ph)), form)["eps"] for ph in rows]
+    w0 = single_mode_coefficients(p, form)["omega0"]
     lo_hi = (1.5, 2.5) if r_order == 1 else (0.7, 1.3)
     ref = [sorted([_transition(e, r_order, mathieu_a, *lo_hi), _transition(e, r_order, mathieu_b, *lo_hi)])
            for e in eps]
@@ -81,12 +82,16 @@ def mathieu(ctx, res, ROM, p, form, rows, region):
         errs.append(max(abs(a - b * w0) for a, b in zip(e, r)) / w0 if len(e) == 2 else float("nan"))
     name = (f"undamped cubic ROM vs Mathieu a1/b1 (principal region), {form}" if region == "principal"
             else f"undamped cubic ROM vs Mathieu a2/b2 (first region), {form}, phi_ac = {rows[0]:g} V")
-    res.add(close(name, max(errs) if all(np.isfinite(errs)) else float("nan"), 0.0, atol=1e-7,
+    # measured (quick and full): principal 1.6e-12 (paper), 2.1e-12 (variational); first region 5.4e-11
+    atol = 1e-11 if region == "principal" else 2e-10
+    res.add(close(name, max(errs) if all(np.isfinite(errs)) else float("nan"), 0.0, atol=atol,
                   basis="independent",
                   source="scipy.special.mathieu_a / mathieu_b transition curves (order "
-                         f"{r_order}), eps = -(F2 + F3) / omega0^2 from Eq. 45",
+                         f"{r_order}), eps = -(F2 + F3) / omega0^2 and omega0 from our own quadrature of Eq. 28 and "
+                         "Eq. 31-45 (verification.references.single_mode_coefficients)",
                   note="largest |Omega_chart - Omega_Mathieu| / omega0 over the rows; c = 1e-9 moves the edges "
-                       "by O(c^2); 3-stage Gauss with 48 steps per period: O(h^6)"))
+                       "by O(c^2); 3-stage Gauss with 48 steps per period: O(h^6). Measured 1.6e-12..2.1e-12 "
+                       "(principal) and 5.4e-11 (first region); the bound is ~4-5x that (was 1e-7)"))
     res.tables.append({"title": f"Mathieu limit ({region} region, {form}): edges Omega / omega0",
                        "columns": ["phi_ac (V)", "eps", "chart lower", "Mathieu lower", "chart upper",
                                    "Mathieu upper"],
