@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import measure
 from ..checks import close
-from ..references import cubic_oscillator_frequency
+from ..references import cubic_oscillator_frequency, single_mode_coefficients
 from ._common import fe_run_frequency, finish, paper, sci
 
 ID = "fig02"
@@ -42,23 +42,29 @@ def run(ctx):
     W_ms = np.asarray(rom.free_vibration(tr.t, A0))
     err = float(np.max(np.abs(tr.W - W_ms)) / A0)
     om_num = measure.crossing_frequency(tr.t, tr.W)
-    om_exact = cubic_oscillator_frequency(c.omega0, c.alpha_q, c.alpha_c, A0)
+    # the exact period of Eq. 37 with omega0, alpha_q, alpha_c from our own quadrature of Eq. 28 and
+    # Eq. 31-37 (verification.references), not the ROM's coefficients
+    own = single_mode_coefficients(p)
+    om_exact = cubic_oscillator_frequency(own["omega0"], own["alpha_q"], own["alpha_c"], A0)
     om_39 = float(rom.backbone(A0))
     res.add(
         close("status: reached t_end", tr.status, 0, atol=0, basis="consistency", source="solver contract (Trajectory.status)",
               note="no contact is expected: the tip moves 12 nm of the 60 nm gap"),
-        close("max |W_BDF - W_Eq38| / a0", err, 0.0, atol=1e-3, basis="cross-model",
+        close("max |W_BDF - W_Eq38| / a0", err, 0.0, atol=6e-4, basis="cross-model",
               source="Eq. 38 with Eq. 39 frequency (paper, Section 4.1), the package's ROM.free_vibration",
               note="Eq. 38 drops the Taylor remainder of f (Eq. 30) and the constants of erratum 3 "
-                   "(2.5e-5 a0); measured ~2e-4 a0 over 10 time units; 1e-3 a0 is invisible on Fig. 2"),
-        close("frequency from BDF run vs exact cubic-oscillator frequency", om_num, om_exact, rtol=1e-5,
+                   "(2.5e-5 a0); measured 1.0e-4 a0 over 2 (quick), ~2e-4 a0 over 10 time units; 6e-4 is 3x that "
+                   "(was 1e-3)"),
+        close("frequency from BDF run vs exact cubic-oscillator frequency", om_num, om_exact, rtol=1.5e-6,
               basis="independent",
-              source="exact period of Eq. 37 by quadrature (references.cubic_oscillator_frequency)",
-              note="full model vs its cubic Taylor model differ by the f remainder (~1e-5 relative at "
-                   "a0 = 1e-4); crossing-time interpolation error < 1e-7"),
-        close("Eq. 39 frequency vs exact cubic-oscillator frequency", om_39, om_exact, rtol=1e-6, basis="independent",
-              source="exact period of Eq. 37 by quadrature",
-              note="Eq. 39 is second order in a0; the next term is O((kappa a0^2/omega0)^2) ~ 1e-8"),
+              source="exact period of Eq. 37 by quadrature (references.cubic_oscillator_frequency) with "
+                     "omega0, alpha_q, alpha_c of our own quadrature (references.single_mode_coefficients)",
+              note="full model vs its cubic Taylor model differ by the f remainder: measured 3.3e-7 at "
+                   "a0 = 1e-4; crossing-time interpolation error < 1e-7; 1.5e-6 is 4.5x that (was 1e-5)"),
+        close("Eq. 39 frequency vs exact cubic-oscillator frequency", om_39, om_exact, rtol=2e-7, basis="independent",
+              source="exact period of Eq. 37 by quadrature, own coefficients; Eq. 39 from ROM.backbone",
+              note="Eq. 39 is second order in a0; the next term is O((kappa a0^2/omega0)^2): measured 5.2e-8, "
+                   "2e-7 is 4x that (was 1e-6)"),
     )
     BeamFE = ctx.fe_class()
     fe = BeamFE(p, n_elements=8 if ctx.quick else 16)

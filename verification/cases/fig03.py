@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import measure
 from ..checks import at_most, close
-from ..references import cubic_oscillator_frequency
+from ..references import cubic_oscillator_frequency, single_mode_coefficients
 from ._common import free_run, paper, phase_figure
 
 ID = "fig03"
@@ -45,7 +45,8 @@ def run(ctx):
     t1 = np.linspace(1.0, t_end - T, 50)
     gapW = np.max(np.abs(sW(t1 + T) - sW(t1))) / A0
     gapV = np.max(np.abs(sV(t1 + T) - sV(t1))) / (co.omega0 * A0)
-    om_ex = cubic_oscillator_frequency(co.omega0, co.alpha_q, co.alpha_c, A0)
+    own = single_mode_coefficients(p)  # Eq. 28, 31-37 by our own quadrature (not the ROM's coefficients)
+    om_ex = cubic_oscillator_frequency(own["omega0"], own["alpha_q"], own["alpha_c"], A0)
     tol_int = 1e-4 if ctx.quick else 1e-5
     res.add(
         at_most("spread of successive maxima / a0", spread, tol_int, basis="consistency",
@@ -57,9 +58,12 @@ def run(ctx):
         at_most("orbit closure after one period, |dW'| / (omega0 a0)", gapV, tol_int, basis="consistency",
                 source="periodic orbit of a conservative one-degree-of-freedom system",
                 note="same integration error"),
-        close("period-averaged frequency vs exact cubic-oscillator frequency", om, om_ex, rtol=1e-5, basis="independent",
-              source="exact period of Eq. 37 by quadrature",
-              note="the full model's f remainder beyond the cubic Taylor model is ~1e-6 relative at a0 = 1e-4"),
+        close("period-averaged frequency vs exact cubic-oscillator frequency", om, om_ex, rtol=1.5e-6,
+              basis="independent",
+              source="exact period of Eq. 37 by quadrature with omega0, alpha_q, alpha_c of our own quadrature "
+                     "(references.single_mode_coefficients)",
+              note="the full model's f remainder beyond the cubic Taylor model: measured 3.3e-7 at a0 = 1e-4; "
+                   "1.5e-6 is 4.5x that (was 1e-5)"),
     )
     phase_figure(ctx, "history-phase", [("ROM, BDF", tr.t, tr.W, tr.Wdot)],
                  "Fig. 3: ROM free vibration (BDF, Eq. 35), Phi_dc = 100 V, c = 0, W(0) = 1e-4")

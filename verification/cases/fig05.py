@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import measure
 from ..checks import at_most, close, holds
-from ..references import cubic_oscillator_frequency
+from ..references import cubic_oscillator_frequency, single_mode_coefficients
 from ._common import fe_run_frequency, finish, kappa, paper, sci
 
 ID = "fig05"
@@ -34,10 +34,11 @@ def CHECKS(quick):
         "softening: ROM frequency decreases with a0", "softening: FE frequency decreases with a0")
 
 
-def compute(ctx, rom, fe, amps):
+def compute(ctx, rom, fe, amps, p):
     """Frequencies of ROM full/cubic runs and FE runs at each a0, with Eq. 39 (``ROM.backbone``) and
-    the exact cubic-oscillator frequency: one dict per amplitude."""
+    the exact cubic-oscillator frequency (coefficients of ``p`` by our own quadrature): one dict per amplitude."""
     co = rom.coefficients
+    own = single_mode_coefficients(p)
     t_end = 1.2 if ctx.quick else 2.0  # ~8 / 13 periods
     t = np.linspace(0.0, t_end, int(800 * t_end) + 1)
     rtol = 1e-9 if ctx.quick else 1e-11
@@ -50,7 +51,8 @@ def compute(ctx, rom, fe, amps):
             tfe = fe.simulate(t_end, W0=a0)
         w_full = measure.crossing_frequency(tf.t, tf.W)
         out.append({"a0": a0, "full": w_full, "cubic": measure.crossing_frequency(tc.t, tc.W),
-                    "exact": cubic_oscillator_frequency(co.omega0, co.alpha_q, co.alpha_c, a0),
+                    # own omega0, alpha_q, alpha_c (Eq. 28, 31-37 by our quadrature), not the ROM's
+                    "exact": cubic_oscillator_frequency(own["omega0"], own["alpha_q"], own["alpha_c"], a0),
                     "eq39": float(rom.backbone(a0)), "fe": measure.crossing_frequency(tfe.t, tfe.W),
                     # single-mode truncation 1.5e-4 removed, trapezoidal period elongation 3.3e-4 added
                     "fe_pred": fe_run_frequency(rom.nd, w_full, co.omega0, tfe.info["dt"])})
@@ -62,13 +64,15 @@ def add_checks(res, omega0, data):
         a0, w_ex = d["a0"], d["exact"]
         shift = abs(d["full"] / omega0 - 1)
         res.add(
-            close(f"cubic-model run vs exact period, a0 = {a0:g}", d["cubic"], w_ex, rtol=1e-7, basis="independent",
-                  source="exact period of Eq. 37 by quadrature (references)",
-                  note="BDF at rtol 1e-9..1e-11 and O(h^4) crossing interpolation: < 1e-8 measured"),
+            close(f"cubic-model run vs exact period, a0 = {a0:g}", d["cubic"], w_ex, rtol=1e-8, basis="independent",
+                  source="exact period of Eq. 37 by quadrature with own omega0, alpha_q, alpha_c "
+                         "(references.single_mode_coefficients)",
+                  note="BDF at rtol 1e-9..1e-11 and O(h^4) crossing interpolation: measured 8e-10..1.8e-9 "
+                       "(quick); 1e-8 is 5x that (was 1e-7)"),
             at_most(f"Eq. 39 error / frequency shift, a0 = {a0:g}", abs(d["eq39"] - w_ex) / abs(omega0 - w_ex),
                     abs(omega0 - w_ex) / omega0, basis="independent",
-                    source="ROM.backbone (Eq. 39) against the exact period of Eq. 37 by quadrature; bound: the "
-                           "relative shift itself",
+                    source="ROM.backbone (Eq. 39) against the exact period of Eq. 37 by quadrature (own "
+                           "coefficients); bound: the relative shift itself",
                     note="Eq. 39 is the O(a0^2) term; the next is O(a0^4), so error / shift = c (shift / omega0) "
                          "with c = O(1) (5/12 for the pure Duffing oscillator; measured 0.58 here); bound c <= 1"),
             close(f"full-model run vs cubic-model run, a0 = {a0:g}", d["full"], d["cubic"], rtol=2e-5,
@@ -111,8 +115,8 @@ def run(ctx):
     rom = ctx.rom_class()(p)
     co = rom.coefficients
     fe = ctx.fe_class()(p, n_elements=8 if ctx.quick else 16)
-    data = compute(ctx, rom, fe, _amps(ctx.quick))
-    add_checks(res, co.omega0, data)
+    data = compute(ctx, rom, fe, _amps(ctx.quick), p)
+    add_checks(res, single_mode_coefficients(p)["omega0"], data)
     res.tables.append({"title": "Frequency vs amplitude (nondimensional)",
                        "columns": ["a0", "Eq. 39 (ROM.backbone)", "exact Eq. 37", "ROM cubic run", "ROM full run",
                                    "FE run"],

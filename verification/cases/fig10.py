@@ -23,7 +23,8 @@ import numpy as np
 
 from .. import measure
 from ..checks import at_least, at_most, close
-from ._common import fe_run_frequency, finish, kappa, paper, sci
+from ..references import backbone_coefficient, groups, single_mode_coefficients
+from ._common import fe_run_frequency, finish, paper, sci
 
 ID = "fig10"
 TITLE = "Fig. 10: forced response at Omega = 5 (quasi-periodic): spectral lines, Poincare points, ROM and FE"
@@ -58,19 +59,21 @@ def analyse(t, W, Wdot, guess):
     return w, amps, rms, x, v
 
 
-def compute_rom(ctx, rom):
+def compute_rom(ctx, rom, p):
     """The ROM run (Eq. 42) and what is measured on it: lines, amplitudes, Poincare-map geometry."""
     co, nd = rom.coefficients, rom.nd
+    own = single_mode_coefficients(p)  # Eq. 28, 31-45 by our own quadrature (verification.references)
+    G = groups(p)
     t_end = 10.0 if ctx.quick else 40.0
     t = np.linspace(0.0, t_end, int(t_end * 200) + 1)
     with ctx.timer("ROM full model BDF"):
         tr = rom.simulate(t_end, W0=A0, Wdot0=0.0, rtol=1e-8, atol=1e-15, t_eval=t)
-    y = co.Y
-    w_lin = math.sqrt((co.K + nd.V_DC * (1 + nd.V_AC**2 / 2) * (y["Y10"] + co.B * y["Y11"])) / co.M)
-    kap = kappa(co)
+    # the references from our own coefficients, not the ROM's
+    w_lin = math.sqrt((own["K"] + G.V_DC * (1 + G.V_AC**2 / 2) * (own["Y10"] + own["B"] * own["Y11"])) / own["M"])
+    kap = backbone_coefficient(own["omega0"], own["alpha_q"], own["alpha_c"])
     w_ref = w_lin + kap * A0**2
     w, amps, rms, x, v = analyse(tr.t, tr.W, tr.Wdot, w_ref)
-    F23 = co.F2 + co.F3
+    F23 = own["F2"] + own["F3"]
     d = {"tr": tr, "t_end": t_end, "w_lin": w_lin, "kappa": kap, "w_ref": w_ref, "w": w, "amps": amps, "rms": rms,
          "x": x, "v": v, "rp": F23 / (2 * (w**2 - (w + OMEGA) ** 2)), "rm": F23 / (2 * (w**2 - (w - OMEGA) ** 2))}
     # Poincare points: ellipse fit and angular coverage
@@ -88,15 +91,20 @@ def compute_rom(ctx, rom):
 def add_rom_checks(res, d):
     w, amps = d["w"], d["amps"]
     res.add(
-        close(CHECKS[0], w, d["w_ref"], rtol=1e-4, basis="independent",
-              source="Eq. 33/37 with V = V_DC (1 + V_AC^2/2), Eq. 39 shift (derived in the docstring)",
-              note="second-order parametric shift ~F23^2 / (8 omega Omega^2) ~ 1e-5 relative, not modelled"),
-        close(CHECKS[1], amps[1] / amps[0], abs(d["rp"]), rtol=1e-2, basis="independent",
-              source="first-order parametric response b+/a = F23 / (2 (omega^2 - (omega+Omega)^2))",
-              note="next order is (F23 / (4 omega Omega))^2 ~ 1e-3 relative"),
-        close(CHECKS[2], amps[2] / amps[0], abs(d["rm"]), rtol=1e-2, basis="independent",
-              source="first-order parametric response b-/a = F23 / (2 (omega^2 - (omega-Omega)^2))",
-              note="next order ~1e-3 relative"),
+        close(CHECKS[0], w, d["w_ref"], rtol=3e-5, basis="independent",
+              source="Eq. 33/37 with V = V_DC (1 + V_AC^2/2), Eq. 39 shift (derived in the docstring), with our "
+                     "own quadrature of Eq. 28 (verification.references.single_mode_coefficients)",
+              note="second-order parametric shift ~F23^2 / (8 omega Omega^2) ~ 1e-5 relative, not modelled; "
+                   "measured 6.4e-6 (quick); 3e-5 is 4.7x that (was 1e-4)"),
+        close(CHECKS[1], amps[1] / amps[0], abs(d["rp"]), rtol=3e-3, basis="independent",
+              source="first-order parametric response b+/a = F23 / (2 (omega^2 - (omega+Omega)^2)), F23 from "
+                     "our own quadrature",
+              note="next order is (F23 / (4 omega Omega))^2 ~ 1e-3 relative; measured 7.7e-5 (quick); 3e-3 "
+                   "bounds both sidebands (was 1e-2)"),
+        close(CHECKS[2], amps[2] / amps[0], abs(d["rm"]), rtol=3e-3, basis="independent",
+              source="first-order parametric response b-/a = F23 / (2 (omega^2 - (omega-Omega)^2)), F23 from "
+                     "our own quadrature",
+              note="next order ~1e-3 relative; measured 7.9e-4 (quick); 3e-3 is 3.8x that (was 1e-2)"),
         at_most(CHECKS[3], d["rms"] / A0, 1e-3, basis="consistency",
                 source="two-frequency (quasi-periodic) motion: every line is a combination of omega and Omega",
                 note="what is left are 3 omega harmonics of the quadratic/cubic terms, O(alpha_q a0 / omega0^2) "
@@ -210,7 +218,7 @@ def run(ctx):
     res = ctx.result
     p = paper(ctx, "paper, Fig. 10", phi_dc=100.0, phi_ac=20.0, Omega=OMEGA, c=0.0)
     rom = ctx.rom_class()(p)
-    d = compute_rom(ctx, rom)
+    d = compute_rom(ctx, rom, p)
     add_rom_checks(res, d)
     f = compute_fe(ctx, p, rom.nd, d)
     add_fe_checks(res, d, f)
