@@ -11,8 +11,9 @@ traced up from Z_near. On retract the stuck state survives to the pull-off, tens
 window between the jump-in and the pull-off is bistable. Under "vdw" the same branch ends at the
 fold: past it the tip reaches the contact distance, where Eq. 9 is singular (stated, not an error).
 
-References: the linear clamped-free beam's base transmissibility behind the preset's 10 nm
-calibration (independent); the FE (16 elements) against the ROM with 1 and 2 modes (cross-model);
+References: the exact linear clamped-free beam's base transmissibility at the preset's drive,
+computed from the Params fields in :mod:`verification.references` (independent; the preset's own
+10 nm calibration uses the same modal formula as the one-mode ROM and is not a reference); the FE (16 elements) against the ROM with 1 and 2 modes (cross-model);
 a time-domain approach ramp (BDF, ``ROM.simulate(Z_ramp=...)``) against the continued fold
 (cross-model: another solver of the same model).
 """
@@ -24,6 +25,7 @@ import math
 import numpy as np
 
 from ..checks import close, holds, within
+from ..references import base_excited_tip, groups, tip_spring
 from ._common import finish
 
 ID = "approach-curve"
@@ -36,10 +38,11 @@ Z_FREE = 60e-9  # the preset's Z: far from the sample
 N_FE = 16
 FE_WINDOW = (2.6e-9, 1.9e-9)  # the FE only around the fold and Z = 2.5 nm (its cost: ~0.4 s a point)
 RAMP_PERIODS = 60
+RTOL_FREE = 1.5e-3  # measured 3.6e-4 (see the check's note)
 
 
 def CHECKS(quick):
-    out = ["ROM free amplitude at Z = 60 nm vs the 10 nm calibration (linear transmissibility)",
+    out = ["ROM (4 modes) free amplitude at Z = 60 nm vs the exact beam's linear transmissibility",
            "ROM free phase lag at resonance within 5 degrees of 90",
            "ROM dmt: the approach jumps once, into the stuck state (gap < a0), at or above the fold",
            "ROM dmt: bistable window -- the retract stays stuck up to the window's top (pull-off beyond)",
@@ -67,11 +70,22 @@ def run(ctx):
     step = 0.1 if ctx.quick else 0.05  # ds_max: the arclength step as a fraction of the window
     with ctx.timer("ROM free orbit"):
         free = ROM(p.replace(Z=Z_FREE)).periodic_orbit(p.Omega, harmonics=5).observables()
-    res.add(close("ROM free amplitude at Z = 60 nm vs the 10 nm calibration (linear transmissibility)",
-                  free.amplitude_m, presets.TAPPING_FREE_AMPLITUDE, rtol=2e-3, units="m", basis="independent",
-                  source="presets.tapping: y_base = A / (T Q), T the clamped-free beam's tip transmissibility",
-                  note="one-mode ROM vs the exact beam and the 10 nm backbone softening (1.6e-4 of omega1 in a "
-                       "half-power width of 5e-3: a ~1e-3 amplitude loss); vdW at 60 nm negligible"))
+    # the reference: the exact beam's base transmissibility at the preset's drive, from the Params
+    # fields (verification.references), not the preset's own calibration formula
+    G = groups(p.replace(Z=Z_FREE))
+    a_lin = p.y_base * abs(base_excited_tip(p.Omega, G.beta2 * G.V_DC, G.eta, G.c, tip_spring(G.eta3, G.Z), "paper"))
+    with ctx.timer("ROM free orbit"):
+        free4 = ROM(p.replace(Z=Z_FREE), n_modes=4).periodic_orbit(p.Omega, harmonics=5).observables()
+    res.add(close("ROM (4 modes) free amplitude at Z = 60 nm vs the exact beam's linear transmissibility",
+                  free4.amplitude_m, a_lin, rtol=RTOL_FREE, units="m", basis="independent",
+                  source="y_base |W(1) / Y| of the exact clamped-free beam with the voltage load and the linearised "
+                         "tip spring at the preset's Omega and c (verification.references.base_excited_tip, groups)",
+                  note=f"reference {a_lin * 1e9:.5f} nm; what is left: the 10 nm backbone softening (1.6e-4 of "
+                       "omega1 in a half-power width of 5e-3) and the 4-mode truncation (3.7e-5 in the linear limit); "
+                       f"measured 3.6e-4; the bound is 4x that. One mode: {free.amplitude_m * 1e9:.5f} nm "
+                       f"({free.amplitude_m / a_lin - 1:+.1e}, its modal truncation of the voltage-loaded mode shape; "
+                       "2 modes +1.1e-3). The old check compared the one-mode ROM with the preset's 10 nm, which "
+                       "presets.tapping sizes with the same one-mode modal formula (not a reference)"))
     res.add(within("ROM free phase lag at resonance within 5 degrees of 90", free.phase_deg, 85.0, 95.0,
                    units="deg", basis="consistency", source="linear resonance: lag 90 degrees at Omega = omega1",
                    note="the softening backbone puts the drive slightly above the 10 nm resonance: a lag a few "

@@ -29,8 +29,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..checks import at_most, close, holds
-from ..references import base_excited_tip
-from ._common import finish, linear_loads, paper
+from ..references import base_excited_tip, groups, lindstedt_backbone, single_mode_coefficients, tip_spring
+from ._common import finish, paper
 
 ID = "primary-resonance"
 TITLE = "Base-driven primary resonance: bent peak and folds, ROM (1-4 modes) vs FE, drive -> 0 and linear limits"
@@ -238,7 +238,10 @@ def _drive_to_zero(ctx, res, ROM, form, ax, first=None):
         Om_pk, A_pk = folds[-1]
         with ctx.timer("ROM HB backbone"):
             w_hb = float(_hb_backbone(ROM, p, A_pk, 1, form)[0])
-        w39 = float(rom1.backbone(A_pk / (abs(float(rom1.p[0])) * p.L)))
+        # Eq. 39 with our own quadrature's omega0, alpha_q, alpha_c and phi_1(1) (not ROM.backbone)
+        own = single_mode_coefficients(p, form)
+        w39 = float(lindstedt_backbone(own["omega0"], own["alpha_q"], own["alpha_c"],
+                                       A_pk / (abs(own["phi_tip"]) * p.L)))
         dist.append(Om_pk - w_hb)
         dist39.append(Om_pk - w39)
         Om_s, A_s = _peak(br)
@@ -261,7 +264,8 @@ def _drive_to_zero(ctx, res, ROM, form, ax, first=None):
     lean = abs(rows[-1][3])
     res.add(at_most(f"drive -> 0: upper fold vs Eq. 39 (corrected) at the smallest drive, {form}",
                     abs(dist39[-1]) / lean, 0.02, basis="independent",
-                    source="Eq. 39 / the backbone of Eq. 46 (corrected: alpha_c in kappa), ROM.backbone",
+                    source="Eq. 39 / the backbone of Eq. 46 (corrected: alpha_c in kappa) with omega0, alpha_q, "
+                           "alpha_c of our own quadrature (verification.references.single_mode_coefficients)",
                     note=f"relative to the lean Omega_fold - omega0 = {rows[-1][3]:+.4f}: Eq. 39 is the O(a^2) "
                          "term of the backbone; at ~50 nm the O(a^4) terms and the amplitude definitions (first-"
                          "harmonic modal a vs half peak-to-peak tip) leave ~1% (Omega_fold - omega_39 = "
@@ -280,10 +284,11 @@ def _linear_limit(ctx, res, ROM, BeamFE, form):
     from scipy.optimize import minimize_scalar
 
     p = _params(ctx, form, y_base=Y_LIN, record=False)
-    nd = p.nondim
-    P, k, _ = linear_loads(nd)
-    om0 = ROM(p, 1, form).coefficients.omega0
-    T = lambda Om: abs(base_excited_tip(Om, P, nd.eta, nd.c, k, form))
+    # the loads from the Params fields (verification.references.groups), not from deafm's nondim
+    G = groups(p)
+    P, k = G.beta2 * G.V_DC, tip_spring(G.eta3, G.Z)
+    om0 = single_mode_coefficients(p, form)["omega0"]  # where to search for the exact peak
+    T = lambda Om: abs(base_excited_tip(Om, P, G.eta, G.c, k, form))
     grid = om0 + np.linspace(-0.5, 0.5, 1001)
     j = int(np.argmax([T(x) for x in grid]))
     r = minimize_scalar(lambda Om: -T(Om), bracket=(grid[j - 1], grid[j], grid[j + 1]), tol=1e-10)
@@ -306,10 +311,11 @@ def _linear_limit(ctx, res, ROM, BeamFE, form):
     top = _modes(ctx.quick)[-1]
     e = {m: abs(v / Tpk - 1) for m, v in rom.items()}
     res.add(close(f"linear limit: ROM {top} modes peak tip amplitude vs the exact base-excited beam, {form}",
-                  rom[top], Tpk, rtol=5e-4 if top == 4 else 2e-2, basis="independent",
+                  rom[top], Tpk, rtol=4e-4 if top == 4 else 5e-3, basis="independent",
                   source="closed-form transmissibility (verification.references.base_excited_tip)",
                   note="modal truncation: a frequency error d omega moves a resonance of half-width c/2 by "
-                       "(d omega / (c/2))^2 / 2 in amplitude; measured " + ", ".join(f"{m}: {x:.2e}" for m, x in e.items())))
+                       "(d omega / (c/2))^2 / 2 in amplitude; measured " + ", ".join(f"{m}: {x:.2e}" for m, x in e.items())
+                       + "; bounds 4x the measured (2 modes 1.2e-3, was 2e-2; 4 modes 1.0e-4, was 5e-4)"))
     seq = [e[m] for m in _modes(ctx.quick)]
     res.add(holds(f"linear limit: ROM error falls with the number of modes, {form}",
                   all(a > b for a, b in zip(seq, seq[1:])), basis="consistency",
