@@ -11,6 +11,12 @@ the exact Jacobian), and its first-harmonic amplitude is compared with the formu
   + (F2 + F3) cos(Omega t) W -- the equation Eq. 46 claims to solve (errata 4, 5, 6);
 * Eq. 42 in Taylor form, i.e. with the V_AC^2 cos^2 terms that Eq. 43 drops (erratum 8):
   + (V_DC V_AC^2 cos^2(Omega t) / M) [(Y10 + B Y11) W + A Y11] moved to the left-hand side.
+
+The right-hand sides take omega0, alpha_q, alpha_c, C_bar, F1, F2, F3 (and the V_AC^2 terms) from
+our own quadrature of Eq. 28 and Eq. 31-45 in :mod:`verification.references`, not from the ROM's
+``Coefficients``: the steady states are then a separate implementation of Eq. 45 (scipy's DOP853,
+our coefficients), and the comparison with the package's Eq. 46 is independent. A shooting run
+that does not converge raises (it is not a check: the shooter's own criterion verifies nothing).
 """
 
 from __future__ import annotations
@@ -20,7 +26,10 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..checks import at_most, close
+from types import SimpleNamespace
+
+from ..checks import close
+from ..references import groups, single_mode_coefficients
 from ._common import finish
 from ._common import worst as _worst
 
@@ -84,12 +93,18 @@ def cubic_rhs(co, Omega, vac2=None, parametric=True):
     return f
 
 
-def vac2_terms(rom):
-    """(k2, f2): Eq. 42's V_DC V_AC^2 cos^2 terms per unit mass, k2 W + f2 (from Eq. 32-33)."""
-    c, nd = rom.coefficients, rom.nd
-    y = c.Y
-    s = nd.V_DC * nd.V_AC**2 / c.M
-    return s * (y["Y10"] + c.B * y["Y11"]), s * c.A * y["Y11"]
+def own_coefficients(p):
+    """The single-mode groups of ``p`` (Eq. 28, 31-45) by our own quadrature
+    (:func:`verification.references.single_mode_coefficients`), as attributes for :func:`cubic_rhs`."""
+    return SimpleNamespace(**single_mode_coefficients(p))
+
+
+def vac2_terms(p, co):
+    """(k2, f2): Eq. 42's V_DC V_AC^2 cos^2 terms per unit mass, k2 W + f2 (from Eq. 32-33), with the
+    groups of :func:`own_coefficients` ``co`` and V_DC, V_AC from the Params fields."""
+    G = groups(p)
+    s = G.V_DC * G.V_AC**2 / co.M
+    return s * (co.Y10 + co.B * co.Y11), s * co.A * co.Y11
 
 
 def shoot(f, Omega, y0, scale):
@@ -123,6 +138,9 @@ def shoot(f, Omega, y0, scale):
         y = y - np.linalg.solve(M - np.eye(2), r)
     Py, W = P(y, samples=True)
     res = float(np.max(np.abs((Py - y) / sc)))
+    if not res < 1e-8:  # Newton stops at 1e-10; an unconverged orbit is an error, not a reference
+        raise RuntimeError(f"shooting at Omega = {Omega!r} did not converge: scaled residual {res:.3g} after "
+                           f"{it + 1} Newton steps")
     a1 = 2.0 * abs(np.sum(W * np.exp(-1j * Omega * (tt - T)))) / N_HARM
     return a1, res, it
 
@@ -136,7 +154,6 @@ def trend(ctx, key, absolute=False):
 
 #: The checks every frequency-response case makes (fig07-09 add their trend checks).
 FRC_CHECKS = (
-    "shooting: worst periodicity residual (scaled)",
     "ROM.frequency_response (Eq. 46) vs shooting of Eq. 45 without (F2+F3) cos W, worst rel. error",
     "ROM.frequency_response (Eq. 46) vs shooting of the full Eq. 45, worst rel. error",
 )
@@ -171,7 +188,7 @@ def compute(ctx, variants):
         ctx.record_params(label, p0)
         for c_val in (0.0, 0.1):
             rom = ROM(p0.replace(c=c_val))
-            co = rom.coefficients
+            co = own_coefficients(p0.replace(c=c_val))  # the shooting's right-hand sides (not rom.coefficients)
             with ctx.timer("Eq. 46 curves (ROM.frequency_response)"):
                 fr = rom.frequency_response(a=_plot_grid(rom, False))
                 frp = rom.frequency_response(a=_plot_grid(rom, True), printed=True)
@@ -197,7 +214,7 @@ def compute(ctx, variants):
                     tr["a(sigma=0.1) C=0"] = a_num
                 if c_val > 0 and s == 0.0:
                     worst["printed_peak"].append(a_prt / a_num)
-                    k2f2 = vac2_terms(rom)
+                    k2f2 = vac2_terms(p0, co)
                     with ctx.timer("shooting (Eq. 42 with V_AC^2)"):
                         a2, _, _ = shoot(cubic_rhs(co, Om, k2f2), Om, [a_num, 0.0], scale)
                     worst["vac2_shift"].append(a2 / a_num)
@@ -208,19 +225,20 @@ def compute(ctx, variants):
 
 def add_checks(res, worst):
     """The checks of :data:`FRC_CHECKS`: the package's Eq. 46 against the shooting steady states."""
-    res.add(at_most(FRC_CHECKS[0], worst["residual"], 1e-8, basis="consistency",
-                    source="definition of a periodic orbit: P(y) = y (the shooting's own output)",
-                    note="Newton stops at 1e-10; 1e-8 rejects an unconverged orbit"))
-    res.add(close(FRC_CHECKS[1], worst["corrected"], 0.0, atol=5e-3, basis="cross-model",
+    res.add(close(FRC_CHECKS[0], worst["corrected"], 0.0, atol=5e-3, basis="independent",
                   source="periodic steady state of Eq. 45 (parametric term dropped, as Eq. 46 assumes) by "
-                         "shooting, against the package's multiple-scales curve (deafm_rom.multiple_scales)",
+                         "shooting (DOP853, Newton) with omega0, alpha_q, alpha_c, C, F1 of our own quadrature "
+                         "(verification.references), against the package's multiple-scales curve "
+                         "(deafm_rom.multiple_scales)",
                   note="first-order multiple scales: at detuning sigma the neglected terms are O(sigma / (2 omega0)) "
-                       "<= 3.6e-3 for |sigma| <= 0.2, omega0 >= 28 (ell = 0.01 L); the nonlinear terms are 1e-12 at a ~ 1e-9"))
-    res.add(close(FRC_CHECKS[2], worst["parametric"], 0.0, atol=5e-2, basis="cross-model",
-                  source="periodic steady state of Eq. 45 by shooting, against the package's multiple-scales curve",
+                       "<= 3.6e-3 for |sigma| <= 0.2, omega0 >= 28 (ell = 0.01 L); the nonlinear terms are 1e-12 at a ~ 1e-9; "
+                       "measured 1.5e-3..2.0e-3 (quick)"))
+    res.add(close(FRC_CHECKS[1], worst["parametric"], 0.0, atol=5e-2, basis="independent",
+                  source="periodic steady state of the full Eq. 45 by shooting with the coefficients (F2 + F3 "
+                         "included) of our own quadrature, against the package's multiple-scales curve",
                   note="erratum 6: the parametric term (F2 + F3) cos W shifts the resonance at second order, "
                        "by ~F2^2 / omega0^3 ~ 5e-4 against a half-width C/2 = 0.05; measured <= 1.8e-2 for the "
-                       "paper's parameter ranges, 5e-2 bounds 'a second-order correction'"))
+                       "paper's parameter ranges (quick: 7.7e-3..1.7e-2), 5e-2 bounds 'a second-order correction'"))
 
 
 def describe(res, title, trend, worst, values=""):

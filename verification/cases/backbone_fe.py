@@ -5,7 +5,9 @@ DC voltage (c = 0, phi_ac = 0 imposed).
 
 References: the ROM with 4 modes by the same backbone solver on another discretisation
 (cross-model); Eq. 39, a closed form, against the one-mode HB backbone where the multiple-scales
-expansion is exact, a -> 0 (independent); the a^2 law of Eq. 39 (independent); the sign of the
+expansion is exact, a -> 0 (independent: Eq. 39 with our own quadrature's coefficients,
+:mod:`verification.references`); the a^2 law of Eq. 39 on the FE's output (consistency: it holds
+for any stretching coefficient); the sign of the
 shift (softening with the paper's free-end condition, hardening with the variational one) on the
 full PDE against the ROM's verdict (cross-model).
 """
@@ -15,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..checks import close, holds
+from ..references import lindstedt_backbone, single_mode_coefficients
 from ._common import finish, paper
 
 ID = "backbone-fe"
@@ -65,31 +68,37 @@ def run(ctx):
                 w, _ = backbone_orbits(ROMSystem(ROM(p, n_modes=m, formulation=form)),
                                        np.concatenate([[1e-12], A]) / p.L)
             rom_shift[m] = w[1:] - w[0]
-        rom1 = ROM(p, n_modes=1, formulation=form)
-        eq39 = rom1.backbone(A / (abs(float(rom1.p[0])) * p.L)) - rom1.coefficients.omega0
+        # Eq. 39 with omega0, alpha_q, alpha_c and phi_1(1) of our own quadrature (verification.references),
+        # not ROM.backbone / ROM.coefficients
+        own = single_mode_coefficients(p, form)
+        eq39 = lindstedt_backbone(own["omega0"], own["alpha_q"], own["alpha_c"],
+                                  A / (abs(own["phi_tip"]) * p.L)) - own["omega0"]
         r4 = float(np.max(np.abs(fe_shift / rom_shift[4] - 1)))
-        res.add(close(f"FE vs ROM (4 modes) HB backbone: frequency shift, {form}", r4, 0.0, atol=5e-3,
+        res.add(close(f"FE vs ROM (4 modes) HB backbone: frequency shift, {form}", r4, 0.0, atol=1.5e-3,
                       basis="cross-model", source=f"ROM with 4 modes (Eq. 27), HB backbone; FE at {n} elements",
-                      note="largest relative difference of the shift omega(a) - omega(0) over 1..20 nm; the "
+                      note="largest relative difference of the shift omega(a) - omega(0) over 1..20 nm (measured "
+                           "3.7e-4..4.6e-4; 1.5e-3 is ~3x that, was 5e-3); the "
                            "ROM's modal truncation of the stretching term (1 -> 4 modes: "
                            + ", ".join(f"{m}: {np.max(np.abs(fe_shift / s - 1)):.2e}" for m, s in rom_shift.items())
                            + ")"))
         res.add(close(f"Eq. 39 vs the one-mode HB backbone at 1 nm (multiple-scales limit), {form}",
                       float(eq39[0]), float(rom_shift[1][0]), rtol=2e-3, basis="independent",
-                      source="Eq. 39 (closed form, ROM.backbone)",
+                      source="Eq. 39 (closed form) with omega0, alpha_q, alpha_c, phi_1(1) of our own quadrature "
+                             "(verification.references.single_mode_coefficients)",
                       note="measured 1.0e-3 (paper) and 4.6e-4 (variational): this residual does not fall with the amplitude "
                            "as the O(a^4) term would; likely the amplitude definitions (Eq. 39: first-harmonic modal "
                            "amplitude; HB: half the tip's peak-to-peak with the alpha_q second harmonic) -- not resolved"))
         i10, i20 = int(np.argmin(np.abs(A - 10e-9))), int(np.argmin(np.abs(A - 20e-9)))
         ratio = float(fe_shift[i20] / fe_shift[i10])
         res.add(close(f"FE shift quadratic in the amplitude: shift(20 nm) / shift(10 nm), {form}", ratio, 4.0,
-                      rtol=0.02, basis="independent", source="Eq. 39's form omega = omega0 + kappa a^2",
-                      note="the O(a^4) term: the shift at 20 nm is ~1e-3 of omega, so the ratio departs from 4 by "
-                           "about that fraction times an O(1..10) coefficient"))
+                      rtol=6e-3, basis="consistency", source="Eq. 39's form omega = omega0 + kappa a^2",
+                      note="a property of the FE's own output: the a^2 scaling holds for any stretching "
+                           "coefficient, so it verifies no number (was labelled independent). The O(a^4) term: "
+                           "measured 4.2e-4 (paper), 1.9e-3 (variational); 6e-3 is 3x that (was 2e-2)"))
         sign = -1 if form == "paper" else 1
         res.add(holds(f"FE verdict = Eq. 39 verdict ({'softening' if sign < 0 else 'hardening'}), {form}",
                       bool(np.all(np.sign(fe_shift) == np.sign(eq39)) and np.all(np.sign(eq39) == sign)),
-                      basis="cross-model", source="Eq. 39 with the ROM's alpha_c, alpha_q (Section 5)",
+                      basis="cross-model", source="Eq. 39 with alpha_c, alpha_q of our own quadrature (Section 5)",
                       note="the full PDE (FE) confirms the single-mode verdict at every amplitude"))
         res.tables.append({"title": f"Frequency shift omega(a) - omega(0) (nondimensional), {form}",
                            "columns": ["tip amplitude (nm)", "FE", "Eq. 39"] + [f"ROM {m} mode(s)" for m in rom_shift],
