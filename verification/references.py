@@ -359,3 +359,63 @@ def base_excited_tip(Omega: float, P: float, eta: float, c: float, k: float = 0.
     rhs = -np.array([y_fixed[2], tip_rows(y_fixed, Wp + 1.0)])
     a, b = np.linalg.solve(M, rhs)
     return complex(Wp + y_fixed[0] + a * Ea[0] + b * Eb[0])
+
+
+# =====================================================================================================
+# Coverage references (issue 18, "cover what verify does not see"): generalized-alpha amplification,
+# prescribed-loop observables, the tip-sample potentials, the Galerkin tensors. Written from the
+# papers and textbooks cited in each docstring; they call nothing in src/ (not even Params methods).
+# =====================================================================================================
+
+
+def chung_hulbert_parameters(rho_inf: float) -> tuple[float, float, float, float]:
+    """(alpha_m, alpha_f, gamma, beta) of the generalized-alpha method for the spectral radius at
+    infinity ``rho_inf`` (Chung & Hulbert 1993, J. Appl. Mech. 60:371, Eq. 25 and 17):
+    alpha_m = (2 rho_inf - 1)/(rho_inf + 1), alpha_f = rho_inf/(rho_inf + 1),
+    gamma = 1/2 - alpha_m + alpha_f (second order), beta = (1 - alpha_m + alpha_f)^2 / 4."""
+    if not (isinstance(rho_inf, (int, float)) and 0.0 <= rho_inf <= 1.0):
+        raise ValueError(f"rho_inf must be a number in [0, 1], got {rho_inf!r}")
+    r = float(rho_inf)
+    am = (2.0 * r - 1.0) / (r + 1.0)
+    af = r / (r + 1.0)
+    return am, af, 0.5 - am + af, 0.25 * (1.0 - am + af) ** 2
+
+
+def generalized_alpha_amplification(rho_inf: float, Omega_h: float, xi: float = 0.0) -> np.ndarray:
+    """3 x 3 amplification matrix A of one generalized-alpha step on x'' + 2 xi w x' + w^2 x = 0,
+    (x, h v, h^2 a)_{n+1} = A (x, h v, h^2 a)_n, as a function of Omega_h = w h alone.
+
+    Derivation (Chung & Hulbert 1993, Sec. 3, here with w = 1 after scaling time by 1/w, so h =
+    Omega_h and the scaled state (x, h v, h^2 a) makes A depend on Omega_h only). The balance at the
+    intermediate times and the two Newmark updates,
+
+        (1 - am) a1 + am a0 + 2 xi [(1 - af) v1 + af v0] + (1 - af) x1 + af x0 = 0,
+        x1 = x0 + h v0 + h^2 [(1/2 - beta) a0 + beta a1],
+        v1 = v0 + h [(1 - gamma) a0 + gamma a1],
+
+    are L y1 = R y0 in y = (x, v, a); A = S L^{-1} R S^{-1} with S = diag(1, h, h^2). Its eigenvalues
+    are the roots of the characteristic polynomial lambda^3 - 2 A1 lambda^2 + A2 lambda - A3 of the
+    paper; the spectral radius tends to rho_inf as Omega_h -> infinity (a triple root at -rho_inf for
+    these parameters, so the approach is slow: 1.7e-3 above rho_inf = 0.5 at Omega_h = 1e4)."""
+    if not (Omega_h > 0 and math.isfinite(Omega_h)):
+        raise ValueError(f"Omega_h must be a finite number > 0, got {Omega_h!r}")
+    am, af, g, b = chung_hulbert_parameters(rho_inf)
+    h = float(Omega_h)
+    L = np.array([[1.0 - af, 2.0 * xi * (1.0 - af), 1.0 - am],
+                  [1.0, 0.0, -h * h * b],
+                  [0.0, 1.0, -h * g]])
+    R = np.array([[-af, -2.0 * xi * af, -am],
+                  [1.0, h, h * h * (0.5 - b)],
+                  [0.0, 1.0, h * (1.0 - g)]])
+    S = np.diag([1.0, h, h * h])
+    return S @ np.linalg.solve(L, R) @ np.linalg.inv(S)
+
+
+def amplification_invariants(A) -> np.ndarray:
+    """(trace, sum of the principal 2 x 2 minors, determinant) of a 3 x 3 matrix: the coefficients
+    2 A1, A2, A3 of its characteristic polynomial (basis-independent, so they compare amplification
+    matrices written in different state variables)."""
+    A = np.asarray(A, dtype=float)
+    m2 = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0] + A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]
+          + A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
+    return np.array([np.trace(A), m2, np.linalg.det(A)])
