@@ -419,3 +419,102 @@ def amplification_invariants(A) -> np.ndarray:
     m2 = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0] + A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]
           + A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
     return np.array([np.trace(A), m2, np.linalg.det(A)])
+
+
+# -- tip-sample laws in dimensional form (SI), from the Params fields alone ------------------------
+
+def _second_moment(params) -> float:
+    """I = b d^3 / 12 (m^4), from the fields b and d."""
+    return params.b * params.d**3 / 12.0
+
+
+def tip_force_SI(params, D):
+    """Tip-sample force (N, positive towards the sample) at the gap D (m), from the fields H, R,
+    force_law, a0 and E_star. Van der Waals sphere-plane (Eq. 9; Israelachvili, Intermolecular and
+    Surface Forces, 3rd ed., 2011, Sec. 13.3): F = H R / (6 D^2). DMT (Derjaguin, Muller & Toporov
+    1975; the form of docs/reference.md#tip-sample-laws): the same for D >= a0, and in contact the
+    adhesion at a0 minus the Hertz repulsion of a sphere on a half-space (Johnson, Contact
+    Mechanics, 1985, Eq. 4.23: P = (4/3) E* sqrt(R) delta^(3/2)),
+    F = H R / (6 a0^2) - (4/3) E* sqrt(R) (a0 - D)^(3/2)."""
+    D = np.asarray(D, dtype=float)
+    H, R = params.H, params.R
+    if params.force_law == "vdw":
+        if not np.all(D > 0):
+            raise ValueError(f"the van der Waals gap D must be > 0, got min {float(np.min(D))!r} m")
+        return H * R / (6.0 * D * D)
+    a0 = params.a0
+    Dc = np.maximum(D, a0)
+    delta = np.maximum(a0 - D, 0.0)
+    return np.where(D >= a0, H * R / (6.0 * Dc * Dc),
+                    H * R / (6.0 * a0 * a0) - (4.0 / 3.0) * params.E_star * math.sqrt(R) * delta**1.5)
+
+
+def tip_potential_SI(params, D):
+    """Potential U (J) of :func:`tip_force_SI` with dU/dD = F: -H R / (6 D) for D >= a0 (van der
+    Waals, and DMT out of contact); in contact (DMT) U(a0) + int_a0^D F = -H R / (6 a0)
+    + H R (D - a0) / (6 a0^2) + (8/15) E* sqrt(R) (a0 - D)^(5/2) (int (a0 - s)^(3/2) ds =
+    -(2/5)(a0 - s)^(5/2)), continuous with its derivative at a0."""
+    D = np.asarray(D, dtype=float)
+    H, R = params.H, params.R
+    if params.force_law == "vdw":
+        if not np.all(D > 0):
+            raise ValueError(f"the van der Waals gap D must be > 0, got min {float(np.min(D))!r} m")
+        return -H * R / (6.0 * D)
+    a0 = params.a0
+    Dc = np.maximum(D, a0)
+    delta = np.maximum(a0 - D, 0.0)
+    return np.where(D >= a0, -H * R / (6.0 * Dc),
+                    -H * R / (6.0 * a0) + H * R * (D - a0) / (6.0 * a0 * a0)
+                    + (8.0 / 15.0) * params.E_star * math.sqrt(R) * delta**2.5)
+
+
+def force_to_nondim(params, F_SI):
+    """Newtons -> the force unit of Eq. 18, mu I / L^2 (the nondimensional F = F_SI L^2 / (mu I))."""
+    return np.asarray(F_SI, dtype=float) * params.L**2 / (params.mu * _second_moment(params))
+
+
+def joules_per_unit_energy(params) -> float:
+    """Joules per nondimensional energy (force mu I / L^2 times length L): mu I / L."""
+    return params.mu * _second_moment(params) / params.L
+
+
+# -- prescribed loops: closed forms of per-cycle works, virial and peak forces ----------------------
+
+def vdw_loop_integrals(D: float, a: float) -> tuple[float, float, float]:
+    """(J0, J1, J2) = (1/2pi) int_0^2pi (1, cos th, ...) over the gap g = D - a cos th, 0 <= a < D:
+    J0 = <1/g> = 1/sqrt(D^2 - a^2), J2 = <1/g^2> = D/(D^2 - a^2)^(3/2) and
+    J1 = <cos th / g^2> = a/(D^2 - a^2)^(3/2) (Gradshteyn & Ryzhik 3.613.2 for int dth/(D - a cos th)
+    = 2 pi / sqrt(D^2 - a^2); its derivatives in D and a give the other two)."""
+    if not (0 <= a < D):
+        raise ValueError(f"need 0 <= a < D, got a = {a!r}, D = {D!r}")
+    q = D * D - a * a
+    return 1.0 / math.sqrt(q), a / q**1.5, D / q**1.5
+
+
+def vdw_loop_virial_SI(params, Z: float, m: float, a: float) -> float:
+    """Cycle mean <F w> (J) for the tip w = m + a cos(th) (m) against a fixed sample at Z (no holder
+    motion): g = D - a cos th, D = Z - m, w = Z - g, so <F w> = (H R / 6) (Z <1/g^2> - <1/g>)."""
+    J0, _, J2 = vdw_loop_integrals(Z - m, a)
+    return params.H * params.R / 6.0 * (Z * J2 - J0)
+
+
+def vdw_phase_shifted_loop_work_SI(params, D: float, a: float, a_x: float, psi: float) -> float:
+    """E = -oint F d x (J) per cycle for the gap g = D - a cos th and an absolute tip position
+    x = a_x cos(th - psi) that lags it by psi (a loop in which the sample moves: g != Z - x):
+    dx = -a_x sin(th - psi) dth and <F sin th> = 0 (F even in th) leave
+    E = -2 pi a_x sin(psi) <F cos th> = -2 pi a_x sin(psi) (H R / 6) a / (D^2 - a^2)^(3/2).
+    psi = 0 (the physical loop, g = Z - x) gives 0: the law is conservative."""
+    _, J1, _ = vdw_loop_integrals(D, a)
+    return -2.0 * math.pi * a_x * math.sin(psi) * params.H * params.R / 6.0 * J1
+
+
+def viscous_loop_work(b: float, a: float, Omega: float) -> float:
+    """-oint F dx per cycle of the viscous force F = -b x' on x = m + a cos(Omega t - phi):
+    b int x'^2 dt = b a^2 Omega^2 (pi / Omega) = pi b a^2 Omega (> 0: dissipated)."""
+    return math.pi * b * a * a * Omega
+
+
+def hysteretic_loop_work(d: float, a: float) -> float:
+    """-oint F dx per cycle of F = k x + d sin(Omega t - phi) on x = m + a cos(Omega t - phi): the
+    elastic part closes, the quadrature part encloses the ellipse of area pi a d."""
+    return math.pi * a * d
