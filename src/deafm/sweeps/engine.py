@@ -26,7 +26,7 @@ from .models import check_model_keys, load_model
 from .point import run_point
 from .tasks import check_options, get_task
 
-__all__ = ["sweep", "run_sweep", "SweepStats"]
+__all__ = ["sweep", "run_sweep", "sweep_identity", "SweepStats"]
 
 FORMAT = 3  # journal and Dataset layout version (2: one .npy record per point; 3: static_curve pull-off)
 
@@ -109,23 +109,72 @@ def _attrs(job, grid, cls):
     return attrs
 
 
+def sweep_identity(task, grid, base=None, model="rom", options=None, model_options=None) -> dict:
+    """The identity of a sweep (what its journal's manifest holds and its records are bound to)."""
+    t, opts, g, job, cls = _prepare(task, grid, base, model, options, model_options)
+    return _identity(_attrs(job, g, cls))
+
+
+def _identity(attrs) -> dict:
+    identity = {k: attrs[k] for k in ("task", "model", "params", "model_keys", "options", "grid", "format")}
+    identity.update({k: v for k, v in attrs.items() if k.startswith("version_")})
+    return identity
+
+
+def _check_out(out):
+    """``out``: a path (str or os.PathLike) that is not an existing folder or device."""
+    import os
+    import stat
+    from pathlib import Path
+
+    if out is None:
+        return None
+    if isinstance(out, bool) or not isinstance(out, (str, os.PathLike)) or str(out) == "":
+        raise ValueError(f"out must be a file path (str or os.PathLike) for the netCDF file, got {out!r}")
+    path = Path(out)
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        return path
+    except OSError as exc:
+        raise ValueError(f"out {str(path)!r}: {exc.strerror}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ValueError(f"out {str(path)!r} is an existing folder; give a file name for the netCDF file, "
+                         f"e.g. {str(path / 'sweep.nc')!r}")
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"out {str(path)!r} exists and is not a regular file (a device, FIFO or socket); "
+                         "the netCDF file is written by rename, which would replace it: give a file name")
+    return path
+
+
 def run_sweep(task, grid, base=None, model="rom", executor=None, options=None, model_options=None,
               out=None, retry_failed=False, progress=sys.stderr):
     """:func:`sweep` returning ``(Dataset, SweepStats)``."""
+    out = _check_out(out)
     t, opts, g, job, cls = _prepare(task, grid, base, model, options, model_options)
     outputs = t.outputs(opts)
+    finite = t.finite(opts)
     attrs = _attrs(job, g, cls)
-    identity = {k: attrs[k] for k in ("task", "model", "params", "model_keys", "options", "grid", "format")}
-    identity.update({k: v for k, v in attrs.items() if k.startswith("version_")})
+    identity = _identity(attrs)
     t0 = time.monotonic()
     journal = Journal(journal_dir(out), identity) if out is not None else None
+    try:
+        return _run(t, opts, g, job, outputs, finite, attrs, journal, executor, out, retry_failed, progress, t0)
+    finally:
+        if journal is not None:
+            journal.close()
+
+
+def _run(t, opts, g, job, outputs, finite, attrs, journal, executor, out, retry_failed, progress, t0):
     records = {}
     if journal is not None:
         for i in sorted(journal.indices()):
-            if i < g.size:
-                rec = journal.read(i)
-                if rec["status"] == "ok" or not retry_failed:
-                    records[i] = rec
+            if i >= g.size:
+                raise journal._damaged(journal.path(i), f"is point {i} of a sweep of {g.size} points: not a "
+                                                        "record of this sweep")
+            rec = journal.read(i, g.point(i), outputs, finite)
+            if rec["status"] == "ok" or not retry_failed:
+                records[i] = rec
     reused = len(records)
     todo = [i for i in range(g.size) if i not in records]
     prog = _Progress(progress, g.size, len(todo))
@@ -148,7 +197,7 @@ def run_sweep(task, grid, base=None, model="rom", executor=None, options=None, m
         if todo:
             for rec in ex.submit_all(run_point, ((job, i, g.point(i)) for i in todo)):
                 if journal is not None:
-                    journal.write(rec)
+                    journal.write(rec, g.point(rec["index"]))
                 records[rec["index"]] = rec
                 computed += 1
                 failed += rec["status"] != "ok"

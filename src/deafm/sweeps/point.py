@@ -53,6 +53,9 @@ def run_point(job: dict, index: int, assignment: dict) -> dict:
             values = task.run(model, job["options"])
             outs = task.outputs(job["options"])
             record["values"] = {k: _as_output(k, values[k], outs[k]) for k in outs}
+            nan = [k for k in task.finite(job["options"]) if np.isnan(record["values"][k]).any()]
+            if nan:  # never a silent NaN: the point failed, and says which output
+                raise RuntimeError(f"the task returned NaN for {', '.join(nan)}")
     except Exception as exc:  # noqa: BLE001 - a failed point is data, the sweep goes on
         record.update(status="failed", message=f"{type(exc).__name__}: {exc}", values={})
     record["elapsed"] = time.perf_counter() - t0

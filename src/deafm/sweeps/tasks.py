@@ -51,7 +51,7 @@ import numpy as np
 from ..constants import CONTACT_GAP
 from . import periodic_tasks as _pt
 
-__all__ = ["Task", "TASKS", "UNAVAILABLE", "get_task", "check_options"]
+__all__ = ["Task", "TASKS", "UNAVAILABLE", "FINITE", "get_task", "check_options"]
 
 
 @dataclass(frozen=True)
@@ -76,6 +76,11 @@ class Task:
 
     def run(self, model, opts) -> dict:
         return _RUNNERS[self.name](model, opts)
+
+    def finite(self, opts) -> tuple:
+        """The float outputs that are never NaN at an "ok" point (:data:`FINITE`): a NaN there is
+        a failure of the point (:func:`deafm.sweeps.point.run_point`) and a damaged journal record."""
+        return tuple(n for n in FINITE.get(self.name, ()) if n in self.outputs(opts))
 
     def coords(self, opts) -> dict:
         """Coordinate values of the task's own dimensions, {dim: (values, attrs)}, where they
@@ -188,6 +193,12 @@ _OUTPUTS = {"frequencies": _outputs_frequencies, "equilibrium": _outputs_equilib
 _RUNNERS = {"frequencies": _run_frequencies, "equilibrium": _run_equilibrium,
             "critical_voltage": _run_critical, "static_curve": _run_static, "simulate": _run_simulate,
             **_pt.PERIODIC_RUNNERS}
+
+#: per task, the float outputs that have a value at every "ok" point (the others are NaN where a
+#: flag beside them says so: no fold, no contact, padding of a branch)
+FINITE = {"frequencies": ("omega_re", "omega_im"), "equilibrium": ("tip", "gap"),
+          "critical_voltage": ("phi_cr", "V_cr", "P_over_eta"),
+          "simulate": ("t_last", "tip_min", "tip_max", "gap_min", "W_max")}
 
 TASKS = {
     "frequencies": Task("frequencies", "k lowest linearised frequencies about the equilibrium", "frequencies",

@@ -1,0 +1,237 @@
+"""Journal integrity (issue 18, Reliability): a lock on the journal, records bound to the sweep's
+identity and validated on read, foreign or damaged journals refused with the file named.
+
+Each test reproduces a probe of the issue: two sweeps on one ``--out``, a stale or unrelated lock,
+a deleted ``manifest.json``, a second process opening a running sweep's journal, a record edited,
+a NaN or a wrong shape in an "ok" record, an empty, truncated or random record, a plain array, a
+list manifest, a journal owned by another user."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from deafm.sweeps import sweep
+from deafm.sweeps.journal import LOCK_NAME, Journal, journal_dir
+
+GRID = {"phi_dc": [0.0, 10.0]}
+
+
+def _run(out, grid=GRID):
+    return sweep("equilibrium", grid, model="rom", out=out, progress=None)
+
+
+def _cli(out, capsys, grid="phi_dc=0,10"):
+    from deafm.cli import main
+
+    code = main(["sweep", "equilibrium", "--model", "rom", "--grid", grid, "--out", str(out), "--quiet"])
+    return code, capsys.readouterr().err
+
+
+def _identity(out, grid=GRID):
+    """The identity the engine gives the journal of ``_run(out, grid)``."""
+    from deafm.sweeps.engine import sweep_identity
+
+    return sweep_identity("equilibrium", grid, model="rom")
+
+
+# -- the lock ---------------------------------------------------------------------------------------
+def test_a_second_sweep_on_a_journal_in_use_is_refused_naming_folder_and_holder(tmp_path):
+    out = tmp_path / "a.nc"
+    folder = journal_dir(out)
+    holder = Journal(folder, _identity(out))  # a sweep of this grid, running
+    try:
+        for grid in (GRID, {"phi_dc": [0.0, 20.0]}):  # the same sweep or another one: both wait their turn
+            with pytest.raises(ValueError) as exc:
+                _run(out, grid)
+            msg = str(exc.value)
+            assert str(folder) in msg and "in use" in msg and f"pid {os.getpid()}" in msg
+        assert not list(folder.glob("p*.npy"))  # the refused sweeps wrote nothing
+    finally:
+        holder.close()
+    ds = _run(out)  # the lock is released with its holder
+    assert (ds.status == "ok").all()
+
+
+def test_a_lock_dies_with_its_holder_and_a_pid_in_the_file_does_not_block(tmp_path):
+    out = tmp_path / "b.nc"
+    folder = journal_dir(out)
+    folder.mkdir()
+    lock = folder / LOCK_NAME
+    # a holder that is killed (SIGKILL: no clean-up of its own) while it holds the lock
+    code = ("import fcntl, sys, time; f = open(sys.argv[1], 'a+'); fcntl.flock(f, fcntl.LOCK_EX); "
+            "f.write('pid 999999'); f.flush(); print('locked', flush=True); time.sleep(60)")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(lock)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "locked"
+        with pytest.raises(ValueError, match="in use"):
+            _run(out)
+        proc.kill()
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+        proc.stdout.close()
+    assert (_run(out).status == "ok").all()  # the dead holder's lock is taken over
+    # a lock file that names a live process (pid 1) but is not locked blocks nothing
+    lock.write_text(json.dumps({"pid": 1, "host": os.uname().nodename}))
+    t0 = time.monotonic()
+    assert (_run(out).status == "ok").all()
+    assert time.monotonic() - t0 < 60  # no wait on pid 1 (a generous bound: only "not forever")
+
+
+def test_opening_a_journal_in_use_keeps_the_running_sweeps_temporary_files(tmp_path):
+    out = tmp_path / "c.nc"
+    folder = journal_dir(out)
+    holder = Journal(folder, _identity(out))
+    try:
+        tmp = folder / ".p00000001.npy.abc123.tmp"  # the running sweep's record being written
+        tmp.write_bytes(b"partial")
+        Journal.open(folder)  # a reader
+        with pytest.raises(ValueError, match="in use"):  # a second sweep
+            _run(out)
+        assert tmp.exists()
+    finally:
+        holder.close()
+    _run(out)  # the next holder clears what a killed writer left
+    assert not tmp.exists()
+
+
+# -- foreign or damaged journals ----------------------------------------------------------------------
+def test_a_journal_whose_manifest_was_deleted_is_not_reused(tmp_path, capsys):
+    out = tmp_path / "d.nc"
+    _run(out)
+    (journal_dir(out) / "manifest.json").unlink()
+    for grid in ("phi_dc=0,10", "phi_dc=0,20"):
+        code, err = _cli(out, capsys, grid)
+        assert code == 2 and str(journal_dir(out)) in err and "manifest.json" in err, err
+
+
+def _record_path(out, i=0):
+    return journal_dir(out) / f"p{i:08d}.npy"
+
+
+def _edit(path, **fields):
+    rec = np.load(path, allow_pickle=False)
+    for k, v in fields.items():
+        rec[k] = v
+    buf = io.BytesIO()
+    np.save(buf, rec, allow_pickle=False)
+    path.write_bytes(buf.getvalue())
+
+
+def _drop_field(path):
+    rec = np.load(path, allow_pickle=False)
+    names = [n for n in rec.dtype.names if n != "v_gap"]
+    new = np.empty((), dtype=np.dtype([(n, rec.dtype[n]) for n in names]))
+    for n in names:
+        new[n] = rec[n]
+    buf = io.BytesIO()
+    np.save(buf, new, allow_pickle=False)
+    path.write_bytes(buf.getvalue())
+
+
+def _plain_array(path):
+    buf = io.BytesIO()
+    np.save(buf, np.arange(3.0), allow_pickle=False)
+    path.write_bytes(buf.getvalue())
+
+
+def _journal_write(out, index, **values):
+    """A record written by the journal's own writer (so its digest is right) with bad values."""
+    j = Journal(journal_dir(out), _identity(out))
+    try:
+        from deafm.sweeps.grid import make_grid
+        from deafm import presets
+
+        point = make_grid(GRID, presets.paper()).point(index)
+        vals = {"tip": np.float64(1e-9), "gap": np.float64(1e-8), "stable": np.bool_(True)}
+        vals.update(values)
+        j.write({"index": index, "status": "ok", "message": "", "elapsed": 0.0, "values": vals}, point)
+    finally:
+        j.close()
+
+
+DAMAGE = {
+    "edited value": lambda out: _edit(_record_path(out), v_tip=12.345),
+    "edited status": lambda out: _edit(_record_path(out), status="failed"),
+    "nan in an ok record": lambda out: _journal_write(out, 0, tip=np.float64(np.nan)),
+    "scalar of the wrong shape": lambda out: _journal_write(out, 1, gap=np.zeros(3)),
+    "empty record": lambda out: _record_path(out).write_bytes(b""),
+    "missing field": lambda out: _drop_field(_record_path(out)),
+    "plain array": lambda out: _plain_array(_record_path(out)),
+    "truncated record": lambda out: _record_path(out).write_bytes(_record_path(out).read_bytes()[:150]),
+    "random bytes": lambda out: _record_path(out).write_bytes(bytes(range(256)) * 3),
+    "pickled object": lambda out: _record_path(out).write_bytes(
+        b"\x93NUMPY\x01\x00v\x00{'descr': '|O', 'fortran_order': False, 'shape': (), }" + b" " * 53 + b"\n"),
+    "foreign index": lambda out: _record_path(out, 7).write_bytes(_record_path(out).read_bytes()),
+}
+
+
+@pytest.mark.parametrize("damage", list(DAMAGE))
+def test_a_damaged_record_is_refused_naming_the_file(tmp_path, capsys, damage):
+    out = tmp_path / "e.nc"
+    _run(out)
+    DAMAGE[damage](out)
+    code, err = _cli(out, capsys)
+    assert code == 2, err  # a usage error, not "internal error" (3) nor a silent reuse (0)
+    assert str(journal_dir(out)) in err and "p0000000" in err, err
+    assert "allow_pickle" not in err and "internal error" not in err
+
+
+@pytest.mark.parametrize("manifest", ["[1, 2]", "{}", '{"key": 5, "identity": []}', "not json", ""])
+def test_a_damaged_manifest_is_refused_naming_the_file(tmp_path, capsys, manifest):
+    out = tmp_path / "f.nc"
+    _run(out)
+    (journal_dir(out) / "manifest.json").write_text(manifest)
+    code, err = _cli(out, capsys)
+    assert code == 2 and "manifest.json" in err and str(journal_dir(out)) in err, err
+    assert "internal error" not in err
+
+
+def test_a_manifest_edited_to_match_another_grid_is_refused(tmp_path, capsys):
+    # the records of grid (0, 10) under a manifest that claims grid (0, 20): the digests (bound to
+    # the manifest's key) say no, even for the point phi_dc = 0 that both grids share
+    out = tmp_path / "g.nc"
+    _run(out)
+    other = tmp_path / "h.nc"
+    _run(other, {"phi_dc": [0.0, 20.0]})
+    (journal_dir(out) / "manifest.json").write_bytes((journal_dir(other) / "manifest.json").read_bytes())
+    code, err = _cli(out, capsys, "phi_dc=0,20")
+    assert code == 2 and "p00000000.npy" in err and "does not belong to this sweep" in err, err
+
+
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() != 0, reason="chown needs root")
+def test_a_journal_owned_by_another_user_is_refused(tmp_path, capsys):
+    out = tmp_path / "i.nc"
+    _run(out)
+    os.chown(journal_dir(out), 12345, 12345)
+    code, err = _cli(out, capsys)
+    assert code == 2 and "owned by uid 12345" in err and str(journal_dir(out)) in err, err
+
+
+def test_a_record_written_by_another_user_is_refused(tmp_path, capsys):
+    if not hasattr(os, "geteuid") or os.geteuid() != 0:
+        pytest.skip("chown needs root")
+    out = tmp_path / "j.nc"
+    _run(out)
+    os.chown(_record_path(out), 12345, 12345)
+    code, err = _cli(out, capsys)
+    assert code == 2 and "p00000000.npy" in err and "uid 12345" in err, err
+
+
+def test_a_sound_journal_is_still_reused_bitwise(tmp_path):
+    out = tmp_path / "k.nc"
+    first = _run(out)
+    before = {p.name: p.read_bytes() for p in journal_dir(out).glob("p*.npy")}
+    again = _run(out)
+    assert again.identical(first)
+    assert {p.name: p.read_bytes() for p in journal_dir(out).glob("p*.npy")} == before
