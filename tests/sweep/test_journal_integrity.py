@@ -235,3 +235,14 @@ def test_a_sound_journal_is_still_reused_bitwise(tmp_path):
     again = _run(out)
     assert again.identical(first)
     assert {p.name: p.read_bytes() for p in journal_dir(out).glob("p*.npy")} == before
+
+
+def test_a_reader_checks_records_against_the_manifests_own_grid(tmp_path):
+    out = tmp_path / "l.nc"
+    ds = sweep("equilibrium", {"phi_dc": [0.0, 10.0], "Z": [50e-9, 60e-9]}, model="rom", out=out, progress=None)
+    j = Journal.open(journal_dir(out))
+    assert j.point(3) == {"phi_dc": 10.0, "Z": 60e-9}
+    assert [j.read(i)["values"]["tip"].item() for i in range(4)] == ds.tip.values.ravel().tolist()
+    _edit(_record_path(out, 2), v_tip=12.345)
+    with pytest.raises(ValueError, match="p00000002.npy does not belong"):
+        j.read(2)

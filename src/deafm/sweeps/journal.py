@@ -310,10 +310,26 @@ class Journal:
             raise self._damaged(path, f"is truncated or padded ({len(body)} data bytes, {dtype.itemsize} expected)")
         return np.frombuffer(body, dtype=dtype).reshape(())
 
-    def read(self, index: int, point: dict, outputs: dict, finite=()) -> dict:
-        """The record of point ``index`` (assignment ``point``), checked against the sweep's
-        identity and the task's ``outputs`` {name: (dims, shape, dtype, attrs)}; ``finite``: the
-        outputs that may not be NaN in an "ok" record. :class:`JournalError` naming the file."""
+    def point(self, index: int) -> dict:
+        """The assignment of point ``index`` from the manifest's grid (C order over the axes)."""
+        grid = self.identity.get("grid")
+        try:
+            grid = json.loads(grid) if isinstance(grid, str) else grid
+            if grid and "point" in grid[0]:
+                return {k: v for k, v in grid[index].items() if k != "point"}
+            shape = tuple(len(ax["values"]) for ax in grid)
+            idx = np.unravel_index(index, shape)
+            return {ax["key"]: ax["values"][i] for ax, i in zip(grid, idx)}
+        except (ValueError, TypeError, KeyError, IndexError) as exc:
+            raise JournalError(f"{self.folder / MANIFEST}: no point {index} in its grid ({exc})") from None
+
+    def read(self, index: int, point: dict | None = None, outputs: dict | None = None, finite=()) -> dict:
+        """The record of point ``index`` (assignment ``point``, default: from the manifest's grid),
+        checked against the sweep's identity and the task's ``outputs`` {name: (dims, shape,
+        dtype, attrs)} when given; ``finite``: the outputs that may not be NaN in an "ok" record.
+        :class:`JournalError` naming the file."""
+        if point is None:
+            point = self.point(index)
         path = self.path(index)
         rec = self._load(path)
         names = rec.dtype.names
@@ -330,7 +346,9 @@ class Journal:
         if status not in ("ok", "failed"):
             raise self._damaged(path, f"has status {status!r} (ok or failed expected)")
         values = {}
-        if status == "ok":
+        if status == "ok" and outputs is None:
+            values = {n[2:]: np.array(rec[n]) for n in names if n.startswith("v_")}
+        elif status == "ok":
             have = {n[2:] for n in names if n.startswith("v_")}
             extra = [n for n in names if n not in _FIXED and not n.startswith("v_")]
             if have != set(outputs) or extra:
