@@ -76,6 +76,25 @@ def _options(items):
     return out
 
 
+class Terminated(SystemExit):
+    """SIGTERM during a sweep: raised in the main thread so that the executor's and the journal's
+    clean-up run (workers killed, lock released); exit code 128 + SIGTERM."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated(128 + signum)
+
+
+def _sigterm_handler():
+    """Install :func:`_on_sigterm` (main thread only); returns the handler to restore, or None."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, _on_sigterm)
+
+
 def main(args) -> int:
     from .. import presets
     from .engine import run_sweep
@@ -97,11 +116,23 @@ def main(args) -> int:
         grid = list(args.grid)
     else:
         raise ValueError("give at least one --grid key=lo:hi:n (or key=v1,v2,...) or --points FILE")
-    executor = make_executor(args.jobs, args.dask, args.scheduler)
+    import signal
+
+    previous = _sigterm_handler()
     try:
-        _, stats = run_sweep(args.task, grid, base=base, model=args.model, executor=executor,
-                             options=_options(args.option), model_options=model_kw, out=args.out,
-                             retry_failed=args.retry_failed, progress=None if args.quiet else sys.stderr)
+        executor = make_executor(args.jobs, args.dask, args.scheduler)
+        try:
+            _, stats = run_sweep(args.task, grid, base=base, model=args.model, executor=executor,
+                                 options=_options(args.option), model_options=model_kw, out=args.out,
+                                 retry_failed=args.retry_failed, progress=None if args.quiet else sys.stderr)
+        except Terminated:
+            executor.kill()
+            print("deafm: terminated (SIGTERM); the points done are in the journal, rerun to resume",
+                  file=sys.stderr)
+            raise
+        finally:
+            executor.close()
     finally:
-        executor.close()
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return 0 if stats.failed == 0 else 1

@@ -20,7 +20,11 @@ the executor nor the worker count can change their output.
 * :class:`SerialExecutor` -- this process, one task after the other (``--jobs 1`` of a sweep).
 * :class:`ProcessExecutor` -- ``jobs`` spawned worker processes (``--jobs N``), started once and
   kept: BLAS/OpenMP at one thread (environment at spawn and :func:`deafm.threads.pin_threads`),
-  SIGINT ignored (the parent decides and kills them), the model packages imported once at start.
+  SIGINT ignored (the parent decides and kills them), the model packages imported once at start,
+  and a watchdog thread in each (:func:`start_watchdog`) that ends the worker within
+  :data:`WATCHDOG_INTERVAL` s of its parent's death -- SIGKILL or SIGTERM of ``deafm verify`` or of a
+  sweep leaves no worker behind, and with them gone the multiprocessing resource tracker (which
+  lives until the last holder of its pipe is gone) ends too.
 * :class:`DaskExecutor` -- Dask ``distributed``: an existing cluster (``--scheduler ADDRESS``) or a
   ``LocalCluster`` of worker processes with one thread each (``--dask local``). Optional extra
   ``deafm[dask]``. The workers need this package installed, not a shared file system: results
@@ -99,13 +103,44 @@ def _preload(names) -> None:
             pass
 
 
-def _init_worker(preload=()) -> None:
-    """A worker's start: SIGINT ignored (Ctrl-C reaches the whole process group; the parent kills
-    the workers), the modules of ``preload`` imported, every loaded BLAS pinned to one thread."""
+#: seconds between two looks of a worker's watchdog at its parent
+WATCHDOG_INTERVAL = 0.2
+
+
+def _watch_parent(parent: int, interval: float) -> None:
+    """Exit this process at once when ``parent`` is no longer its parent (it died: the worker was
+    re-parented to init or a subreaper). Nothing is cleaned up -- there is no one left to report to."""
+    while True:
+        time.sleep(interval)
+        if os.getppid() != parent:
+            os._exit(70)
+
+
+def start_watchdog(parent: int | None = None, interval: float = WATCHDOG_INTERVAL):
+    """A daemon thread that ends this process when its parent dies (SIGKILL, SIGTERM, a crash):
+    a worker never outlives the sweep or the verify run that started it. Polling ``os.getppid()``
+    rather than ``prctl(PR_SET_PDEATHSIG)``, which fires on the exit of the parent *thread* that
+    spawned the worker -- a pool started from a helper thread would lose its workers with it."""
+    import threading
+
+    parent = os.getppid() if parent is None else int(parent)
+    if os.getppid() != parent:  # already orphaned before the thread could start
+        os._exit(70)
+    th = threading.Thread(target=_watch_parent, args=(parent, interval), name="deafm-parent-watchdog", daemon=True)
+    th.start()
+    return th
+
+
+def _init_worker(preload=(), parent=None) -> None:
+    """A worker's start: a watchdog that ends it when ``parent`` dies (:func:`start_watchdog`),
+    SIGINT ignored (Ctrl-C reaches the whole process group; the parent kills the workers), the
+    modules of ``preload`` imported, every loaded BLAS pinned to one thread."""
     import signal
 
     from ..threads import pin_threads
 
+    if parent is not None:
+        start_watchdog(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _preload(preload)
     pin_threads()  # after the imports: the BLAS libraries they loaded are pinned too
@@ -184,7 +219,7 @@ class ProcessExecutor(_Base):
         if self._pool is None:
             with _thread_env(self.pin_blas):
                 self._pool = ProcessPoolExecutor(self.n_workers, mp_context=mp.get_context("spawn"),
-                                                 initializer=_init_worker, initargs=(self.preload,))
+                                                 initializer=_init_worker, initargs=(self.preload, os.getpid()))
         return self._pool
 
     def start(self, timeout: float = 300.0):
@@ -215,6 +250,11 @@ class ProcessExecutor(_Base):
             raise
         self.startup_seconds = time.perf_counter() - t0
         return self
+
+    def worker_pids(self) -> list:
+        """The pids of the pool's worker processes now (empty before the first use)."""
+        procs = (getattr(self._pool, "_processes", None) or {}) if self._pool is not None else {}
+        return sorted(int(p) for p in procs)
 
     def imap(self, fn, jobs):
         from concurrent.futures import as_completed
