@@ -35,7 +35,7 @@ from .io import atomic_write_text, dump_json, to_jsonable
 from .params import Params
 
 __all__ = ["Parser", "add_params_args", "add_run_args", "params_from_args", "parse_set", "read_params_file",
-           "emit", "highest_frequency", "output_points", "output_file", "output_dir", "input_file", "fmt", "positive_int", "PLOT_SUFFIXES"]
+           "emit", "highest_frequency", "output_points", "check_step_output", "output_file", "output_dir", "input_file", "fmt", "positive_int", "PLOT_SUFFIXES"]
 
 #: Figure formats of :func:`deafm.plots.save_figure`.
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -366,20 +366,42 @@ def highest_frequency(model, k: int) -> float:
     return w
 
 
-def output_points(t_end: float, omega_max: float, n_points=None) -> int:
+def check_step_output(t_end: float, dt, omega_max: float, t_name: str = "--t-end", dt_name: str = "--dt") -> None:
+    """The checks of a fixed-step run whose output is its step grid (the FE's generalized-alpha):
+    ``dt`` (None: T1/100, T1 = 2 pi / ``omega_max``) must resolve ``omega_max`` (Nyquist limit
+    pi/dt) and ``t_end / dt`` steps may not exceed :data:`MAX_AUTO_POINTS`. Shared by ``fe
+    simulate`` and the sweep task ``simulate`` (``t_name``, ``dt_name``: the names in the message)."""
+    from . import signals
+
+    if dt is not None:
+        nyquist = math.pi / dt if dt > 0 else 0.0
+        if not nyquist > omega_max:
+            raise ValueError(f"{dt_name} {fmt(dt)}: the output spacing resolves frequencies up to the Nyquist "
+                             f"limit pi/dt = {nyquist:.6g}, but the motion holds omega = {omega_max:.6g}; use "
+                             f"{dt_name} below {math.pi / omega_max / signals.SAMPLES_PER_PERIOD * 2:.3g} "
+                             f"({signals.SAMPLES_PER_PERIOD} samples per period)")
+    if math.isfinite(t_end) and t_end > 0:
+        step = dt if dt is not None else 2.0 * math.pi / omega_max / 100.0
+        steps = t_end / step if step > 0 else math.inf
+        if steps > MAX_AUTO_POINTS:
+            raise ValueError(f"{t_name} {fmt(t_end)} takes {steps:.3g} steps of dt = {step:.3g} (each one an output "
+                             f"sample), more than {MAX_AUTO_POINTS}; give a shorter {t_name} or a larger {dt_name}")
+
+
+def output_points(t_end: float, omega_max: float, n_points=None, t_name: str = "--t-end") -> int:
     """Uniform output points on [0, t_end] that resolve ``omega_max``: chosen
     (:func:`deafm.signals.samples_for`, at least :data:`MIN_AUTO_POINTS`) when ``n_points`` is None,
     else ``n_points`` checked against the Nyquist limit (ValueError naming --n-points)."""
     from . import signals
 
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"--t-end must be a finite time > 0, got {fmt(t_end)}")
+        raise ValueError(f"{t_name} must be a finite time > 0, got {fmt(t_end)}")
     if n_points is None:
         n = max(MIN_AUTO_POINTS, signals.samples_for(t_end, omega_max))
         if n > MAX_AUTO_POINTS:
-            raise ValueError(f"--t-end {fmt(t_end)} needs {n} output points to resolve omega = {fmt(omega_max)} "
+            raise ValueError(f"{t_name} {fmt(t_end)} needs {n} output points to resolve omega = {fmt(omega_max)} "
                              f"({signals.SAMPLES_PER_PERIOD} per period), more than {MAX_AUTO_POINTS} chosen "
-                             "automatically; give --n-points explicitly or a shorter --t-end")
+                             f"automatically; give --n-points explicitly or a shorter {t_name}")
         return n
     if n_points < 2:
         raise ValueError(f"--n-points must be an integer >= 2, got {n_points}")

@@ -23,7 +23,7 @@ import sys
 import numpy as np
 
 from deafm import signals
-from deafm.cli_common import (MAX_AUTO_POINTS, add_params_args, emit, fmt, highest_frequency, params_from_args,
+from deafm.cli_common import (add_params_args, check_step_output, emit, fmt, highest_frequency, params_from_args,
                               positive_int)
 from deafm.constants import CONTACT_GAP
 from deafm.progress import run_progress
@@ -165,19 +165,8 @@ def _energy_verdict(fe, energy) -> tuple[float, str, bool]:
 def _simulate(args) -> int:
     fe = _fe(args)
     omega_max = highest_frequency(fe, 1)
-    if args.dt is not None and args.scheme == "generalized-alpha":  # the output is the step grid
-        nyquist = np.pi / args.dt if args.dt > 0 else 0.0
-        if not nyquist > omega_max:
-            raise ValueError(f"--dt {fmt(args.dt)}: the output spacing resolves frequencies up to the Nyquist "
-                             f"limit pi/dt = {nyquist:.6g}, but the motion holds omega = {omega_max:.6g}; use "
-                             f"--dt below {np.pi / omega_max / signals.SAMPLES_PER_PERIOD * 2:.3g} "
-                             f"({signals.SAMPLES_PER_PERIOD} samples per period)")
-    if args.scheme == "generalized-alpha" and np.isfinite(args.t_end) and args.t_end > 0:
-        dt = args.dt if args.dt is not None else 2.0 * np.pi / highest_frequency(fe, 1) / 100.0
-        steps = args.t_end / dt if dt > 0 else np.inf
-        if steps > MAX_AUTO_POINTS:
-            raise ValueError(f"--t-end {fmt(args.t_end)} takes {steps:.3g} steps of dt = {dt:.3g} (each one an output "
-                             f"sample), more than {MAX_AUTO_POINTS}; give a shorter --t-end or a larger --dt")
+    if args.scheme == "generalized-alpha":  # the output is the step grid (checks shared with the sweep task)
+        check_step_output(args.t_end, args.dt, omega_max)
     with run_progress(args, "fe simulate") as prog:
         tr = fe.simulate(args.t_end, dt=args.dt, W0=args.W0, Wdot0=args.Wdot0, scheme=args.scheme,
                          rho_inf=args.rho_inf, contact_gap=args.contact_gap, energy=not args.no_energy,

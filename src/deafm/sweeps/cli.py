@@ -21,6 +21,9 @@ __all__ = ["register", "main"]
 
 def register(subparsers) -> None:
     from .. import presets
+    from ..cli_common import add_run_args
+    from .executors import MAX_JOBS_PER_CPU
+    from .grid import MAX_POINTS
     from .tasks import TASKS, UNAVAILABLE
 
     p = subparsers.add_parser(
@@ -43,9 +46,12 @@ def register(subparsers) -> None:
     ex = p.add_mutually_exclusive_group()
     ex.add_argument("--dask", metavar="local", help="run on a Dask LocalCluster (--jobs workers)")
     ex.add_argument("--scheduler", metavar="ADDRESS", help="run on a running Dask cluster, e.g. tcp://host:8786")
-    p.add_argument("--jobs", type=int, default=None, help="local worker processes (default 1)")
+    p.add_argument("--jobs", type=int, default=None,
+                   help=f"local worker processes (default 1; at most {MAX_JOBS_PER_CPU} per CPU)")
+    p.add_argument("--max-points", type=int, default=MAX_POINTS, metavar="N",
+                   help=f"refuse a grid of more than N points (default {MAX_POINTS})")
     p.add_argument("--retry-failed", action="store_true", help="recompute points that failed before")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_run_args(p, suppress=True)  # --quiet, --progress, --traceback: here or before the subcommand
     p.set_defaults(func=main)
 
 
@@ -118,20 +124,22 @@ def main(args) -> int:
         raise ValueError("give at least one --grid key=lo:hi:n (or key=v1,v2,...) or --points FILE")
     import signal
 
+    from .engine import _ExecutorFactory
+    from .executors import check_executor_args
+
+    check_executor_args(args.jobs, args.dask, args.scheduler)
     previous = _sigterm_handler()
     try:
-        executor = make_executor(args.jobs, args.dask, args.scheduler)
-        try:
-            _, stats = run_sweep(args.task, grid, base=base, model=args.model, executor=executor,
-                                 options=_options(args.option), model_options=model_kw, out=args.out,
-                                 retry_failed=args.retry_failed, progress=None if args.quiet else sys.stderr)
-        except Terminated:
-            executor.kill()
-            print("deafm: terminated (SIGTERM); the points done are in the journal, rerun to resume",
-                  file=sys.stderr)
-            raise
-        finally:
-            executor.close()
+        # the executor (a Dask cluster, a process pool) is made once every check has passed
+        _, stats = run_sweep(args.task, grid, base=base, model=args.model,
+                             executor=_ExecutorFactory(lambda: make_executor(args.jobs, args.dask, args.scheduler)),
+                             options=_options(args.option), model_options=model_kw, out=args.out,
+                             retry_failed=args.retry_failed,
+                             progress=None if getattr(args, "quiet", False) else sys.stderr,
+                             max_points=args.max_points, set_keys=tuple(pset))
+    except Terminated:
+        print("deafm: terminated (SIGTERM); the points done are in the journal, rerun to resume", file=sys.stderr)
+        raise
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

@@ -14,13 +14,14 @@ how many points were computed and how many reused from an earlier run.
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 import time
 from dataclasses import dataclass
 
 from ..params import Params
 from . import dataset as _ds
-from .grid import MODEL_KEYS, make_grid
+from .grid import MAX_POINTS, MODEL_KEYS, make_grid
 from .journal import Journal, journal_dir
 from .models import check_model_keys, load_model
 from .point import run_point
@@ -68,7 +69,106 @@ def _hms(s: float) -> str:
     return f"{s // 3600:d}:{s // 60 % 60:02d}:{s % 60:02d}"
 
 
-def _prepare(task, grid, base, model, options, model_options):
+#: bytes of the assembled Dataset at most (the task's outputs at every point): beyond it a sweep is
+#: refused before anything is allocated (a task option such as k or max_points sizes the outputs)
+MAX_DATASET_BYTES = 4 << 30
+
+
+def _check_size(t, opts, g) -> None:
+    per_point = 0
+    for name, (_, shape, dtype, _) in t.outputs(opts).items():
+        per_point += math.prod(int(n) for n in shape) * (8 if dtype != "str" else 64)
+    total = per_point * g.size
+    if total > MAX_DATASET_BYTES:
+        raise ValueError(f"the sweep's results would take {total / 2**30:.3g} GiB ({g.size} points x "
+                         f"{per_point} bytes, sized by the options {opts}), more than {MAX_DATASET_BYTES >> 30} GiB: "
+                         "refused before anything is allocated; reduce the grid or the option that sizes the outputs")
+
+
+def _model_combos(g, limit=256):
+    """Assignments that cover the grid's model keys: point 0 with each model-key axis's values in
+    turn (a list of points: its distinct model-key combinations, at most ``limit``)."""
+    first = g.point(0)
+    if g.is_list:
+        out, seen = [], set()
+        for p in g.points:
+            key = tuple((k, p[k]) for k in MODEL_KEYS if k in p)
+            if key not in seen:
+                seen.add(key)
+                out.append(dict(p))
+            if len(out) >= limit:
+                break
+        return out
+    out = [first]
+    for key, values in g.axes:
+        if key in MODEL_KEYS:
+            out += [dict(first, **{key: v}) for v in values[1:limit].tolist()]
+    return out
+
+
+def _precheck(t, opts, g, job) -> None:
+    """The task's model-dependent checks (:meth:`Task.precheck`, the model's own construction
+    checks) on the models of the grid, before any point runs: refused (ValueError) when they fail
+    on every model checked -- then every point would fail the same way -- and left to the points
+    (each one a failure with its message) when only some do."""
+    from .models import build_model
+    from .tasks import static_range
+
+    if t.name == "static_curve":
+        if "Z" in g.keys:
+            zs = [p["Z"] for p in g.points] if g.is_list else dict(g.axes)["Z"].tolist()
+        else:
+            zs = [job["base"]["Z"]]
+        errors = []
+        for z in zs:
+            try:
+                static_range(z, opts)
+                return
+            except ValueError as exc:
+                errors.append(exc)
+        raise ValueError(f"checked before any point ran: {errors[0]}")
+    first_error, passed = None, False
+    for assign in _model_combos(g):
+        try:
+            pkw = {k: v for k, v in assign.items() if k not in MODEL_KEYS}
+            mkw = dict(job["model_keys"])
+            mkw.update({k: v for k, v in assign.items() if k in MODEL_KEYS})
+            params = Params(**job["base"]).replace(**pkw)
+            t.precheck(build_model(job["model"], params, **mkw), opts)
+            passed = True
+            break
+        except ValueError as exc:
+            first_error = first_error or (assign, exc)
+        except Exception:  # noqa: BLE001 - a solver failure is the point's to report, not a refusal
+            passed = True
+            break
+    if not passed and first_error is not None:
+        assign, exc = first_error
+        raise ValueError(f"checked before any point ran (at {assign}): {exc}") from None
+
+
+def _is_executor(obj) -> bool:
+    return all(callable(getattr(obj, m, None)) for m in ("submit_all", "imap", "close"))
+
+
+def _check_executor(executor) -> None:
+    if executor is None or isinstance(executor, _ExecutorFactory):
+        return
+    if not _is_executor(executor):
+        raise ValueError(f"executor must be an executor object (deafm.sweeps.SerialExecutor(), ProcessExecutor(n), "
+                         f"DaskExecutor(...)) or None (this process), got {executor!r}")
+
+
+class _ExecutorFactory:
+    """``run_sweep(executor=_ExecutorFactory(make))``: the executor made by ``make()`` once every
+    check has passed and there are points to compute (the command line: no Dask cluster is started
+    for a sweep that is refused), and closed by the sweep."""
+
+    def __init__(self, make):
+        self.make = make
+
+
+def _prepare(task, grid, base, model, options, model_options, set_keys=(), max_points=MAX_POINTS):
     t = get_task(task)
     opts = check_options(t, options)
     if base is None:
@@ -89,7 +189,7 @@ def _prepare(task, grid, base, model, options, model_options):
         from .grid import axis_values
 
         model_options[k] = axis_values(k, [v], "model option").tolist()[0]
-    g = make_grid(grid, base, fixed=tuple(model_options))
+    g = make_grid(grid, base, fixed=tuple(model_options) + tuple(set_keys), max_points=max_points)
     check_model_keys(model, [k for k in g.keys if k in MODEL_KEYS])
     job = {"task": t.name, "options": opts, "model": model, "base": dataclasses.asdict(base),
            "model_keys": model_options}
@@ -109,9 +209,9 @@ def _attrs(job, grid, cls):
     return attrs
 
 
-def sweep_identity(task, grid, base=None, model="rom", options=None, model_options=None) -> dict:
+def sweep_identity(task, grid, base=None, model="rom", options=None, model_options=None, max_points=MAX_POINTS) -> dict:
     """The identity of a sweep (what its journal's manifest holds and its records are bound to)."""
-    t, opts, g, job, cls = _prepare(task, grid, base, model, options, model_options)
+    t, opts, g, job, cls = _prepare(task, grid, base, model, options, model_options, max_points=max_points)
     return _identity(_attrs(job, g, cls))
 
 
@@ -148,10 +248,14 @@ def _check_out(out):
 
 
 def run_sweep(task, grid, base=None, model="rom", executor=None, options=None, model_options=None,
-              out=None, retry_failed=False, progress=sys.stderr):
-    """:func:`sweep` returning ``(Dataset, SweepStats)``."""
+              out=None, retry_failed=False, progress=sys.stderr, max_points=MAX_POINTS, set_keys=()):
+    """:func:`sweep` returning ``(Dataset, SweepStats)``; ``set_keys``: Params fields the caller set
+    in ``base`` on purpose (``--set``), which the grid may not sweep too."""
     out = _check_out(out)
-    t, opts, g, job, cls = _prepare(task, grid, base, model, options, model_options)
+    _check_executor(executor)
+    t, opts, g, job, cls = _prepare(task, grid, base, model, options, model_options, set_keys, max_points)
+    _check_size(t, opts, g)
+    _precheck(t, opts, g, job)
     outputs = t.outputs(opts)
     finite = t.finite(opts)
     attrs = _attrs(job, g, cls)
@@ -180,12 +284,14 @@ def _run(t, opts, g, job, outputs, finite, attrs, journal, executor, out, retry_
     prog = _Progress(progress, g.size, len(todo))
     if progress is not None and reused:
         progress.write(f"deafm sweep: {reused} of {g.size} points reused from {journal.folder}\n")
-    own = executor is None
+    own = executor is None or isinstance(executor, _ExecutorFactory)
     ex = executor
-    if own:
+    if executor is None:
         from .executors import SerialExecutor
 
         ex = SerialExecutor()
+    elif isinstance(executor, _ExecutorFactory):
+        ex = executor.make() if todo else None
     computed = failed = 0
     warm = None
     if out is not None and todo:  # the file writer's imports while the points run, not after them
@@ -203,7 +309,7 @@ def _run(t, opts, g, job, outputs, finite, attrs, journal, executor, out, retry_
                 failed += rec["status"] != "ok"
                 prog.update(rec["status"] != "ok")
     finally:
-        if own:
+        if own and ex is not None:
             ex.close()
     if warm is not None:
         warm.join()
@@ -221,7 +327,7 @@ def _run(t, opts, g, job, outputs, finite, attrs, journal, executor, out, retry_
 
 
 def sweep(task, grid, base=None, model="rom", executor=None, options=None, model_options=None, out=None,
-          retry_failed=False, progress=sys.stderr):
+          retry_failed=False, progress=sys.stderr, max_points=MAX_POINTS):
     """Run ``task`` at every point of ``grid`` and return the labelled results (``xarray.Dataset``).
 
     Parameters
@@ -237,5 +343,12 @@ def sweep(task, grid, base=None, model="rom", executor=None, options=None, model
         :class:`~deafm.sweeps.executors.ProcessExecutor` or :class:`~deafm.sweeps.executors.DaskExecutor`.
     out : netCDF file to write; its journal ``<out>.points/`` makes the sweep resumable.
     retry_failed : recompute points that failed in an earlier run (default: reuse them).
+    max_points : the largest grid accepted (default :data:`deafm.sweeps.grid.MAX_POINTS`, 100000);
+        a larger one is refused before anything runs.
+
+    Everything is checked before the first point: the options, the grid, the task's
+    model-dependent options on the grid's models (e.g. ``k`` against the ROM's ``n_modes``, the
+    CLI's sampling checks of ``simulate``), the size of the results, ``out`` and the journal.
     """
-    return run_sweep(task, grid, base, model, executor, options, model_options, out, retry_failed, progress)[0]
+    return run_sweep(task, grid, base, model, executor, options, model_options, out, retry_failed, progress,
+                     max_points)[0]

@@ -37,7 +37,17 @@ import os
 import time
 from contextlib import contextmanager
 
-__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "THREAD_VARS"]
+__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "check_executor_args",
+           "THREAD_VARS", "MAX_JOBS_PER_CPU"]
+
+#: local workers at most per CPU (``--jobs``, ``--dask local --jobs``): each worker is a process with
+#: numpy, scipy and the models imported (~100-150 MB), and beyond a few per CPU more of them only
+#: compete for the CPUs and the memory -- 10000 workers would take about a terabyte
+MAX_JOBS_PER_CPU = 8
+
+
+def max_jobs() -> int:
+    return MAX_JOBS_PER_CPU * (os.cpu_count() or 1)
 
 # the thread-count variables of OpenBLAS, OpenMP and MKL, set to 1 in the environment of spawned
 # workers, so that a BLAS loaded after start-up is single-threaded from its first call too
@@ -256,16 +266,34 @@ class ProcessExecutor(_Base):
         procs = (getattr(self._pool, "_processes", None) or {}) if self._pool is not None else {}
         return sorted(int(p) for p in procs)
 
+    #: tasks in flight per worker: enough to keep every worker busy, few enough that a sweep of
+    #: 10^5 points neither builds 10^5 futures before its first result nor holds their arguments
+    WINDOW_PER_WORKER = 4
+
     def imap(self, fn, jobs):
-        from concurrent.futures import as_completed
+        from concurrent.futures import FIRST_COMPLETED, wait
 
         pool = self._ensure_pool()
-        with _thread_env(self.pin_blas):  # the pool spawns its workers as tasks come in
-            futures = {pool.submit(fn, *args): k for k, args in enumerate(jobs)}
+        source = enumerate(jobs)
+        window = self.WINDOW_PER_WORKER * self.n_workers
+        pending = {}
+
+        def fill():
+            with _thread_env(self.pin_blas):  # the pool spawns its workers as tasks come in
+                for k, args in source:
+                    pending[pool.submit(fn, *args)] = k
+                    if len(pending) >= window:
+                        break
+
         finished = False
         try:
-            for fut in as_completed(futures):
-                yield futures[fut], fut.result()
+            fill()
+            while pending:
+                done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+                for fut in sorted(done, key=pending.get):
+                    k = pending.pop(fut)
+                    yield k, fut.result()
+                fill()
             finished = True
         finally:
             if not finished:  # Ctrl-C, an error, or the caller stopped iterating: stop the workers now
@@ -307,13 +335,19 @@ class DaskExecutor(_Base):
         self._futures = []
         if client is not None:
             self.client = client
-        elif address:
-            if not isinstance(address, str):
-                raise ValueError(f"scheduler address must be a string like tcp://host:8786, got {address!r}")
+        elif address is not None:
+            if not isinstance(address, str) or not address.strip():
+                raise ValueError(f"scheduler address must be a non-empty string like tcp://host:8786, got {address!r}")
             try:
                 self.client = distributed.Client(address, timeout="20s")
             except OSError as exc:
                 raise ValueError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
+            except (MemoryError, ValueError, TypeError, EOFError, KeyError, IndexError) as exc:
+                # a server that is not a Dask scheduler answers bytes that Dask's protocol reads as
+                # a frame length of exabytes (MemoryError) or as a garbled message
+                raise ValueError(f"{address!r} is not a Dask scheduler: the server there did not speak Dask's "
+                                 f"protocol ({type(exc).__name__}); give the address of a running "
+                                 "`dask scheduler` (tcp://host:8786)") from None
         else:
             n = n_workers or os.cpu_count() or 1
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
@@ -379,20 +413,34 @@ def _dask_worker_init(preload=()) -> None:
     pin_threads()
 
 
-def make_executor(jobs: int | None = None, dask: str | None = None, scheduler: str | None = None,
-                  serial_for_one: bool = True, preload=(MODELS,)):
-    """The executor of the command-line options: ``--scheduler ADDRESS`` (a running Dask
-    cluster), ``--dask local`` (a LocalCluster of ``jobs`` or cpu-count workers), or ``--jobs N``
-    local processes (for N = 1, the default, this process unless ``serial_for_one`` is False)."""
+def check_executor_args(jobs: int | None = None, dask: str | None = None, scheduler: str | None = None) -> None:
+    """The checks of :func:`make_executor`'s arguments alone (nothing started): ValueError naming
+    the option."""
     if scheduler is not None and dask is not None:
         raise ValueError("give either --scheduler ADDRESS or --dask local, not both")
     if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    if jobs is not None and jobs > max_jobs():
+        raise ValueError(f"--jobs {jobs}: at most {max_jobs()} local workers ({MAX_JOBS_PER_CPU} per CPU, "
+                         f"{os.cpu_count() or 1} CPUs); each is a process with numpy, scipy and the models loaded, "
+                         "and more of them only compete for the CPUs and the memory")
+    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+        raise ValueError(f"--scheduler needs the address of a running Dask scheduler (tcp://host:8786), "
+                         f"got {scheduler!r}; for a local cluster use --dask local")
+    if dask is not None and dask != "local":
+        raise ValueError(f"--dask takes 'local' (a LocalCluster), got {dask!r}; for a running cluster use --scheduler ADDRESS")
+
+
+def make_executor(jobs: int | None = None, dask: str | None = None, scheduler: str | None = None,
+                  serial_for_one: bool = True, preload=(MODELS,)):
+    """The executor of the command-line options: ``--scheduler ADDRESS`` (a running Dask
+    cluster), ``--dask local`` (a LocalCluster of ``jobs`` or cpu-count workers), or ``--jobs N``
+    local processes (for N = 1, the default, this process unless ``serial_for_one`` is False);
+    arguments checked by :func:`check_executor_args`."""
+    check_executor_args(jobs, dask, scheduler)
     if scheduler is not None:
         return DaskExecutor(address=scheduler, preload=preload)
     if dask is not None:
-        if dask != "local":
-            raise ValueError(f"--dask takes 'local' (a LocalCluster), got {dask!r}; for a running cluster use --scheduler ADDRESS")
         return DaskExecutor(n_workers=jobs, preload=preload)
     if (jobs is None or jobs == 1) and serial_for_one:
         return SerialExecutor()

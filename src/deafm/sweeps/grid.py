@@ -20,7 +20,23 @@ import numpy as np
 
 from ..params import Params
 
-__all__ = ["MODEL_KEYS", "Grid", "parse_axis", "parse_value", "make_grid", "check_key"]
+__all__ = ["MODEL_KEYS", "MAX_POINTS", "Grid", "parse_axis", "parse_value", "make_grid", "check_key"]
+
+#: points of a sweep at most unless raised (``max_points=``, ``--max-points``): beyond it a sweep is
+#: refused before anything is parsed further, allocated or run. 10^5 points of the cheapest task
+#: (frequencies, ~1 ms each) are minutes; of simulate, hours on a laptop.
+MAX_POINTS = 100_000
+
+
+def check_max_points(max_points) -> int:
+    if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) or max_points < 1:
+        raise ValueError(f"max_points (--max-points) must be an integer >= 1, got {max_points!r}")
+    return int(max_points)
+
+
+def _too_many(n, what, max_points):
+    return ValueError(f"{what} has {n:,} points, more than max_points = {max_points:,}: refused before anything "
+                      f"runs; use a coarser grid, or raise the limit (--max-points N, max_points=N) if you mean it")
 
 #: keys that configure the model rather than the physics (passed to the model's constructor)
 MODEL_KEYS = ("n_elements", "n_modes", "formulation")
@@ -87,16 +103,16 @@ def _typed(key: str, values, what: str):
     return arr
 
 
-def parse_axis(spec: str):
+def parse_axis(spec: str, max_points: int = MAX_POINTS):
     """'key=lo:hi:n' or 'key=v1,v2,...' -> (key, typed values)."""
     if not isinstance(spec, str) or "=" not in spec:
         raise ValueError(f"--grid expects key=lo:hi:n or key=v1,v2,..., got {spec!r}")
     key, body = (s.strip() for s in spec.split("=", 1))
     check_key(key)
-    return key, axis_values(key, body)
+    return key, axis_values(key, body, max_points=max_points)
 
 
-def axis_values(key: str, values, what: str = "grid"):
+def axis_values(key: str, values, what: str = "grid", max_points: int = MAX_POINTS):
     """Values of an axis from a 'lo:hi:n' / 'v1,v2' string or a sequence."""
     if isinstance(values, str):
         body = values.strip()
@@ -111,6 +127,8 @@ def axis_values(key: str, values, what: str = "grid"):
                 raise ValueError(f"{what} {key}={body!r}: n must be an integer >= 1, got {parts[2]!r}") from None
             if n < 1 or (n == 1 and lo != hi):
                 raise ValueError(f"{what} {key}={body!r}: n must be >= 2 for lo != hi (>= 1 for lo = hi), got {n}")
+            if n > max_points:
+                raise _too_many(n, f"{what} axis {key}={body!r}", max_points)
             vals = np.linspace(lo, hi, n)
             if key in _INT_KEYS:
                 if not np.all(vals == np.round(vals)):
@@ -178,16 +196,22 @@ class Grid:
         return [{"key": k, "values": v.tolist()} for k, v in self.axes]
 
 
-def make_grid(grid, base: Params, fixed=()) -> Grid:
+def make_grid(grid, base: Params, fixed=(), max_points: int = MAX_POINTS) -> Grid:
     """A :class:`Grid` from a dict {key: values or 'lo:hi:n'}, a list of ('key', values) pairs or
     'key=...' strings (outer product), or a list of dicts (a list of points). ``fixed``: keys set
-    elsewhere (``--set``), which may not be swept too."""
+    elsewhere (``--set``), which may not be swept too. More than ``max_points`` points: refused
+    (ValueError with the count) before the values are checked."""
     what = "grid"
+    max_points = check_max_points(max_points)
     if isinstance(grid, Grid):
+        if grid.size > max_points:
+            raise _too_many(grid.size, "the grid", max_points)
         return grid
     if isinstance(grid, dict):
         items = list(grid.items())
     elif isinstance(grid, (list, tuple)) and grid and all(isinstance(g, dict) for g in grid):
+        if len(grid) > max_points:
+            raise _too_many(len(grid), "the list of points", max_points)
         keys = list(grid[0])
         for k in keys:
             check_key(k, "points")
@@ -216,7 +240,7 @@ def make_grid(grid, base: Params, fixed=()) -> Grid:
         items = []
         for g in grid:
             if isinstance(g, str):
-                items.append(parse_axis(g))
+                items.append(parse_axis(g, max_points))
             elif isinstance(g, (list, tuple)) and len(g) == 2:
                 items.append(tuple(g))
             else:
@@ -233,8 +257,17 @@ def make_grid(grid, base: Params, fixed=()) -> Grid:
         if key in fixed:
             raise ValueError(f"grid key {key!r} is also set (--set {key}=...); give it in one place")
         seen.add(key)
-        arr = values if isinstance(values, np.ndarray) and values.dtype.kind in "ifUb" else axis_values(key, values, what)
-        arr = _typed(key, arr.tolist(), what)
-        _check_values(key, arr, base, what)
+        if isinstance(values, np.ndarray) and values.dtype.kind in "ifUb":
+            arr = values
+        else:
+            arr = axis_values(key, values, what, max_points=max_points)
+        if arr.size > max_points:
+            raise _too_many(arr.size, f"grid axis {key}", max_points)
         axes.append((key, arr))
+    n = math.prod(int(a.size) for _, a in axes)  # exact (Python integers): no overflow
+    if n > max_points:
+        raise _too_many(n, f"the grid ({' x '.join(str(a.size) for _, a in axes)})", max_points)
+    axes = [(key, _typed(key, arr.tolist(), what)) for key, arr in axes]
+    for key, arr in axes:
+        _check_values(key, arr, base, what)
     return Grid(axes=tuple(axes))

@@ -77,6 +77,13 @@ class Task:
     def run(self, model, opts) -> dict:
         return _RUNNERS[self.name](model, opts)
 
+    def precheck(self, model, opts) -> None:
+        """The checks of the task's options that need the model (ValueError naming the option):
+        run on the models of the sweep before any point, and by the task at every point."""
+        fun = _PRECHECKS.get(self.name)
+        if fun is not None:
+            fun(model, opts)
+
     def finite(self, opts) -> tuple:
         """The float outputs that are never NaN at an "ok" point (:data:`FINITE`): a NaN there is
         a failure of the point (:func:`deafm.sweeps.point.run_point`) and a damaged journal record."""
@@ -100,7 +107,15 @@ def _outputs_frequencies(opts):
             "omega_im": (("mode",), (k,), "f8", dict(at, long_name=at["long_name"] + ", imaginary part"))}
 
 
+def _check_frequencies(model, opts):
+    n = int(model.n_dof)
+    if opts["k"] > n:
+        raise ValueError(f"option k of task frequencies must be an integer in [1, {n}] (the degrees of freedom of "
+                         f"{type(model).__name__}: n_modes or n_elements), got {opts['k']}")
+
+
 def _run_frequencies(model, opts):
+    _check_frequencies(model, opts)
     om = np.asarray(model.frequencies(opts["k"]))
     om = np.atleast_1d(om)
     if om.shape != (opts["k"],):
@@ -144,12 +159,19 @@ def _outputs_static(opts):
             "pulloff_delta": ((), (), "f8", {"units": "m", "long_name": "gap Delta at the pull-off (a0; NaN: none)"})}
 
 
-def _run_static(model, opts):
-    Z = model.params.Z
+def static_range(Z: float, opts) -> tuple:
+    """(Z_min, Z_max) of task static_curve at separation ``Z`` (defaults: Z_max = Z, Z_min =
+    Z_max / 10); ValueError unless Z_min < Z_max."""
     z_max = Z if opts["Z_max"] is None else opts["Z_max"]
     z_min = 0.1 * z_max if opts["Z_min"] is None else opts["Z_min"]
     if not z_min < z_max:
-        raise ValueError(f"static_curve needs Z_min < Z_max, got Z_min = {z_min!r}, Z_max = {z_max!r}")
+        raise ValueError(f"task static_curve needs Z_min < Z_max, got Z_min = {z_min!r}, Z_max = {z_max!r}"
+                         + ("" if opts["Z_max"] is not None else f" (Z_max defaults to the point's Z = {Z!r})"))
+    return z_min, z_max
+
+
+def _run_static(model, opts):
+    z_min, z_max = static_range(model.params.Z, opts)
     sc = model.static_curve(np.array([z_min, z_max]))
     nan = math.nan
     fz, fd = (sc.folds[0] if sc.folds else (nan, nan))
@@ -174,7 +196,31 @@ def _outputs_simulate(opts):
             "n_out": ((), (), "i8", {"long_name": "output samples of the run"})}
 
 
+def _fixed_step(model) -> bool:
+    """The model's runs are fixed-step with the step grid as output (the FE's generalized-alpha):
+    a model built on a mesh (construction key ``n_elements``)."""
+    import inspect
+
+    return "n_elements" in inspect.signature(type(model)).parameters
+
+
+def _check_simulate(model, opts):
+    """The checks of ``rom simulate`` / ``fe simulate`` on the same run (shared, not copied:
+    :func:`deafm.cli_common.output_points`, :func:`deafm.cli_common.check_step_output`)."""
+    from ..cli_common import check_step_output, highest_frequency, output_points
+
+    if _fixed_step(model):
+        omega_max = highest_frequency(model, 1)
+        check_step_output(opts["t_end"], opts["dt"], omega_max, "option t_end", "option dt")
+    else:
+        if opts["dt"] is not None:
+            raise ValueError(f"option dt of task simulate is the fixed step of a mesh model (fe); "
+                             f"{type(model).__name__} chooses its own steps: leave dt out")
+        output_points(opts["t_end"], highest_frequency(model, int(model.n_dof)), t_name="option t_end")
+
+
 def _run_simulate(model, opts):
+    _check_simulate(model, opts)
     kw = {k: v for k, v in opts.items() if k not in ("t_end",) and v is not None}
     tr = model.simulate(opts["t_end"], **kw)
     contact = tr.event is not None and tr.event.kind == "contact"
@@ -222,6 +268,8 @@ TASKS = {
 }
 
 TASKS.update(_pt.make_tasks(Task, Option))
+
+_PRECHECKS = {"frequencies": _check_frequencies, "simulate": _check_simulate}
 
 #: names a user may try that are not sweep tasks, with the reason given to the user
 UNAVAILABLE = {
