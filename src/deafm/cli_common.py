@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from . import presets
-from .io import atomic_write_text, dump_json, to_jsonable
+from .io import atomic_write_text, dump_json, file_kind, output_kind, to_jsonable
 from .params import Params
 
 __all__ = ["Parser", "add_params_args", "add_run_args", "params_from_args", "parse_set", "read_params_file",
@@ -110,9 +110,14 @@ def output_file(what: str = "output", suffixes=None):
             raise argparse.ArgumentTypeError(f"{value!r} is a folder; give a file name for the {what}")
         if suffixes is not None and path.suffix.lower() not in suffixes:
             raise argparse.ArgumentTypeError(f"{value!r}: the {what} must end in {', '.join(suffixes)}")
+        try:
+            kind = output_kind(path)  # a device or FIFO is written in place, a socket refused (deafm.io)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{exc} for the {what}") from None
         if path.exists() and not os.access(path, os.W_OK):
             raise argparse.ArgumentTypeError(f"{value!r} exists and is not writable")
-        _writable_target(path, what)
+        if kind == "atomic":
+            _writable_target(path, what)
         return path
 
     return check
@@ -336,7 +341,10 @@ def emit(args, payload: dict, text: str, table: dict | None = None, params: Para
         if table is None:
             table = {k: [v] for k, v in payload.items()
                      if isinstance(v, (int, float, bool, str, np.number, np.bool_)) or v is None}
-        atomic_write_text(path, _csv_text(table, params))
+        try:
+            atomic_write_text(path, _csv_text(table, params))
+        except ValueError as exc:  # a FIFO nobody reads (deafm.io): name the option
+            raise ValueError(f"--csv: {exc}") from None
 
 
 # -- sampling of simulated signals (docs: signals.check_sampling) ---------------------------------

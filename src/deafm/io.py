@@ -1,21 +1,91 @@
-"""Atomic file output and JSON conversion of numpy values."""
+"""Atomic file output and JSON conversion of numpy values.
+
+Where output goes (:func:`atomic_write_bytes`, used for every file deafm writes):
+
+* a new path or an existing **regular file** (or a symlink to one: the link is replaced, never
+  followed into another folder): written to a temporary file in the same folder, flushed, then
+  renamed onto the path -- a reader sees the old file or the new one, never half of one;
+* an existing **character device** (``/dev/null``, ``/dev/stdout`` on a terminal, a symlink to
+  one) or **FIFO** (``/dev/stdout`` piped into another command, a named pipe): written to
+  directly, in place -- a rename would replace the device node or the pipe by a regular file.
+  A FIFO is opened without blocking: one that no process reads is refused at once (ValueError)
+  instead of waiting for a reader forever;
+* anything else that exists (a folder, a socket, a block device): refused with a ValueError
+  naming the path and what it is; nothing is written.
+
+:func:`output_kind` tells which of the three a path is, for the command line's parse-time checks.
+"""
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
+import stat
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "to_jsonable", "dump_json", "csv_text"]
+__all__ = ["atomic_write_bytes", "atomic_write_text", "to_jsonable", "dump_json", "csv_text", "output_kind",
+           "file_kind"]
+
+
+def file_kind(mode: int) -> str:
+    """What an ``st_mode`` is, in words: "regular file", "folder", "FIFO (named pipe)", ..."""
+    for test, name in ((stat.S_ISREG, "regular file"), (stat.S_ISDIR, "folder"), (stat.S_ISCHR, "character device"),
+                       (stat.S_ISBLK, "block device"), (stat.S_ISFIFO, "FIFO (named pipe)"),
+                       (stat.S_ISSOCK, "socket")):
+        if test(mode):
+            return name
+    return "special file"
+
+
+def output_kind(path) -> str:
+    """How :func:`atomic_write_bytes` treats ``path`` (module docstring): "atomic" (new or a regular
+    file), "direct" (a character device or a FIFO: written in place); ValueError for anything else."""
+    try:
+        st = os.stat(path)  # follows symlinks: a link to /dev/null is a character device
+    except FileNotFoundError:
+        return "atomic"
+    except OSError:
+        return "atomic"  # e.g. a dangling link or a missing folder: the rename path reports it
+    if stat.S_ISREG(st.st_mode):
+        return "atomic"
+    if stat.S_ISCHR(st.st_mode) or stat.S_ISFIFO(st.st_mode):
+        return "direct"
+    raise ValueError(f"{str(path)!r} is a {file_kind(st.st_mode)}, not a regular file: output is written to a "
+                     "new or regular file (atomically) or to a character device or FIFO such as /dev/null; "
+                     "give a file path")
+
+
+def _write_direct(path, data: bytes) -> Path:
+    """``data`` written in place to a character device or FIFO (never created, never renamed)."""
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_NONBLOCK | os.O_NOCTTY)
+    except OSError as exc:
+        if exc.errno == errno.ENXIO:  # a FIFO without a reader
+            raise ValueError(f"{str(path)!r} is a FIFO (named pipe) and no process reads it: nothing was "
+                             "written; start its reader first, or give a file path") from None
+        raise
+    try:
+        os.set_blocking(fd, True)  # the reader is there: wait for it as a pipe does
+        view = memoryview(data)
+        while view:
+            n = os.write(fd, view)
+            view = view[n:]
+    finally:
+        os.close(fd)
+    return Path(path)
 
 
 def atomic_write_bytes(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename."""
+    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename; to a
+    character device or FIFO directly; anything else refused (module docstring)."""
     path = Path(path)
+    if output_kind(path) == "direct":
+        return _write_direct(path, data)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
