@@ -25,6 +25,7 @@ import json
 import math
 import os
 import re
+import stat
 import sys
 from pathlib import Path
 
@@ -35,7 +36,7 @@ from .io import atomic_write_text, dump_json, file_kind, output_kind, to_jsonabl
 from .params import Params
 
 __all__ = ["Parser", "add_params_args", "add_run_args", "params_from_args", "parse_set", "read_params_file",
-           "emit", "highest_frequency", "output_points", "output_file", "output_dir", "input_file", "fmt", "positive_int", "PLOT_SUFFIXES"]
+           "read_regular_file", "MAX_PARAMS_BYTES", "emit", "highest_frequency", "output_points", "output_file", "output_dir", "input_file", "fmt", "positive_int", "PLOT_SUFFIXES"]
 
 #: Figure formats of :func:`deafm.plots.save_figure`.
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -149,11 +150,51 @@ def input_file(what: str = "input file"):
             raise argparse.ArgumentTypeError(f"{value!r}: no such file (the {what})")
         if path.is_dir():
             raise argparse.ArgumentTypeError(f"{value!r} is a folder; the {what} must be a file")
+        kind = file_kind(path.stat().st_mode)  # follows symlinks; never opens (a FIFO would block)
+        if kind != "regular file":
+            raise argparse.ArgumentTypeError(f"{value!r} is a {kind}, not a regular file (the {what})")
         if not os.access(path, os.R_OK):
             raise argparse.ArgumentTypeError(f"{value!r}: the {what} is not readable")
         return path
 
     return check
+
+
+#: Largest parameter file read (bytes): a Params table is well under a kilobyte, the --json output
+#: of a long run (which is accepted, it replays the run) a few megabytes at most.
+MAX_PARAMS_BYTES = 64 << 20
+
+
+def read_regular_file(path, source: str, limit: int | None = None) -> bytes:
+    """The bytes of the regular file ``path`` (at most ``limit``); ValueError starting with
+    ``source`` for a FIFO, a device, a folder (refused before reading: opened without blocking,
+    then checked) or a larger file (default :data:`MAX_PARAMS_BYTES`)."""
+    limit = MAX_PARAMS_BYTES if limit is None else int(limit)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY)
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot be read ({exc.strerror})") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError(f"{source}: is a {file_kind(st.st_mode)}, not a regular file")
+        if st.st_size > limit:
+            raise ValueError(f"{source}: the file is larger than {limit} bytes ({st.st_size})")
+        os.set_blocking(fd, True)
+        chunks, total = [], 0
+        while True:
+            b = os.read(fd, 1 << 20)
+            if not b:
+                break
+            total += len(b)
+            if total > limit:  # grew while read
+                raise ValueError(f"{source}: the file is larger than {limit} bytes")
+            chunks.append(b)
+        return b"".join(chunks)
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot be read ({exc.strerror})") from None
+    finally:
+        os.close(fd)
 
 
 def positive_int(value: str) -> int:
@@ -245,19 +286,19 @@ def read_params_file(path) -> dict:
     path = Path(path)
     source = f"--params {str(path)!r}"
     suffix = path.suffix.lower()
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise ValueError(f"{source}: cannot be read ({exc.strerror})") from None
+    if suffix not in (".toml", ".json"):  # before opening anything
+        raise ValueError(f"{source}: the parameter file must end in .toml or .json")
+    raw = read_regular_file(path, source)
     try:
         if suffix == ".toml":
             import tomllib
 
             data = tomllib.loads(raw.decode("utf-8"))
-        elif suffix == ".json":
-            data = json.loads(raw.decode("utf-8"))
         else:
-            raise ValueError(f"{source}: the parameter file must end in .toml or .json")
+            data = json.loads(raw.decode("utf-8"))
+    except RecursionError:
+        raise ValueError(f"{source}: not a parameter table: its values are nested too deeply to be read "
+                         f"(deeper than Python's recursion limit, {sys.getrecursionlimit()})") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{source}: not valid {suffix[1:].upper()}: {exc}") from None
     except Exception as exc:  # tomllib.TOMLDecodeError

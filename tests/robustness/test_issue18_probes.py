@@ -152,11 +152,12 @@ def test_params_nested_too_deeply_is_a_usage_error_naming_the_file(tmp_path, cap
     assert "solver failure" not in err and "RecursionError" not in err
 
 
-def test_params_file_larger_than_the_limit_is_refused(tmp_path, capsys):
-    from deafm.cli_common import MAX_PARAMS_BYTES
+def test_params_file_larger_than_the_limit_is_refused(tmp_path, capsys, monkeypatch):
+    from deafm import cli_common
 
+    monkeypatch.setattr(cli_common, "MAX_PARAMS_BYTES", 1000)  # 64 MiB by default
     path = tmp_path / "big.json"
-    path.write_text('{"phi_dc": 50.0' + " " * MAX_PARAMS_BYTES + "}")
+    path.write_text('{"phi_dc": 50.0' + " " * 1000 + "}")
     assert main(["rom", "coefficients", "--params", str(path)]) == 2
     msg = _error_line(capsys.readouterr().err)
     assert "--params" in msg and "larger than" in msg, msg
