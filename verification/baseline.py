@@ -13,6 +13,11 @@ Baselines of schema ``deafm-verify/1`` (before checks had a ``basis``) are read 
 comparison uses value, reference, kind, tolerance and passed only. Each row carries the current
 check's basis, and ``basis_changed`` lists the checks whose basis differs from a baseline that
 has one (a reclassification, reported, not a failure). Another schema is refused.
+
+Values are checked on reading: a check's value is a finite number, true/false, null or one of the
+strings 'nan', 'inf', '-inf' (how deafm writes a non-finite value); JSON NaN / Infinity tokens and
+other strings are refused, and so is a baseline with no finite value in the cases to run -- it
+would compare nothing and pass. A drift that is NaN (a value turned non-finite) is flagged.
 """
 
 from __future__ import annotations
@@ -27,14 +32,34 @@ __all__ = ["SCHEMAS", "load_baseline", "compare", "structure_problem"]
 SCHEMAS = ("deafm-verify/1", "deafm-verify/2")
 
 
-def load_baseline(path) -> dict:
+#: Strings a check value may be in a results.json: deafm.io writes non-finite floats so.
+NON_FINITE = ("nan", "inf", "-inf")
+
+
+def _no_constant(token):
+    raise ValueError(f"a JSON {token} token: not a finite number (deafm verify writes non-finite values "
+                     f"as the strings {', '.join(map(repr, NON_FINITE))})")
+
+
+def load_baseline(path, ids=None) -> dict:
+    """The baseline document, checked: schema, structure (:func:`structure_problem`, values
+    included), and at least one check with a finite numeric value to compare -- in the cases
+    ``ids`` when given (the cases about to run), so a baseline that would compare nothing is
+    refused before the run instead of passing with "0 checks compared"."""
+    from deafm.cli_common import read_regular_file
+
     path = Path(path)
+    if not path.exists():
+        raise ValueError(f"--baseline: file {str(path)!r} does not exist")
+    raw = read_regular_file(path, f"--baseline {str(path)!r}")
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ValueError(f"--baseline: file {str(path)!r} does not exist") from None
-    except json.JSONDecodeError as exc:
+        data = json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
+    except RecursionError:
+        raise ValueError(f"--baseline: {str(path)!r} is nested too deeply to be a results.json") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"--baseline: {str(path)!r} is not JSON ({exc})") from None
+    except ValueError as exc:  # _no_constant
+        raise ValueError(f"--baseline: {str(path)!r} holds {exc}") from None
     if not isinstance(data, dict) or "cases" not in data:
         raise ValueError(f"--baseline: {str(path)!r} is not a deafm verify results.json (no 'cases')")
     schema = data.get("schema")
@@ -43,7 +68,17 @@ def load_baseline(path) -> dict:
     problem = structure_problem(data)
     if problem:
         raise ValueError(f"--baseline: {str(path)!r} has schema {schema!r} but not its structure: {problem}")
+    wanted = None if ids is None else set(ids)
+    usable = [k for k, c in _checks(data).items() if (wanted is None or k[0] in wanted) and _finite_number(c.get("value"))]
+    if not usable:
+        where = "" if wanted is None else f" of the cases run ({', '.join(sorted(wanted))})"
+        raise ValueError(f"--baseline: {str(path)!r} has no check with a finite value{where}: it would compare "
+                         "nothing; give the results.json of a run of these cases")
     return data
+
+
+def _finite_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def structure_problem(data) -> str | None:
@@ -72,6 +107,15 @@ def structure_problem(data) -> str | None:
                 return f"{w}.passed must be true or false, got {c['passed']!r}"
             if c.get("basis") is not None and not isinstance(c["basis"], str):
                 return f"{w}.basis must be a string or null, got {c['basis']!r}"
+            v = c.get("value")
+            if not (v is None or isinstance(v, bool) or _finite_number(v) or v in NON_FINITE):
+                return (f"{w}.value must be a number, true/false, null or one of {NON_FINITE} (a non-finite "
+                        f"value), got {v!r}")
+            tol = c.get("tolerance")
+            if tol is not None and not (_finite_number(tol) and tol >= 0):
+                return f"{w}.tolerance must be a finite number >= 0 or null, got {tol!r}"
+            if "kind" in c and not isinstance(c["kind"], str):
+                return f"{w}.kind must be a string, got {c['kind']!r}"
         if "status" in case and not isinstance(case["status"], str):
             return f"{where}.status must be a string, got {case['status']!r}"
     return None
@@ -103,7 +147,7 @@ def compare(current: dict, baseline: dict) -> dict:
             allowed = c["tolerance"]
         else:
             allowed = math.inf
-        bad = drift > allowed or (b.get("passed") and not c.get("passed"))
+        bad = not drift <= allowed or (b.get("passed") and not c.get("passed"))  # a NaN drift is one
         row = {"case": key[0], "check": key[1], "basis": c.get("basis"), "value": v, "baseline": vb, "drift": drift,
                "allowed": allowed if math.isfinite(allowed) else None, "flagged": bool(bad)}
         rows.append(row)

@@ -65,7 +65,7 @@ def main(args) -> int:
     ids = case_ids() if not args.only else list(dict.fromkeys(args.only))
     for cid in ids:
         load_case(cid)  # ValueError naming the unknown id and the known ones
-    base = bl.load_baseline(args.baseline) if args.baseline else None  # schema and structure, now
+    base = bl.load_baseline(args.baseline, ids) if args.baseline else None  # schema, structure, values, now
     out = Path(args.out)
     dask, scheduler = getattr(args, "dask", None), getattr(args, "scheduler", None)
     executor = None
