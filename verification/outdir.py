@@ -2,9 +2,12 @@
 
 A run never writes into the real folder ``DIR`` while it runs. It
 
-1. takes the lock ``DIR/../.DIR.lock`` (created exclusively, holding the pid): a second run into
-   the same folder is refused while the first is alive; a lock whose pid is gone (a killed run)
-   is stale and taken over, with that run's staging folder removed;
+1. takes the lock ``DIR/../.DIR.lock``: an exclusive ``flock`` on that file (which holds the pid),
+   kept for the whole run and released by the kernel when the run ends, however it ends. A second
+   run into the same folder is refused at once while the first holds it (never waits), naming the
+   first's pid; a lock file nobody holds a lock on (a killed run's, or one copied from elsewhere,
+   whatever pid it names -- pid 1 included) is stale and taken over, with that run's staging
+   folder removed;
 2. builds the whole report (figures, results.json, index.html) in the sibling staging folder
    ``DIR/../.DIR.staging-<pid>`` -- the workers write their figures there;
 3. at the end swaps it in: ``DIR`` -> ``.DIR.old-<pid>``, staging -> ``DIR`` (two renames with
@@ -18,6 +21,7 @@ is refused before anything runs, so no file that is not ours is ever removed.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import shutil
@@ -29,14 +33,12 @@ __all__ = ["OutputFolder"]
 _OURS = {"index.html", "results.json"}
 
 
-def _alive(pid: int) -> bool:
+def _read_pid(fd: int) -> int:
+    """The pid written in the lock file (0 when none can be read)."""
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # exists, another user's
-        return True
-    return True
+        return int(os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "0")
+    except (OSError, ValueError):
+        return 0
 
 
 def _is_report(folder: Path) -> bool:
@@ -74,35 +76,55 @@ class OutputFolder:
         self._old = self.parent / f".{name}.old-{self.pid}"
         self._name = name
         self._locked = False
+        self._fd = -1
         self.committed = False
 
     # -- lock -------------------------------------------------------------------------------
     def _acquire(self) -> None:
+        """Take the lock: an exclusive ``flock`` on the lock file, held by the open descriptor for
+        the whole run (the kernel releases it when the holder exits, even by SIGKILL). Never waits:
+        a lock held by a live run is refused at once, naming the pid written in the file; a file
+        with no lock on it (its run was killed, or it was copied from elsewhere -- whatever pid it
+        names) is stale and taken over, with that run's staging folder removed."""
         self.parent.mkdir(parents=True, exist_ok=True)
-        for _ in range(3):
+        for _ in range(5):
+            fd = os.open(self.lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
             try:
-                fd = os.open(self.lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
-            except FileExistsError:
-                try:
-                    other = int(self.lock.read_text().strip() or "0")
-                except (OSError, ValueError):
-                    other = 0
-                if other > 0 and other != self.pid and _alive(other):
-                    raise ValueError(f"--out {str(self.out)!r}: another deafm verify (pid {other}) is writing "
-                                     f"this folder (lock {self.lock}); wait for it to end") from None
-                # stale: its run was killed; remove its lock and staging folder and retry
-                shutil.rmtree(self.parent / f".{self._name}.staging-{other}", ignore_errors=True)
-                self.lock.unlink(missing_ok=True)
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                other = _read_pid(fd)
+                os.close(fd)
+                who = f"pid {other}" if other else "a process"
+                raise ValueError(f"--out {str(self.out)!r}: another deafm verify ({who}) is writing this folder "
+                                 f"(it holds the lock {self.lock}); wait for it to end, or give another "
+                                 "--out") from None
+            except BaseException:
+                os.close(fd)
+                raise
+            # the lock is ours, unless the file was removed (by its previous holder's release) between
+            # our open and our flock: then retry on the file now at the path
+            try:
+                same = os.stat(self.lock, follow_symlinks=False).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if not same:
+                os.close(fd)
                 continue
-            with os.fdopen(fd, "w") as fh:
-                fh.write(f"{self.pid}\n")
+            other = _read_pid(fd)
+            if other and other != self.pid:  # a stale lock: its run was killed
+                shutil.rmtree(self.parent / f".{self._name}.staging-{other}", ignore_errors=True)
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{self.pid}\n".encode(), 0)
+            self._fd = fd
             self._locked = True
             return
-        raise ValueError(f"--out {str(self.out)!r}: could not take the lock {self.lock}")
+        raise ValueError(f"--out {str(self.out)!r}: could not take the lock {self.lock} (it was replaced "
+                         "repeatedly while being taken)")
 
     def _release(self) -> None:
         if self._locked:
-            self.lock.unlink(missing_ok=True)
+            self.lock.unlink(missing_ok=True)  # first: a run that opened it before retries (inode check)
+            os.close(self._fd)
             self._locked = False
 
     # -- staging and swap ---------------------------------------------------------------------

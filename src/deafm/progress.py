@@ -4,7 +4,9 @@
 optional ``progress=`` callable, called as ``progress(fraction)`` with ``fraction`` in [0, 1] (time
 reached / t_end, steps taken / max_steps, ...). :class:`Progress` is such a callable: it stays
 silent for the first ``delay`` seconds (runs shorter than about 2 s print nothing), then rewrites
-one line ``label: 42% (12.3 s)`` at most every ``interval`` seconds. A call costs one clock read
+one line ``label: 42% (12.3 s)`` at most every ``interval`` seconds, and ends it with ``label: done``
+or, when the run was interrupted or failed, ``label: stopped at 42.0%`` (before the caller's
+"interrupted" or error line). A call costs one clock read
 and a comparison (measured in tests/benchmarks/test_progress_overhead.py), so the models can call
 it from their hot loops; ``progress=None`` costs nothing at all.
 
@@ -39,7 +41,7 @@ class Progress:
         self.t0 = clock()
         self._next = self.t0 + self.delay
         self.shown = False
-        self.fraction = 0.0
+        self.fraction = None  # the last fraction shown (None: a count, or nothing shown)
 
     def __call__(self, fraction, detail: str | None = None) -> None:
         now = self.clock()
@@ -56,18 +58,25 @@ class Progress:
         self.stream.write(f"\r{self.label}: {status} ({now - self.t0:.1f} s)\x1b[K")
         self.stream.flush()
 
-    def close(self) -> None:
-        """End the status line (only if one was written)."""
+    def close(self, stopped: bool = False) -> None:
+        """End the status line (only if one was written): ``label: done (t s)``, or with
+        ``stopped`` (the run was interrupted or failed) ``label: stopped at 42.0% (t s)`` -- never
+        "done" for a run that did not finish."""
         if self.shown:
-            self.stream.write(f"\r{self.label}: done ({self.clock() - self.t0:.1f} s)\n")
+            if stopped:
+                at = f" at {100.0 * self.fraction:.1f}%" if self.fraction is not None else ""
+                status = f"stopped{at}"
+            else:
+                status = "done"
+            self.stream.write(f"\r{self.label}: {status} ({self.clock() - self.t0:.1f} s)\n")
             self.stream.flush()
             self.shown = False
 
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
-        self.close()
+    def __exit__(self, exc_type, *exc):
+        self.close(stopped=exc_type is not None)
         return False
 
 
@@ -107,6 +116,9 @@ def run_progress(args, label: str, stream=None):
     with active(prog):
         try:
             yield prog
-        finally:
+        except BaseException:  # Ctrl-C or an error: the line says "stopped", the caller says why
             if prog is not None:
-                prog.close()
+                prog.close(stopped=True)
+            raise
+        if prog is not None:
+            prog.close()

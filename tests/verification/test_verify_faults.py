@@ -58,9 +58,13 @@ def test_baseline_with_the_wrong_structure_is_refused_before_the_run(tmp_path, c
 def test_a_live_lock_refuses_a_second_run_and_a_stale_one_is_taken_over(tmp_path, capsys):
     out = tmp_path / "rep"
     lock = tmp_path / ".rep.lock"
-    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    # a live run holds an flock on the lock file (verification.outdir) and has written its pid there
+    hold = ("import fcntl, os, sys, time; fd = os.open(sys.argv[1], os.O_RDWR | os.O_CREAT, 0o644); "
+            "fcntl.flock(fd, fcntl.LOCK_EX); os.write(fd, b'%d\\n' % os.getpid()); print('held', flush=True); "
+            "time.sleep(60)")
+    holder = subprocess.Popen([sys.executable, "-c", hold, str(lock)], stdout=subprocess.PIPE, text=True)
     try:
-        lock.write_text(f"{holder.pid}\n")
+        assert holder.stdout.readline().strip() == "held"
         assert main(["verify", "--only", "sec5-coefficients", "--out", str(out)]) == 2
         assert f"another deafm verify (pid {holder.pid})" in capsys.readouterr().err
         assert not out.exists() and lock.read_text() == f"{holder.pid}\n"
