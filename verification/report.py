@@ -29,7 +29,10 @@ SCHEMA = "deafm-verify/2"  # 2: every check has a basis; summary counts per basi
 #: What each basis of a check means, for the page.
 BASIS_TEXT = {
     "independent": "the reference does not come from the code under test: a closed form, a printed value, "
-                   "a separate implementation, a manufactured solution",
+                   "a separate implementation, a manufactured solution. The rule: the reference would not move "
+                   "if any single function in src/ were wrong (a reference fed the code's own coefficients, force "
+                   "law or modal stiffness is cross-model at best); such references are written in "
+                   "verification/references.py from the paper's equations and the Params fields alone",
     "cross-model": "one model or solver against another (ROM vs FE, shooting vs multiple scales, BDF vs the "
                    "cubic model): an error both share goes unseen",
     "consistency": "a sanity property, a trend, a property of the code's own output: it can fail, but it "
