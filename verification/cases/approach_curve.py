@@ -149,11 +149,12 @@ def run(ctx):
         amp = (at(r2, b0, r2.amplitude), at(fe, f0, fe.amplitude))
         ph = (at(r2, b0, r2.phase), at(fe, f0, fe.phase))
         err = max(abs(amp[0] / amp[1] - 1), abs(ph[0] - ph[1]) / 90.0)
-        res.add(close("ROM (2 modes) vs FE: amplitude and phase at Z = 2.5 nm", err, 0.0, atol=2e-2,
+        res.add(close("ROM (2 modes) vs FE: amplitude and phase at Z = 2.5 nm", err, 0.0, atol=6e-3,
                       basis="cross-model", source=f"FE, {N_FE} elements, branch points interpolated to Z",
                       note=f"amplitude {amp[0] * 1e9:.4f} vs {amp[1] * 1e9:.4f} nm, phase {ph[0]:.3f} vs {ph[1]:.3f} "
                            "deg (the larger of the relative amplitude and phase/90 differences; the amplitude "
-                           "falls steeply here, so the ~4e-4 fold offset moves it by about 1e-2)"))
+                           "falls steeply here, so the ~4e-4 fold offset moves it; measured 2.0e-3, bound 6e-3, was "
+                           "2e-2)"))
         with ctx.timer("ROM vdw approach ramp (BDF)"):
             z_c, relax = _ramp(ROM, p.replace(force_law="vdw"), v)
         res.add(within("ROM vdw: a slow approach ramp reaches contact just past the continued fold", z_c,

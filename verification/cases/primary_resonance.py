@@ -182,22 +182,24 @@ def _frc(ctx, res, ROM, BeamFE, form, ax, branches):
                              + ", ".join(f"{o - om0:+.5f}" for o, _ in fr) + "); 0.02 bounds the 4-mode truncation "
                              "(the 2-mode ROM is off by ~0.05 half-width, the 1-mode by 0.2-0.4)"))
         pf, pr = info["FE"]["folds"][-1][1], info["ROM 4"]["folds"][-1][1]
-        res.add(close(f"FE vs ROM (4 modes): peak amplitude, {form}", pr, pf, rtol=5e-4, basis="cross-model",
+        res.add(close(f"FE vs ROM (4 modes): peak amplitude, {form}", pr, pf, rtol=2e-4, basis="cross-model",
                       units="m", source=f"FE ({N_FE} elements) frequency response: the amplitude at the upper fold",
                       note="the top of the bent peak is taken at the upper fold, which the tracer locates exactly "
                            "(the largest sampled amplitude is within ~1e-3 of it, a sampling error); the peak is set "
                            "by damping and drive (~ y_base T(omega0)), which the 4-mode truncation changes at the "
-                           "level of the linear transmissibility error (4.5e-5 paper, 1.0e-4 variational)"))
+                           "level of the linear transmissibility error (4.5e-5 paper, 1.0e-4 variational); measured "
+                           "4.6e-5 (paper), 5.4e-5 (variational), bound 2e-4 (was 5e-4)"))
         Om_fe, A_fe = info["FE"]["folds"][-1]
         with ctx.timer("FE backbone"):
             w_bb = float(BeamFE(p, N_FE, form).backbone(np.array([A_fe]), harmonics=H)[0])
         res.add(at_most(f"FE upper fold vs FE backbone at its amplitude (within a half-width), {form}",
-                        abs(Om_fe - w_bb) / (c / 2), 1.0, basis="cross-model",
+                        abs(Om_fe - w_bb) / (c / 2), 0.2, basis="cross-model",
                         source="FE backbone (free undamped orbits, BeamFE.backbone) at the FE upper fold amplitude",
                         note=f"Omega_fold - omega_bb = {Om_fe - w_bb:+.3e} against the lean "
                              f"{Om_fe - om0:+.4f} (first-order multiple scales puts the peak on the backbone and the "
                              "upper fold next to it; the offset falls as c^2, see the drive -> 0 series); the lean is ~10 "
-                             "half-widths, so a curve not bending along the backbone fails this"))
+                             "half-widths, so a curve not bending along the backbone fails this; measured 0.055 "
+                             "(paper), 0.041 (variational) half-widths, bound 0.2 (was 1.0)"))
         info["FE"]["backbone"] = w_bb
     rows = []
     for k, v in info.items():
