@@ -86,13 +86,13 @@ def run(ctx):
         with ctx.timer("first-order formula (references)"):
             ref_hz = fm_first_order_shift_hz(p, Z[far], a)[0]
         e = float(np.max(np.abs(ref_hz / rf.delta_f_hz[far, j] - 1)))
-        bound = 2.5e-5 * (a / 1e-9) ** 2
+        bound = 2e-5 * (a / 1e-9) ** 2
         res.add(at_most(f"FE vs the first-order formula at Z >= 40 nm, {n}", e, bound, basis="independent",
                         source="first-order formula -eta3 / (k1 (g0^2 - A^2)^(3/2)) with the exact beam's k1, "
                                "omega1 and static q0 from the Params fields (verification.references, derivation 6)",
                         note="largest |first order / computed - 1|; the floor that does not fall with the gap is "
                              "the beam's own nonlinearity at amplitude A, ~6e-6 (A / nm)^2 (measured 1.5e-4 at 5 nm, "
-                             "5.4e-4 at 10 nm, quick); bound 2.5e-5 (A / nm)^2, about 4x that (was 2e-3 at both)"))
+                             "5.4e-4 at 10 nm, quick and full); bound 2e-5 (A / nm)^2, 3.4-3.7x that: 5e-4 and 2e-3 (was 2e-3 at both)"))
         d = float(np.max(np.abs(r4.delta_f_hz[:, j] / rf.delta_f_hz[:, j] - 1)))
         res.add(at_most(f"ROM (4 modes) vs FE: Delta f over Z = 12..{Z.max() * 1e9:.0f} nm, {n}", d, 1e-3,
                         basis="cross-model", source=f"FE, {n_el} elements, H = 5",
