@@ -59,16 +59,17 @@ def compute(ctx, rom, fe, amps, p):
     return out
 
 
-def add_checks(res, omega0, data):
+def add_checks(res, omega0, data, quick=True):
     for d in data:
         a0, w_ex = d["a0"], d["exact"]
         shift = abs(d["full"] / omega0 - 1)
         res.add(
-            close(f"cubic-model run vs exact period, a0 = {a0:g}", d["cubic"], w_ex, rtol=1e-8, basis="independent",
+            close(f"cubic-model run vs exact period, a0 = {a0:g}", d["cubic"], w_ex, rtol=1e-8 if quick else 3e-10,
+                  basis="independent",
                   source="exact period of Eq. 37 by quadrature with own omega0, alpha_q, alpha_c "
                          "(references.single_mode_coefficients)",
-                  note="BDF at rtol 1e-9..1e-11 and O(h^4) crossing interpolation: measured 8e-10..1.8e-9 "
-                       "(quick); 1e-8 is 5x that (was 1e-7)"),
+                  note="BDF at rtol 1e-9 (quick) / 1e-11 (full) and O(h^4) crossing interpolation: measured "
+                       "8e-10..1.8e-9 (quick), 6.5e-12..6.3e-11 (full); 1e-8 / 3e-10 are ~5x that (was 1e-7)"),
             at_most(f"Eq. 39 error / frequency shift, a0 = {a0:g}", abs(d["eq39"] - w_ex) / abs(omega0 - w_ex),
                     abs(omega0 - w_ex) / omega0, basis="independent",
                     source="ROM.backbone (Eq. 39) against the exact period of Eq. 37 by quadrature (own "
@@ -116,7 +117,7 @@ def run(ctx):
     co = rom.coefficients
     fe = ctx.fe_class()(p, n_elements=8 if ctx.quick else 16)
     data = compute(ctx, rom, fe, _amps(ctx.quick), p)
-    add_checks(res, single_mode_coefficients(p)["omega0"], data)
+    add_checks(res, single_mode_coefficients(p)["omega0"], data, ctx.quick)
     res.tables.append({"title": "Frequency vs amplitude (nondimensional)",
                        "columns": ["a0", "Eq. 39 (ROM.backbone)", "exact Eq. 37", "ROM cubic run", "ROM full run",
                                    "FE run"],
