@@ -98,9 +98,10 @@ def run(ctx):
     e_tip = np.abs(tip_rom / tip_fe[-1] - 1)
     s_om = -gci.slope(np.array(modes[1:], float), e_om[1:])
     # ROM truncation error measured against the converged FE
-    res.add(within("ROM omega1: observed order in n_modes against the finest FE", s_om, 2.5, 5.0,
+    res.add(within("ROM omega1: observed order in n_modes against the finest FE", s_om, 3.3, 3.8,
                    basis="cross-model", source="finest FE mesh as reference; algebraic decay of the modal truncation error",
-                   note=f"log-log slope over n_modes = {modes[1]}..{modes[-1]}; measured ~3.5 (quick)"))
+                   note=f"log-log slope over n_modes = {modes[1]}..{modes[-1]}; measured 3.52 (quick), 3.56 "
+                        f"(full): a window of +-0.25 about them (was 2.5-5)"))
     res.add(close(f"ROM omega1 at n_modes = {modes[-1]} vs FE at n = {meshes[-1]}", om_rom[-1], om_fe[-1],
                   rtol=1e-5, basis="cross-model", source="the FE of the same PDE (Eq. 19-20), h-converged to ~1e-7",
                   note="measured 1.5e-6 at 5 modes"),

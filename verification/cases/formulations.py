@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import measure
-from ..checks import at_most, close, holds
+from ..checks import close, holds, within
 from ..references import beam_frequencies, static_tip_deflection, trapezoidal_frequency
 from ._common import finish, kappa, linear_loads, paper, sci
 
@@ -54,12 +54,19 @@ def compute(ctx, p, form):
     return d
 
 
+# measured one-mode truncation errors of the static tip (3.0236e-2, 4.8673e-2) +- 3 %
+_TRUNCATION_WINDOW = {"paper": (0.0293, 0.0312), "variational": (0.0472, 0.0501)}
+
+
 def add_checks(res, d):
     form = d["form"]
     res.add(
-        at_most(f"ROM static tip at 100 V, rel. error ({form})", abs(d["tip_rom"] / d["tip_ref"] - 1), 0.06,
-                basis="independent", source="exact linear static solution with the linearised tip load (references)",
-                note="single-mode truncation of a point-load response: measured 3% (paper), 4.9% (variational)"),
+        within(f"ROM static tip at 100 V, rel. error ({form})", abs(d["tip_rom"] / d["tip_ref"] - 1),
+               *_TRUNCATION_WINDOW[form],
+               basis="independent", source="exact linear static solution with the linearised tip load (references)",
+               note="the one-mode truncation error of a point-load response, a fixed number of the model (measured "
+                    "3.0236e-2 paper, 4.8673e-2 variational, the same in both variants): a window of +-3 % of it "
+                    "(was a bound of 6 %, loose enough to hide a 3 % change of the ROM's static tip)"),
         close(f"FE static tip at 100 V ({form})", d["tip_fe"], d["tip_ref"], rtol=1e-7, units="m",
               basis="independent", source="exact linear static solution (references)",
               note="O(h^4) discretisation of the axially loaded beam (measured 2e-9 at 16 el.) and the "
