@@ -90,9 +90,8 @@ def tip_force(p, D, k: int = 0):
     H R / (6 a0^2) - (4/3) E* sqrt(R) (a0 - D)^(3/2)."""
     D = np.asarray(D, dtype=float)
     HR = p.H * p.R
-    vdw = HR / (6.0 * D**2) if k == 0 else -HR / (3.0 * D**3)
     if p.force_law != "dmt":
-        return vdw
+        return HR / (6.0 * D**2) if k == 0 else -HR / (3.0 * D**3)
     s = np.maximum(p.a0 - D, 0.0)
     kd = (4.0 / 3.0) * p.E_star * math.sqrt(p.R)
     inside = HR / (6.0 * p.a0**2) - kd * s**1.5 if k == 0 else 1.5 * kd * np.sqrt(s)
@@ -219,15 +218,15 @@ def eq46_jumps(omega0, alpha_q, alpha_c, C, F1, printed=False, n=4000):
     grid = np.geomspace(1e-6 * a_top, a_top * (1 - 1e-12), n)
 
     def dsig(a, b):
-        r = math.sqrt(max(G * G / (a * a) - mu * mu, 1e-300))
+        r = np.sqrt(np.maximum(G * G / (a * a) - mu * mu, 1e-300))
         dr = -G * G / (a**3 * r)
         return 2.0 * kap * a - dr if b == 0 else 2.0 * kap * a + dr
 
     out = []
     for b in (0, 1):
-        d = np.array([dsig(a, b) for a in grid])
+        d = dsig(grid, b)
         for i in np.nonzero(d[:-1] * d[1:] < 0)[0]:
-            ar = brentq(dsig, grid[i], grid[i + 1], args=(b,), xtol=1e-15 * grid[i], rtol=1e-15)
+            ar = brentq(lambda x, b=b: float(dsig(x, b)), grid[i], grid[i + 1], xtol=1e-15 * grid[i], rtol=1e-15)
             out.append((float(eq46_sigma([ar], omega0, alpha_q, alpha_c, C, F1, printed)[b, 0]), float(ar)))
     return sorted(out, key=lambda x: x[1])
 
@@ -313,20 +312,22 @@ def eq45_shoot(co, Omega, y0, nu=1, tol=1e-11, max_iter=12):
     atol = 1e-13 * np.array([scale, scale * Omega, 1.0, 1.0 / Omega, Omega, 1.0])
 
     def P(y):
-        s = solve_ivp(f, (0.0, T), [y[0], y[1], 1.0, 0.0, 0.0, 1.0], method="DOP853", rtol=tol, atol=atol)
+        # the map from T to 2 T is the map from 0 to T (T-periodic forcing); starting at T keeps the
+        # integrator's first-step logic away from denormals at t = 0
+        s = solve_ivp(f, (T, 2.0 * T), [y[0], y[1], 1.0, 0.0, 0.0, 1.0], method="DOP853", rtol=tol, atol=atol)
         if not s.success:
             raise RuntimeError(f"Eq. 45 integration failed at Omega = {Omega!r}: {s.message}")
         return s.y[:2, -1], s.y[2:, -1].reshape(2, 2)
 
-    sc = np.array([scale, scale * Omega])
-    for _ in range(max_iter):
+    for it in range(max_iter + 1):
         Py, M = P(y)
         r = Py - y
-        if np.max(np.abs(r / sc)) < 1e-10:
+        s_ = max(abs(y[0]), abs(y[1]) / Omega, 1e-12)  # the residual in units of the orbit's size
+        res = float(np.max(np.abs(r / np.array([s_, s_ * Omega]))))
+        if res < 1e-10 or it == max_iter:
             break
         y = y - np.linalg.solve(M - np.eye(2), r)
-    Py, M = P(y)
-    return y, np.linalg.eigvals(M), float(np.max(np.abs((Py - y) / sc)))
+    return y, np.linalg.eigvals(M), res
 
 
 def eq45_shoot_many(co, Omega, Y0, nu=1, steps=800, tol=1e-10, max_iter=8):
@@ -367,15 +368,14 @@ def eq45_shoot_many(co, Omega, Y0, nu=1, steps=800, tol=1e-10, max_iter=8):
             y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return y[:2].T, y[2:].T.reshape(m, 2, 2)
 
-    scale = np.maximum(np.maximum(np.abs(Y[:, 0]), np.abs(Y[:, 1]) / Om), 1e-12)
-    sc = np.stack([scale, scale * Om], axis=1)
-    for _ in range(max_iter):
+    for it in range(max_iter + 1):
         PY, M = P(Y)
         r = PY - Y
-        res = np.max(np.abs(r / sc), axis=1)
-        if np.all(res < tol):
-            break
+        scale = np.maximum(np.maximum(np.abs(Y[:, 0]), np.abs(Y[:, 1]) / Om), 1e-12)  # each orbit's size
+        res = np.max(np.abs(r / np.stack([scale, scale * Om], axis=1)), axis=1)
         todo = res >= tol
+        if not todo.any() or it == max_iter:
+            break
         Y[todo] = Y[todo] - np.linalg.solve(M[todo] - np.eye(2), r[todo][..., None])[..., 0]
     return Y, np.linalg.eigvals(M), res
 
