@@ -65,7 +65,7 @@ from scipy.optimize import brentq
 
 __all__ = ["exact_beam_applies", "tip_stiffness", "tip_force", "exact_Z", "exact_dZdD", "exact_fold_gap",
            "curve_slope_stability", "fd_jacobian", "fd_stable", "eq46_kappa", "eq46_sigma",
-           "eq46_slow_jacobian", "eq46_stable", "eq46_jumps", "Eq45System", "eq45_shoot", "eq45_shoot_many", "fd_monodromy",
+           "eq46_slow_jacobian", "eq46_stable", "eq46_det_scale", "eq46_jumps", "Eq45System", "eq45_shoot", "eq45_shoot_many", "fd_monodromy",
            "outside", "crossing_kind_of", "turns_between"]
 
 
@@ -204,6 +204,15 @@ def eq46_stable(a, sigma, omega0, alpha_q, alpha_c, C, F1, printed=False):
     neutrally stable, and det < 0 points saddles)."""
     tr, det = eq46_slow_jacobian(a, sigma, omega0, alpha_q, alpha_c, C, F1, printed)
     return (det > 0) & (tr <= 0), det
+
+
+def eq46_det_scale(a, sigma, omega0, alpha_q, alpha_c, C, F1, printed=False):
+    """The size of the terms of det (mu^2 + s^2 + 2 |kappa| a^2 |s|): a |det| within ~1e-9 of it
+    is a point on a jump itself, whose sign is rounding."""
+    kap, mu, _ = _eq46_groups(omega0, alpha_q, alpha_c, C, F1, printed)
+    a, sigma = np.asarray(a, dtype=float), np.asarray(sigma, dtype=float)
+    s = sigma - kap * a * a
+    return mu * mu + s * s + 2.0 * abs(kap) * a * a * np.abs(s)
 
 
 def eq46_jumps(omega0, alpha_q, alpha_c, C, F1, printed=False, n=4000):

@@ -40,7 +40,7 @@ from ._common import finish
 ID = "stability-labels"
 TITLE = "Stability flags and bifurcation labels vs independent criteria; label indices bracket their points"
 ORDER = 158
-COST = lambda quick: 2.0 if quick else 25.0  # rough run time (s), quick / full (registry.case_cost)
+COST = lambda quick: 2.0 if quick else 40.0  # rough run time (s), quick / full (registry.case_cost)
 
 # -- Eq. 45 systems chosen here (nondimensional, omega0 = 1) ------------------------------------
 #: primary resonance: hardening cubic, the peak (~0.7) leaning ~5 half-widths: two folds
@@ -230,6 +230,7 @@ def _static_quick(ctx, res, figs):
     kbad = [m for i, k in zip(idx, kinds) if k == "kink" for m in _kink_bracket(sc, i, p.a0)]
     smooth = [i for i, k in zip(idx, kinds) if k != "kink"]
     fbad = [m for i in smooth for m in _fold_bracket(sc, i, Ds)]
+    turns_ok, turns_note = _turn_labels(sc, p.a0)  # and no turn of Z without its label
     with ctx.timer("FD tangents (ours)"):
         fd_st, fd_m = _rom_fd(rom, sc, L)
     clear = (np.abs(fd_m) > 1e-8) & ~(np.abs(sc.delta / p.a0 - 1) < 1e-9)
@@ -244,9 +245,10 @@ def _static_quick(ctx, res, figs):
         holds(n[1], len([k for k in kinds if k == "kink"]) == 1 and not kbad, basis="independent",
               source="closed form: the pull-off is the contact onset D = a0 (F' jumps to 0 there)",
               note="; ".join(kbad) or f"kink point {idx[kinds.index('kink')] if 'kink' in kinds else None} on a0 to 1e-9"),
-        holds(n[2], len(smooth) == 1 and not fbad, basis="independent",
-              source="closed form D* = (H R / (3 k))^(1/3) and the curve's turn of Z",
-              note="; ".join(fbad) or f"fold index {smooth}: D* = {Ds:.6g} m between its neighbours, Z turns, flag changes"),
+        holds(n[2], len(smooth) == 1 and not fbad and turns_ok, basis="independent",
+              source="closed form D* = (H R / (3 k))^(1/3) and the curve's turns of Z",
+              note="; ".join(fbad) or (f"fold index {smooth}: D* = {Ds:.6g} m between its neighbours, Z turns, flag "
+                                       f"changes; {turns_note}")),
         close(n[3], fd_wrong, 0, atol=0, basis="cross-model",
               source="our central-difference tangent of ROM.static_residual (not its Jacobian), eigenvalues",
               note=f"{int(np.sum(clear))} of {len(sc.Z)} points judged (smallest Re(eig) / max|eig| beyond 1e-8, "
@@ -323,7 +325,8 @@ def _static_full(ctx, res, figs):
     clear = (np.abs(fd_m) > 1e-8) & ~on_kink
     res.add(close(n[k], int(np.sum(fd_st[clear] != sc.stable[clear])), 0, atol=0, basis="cross-model",
                   source="our FD tangent of ROM.static_residual", note=f"{int(np.sum(clear))} of {len(sc.Z)} judged"))
-    res.add(holds(n[k + 1], *_turn_labels(sc, p.a0), basis="consistency",
+    ok, note = _turn_labels(sc, p.a0)
+    res.add(holds(n[k + 1], ok, basis="consistency", note=note,
                   source="the curve's own turns of Z (the tracer's sign change of dZ/ds)"))
     st, known = RL.curve_slope_stability(fe.Z, fe.delta)
     known &= ~(np.abs(fe.delta / p.a0 - 1) < 1e-9)
@@ -331,8 +334,8 @@ def _static_full(ctx, res, figs):
                   source="1-dof reduction: stable iff dZ/dD > 0 while the beam alone is stable, slope from the curve's "
                          "own points (references_labels, 2.)",
                   note=f"{int(np.sum(known))} of {len(fe.Z)} judged (where the two secants at a point agree)"))
-    res.add(holds(n[k + 3], *_turn_labels(fe, p.a0), basis="consistency",
-                  source="the curve's own turns of Z"))
+    ok, note = _turn_labels(fe, p.a0)
+    res.add(holds(n[k + 3], ok, basis="consistency", note=note, source="the curve's own turns of Z"))
     figs["paper lever, DMT (ROM 4 modes)"] = sc
     figs["paper lever, DMT (FE 16 el.)"] = fe
 
@@ -351,7 +354,7 @@ def _turn_labels(sc, a0):
     unl = [t for t in turns if t not in labelled]
     if unl:
         bad.append(f"turns of Z without a fold label at {unl}")
-    return (not bad and bool(idx)), dict(note="; ".join(bad) or f"{len(idx)} folds at {idx}, {len(turns)} turns")
+    return (not bad and bool(idx)), "; ".join(bad) or f"{len(idx)} folds at {idx}, {len(turns)} turns"
 
 
 # ================================================================================================
@@ -372,7 +375,7 @@ def _eq46(ctx, res, quick):
         sig = RL.eq46_sigma(a, **co, printed=printed)
         err = float(np.max(np.abs(fr.sigma - sig)) / np.max(np.abs(sig)))
         st, det = RL.eq46_stable(np.vstack([a, a]), sig, **co, printed=printed)
-        clear = np.abs(det) > 1e-9 * mu * mu
+        clear = np.abs(det) > 1e-9 * RL.eq46_det_scale(np.vstack([a, a]), sig, **co, printed=printed)
         wrong = int(np.sum(fr.stable[clear] != st[clear]))
         ref = RL.eq46_jumps(**co, printed=printed)
         got = sorted(((Om - co["omega0"], aj) for Om, aj in fr.jumps), key=lambda x: x[1])
@@ -395,7 +398,8 @@ def _eq46(ctx, res, quick):
                        "grid points next to the peak a_max, where the difference is ~4e-6 of G^2 / a^2"),
             close(n[k + 1], wrong, 0, atol=0, basis="independent",
                   source="det and trace of our Cartesian slow-flow Jacobian at the closed-form points",
-                  note=f"{int(np.sum(clear))} of {clear.size} points judged (|det| > 1e-9 mu^2); must be exact"),
+                  note=f"{int(np.sum(clear))} of {clear.size} points judged (|det| beyond 1e-9 of its terms' size: "
+                       "a grid point on a jump itself has a rounding sign); must be exact"),
             close(n[k + 2], jerr, 0.0, atol=1e-9, basis="independent",
                   source="d sigma / da = 0 on either branch, by Brent (references_labels.eq46_jumps)",
                   note=f"{len(ref)} vertical tangents; largest relative difference in sigma and a; the code "
@@ -416,13 +420,14 @@ def _eq46(ctx, res, quick):
                 fr = eq46(c.omega0, c.alpha_q, c.alpha_c, c.C_bar, c.F1, n=400)
                 args = dict(omega0=c.omega0, alpha_q=c.alpha_q, alpha_c=c.alpha_c, C=c.C_bar, F1=c.F1)
                 st, det = RL.eq46_stable(np.vstack([fr.a, fr.a]), fr.sigma, **args)
-                clear = np.abs(det) > 1e-9 * max(fr.mu**2, 1e-300)
+                clear = np.abs(det) > 1e-9 * RL.eq46_det_scale(np.vstack([fr.a, fr.a]), fr.sigma, **args)
                 wrong += int(np.sum(fr.stable[clear] != st[clear]))
                 judged += int(np.sum(clear))
         res.add(close(n[k], wrong, 0, atol=0, basis="cross-model",
                       source="our slow-flow stability fed the ROM's coefficients (omega0, alpha_q, alpha_c, C, F1)",
-                      note=f"{judged} points of the fig06-09 variants, C = 0 and 0.1; with C = 0 det > 0 points are "
-                           "centres (neutral), counted stable as the code does"))
+                      note=f"{judged} points of the fig06-09 variants, C = 0 and 0.1, judged (2 grid points that land "
+                           "on a jump, |det| ~ 1e-16 of its terms, left out); with C = 0 det > 0 points are centres "
+                           "(neutral), counted stable as the code does"))
 
 
 # ================================================================================================
