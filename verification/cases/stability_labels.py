@@ -52,6 +52,7 @@ EQ45_PARAMETRIC = dict(omega0=1.0, C=0.04, alpha_q=0.1, alpha_c=0.5, F1=0.0, F23
 PARAMETRIC_RANGE = (1.75, 2.25)
 #: Eq. 46 with jumps both corrected and as printed (kappa a_max^2 / mu = 35 and 2.9; jumps need ~0.8)
 EQ46 = dict(omega0=1.0, alpha_q=0.3, alpha_c=0.4, C=0.04, F1=0.1)
+NEAR = 1e-4  # relative offset in Omega of the orbits either side of a period doubling
 HB_H = 7  # harmonics of the Eq. 45 branches (the 7th harmonic of a 0.7 orbit is ~1e-7 of it)
 RK4_STEPS = 400  # per forcing period: our shooting's multipliers to ~6e-7 (measured vs 800 steps)
 #: a point whose reference |mu|max lies within this of 1 is too near a crossing to judge
@@ -100,6 +101,7 @@ def _hb_names(quick):
            "Eq. 45 parametric (HB): stability flags vs shooting, trivial and period-doubled branches",
            "Eq. 45 parametric (HB): period-doubling indices bracket a -1 crossing",
            "Eq. 45 parametric (HB): located period doublings vs |mu| = 1 by shooting there",
+           "Eq. 45 parametric (HB): flags of orbits just either side of each period doubling vs shooting",
            "Eq. 45 stability chart: unstable cells vs shooting multipliers",
            "Eq. 45 stability chart: boundary kinds and locations vs shooting multipliers"]
     if not quick:
@@ -493,7 +495,7 @@ def _label_check(br, mus):
 
 
 def _eq45_branches(ctx, res, figs):
-    from deafm.periodic.api import frequency_response
+    from deafm.periodic.api import frequency_response, periodic_orbit
     from deafm.periodic.chart import stability_chart
 
     n = _hb_names(True)
@@ -507,7 +509,11 @@ def _eq45_branches(ctx, res, figs):
         br2 = frequency_response(RL.Eq45System(**cq), PARAMETRIC_RANGE, harmonics=5 if quick else HB_H,
                                  **dict(step, ds_max=0.2 if quick else 0.04))
         ch = stability_chart(RL.Eq45System(**cq), om, rows, parameter="F23", bisection_iterations=30)
-    pds = [b for b in br2.bifurcations if b.kind == "period-doubling"]
+        pds = [b for b in br2.bifurcations if b.kind == "period-doubling"]
+        # the engine's orbits just either side of each period doubling (1e-4 of Omega): |mu| - 1 is
+        # ~1e-4 there, so a flag decided with a loose tolerance shows
+        near = [periodic_orbit(RL.Eq45System(**cq), b.value * (1 + side * NEAR), harmonics=5 if quick else HB_H)
+                for b in pds for side in (-1, 1)]
     pts = [(float(b[j, 0]), float(b[j, 1]), kind) for b, kind in zip(ch.boundaries, ch.info["kinds"])
            for j in range(len(b))]
     cells = [(o, f) for f in rows for o in om]
@@ -518,17 +524,18 @@ def _eq45_branches(ctx, res, figs):
     for b in [br2] + list(br2.children):
         jobs += [(cq, o.Omega, o.info["state0"], o.info["subharmonic"]) for o in b.orbits]
     jobs += [(cq, b.value, br2.orbits[b.index].info["state0"], 1) for b in pds]
+    jobs += [(cq, o.Omega, o.info["state0"], 1) for o in near]
     jobs += [(dict(cq, F23=f), o, (0.0, 0.0), 1) for o, f in cells]
     jobs += [(dict(cq, F23=f), o, (0.0, 0.0), 1) for o, f, _ in pts]
     co_all = {k: np.array([j[0][k] for j in jobs]) for k in cq}
     with ctx.timer("Eq. 45 shooting (ours)"):
         _, mu_all, r_all = RL.eq45_shoot_many(co_all, [j[1] for j in jobs], [j[2] for j in jobs],
                                               [j[3] for j in jobs], steps=RK4_STEPS, tol=1e-7)
-    cut = np.cumsum([len(br1)] + [len(b) for b in [br2] + list(br2.children)] + [len(pds), len(cells)])
+    cut = np.cumsum([len(br1)] + [len(b) for b in [br2] + list(br2.children)] + [len(pds), len(near), len(cells)])
     parts_mu, parts_r = np.split(mu_all, cut), np.split(r_all, cut)
     mus1, r1 = parts_mu[0], parts_r[0]
     kids = [(b, parts_mu[1 + j], parts_r[1 + j]) for j, b in enumerate([br2] + list(br2.children))]
-    mpd, mu_cells, mu_pts = parts_mu[-3], parts_mu[-2], parts_mu[-1]
+    mpd, mu_near, mu_cells, mu_pts = parts_mu[-4], parts_mu[-3], parts_mu[-2], parts_mu[-1]
 
     # -- primary resonance: two folds
     wrong, judged, where = _flag_check(br1, mus1)
@@ -563,6 +570,14 @@ def _eq45_branches(ctx, res, figs):
                     source="our shooting at the located Omega: the multiplier nearest -1 on the unit circle",
                     note="||mu| - 1| of the real negative multiplier; the engine locates to 1e-12 in Omega, our RK4 "
                          "is good to ~6e-7 at 400 steps; measured 4e-10"))
+    mxn = np.array([np.max(np.abs(m)) for m in mu_near])
+    flags = np.array([o.stable for o in near])
+    sides = [bool(mxn[2 * j] < 1) != bool(mxn[2 * j + 1] < 1) for j in range(len(pds))]
+    res.add(holds(n[5], len(near) == 4 and all(sides) and np.all(np.abs(mxn - 1) > MU_MARGIN)
+                  and np.array_equal(flags, mxn < 1), basis="independent",
+                  source="our shooting at Omega_PD (1 -+ 1e-4), the engine's HB orbits there",
+                  note=f"engine flags {flags.astype(int).tolist()}, our |mu|max - 1 = "
+                       + ", ".join(f"{x - 1:+.2e}" for x in mxn) + " (one side stable, the other not, at each label)"))
     figs["Eq. 45 parametric tongue"] = (br2, kids[0][1])
     # -- the stability chart of W = 0 (F1 = 0), rows in the parametric depth F23
     mx = np.max(np.abs(mu_cells), axis=1)
@@ -577,10 +592,10 @@ def _eq45_branches(ctx, res, figs):
         want = "period-doubling" if crit.real < 0 else "fold"
         if want != kind:
             bbad.append(f"F23 = {f:g}, Omega = {Om_b:.9g}: labelled {kind}, our critical multiplier {crit:.4g}")
-    res.add(close(n[5], wrong_c, 0, atol=0, basis="independent",
+    res.add(close(n[6], wrong_c, 0, atol=0, basis="independent",
                   source="our RK4 monodromy of Eq. 45 about W = 0 (F1 = 0: a damped Mathieu equation)",
                   note=f"{int(np.sum(clear))} of {clear.size} cells judged ({MARGIN_NOTE})"),
-            holds(n[6], len(pts) >= 4 and not bbad, basis="independent",
+            holds(n[7], len(pts) >= 4 and not bbad, basis="independent",
                   source="our multipliers at each located boundary point: on the unit circle, -1 for period doubling, "
                          "+1 for fold", note="; ".join(bbad) or f"{len(pts)} boundary points, kinds "
                                                           f"{sorted(set(ch.info['kinds']))}; |mu|max - 1 within 1e-6 "
