@@ -696,7 +696,7 @@ def _plot(ctx, static, hb):
         mx = np.array([np.max(np.abs(m)) for m in mus])
         ax.plot(br.values[mx > 1], br.amplitude[mx > 1] * 1e9, "rx", ms=4, label="our shooting: |mu| > 1")
         ax.set_title(f"{key} (solid stable, dashed unstable)", fontsize=8)
-        ax.set_ylabel("amplitude (length unit 1, x 1e9)")
+        ax.set_ylabel("amplitude of W, x 1e9 (Branch.plot's nm, length unit 1)", fontsize=7)
         ax.legend(fontsize=6)
     finish(ctx, fig, "labels", "Stability flags and labels against our criteria")
 
