@@ -161,3 +161,48 @@ def test_crossing_kind_and_turns():
     v = np.array([0.0, 1.0, 2.0, 1.5, 1.0])
     assert RL.turns_between(v, 1) is True and RL.turns_between(v, 3) is None
     assert RL.turns_between(np.arange(5.0), 1) is False and RL.turns_between(v, 0) is None
+
+
+def _fake_branch(values, mx, labels):
+    """A branch-like object: values, stable from the moduli ``mx`` (one real multiplier per point,
+    negative: period doublings), and labels [(kind, index, value)]."""
+    from types import SimpleNamespace
+
+    from deafm.periodic.results import Bifurcation
+
+    bifs = [Bifurcation(k, v, 1.0, v, -1 + 0j, i) for k, i, v in labels]
+    return (SimpleNamespace(values=np.asarray(values, float), stable=np.asarray(mx) < 1, bifurcations=bifs),
+            [np.array([-m, 0.1]) for m in mx])
+
+
+def test_label_check_sees_a_shifted_index_and_a_missing_label():
+    from verification.cases.stability_labels import _flag_check, _label_check
+
+    v = np.linspace(1.8, 2.2, 9)
+    mx = np.array([0.9, 0.95, 0.99, 1.05, 1.1, 1.05, 0.99, 0.95, 0.9])  # crossings in (2, 3) and (5, 6)
+    labels = [("period-doubling", 2, 0.5 * (v[2] + v[3])), ("period-doubling", 5, 0.5 * (v[5] + v[6]))]
+    br, mus = _fake_branch(v, mx, labels)
+    assert _label_check(br, mus) == [] and _flag_check(br, mus)[0] == 0
+    br, mus = _fake_branch(v, mx, [("period-doubling", 3, labels[0][2]), labels[1]])
+    assert any("index 3" in m for m in _label_check(br, mus))
+    br, mus = _fake_branch(v, mx, labels[:1])
+    assert any("unlabelled crossing" in m for m in _label_check(br, mus))
+    br.stable[4] = True  # one flag flipped
+    assert _flag_check(br, mus)[:1] == (1,) and _flag_check(br, mus)[2] == [4]
+
+
+def test_static_fold_bracket_sees_a_flipped_flag():
+    from types import SimpleNamespace
+
+    from verification.cases.stability_labels import _fold_bracket, _fold_indices
+
+    p = presets.ref42()
+    Ds = RL.exact_fold_gap(p)
+    D = np.linspace(3 * Ds, 0.6 * Ds, 41)
+    Z = RL.exact_Z(p, D)
+    sc = SimpleNamespace(Z=Z, delta=D, stable=D > Ds, folds=[(float(RL.exact_Z(p, Ds)), Ds)],
+                         info={"fold_kinds": ["smooth"], "kinks": []})
+    (i,) = _fold_indices(sc)
+    assert D[i] > Ds > D[i + 1] and _fold_bracket(sc, i, Ds) == []
+    sc.stable[i + 1] = True
+    assert any("flag does not change" in m for m in _fold_bracket(sc, i, Ds))
