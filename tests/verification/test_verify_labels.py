@@ -119,7 +119,8 @@ def test_shooting_of_a_linear_oscillator_has_the_closed_form_multipliers():
     for j, O in enumerate(Om):
         T = 2 * math.pi / O
         ref = np.exp((-co["C"] / 2 + 1j * wd) * T)
-        assert np.min(np.abs(mu[j] - ref)) < 1e-7 and np.min(np.abs(mu[j] - ref.conjugate())) < 1e-7  # RK4 at 400 steps: ~(2 pi / 400)^4 omega0^4 T
+        # RK4 at 400 steps: ~(2 pi / 400)^4 omega0^4 T
+        assert np.min(np.abs(mu[j] - ref)) < 1e-7 and np.min(np.abs(mu[j] - ref.conjugate())) < 1e-7
         # the steady state amplitude of the linear response
         X = co["F1"] / math.hypot(co["omega0"] ** 2 - O**2, co["C"] * O)
         assert math.hypot(Y[j, 0], Y[j, 1] / O) == pytest.approx(X, rel=1e-6)

@@ -40,7 +40,8 @@ from ._common import finish
 ID = "stability-labels"
 TITLE = "Stability flags and bifurcation labels vs independent criteria; label indices bracket their points"
 ORDER = 158
-COST = lambda quick: 1.5 if quick else 40.0  # rough run time (s): quick 1.2-1.3 s CPU (measured under load, imports excluded), full ~40
+# rough run time (s): quick 1.2-1.3 s of CPU (measured under load, imports excluded), full ~40
+COST = lambda quick: 1.5 if quick else 40.0
 
 # -- Eq. 45 systems chosen here (nondimensional, omega0 = 1) ------------------------------------
 #: primary resonance: hardening cubic, the peak (~0.7) leaning ~5 half-widths: two folds
