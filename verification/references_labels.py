@@ -65,7 +65,8 @@ from scipy.optimize import brentq
 
 __all__ = ["exact_beam_applies", "tip_stiffness", "tip_force", "exact_Z", "exact_dZdD", "exact_fold_gap",
            "curve_slope_stability", "fd_jacobian", "fd_stable", "eq46_kappa", "eq46_sigma",
-           "eq46_slow_jacobian", "eq46_stable", "eq46_det_scale", "eq46_jumps", "Eq45System", "eq45_shoot", "eq45_shoot_many", "fd_monodromy",
+           "eq46_slow_jacobian", "eq46_stable", "eq46_det_scale", "eq46_jumps", "Eq45System", "eq45_shoot",
+           "eq45_shoot_many", "fd_monodromy",
            "outside", "crossing_kind_of", "turns_between"]
 
 
