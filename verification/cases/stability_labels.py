@@ -224,9 +224,10 @@ def _static_quick(ctx, res, figs):
         # folds and the kink are located on the curve whatever the step
         sc = rom.static_curve(np.array([0.5e-9, 60e-9]), ds=0.05, ds_max=0.3)
     Ds = RL.exact_fold_gap(p)
-    # the 4-mode ROM's fold sits 5.5e-5 (relative, fig12) from the closed form: within 1e-3 of D*
-    # and of the kink the ROM's and the exact beam's flags may differ
-    near = (np.abs(sc.delta / Ds - 1) < 1e-3) | (np.abs(sc.delta / p.a0 - 1) < 1e-9)
+    # the 4-mode ROM's fold sits 5.5e-5 (relative) from the closed form's D*: between the two the
+    # ROM's and the exact beam's flags differ; points within 3e-4 of D* (5.5x that) and the kink
+    # point are not judged
+    near = (np.abs(sc.delta / Ds - 1) < 3e-4) | (np.abs(sc.delta / p.a0 - 1) < 1e-9)
     wrong, judged = _closed_form_flags(p, sc, near)
     kinds = sc.info["fold_kinds"]
     idx = _fold_indices(sc)
@@ -243,7 +244,7 @@ def _static_quick(ctx, res, figs):
     res.add(
         close(n[0], wrong, 0, atol=0, basis="independent",
               source="closed form: stable iff dZ/dD = 1 + F'(D) / k > 0 (references_labels, 1.; our vdW/DMT law)",
-              note=f"{judged} of {len(sc.Z)} points judged; within 1e-3 of D* (the 4-mode fold is 5.5e-5 off) "
+              note=f"{judged} of {len(sc.Z)} points judged; within 3e-4 of D* (the 4-mode fold is 5.5e-5 off) "
                    "and at the kink point not judged; qualitative, must be exact"),
         holds(n[1], len([k for k in kinds if k == "kink"]) == 1 and not kbad, basis="independent",
               source="closed form: the pull-off is the contact onset D = a0 (F' jumps to 0 there)",
