@@ -57,9 +57,9 @@ NEAR = 1e-4  # relative offset in Omega of the orbits either side of a period do
 HB_H = 7  # harmonics of the Eq. 45 branches (the 7th harmonic of a 0.7 orbit is ~1e-7 of it)
 RK4_STEPS = 400  # per forcing period: our shooting's multipliers to ~6e-7 (measured vs 800 steps)
 #: a point whose reference |mu|max lies within this of 1 is too near a crossing to judge
-MU_MARGIN = 1e-5
-MARGIN_NOTE = ("points with ||mu|max - 1| < 1e-5 (our RK4's multiplier error, 6e-7 at 400 steps per period, "
-               "with a margin) are not judged")
+MU_MARGIN = 3e-6
+MARGIN_NOTE = ("points with ||mu|max - 1| < 3e-6 (5x our RK4's multiplier error, 6e-7 at 400 steps per period) "
+               "are not judged")
 
 
 def _static_names(quick):
@@ -568,10 +568,11 @@ def _eq45_branches(ctx, res, figs):
                   note="; ".join(labels) or f"period doublings at {[b.index for b in pds]}, period-doubled branch "
                                              f"of {len(kids[-1][0])} points"))
     dev = max((float(np.min(np.abs(np.abs(m[np.real(m) < 0]) - 1))) for m in mpd), default=float("nan"))
-    res.add(at_most(n[4], dev if len(pds) == 2 else float("nan"), 1e-6, basis="independent",
+    # bound: 5x the largest measured (4.3e-10 in the full variant, 2.7e-11 in the quick one)
+    res.add(at_most(n[4], dev if len(pds) == 2 else float("nan"), 2e-9, basis="independent",
                     source="our shooting at the located Omega: the multiplier nearest -1 on the unit circle",
-                    note="||mu| - 1| of the real negative multiplier; the engine locates to 1e-12 in Omega, our RK4 "
-                         "is good to ~6e-7 at 400 steps; measured 4e-10"))
+                    note=f"||mu| - 1| of the real negative multiplier, largest of {len(pds)}: {dev:.1e}; the engine "
+                         "locates to 1e-12 in Omega, our RK4 is good to ~6e-7 at 400 steps on the nonlinear orbits"))
     mxn = np.array([np.max(np.abs(m)) for m in mu_near])
     flags = np.array([o.stable for o in near])
     sides = [bool(mxn[2 * j] < 1) != bool(mxn[2 * j + 1] < 1) for j in range(len(pds))]
@@ -587,9 +588,10 @@ def _eq45_branches(ctx, res, figs):
     clear = (np.abs(mx - 1) > MU_MARGIN).reshape(rows.size, om.size)
     wrong_c = int(np.sum(ch.unstable[clear] != ref_uns[clear]))
     bbad = []
+    bdev = max((abs(float(np.max(np.abs(m))) - 1) for m in mu_pts), default=float("nan"))
     for (Om_b, f, kind), m in zip(pts, mu_pts):
         crit = m[np.argmax(np.abs(m))]
-        if abs(np.max(np.abs(m)) - 1) > 1e-6:
+        if abs(np.max(np.abs(m)) - 1) > 5e-7:  # 4x the measured 1.2e-7 (the chart's 64-step monodromy)
             bbad.append(f"F23 = {f:g}, Omega = {Om_b:.9g}: our |mu|max = {np.max(np.abs(m)):.9g}")
         want = "period-doubling" if crit.real < 0 else "fold"
         if want != kind:
@@ -600,8 +602,8 @@ def _eq45_branches(ctx, res, figs):
             holds(n[7], len(pts) >= 4 and not bbad, basis="independent",
                   source="our multipliers at each located boundary point: on the unit circle, -1 for period doubling, "
                          "+1 for fold", note="; ".join(bbad) or f"{len(pts)} boundary points, kinds "
-                                                          f"{sorted(set(ch.info['kinds']))}; |mu|max - 1 within 1e-6 "
-                                                          "(bisection: 30 halvings of 0.1, 1e-10 in Omega)"))
+                                                          f"{sorted(set(ch.info['kinds']))}; largest ||mu|max - 1| "
+                                                          f"{bdev:.1e} (bound 5e-7)"))
 
 
 def _fd_branch(br):
