@@ -568,8 +568,8 @@ def _eq45_branches(ctx, res, figs):
                   note="; ".join(labels) or f"period doublings at {[b.index for b in pds]}, period-doubled branch "
                                              f"of {len(kids[-1][0])} points"))
     dev = max((float(np.min(np.abs(np.abs(m[np.real(m) < 0]) - 1))) for m in mpd), default=float("nan"))
-    # bound: 5x the largest measured (4.3e-10 in the full variant, 2.7e-11 in the quick one)
-    res.add(at_most(n[4], dev if len(pds) == 2 else float("nan"), 2e-9, basis="independent",
+    # bound: ~5x the largest measured (2.8e-11 in the full variant, 2.7e-11 in the quick one)
+    res.add(at_most(n[4], dev if len(pds) == 2 else float("nan"), 1.5e-10, basis="independent",
                     source="our shooting at the located Omega: the multiplier nearest -1 on the unit circle",
                     note=f"||mu| - 1| of the real negative multiplier, largest of {len(pds)}: {dev:.1e}; the engine "
                          "locates to 1e-12 in Omega, our RK4 is good to ~6e-7 at 400 steps on the nonlinear orbits"))
