@@ -22,7 +22,7 @@ from .floquet import half_peak_to_peak, is_stable, tip_harmonics
 from .fourier import real_basis
 from .gauss import monodromy_from_stages, stage_times
 from .hb import check_subharmonic, embed_static, hb_residual, solve_hb
-from .hill import hill_multipliers
+from .hill import hill_multipliers, liouville_log_det
 from .protocol import base_at, check_system, gaps_at, length_scale, singular_law, tangents_at, tip_vector
 from .results import PeriodicOrbit
 from .shooting import solve_shooting
@@ -47,6 +47,22 @@ def _check_method(method):
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
 
 
+#: |sum log|mu| - log det Phi| above which "auto" does not trust Hill's multipliers: measured
+#: 6e-16 (Duffing, H = 15) and 7e-16 (2-mode ROM in the principal tongue, H = 7) for Hill, 1e-13 for
+#: the 256-step monodromy; a wrong selection misses it by O(1) (6.5 on the period-doubled branch
+#: near contact). 1e-6 leaves Hill's truncation error room on orbits with slowly decaying spectra.
+LIOUVILLE_TOL = 1e-6
+
+
+def liouville_defect(system, basis, nu, x, mu) -> float:
+    """|sum log |mu| - log det Phi(T)|: how far the product of the multipliers ``mu`` is from
+    Liouville's formula (:func:`deafm.periodic.hill.liouville_log_det`)."""
+    mu = np.asarray(mu)
+    if mu.size != 2 * system.n or not np.all(np.isfinite(mu)) or np.any(mu == 0):
+        return float("inf")
+    return abs(float(np.sum(np.log(np.abs(mu)))) - liouville_log_det(system, basis, nu, x))
+
+
 def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
     """Floquet multipliers of the HB orbit x: Hill's method, or the monodromy of the linear
     variational equation along the HB orbit (Gauss, exact tangents at the stage times; by default
@@ -61,7 +77,15 @@ def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
         # Hill's truncated spectrum is unreliable for very few harmonics (with H = 1 the mean and
         # the first harmonic decouple for odd nonlinearities and a spurious exponent is the most
         # centred); large n (2H + 1) makes its eigenproblem slow
-        stability = "hill" if basis.H >= 3 and n * (2 * basis.H + 1) <= _HILL_MAX else "monodromy"
+        if basis.H >= 3 and n * (2 * basis.H + 1) <= _HILL_MAX:
+            mu = hill_multipliers(system, basis, nu, x)
+            # Hill's selection can pick the wrong exponents (period-doubled orbits within ~0.4 nm
+            # of the sample: |mu| 0.04 flagged stable against 46-70 true, the product 1.4e-3
+            # against Liouville's exp(-cT) = 0.983): its product must be Liouville's, or the
+            # monodromy decides
+            if liouville_defect(system, basis, nu, x, mu) <= LIOUVILLE_TOL:
+                return mu, "hill"
+        stability = "monodromy"
     if stability == "hill":
         return hill_multipliers(system, basis, nu, x), "hill"
     w = float(system.Omega) / nu

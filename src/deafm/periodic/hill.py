@@ -71,6 +71,20 @@ def hill_multipliers(system, basis: RealBasis, nu: int, x, return_exponents=Fals
     return (mu[order], lam_k[order]) if return_exponents else mu[order]
 
 
+def liouville_log_det(system, basis: RealBasis, nu: int, x) -> float:
+    """log det Phi(T) of the variational equation along the HB orbit ``x`` by Liouville's formula:
+    for M du'' + C du' + K du = 0 in the state (du, du'), tr A(t) = -tr(M^{-1} C), so
+    log det Phi = -int_0^T tr(M^{-1} C) dt (the trapezoidal rule on the basis samples: exact for
+    the periodic trigonometric integrand up to aliasing). Equals sum(log |mu|) of the exact
+    multipliers, whatever method computed them."""
+    n = system.n
+    w = float(system.Omega) / nu
+    U, Ut, Utt = samples(basis, x, n, w)
+    _, Cs, Ms = tangents_at(system, U, Ut, Utt, basis.theta / w)
+    tr = np.trace(np.linalg.solve(Ms, Cs), axis1=1, axis2=2)
+    return float(-np.mean(tr) * 2.0 * np.pi / w)
+
+
 def _select(lam_sorted, count, w):
     """The first ``count`` exponents in centrality order, skipping copies lam + i k w (k != 0) of
     one already taken: at a multiplier on the negative real axis the copies sigma +- i w/2 are
