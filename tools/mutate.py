@@ -102,7 +102,12 @@ def load_mutant(path: Path) -> Mutant:
 
 
 def load_mutants(directory: Path = MUTANT_DIR) -> list[Mutant]:
-    ms = [load_mutant(p) for p in sorted(directory.glob("*.toml"))]
+    """Every ``*.toml`` of ``directory``; ValueError on a malformed file or a repeated id."""
+    if not Path(directory).is_dir():
+        raise ValueError(f"mutant folder {directory} does not exist")
+    ms = [load_mutant(p) for p in sorted(Path(directory).glob("*.toml"))]
+    if not ms:
+        raise ValueError(f"no mutant files (*.toml) in {directory}")
     seen = {}
     for m in ms:
         if m.id in seen:
@@ -385,6 +390,8 @@ def parse(argv=None):
     p.add_argument("--unit", nargs="?", const="", default=None, metavar="PYTEST_ARGS",
                    help="run pytest in the copy instead of verify: these arguments (one quoted string), "
                         "or without a value each mutant's recorded unit_tests")
+    p.add_argument("--mutants", metavar="DIR", default=str(MUTANT_DIR),
+                   help="folder of the mutant files (default: tools/mutants)")
     p.add_argument("--keep", action="store_true", help="keep the temporary trees (their path is printed)")
     a = p.parse_args(argv)
     if a.jobs < 1:
@@ -403,7 +410,7 @@ def parse(argv=None):
 def main(argv=None) -> int:
     opts = parse(argv)
     try:
-        mutants = load_mutants()
+        mutants = load_mutants(Path(opts.mutants))
     except ValueError as exc:
         print(f"mutate: error: {exc}", file=sys.stderr)
         return 2
