@@ -114,6 +114,19 @@ def test_two_unknowns_two_folds():
     assert len(ratios) > 50 and max(ratios) < 20
 
 
+def test_fold_index_brackets_the_fold():
+    """FoldPoint.index names the accepted point before the fold: the fold's x lies between
+    x[index] and x[index + 1] (the step it was located in)."""
+    R, Ju, Jl = _cubic()
+    b = trace_branch(R, Ju, Jl, np.array([1.0, 1.0]), 3.0, lam_bounds=(0.0, 4.0), direction=-1,
+                     scale_u=1.0, scale_lam=1.0, ds=0.05, ds_max=0.1)
+    x = b.u[:, 0]
+    assert len(b.folds) == 2
+    for f in b.folds:
+        i = f.index
+        assert 0 <= i < len(x) - 1 and min(x[i], x[i + 1]) <= f.u[0] <= max(x[i], x[i + 1]), (i, f.u[0])
+
+
 def test_fold_x_precision():
     # lam - lam* ~ (x - x*)^2 near a fold, so x* is only good to sqrt(solver precision):
     # 1e-5 above is that bound. Here check the lam extremum property directly instead.
