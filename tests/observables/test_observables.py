@@ -76,7 +76,18 @@ def test_min_gap_and_peak_forces_of_a_signal_into_dmt_contact():
     s = np.clip(PD.a0 - gap, 0.0, None)
     F = np.where(gap >= PD.a0, PD.H * PD.R / (6 * gap**2),
                  att - (4.0 / 3.0) * PD.E_star * math.sqrt(PD.R) * s**1.5)
-    assert ob.virial_J == pytest.approx(float(np.mean(F * tip)), rel=1e-9)
+    # abs=0: the virial is ~4e-16 J, below pytest.approx's default absolute tolerance 1e-12
+    assert ob.virial_J == pytest.approx(float(np.mean(F * tip)), rel=1e-9, abs=0)
+
+
+def test_damping_energy_is_per_drive_cycle():
+    """E_damp = (1/K) int_0^{K T} u_t^T C u_t dt: a constant power p over K = 3 periods gives p T."""
+    Om, K, p = 1.7, 3, 0.25
+    t = _grid(Om, K=K, N=64)
+    gap = 20e-9 + 5e-9 * np.cos(Om * t)
+    ob = observables_from_samples(P, Om, t, P.Z - gap, gap, damping_power=np.full(t.shape, p))
+    assert ob.periods == K
+    assert ob.E_damp == pytest.approx(p * 2.0 * math.pi / Om, rel=1e-12, abs=0)
 
 
 def test_vdw_far_signal_has_no_repulsion_and_conservative_loop():
