@@ -139,6 +139,11 @@ def test_static_fold_converges_with_modes():
     c = ROM(p, 4).coefficients
     c4 = (c.phi_tip @ np.linalg.solve(c.Y2, c.Y3)) * nd.eta3 / nd.eta
     assert curve.folds[0][1] == pytest.approx((2 * c4) ** (1 / 3) * p.L, rel=1e-8)
+    # with 4 modes the stability flag needs every squared frequency positive: stable iff Delta >
+    # Delta* (one mode leaves the others stiff, so "any" would flag the unstable branch stable)
+    d4 = curve.folds[0][1]
+    far = np.abs(curve.delta / d4 - 1) > 1e-6
+    assert (curve.delta < d4).any() and np.array_equal(curve.stable[far], (curve.delta > d4)[far])
 
 
 def test_static_curve_paper_preset_has_a_fold():
