@@ -83,6 +83,13 @@ class Mutant:
     unit_tests: list = field(default_factory=list)
     path: Path | None = None
 
+    @property
+    def digest(self) -> str:
+        """Of the patch itself (target, anchor, replacement): a result is stale when it changes."""
+        import hashlib
+
+        return hashlib.sha256("\0".join((self.target, self.anchor, self.replacement)).encode()).hexdigest()[:16]
+
 
 def load_mutant(path: Path) -> Mutant:
     """One mutant file; ValueError naming the file and the field when it is malformed."""
@@ -361,6 +368,47 @@ def report(results: list[dict], mutants: dict, baseline: dict, unit: bool, wall:
     return "\n".join(lines)
 
 
+def merge(opts, mutants, by_id) -> int:
+    """The report of earlier --json outputs of one mode (later files override), for the mutants of
+    the current set; the baseline and the wall time are the first file's (the others' are summed)."""
+    runs = []
+    for f in opts.merge:
+        try:
+            runs.append(json.loads(Path(f).read_text()))
+        except (OSError, ValueError) as exc:
+            print(f"mutate: error: --merge {f}: not a readable mutate JSON ({exc})", file=sys.stderr)
+            return 2
+    modes = {r.get("mode") for r in runs}
+    if len(modes) != 1:
+        print(f"mutate: error: --merge needs outputs of one mode, got {sorted(map(str, modes))}", file=sys.stderr)
+        return 2
+    res, stale = {}, set()
+    for r in runs:
+        for m in r["mutants"]:
+            cur = by_id.get(m["id"])
+            if cur is None:
+                continue
+            same = m["digest"] == cur.digest if "digest" in m else m.get("effect") == cur.effect
+            if not same:  # the patch changed since that run (a run without digests: its stated effect)
+                stale.add(m["id"])
+                continue
+            res[m["id"]] = m
+            stale.discard(m["id"])
+    ordered = [res[m.id] for m in mutants if m.id in res]
+    absent = [m.id for m in mutants if m.id not in res]
+    wall = sum(float(r.get("wall_time", 0.0)) for r in runs)
+    print(report(ordered, by_id, runs[0]["baseline"], runs[0]["mode"] == "unit", wall))
+    print(f"\n(merged from {len(runs)} runs: {', '.join(opts.merge)}; wall time summed)")
+    if absent:
+        print(f"not run (or run with an older patch: {', '.join(sorted(stale & set(absent))) or 'none'}): "
+              f"{', '.join(absent)}")
+    if opts.json:
+        _write_json_atomic(Path(opts.json), {"mode": runs[0]["mode"], "baseline": runs[0]["baseline"],
+                                             "wall_time": round(wall, 1), "merged_from": list(opts.merge),
+                                             "mutants": ordered})
+    return 0
+
+
 def _write_json_atomic(path: Path, obj) -> None:
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
@@ -392,6 +440,9 @@ def parse(argv=None):
                         "or without a value each mutant's recorded unit_tests")
     p.add_argument("--mutants", metavar="DIR", default=str(MUTANT_DIR),
                    help="folder of the mutant files (default: tools/mutants)")
+    p.add_argument("--merge", nargs="+", metavar="JSON", help="print the report of earlier --json outputs "
+                   "(a later file's result for a mutant replaces an earlier one; mutants no longer in the "
+                   "set are dropped) and exit: no run")
     p.add_argument("--keep", action="store_true", help="keep the temporary trees (their path is printed)")
     a = p.parse_args(argv)
     if a.jobs < 1:
@@ -421,6 +472,8 @@ def main(argv=None) -> int:
             print(f"mutate: error: unknown mutant id(s) {unknown}; known: {sorted(by_id)}", file=sys.stderr)
             return 2
         mutants = [by_id[i] for i in dict.fromkeys(opts.only)]
+    if opts.merge:
+        return merge(opts, mutants, by_id)
     if opts.list:
         for m in mutants:
             print(f"{m.id:<28s} {m.klass:<13s} {m.target}\n    {m.effect}")
@@ -490,7 +543,8 @@ def main(argv=None) -> int:
                 "mode": "unit" if opts.unit is not None else "verify-quick", "baseline": base,
                 "wall_time": round(wall, 1), "mutants": [
                     dict(r, **{"class": by_id[r["id"]].klass, "target": by_id[r["id"]].target,
-                               "effect": by_id[r["id"]].effect}) for r in ordered]})
+                               "effect": by_id[r["id"]].effect, "digest": by_id[r["id"]].digest})
+                    for r in ordered]})
         return 0
     except KeyboardInterrupt:
         print("mutate: interrupted", file=sys.stderr)
