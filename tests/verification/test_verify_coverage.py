@@ -1,0 +1,145 @@
+"""The coverage references of verification/references.py (generalized-alpha amplification,
+tip-sample laws in SI, prescribed-loop integrals) against closed forms and quadrature."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from deafm import presets
+from verification import references as ref
+
+
+def _trap(f, n=4096):
+    """Periodic trapezoid rule over [0, 2 pi): spectrally exact for smooth periodic f."""
+    th = 2.0 * np.pi * np.arange(n) / n
+    return float(np.mean(f(th)))
+
+
+# -- generalized-alpha ------------------------------------------------------------------------------
+
+def test_chung_hulbert_parameters_at_the_ends():
+    assert ref.chung_hulbert_parameters(1.0) == pytest.approx((0.5, 0.5, 0.5, 0.25), abs=1e-15)
+    assert ref.chung_hulbert_parameters(0.0) == pytest.approx((-1.0, 0.0, 1.5, 1.0), abs=1e-15)
+    am, af, g, b = ref.chung_hulbert_parameters(0.5)
+    assert (am, af) == pytest.approx((0.0, 1.0 / 3.0), abs=1e-15)
+    assert g == pytest.approx(0.5 - am + af) and b == pytest.approx((1 - am + af) ** 2 / 4)
+
+
+@pytest.mark.parametrize("Oh", [0.1, 1.0, 3.0, 50.0])
+def test_amplification_at_rho_one_is_the_trapezoidal_rule(Oh):
+    """rho_inf = 1: the principal roots are (1 - (Oh/2)^2 +- i Oh) / (1 + (Oh/2)^2) (unit modulus)."""
+    lam = np.linalg.eigvals(ref.generalized_alpha_amplification(1.0, Oh))
+    q = (Oh / 2.0) ** 2
+    expected = (1.0 - q + 1j * Oh) / (1.0 + q)
+    assert np.min(np.abs(lam - expected)) < 1e-12
+    assert np.min(np.abs(lam - np.conj(expected))) < 1e-12
+    assert np.max(np.abs(lam)) == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.5, 0.8])
+def test_spectral_radius_tends_to_rho_inf(rho):
+    """Chung & Hulbert: rho(Oh) -> rho_inf from above as Oh -> infinity, and -> 1 as Oh -> 0."""
+    r = [max(abs(np.linalg.eigvals(ref.generalized_alpha_amplification(rho, Oh)))) for Oh in (1e4, 1e6, 1e8)]
+    assert r[0] > r[1] > r[2] > rho - 1e-9
+    assert r[2] - rho < 1e-4
+    assert max(abs(np.linalg.eigvals(ref.generalized_alpha_amplification(rho, 1e-3)))) == pytest.approx(1.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("rho", [0.5, 0.8, 1.0])
+def test_damped_principal_roots_follow_the_exact_flow(rho):
+    """A resolved step (Oh = 0.01) of x'' + 2 xi x' + x = 0: the principal pair has the modulus
+    exp(-xi Oh) of the exact flow (to O(Oh^2) relative; measured 5e-8) and its argument Oh sqrt(1 - xi^2)."""
+    lam = np.linalg.eigvals(ref.generalized_alpha_amplification(rho, 0.01, xi=0.1))
+    pair = lam[np.argmax(lam.imag)]
+    assert abs(pair) == pytest.approx(math.exp(-0.1 * 0.01), rel=1e-6)
+    assert np.angle(pair) == pytest.approx(0.01 * math.sqrt(1 - 0.01), rel=1e-4)
+
+
+def test_amplification_invariants_are_the_characteristic_polynomial():
+    A = ref.generalized_alpha_amplification(0.8, 2.0, xi=0.05)
+    c = np.poly(A)  # lambda^3 + c1 lambda^2 + c2 lambda + c3
+    inv = ref.amplification_invariants(A)
+    assert inv == pytest.approx([-c[1], c[2], -c[3]], rel=1e-12)
+
+
+def test_amplification_rejects_bad_input():
+    with pytest.raises(ValueError, match="rho_inf"):
+        ref.chung_hulbert_parameters(1.5)
+    with pytest.raises(ValueError, match="Omega_h"):
+        ref.generalized_alpha_amplification(0.5, 0.0)
+
+
+# -- tip-sample laws in SI --------------------------------------------------------------------------
+
+def test_vdw_force_and_potential_in_si():
+    p = presets.paper()
+    D = 10e-9
+    assert float(ref.tip_force_SI(p, D)) == pytest.approx(p.H * p.R / (6 * D * D), rel=1e-15)
+    h = 1e-13
+    dU = (float(ref.tip_potential_SI(p, D + h)) - float(ref.tip_potential_SI(p, D - h))) / (2 * h)
+    assert dU == pytest.approx(float(ref.tip_force_SI(p, D)), rel=1e-6)
+    with pytest.raises(ValueError, match="gap"):
+        ref.tip_force_SI(p, 0.0)
+
+
+def test_dmt_law_in_si_is_continuous_and_its_potential_integrates_it():
+    q = presets.tapping()
+    a0 = q.a0
+    below, above = float(ref.tip_force_SI(q, a0 * (1 - 1e-12))), float(ref.tip_force_SI(q, a0))
+    assert below == pytest.approx(above, rel=1e-9)
+    # Hertz at 1 nm indentation: (4/3) E* sqrt(R) delta^1.5 below the adhesion at a0
+    d = 1e-9
+    assert float(ref.tip_force_SI(q, a0 - d)) == pytest.approx(
+        q.H * q.R / (6 * a0**2) - 4.0 / 3.0 * q.E_star * math.sqrt(q.R) * d**1.5, rel=1e-14)
+    for D in (a0 - 2e-9, a0 - 0.3e-9, a0 + 1e-9):
+        h = 1e-14
+        dU = (float(ref.tip_potential_SI(q, D + h)) - float(ref.tip_potential_SI(q, D - h))) / (2 * h)
+        assert dU == pytest.approx(float(ref.tip_force_SI(q, D)), rel=1e-5)
+    assert float(ref.tip_potential_SI(q, a0 * (1 - 1e-12))) == pytest.approx(float(ref.tip_potential_SI(q, a0)),
+                                                                             rel=1e-9)
+
+
+def test_unit_conversions():
+    p = presets.paper()
+    I = p.b * p.d**3 / 12
+    assert float(ref.force_to_nondim(p, 1.0)) == pytest.approx(p.L**2 / (p.mu * I))
+    assert ref.joules_per_unit_energy(p) == pytest.approx(p.mu * I / p.L)
+
+
+# -- prescribed loops -------------------------------------------------------------------------------
+
+def test_vdw_loop_integrals_against_quadrature():
+    D, a = 1.0, 0.6
+    J0, J1, J2 = ref.vdw_loop_integrals(D, a)
+    g = lambda th: D - a * np.cos(th)  # noqa: E731
+    assert J0 == pytest.approx(_trap(lambda th: 1 / g(th)), rel=1e-13)
+    assert J1 == pytest.approx(_trap(lambda th: np.cos(th) / g(th) ** 2), rel=1e-13)
+    assert J2 == pytest.approx(_trap(lambda th: 1 / g(th) ** 2), rel=1e-13)
+    with pytest.raises(ValueError, match="a < D"):
+        ref.vdw_loop_integrals(1.0, 1.0)
+
+
+def test_virial_and_phase_shifted_work_against_quadrature():
+    p = presets.paper()
+    Z, m, a = p.Z, 4e-9, 20e-9
+    F = lambda g: p.H * p.R / (6 * g * g)  # noqa: E731
+    vir = _trap(lambda th: F(Z - m - a * np.cos(th)) * (m + a * np.cos(th)))
+    assert ref.vdw_loop_virial_SI(p, Z, m, a) == pytest.approx(vir, rel=1e-12)
+    D, ax, psi = Z - m, 15e-9, 0.5
+    # -oint F dx over one cycle, x = ax cos(th - psi): dx = -ax sin(th - psi) dth
+    work = 2 * np.pi * _trap(lambda th: F(D - a * np.cos(th)) * ax * np.sin(th - psi))
+    assert ref.vdw_phase_shifted_loop_work_SI(p, D, a, ax, psi) == pytest.approx(work, rel=1e-12)
+    assert ref.vdw_phase_shifted_loop_work_SI(p, D, a, ax, 0.0) == 0.0
+
+
+def test_viscous_and_hysteretic_loop_works_against_quadrature():
+    b, a, Om, d = 0.7, 2.0, 3.0, 0.4
+    # over one period 2 pi / Om with th = Om t: -oint F dx = -int F x' dt
+    T = 2 * np.pi / Om
+    visc = -T * _trap(lambda th: (-b * (-a * Om * np.sin(th))) * (-a * Om * np.sin(th)))
+    assert ref.viscous_loop_work(b, a, Om) == pytest.approx(visc, rel=1e-13)
+    hyst = -T * _trap(lambda th: (5 * a * np.cos(th) + d * np.sin(th)) * (-a * Om * np.sin(th)))
+    assert ref.hysteretic_loop_work(d, a) == pytest.approx(hyst, rel=1e-13)
