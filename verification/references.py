@@ -518,3 +518,33 @@ def hysteretic_loop_work(d: float, a: float) -> float:
     """-oint F dx per cycle of F = k x + d sin(Omega t - phi) on x = m + a cos(Omega t - phi): the
     elastic part closes, the quadrature part encloses the ellipse of area pi a d."""
     return math.pi * a * d
+
+
+def tip_force_derivative_SI(params, D, k: int):
+    """d^k F / dD^k (N / m^k) of :func:`tip_force_SI`, k = 0..3, by hand: van der Waals
+    (H R / 6) (-1)^k (k+1)! D^-(k+2); in DMT contact, with s = a0 - D and C = (4/3) E* sqrt(R),
+    (3/2) C s^(1/2), -(3/4) C s^(-1/2), -(3/8) C s^(-3/2) (ds/dD = -1). At D = a0 the outside
+    (van der Waals) value is returned for every k."""
+    if k not in (0, 1, 2, 3):
+        raise ValueError(f"k must be 0, 1, 2 or 3, got {k!r}")
+    D = np.asarray(D, dtype=float)
+    hr6 = params.H * params.R / 6.0
+    vdw = lambda x: hr6 * (-1) ** k * math.factorial(k + 1) / x ** (k + 2)  # noqa: E731
+    if params.force_law == "vdw":
+        if not np.all(D > 0):
+            raise ValueError(f"the van der Waals gap D must be > 0, got min {float(np.min(D))!r} m")
+        return vdw(D)
+    if k == 0:
+        return tip_force_SI(params, D)
+    a0 = params.a0
+    C = (4.0 / 3.0) * params.E_star * math.sqrt(params.R)
+    out = np.array(vdw(np.maximum(D, a0)), dtype=float)
+    inside = D < a0
+    s = a0 - D[inside] if D.ndim else a0 - D
+    if np.any(inside):
+        val = {1: 1.5 * C * np.sqrt(s), 2: -0.75 * C / np.sqrt(s), 3: -0.375 * C / s**1.5}[k]
+        if out.ndim:
+            out[inside] = val
+        else:
+            out = np.asarray(val, dtype=float)
+    return out if out.ndim else float(out)

@@ -143,3 +143,15 @@ def test_viscous_and_hysteretic_loop_works_against_quadrature():
     assert ref.viscous_loop_work(b, a, Om) == pytest.approx(visc, rel=1e-13)
     hyst = -T * _trap(lambda th: (5 * a * np.cos(th) + d * np.sin(th)) * (-a * Om * np.sin(th)))
     assert ref.hysteretic_loop_work(d, a) == pytest.approx(hyst, rel=1e-13)
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_tip_force_derivatives_against_differences(k):
+    """d^k F / dD^k of tip_force_SI by central differences of the (k-1)-th, both laws."""
+    for p, D in ((presets.paper(), 12e-9), (presets.tapping(), presets.tapping().a0 - 1e-9),
+                 (presets.tapping(), presets.tapping().a0 + 2e-9)):
+        h = 1e-6 * abs(D - p.a0) if p.force_law == "dmt" else 1e-6 * D
+        lo, hi = (float(ref.tip_force_derivative_SI(p, D + s * h, k - 1)) for s in (-1, 1))
+        assert float(ref.tip_force_derivative_SI(p, D, k)) == pytest.approx((hi - lo) / (2 * h), rel=1e-6)
+    with pytest.raises(ValueError, match="k must be"):
+        ref.tip_force_derivative_SI(presets.paper(), 1e-8, 4)
