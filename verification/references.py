@@ -548,3 +548,117 @@ def tip_force_derivative_SI(params, D, k: int):
         else:
             out = np.asarray(val, dtype=float)
     return out if out.ndim else float(out)
+
+
+# -- the n-mode Galerkin tensors of Eq. 28 and the forcing groups of Eq. 44 ------------------------
+
+def nondim_groups(params) -> dict:
+    """eta = eta1 + eta2, beta1, beta2, eta3, Z, V_DC, V_AC of Eq. 18, 40-41 from the Params fields:
+    eta1 = 52, eta2 = 2 A ell^2 / I = 24 ell^2 / d^2, beta1 = 306 A L^2 / I (0 without stretching),
+    beta2 = A L^2 / I = 12 L^2 / d^2, eta3 = H R / (6 mu I), Z / L, V_DC = (eps / mu)(phi_dc / d)^2,
+    V_AC = phi_ac / phi_dc."""
+    AI = 12.0 / params.d**2
+    I = _second_moment(params)
+    return dict(eta=52.0 + 2.0 * AI * params.ell**2, beta1=306.0 * AI * params.L**2 if params.stretching else 0.0,
+                beta2=AI * params.L**2, eta3=params.H * params.R / (6.0 * params.mu * I), Z=params.Z / params.L,
+                V_DC=params.eps / params.mu * (params.phi_dc / params.d) ** 2,
+                V_AC=params.phi_ac / params.phi_dc if params.phi_dc != 0 else 0.0)
+
+
+def _cantilever_root(n: int) -> float:
+    """n-th root of cos b cosh b = -1 (written cos b + sech b = 0), bracketed in ((n - 1/2) pi - 1, n pi)."""
+    return brentq(lambda b: math.cos(b) + 1.0 / math.cosh(b), (n - 0.5) * math.pi - 1.0 + (n == 1), n * math.pi,
+                  xtol=1e-15, rtol=1e-15)
+
+
+def cantilever_mode(n: int, x, k: int = 0):
+    """k-th derivative (k = 0..4) of the n-th clamped-free mode in the sign of docs/reference.md#mode-shapes,
+    phi = cos(b x) - cosh(b x) + s (sinh(b x) - sin(b x)), s = (cosh b + cos b) / (sinh b + sin b)
+    (Timoshenko, Young & Weaver, Vibration Problems in Engineering, 4th ed., Sec. 5.3), for which
+    int_0^1 phi^2 = 1. The hyperbolic part cosh - s sinh is evaluated as
+    ((1 - s) e^{b x} + (1 + s) e^{-b x}) / 2 with 1 - s = (sin b - cos b - e^{-b}) / (sinh b + sin b),
+    so that no cancellation of e^{b} terms occurs for the higher modes."""
+    b = _cantilever_root(n)
+    x = np.asarray(x, dtype=float)
+    s = (math.cosh(b) + math.cos(b)) / (math.sinh(b) + math.sin(b))
+    den_scaled = 0.5 * (1.0 - math.exp(-2.0 * b)) + math.sin(b) * math.exp(-b)  # (sinh b + sin b) e^{-b}
+    one_minus_s_eb = (math.sin(b) - math.cos(b) - math.exp(-b)) / den_scaled  # (1 - s) e^{b}
+    ph = k * math.pi / 2.0
+    trig = np.cos(b * x + ph) - s * np.sin(b * x + ph)
+    hyp = 0.5 * (one_minus_s_eb * np.exp(b * (x - 1.0)) + (-1) ** k * (1.0 + s) * np.exp(-b * x))
+    return b**k * (trig - hyp)
+
+
+def lifting_g(x, k: int = 0):
+    """k-th derivative of g(x) = -x^2/6 + x^3/2 - x^4/2 + x^5/6 (Eq. 23), by hand."""
+    x = np.asarray(x, dtype=float)
+    c = {0: (0, 0, -1 / 6, 1 / 2, -1 / 2, 1 / 6), 1: (0, -1 / 3, 3 / 2, -2, 5 / 6), 2: (-1 / 3, 3, -6, 10 / 3),
+         3: (3, -12, 10), 4: (-12, 20)}[k]
+    return sum(ci * x**i for i, ci in enumerate(c))
+
+
+def galerkin_tensors(params, n_modes: int, formulation: str = "paper", n_quad: int = 160) -> dict:
+    """Y1..Y11 of Eq. 28 for ``n_modes`` modes by an n_quad-point Gauss-Legendre rule, with the
+    modes of :func:`cantilever_mode` and g of :func:`lifting_g`. "paper": the strong-form projection
+    of Eq. 28 with the mode indices of deafm_rom.coefficients (Y2_mn = eta int phi_m phi_n'''',
+    Y5_mn = -2 beta1 int phi_m g' g'' phi_n', Y6_mn = -beta1 int phi_m g'^2 phi_n'',
+    Y7_mnk = -beta1 int phi_m g'' phi_n' phi_k', Y8_mnk = -2 beta1 int phi_m g' phi_n' phi_k'',
+    Y9_mnkl = -beta1 int phi_m phi_n' phi_k' phi_l'', Y10_mn = beta2 int phi_m phi_n'',
+    Y11_m = beta2 int phi_m g''). "variational": the weak form eta int w'' v'' + (beta1/3) int w'^3 v'
+    - beta2 V int w' v' - eta3 v(1)/(Z - w(1))^2 with w = phi_n W_n + f g, v = phi_m
+    (docs/reference.md#weak-forms): Y2 = eta int phi_m'' phi_n'', Y3 = eta (int phi_m'' g'' + phi_m(1)),
+    Y4 = (beta1/3) int phi_m' g'^3, Y5 = beta1 int phi_m' g'^2 phi_n', Y6 = 0,
+    Y7 = beta1 int phi_m' g' phi_n' phi_k', Y8 = 0, Y9 = (beta1/3) int phi_m' phi_n' phi_k' phi_l',
+    Y10 = -beta2 int phi_m' phi_n', Y11 = -beta2 int phi_m' g'. Y1 = int g phi_m in both.
+    Also returned: "Y56" = Y5 + Y6, "Y78s" (Y7 + Y8 symmetrised in n, k), "Y9s" (symmetrised in
+    n, k, l), the forms the equations of motion use."""
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+    nd = nondim_groups(params)
+    eta, b1, b2 = nd["eta"], nd["beta1"], nd["beta2"]
+    t, w = np.polynomial.legendre.leggauss(n_quad)
+    x, w = 0.5 * (t + 1.0), 0.5 * w
+    P = np.array([[cantilever_mode(n, x, k) for n in range(1, n_modes + 1)] for k in range(5)])  # (5, n, q)
+    G = [lifting_g(x, k) for k in range(5)]
+    I = lambda *fs: np.einsum(",".join(["q"] * 0 + [f[1] for f in fs]) + "->" + "".join(  # noqa: E731
+        f[1].replace("q", "") for f in fs), *[f[0] * (w if i == 0 else 1.0) for i, f in enumerate(fs)])
+    Y = {"Y1": I((P[0], "mq"), (G[0], "q"))}
+    if formulation == "paper":
+        Y.update(Y2=eta * I((P[0], "mq"), (P[4], "nq")), Y3=eta * I((P[0], "mq"), (G[4], "q")),
+                 Y4=-b1 * I((P[0], "mq"), (G[1] ** 2 * G[2], "q")),
+                 Y5=-2 * b1 * I((P[0], "mq"), (G[1] * G[2], "q"), (P[1], "nq")),
+                 Y6=-b1 * I((P[0], "mq"), (G[1] ** 2, "q"), (P[2], "nq")),
+                 Y7=-b1 * I((P[0], "mq"), (G[2], "q"), (P[1], "nq"), (P[1], "kq")),
+                 Y8=-2 * b1 * I((P[0], "mq"), (G[1], "q"), (P[1], "nq"), (P[2], "kq")),
+                 Y9=-b1 * I((P[0], "mq"), (P[1], "nq"), (P[1], "kq"), (P[2], "lq")),
+                 Y10=b2 * I((P[0], "mq"), (P[2], "nq")), Y11=b2 * I((P[0], "mq"), (G[2], "q")))
+    else:
+        tip = np.array([cantilever_mode(n, 1.0) for n in range(1, n_modes + 1)])
+        Y.update(Y2=eta * I((P[2], "mq"), (P[2], "nq")), Y3=eta * (I((P[2], "mq"), (G[2], "q")) + tip),
+                 Y4=b1 / 3 * I((P[1], "mq"), (G[1] ** 3, "q")),
+                 Y5=b1 * I((P[1], "mq"), (G[1] ** 2, "q"), (P[1], "nq")), Y6=np.zeros((n_modes, n_modes)),
+                 Y7=b1 * I((P[1], "mq"), (G[1], "q"), (P[1], "nq"), (P[1], "kq")),
+                 Y8=np.zeros((n_modes,) * 3),
+                 Y9=b1 / 3 * I((P[1], "mq"), (P[1], "nq"), (P[1], "kq"), (P[1], "lq")),
+                 Y10=-b2 * I((P[1], "mq"), (P[1], "nq")), Y11=-b2 * I((P[1], "mq"), (G[1], "q")))
+    Y["Y56"] = Y["Y5"] + Y["Y6"]
+    T = Y["Y7"] + Y["Y8"]
+    Y["Y78s"] = 0.5 * (T + T.transpose(0, 2, 1))
+    Y["Y9s"] = sum(Y["Y9"].transpose(p) for p in
+                   ((0, 1, 2, 3), (0, 1, 3, 2), (0, 2, 1, 3), (0, 2, 3, 1), (0, 3, 1, 2), (0, 3, 2, 1))) / 6.0
+    return Y
+
+
+def forcing_groups(params, Y) -> dict:
+    """F1, F2, F3 of Eq. 44-45 for the first mode (single-mode truncation): with
+    A = -eta3 / (eta Z^2) and B = -2 eta3 phi_1(1) / (eta Z^3) (Eq. 30-31, f = A + B W),
+    F1_bar = -2 V_DC V_AC Y11 A, F2_bar = -2 V_DC V_AC Y10, F3_bar = -2 V_DC V_AC Y11 B, and
+    F_i = F_i_bar / M, M = 1 + B Y1 (Eq. 33, 45)."""
+    nd = nondim_groups(params)
+    eta, eta3, Z = nd["eta"], nd["eta3"], nd["Z"]
+    A = -eta3 / (eta * Z**2)
+    B = -2.0 * eta3 * float(cantilever_mode(1, 1.0)) / (eta * Z**3)
+    y1, y10, y11 = (float(np.ravel(Y[k])[0]) for k in ("Y1", "Y10", "Y11"))
+    VV = nd["V_DC"] * nd["V_AC"]
+    M = 1.0 + B * y1
+    return {"F1": -2.0 * VV * y11 * A / M, "F2": -2.0 * VV * y10 / M, "F3": -2.0 * VV * y11 * B / M}

@@ -155,3 +155,58 @@ def test_tip_force_derivatives_against_differences(k):
         assert float(ref.tip_force_derivative_SI(p, D, k)) == pytest.approx((hi - lo) / (2 * h), rel=1e-6)
     with pytest.raises(ValueError, match="k must be"):
         ref.tip_force_derivative_SI(presets.paper(), 1e-8, 4)
+
+
+# -- Galerkin references ----------------------------------------------------------------------------
+
+def test_cantilever_roots_and_mode_conditions():
+    """Roots of cos b cosh b = -1 as tabulated (Blevins, Formulas for Natural Frequency and Mode
+    Shape, Table 8-1: 1.87510407, 4.69409113, 7.85475744, 10.99554073); clamped-free end
+    conditions; orthonormality on [0, 1]."""
+    printed = (1.87510407, 4.69409113, 7.85475744, 10.99554073)
+    for n, b in enumerate(printed, start=1):
+        assert ref._cantilever_root(n) == pytest.approx(b, abs=1e-8)
+        assert abs(float(ref.cantilever_mode(n, 0.0))) < 1e-13 and abs(float(ref.cantilever_mode(n, 0.0, 1))) < 1e-12
+        assert abs(float(ref.cantilever_mode(n, 1.0, 2))) < 1e-11 * b**2
+        assert abs(float(ref.cantilever_mode(n, 1.0, 3))) < 1e-11 * b**3
+    t, w = np.polynomial.legendre.leggauss(120)
+    x, w = 0.5 * (t + 1), 0.5 * w
+    P = np.array([ref.cantilever_mode(n, x) for n in range(1, 5)])
+    assert (P * w) @ P.T == pytest.approx(np.eye(4), abs=1e-12)
+    # phi'''' = b^4 phi and phi_1(1) = -2 in this sign
+    b3 = ref._cantilever_root(3) ** 4
+    assert ref.cantilever_mode(3, x, 4) == pytest.approx(b3 * P[2], abs=1e-11 * b3)
+    assert float(ref.cantilever_mode(1, 1.0)) == pytest.approx(-2.0, abs=1e-12)
+
+
+def test_lifting_g_conditions_of_eq24():
+    assert [float(ref.lifting_g(0.0, k)) for k in (0, 1)] == [0.0, 0.0]
+    assert [float(ref.lifting_g(1.0, k)) for k in (0, 1, 2, 3)] == pytest.approx([0, 0, 0, 1], abs=1e-14)
+    x, h = 0.37, 1e-6
+    for k in range(4):
+        d = (float(ref.lifting_g(x + h, k)) - float(ref.lifting_g(x - h, k))) / (2 * h)
+        assert d == pytest.approx(float(ref.lifting_g(x, k + 1)), rel=1e-7)
+
+
+def test_galerkin_linear_tensors_are_diagonal_with_beta4():
+    """With orthonormal modes, Y2 = eta diag(b_n^4) in both formulations (phi'''' = b^4 phi, and
+    int phi_m'' phi_n'' = int phi_m phi_n'''' by parts with the clamped-free ends)."""
+    p = presets.paper()
+    eta = ref.nondim_groups(p)["eta"]
+    b4 = np.array([ref._cantilever_root(n) ** 4 for n in range(1, 5)])
+    for form in ("paper", "variational"):
+        Y = ref.galerkin_tensors(p, 4, form)
+        assert Y["Y2"] == pytest.approx(eta * np.diag(b4), rel=1e-12, abs=1e-9 * eta * b4[-1])
+        assert Y["Y9s"].shape == (4, 4, 4, 4) and Y["Y78s"].shape == (4, 4, 4)
+    Yv = ref.galerkin_tensors(p, 3, "variational")
+    assert Yv["Y10"] == pytest.approx(Yv["Y10"].T, rel=1e-13)  # -beta2 int phi_m' phi_n' is symmetric
+    with pytest.raises(ValueError, match="formulation"):
+        ref.galerkin_tensors(p, 2, "bogus")
+
+
+def test_nondim_groups_from_fields():
+    p = presets.paper(phi_dc=100.0, phi_ac=20.0)
+    nd = ref.nondim_groups(p)
+    assert nd["eta"] == pytest.approx(52 + 24 * p.ell**2 / p.d**2)
+    assert nd["beta2"] == pytest.approx(12 * p.L**2 / p.d**2) and nd["beta1"] == pytest.approx(306 * nd["beta2"])
+    assert nd["V_AC"] == pytest.approx(0.2) and nd["Z"] == pytest.approx(1e-3)

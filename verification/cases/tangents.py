@@ -15,7 +15,9 @@ with velocity, voltage, stretching, damping and the base drive on):
   :class:`deafm_fe.system.BeamSystem` (stretching, 100 V, van der Waals; DMT in contact) and the
   batched one of the periodic engine;
 * HB (H = 3): dRhat/dx and dRhat/dOmega of :func:`deafm.periodic.hb.hb_residual` on both
-  models with the base drive.
+  models with the base drive;
+* the per-sample residuals (time integration, shooting; for the FE also M a + c M v + f - F(t)
+  with the integrator's applied load) against the batched ones of the frequency-domain engine.
 
 Step and tolerance. The central difference errs by h^2 |f'''| / 6 (truncation) plus
 eps |f| / h (round-off); h = eps^(1/3) s balances the two at about eps^(2/3) ~ 4e-11 of the
@@ -68,6 +70,9 @@ BOUNDS = {
     "HB dRhat/dOmega (ROM, base drive)": (5e-11, 5.0e-12),
     "HB Jacobian dRhat/dx (FE)": (1.5e-9, 3.2e-10),
     "HB dRhat/dOmega (FE, base drive)": (5e-11, 7.9e-12),
+    "ROM residual: per sample vs batched (vdw, base drive)": (1e-13, 0.0),
+    "ROM residual: per sample vs batched (DMT in contact)": (1e-13, 1.8e-14),
+    "FE residual and applied load: per sample vs batched (base drive)": (1e-13, 0.0),
 }
 CHECKS = tuple(BOUNDS)
 
@@ -177,6 +182,13 @@ def run(ctx):
                 e = max(e, *_batch_errors(sys_, X, Xd, Wdd, tb[j:j + 1], sz, Kb[j], Cb[j], Mb[j]))
             measured[f"ROM batched periodic tangents ({label})"] = e
 
+        # the per-sample residual (time integration, shooting) against the batched one (HB, Hill):
+        # two implementations of the same equations, at two samples
+        for label, sys_, (X, Xd) in (("vdw, base drive", ROMSystem(rom), (W, Wd)),
+                                     ("DMT in contact", ROMSystem(rom_d), (Wc, Wcd))):
+            Rb = sys_.residual_batch(np.array([X, X]), np.array([Xd, -Xd]), np.array([Wdd, Wdd]), tb)
+            Rs = np.array([sys_.residual(X, Xd, Wdd, tb[0]), sys_.residual(X, -Xd, Wdd, tb[1])])
+            measured[f"ROM residual: per sample vs batched ({label})"] = rel_err(Rs, Rb)
     # -- FE ------------------------------------------------------------------------------------
     with ctx.timer("FE"):
         for form in ("paper", "variational"):
@@ -199,6 +211,17 @@ def run(ctx):
                 for j, (uu, tt) in enumerate(((u, t0), (0.5 * u, 1.1))):
                     e = max(e, rel_err(fd_jacobian(lambda z: s.internal_force(z, tt), uu, same), Kb[j]))
                 measured["FE batched stiffness tangent (paper)"] = e
+        # the time integrator's applied load (base_force) and residual against the batched residual
+        s = BeamFE(p_vdw, n_elements=4).system
+        x = np.asarray(s.nodes)[1:]
+        u = np.zeros(s.n)
+        u[0::2] = 0.5 * s.Z * (x / x[-1]) ** 2
+        ut, utt = 40.0 * u[::-1].copy(), -1600.0 * u
+        Rb = s.residual_batch(np.array([u, u]), np.array([ut, ut]), np.array([utt, utt]), tb)
+        Rs = np.array([s.residual(u, ut, utt, tt) for tt in tb])
+        Ra = np.array([s.M @ (utt + s.c * ut) + s.internal_force(u, tt) - s.applied_force(tt) for tt in tb])
+        measured["FE residual and applied load: per sample vs batched (base drive)"] = max(rel_err(Rs, Rb),
+                                                                                          rel_err(Ra, Rb))
         fe = BeamFE(p_dmt, n_elements=4, formulation="paper")
         s = fe.system
         x = np.asarray(fe.nodes)[1:]
@@ -235,6 +258,13 @@ def run(ctx):
                   - hb_residual(sys_.at(Omega=Om - dO), basis, 1, xh, jacobian=False)[0]) / (2.0 * dO)
             measured[f"HB dRhat/dOmega ({label}, base drive)"] = rel_err(fd[:, None], dOm[:, None])
     for name, (bound, typical) in BOUNDS.items():
+        if "per sample vs batched" in name:
+            res.add(at_most(name, measured[name], bound, basis="cross-model",
+                            source="the batched residual (harmonic balance, Hill) at the same samples",
+                            note=f"max |R_sample - R_batch| / max |R|; measured {typical:.2g} (the same equations "
+                                 "summed in another order; a sign or term differing between the time-domain "
+                                 "and the frequency-domain paths is O(1))"))
+            continue
         res.add(at_most(name, measured[name], bound, basis="cross-model",
                         source="central finite differences of the residual the Jacobian differentiates",
                         note=f"max |J_fd - J| / max |J|; measured {typical:.2g} (truncation and round-off of "
