@@ -662,3 +662,26 @@ def forcing_groups(params, Y) -> dict:
     VV = nd["V_DC"] * nd["V_AC"]
     M = 1.0 + B * y1
     return {"F1": -2.0 * VV * y11 * A / M, "F2": -2.0 * VV * y10 / M, "F3": -2.0 * VV * y11 * B / M}
+
+
+# -- the slow flow of primary resonance (stability of the Eq. 46 points) ----------------------------
+
+def primary_resonance_slow_flow(a, gamma, sigma, omega0, alpha_q, alpha_c, C_bar, F1):
+    """(a', gamma') of the first-order multiple-scales slow flow of W'' + C_bar W' + omega0^2 W
+    + alpha_q W^2 + alpha_c W^3 = F1 cos(Omega t), Omega = omega0 + sigma (Nayfeh & Mook, Nonlinear
+    Oscillations, 1979, Sec. 4.1.4 with the quadratic term carried to second order, Sec. 4.2):
+    W = a cos(Omega t - gamma), a' = -mu a + G sin(gamma), a gamma' = sigma a - kappa a^3 + G cos(gamma),
+    mu = C_bar / 2, G = F1 / (2 omega0), kappa = (9 alpha_c omega0^2 - 10 alpha_q^2) / (24 omega0^3).
+    Its fixed points are Eq. 46 with (C_bar/2)^2 (docs/reference.md#e4)."""
+    mu, G = 0.5 * C_bar, F1 / (2.0 * omega0)
+    kap = (9.0 * alpha_c * omega0**2 - 10.0 * alpha_q**2) / (24.0 * omega0**3)
+    return np.array([-mu * a + G * math.sin(gamma), sigma - kap * a * a + G * math.cos(gamma) / a])
+
+
+def primary_resonance_fixed_point_phase(a, sigma, omega0, alpha_q, alpha_c, C_bar, F1) -> float:
+    """gamma of the slow-flow fixed point with amplitude a at detuning sigma: sin(gamma) = mu a / G,
+    cos(gamma) = (kappa a^3 - sigma a) / G (both equations of :func:`primary_resonance_slow_flow`
+    set to zero); G of either sign."""
+    mu, G = 0.5 * C_bar, F1 / (2.0 * omega0)
+    kap = (9.0 * alpha_c * omega0**2 - 10.0 * alpha_q**2) / (24.0 * omega0**3)
+    return math.atan2(mu * a / G, (kap * a**3 - sigma * a) / G)
