@@ -620,8 +620,12 @@ def galerkin_tensors(params, n_modes: int, formulation: str = "paper", n_quad: i
     x, w = 0.5 * (t + 1.0), 0.5 * w
     P = np.array([[cantilever_mode(n, x, k) for n in range(1, n_modes + 1)] for k in range(5)])  # (5, n, q)
     G = [lifting_g(x, k) for k in range(5)]
-    I = lambda *fs: np.einsum(",".join(["q"] * 0 + [f[1] for f in fs]) + "->" + "".join(  # noqa: E731
-        f[1].replace("q", "") for f in fs), *[f[0] * (w if i == 0 else 1.0) for i, f in enumerate(fs)])
+
+    def I(*factors):  # noqa: E743 -- int_0^1 of a product of (array, "index letters + q") factors
+        subs = [sub for _, sub in factors]
+        out = "".join(sub.replace("q", "") for sub in subs)
+        return np.einsum(",".join(["q", *subs]) + "->" + out, w, *[arr for arr, _ in factors])
+
     Y = {"Y1": I((P[0], "mq"), (G[0], "q"))}
     if formulation == "paper":
         Y.update(Y2=eta * I((P[0], "mq"), (P[4], "nq")), Y3=eta * I((P[0], "mq"), (G[4], "q")),

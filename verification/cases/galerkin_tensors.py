@@ -29,7 +29,7 @@ from ..checks import at_most
 ID = "galerkin-tensors"
 TITLE = "Galerkin tensors Y1..Y11 and F1..F3 by own quadrature (2, 4 modes); complex base-drive transmissibility"
 ORDER = 127
-COST = 2.0
+COST = 1.0
 KEYS = ("Y1", "Y2", "Y3", "Y4", "Y56", "Y78s", "Y9s", "Y10", "Y11")
 OMEGAS = (20.0, 41.0, 100.0, 300.0)
 CHECKS = tuple(f"Y1..Y11, {n} modes ({form})" for form in ("paper", "variational") for n in (2, 4)) + tuple(

@@ -37,7 +37,7 @@ from .mms import NU, loads, w_m
 ID = "generalized-alpha"
 TITLE = "Generalized-alpha at rho_inf = 0.5, 0.8, 1: amplification matrix against Chung & Hulbert, MMS order in dt"
 ORDER = 121
-COST = 1.5
+COST = 2.0
 RHOS = (0.5, 0.8, 1.0)
 MMS_RHOS = (0.5, 0.8)
 OMEGA_H = (0.1, 1.0, 3.0, 30.0, 1e4)

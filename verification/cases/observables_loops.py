@@ -35,7 +35,7 @@ from ..checks import at_most, close
 ID = "observables-loops"
 TITLE = "Observables on prescribed loops: phase lag, virial, peak forces, E_ts (with its sign), E_damp"
 ORDER = 123
-COST = 0.3
+COST = 0.1
 K = 3
 N_PER = 512
 PHI = 2.0 * math.pi * 57 / N_PER  # 40.08 deg, on the sample grid: a sample sits at th = 0 (the extremes)

@@ -31,7 +31,7 @@ from ..checks import at_most
 ID = "potentials"
 TITLE = "Tip-sample laws: forces, derivatives, potentials (SI closed forms), dU = F dg, energy through contact"
 ORDER = 126
-COST = 1.5
+COST = 1.0
 CHECKS = tuple(f"{what} ({law})" for law in ("vdW", "DMT") for what in (
     "force vs closed form", "force derivatives k = 1..3 vs closed form", "potential vs closed form",
     "ROM lift f and derivatives vs closed form", "potential difference vs quadrature of the force")) + (

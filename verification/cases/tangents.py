@@ -46,7 +46,7 @@ from ..checks import at_most
 ID = "tangents"
 TITLE = "Exact Jacobians (ROM, FE, harmonic balance) against central finite differences"
 ORDER = 122
-COST = 1.0
+COST = 0.5
 EPS3 = np.finfo(float).eps ** (1.0 / 3.0)
 QUAD = 1e-2  # relative step in variables the residual is at most quadratic in (fd_jacobian)
 
