@@ -4,7 +4,8 @@
 the FE's semi-discrete system is M u'' + c M u' + K u = 0, and one step of
 :class:`deafm_fe.alpha.GeneralizedAlpha` maps the span of a mode phi (K phi = w^2 M phi,
 phi^T M phi = 1) onto itself. Stepping the three states (phi, 0, 0), (0, phi, 0), (0, 0, phi)
-and projecting with phi^T M gives the FE's 3 x 3 amplification matrix on that mode; its spectral
+and projecting with phi^T M gives the FE's 3 x 3 amplification matrix on that mode (both the
+compiled step and the numpy one, the larger error counts); its spectral
 radius and its characteristic-polynomial invariants (trace, principal minors, determinant) are
 compared with the closed form of :func:`verification.references.generalized_alpha_amplification`
 (Chung & Hulbert 1993, derived there from the balance and Newmark's updates) at the same
@@ -47,9 +48,10 @@ CHECKS = tuple(f"{what} (rho_inf = {r}, {d})" for r in RHOS for d in ("undamped"
     f"MMS tip order in dt (rho_inf = {r})" for r in MMS_RHOS)
 
 
-def fe_amplification(fe, rho_inf, Omega_h):
-    """(A, w): the FE integrator's 3 x 3 amplification matrix on the first mode at w dt = Omega_h,
-    in the state (x, v, a) of the modal coordinate x = phi^T M u."""
+def fe_amplification(fe, rho_inf, Omega_h, compiled=None):
+    """(A, w, dt): the FE integrator's 3 x 3 amplification matrix on the first mode at w dt = Omega_h,
+    in the state (x, v, a) of the modal coordinate x = phi^T M u; ``compiled`` False selects the
+    numpy step, None the default (the compiled one where numba is present)."""
     from deafm_fe.alpha import GeneralizedAlpha
 
     s = fe.system
@@ -59,6 +61,8 @@ def fe_amplification(fe, rho_inf, Omega_h):
     phi, w = Phi[:, 0], math.sqrt(w2[0])
     dt = Omega_h / w
     ga = GeneralizedAlpha(s, rho_inf, newton_tol=1e-13)
+    if compiled is not None:
+        ga.compiled = ga.compiled and compiled
     A = np.empty((3, 3))
     z = np.zeros(s.n)
     for j in range(3):
@@ -88,9 +92,9 @@ def run(ctx):
         ctx.record_params(f"linear beam ({label})", p)
         for r in RHOS:
             rad_err, inv_err = 0.0, 0.0
-            for Oh in OMEGA_H:
+            for Oh, path in [(Oh, path) for Oh in OMEGA_H for path in (None, False)]:
                 with ctx.timer("amplification matrices"):
-                    A, w, dt = fe_amplification(fe, r, Oh)
+                    A, w, dt = fe_amplification(fe, r, Oh, compiled=path)
                 xi = p.nondim.c / (2.0 * w)
                 # the FE matrix in the scaled state (x, dt v, dt^2 a) of the closed form
                 S = np.diag([1.0, dt, dt * dt])
@@ -101,7 +105,8 @@ def run(ctx):
                 rad_err = max(rad_err, abs(rho_fe - rho_ref) / rho_ref)
                 inv_err = max(inv_err, float(np.max(np.abs(ref.amplification_invariants(A_fe)
                                                            - ref.amplification_invariants(A_ref)))))
-                rows.append([r, label, Oh, rho_fe, rho_ref])
+                if path is None:
+                    rows.append([r, label, Oh, rho_fe, rho_ref])
             res.add(at_most(f"spectral radius (rho_inf = {r}, {label})", rad_err, 5e-9, basis="independent",
                             source="Chung & Hulbert (1993): eigenvalues of the amplification matrix "
                                    "(references.generalized_alpha_amplification)",
