@@ -210,3 +210,21 @@ def test_nondim_groups_from_fields():
     assert nd["eta"] == pytest.approx(52 + 24 * p.ell**2 / p.d**2)
     assert nd["beta2"] == pytest.approx(12 * p.L**2 / p.d**2) and nd["beta1"] == pytest.approx(306 * nd["beta2"])
     assert nd["V_AC"] == pytest.approx(0.2) and nd["Z"] == pytest.approx(1e-3)
+
+
+def test_slow_flow_fixed_points_are_eq46_and_their_determinant():
+    """At the fixed point of the slow flow, [(C/2)^2 + (sigma - kappa a^2)^2] a^2 = G^2 (Eq. 46
+    corrected) and the Jacobian determinant is mu^2 + (sigma - kappa a^2)(sigma - 3 kappa a^2)."""
+    w0, aq, ac, C, F1 = 2.0, 0.3, -0.5, 0.04, 0.01
+    kap = (9 * ac * w0**2 - 10 * aq**2) / (24 * w0**3)
+    mu, G = C / 2, F1 / (2 * w0)
+    a = 0.05
+    sig = kap * a * a + math.sqrt((G / a) ** 2 - mu * mu)  # upper branch of Eq. 46
+    gam = ref.primary_resonance_fixed_point_phase(a, sig, w0, aq, ac, C, F1)
+    assert np.max(np.abs(ref.primary_resonance_slow_flow(a, gam, sig, w0, aq, ac, C, F1))) < 1e-15
+    h = 1e-7
+    J = np.column_stack([(ref.primary_resonance_slow_flow(*(np.array([a, gam]) + d), sig, w0, aq, ac, C, F1)
+                          - ref.primary_resonance_slow_flow(*(np.array([a, gam]) - d), sig, w0, aq, ac, C, F1)) / (2 * h)
+                         for d in (np.array([h, 0.0]), np.array([0.0, h]))])
+    assert np.linalg.det(J) == pytest.approx(mu**2 + (sig - kap * a * a) * (sig - 3 * kap * a * a), rel=1e-6)
+    assert np.trace(J) == pytest.approx(-2 * mu, rel=1e-6)
