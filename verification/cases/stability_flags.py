@@ -11,6 +11,8 @@ where its index says:
   the smallest eigenvalue changes sign: its Delta between those of the two points, its Z the
   extreme of the curve there.
 * ROM harmonic-balance branch (1 mode, base drive through the softening fold near the sample):
+  Liouville's formula (X = W + Y1 f makes the model X'' + c X' + R = 0, so det(monodromy) =
+  exp(-c T) whatever the force) against the product of Hill's multipliers on the stable part;
   the flags against the multipliers of the variational monodromy (64 Gauss steps of order 4 along
   the HB orbit) instead of Hill's method; each fold's index i must satisfy: Omega turns at the
   points i, i + 1 (an extreme of Omega there), the located fold Omega lies beyond both, and the
@@ -42,6 +44,7 @@ ORDER = 128
 COST = 2.5
 CHECKS = ("ROM static curve: flags wrong (FD stiffness eigenvalues)", "ROM static curve: fold bracketed by the sign change",
           "HB branch: flags wrong (variational monodromy)", "HB branch: every fold index brackets its turning point",
+          "HB branch: Liouville, prod(mu) = exp(-c T) on the stable part",
           "Eq. 46 branch: flags wrong (FD slow-flow Jacobian)", "Eq. 46 branch: every jump bracketed by a stability change")
 
 
@@ -116,6 +119,28 @@ def _hb(ctx, res):
                 ambiguous += 1
                 continue
             wrong += bool(st) != (r < 1.0)
+    # Liouville: with X = W + Y1 f (Eq. 21, 27) the model is X'' + c X' + R = 0, whose variational
+    # flow has trace -c n; the change of variables is T-periodic, so det(monodromy) = exp(-n c T)
+    # along any periodic orbit, whatever the force (independent of every coefficient)
+    liou = np.array([abs(complex(np.prod(o.multipliers)) - math.exp(-p.c * o.period)) / math.exp(-p.c * o.period)
+                     for o in br.orbits])
+    st = np.asarray(br.stable, dtype=bool)
+    res.add(at_most("HB branch: Liouville, prod(mu) = exp(-c T) on the stable part", float(np.max(liou[st])), 5e-10,
+                    basis="independent",
+                    source="Liouville's formula for X'' + c X' + R(X, t) = 0, X = W + Y1 f (1 mode: det = exp(-c T))",
+                    note=f"{int(st.sum())} orbits flagged stable; measured 8.6e-11 (largest next to the fold, 4e-14 "
+                         "far from it). On the unstable part, which comes "
+                         f"within {min(o.min_gap for o in br.orbits) * 1e9:.2f} nm of the sample, Hill's multipliers "
+                         f"at H = 5 miss it by up to {float(np.max(liou[~st])) if (~st).any() else 0.0:.3g}: see the text"))
+    if (~st).any():
+        gaps = np.array([o.min_gap for o in br.orbits])
+        bad = (~st) & (liou > 1e-6)
+        res.text.append(f"HB branch: on {int(bad.sum())} of the {int((~st).sum())} unstable orbits (minimum gap "
+                        f"{gaps[bad].min() * 1e9:.2f} .. {gaps[bad].max() * 1e9:.2f} nm) the product of Hill's multipliers "
+                        f"(H = 5) departs from Liouville's exp(-c T) by 1e-6 .. {float(liou[bad].max()):.3g} (relative), "
+                        "and some come out complex without their conjugate: the truncation does not resolve orbits "
+                        "that close to the sample. The flags there still agree with the variational monodromy "
+                        "(both unstable)." if bad.any() else "HB branch: Liouville holds on the unstable part too.")
     res.add(at_most("HB branch: flags wrong (variational monodromy)", wrong, 0, basis="cross-model",
                     source="multipliers of the variational monodromy (64 Gauss steps, order 4) along each orbit",
                     note=f"{len(br)} orbits, {ambiguous} within 1e-6 of |mu| = 1 left out"))
