@@ -94,9 +94,9 @@ def run(ctx):
                   basis="cross-model", source="the engine's stable flag against |lambda| < 1 measured here",
                   note=f"|lambda| = {float(np.max(np.abs(lam))):.6f}, engine stable = {bool(orb.stable)}"))
     # X = W + Y1 f turns the model into X'' + c X' + R = 0: det(monodromy) = exp(-c T) (Liouville)
-    res.add(close("Liouville: |mu_1 mu_2| = exp(-c T)", float(abs(np.prod(mu))), math.exp(-p.c * T), rtol=1e-9,
+    res.add(close("Liouville: |mu_1 mu_2| = exp(-c T)", float(abs(np.prod(mu))), math.exp(-p.c * T), rtol=1e-12,
                   basis="independent", source="Liouville's formula; c and T = 2 pi / Omega from the Params",
-                  note="measured 1e-11 (Hill at H = 7)"))
+                  note="measured 3e-16 (Hill at H = 7)"))
     res.tables.append({"title": "Floquet multipliers", "columns": ["", "Re", "Im", "|.|"],
                        "rows": [["time domain", float(lam[0].real), float(lam[0].imag), float(abs(lam[0]))],
                                 ["Hill", float(mus[0].real), float(mus[0].imag), float(abs(mus[0]))]]})
