@@ -20,8 +20,11 @@ with velocity, voltage, stretching, damping and the base drive on):
   with the integrator's applied load) against the batched ones of the frequency-domain engine.
 
 Step and tolerance. The central difference errs by h^2 |f'''| / 6 (truncation) plus
-eps |f| / h (round-off); h = eps^(1/3) s balances the two at about eps^(2/3) ~ 4e-11 of the
-scale s of x (s = max |x|, so components at zero get the same step). For the FE only the nonlinear
+eps |f| / h (round-off); h = eps^(1/3) s balances the two at about eps^(2/3) ~ 4e-11, s the size
+over which the function changes in that variable: |x_j| (at least |x|_inf / 100); in contact the
+indentation 2 a0 (the Hertz term varies over it, not over |W|); for the FE one |u|_inf for every
+DOF. In variables the residual is at most quadratic in (W', W'' of the ROM) central differences
+are exact but for round-off, and a relative step 1e-2 is used. For the FE only the nonlinear
 part N(u) = f(u) - K_lin u is differenced against J - K_lin (K_lin the code's constant bending +
 voltage band; subtracting the same constant matrix on both sides leaves the identity J = df/du
 intact), because the bending term is 10^3..10^6 larger and would hide a wrong stretching or tip
@@ -35,7 +38,6 @@ not be seen here -- that is for the independent cases.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
