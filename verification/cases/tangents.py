@@ -38,7 +38,6 @@ not be seen here -- that is for the independent cases.
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from deafm import presets
