@@ -15,11 +15,16 @@ with velocity, voltage, stretching, damping and the base drive on):
   :class:`deafm_fe.system.BeamSystem` (stretching, 100 V, van der Waals; DMT in contact) and the
   batched one of the periodic engine;
 * HB (H = 3): dRhat/dx and dRhat/dOmega of :func:`deafm.periodic.hb.hb_residual` on both
-  models with the base drive.
+  models with the base drive;
+* the per-sample residuals (time integration, shooting; for the FE also M a + c M v + f - F(t)
+  with the integrator's applied load) against the batched ones of the frequency-domain engine.
 
 Step and tolerance. The central difference errs by h^2 |f'''| / 6 (truncation) plus
-eps |f| / h (round-off); h = eps^(1/3) s balances the two at about eps^(2/3) ~ 4e-11 of the
-scale s of x (s = max |x|, so components at zero get the same step). For the FE only the nonlinear
+eps |f| / h (round-off); h = eps^(1/3) s balances the two at about eps^(2/3) ~ 4e-11, s the size
+over which the function changes in that variable: |x_j| (at least |x|_inf / 100); in contact the
+indentation 2 a0 (the Hertz term varies over it, not over |W|); for the FE one |u|_inf for every
+DOF. In variables the residual is at most quadratic in (W', W'' of the ROM) central differences
+are exact but for round-off, and a relative step 1e-2 is used. For the FE only the nonlinear
 part N(u) = f(u) - K_lin u is differenced against J - K_lin (K_lin the code's constant bending +
 voltage band; subtracting the same constant matrix on both sides leaves the identity J = df/du
 intact), because the bending term is 10^3..10^6 larger and would hide a wrong stretching or tip
@@ -33,8 +38,6 @@ not be seen here -- that is for the independent cases.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from deafm import presets
@@ -44,7 +47,7 @@ from ..checks import at_most
 ID = "tangents"
 TITLE = "Exact Jacobians (ROM, FE, harmonic balance) against central finite differences"
 ORDER = 122
-COST = 1.0
+COST = 0.5
 EPS3 = np.finfo(float).eps ** (1.0 / 3.0)
 QUAD = 1e-2  # relative step in variables the residual is at most quadratic in (fd_jacobian)
 
@@ -68,6 +71,9 @@ BOUNDS = {
     "HB dRhat/dOmega (ROM, base drive)": (5e-11, 5.0e-12),
     "HB Jacobian dRhat/dx (FE)": (1.5e-9, 3.2e-10),
     "HB dRhat/dOmega (FE, base drive)": (5e-11, 7.9e-12),
+    "ROM residual: per sample vs batched (vdw, base drive)": (1e-13, 0.0),
+    "ROM residual: per sample vs batched (DMT in contact)": (1e-13, 1.8e-14),
+    "FE residual and applied load: per sample vs batched (base drive)": (1e-13, 0.0),
 }
 CHECKS = tuple(BOUNDS)
 
@@ -177,6 +183,13 @@ def run(ctx):
                 e = max(e, *_batch_errors(sys_, X, Xd, Wdd, tb[j:j + 1], sz, Kb[j], Cb[j], Mb[j]))
             measured[f"ROM batched periodic tangents ({label})"] = e
 
+        # the per-sample residual (time integration, shooting) against the batched one (HB, Hill):
+        # two implementations of the same equations, at two samples
+        for label, sys_, (X, Xd) in (("vdw, base drive", ROMSystem(rom), (W, Wd)),
+                                     ("DMT in contact", ROMSystem(rom_d), (Wc, Wcd))):
+            Rb = sys_.residual_batch(np.array([X, X]), np.array([Xd, -Xd]), np.array([Wdd, Wdd]), tb)
+            Rs = np.array([sys_.residual(X, Xd, Wdd, tb[0]), sys_.residual(X, -Xd, Wdd, tb[1])])
+            measured[f"ROM residual: per sample vs batched ({label})"] = rel_err(Rs, Rb)
     # -- FE ------------------------------------------------------------------------------------
     with ctx.timer("FE"):
         for form in ("paper", "variational"):
@@ -199,6 +212,17 @@ def run(ctx):
                 for j, (uu, tt) in enumerate(((u, t0), (0.5 * u, 1.1))):
                     e = max(e, rel_err(fd_jacobian(lambda z: s.internal_force(z, tt), uu, same), Kb[j]))
                 measured["FE batched stiffness tangent (paper)"] = e
+        # the time integrator's applied load (base_force) and residual against the batched residual
+        s = BeamFE(p_vdw, n_elements=4).system
+        x = np.asarray(s.nodes)[1:]
+        u = np.zeros(s.n)
+        u[0::2] = 0.5 * s.Z * (x / x[-1]) ** 2
+        ut, utt = 40.0 * u[::-1].copy(), -1600.0 * u
+        Rb = s.residual_batch(np.array([u, u]), np.array([ut, ut]), np.array([utt, utt]), tb)
+        Rs = np.array([s.residual(u, ut, utt, tt) for tt in tb])
+        Ra = np.array([s.M @ (utt + s.c * ut) + s.internal_force(u, tt) - s.applied_force(tt) for tt in tb])
+        measured["FE residual and applied load: per sample vs batched (base drive)"] = max(rel_err(Rs, Rb),
+                                                                                          rel_err(Ra, Rb))
         fe = BeamFE(p_dmt, n_elements=4, formulation="paper")
         s = fe.system
         x = np.asarray(fe.nodes)[1:]
@@ -235,6 +259,13 @@ def run(ctx):
                   - hb_residual(sys_.at(Omega=Om - dO), basis, 1, xh, jacobian=False)[0]) / (2.0 * dO)
             measured[f"HB dRhat/dOmega ({label}, base drive)"] = rel_err(fd[:, None], dOm[:, None])
     for name, (bound, typical) in BOUNDS.items():
+        if "per sample vs batched" in name:
+            res.add(at_most(name, measured[name], bound, basis="cross-model",
+                            source="the batched residual (harmonic balance, Hill) at the same samples",
+                            note=f"max |R_sample - R_batch| / max |R|; measured {typical:.2g} (the same equations "
+                                 "summed in another order; a sign or term differing between the time-domain "
+                                 "and the frequency-domain paths is O(1))"))
+            continue
         res.add(at_most(name, measured[name], bound, basis="cross-model",
                         source="central finite differences of the residual the Jacobian differentiates",
                         note=f"max |J_fd - J| / max |J|; measured {typical:.2g} (truncation and round-off of "
