@@ -131,17 +131,49 @@ def warm_writer() -> None:
             pass
 
 
+def free_bytes(folder) -> int | None:
+    """Bytes an unprivileged user may still write in ``folder``'s file system (None: unknown)."""
+    try:
+        st = os.statvfs(folder)
+    except (OSError, AttributeError):
+        return None
+    return st.f_bavail * st.f_frsize
+
+
+def disk_full_error(path, need: int = 0) -> OSError | None:
+    """An ``OSError(ENOSPC)`` naming ``path`` when its file system has less than ``need`` bytes
+    (and 64 KiB) free, else None: the netCDF-C/HDF5 libraries report a full disk as "Permission
+    denied" or "HDF error", which would send the user looking in the wrong place."""
+    import errno
+
+    free = free_bytes(Path(path).parent)
+    if free is not None and free < max(int(need), 1 << 16):
+        return OSError(errno.ENOSPC, f"No space left on device (disk full: {free} bytes free, about {int(need)} "
+                                     "needed); free some space and rerun: the points done are kept in the journal",
+                       str(path))
+    return None
+
+
 def write(ds, path) -> Path:
-    """Write ``ds`` to the netCDF file ``path`` atomically (temporary file in the folder, rename)."""
+    """Write ``ds`` to the netCDF file ``path`` atomically (temporary file in the folder, rename).
+    A failure of the writer is an OSError naming the file (ENOSPC when the disk is full)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     os.close(fd)
     try:
         _import_engine()
-        ds.to_netcdf(tmp, engine=ENGINE)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
+        try:
+            ds.to_netcdf(tmp, engine=ENGINE)
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+        except (OSError, RuntimeError) as exc:
+            full = disk_full_error(path, ds.nbytes)
+            if full is not None:
+                raise full from None
+            if isinstance(exc, OSError):
+                raise
+            raise OSError(f"the netCDF writer failed ({exc})", str(path)) from None
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:

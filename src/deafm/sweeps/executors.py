@@ -339,7 +339,9 @@ class DaskExecutor(_Base):
             if not isinstance(address, str) or not address.strip():
                 raise ValueError(f"scheduler address must be a non-empty string like tcp://host:8786, got {address!r}")
             try:
-                self.client = distributed.Client(address, timeout="20s")
+                # not the process's default client: a failed connection would otherwise leave dask's
+                # global config pointing at it, and the next dask user (xarray's writer) waiting on it
+                self.client = distributed.Client(address, timeout="20s", set_as_default=False)
             except OSError as exc:
                 raise ValueError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
             except (MemoryError, ValueError, TypeError, EOFError, KeyError, IndexError) as exc:
@@ -354,7 +356,7 @@ class DaskExecutor(_Base):
                 raise ValueError(f"n_workers must be an integer >= 1, got {n_workers!r}")
             self._cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                      dashboard_address=None, env={k: "1" for k in THREAD_VARS})
-            self.client = distributed.Client(self._cluster)
+            self.client = distributed.Client(self._cluster, set_as_default=False)
         self.client.run(_dask_worker_init, tuple(preload))
         self.n_workers = max(1, len(self.client.scheduler_info().get("workers", {})))
 
@@ -372,7 +374,7 @@ class DaskExecutor(_Base):
         position = {f.key: k for k, f in enumerate(futures)}
         finished = False
         try:
-            for fut, res in distributed.as_completed(futures, with_results=True):
+            for fut, res in distributed.as_completed(futures, loop=self.client.loop, with_results=True):
                 k = position[fut.key]
                 fut.release()
                 yield k, res

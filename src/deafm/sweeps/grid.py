@@ -141,6 +141,21 @@ def axis_values(key: str, values, what: str = "grid", max_points: int = MAX_POIN
     return _typed(key, vals, what)
 
 
+def _spec_length(spec):
+    """The number of values of a 'key=lo:hi:n' or 'key=v1,v2' axis, read without building it
+    (None when ``spec`` is not such a string: it is parsed and reported as usual)."""
+    if not isinstance(spec, str) or "=" not in spec:
+        return None
+    body = spec.split("=", 1)[1].strip()
+    if ":" in body:
+        parts = body.split(":")
+        try:
+            return int(parts[2]) if len(parts) == 3 and int(parts[2]) >= 1 else None
+        except ValueError:
+            return None
+    return sum(1 for v in body.split(",") if v.strip() != "")
+
+
 def _check_values(key, arr, base: Params, what):
     if key in _PARAM_FIELDS:
         for v in arr.tolist():
@@ -237,6 +252,9 @@ def make_grid(grid, base: Params, fixed=(), max_points: int = MAX_POINTS) -> Gri
             seen.add(key)
         return Grid(points=tuple(pts))
     elif isinstance(grid, (list, tuple)):
+        lengths = [_spec_length(g) for g in grid]
+        if all(n is not None for n in lengths) and math.prod(lengths) > max_points:
+            raise _too_many(math.prod(lengths), f"the grid ({' x '.join(map(str, lengths))})", max_points)
         items = []
         for g in grid:
             if isinstance(g, str):

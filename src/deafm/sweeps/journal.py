@@ -34,6 +34,7 @@ what a later rerun reuses) and may be deleted once the file is written.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import io
 import json
@@ -134,6 +135,14 @@ class Journal:
                 for p in self.folder.iterdir():
                     if _TMP.match(p.name):
                         p.unlink(missing_ok=True)
+        except OSError as exc:
+            self.close()
+            if exc.errno == errno.ENOSPC:
+                raise OSError(errno.ENOSPC, "No space left on device (disk full) opening the sweep journal",
+                              str(exc.filename or self.folder)) from None
+            if exc.filename is None:
+                raise OSError(exc.errno, exc.strerror or str(exc), str(self.folder)) from None
+            raise
         except BaseException:
             self.close()
             raise
@@ -267,7 +276,16 @@ class Journal:
         rec["digest"] = _record_digest(self.key, record["index"], point, rec)
         buf = io.BytesIO()
         np.save(buf, rec, allow_pickle=False)
-        atomic_write_bytes(self.path(record["index"]), buf.getvalue())
+        path = self.path(record["index"])
+        try:
+            atomic_write_bytes(path, buf.getvalue())
+        except OSError as exc:  # name the file (a failed write() carries no file name)
+            if exc.errno == errno.ENOSPC:
+                raise OSError(errno.ENOSPC, "No space left on device (disk full) writing the sweep journal; free "
+                                            "some space and rerun: the points done are kept", str(path)) from None
+            if exc.filename is None:
+                raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+            raise
 
     def _damaged(self, path, why) -> JournalError:
         return JournalError(f"sweep journal record {path} {why}; delete this file to compute the point again, "
