@@ -197,13 +197,15 @@ def test_a_server_that_is_not_a_dask_scheduler_is_named_as_such(tmp_path, capsys
     srv = socket.socket()
     srv.bind(("127.0.0.1", 0))
     srv.listen(4)
-    srv.settimeout(10)
+    srv.settimeout(0.1)  # accept() wakes up to see `stop`
     stop = threading.Event()
 
     def serve():  # an HTTP-ish server: its reply read as a Dask frame length is exabytes
         while not stop.is_set():
             try:
                 conn, _ = srv.accept()
+            except socket.timeout:
+                continue
             except OSError:
                 return
             with conn:
@@ -220,8 +222,8 @@ def test_a_server_that_is_not_a_dask_scheduler_is_named_as_such(tmp_path, capsys
         code, err, out = _sweep(capsys, tmp_path, "equilibrium", "--grid", "phi_dc=0,1", "--scheduler", addr)
     finally:
         stop.set()
-        srv.close()
         th.join(10)
+        srv.close()
     assert code == 2 and "is not a Dask scheduler" in err and "out of memory" not in err, err
 
 

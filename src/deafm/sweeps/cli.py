@@ -4,10 +4,12 @@
                 (--grid key=lo:hi:n | --grid key=v1,v2,... [...] | --points FILE.json)
                 [--option key=value ...] --out FILE.nc
                 [--jobs N | --dask local [--jobs N] | --scheduler ADDRESS] [--retry-failed]
+                [--max-points N] [--quiet]
 
 ``--set`` takes Params fields and the model keys n_elements, n_modes, formulation. ``--points``
 reads a JSON list of {key: value} objects. Rerunning the same command resumes from the journal
-``FILE.nc.points/``.
+``FILE.nc.points/``. Everything is checked before the first point (:mod:`.engine`); SIGTERM
+ends the sweep with exit 143 after its workers (the points done stay in the journal).
 """
 
 from __future__ import annotations

@@ -1,8 +1,12 @@
 """The sweep engine: ``sweep(task, grid, base=params, model="rom", executor=...)`` -> Dataset.
 
 1. validate everything up front: task, options, model and its keys, grid (ValueError naming the
-   bad key or value);
-2. open the journal (``out`` given): points already on disk are reused, not recomputed;
+   bad key or value), its size (at most ``max_points``, counted before any axis is built), the
+   task's model-dependent options on the grid's models (:meth:`Task.precheck`: the same checks as
+   ``rom simulate`` / ``fe simulate``, ``k`` against the degrees of freedom ...), the size of the
+   results, ``out`` (a file, not a folder or a device) and the executor;
+2. open the journal (``out`` given; locked for the whole sweep): points already on disk are
+   reused, not recomputed, each one checked against the sweep's identity (:mod:`.journal`);
 3. send the missing points to the executor and store each result as it arrives (a failure is a
    record with its message; the sweep goes on);
 4. assemble the Dataset in point order and write it atomically to ``out``.

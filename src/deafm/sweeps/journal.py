@@ -156,7 +156,7 @@ class Journal:
         if not f.exists():
             if not create:
                 raise JournalError(f"{f}: no such sweep journal")
-            f.mkdir(parents=True, exist_ok=True)
+            f.mkdir(parents=True, exist_ok=True, mode=0o755)  # never world-writable, whatever the umask
         st = f.lstat()
         _check_owner(f, st, f)
         if st.st_mode & stat.S_IWOTH:
