@@ -197,6 +197,22 @@ def test_a_damaged_manifest_is_refused_naming_the_file(tmp_path, capsys, manifes
     assert "internal error" not in err
 
 
+def test_a_manifest_that_is_a_fifo_or_a_symlink_is_refused_without_blocking(tmp_path, capsys):
+    out = tmp_path / "m.nc"
+    _run(out)
+    manifest = journal_dir(out) / "manifest.json"
+    target = tmp_path / "elsewhere.json"
+    target.write_bytes(manifest.read_bytes())
+    manifest.unlink()
+    manifest.symlink_to(target)
+    code, err = _cli(out, capsys)
+    assert code == 2 and "not a regular file" in err, err
+    manifest.unlink()
+    os.mkfifo(manifest)  # reading it would block for good
+    code, err = _cli(out, capsys)
+    assert code == 2 and "not a regular file" in err, err
+
+
 def test_a_manifest_edited_to_match_another_grid_is_refused(tmp_path, capsys):
     # the records of grid (0, 10) under a manifest that claims grid (0, 20): the digests (bound to
     # the manifest's key) say no, even for the point phi_dc = 0 that both grids share

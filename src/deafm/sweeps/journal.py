@@ -187,7 +187,7 @@ class Journal:
 
     def _check_manifest(self, write: bool) -> None:
         manifest = self.folder / MANIFEST
-        if not manifest.exists():
+        if not os.path.lexists(manifest):
             strays = [p.name for p in self.folder.iterdir() if p.name != LOCK_NAME and not _TMP.match(p.name)]
             if strays:
                 raise JournalError(f"{self.folder} holds {len(strays)} file(s) ({', '.join(sorted(strays)[:3])}"
@@ -207,9 +207,11 @@ class Journal:
 
     def _read_manifest(self, manifest: Path) -> dict:
         try:
-            size = manifest.stat().st_size
-            if size > _MAX_RECORD:
-                raise ValueError(f"{size} bytes")
+            st = manifest.lstat()
+            if not stat.S_ISREG(st.st_mode):
+                raise ValueError("not a regular file")
+            if st.st_size > _MAX_RECORD:
+                raise ValueError(f"{st.st_size} bytes")
             old = json.loads(manifest.read_text(encoding="utf-8"))
         except (OSError, ValueError, RecursionError) as exc:
             raise JournalError(f"{manifest} is unreadable ({exc}); {_delete_hint(self.folder)}") from None
