@@ -70,6 +70,9 @@ def test_a_lock_dies_with_its_holder_and_a_pid_in_the_file_does_not_block(tmp_pa
             "f.write('pid 999999'); f.flush(); print('locked', flush=True); time.sleep(60)")
     proc = subprocess.Popen([sys.executable, "-c", code, str(lock)], stdout=subprocess.PIPE, text=True)
     try:
+        import select
+
+        assert select.select([proc.stdout], [], [], 60)[0], "the lock holder did not start in 60 s"
         assert proc.stdout.readline().strip() == "locked"
         with pytest.raises(ValueError, match="in use"):
             _run(out)

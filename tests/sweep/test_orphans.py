@@ -32,6 +32,15 @@ for _ in ex.imap(time.sleep, [(120,), (120,)]):
 """
 
 
+def _readline(proc, timeout=120.0) -> str:
+    """A line of the child's stdout, waiting at most ``timeout`` s (a child that hangs fails the test)."""
+    import select
+
+    ready, _, _ = select.select([proc.stdout], [], [], timeout)
+    assert ready, f"no output from the child in {timeout} s"
+    return proc.stdout.readline()
+
+
 def _alive(pid: int) -> bool:
     """The process exists and is not a zombie (a dead orphan may wait unreaped under pid 1)."""
     try:
@@ -82,7 +91,7 @@ def test_a_pool_whose_parent_is_killed_leaves_no_worker_nor_tracker():
                             start_new_session=True)
     pids = []
     try:
-        info = json.loads(proc.stdout.readline())
+        info = json.loads(_readline(proc))
         pids = [*info["workers"], info["tracker"]]
         assert len(info["workers"]) == 2 and all(_alive(p) for p in pids)
         time.sleep(0.3)  # the tasks are running
@@ -141,7 +150,7 @@ def test_the_watchdog_ends_an_orphaned_process():
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, start_new_session=True)
     child = None
     try:
-        child = int(proc.stdout.readline())
+        child = int(_readline(proc))
         assert _alive(child)
         proc.wait(10)
         assert not _wait_gone([child], 5.0)
