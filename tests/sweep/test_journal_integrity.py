@@ -265,3 +265,16 @@ def test_a_reader_checks_records_against_the_manifests_own_grid(tmp_path):
     _edit(_record_path(out, 2), v_tip=12.345)
     with pytest.raises(ValueError, match="p00000002.npy does not belong"):
         j.read(2)
+
+
+def test_a_file_system_without_locks_runs_the_sweep_with_a_warning(tmp_path, monkeypatch):
+    import errno
+    import fcntl
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    with pytest.warns(UserWarning, match="does not lock files"):
+        ds = _run(tmp_path / "n.nc")
+    assert (ds.status == "ok").all()

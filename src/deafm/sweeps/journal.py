@@ -172,7 +172,15 @@ class Journal:
         fh = open(path, "a+", encoding="utf-8")
         try:
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
+        except OSError as exc:
+            if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                # a file system without locks (some NFS mounts): the sweep runs, unprotected, and says so
+                import warnings
+
+                fh.close()
+                warnings.warn(f"sweep journal {self.folder}: the file system does not lock files ({exc.strerror}); "
+                              "do not start two sweeps on this --out at once", UserWarning, stacklevel=3)
+                return
             fh.seek(0)
             holder = _describe_holder(fh.read(4096))
             fh.close()
