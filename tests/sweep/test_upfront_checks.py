@@ -121,7 +121,7 @@ def test_max_points_is_the_users_to_raise(tmp_path, capsys):
 
 def test_results_too_large_for_memory_are_refused(tmp_path):
     with pytest.raises(ValueError, match="GiB"):
-        sweep("frequency_response", {"phi_dc": list(range(20000))}, model="rom",
+        sweep("frequency_response", {"phi_dc": list(range(2000))}, model="rom",  # ~2.4 MB a point
               options={"Omega_lo": 30.0, "Omega_hi": 50.0, "max_points": 100000, "harmonics": 1}, progress=None)
 
 
