@@ -60,6 +60,37 @@ def test_a_second_sweep_on_a_journal_in_use_is_refused_naming_folder_and_holder(
     assert (ds.status == "ok").all()
 
 
+@pytest.mark.slow  # two command-line processes: ~14 s at load 11; the lock itself is tested above in-process
+def test_two_sweeps_of_different_grids_started_together_on_one_out(tmp_path):
+    # the probe of the issue, as two processes: exactly one sweep runs, the other is refused (in use,
+    # or -- if the first was already done -- a different sweep); the journal holds one sweep's records
+    from deafm.sweeps import load
+
+    out = tmp_path / "race.nc"
+    base = [sys.executable, "-m", "deafm.cli", "sweep", "equilibrium", "--model", "rom", "--out", str(out), "--quiet"]
+    grids = ["phi_dc=0:150:6", "phi_dc=10:160:6"]
+    procs = [subprocess.Popen(base + ["--grid", g], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+             for g in grids]
+    try:
+        results = [(p.wait(120), p.stderr.read()) for p in procs]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait(10)
+            p.stderr.close()
+    codes = sorted(c for c, _ in results)
+    assert codes == [0, 2], results
+    err = next(e for c, e in results if c == 2)
+    assert "in use by another sweep" in err or "different sweep" in err, err
+    winner = grids[[c for c, _ in results].index(0)]
+    ds = load(out)
+    lo = float(winner.split("=")[1].split(":")[0])
+    assert ds.phi_dc.values[0] == lo and (ds.status == "ok").all()
+    j = Journal.open(journal_dir(out))
+    assert all(j.read(i)["status"] == "ok" for i in range(6))  # every record bound to the winner's manifest
+
+
 def test_a_lock_dies_with_its_holder_and_a_pid_in_the_file_does_not_block(tmp_path):
     out = tmp_path / "b.nc"
     folder = journal_dir(out)
