@@ -60,6 +60,37 @@ def test_a_second_sweep_on_a_journal_in_use_is_refused_naming_folder_and_holder(
     assert (ds.status == "ok").all()
 
 
+@pytest.mark.slow  # two command-line processes: ~14 s at load 11; the lock itself is tested above in-process
+def test_two_sweeps_of_different_grids_started_together_on_one_out(tmp_path):
+    # the probe of the issue, as two processes: exactly one sweep runs, the other is refused (in use,
+    # or -- if the first was already done -- a different sweep); the journal holds one sweep's records
+    from deafm.sweeps import load
+
+    out = tmp_path / "race.nc"
+    base = [sys.executable, "-m", "deafm.cli", "sweep", "equilibrium", "--model", "rom", "--out", str(out), "--quiet"]
+    grids = ["phi_dc=0:150:6", "phi_dc=10:160:6"]
+    procs = [subprocess.Popen(base + ["--grid", g], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+             for g in grids]
+    try:
+        results = [(p.wait(120), p.stderr.read()) for p in procs]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait(10)
+            p.stderr.close()
+    codes = sorted(c for c, _ in results)
+    assert codes == [0, 2], results
+    err = next(e for c, e in results if c == 2)
+    assert "in use by another sweep" in err or "different sweep" in err, err
+    winner = grids[[c for c, _ in results].index(0)]
+    ds = load(out)
+    lo = float(winner.split("=")[1].split(":")[0])
+    assert ds.phi_dc.values[0] == lo and (ds.status == "ok").all()
+    j = Journal.open(journal_dir(out))
+    assert all(j.read(i)["status"] == "ok" for i in range(6))  # every record bound to the winner's manifest
+
+
 def test_a_lock_dies_with_its_holder_and_a_pid_in_the_file_does_not_block(tmp_path):
     out = tmp_path / "b.nc"
     folder = journal_dir(out)
@@ -70,6 +101,9 @@ def test_a_lock_dies_with_its_holder_and_a_pid_in_the_file_does_not_block(tmp_pa
             "f.write('pid 999999'); f.flush(); print('locked', flush=True); time.sleep(60)")
     proc = subprocess.Popen([sys.executable, "-c", code, str(lock)], stdout=subprocess.PIPE, text=True)
     try:
+        import select
+
+        assert select.select([proc.stdout], [], [], 60)[0], "the lock holder did not start in 60 s"
         assert proc.stdout.readline().strip() == "locked"
         with pytest.raises(ValueError, match="in use"):
             _run(out)
@@ -197,6 +231,22 @@ def test_a_damaged_manifest_is_refused_naming_the_file(tmp_path, capsys, manifes
     assert "internal error" not in err
 
 
+def test_a_manifest_that_is_a_fifo_or_a_symlink_is_refused_without_blocking(tmp_path, capsys):
+    out = tmp_path / "m.nc"
+    _run(out)
+    manifest = journal_dir(out) / "manifest.json"
+    target = tmp_path / "elsewhere.json"
+    target.write_bytes(manifest.read_bytes())
+    manifest.unlink()
+    manifest.symlink_to(target)
+    code, err = _cli(out, capsys)
+    assert code == 2 and "not a regular file" in err, err
+    manifest.unlink()
+    os.mkfifo(manifest)  # reading it would block for good
+    code, err = _cli(out, capsys)
+    assert code == 2 and "not a regular file" in err, err
+
+
 def test_a_manifest_edited_to_match_another_grid_is_refused(tmp_path, capsys):
     # the records of grid (0, 10) under a manifest that claims grid (0, 20): the digests (bound to
     # the manifest's key) say no, even for the point phi_dc = 0 that both grids share
@@ -246,3 +296,16 @@ def test_a_reader_checks_records_against_the_manifests_own_grid(tmp_path):
     _edit(_record_path(out, 2), v_tip=12.345)
     with pytest.raises(ValueError, match="p00000002.npy does not belong"):
         j.read(2)
+
+
+def test_a_file_system_without_locks_runs_the_sweep_with_a_warning(tmp_path, monkeypatch):
+    import errno
+    import fcntl
+
+    def no_locks(fd, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    with pytest.warns(UserWarning, match="does not lock files"):
+        ds = _run(tmp_path / "n.nc")
+    assert (ds.status == "ok").all()

@@ -34,6 +34,7 @@ what a later rerun reuses) and may be deleted once the file is written.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import io
 import json
@@ -134,6 +135,14 @@ class Journal:
                 for p in self.folder.iterdir():
                     if _TMP.match(p.name):
                         p.unlink(missing_ok=True)
+        except OSError as exc:
+            self.close()
+            if exc.errno == errno.ENOSPC:
+                raise OSError(errno.ENOSPC, "No space left on device (disk full) opening the sweep journal",
+                              str(exc.filename or self.folder)) from None
+            if exc.filename is None:
+                raise OSError(exc.errno, exc.strerror or str(exc), str(self.folder)) from None
+            raise
         except BaseException:
             self.close()
             raise
@@ -147,7 +156,7 @@ class Journal:
         if not f.exists():
             if not create:
                 raise JournalError(f"{f}: no such sweep journal")
-            f.mkdir(parents=True, exist_ok=True)
+            f.mkdir(parents=True, exist_ok=True, mode=0o755)  # never world-writable, whatever the umask
         st = f.lstat()
         _check_owner(f, st, f)
         if st.st_mode & stat.S_IWOTH:
@@ -163,7 +172,15 @@ class Journal:
         fh = open(path, "a+", encoding="utf-8")
         try:
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
+        except OSError as exc:
+            if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                # a file system without locks (some NFS mounts): the sweep runs, unprotected, and says so
+                import warnings
+
+                fh.close()
+                warnings.warn(f"sweep journal {self.folder}: the file system does not lock files ({exc.strerror}); "
+                              "do not start two sweeps on this --out at once", UserWarning, stacklevel=3)
+                return
             fh.seek(0)
             holder = _describe_holder(fh.read(4096))
             fh.close()
@@ -178,7 +195,7 @@ class Journal:
 
     def _check_manifest(self, write: bool) -> None:
         manifest = self.folder / MANIFEST
-        if not manifest.exists():
+        if not os.path.lexists(manifest):
             strays = [p.name for p in self.folder.iterdir() if p.name != LOCK_NAME and not _TMP.match(p.name)]
             if strays:
                 raise JournalError(f"{self.folder} holds {len(strays)} file(s) ({', '.join(sorted(strays)[:3])}"
@@ -198,9 +215,11 @@ class Journal:
 
     def _read_manifest(self, manifest: Path) -> dict:
         try:
-            size = manifest.stat().st_size
-            if size > _MAX_RECORD:
-                raise ValueError(f"{size} bytes")
+            st = manifest.lstat()
+            if not stat.S_ISREG(st.st_mode):
+                raise ValueError("not a regular file")
+            if st.st_size > _MAX_RECORD:
+                raise ValueError(f"{st.st_size} bytes")
             old = json.loads(manifest.read_text(encoding="utf-8"))
         except (OSError, ValueError, RecursionError) as exc:
             raise JournalError(f"{manifest} is unreadable ({exc}); {_delete_hint(self.folder)}") from None
@@ -267,7 +286,16 @@ class Journal:
         rec["digest"] = _record_digest(self.key, record["index"], point, rec)
         buf = io.BytesIO()
         np.save(buf, rec, allow_pickle=False)
-        atomic_write_bytes(self.path(record["index"]), buf.getvalue())
+        path = self.path(record["index"])
+        try:
+            atomic_write_bytes(path, buf.getvalue())
+        except OSError as exc:  # name the file (a failed write() carries no file name)
+            if exc.errno == errno.ENOSPC:
+                raise OSError(errno.ENOSPC, "No space left on device (disk full) writing the sweep journal; free "
+                                            "some space and rerun: the points done are kept", str(path)) from None
+            if exc.filename is None:
+                raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+            raise
 
     def _damaged(self, path, why) -> JournalError:
         return JournalError(f"sweep journal record {path} {why}; delete this file to compute the point again, "
