@@ -36,7 +36,7 @@ from .io import atomic_write_text, dump_json, file_kind, output_kind, to_jsonabl
 from .params import Params
 
 __all__ = ["Parser", "add_params_args", "add_run_args", "params_from_args", "parse_set", "read_params_file",
-           "read_regular_file", "MAX_PARAMS_BYTES", "emit", "highest_frequency", "output_points", "output_file", "output_dir", "input_file", "fmt", "positive_int", "PLOT_SUFFIXES"]
+           "read_regular_file", "MAX_PARAMS_BYTES", "emit", "highest_frequency", "output_points", "output_file", "output_dir", "input_file", "fmt", "positive_int", "int_at_least", "PLOT_SUFFIXES"]
 
 #: Figure formats of :func:`deafm.plots.save_figure`.
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -199,13 +199,24 @@ def read_regular_file(path, source: str, limit: int | None = None) -> bytes:
 
 def positive_int(value: str) -> int:
     """``type=`` for a count >= 1."""
-    try:
-        n = int(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value!r}")
-    return n
+    return int_at_least(1)(value)
+
+
+def int_at_least(least: int, what: str = ""):
+    """``type=`` for an integer >= ``least`` (argparse names the option in its error)."""
+    extra = f" ({what})" if what else ""
+
+    def check(value: str) -> int:
+        try:
+            n = int(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {least}{extra}, got {value!r}") from None
+        if n < least:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {least}{extra}, got {value!r}")
+        return n
+
+    check.__name__ = "integer"
+    return check
 
 
 # -- options --------------------------------------------------------------------------------------
@@ -392,6 +403,8 @@ def emit(args, payload: dict, text: str, table: dict | None = None, params: Para
 
 #: Output points chosen automatically at most (beyond it, --n-points must be given explicitly).
 MAX_AUTO_POINTS = 2_000_000
+#: Output points given explicitly at most (deafm_rom.integrate.MAX_OUTPUT_POINTS, the same limit).
+MAX_OUTPUT_POINTS = 10_000_000
 #: Output points chosen automatically at least (the resolution of short runs).
 MIN_AUTO_POINTS = 2001
 
@@ -432,6 +445,9 @@ def output_points(t_end: float, omega_max: float, n_points=None) -> int:
         return n
     if n_points < 2:
         raise ValueError(f"--n-points must be an integer >= 2, got {n_points}")
+    if n_points > MAX_OUTPUT_POINTS:  # before the grid below is allocated
+        raise ValueError(f"--n-points {n_points}: more than {MAX_OUTPUT_POINTS} output points (each a row of "
+                         "every output array); give fewer")
     try:
         signals.check_sampling(np.linspace(0.0, t_end, n_points), omega_max)
     except ValueError as exc:

@@ -250,6 +250,7 @@ def _backbone(args) -> int:
     c = rom.coefficients
     if not (np.isfinite(args.a_max) and args.a_max > 0):
         raise ValueError(f"--a-max must be a finite amplitude > 0, got {fmt(args.a_max)}")
+    rom._check_amplitude("--a-max", args.a_max)  # inside the range of Eq. 39, named as the option
     if args.n < 2:
         raise ValueError(f"--n must be >= 2 (points on the backbone), got {args.n}")
     a = np.linspace(0.0, args.a_max, args.n)

@@ -307,6 +307,11 @@ class ROM:
 
             return periodic_frc(self, a, **options) if not printed else \
                 periodic_frc(self, a, printed=True, **options)
+        extra = sorted(set(options) - {"n"})
+        if extra:  # e.g. frequency_response(41.0, harmonics=3): the periodic verb was meant
+            raise ValueError(f"frequency_response: {', '.join(extra)} {'is an option' if len(extra) == 1 else 'are options'} "
+                             f"of the periodic verb, which takes an Omega_range tuple (lo, hi) first (got "
+                             f"{a!r}); Eq. 46 takes amplitudes a, printed and n only")
         from .multiple_scales import frequency_response
 
         c = self.coefficients

@@ -28,7 +28,8 @@ from .results import PeriodicOrbit
 from .shooting import solve_shooting
 
 __all__ = ["periodic_orbit", "frequency_response", "continuation", "orbit_from_hb", "orbit_from_shooting",
-           "hb_multipliers", "METHODS", "coefficients_from_orbit", "check_omega"]
+           "hb_multipliers", "METHODS", "coefficients_from_orbit", "check_omega", "hb_basis", "check_max_points",
+           "check_start", "MAX_HB_UNKNOWNS"]
 
 METHODS = ("hb", "shooting")
 STABILITY = ("auto", "hill", "monodromy", "none")
@@ -40,6 +41,48 @@ def check_omega(Omega):
             or not np.isfinite(Omega) or not Omega > 0:
         raise ValueError(f"Omega must be a finite number > 0 (nondimensional, Eq. 41), got {Omega!r}")
     return float(Omega)
+
+
+#: Largest HB system solved, (2H + 1) n unknowns: its dense Jacobian is 8 ((2H + 1) n)^2 bytes
+#: (512 MiB here); the largest of the verification suite is 31 x 66 = 2046.
+MAX_HB_UNKNOWNS = 8192
+#: Most AFT phases per period (the default is max(16, 4H + 4); more resolve a tip near contact).
+MAX_AFT_SAMPLES = 1 << 16
+
+
+def hb_basis(system, harmonics, n_samples=None):
+    """The HB basis of ``harmonics`` H >= 1 (a periodic orbit needs its first harmonic) and
+    ``n_samples`` AFT phases, checked before anything is allocated: ValueError naming harmonics
+    when H is not an integer >= 1 or (2H + 1) n exceeds :data:`MAX_HB_UNKNOWNS`."""
+    if isinstance(harmonics, (bool, np.bool_)) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1:
+        raise ValueError(f"harmonics must be an integer >= 1 (the number H of harmonics of the balance; a "
+                         f"periodic orbit needs at least its first), got {harmonics!r}")
+    n = int(system.n)
+    if (2 * int(harmonics) + 1) * n > MAX_HB_UNKNOWNS:
+        raise ValueError(f"harmonics = {harmonics!r} gives (2 H + 1) n = {(2 * int(harmonics) + 1) * n} HB unknowns "
+                         f"for this system of n = {n} coordinates, more than {MAX_HB_UNKNOWNS} (a dense Jacobian "
+                         f"of {8 * MAX_HB_UNKNOWNS ** 2 / 2 ** 20:.0f} MiB); use at most H = "
+                         f"{(MAX_HB_UNKNOWNS // n - 1) // 2}")
+    if n_samples is not None and not isinstance(n_samples, (bool, np.bool_)) and \
+            isinstance(n_samples, (int, np.integer)) and n_samples > MAX_AFT_SAMPLES:
+        raise ValueError(f"n_samples must be an integer in (2 H = {2 * int(harmonics)}, {MAX_AFT_SAMPLES}] (AFT "
+                         f"phases per period), got {n_samples!r}")
+    return real_basis(int(harmonics), n_samples)
+
+
+def check_max_points(max_points, least=2):
+    """``max_points`` (points on a continued branch, the start included) as an int >= ``least``."""
+    if isinstance(max_points, (bool, np.bool_)) or not isinstance(max_points, (int, np.integer)) \
+            or max_points < least:
+        raise ValueError(f"max_points must be an integer >= {least} (points on the branch, its start "
+                         f"included), got {max_points!r}")
+    return int(max_points)
+
+
+def check_start(start):
+    if start is not None and not isinstance(start, PeriodicOrbit):
+        raise ValueError(f"start must be None or a PeriodicOrbit, got {type(start).__name__} {start!r}")
+    return start
 
 
 def _check_method(method):
@@ -194,7 +237,7 @@ def periodic_orbit(system, Omega, *, harmonics=7, subharmonic=1, method="hb", gu
     nu = check_subharmonic(subharmonic)
     sysO = system.at(Omega=Omega)
     n = system.n
-    basis = real_basis(harmonics, n_samples)
+    basis = hb_basis(system, harmonics, n_samples)
     if guess is None:
         x0 = embed_static(sysO.static_state(), basis)
     elif isinstance(guess, PeriodicOrbit):
@@ -259,7 +302,9 @@ def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, metho
     lo, hi = _check_range("Omega_range", Omega_range)
     check_omega(lo)
     nu = check_subharmonic(subharmonic)
-    basis = real_basis(harmonics, n_samples)
+    basis = hb_basis(system, harmonics, n_samples)
+    check_max_points(max_points)
+    check_start(start)
     Om0 = lo if start is None else float(start.Omega)
     if not lo <= Om0 <= hi:
         raise ValueError(f"start.Omega = {Om0!r} must lie in Omega_range {Omega_range!r}")
@@ -317,6 +362,8 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
     lo, hi = _check_range("value_range", value_range)
+    check_max_points(max_points)
+    check_start(start)
     if parameter == "Omega":
         return frequency_response(system, (lo, hi), harmonics=harmonics, subharmonic=subharmonic,
                                   start=start, n_samples=n_samples, stability=stability,
@@ -330,7 +377,7 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
     else:
         Om = check_omega(system.Omega)
     nu = check_subharmonic(subharmonic)
-    basis = real_basis(harmonics, n_samples)
+    basis = hb_basis(system, harmonics, n_samples)
     lam0 = float(getattr(system.params, parameter))
     if not lo <= lam0 <= hi:
         raise ValueError(f"the system's {parameter} = {lam0!r} must lie in value_range {value_range!r}")

@@ -33,7 +33,6 @@ from deafm.threads import single_threaded_call
 from .api import _start, check_omega, hb_multipliers, orbit_from_hb
 from .approach_result import ApproachCurve, ApproachPath, Jump
 from .floquet import is_stable
-from .fourier import real_basis
 from .hb import solve_hb
 from .protocol import check_system, length_scale, singular_law
 
@@ -105,8 +104,10 @@ def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stabi
                          f"gives single orbits), got {method!r}")
     Z_far, Z_near, cap = z_range(Z)
     Om = check_omega(system.Omega)
-    if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) or max_points < 3:
-        raise ValueError(f"max_points must be an integer >= 3, got {max_points!r}")
+    from .api import check_max_points, check_start, hb_basis
+
+    check_max_points(max_points, 3)
+    check_start(start)
     law = _force_law(system)
     if contact_gap is None:
         contact_gap = CONTACT_GAP if law == "vdw" else -math.inf
@@ -117,7 +118,7 @@ def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stabi
         ds = min(ds, ds_max)
     if start is not None and int(start.info.get("subharmonic", 1)) != 1:
         raise ValueError("start must be a subharmonic-1 orbit (the AM response at the drive frequency)")
-    basis = real_basis(harmonics, n_samples)
+    basis = hb_basis(system, harmonics, n_samples)
     L = length_scale(system)
     opts = dict(ds=ds, ds_max=ds_max, max_points=max_points, stability=stability, contact_gap=contact_gap,
                 progress=progress, tol=tol)

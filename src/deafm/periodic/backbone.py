@@ -21,7 +21,6 @@ from deafm.threads import single_threaded_call
 from deafm.errors import SolverError
 
 from .floquet import half_peak_to_peak
-from .fourier import real_basis
 from .hb import embed_static, hb_residual, samples
 from .protocol import base_at, dense, length_scale, tangents_at
 
@@ -86,7 +85,9 @@ def backbone_orbits(system, amplitudes, *, harmonics=5, n_samples=None):
     if np.any(base_at(system.at(Omega=1.0), np.linspace(0.0, 2.0 * np.pi, 8)) != 0.0):
         raise ValueError("backbone_orbits needs an unforced system: the holder moves (y_base > 0); "
                          "set y_base = 0 (docs/reference.md#base-excitation)")
-    basis = real_basis(harmonics, n_samples)
+    from .api import hb_basis
+
+    basis = hb_basis(system, harmonics, n_samples)
     n = system.n
     u_s = system.static_state()
     w, phi = linear_mode(system, u_s)

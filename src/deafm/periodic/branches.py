@@ -155,6 +155,9 @@ def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, Omega=None, 
     lo, hi = (float(b) for b in bounds)
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise ValueError(f"bounds must be finite (lo, hi) with lo < hi, got {bounds!r}")
+    from .api import check_max_points
+
+    max_points = check_max_points(max_points)  # the continuation's max_steps is max_points - 1
     Om_fixed = float(system.Omega if Omega is None else Omega)
     prob = _HBProblem(system, parameter, basis, nu, Om_fixed)
     g_c = contact_gap / length_scale(system)

@@ -25,6 +25,12 @@ from .results import StabilityChart
 __all__ = ["stability_chart", "row_monodromies"]
 
 _BATCH_BYTES = 64e6  # the step matrices of a batch of Omegas (FE, 16 elements: ~13 Omegas a batch)
+#: Grid points (len(Omega) x len(values)) of a chart at most, unless ``max_points`` says otherwise:
+#: each is one monodromy (measured about 1 ms for the one-mode ROM and 20 ms for 8 FE elements at
+#: n_steps = 64, so the default is minutes for the ROM); a larger grid is refused before it starts.
+MAX_POINTS = 100_000
+#: Memory of one row's tangents and one Omega's step matrices at most (bytes): bounds n_steps.
+_ROW_BYTES = 2 << 30
 
 
 def _check_grid(name, a, positive=False, min_size=2):
@@ -154,9 +160,19 @@ def _link(points, dOm):
 
 @single_threaded_call  # small dense LU/eig: BLAS threads cost 5-50x here (deafm.threads)
 def stability_chart(system, Omega, values, *, parameter="phi_ac", n_steps=64, stages=2,
-                    bisection_iterations=36, progress=False) -> StabilityChart:
+                    bisection_iterations=36, progress=False, max_points=MAX_POINTS) -> StabilityChart:
     """The chart over ``Omega`` (columns) and ``values`` of ``parameter`` (rows; phi_ac by default).
-    The static state is the DC equilibrium of each row (``system.at(parameter=value).static_state()``)."""
+    The static state is the DC equilibrium of each row (``system.at(parameter=value).static_state()``).
+    ``max_points``: the budget of grid points (:data:`MAX_POINTS`); a larger grid, or ``n_steps``
+    whose matrices would not fit in :data:`_ROW_BYTES`, is refused (ValueError) before anything runs."""
+    if isinstance(max_points, (bool, np.bool_)) or not isinstance(max_points, (int, np.integer)) or max_points < 1:
+        raise ValueError(f"max_points must be an integer >= 1 (grid points of the chart), got {max_points!r}")
+    sizes = [np.size(a) if isinstance(a, np.ndarray) else (len(a) if hasattr(a, "__len__") else 1)
+             for a in (Omega, values)]
+    if sizes[0] * sizes[1] > max_points:  # before the grids are converted or anything allocated
+        raise ValueError(f"the chart has {sizes[0]} x {sizes[1]} = {sizes[0] * sizes[1]} grid points (Omega x "
+                         f"{parameter}), more than max_points = {max_points} (each point is one monodromy); "
+                         "give a coarser grid or raise max_points")
     Omega = _check_grid("Omega", Omega, positive=True)  # >= 2 columns: the edges lie between them
     values = _check_grid(parameter, values, min_size=1)  # rows are independent: one is a chart row
     if np.any(base_at(system.at(Omega=1.0), np.linspace(0.0, 2.0 * np.pi, 8)) != 0.0):
@@ -165,6 +181,12 @@ def stability_chart(system, Omega, values, *, parameter="phi_ac", n_steps=64, st
                          "static state is not a response (docs/reference.md#base-excitation)")
     if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 8:
         raise ValueError(f"n_steps must be an integer >= 8, got {n_steps!r}")
+    n, s_ = int(system.n), (int(stages) if isinstance(stages, (int, np.integer)) else 3)
+    per_step = 8 * s_ * n * (3 * n + 2 * (s_ * n + 2 * n))  # the row's K, C, M and one Omega's G, rhs
+    if n_steps * per_step > _ROW_BYTES:
+        raise ValueError(f"n_steps = {n_steps!r} needs {n_steps * per_step / 2 ** 30:.3g} GiB of step matrices for "
+                         f"this system of n = {n} coordinates, more than {_ROW_BYTES / 2 ** 30:g} GiB; use at most "
+                         f"n_steps = {_ROW_BYTES // per_step}")
     nr, nc = values.size, Omega.size
     maxmu = np.empty((nr, nc))
     points = []

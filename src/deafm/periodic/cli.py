@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm.cli_common import emit
+from deafm.cli_common import emit, int_at_least
+
+from .chart import MAX_POINTS as CHART_MAX_POINTS
 from deafm.progress import run_progress
 
 __all__ = ["add_branch_args", "add_chart_args", "add_fmshift_args", "add_approach_args", "run_frc", "run_chart",
@@ -24,21 +26,24 @@ def add_branch_args(p):
     p.add_argument("--omega-max", type=float, default=None, help="highest Omega (nondimensional)")
     p.add_argument("--around", type=float, default=1.0,
                    help="default range centre in units of the linear frequency omega1 (2: principal tongue)")
-    p.add_argument("--harmonics", type=int, default=7, help="harmonics H of the balance (default 7)")
+    p.add_argument("--harmonics", type=int_at_least(1), default=7, help="harmonics H of the balance (default 7)")
     p.add_argument("--subharmonic", type=int, default=1, choices=(1, 2, 3),
                    help="base frequency Omega / nu of the response (default 1)")
-    p.add_argument("--max-points", type=int, default=400, help="continuation points at most (default 400)")
+    p.add_argument("--max-points", type=int_at_least(2), default=400,
+                   help="continuation points at most (default 400)")
     p.add_argument("--no-switch", action="store_true", help="no branch switching at period doublings")
 
 
 def add_chart_args(p):
     p.add_argument("--omega-min", type=float, default=None, help="default 0.9 omega1")
     p.add_argument("--omega-max", type=float, default=None, help="default 2.1 omega1")
-    p.add_argument("--n-omega", type=int, default=40, help="grid points in Omega (default 40)")
+    p.add_argument("--n-omega", type=int_at_least(2), default=40, help="grid points in Omega (default 40)")
     p.add_argument("--phi-min", type=float, default=0.0, help="lowest phi_ac (V)")
     p.add_argument("--phi-max", type=float, default=40.0, help="highest phi_ac (V)")
-    p.add_argument("--n-phi", type=int, default=40, help="grid points in phi_ac (default 40)")
-    p.add_argument("--n-steps", type=int, default=64, help="Gauss steps per forcing period")
+    p.add_argument("--n-phi", type=int_at_least(1), default=40, help="grid points in phi_ac (default 40)")
+    p.add_argument("--n-steps", type=int_at_least(8), default=64, help="Gauss steps per forcing period (default 64)")
+    p.add_argument("--max-points", type=int_at_least(1), default=CHART_MAX_POINTS,
+                   help=f"grid points (n-omega x n-phi) at most, each one monodromy (default {CHART_MAX_POINTS})")
 
 
 def _range(args, omega1):
@@ -88,10 +93,15 @@ def run_frc(args, obj, omega1, header, **verb_options) -> int:
 def run_chart(args, model, omega1, header) -> int:
     lo = args.omega_min if args.omega_min is not None else 0.9 * omega1
     hi = args.omega_max if args.omega_max is not None else 2.1 * omega1
+    points = args.n_omega * args.n_phi
+    if points > args.max_points:  # before any grid is allocated
+        raise ValueError(f"--n-omega {args.n_omega} x --n-phi {args.n_phi} = {points} grid points, more than "
+                         f"--max-points {args.max_points} (each point is one monodromy); give a coarser grid or "
+                         "raise --max-points")
     Om = np.linspace(lo, hi, args.n_omega)
     ph = np.linspace(args.phi_min, args.phi_max, args.n_phi)
     with run_progress(args, "stability chart"):
-        ch = model.stability_chart(Omega=Om, phi_ac=ph, n_steps=args.n_steps)
+        ch = model.stability_chart(Omega=Om, phi_ac=ph, n_steps=args.n_steps, max_points=args.max_points)
     payload = dict(header, Omega=ch.Omega, phi_ac=ch.phi_ac, max_multiplier=ch.max_multiplier,
                    boundaries=[b for b in ch.boundaries], kinds=ch.info["kinds"])
     lines = [f"stability chart of the static equilibrium: {args.n_phi} x {args.n_omega} grid, "
@@ -134,8 +144,9 @@ def add_fmshift_args(p):
     p.add_argument("--z-min", type=float, default=None,
                    help="nearest separation Z, m (default: the largest amplitude + 2 nm)")
     p.add_argument("--z-max", type=float, default=60e-9, help="farthest separation Z, m (default 60e-9)")
-    p.add_argument("--n-z", type=int, default=12, help="separations, geometric in Z - z_min + 1 nm (default 12)")
-    p.add_argument("--harmonics", type=int, default=5, help="harmonics H of the balance (default 5)")
+    p.add_argument("--n-z", type=int_at_least(2), default=12,
+                   help="separations, geometric in Z - z_min + 1 nm (default 12)")
+    p.add_argument("--harmonics", type=int_at_least(1), default=5, help="harmonics H of the balance (default 5)")
     p.add_argument("--stop", action="store_true",
                    help="keep the separations done when the free orbit is lost near the sample "
                         "(default: fail there)")
@@ -188,8 +199,9 @@ def add_approach_args(p):
     p.add_argument("--omega", type=float, default=None,
                    help="drive frequency Omega (nondimensional, Eq. 41; default: the parameters' Omega, "
                         "or the free linear frequency omega1 at --z-far when that is 0)")
-    p.add_argument("--harmonics", type=int, default=9, help="harmonics H of the balance (default 9)")
-    p.add_argument("--max-points", type=int, default=400, help="continuation points at most (default 400)")
+    p.add_argument("--harmonics", type=int_at_least(1), default=9, help="harmonics H of the balance (default 9)")
+    p.add_argument("--max-points", type=int_at_least(3), default=400,
+                   help="continuation points at most (default 400)")
 
 
 def run_approach(args, model, rebuild, omega1, header, **verb_options) -> int:
