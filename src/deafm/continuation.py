@@ -422,25 +422,40 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
                   info=info)
 
 
+def _real(name, value) -> float:
+    """A real number (not a bool, a string or None), or ValueError naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    return float(value)
+
+
 def _check_trace_arguments(u0, lam0, lam_bounds, direction, ds, ds_min, ds_max, tol, max_steps, scale_lam):
     """Validated (u0, lam0, lo, hi, scale_lam) of :func:`trace_branch`; ValueError naming the bad one."""
-    u0 = np.atleast_1d(np.asarray(u0, dtype=float)).copy()
+    try:
+        u0 = np.atleast_1d(np.asarray(u0, dtype=float)).copy()
+    except (TypeError, ValueError):
+        raise ValueError(f"u0 must be a non-empty finite 1-d array, got {u0!r}") from None
     if u0.ndim != 1 or u0.size == 0 or not np.all(np.isfinite(u0)):
         raise ValueError(f"u0 must be a non-empty finite 1-d array, got {u0!r}")
-    lam0 = float(lam0)
-    lo, hi = (float(b) for b in lam_bounds)
+    lam0 = _real("lam0", lam0)
+    try:
+        lo, hi = (_real("lam_bounds", b) for b in lam_bounds)
+    except (TypeError, ValueError):
+        raise ValueError(f"lam_bounds must be a pair (lo, hi) of numbers, got {lam_bounds!r}") from None
     if not np.isfinite(lam0) or not lo <= lam0 <= hi or not lo < hi:
         raise ValueError(f"lam0 = {lam0!r} must be finite and inside lam_bounds = {lam_bounds!r} (lo < hi)")
-    if direction not in (-1, 1):
+    if isinstance(direction, (bool, np.bool_)) or direction not in (-1, 1):
         raise ValueError(f"direction must be +1 or -1, got {direction!r}")
+    ds, ds_min, ds_max = _real("ds", ds), _real("ds_min", ds_min), _real("ds_max", ds_max)
     if not (0 < ds_min <= ds <= ds_max) or not np.isfinite(ds_max):
         raise ValueError(f"need 0 < ds_min <= ds <= ds_max < inf, got ds_min={ds_min!r}, ds={ds!r}, "
                          f"ds_max={ds_max!r}")
-    if not (0 < tol < 1e-2):
+    if not (0 < _real("tol", tol) < 1e-2):
         raise ValueError(f"tol must be in (0, 1e-2), got {tol!r}")
-    if int(max_steps) != max_steps or max_steps < 1:
-        raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
-    sl = abs(lam0) if scale_lam is None and lam0 != 0 else (1.0 if scale_lam is None else float(scale_lam))
+    if isinstance(max_steps, (bool, np.bool_)) or not isinstance(max_steps, (int, np.integer, float, np.floating)) \
+            or not np.isfinite(max_steps) or int(max_steps) != max_steps or max_steps < 1:
+        raise ValueError(f"max_steps must be a positive integer (continuation steps), got {max_steps!r}")
+    sl = abs(lam0) if scale_lam is None and lam0 != 0 else (1.0 if scale_lam is None else _real("scale_lam", scale_lam))
     if not (np.isfinite(sl) and sl > 0):
         raise ValueError(f"scale_lam must be positive and finite, got {scale_lam!r}")
     return u0, lam0, lo, hi, sl

@@ -452,3 +452,17 @@ def test_a_held_lock_is_refused_at_once_naming_its_holder(tmp_path):
         os.close(fd)  # the holder ends: its lock goes with it
     with OutputFolder(out) as folder:
         assert folder.staging.is_dir()
+
+
+@pytest.mark.parametrize("kw,name", [
+    (dict(max_steps="x"), "max_steps"), (dict(max_steps=None), "max_steps"), (dict(max_steps=math.inf), "max_steps"),
+    (dict(max_steps=True), "max_steps"), (dict(ds="a"), "ds"), (dict(lam_bounds=5), "lam_bounds"),
+    (dict(tol=None), "tol"), (dict(direction=True), "direction"),
+])
+def test_continuation_arguments_are_named_value_errors(kw, name):
+    """Before: TypeError or int()'s 'invalid literal' for strings and None, True taken as a direction."""
+    from deafm.continuation import trace_branch
+
+    kw.setdefault("lam_bounds", (-1.0, 1.0))
+    with pytest.raises(ValueError, match=name):
+        trace_branch(lambda u, lam: u - lam, lambda u, lam: np.eye(1), lambda u, lam: -np.ones(1), [0.0], 0.0, **kw)
