@@ -36,7 +36,7 @@ from .io import atomic_write_text, dump_json, file_kind, output_kind, to_jsonabl
 from .params import Params
 
 __all__ = ["Parser", "add_params_args", "add_run_args", "params_from_args", "parse_set", "read_params_file",
-           "read_regular_file", "MAX_PARAMS_BYTES", "emit", "highest_frequency", "output_points", "output_file", "output_dir", "input_file", "fmt", "positive_int", "int_at_least", "PLOT_SUFFIXES"]
+           "read_regular_file", "MAX_PARAMS_BYTES", "emit", "highest_frequency", "dominant_frequency_report", "output_points", "output_file", "output_dir", "input_file", "fmt", "positive_int", "int_at_least", "PLOT_SUFFIXES"]
 
 #: Figure formats of :func:`deafm.plots.save_figure`.
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -453,3 +453,47 @@ def output_points(t_end: float, omega_max: float, n_points=None) -> int:
     except ValueError as exc:
         raise ValueError(f"--n-points {n_points}: {exc}") from None
     return n_points
+
+
+#: Periods of the dominant line that must fit in the analysed record for its frequency to be
+#: reported: with fewer the "line" is the window's response to a decay or a fragment (an overdamped
+#: run gives about 0.8 periods, omega ~ 5.2 / t_end, whatever the motion).
+MIN_PERIODS = 3.0
+#: A dominant line above this multiple of omega_max (the highest linearised frequency, 2 Omega
+#: under AC) is not reported: the sampling was chosen for omega_max, and the nonlinear shift of a
+#: bounded motion stays well below such a factor (Eq. 39: |kappa a^2| < omega0 by the backbone's limit).
+OMEGA_MAX_FACTOR = 1.5
+
+
+def dominant_frequency_report(t, y, *, t_min=None, omega_max=None, min_periods: float = MIN_PERIODS):
+    """``(omega, None)``: the dominant circular frequency of y (:func:`deafm.signals.dominant_frequency`)
+    when it means something, else ``(None, reason)``: the sampling cannot resolve ``omega_max``;
+    the signal has no line; fewer than ``min_periods`` periods of the line fit in the record (a
+    short run, a run ended early by an event, an overdamped decay); the line lies at or above the
+    Nyquist limit pi / max(dt) of the samples, or above :data:`OMEGA_MAX_FACTOR` omega_max."""
+    from . import signals
+
+    try:
+        om = signals.dominant_frequency(t, y, t_min=t_min, omega_max=omega_max)
+    except ValueError as exc:
+        return None, str(exc)
+    t = np.asarray(t, dtype=float)
+    if t_min is not None:
+        t = t[t >= t_min]
+    span = float(t[-1] - t[0])
+    periods = om * span / (2.0 * math.pi)
+    if not periods >= min_periods:
+        return None, (f"undetermined: the strongest spectral line (omega = {om:.4g}) completes {periods:.2g} periods "
+                      f"in the record of length {span:.4g}, fewer than {min_periods:g}: the run is too short, ended "
+                      "early, or the motion does not oscillate (e.g. overdamped); no frequency is reported")
+    nyquist = math.pi / float(np.max(np.diff(t)))
+    if not om < nyquist:
+        return None, (f"undetermined: the strongest spectral line (omega = {om:.4g}) is not below the Nyquist limit "
+                      f"pi / max(dt) = {nyquist:.4g} of the samples: it may be an alias")
+    if omega_max is not None and om > OMEGA_MAX_FACTOR * omega_max:
+        return None, (f"undetermined: the strongest spectral line (omega = {om:.4g}) lies above "
+                      f"{OMEGA_MAX_FACTOR:g} omega_max = {OMEGA_MAX_FACTOR * omega_max:.4g}, beyond the highest "
+                      "frequency this run can hold (its linearised frequencies and 2 Omega) that the sampling "
+                      "was chosen for")
+    return om, None
+

@@ -23,8 +23,8 @@ import sys
 import numpy as np
 
 from deafm import signals
-from deafm.cli_common import (MAX_AUTO_POINTS, add_params_args, emit, fmt, highest_frequency, params_from_args,
-                              positive_int)
+from deafm.cli_common import (MAX_AUTO_POINTS, add_params_args, dominant_frequency_report, emit, fmt,
+                              highest_frequency, params_from_args, positive_int)
 from deafm.constants import CONTACT_GAP
 from deafm.progress import run_progress
 
@@ -183,11 +183,11 @@ def _simulate(args) -> int:
                          rho_inf=args.rho_inf, contact_gap=args.contact_gap, energy=not args.no_energy,
                          progress=prog)
     ana = {"dominant_omega": None, "dominant_hz": None, "omega_max": omega_max}
-    try:
-        om = signals.dominant_frequency(tr.t, tr.W, omega_max=omega_max)
+    om, why = dominant_frequency_report(tr.t, tr.W, omega_max=omega_max)  # None with the reason when meaningless
+    if om is not None:
         ana.update(dominant_omega=om, dominant_hz=float(fe.params.to_hz(om)))
-    except ValueError as exc:
-        ana["dominant_reason"] = str(exc)
+    else:
+        ana["dominant_reason"] = why
     text = [f"{fe!r}, {args.scheme}: status {tr.status} ({tr.message}), {tr.info.get('n_steps')} steps",
             f"t_end reached {tr.t[-1]:.6g}; W in [{tr.W.min():.6e}, {tr.W.max():.6e}]; "
             f"min gap {tr.gap.min():.6e} m",

@@ -34,7 +34,8 @@ import sys
 import numpy as np
 
 from deafm import signals
-from deafm.cli_common import add_params_args, emit, fmt, highest_frequency, output_points, params_from_args
+from deafm.cli_common import (add_params_args, dominant_frequency_report, emit, fmt, highest_frequency, output_points,
+                              params_from_args)
 from deafm.progress import run_progress
 from deafm.constants import CONTACT_GAP
 from deafm.shapes import g
@@ -119,16 +120,17 @@ def _forcing_period(rom: ROM):
 
 
 def _analysis(rom: ROM, traj, t_min, period, omega_max) -> dict:
-    """Dominant frequency (signals.dominant_frequency, checked against the Nyquist limit of the
-    sampling for ``omega_max``) and, for a forced run, the stroboscopic Poincare section of the
+    """Dominant frequency (:func:`deafm.cli_common.dominant_frequency_report`: None with a reason when
+    the sampling cannot resolve ``omega_max``, fewer than 3 periods of it fit in the record, or it lies
+    beyond the frequencies the run can hold) and, for a forced run, the stroboscopic Poincare section of the
     trajectory; each entry None with a reason when the run is too short."""
     out = {"t_min": t_min, "dominant_omega": None, "dominant_hz": None, "poincare": None,
            "omega_max": omega_max}
-    try:
-        om = signals.dominant_frequency(traj.t, traj.W, t_min=t_min, omega_max=omega_max)
+    om, why = dominant_frequency_report(traj.t, traj.W, t_min=t_min, omega_max=omega_max)
+    if om is not None:
         out.update(dominant_omega=om, dominant_hz=float(rom.params.to_hz(om)))
-    except ValueError as exc:
-        out["dominant_reason"] = str(exc)
+    else:
+        out["dominant_reason"] = why
     if period is not None:
         try:
             tk, yk, vk = signals.poincare_stroboscopic(traj.t, traj.W, traj.Wdot, period, t_min=t_min)

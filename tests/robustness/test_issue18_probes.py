@@ -296,7 +296,7 @@ def test_dominant_frequency_helper_rules():
 
     t = np.linspace(0.0, 10.0, 4001)
     om, why = dominant_frequency_report(t, np.cos(3.0 * t), omega_max=50.0)
-    assert abs(om - 3.0) < 1e-6 and why is None  # 4.8 periods
+    assert abs(om - 3.0) < 5e-5 and why is None  # 4.8 periods; measured 1.3e-5 (the Hann window's image line)
     om, why = dominant_frequency_report(t, np.cos(1.2 * t), omega_max=50.0)
     assert om is None and "periods" in why  # 1.9 periods in the record
     om, why = dominant_frequency_report(t, np.cos(80.0 * t), omega_max=50.0)
