@@ -23,7 +23,7 @@ import sys
 import numpy as np
 
 from deafm import signals
-from deafm.cli_common import (MAX_AUTO_POINTS, add_params_args, dominant_frequency_report, emit, fmt,
+from deafm.cli_common import (add_params_args, dominant_frequency_report, emit, fmt,
                               highest_frequency, params_from_args, positive_int)
 from deafm.constants import CONTACT_GAP
 from deafm.progress import run_progress
@@ -31,6 +31,7 @@ from deafm.progress import run_progress
 from .beam import BeamFE
 from .stability import classify
 from .system import FORMULATIONS
+from .transient import MAX_STEPS
 
 __all__ = ["register", "UNRESOLVED_DEFECT", "EXPECTED_DEFECT_NOTE"]
 
@@ -175,13 +176,14 @@ def _simulate(args) -> int:
     if args.scheme == "generalized-alpha" and np.isfinite(args.t_end) and args.t_end > 0:
         dt = args.dt if args.dt is not None else 2.0 * np.pi / highest_frequency(fe, 1) / 100.0
         steps = args.t_end / dt if dt > 0 else np.inf
-        if steps > MAX_AUTO_POINTS:
-            raise ValueError(f"--t-end {fmt(args.t_end)} takes {steps:.3g} steps of dt = {dt:.3g} (each one an output "
-                             f"sample), more than {MAX_AUTO_POINTS}; give a shorter --t-end or a larger --dt")
+        if steps > args.max_steps:  # the API refuses it too (naming max_steps); here by the options' names
+            raise ValueError(f"--t-end {fmt(args.t_end)} takes {steps:.3g} steps of --dt {dt:.3g} (each one an output "
+                             f"sample), more than --max-steps {args.max_steps}; give a shorter --t-end, a larger "
+                             "--dt or a larger --max-steps")
     with run_progress(args, "fe simulate") as prog:
         tr = fe.simulate(args.t_end, dt=args.dt, W0=args.W0, Wdot0=args.Wdot0, scheme=args.scheme,
                          rho_inf=args.rho_inf, contact_gap=args.contact_gap, energy=not args.no_energy,
-                         progress=prog)
+                         progress=prog, max_steps=args.max_steps)
     ana = {"dominant_omega": None, "dominant_hz": None, "omega_max": omega_max}
     om, why = dominant_frequency_report(tr.t, tr.W, omega_max=omega_max)  # None with the reason when meaningless
     if om is not None:
@@ -217,6 +219,11 @@ def _simulate(args) -> int:
         print(f"deafm: solver failure: fe simulate: the time history is not resolved (energy balance defect "
               f"{rel:.3g} of the largest energy > {UNRESOLVED_DEFECT:g}); its numbers must not be used. likely "
               "cause: time steps too coarse for the motion; try a smaller --dt or --W0", file=sys.stderr)
+        return 1
+    if tr.info.get("budget_used_up"):
+        print(f"deafm: solver failure: fe simulate stopped at t = {tr.t[-1]:.6g} of --t-end {fmt(args.t_end)}: the "
+              f"step budget --max-steps {args.max_steps} was used up; give a larger --max-steps or a shorter --t-end",
+              file=sys.stderr)
         return 1
     if not tr.success or (tr.event is not None and tr.event.kind == "divergence"):
         print(f"deafm: solver failure: fe simulate stopped at t = {tr.t[-1]:.6g}: {tr.message}", file=sys.stderr)
@@ -294,6 +301,9 @@ def register(subparsers) -> None:
     p.add_argument("--contact-gap", type=float, default=CONTACT_GAP,
                    help=f"contact distance, m: the run stops there (default {CONTACT_GAP:g})")
     p.add_argument("--no-energy", action="store_true", help="skip the energy balance")
+    p.add_argument("--max-steps", type=positive_int, default=MAX_STEPS,
+                   help=f"budget of time steps (default {MAX_STEPS}): generalized-alpha refuses a longer run "
+                        "before it starts, the method of lines stops there (exit 1)")
     p.set_defaults(func=_simulate)
 
     p = sub.add_parser("critical-voltage", help="DC voltage of divergence or flutter")

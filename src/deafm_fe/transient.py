@@ -292,11 +292,18 @@ def _default_dt(fe, u0):
     return 2.0 * math.pi / om1 / 100.0
 
 
+#: Time steps of one run at most (the ``max_steps`` option). Generalized-alpha knows its count up
+#: front, ceil(t_end / dt), and refuses a larger one before it starts (dt = 1e-12 over t_end = 1 is
+#: 10^12 steps); the method of lines stops at the budget with status -1 and a message naming it.
+#: Each generalized-alpha step is an output sample: 10^6 of them take seconds to a minute (compiled
+#: blocks, 32 elements) and ~100 MB of output.
+MAX_STEPS = 1_000_000
+
 #: Options of :func:`simulate` beyond the shared W0, Wdot0, contact_gap, with their defaults.
 OPTIONS = {"dt": None, "w0": None, "w0dot": None, "state0": None, "scheme": "generalized-alpha",
            "rho_inf": 1.0, "rtol": 1e-8, "atol": 1e-14, "energy": True, "snapshots": None,
            "store_states": False, "newton_tol": 1e-10, "max_newton": 25, "max_step": np.inf,
-           "progress": None, "Z_ramp": None}
+           "progress": None, "Z_ramp": None, "max_steps": MAX_STEPS}
 #: Options of the ROM's simulate that the FE cannot honour (named in the ValueError).
 _ROM_ONLY = ("model", "method", "t_eval", "keep_constant", "keep_vac2")
 
@@ -341,7 +348,9 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     or retract; the start is the equilibrium at Z_start unless an initial state is given).
     Under ``force_law="dmt"`` there is no contact event (``contact_gap`` must stay the default) and
     the steps are cut to end where the gap crosses a0 (:func:`_advance`; ``info["kinks"]``). A ROM option (model, method, t_eval, ...) or
-    an unknown one raises ValueError.
+    an unknown one raises ValueError. ``max_steps``: the budget of time steps (:data:`MAX_STEPS`):
+    generalized-alpha refuses a run of more steps before it starts (ValueError naming it), the
+    method of lines ends at the budget with status -1 and a message naming it.
     """
     o = _options(options)
     dt, w0, w0dot, state0, scheme = o["dt"], o["w0"], o["w0dot"], o["state0"], o["scheme"]
@@ -349,8 +358,14 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     store_states, newton_tol, max_newton, max_step = (o["store_states"], o["newton_tol"], o["max_newton"],
                                                       o["max_step"])
     t_end = _number("t_end", t_end, "a finite number > 0")
+    max_steps = o["max_steps"]
+    if isinstance(max_steps, (bool, np.bool_)) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+        raise ValueError(f"max_steps must be an integer >= 1 (the budget of time steps), got {max_steps!r}")
+    max_steps = int(max_steps)
     if dt is not None:
         dt = _number("dt", dt, "a finite number > 0 or None (T1/100)")
+        if scheme == "generalized-alpha":  # the step count is known: refused before anything runs
+            _check_step_count(t_end, dt, max_steps)
     singular = fe.system.singular
     if not singular and contact_gap != CONTACT_GAP:
         raise ValueError(f"contact_gap = {contact_gap!r} has no meaning with force_law='dmt' (runs go through "
@@ -400,8 +415,51 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     rec = _Recorder(fe, energy, snapshots, store_states)
     rec.s = s  # the system of this run (with the Z ramp, if any)
     if scheme == "generalized-alpha":
-        return _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, progress)
-    return _run_mol(fe, rec, u0, v0, t_end, dt, scheme, rtol, atol, gc, max_step, progress)
+        if dt is None:
+            dt = _default_dt(fe, u0)
+            _check_step_count(t_end, dt, max_steps)
+        tr = _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, progress)
+    else:
+        tr = _run_mol(fe, rec, u0, v0, t_end, dt, scheme, rtol, atol, gc, max_step, progress, max_steps)
+    tr.info["max_steps"] = max_steps
+    tr.info.setdefault("budget_used_up", False)
+    return tr
+
+
+def _n_alpha_steps(t_end, dt):
+    return max(1, int(math.ceil(t_end / dt - 1e-9)))  # dt > t_end: one step to t_end
+
+
+def _check_step_count(t_end, dt, max_steps):
+    """ValueError when generalized-alpha's ceil(t_end / dt) steps exceed the budget ``max_steps``."""
+    n = t_end / dt  # a float: 1 / 1e-300 is no integer to build
+    if n > max_steps and _n_alpha_steps(t_end, dt) > max_steps:
+        raise ValueError(f"t_end = {t_end:.6g} takes {n:.3g} steps of dt = {dt:.3g}, more than the budget max_steps = "
+                         f"{max_steps} (each step an output sample); pass a larger max_steps (CLI: --max-steps), a "
+                         "larger dt or a shorter t_end")
+
+
+class _StepBudget:
+    """Terminal event of the method of lines that fires at the end of step ``max_steps`` when it is
+    not the last (t < t_end): solve_ivp evaluates it at the start and once per step at increasing
+    t; on the dense output of the step where it changes sign it is +1 before the firing time and -1
+    from it. The same device as the ROM's (deafm_rom.integrate); the model packages do not import
+    each other."""
+
+    terminal = True
+    direction = -1
+
+    def __init__(self, max_steps, t_end):
+        self.max_steps, self.t_end, self.steps, self.t_last, self.t_fire = int(max_steps), float(t_end), -1, \
+            -math.inf, None
+
+    def __call__(self, t, y):
+        if self.t_fire is None and t > self.t_last:
+            self.t_last = t
+            self.steps += 1
+            if self.steps >= self.max_steps and t < self.t_end:
+                self.t_fire = t
+        return 1.0 if self.t_fire is None or t < self.t_fire else -1.0
 
 
 def _ramped(system, Z_ramp, t_end, gc):
@@ -432,8 +490,6 @@ def _divergence_event(s, t, u):
 
 def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, progress=None):
     s = rec.s
-    if dt is None:
-        dt = _default_dt(fe, u0)
     dt = float(dt)
     ga = GeneralizedAlpha(s, rho_inf, newton_tol, max_newton)
     lu = BandedLU(s.M_band)
@@ -441,7 +497,7 @@ def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, 
     F0 = s.applied_force(0.0) if s.has_applied else 0.0
     a = lu.solve(F0 - s.c * (s.M @ v) - s.internal_force(u, 0.0))
     rec.add(0.0, u, v)
-    n_steps = max(1, int(math.ceil(t_end / dt - 1e-9)))  # dt > t_end: one step to t_end
+    n_steps = _n_alpha_steps(t_end, dt)  # checked against the budget by simulate
     event, status, message = None, 0, "reached t_end"
     cuts = {"n_cuts": 0, "dt_min": dt, "kinks": 0, "at_kink": False,
             "side": 1 if s.tip_gap(u0, 0.0) >= s.a0 else -1}
@@ -639,7 +695,7 @@ def _locate_contact(s, t, u, v, u1, v1, h, gc):
     return te, ue, ve
 
 
-def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progress=None):
+def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progress=None, max_steps=MAX_STEPS):
     s = rec.s
     L = s.params.L
     n = s.n
@@ -682,9 +738,10 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progr
     divergence.terminal = True
     divergence.direction = -1
     options = {} if method in ("RK45", "DOP853", "RK23") else {"jac": jac}
+    budget = _StepBudget(max_steps, t_end)
     with np.errstate(under="ignore"):  # scipy's step-size logic takes nextafter(0): harmless underflow
         sol = solve_ivp(fun, (0.0, t_end), np.concatenate((u0, v0)), method=method, rtol=rtol, atol=atol,
-                        events=[contact, divergence, kink], first_step=dt, max_step=max_step, **options)
+                        events=[contact, divergence, kink, budget], first_step=dt, max_step=max_step, **options)
     for t, y in zip(sol.t, sol.y.T):
         rec.add(float(t), y[:n], y[n:])
     event = None
@@ -697,7 +754,14 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progr
     elif sol.status == 1 and len(sol.t_events[1]):
         event = _divergence_event(s, float(sol.t_events[1][0]), sol.y_events[1][0][:n])
         message = event.message
+    elif sol.status == 1 and len(sol.t_events[3]):  # the step budget: not an event of the motion
+        status = -1
+        te = float(budget.t_fire)
+        message = (f"the step budget max_steps = {max_steps} was used up at t = {te:.6g} of t_end = {t_end:.6g}; "
+                   f"at that rate the whole run takes about {max_steps * t_end / te:.3g} steps; pass a larger "
+                   "max_steps (CLI: --max-steps) to go on, or a shorter t_end")
     info = {"n_steps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "scheme": method,
-            "rtol": rtol, "atol": atol, "n_dof": int(n), "formulation": s.formulation}
+            "rtol": rtol, "atol": atol, "n_dof": int(n), "formulation": s.formulation,
+            "budget_used_up": status == -1 and sol.status == 1}
     _law_info(s, info, len(sol.t_events[2]))
     return rec.result(event, status, message, info)

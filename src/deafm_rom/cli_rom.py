@@ -34,12 +34,13 @@ import sys
 import numpy as np
 
 from deafm import signals
-from deafm.cli_common import (add_params_args, dominant_frequency_report, emit, fmt, highest_frequency, output_points,
-                              params_from_args)
+from deafm.cli_common import (add_params_args, dominant_frequency_report, emit, fmt, highest_frequency, int_at_least,
+                              output_points, params_from_args)
 from deafm.progress import run_progress
 from deafm.constants import CONTACT_GAP
 from deafm.shapes import g
 
+from .integrate import MAX_STEPS
 from .rom import ROM
 
 __all__ = ["register"]
@@ -150,7 +151,7 @@ def _simulate(args) -> int:
         traj = rom.simulate(args.t_end, W0=args.W0, Wdot0=args.Wdot0, model=args.model, method=args.method,
                             rtol=args.rtol, atol=args.atol, t_eval=n_points,
                             contact_gap=args.contact_gap, keep_constant=args.keep_constant,
-                            keep_vac2=args.keep_vac2, progress=prog)
+                            keep_vac2=args.keep_vac2, progress=prog, max_steps=args.max_steps)
     period = _forcing_period(rom)
     if traj.status == -1:  # no analysis of a failed run: its samples end where the solver gave up
         ana = {"t_min": args.t_min, "dominant_omega": None, "dominant_hz": None, "poincare": None,
@@ -178,6 +179,14 @@ def _simulate(args) -> int:
 
         use_period = period if ana["poincare"] is not None else None
         save_figure(response_figure(traj, period=use_period, t_min=args.t_min), args.plot)
+    if traj.status == -1 and traj.info.get("budget_used_up"):
+        rate = args.max_steps / traj.t[-1] if traj.t[-1] > 0 else float("inf")
+        print(f"deafm: solver failure: rom simulate stopped at t = {traj.t[-1]:.6g} of --t-end {fmt(args.t_end)}: "
+              f"the step budget --max-steps {args.max_steps} was used up (the whole run takes about "
+              f"{rate * args.t_end:.3g} steps at this rate); give a larger --max-steps or a shorter --t-end. "
+              "The output holds the samples computed; no frequency is reported for an unfinished run.",
+              file=sys.stderr)
+        return 1
     if traj.status == -1:
         print(_failure_paragraph(traj, args.t_end), file=sys.stderr)
         return 1
@@ -440,6 +449,9 @@ def register(subparsers) -> None:
                    help="cubic model: keep the V_AC^2 term Eq. 43 drops (erratum 8)")
     p.add_argument("--t-min", type=float, default=None,
                    help="drop t < T_MIN (transient) from the spectrum and the Poincare section")
+    p.add_argument("--max-steps", type=int_at_least(1), default=MAX_STEPS,
+                   help=f"budget of solver steps: the run stops there, exit 1 (default {MAX_STEPS}; the paper's "
+                        "run takes about 1650 per unit of time)")
     p.set_defaults(func=_simulate)
 
     p = sub.add_parser("static", help="equilibrium, frequencies and the Delta(Z) curve")

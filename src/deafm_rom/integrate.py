@@ -272,9 +272,18 @@ def _cubic_system(rom, keep_constant, keep_vac2):
     return fun, jac
 
 
+#: Solver steps of one run at most (the ``max_steps`` option): the paper's run takes about 1650
+#: steps per unit of nondimensional time at rtol = 1e-10 (BDF, 0.1-0.4 ms each), so the default ends
+#: a run that would take more than minutes -- t_end = 1e6 would take ~10^9 steps, days -- with status
+#: -1 and a message naming the option, instead of running silently.
+MAX_STEPS = 1_000_000
+#: Output points (``t_eval`` given as a count) at most: each is a column of every output array.
+MAX_OUTPUT_POINTS = 10_000_000
+
 #: Options of :func:`simulate` beyond the shared W0, Wdot0, contact_gap, with their defaults.
 OPTIONS = {"model": "full", "method": "BDF", "rtol": 1e-10, "atol": 1e-14, "t_eval": None,
-           "max_step": np.inf, "keep_constant": False, "keep_vac2": False, "progress": None}
+           "max_step": np.inf, "keep_constant": False, "keep_vac2": False, "progress": None,
+           "max_steps": MAX_STEPS}
 #: Options of the FE's simulate that the ROM cannot honour (named in the ValueError).
 _FE_ONLY = ("dt", "scheme", "rho_inf", "w0", "w0dot", "state0", "energy", "snapshots", "store_states",
             "newton_tol", "max_newton")
@@ -306,6 +315,10 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=
         Output times: the solver's steps (None), that many uniform points, or the given times.
     max_step : float
         Largest solver step (default unbounded).
+    max_steps : int
+        Budget of solver steps (default :data:`MAX_STEPS`): a run that uses it up before t_end
+        stops there with status -1, its samples so far, and a message naming ``max_steps``, the
+        time reached and the steps the whole run would take at that rate (``info["max_steps"]``).
     keep_constant, keep_vac2 : bool
         Cubic model only: keep the constant load / the V_AC^2 term (module docstring). The full
         model always keeps both; passing True with ``model="full"`` raises ValueError.
@@ -328,11 +341,55 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=
     drive = _Drive(rom, None if ramp is None else (ramp[0] / rom.params.L, ramp[1] / rom.params.L), t_end)
     y0 = _initial_state(rom, W0, Wdot0, contact_gap, opt, drive, ramp)
     fun, jac, events, counter = _setup(rom, opt, contact_gap, drive)
+    budget = _StepBudget(opt["max_steps"], t_end)
+    events.append(budget)  # always the last event (see _integrate)
     if opt["progress"] is not None:
         fun = _reporting(fun, opt["progress"], t_end)
     sol = _integrate(rom, fun, jac, events, y0, t_end, opt, drive)
     opt["Z_ramp"] = ramp
     return _result(rom, sol, opt, contact_gap, counter, drive)
+
+
+class _StepBudget:
+    """Terminal event that fires at the end of step ``max_steps`` when it is not the last one (t <
+    t_end): solve_ivp evaluates an event once at the start and once after every step, at increasing
+    t (and, when its sign changes, on the step's dense output, where it is +1 before the firing
+    time and -1 from it, so the root is that step's end). Several solve_ivp segments (the DMT kink
+    restarts) share the count."""
+
+    terminal = True
+    direction = -1
+
+    def __init__(self, max_steps, t_end):
+        self.max_steps, self.t_end = int(max_steps), float(t_end)
+        self.steps = -1  # the first evaluation is the start point
+        self.t_last = -math.inf
+        self.t_fire = None
+
+    def __call__(self, t, y):
+        if self.t_fire is None and t > self.t_last:
+            self.t_last = t
+            self.steps += 1
+            if self.steps >= self.max_steps and t < self.t_end:
+                self.t_fire = t
+        return 1.0 if self.t_fire is None or t < self.t_fire else -1.0
+
+    def message(self, t, t_end):
+        rate = self.max_steps / t if t > 0 else math.inf
+        return (f"the step budget max_steps = {self.max_steps} was used up at t = {t:.6g} of t_end = {t_end:.6g}; at "
+                f"that rate the whole run takes about {rate * t_end:.3g} steps; pass a larger max_steps (CLI: "
+                "--max-steps) to go on, or a shorter t_end")
+
+
+def _strip_budget(sol, budget, t_end) -> bool:
+    """Remove the step budget (the last event) from ``sol``'s events; when it ended the run, set
+    status -1 and its message. Returns whether it did."""
+    fired = sol.status == 1 and len(sol.t_events) > 0 and np.size(sol.t_events[-1]) > 0
+    sol.t_events, sol.y_events = list(sol.t_events[:-1]), list(sol.y_events[:-1])
+    if fired:
+        sol.status, sol.message = -1, budget.message(float(budget.t_fire), t_end)
+        sol.budget_used_up = True
+    return fired
 
 
 class _Solution:
@@ -363,10 +420,13 @@ def _integrate(rom, fun, jac, events, y0, t_end, opt, drive):
     """solve_ivp to t_end; under "dmt" segment by segment, each ended by the kink event g = a0."""
     kw = dict(method=opt["method"], jac=jac, rtol=opt["rtol"], atol=opt["atol"], max_step=opt["max_step"])
     t_eval = opt["t_eval"]
+    budget = events[-1]  # simulate appends the step budget last
     if rom.nd.force_law != "dmt":
         # scipy's own step-size arithmetic may underflow harmlessly (nextafter at t = 0)
         with np.errstate(under="ignore"):
-            return solve_ivp(fun, (0.0, t_end), y0, t_eval=t_eval, events=events, **kw)
+            sol = solve_ivp(fun, (0.0, t_end), y0, t_eval=t_eval, events=events, **kw)
+        _strip_budget(sol, budget, t_end)
+        return sol
     n, p, a0 = rom.n_modes, rom.p, rom.nd.a0
 
     def kink(t, y):
@@ -386,6 +446,9 @@ def _integrate(rom, fun, jac, events, y0, t_end, opt, drive):
             sol = solve_ivp(fun, (t0, t_end), y, t_eval=te_, events=[kink, *events[1:]], **kw)
         out.add(sol, first)
         first = False
+        if _strip_budget(sol, budget, t_end):
+            out.status, out.message, out.budget_used_up = sol.status, sol.message, True
+            return out
         if sol.status == 1 and sol.t_events[0].size and float(sol.t_events[0][0]) < t_end:
             if not float(sol.t_events[0][0]) > t0:  # a graze located at the restart point itself
                 out.status, out.message = -1, (f"the DMT kink event (g = a0) stalled at t = {t0!r}: the "
@@ -463,6 +526,10 @@ def _check_options(rom, t_end, contact_gap, options):
         contact_gap = _positive("contact_gap", contact_gap)
     if rom.nd.force_law == "vdw" and contact_gap >= prm.Z:
         raise ValueError(f"contact_gap must be < Z = {prm.Z!r} m, got {contact_gap!r}")
+    ms = opt["max_steps"]
+    if isinstance(ms, (bool, np.bool_)) or not isinstance(ms, (int, np.integer)) or ms < 1:
+        raise ValueError(f"max_steps must be an integer >= 1 (the budget of solver steps), got {ms!r}")
+    opt["max_steps"] = int(ms)
     if opt["progress"] is not None and not callable(opt["progress"]):
         raise ValueError(f"progress must be None or a callable progress(fraction), got {opt['progress']!r}")
     opt["t_eval"] = _output_times(opt["t_eval"], t_end)
@@ -476,6 +543,9 @@ def _output_times(t_eval, t_end):
     if isinstance(t_eval, (int, np.integer)) and not isinstance(t_eval, bool):
         if t_eval < 2:
             raise ValueError(f"t_eval as a point count must be >= 2, got {t_eval!r}")
+        if t_eval > MAX_OUTPUT_POINTS:  # before the grid is allocated
+            raise ValueError(f"t_eval = {t_eval!r} output points is more than {MAX_OUTPUT_POINTS} (each a column "
+                             "of every output array); give fewer, or an array of the times wanted")
         return np.linspace(0.0, t_end, int(t_eval))
     try:
         t_eval = np.asarray(t_eval, dtype=float)
@@ -681,7 +751,8 @@ def _result(rom, sol, opt, contact_gap, counter, drive):
                 model=opt["model"], formulation=rom.formulation, n_modes=n, rtol=opt["rtol"],
                 atol=opt["atol"], contact_gap=contact_gap, n_clipped_rhs=counter[0],
                 keep_constant=opt["keep_constant"], keep_vac2=opt["keep_vac2"],
-                force_law=rom.nd.force_law, Z_ramp=opt.get("Z_ramp"), kinks=int(getattr(sol, "kinks", 0)))
+                force_law=rom.nd.force_law, Z_ramp=opt.get("Z_ramp"), kinks=int(getattr(sol, "kinks", 0)),
+                max_steps=opt["max_steps"], budget_used_up=bool(getattr(sol, "budget_used_up", False)))
     if rom.nd.force_law == "dmt":
         info["contact_gap"] = None  # no contact event under DMT
     return Trajectory(t=t, W=Q[0].copy(), Wdot=Qd[0].copy(), tip=w1 * L, gap=(drive.Z(t) - yb - w1) * L,

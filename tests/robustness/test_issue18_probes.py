@@ -117,23 +117,28 @@ def test_params_from_a_fifo_is_refused_without_blocking(tmp_path, capsys):
 
 
 def test_params_from_dev_zero_is_refused_before_reading(tmp_path):
-    """Through a symlink named .json (the suffix check passes): refused as not a regular file.
-    In a subprocess with 2 GB of address space and a timeout, so a regression ends in a
-    MemoryError there, not here."""
+    """Through a symlink named .json (the suffix check passes): refused as not a regular file, at
+    parse time (a stat, nothing opened) and by the reader itself -- the latter in a subprocess
+    with 2 GB of address space and a timeout, so a regression ends in a MemoryError there."""
+    import argparse
+
+    from deafm.cli_common import input_file
+
     link = tmp_path / "zero.json"
     link.symlink_to("/dev/zero")
+    with pytest.raises(argparse.ArgumentTypeError, match="character device"):
+        input_file("parameter file")(str(link))
     code = ("import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30)); "
-            "from deafm.cli import main; sys.exit(main(sys.argv[1:]))")
-    proc = subprocess.Popen([sys.executable, "-c", code, "rom", "coefficients", "--params", str(link)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            "from deafm.cli_common import read_params_file; read_params_file(sys.argv[1])")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(link)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
     try:
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    msg = _error_line(err)
-    assert proc.returncode == 2 and "--params" in msg and "character device" in msg, err
+    assert proc.returncode == 1 and "ValueError: --params" in err and "character device" in err, err
     assert "MemoryError" not in err
 
 
@@ -286,7 +291,7 @@ def test_dominant_frequency_of_a_run_stopped_by_contact_at_once_is_undetermined(
 
 
 def test_dominant_frequency_of_a_resolved_run_is_kept(capsys):
-    rc, js = _simulate_json(capsys, ["rom", "simulate", "--t-end", "2"])
+    rc, js = _simulate_json(capsys, ["rom", "simulate", "--t-end", "1", "--rtol", "1e-8"])  # 6.6 periods
     om = js["analysis"]["dominant_omega"]
     assert rc == 0 and om is not None and abs(om / 41.4 - 1) < 0.02, js["analysis"]  # omega0 = 41.39 (Section 5)
 
@@ -321,7 +326,11 @@ def test_rom_simulate_stops_at_its_step_budget_with_a_message_naming_it():
     assert time.perf_counter() - t0 < 5.0
     assert tr.status == -1 and "max_steps" in tr.message and "300" in tr.message, tr.message
     assert 0 < tr.t[-1] < 1.0 and np.all(np.isfinite(tr.W))
-    assert tr.info["max_steps"] == 300
+    assert tr.info["max_steps"] == 300 and tr.info["n_steps"] == 301  # the start and 300 steps
+    assert tr.info["budget_used_up"]
+    full = ROM(PAPER).simulate(0.05, W0=1e-4)  # a run of exactly its budget reaches t_end: no stop
+    again = ROM(PAPER).simulate(0.05, W0=1e-4, max_steps=full.info["n_steps"] - 1)
+    assert again.status == 0 and np.array_equal(again.W, full.W) and not again.info["budget_used_up"]
 
 
 def test_rom_simulate_budget_under_dmt_and_a_t_eval_grid():
@@ -370,7 +379,8 @@ def test_fe_simulate_refuses_a_run_over_its_step_budget_before_it_starts():
 def test_fe_method_of_lines_stops_at_its_budget():
     from deafm_fe import BeamFE
 
-    tr = BeamFE(PAPER, 3).simulate(1e4, scheme="Radau", max_steps=20, energy=False)
+    tr = BeamFE(PAPER, 3).simulate(1e4, W0=1e-4, scheme="Radau", max_steps=20, energy=False)
+    assert tr.info["budget_used_up"] and 0 < tr.t[-1] < 1e4 and tr.info["n_steps"] == 20
     assert tr.status == -1 and "max_steps" in tr.message
 
 
