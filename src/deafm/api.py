@@ -45,7 +45,9 @@ Verbs
     velocity ``Wdot0`` (w(x, 0) = phi_1 W0 + f g, Eq. 21-26; the ROM also takes (n_modes,) arrays).
     ``W0=None``: start at rest at the static equilibrium (then ``Wdot0`` must be 0). The run stops
     at ``contact_gap`` metres (status 1, an Event). Model-specific ``options`` are keyword-only;
-    an option the model does not have raises ValueError.
+    an option the model does not have raises ValueError. Both take ``max_steps``, a budget of time
+    steps (default 10^6): a run that would exceed it is refused up front where its step count is
+    known (fixed steps) or ends at it with status -1 and a message naming it (adaptive steps).
 ``deflection(x, *, u=None, k=0) -> ndarray``
     k-th x-derivative (k = 0, 1, 2) of the nondimensional deflection w at positions x in [0, 1]
     (x / L) for the state ``u`` (default the static equilibrium); shape of ``np.atleast_1d(x)``.
