@@ -13,7 +13,9 @@ Where output goes (:func:`atomic_write_bytes`, used for every file deafm writes)
 * anything else that exists (a folder, a socket, a block device): refused with a ValueError
   naming the path and what it is; nothing is written.
 
-:func:`output_kind` tells which of the three a path is, for the command line's parse-time checks.
+:func:`output_kind` tells which of the three a path is, for the command line's parse-time checks;
+:func:`require_regular_target` refuses any existing non-regular path, for writers that can only
+rename a finished file into place (netCDF).
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "to_jsonable", "dump_json", "csv_text", "output_kind",
-           "file_kind"]
+           "file_kind", "require_regular_target"]
 
 
 def file_kind(mode: int) -> str:
@@ -58,6 +60,19 @@ def output_kind(path) -> str:
     raise ValueError(f"{str(path)!r} is a {file_kind(st.st_mode)}, not a regular file: output is written to a "
                      "new or regular file (atomically) or to a character device or FIFO such as /dev/null; "
                      "give a file path")
+
+
+def require_regular_target(path, what: str = "output") -> Path:
+    """For writers that must rename a finished temporary file onto ``path`` (a netCDF file cannot be
+    streamed to a device): ValueError naming ``what`` unless ``path`` is new or a regular file."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return Path(path)
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{what} {str(path)!r} is a {file_kind(st.st_mode)}, not a regular file: it would be "
+                         "replaced by the file written; give a new or regular file path")
+    return Path(path)
 
 
 def _write_direct(path, data: bytes) -> Path:

@@ -476,3 +476,17 @@ def test_continuation_arguments_are_named_value_errors(kw, name):
     kw.setdefault("lam_bounds", (-1.0, 1.0))
     with pytest.raises(ValueError, match=name):
         trace_branch(lambda u, lam: u - lam, lambda u, lam: np.eye(1), lambda u, lam: -np.ones(1), [0.0], 0.0, **kw)
+
+
+def test_require_regular_target_refuses_devices_and_fifos(tmp_path):
+    from deafm.io import require_regular_target
+
+    link, fifo = tmp_path / "null.nc", tmp_path / "f.nc"
+    link.symlink_to("/dev/null")
+    os.mkfifo(fifo)
+    for path, kind in ((link, "character device"), (fifo, "FIFO")):
+        with pytest.raises(ValueError, match=rf"--out .*{kind}"):
+            require_regular_target(path, "--out")
+    (tmp_path / "ok.nc").write_text("x")
+    assert require_regular_target(tmp_path / "ok.nc") == tmp_path / "ok.nc"
+    assert require_regular_target(tmp_path / "new.nc") == tmp_path / "new.nc"
