@@ -84,20 +84,23 @@ def _writable_target(path: Path, what: str) -> None:
     if parent.exists() and not parent.is_dir():
         raise argparse.ArgumentTypeError(f"{str(path)!r}: {str(parent)!r} is a file, not a folder; "
                                          f"give a path inside a folder for the {what}")
-    if not _can_create_in(parent):
-        raise argparse.ArgumentTypeError(f"{str(path)!r}: the folder {str(parent)!r} is not writable")
+    why = _cannot_create_in(parent)
+    if why:
+        raise argparse.ArgumentTypeError(f"{str(path)!r}: the folder {str(parent)!r} is not writable: no file "
+                                         f"can be created there ({why})")
 
 
-def _can_create_in(folder: Path) -> bool:
-    """A file can be created in ``folder`` (tried: permission bits do not tell for /proc, read-only
-    mounts or root)."""
+def _cannot_create_in(folder: Path) -> str | None:
+    """Why no file can be created in ``folder`` (the system's reason: permission, read-only file
+    system, no space left ...), or None when one can (tried: permission bits do not tell for /proc,
+    read-only mounts or root)."""
     import tempfile
 
     try:
         with tempfile.TemporaryFile(dir=folder, prefix=".deafm-probe-"):
-            return True
-    except OSError:
-        return False
+            return None
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
 
 
 def output_file(what: str = "output", suffixes=None):
@@ -132,8 +135,10 @@ def output_dir(what: str = "output folder"):
         if path.exists():
             if not path.is_dir():
                 raise argparse.ArgumentTypeError(f"{value!r} is a file; the {what} must be a folder")
-            if not _can_create_in(path):
-                raise argparse.ArgumentTypeError(f"{value!r}: the {what} is not writable")
+            why = _cannot_create_in(path)
+            if why:
+                raise argparse.ArgumentTypeError(f"{value!r}: the {what} is not writable: no file can be created "
+                                                 f"there ({why})")
             return path
         _writable_target(path, what)
         return path

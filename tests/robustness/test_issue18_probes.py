@@ -490,3 +490,22 @@ def test_require_regular_target_refuses_devices_and_fifos(tmp_path):
     (tmp_path / "ok.nc").write_text("x")
     assert require_regular_target(tmp_path / "ok.nc") == tmp_path / "ok.nc"
     assert require_regular_target(tmp_path / "new.nc") == tmp_path / "new.nc"
+
+
+def test_a_full_disk_is_reported_as_such_not_as_permission(tmp_path, capsys, monkeypatch):
+    """The parse-time probe of an output folder reports the system's reason (it said "not
+    writable" for any failure, so a full disk read as a permission problem)."""
+    import errno
+    import tempfile
+
+    real = tempfile.TemporaryFile
+
+    def full(*a, **k):  # the probe only: numba's cache uses temporary files too
+        if k.get("prefix") == ".deafm-probe-":
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(*a, **k)
+
+    monkeypatch.setattr(tempfile, "TemporaryFile", full)
+    assert main(["rom", "coefficients", "--csv", str(tmp_path / "x.csv")]) == 2
+    msg = _error_line(capsys.readouterr().err)
+    assert "--csv" in msg and os.strerror(errno.ENOSPC) in msg, msg
