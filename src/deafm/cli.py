@@ -88,9 +88,11 @@ def solver_paragraph(exc: BaseException, traceback_shown: bool = False) -> str:
     msg = plain(str(exc)).strip() or type(exc).__name__
     diag = getattr(exc, "diagnostics", None) or getattr(exc, "info", None)
     parts = [f"deafm: solver failure ({type(exc).__name__}): {msg}"]
-    if isinstance(exc, MemoryError):
-        parts = ["deafm: solver failure (MemoryError): out of memory; reduce --n-modes, --n-elements, "
-                 "--n-points or --t-end"]
+    if isinstance(exc, MemoryError):  # numpy's message says how much was asked for, and its shape
+        what = plain(str(exc)).strip()
+        parts = [f"deafm: solver failure (MemoryError): out of memory{': ' + what if what else ''}; the run needs "
+                 "more memory than is available: make it smaller (the options that size it: modes, elements, "
+                 "output points, time span, grid points)"]
     if isinstance(diag, dict) and diag:
         cause = diag.get("likely_cause") or diag.get("cause")
         rest = {k: v for k, v in diag.items() if k not in ("likely_cause", "cause")}

@@ -509,3 +509,13 @@ def test_a_full_disk_is_reported_as_such_not_as_permission(tmp_path, capsys, mon
     assert main(["rom", "coefficients", "--csv", str(tmp_path / "x.csv")]) == 2
     msg = _error_line(capsys.readouterr().err)
     assert "--csv" in msg and os.strerror(errno.ENOSPC) in msg, msg
+
+
+def test_out_of_memory_says_how_much_was_asked_for():
+    from deafm.cli import solver_paragraph
+
+    try:
+        np.empty(2**62, dtype=np.uint8)
+    except MemoryError as exc:
+        text = solver_paragraph(exc)
+    assert "out of memory: Unable to allocate" in text and "--n-modes" not in text, text
