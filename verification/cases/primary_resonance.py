@@ -29,8 +29,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..checks import at_most, close, holds
-from ..references import base_excited_tip
-from ._common import finish, linear_loads, paper
+from ..references import base_excited_tip, groups, lindstedt_backbone, single_mode_coefficients, tip_spring
+from ._common import finish, paper
 
 ID = "primary-resonance"
 TITLE = "Base-driven primary resonance: bent peak and folds, ROM (1-4 modes) vs FE, drive -> 0 and linear limits"
@@ -182,22 +182,24 @@ def _frc(ctx, res, ROM, BeamFE, form, ax, branches):
                              + ", ".join(f"{o - om0:+.5f}" for o, _ in fr) + "); 0.02 bounds the 4-mode truncation "
                              "(the 2-mode ROM is off by ~0.05 half-width, the 1-mode by 0.2-0.4)"))
         pf, pr = info["FE"]["folds"][-1][1], info["ROM 4"]["folds"][-1][1]
-        res.add(close(f"FE vs ROM (4 modes): peak amplitude, {form}", pr, pf, rtol=5e-4, basis="cross-model",
+        res.add(close(f"FE vs ROM (4 modes): peak amplitude, {form}", pr, pf, rtol=2e-4, basis="cross-model",
                       units="m", source=f"FE ({N_FE} elements) frequency response: the amplitude at the upper fold",
                       note="the top of the bent peak is taken at the upper fold, which the tracer locates exactly "
                            "(the largest sampled amplitude is within ~1e-3 of it, a sampling error); the peak is set "
                            "by damping and drive (~ y_base T(omega0)), which the 4-mode truncation changes at the "
-                           "level of the linear transmissibility error (4.5e-5 paper, 1.0e-4 variational)"))
+                           "level of the linear transmissibility error (4.5e-5 paper, 1.0e-4 variational); measured "
+                           "4.6e-5 (paper), 5.4e-5 (variational), bound 2e-4 (was 5e-4)"))
         Om_fe, A_fe = info["FE"]["folds"][-1]
         with ctx.timer("FE backbone"):
             w_bb = float(BeamFE(p, N_FE, form).backbone(np.array([A_fe]), harmonics=H)[0])
         res.add(at_most(f"FE upper fold vs FE backbone at its amplitude (within a half-width), {form}",
-                        abs(Om_fe - w_bb) / (c / 2), 1.0, basis="cross-model",
+                        abs(Om_fe - w_bb) / (c / 2), 0.2, basis="cross-model",
                         source="FE backbone (free undamped orbits, BeamFE.backbone) at the FE upper fold amplitude",
                         note=f"Omega_fold - omega_bb = {Om_fe - w_bb:+.3e} against the lean "
                              f"{Om_fe - om0:+.4f} (first-order multiple scales puts the peak on the backbone and the "
                              "upper fold next to it; the offset falls as c^2, see the drive -> 0 series); the lean is ~10 "
-                             "half-widths, so a curve not bending along the backbone fails this"))
+                             "half-widths, so a curve not bending along the backbone fails this; measured 0.055 "
+                             "(paper), 0.041 (variational) half-widths, bound 0.2 (was 1.0)"))
         info["FE"]["backbone"] = w_bb
     rows = []
     for k, v in info.items():
@@ -238,7 +240,10 @@ def _drive_to_zero(ctx, res, ROM, form, ax, first=None):
         Om_pk, A_pk = folds[-1]
         with ctx.timer("ROM HB backbone"):
             w_hb = float(_hb_backbone(ROM, p, A_pk, 1, form)[0])
-        w39 = float(rom1.backbone(A_pk / (abs(float(rom1.p[0])) * p.L)))
+        # Eq. 39 with our own quadrature's omega0, alpha_q, alpha_c and phi_1(1) (not ROM.backbone)
+        own = single_mode_coefficients(p, form)
+        w39 = float(lindstedt_backbone(own["omega0"], own["alpha_q"], own["alpha_c"],
+                                       A_pk / (abs(own["phi_tip"]) * p.L)))
         dist.append(Om_pk - w_hb)
         dist39.append(Om_pk - w39)
         Om_s, A_s = _peak(br)
@@ -261,7 +266,8 @@ def _drive_to_zero(ctx, res, ROM, form, ax, first=None):
     lean = abs(rows[-1][3])
     res.add(at_most(f"drive -> 0: upper fold vs Eq. 39 (corrected) at the smallest drive, {form}",
                     abs(dist39[-1]) / lean, 0.02, basis="independent",
-                    source="Eq. 39 / the backbone of Eq. 46 (corrected: alpha_c in kappa), ROM.backbone",
+                    source="Eq. 39 / the backbone of Eq. 46 (corrected: alpha_c in kappa) with omega0, alpha_q, "
+                           "alpha_c of our own quadrature (verification.references.single_mode_coefficients)",
                     note=f"relative to the lean Omega_fold - omega0 = {rows[-1][3]:+.4f}: Eq. 39 is the O(a^2) "
                          "term of the backbone; at ~50 nm the O(a^4) terms and the amplitude definitions (first-"
                          "harmonic modal a vs half peak-to-peak tip) leave ~1% (Omega_fold - omega_39 = "
@@ -280,10 +286,11 @@ def _linear_limit(ctx, res, ROM, BeamFE, form):
     from scipy.optimize import minimize_scalar
 
     p = _params(ctx, form, y_base=Y_LIN, record=False)
-    nd = p.nondim
-    P, k, _ = linear_loads(nd)
-    om0 = ROM(p, 1, form).coefficients.omega0
-    T = lambda Om: abs(base_excited_tip(Om, P, nd.eta, nd.c, k, form))
+    # the loads from the Params fields (verification.references.groups), not from deafm's nondim
+    G = groups(p)
+    P, k = G.beta2 * G.V_DC, tip_spring(G.eta3, G.Z)
+    om0 = single_mode_coefficients(p, form)["omega0"]  # where to search for the exact peak
+    T = lambda Om: abs(base_excited_tip(Om, P, G.eta, G.c, k, form))
     grid = om0 + np.linspace(-0.5, 0.5, 1001)
     j = int(np.argmax([T(x) for x in grid]))
     r = minimize_scalar(lambda Om: -T(Om), bracket=(grid[j - 1], grid[j], grid[j + 1]), tol=1e-10)
@@ -306,10 +313,11 @@ def _linear_limit(ctx, res, ROM, BeamFE, form):
     top = _modes(ctx.quick)[-1]
     e = {m: abs(v / Tpk - 1) for m, v in rom.items()}
     res.add(close(f"linear limit: ROM {top} modes peak tip amplitude vs the exact base-excited beam, {form}",
-                  rom[top], Tpk, rtol=5e-4 if top == 4 else 2e-2, basis="independent",
+                  rom[top], Tpk, rtol=4e-4 if top == 4 else 5e-3, basis="independent",
                   source="closed-form transmissibility (verification.references.base_excited_tip)",
                   note="modal truncation: a frequency error d omega moves a resonance of half-width c/2 by "
-                       "(d omega / (c/2))^2 / 2 in amplitude; measured " + ", ".join(f"{m}: {x:.2e}" for m, x in e.items())))
+                       "(d omega / (c/2))^2 / 2 in amplitude; measured " + ", ".join(f"{m}: {x:.2e}" for m, x in e.items())
+                       + "; bounds 4x the measured (2 modes 1.2e-3, was 2e-2; 4 modes 1.0e-4, was 5e-4)"))
     seq = [e[m] for m in _modes(ctx.quick)]
     res.add(holds(f"linear limit: ROM error falls with the number of modes, {form}",
                   all(a > b for a, b in zip(seq, seq[1:])), basis="consistency",

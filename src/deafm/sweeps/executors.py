@@ -20,7 +20,11 @@ the executor nor the worker count can change their output.
 * :class:`SerialExecutor` -- this process, one task after the other (``--jobs 1`` of a sweep).
 * :class:`ProcessExecutor` -- ``jobs`` spawned worker processes (``--jobs N``), started once and
   kept: BLAS/OpenMP at one thread (environment at spawn and :func:`deafm.threads.pin_threads`),
-  SIGINT ignored (the parent decides and kills them), the model packages imported once at start.
+  SIGINT ignored (the parent decides and kills them), the model packages imported once at start,
+  and a watchdog thread in each (:func:`start_watchdog`) that ends the worker within
+  :data:`WATCHDOG_INTERVAL` s of its parent's death -- SIGKILL or SIGTERM of ``deafm verify`` or of a
+  sweep leaves no worker behind, and with them gone the multiprocessing resource tracker (which
+  lives until the last holder of its pipe is gone) ends too.
 * :class:`DaskExecutor` -- Dask ``distributed``: an existing cluster (``--scheduler ADDRESS``) or a
   ``LocalCluster`` of worker processes with one thread each (``--dask local``). Optional extra
   ``deafm[dask]``. The workers need this package installed, not a shared file system: results
@@ -33,7 +37,17 @@ import os
 import time
 from contextlib import contextmanager
 
-__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "THREAD_VARS"]
+__all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "check_executor_args",
+           "THREAD_VARS", "MAX_JOBS_PER_CPU"]
+
+#: local workers at most per CPU (``--jobs``, ``--dask local --jobs``): each worker is a process with
+#: numpy, scipy and the models imported (~100-150 MB), and beyond a few per CPU more of them only
+#: compete for the CPUs and the memory -- 10000 workers would take about a terabyte
+MAX_JOBS_PER_CPU = 8
+
+
+def max_jobs() -> int:
+    return MAX_JOBS_PER_CPU * (os.cpu_count() or 1)
 
 # the thread-count variables of OpenBLAS, OpenMP and MKL, set to 1 in the environment of spawned
 # workers, so that a BLAS loaded after start-up is single-threaded from its first call too
@@ -99,13 +113,44 @@ def _preload(names) -> None:
             pass
 
 
-def _init_worker(preload=()) -> None:
-    """A worker's start: SIGINT ignored (Ctrl-C reaches the whole process group; the parent kills
-    the workers), the modules of ``preload`` imported, every loaded BLAS pinned to one thread."""
+#: seconds between two looks of a worker's watchdog at its parent
+WATCHDOG_INTERVAL = 0.2
+
+
+def _watch_parent(parent: int, interval: float) -> None:
+    """Exit this process at once when ``parent`` is no longer its parent (it died: the worker was
+    re-parented to init or a subreaper). Nothing is cleaned up -- there is no one left to report to."""
+    while True:
+        time.sleep(interval)
+        if os.getppid() != parent:
+            os._exit(70)
+
+
+def start_watchdog(parent: int | None = None, interval: float = WATCHDOG_INTERVAL):
+    """A daemon thread that ends this process when its parent dies (SIGKILL, SIGTERM, a crash):
+    a worker never outlives the sweep or the verify run that started it. Polling ``os.getppid()``
+    rather than ``prctl(PR_SET_PDEATHSIG)``, which fires on the exit of the parent *thread* that
+    spawned the worker -- a pool started from a helper thread would lose its workers with it."""
+    import threading
+
+    parent = os.getppid() if parent is None else int(parent)
+    if os.getppid() != parent:  # already orphaned before the thread could start
+        os._exit(70)
+    th = threading.Thread(target=_watch_parent, args=(parent, interval), name="deafm-parent-watchdog", daemon=True)
+    th.start()
+    return th
+
+
+def _init_worker(preload=(), parent=None) -> None:
+    """A worker's start: a watchdog that ends it when ``parent`` dies (:func:`start_watchdog`),
+    SIGINT ignored (Ctrl-C reaches the whole process group; the parent kills the workers), the
+    modules of ``preload`` imported, every loaded BLAS pinned to one thread."""
     import signal
 
     from ..threads import pin_threads
 
+    if parent is not None:
+        start_watchdog(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _preload(preload)
     pin_threads()  # after the imports: the BLAS libraries they loaded are pinned too
@@ -184,7 +229,7 @@ class ProcessExecutor(_Base):
         if self._pool is None:
             with _thread_env(self.pin_blas):
                 self._pool = ProcessPoolExecutor(self.n_workers, mp_context=mp.get_context("spawn"),
-                                                 initializer=_init_worker, initargs=(self.preload,))
+                                                 initializer=_init_worker, initargs=(self.preload, os.getpid()))
         return self._pool
 
     def start(self, timeout: float = 300.0):
@@ -216,16 +261,39 @@ class ProcessExecutor(_Base):
         self.startup_seconds = time.perf_counter() - t0
         return self
 
+    def worker_pids(self) -> list:
+        """The pids of the pool's worker processes now (empty before the first use)."""
+        procs = (getattr(self._pool, "_processes", None) or {}) if self._pool is not None else {}
+        return sorted(int(p) for p in procs)
+
+    #: tasks in flight per worker: enough to keep every worker busy, few enough that a sweep of
+    #: 10^5 points neither builds 10^5 futures before its first result nor holds their arguments
+    WINDOW_PER_WORKER = 4
+
     def imap(self, fn, jobs):
-        from concurrent.futures import as_completed
+        from concurrent.futures import FIRST_COMPLETED, wait
 
         pool = self._ensure_pool()
-        with _thread_env(self.pin_blas):  # the pool spawns its workers as tasks come in
-            futures = {pool.submit(fn, *args): k for k, args in enumerate(jobs)}
+        source = enumerate(jobs)
+        window = self.WINDOW_PER_WORKER * self.n_workers
+        pending = {}
+
+        def fill():
+            with _thread_env(self.pin_blas):  # the pool spawns its workers as tasks come in
+                for k, args in source:
+                    pending[pool.submit(fn, *args)] = k
+                    if len(pending) >= window:
+                        break
+
         finished = False
         try:
-            for fut in as_completed(futures):
-                yield futures[fut], fut.result()
+            fill()
+            while pending:
+                done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+                for fut in sorted(done, key=pending.get):
+                    k = pending.pop(fut)
+                    yield k, fut.result()
+                fill()
             finished = True
         finally:
             if not finished:  # Ctrl-C, an error, or the caller stopped iterating: stop the workers now
@@ -267,13 +335,19 @@ class DaskExecutor(_Base):
         self._futures = []
         if client is not None:
             self.client = client
-        elif address:
-            if not isinstance(address, str):
-                raise ValueError(f"scheduler address must be a string like tcp://host:8786, got {address!r}")
+        elif address is not None:
+            if not isinstance(address, str) or not address.strip():
+                raise ValueError(f"scheduler address must be a non-empty string like tcp://host:8786, got {address!r}")
             try:
                 self.client = distributed.Client(address, timeout="20s")
             except OSError as exc:
                 raise ValueError(f"cannot reach the Dask scheduler at {address!r}: {exc}") from None
+            except (MemoryError, ValueError, TypeError, EOFError, KeyError, IndexError) as exc:
+                # a server that is not a Dask scheduler answers bytes that Dask's protocol reads as
+                # a frame length of exabytes (MemoryError) or as a garbled message
+                raise ValueError(f"{address!r} is not a Dask scheduler: the server there did not speak Dask's "
+                                 f"protocol ({type(exc).__name__}); give the address of a running "
+                                 "`dask scheduler` (tcp://host:8786)") from None
         else:
             n = n_workers or os.cpu_count() or 1
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
@@ -339,20 +413,34 @@ def _dask_worker_init(preload=()) -> None:
     pin_threads()
 
 
-def make_executor(jobs: int | None = None, dask: str | None = None, scheduler: str | None = None,
-                  serial_for_one: bool = True, preload=(MODELS,)):
-    """The executor of the command-line options: ``--scheduler ADDRESS`` (a running Dask
-    cluster), ``--dask local`` (a LocalCluster of ``jobs`` or cpu-count workers), or ``--jobs N``
-    local processes (for N = 1, the default, this process unless ``serial_for_one`` is False)."""
+def check_executor_args(jobs: int | None = None, dask: str | None = None, scheduler: str | None = None) -> None:
+    """The checks of :func:`make_executor`'s arguments alone (nothing started): ValueError naming
+    the option."""
     if scheduler is not None and dask is not None:
         raise ValueError("give either --scheduler ADDRESS or --dask local, not both")
     if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    if jobs is not None and jobs > max_jobs():
+        raise ValueError(f"--jobs {jobs}: at most {max_jobs()} local workers ({MAX_JOBS_PER_CPU} per CPU, "
+                         f"{os.cpu_count() or 1} CPUs); each is a process with numpy, scipy and the models loaded, "
+                         "and more of them only compete for the CPUs and the memory")
+    if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
+        raise ValueError(f"--scheduler needs the address of a running Dask scheduler (tcp://host:8786), "
+                         f"got {scheduler!r}; for a local cluster use --dask local")
+    if dask is not None and dask != "local":
+        raise ValueError(f"--dask takes 'local' (a LocalCluster), got {dask!r}; for a running cluster use --scheduler ADDRESS")
+
+
+def make_executor(jobs: int | None = None, dask: str | None = None, scheduler: str | None = None,
+                  serial_for_one: bool = True, preload=(MODELS,)):
+    """The executor of the command-line options: ``--scheduler ADDRESS`` (a running Dask
+    cluster), ``--dask local`` (a LocalCluster of ``jobs`` or cpu-count workers), or ``--jobs N``
+    local processes (for N = 1, the default, this process unless ``serial_for_one`` is False);
+    arguments checked by :func:`check_executor_args`."""
+    check_executor_args(jobs, dask, scheduler)
     if scheduler is not None:
         return DaskExecutor(address=scheduler, preload=preload)
     if dask is not None:
-        if dask != "local":
-            raise ValueError(f"--dask takes 'local' (a LocalCluster), got {dask!r}; for a running cluster use --scheduler ADDRESS")
         return DaskExecutor(n_workers=jobs, preload=preload)
     if (jobs is None or jobs == 1) and serial_for_one:
         return SerialExecutor()
