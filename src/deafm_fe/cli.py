@@ -22,7 +22,6 @@ import sys
 
 import numpy as np
 
-from deafm import signals
 from deafm.cli_common import (add_params_args, check_step_output, dominant_frequency_report, emit, fmt,
                               highest_frequency, params_from_args, positive_int)
 from deafm.constants import CONTACT_GAP
