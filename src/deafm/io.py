@@ -7,7 +7,8 @@ Where output goes (:func:`atomic_write_bytes`, used for every file deafm writes)
   renamed onto the path -- a reader sees the old file or the new one, never half of one;
 * an existing **character device** (``/dev/null``, ``/dev/stdout`` on a terminal, a symlink to
   one) or **FIFO** (``/dev/stdout`` piped into another command, a named pipe): written to
-  directly, in place -- a rename would replace the device node or the pipe by a regular file.
+  directly, in place -- a rename would replace the device node or the pipe by a regular file;
+  so is a regular file named through /dev or /proc (``/dev/stdout`` redirected to a file, appended to);
   A FIFO is opened without blocking: one that no process reads is refused at once (ValueError)
   instead of waiting for a reader forever;
 * anything else that exists (a folder, a socket, a block device): refused with a ValueError
@@ -53,6 +54,8 @@ def output_kind(path) -> str:
         return "atomic"
     except OSError:
         return "atomic"  # e.g. a dangling link or a missing folder: the rename path reports it
+    if stat.S_ISREG(st.st_mode) and _system_folder(path):
+        return "direct"  # /dev/stdout redirected to a file: never rename a file over /dev/stdout
     if stat.S_ISREG(st.st_mode):
         return "atomic"
     if stat.S_ISCHR(st.st_mode) or stat.S_ISFIFO(st.st_mode):
@@ -60,6 +63,13 @@ def output_kind(path) -> str:
     raise ValueError(f"{str(path)!r} is a {file_kind(st.st_mode)}, not a regular file: output is written to a "
                      "new or regular file (atomically) or to a character device or FIFO such as /dev/null; "
                      "give a file path")
+
+
+def _system_folder(path) -> bool:
+    """``path`` lies in /dev or /proc (its folder resolved): names of open files, devices and
+    processes, never a place to create a temporary file and rename it."""
+    parent = os.path.realpath(os.path.dirname(os.path.abspath(path)))
+    return any(parent == top or parent.startswith(top + os.sep) for top in ("/dev", "/proc"))
 
 
 def require_regular_target(path, what: str = "output") -> Path:
@@ -77,8 +87,14 @@ def require_regular_target(path, what: str = "output") -> Path:
 
 def _write_direct(path, data: bytes) -> Path:
     """``data`` written in place to a character device or FIFO (never created, never renamed)."""
+    flags = os.O_WRONLY | os.O_NONBLOCK | os.O_NOCTTY
     try:
-        fd = os.open(path, os.O_WRONLY | os.O_NONBLOCK | os.O_NOCTTY)
+        if stat.S_ISREG(os.stat(path).st_mode):
+            flags |= os.O_APPEND  # a file behind /dev/stdout: after what was written to it already
+    except OSError:
+        pass
+    try:
+        fd = os.open(path, flags)
     except OSError as exc:
         if exc.errno == errno.ENXIO:  # a FIFO without a reader
             raise ValueError(f"{str(path)!r} is a FIFO (named pipe) and no process reads it: nothing was "

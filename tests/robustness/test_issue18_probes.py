@@ -519,3 +519,11 @@ def test_out_of_memory_says_how_much_was_asked_for():
     except MemoryError as exc:
         text = solver_paragraph(exc)
     assert "out of memory: Unable to allocate" in text and "--n-modes" not in text, text
+
+
+def test_dev_stdout_is_never_a_rename_target():
+    """/dev/stdout redirected to a regular file resolves to that file: it is written through the
+    descriptor, never renamed over (as root that would replace the /dev/stdout link itself)."""
+    from deafm.io import output_kind
+
+    assert output_kind("/dev/stdout") == "direct" and output_kind("/dev/null") == "direct"
