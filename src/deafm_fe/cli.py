@@ -22,15 +22,15 @@ import sys
 
 import numpy as np
 
-from deafm import signals
-from deafm.cli_common import (add_params_args, check_step_output, emit, fmt, highest_frequency, params_from_args,
-                              positive_int)
+from deafm.cli_common import (add_params_args, check_step_output, dominant_frequency_report, emit, fmt,
+                              highest_frequency, params_from_args, positive_int)
 from deafm.constants import CONTACT_GAP
 from deafm.progress import run_progress
 
 from .beam import BeamFE
 from .stability import classify
 from .system import FORMULATIONS
+from .transient import MAX_STEPS
 
 __all__ = ["register", "UNRESOLVED_DEFECT", "EXPECTED_DEFECT_NOTE"]
 
@@ -166,17 +166,17 @@ def _simulate(args) -> int:
     fe = _fe(args)
     omega_max = highest_frequency(fe, 1)
     if args.scheme == "generalized-alpha":  # the output is the step grid (checks shared with the sweep task)
-        check_step_output(args.t_end, args.dt, omega_max)
+        check_step_output(args.t_end, args.dt, omega_max, max_steps=args.max_steps)
     with run_progress(args, "fe simulate") as prog:
         tr = fe.simulate(args.t_end, dt=args.dt, W0=args.W0, Wdot0=args.Wdot0, scheme=args.scheme,
                          rho_inf=args.rho_inf, contact_gap=args.contact_gap, energy=not args.no_energy,
-                         progress=prog)
+                         progress=prog, max_steps=args.max_steps)
     ana = {"dominant_omega": None, "dominant_hz": None, "omega_max": omega_max}
-    try:
-        om = signals.dominant_frequency(tr.t, tr.W, omega_max=omega_max)
+    om, why = dominant_frequency_report(tr.t, tr.W, omega_max=omega_max)  # None with the reason when meaningless
+    if om is not None:
         ana.update(dominant_omega=om, dominant_hz=float(fe.params.to_hz(om)))
-    except ValueError as exc:
-        ana["dominant_reason"] = str(exc)
+    else:
+        ana["dominant_reason"] = why
     text = [f"{fe!r}, {args.scheme}: status {tr.status} ({tr.message}), {tr.info.get('n_steps')} steps",
             f"t_end reached {tr.t[-1]:.6g}; W in [{tr.W.min():.6e}, {tr.W.max():.6e}]; "
             f"min gap {tr.gap.min():.6e} m",
@@ -206,6 +206,11 @@ def _simulate(args) -> int:
         print(f"deafm: solver failure: fe simulate: the time history is not resolved (energy balance defect "
               f"{rel:.3g} of the largest energy > {UNRESOLVED_DEFECT:g}); its numbers must not be used. likely "
               "cause: time steps too coarse for the motion; try a smaller --dt or --W0", file=sys.stderr)
+        return 1
+    if tr.info.get("budget_used_up"):
+        print(f"deafm: solver failure: fe simulate stopped at t = {tr.t[-1]:.6g} of --t-end {fmt(args.t_end)}: the "
+              f"step budget --max-steps {args.max_steps} was used up; give a larger --max-steps or a shorter --t-end",
+              file=sys.stderr)
         return 1
     if not tr.success or (tr.event is not None and tr.event.kind == "divergence"):
         print(f"deafm: solver failure: fe simulate stopped at t = {tr.t[-1]:.6g}: {tr.message}", file=sys.stderr)
@@ -283,6 +288,9 @@ def register(subparsers) -> None:
     p.add_argument("--contact-gap", type=float, default=CONTACT_GAP,
                    help=f"contact distance, m: the run stops there (default {CONTACT_GAP:g})")
     p.add_argument("--no-energy", action="store_true", help="skip the energy balance")
+    p.add_argument("--max-steps", type=positive_int, default=MAX_STEPS,
+                   help=f"budget of time steps (default {MAX_STEPS}): generalized-alpha refuses a longer run "
+                        "before it starts, the method of lines stops there (exit 1)")
     p.set_defaults(func=_simulate)
 
     p = sub.add_parser("critical-voltage", help="DC voltage of divergence or flutter")

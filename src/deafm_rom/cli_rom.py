@@ -34,11 +34,13 @@ import sys
 import numpy as np
 
 from deafm import signals
-from deafm.cli_common import add_params_args, emit, fmt, highest_frequency, output_points, params_from_args
+from deafm.cli_common import (add_params_args, dominant_frequency_report, emit, fmt, highest_frequency, int_at_least,
+                              output_points, params_from_args)
 from deafm.progress import run_progress
 from deafm.constants import CONTACT_GAP
 from deafm.shapes import g
 
+from .integrate import MAX_STEPS
 from .rom import ROM
 
 __all__ = ["register"]
@@ -119,16 +121,17 @@ def _forcing_period(rom: ROM):
 
 
 def _analysis(rom: ROM, traj, t_min, period, omega_max) -> dict:
-    """Dominant frequency (signals.dominant_frequency, checked against the Nyquist limit of the
-    sampling for ``omega_max``) and, for a forced run, the stroboscopic Poincare section of the
+    """Dominant frequency (:func:`deafm.cli_common.dominant_frequency_report`: None with a reason when
+    the sampling cannot resolve ``omega_max``, fewer than 3 periods of it fit in the record, or it lies
+    beyond the frequencies the run can hold) and, for a forced run, the stroboscopic Poincare section of the
     trajectory; each entry None with a reason when the run is too short."""
     out = {"t_min": t_min, "dominant_omega": None, "dominant_hz": None, "poincare": None,
            "omega_max": omega_max}
-    try:
-        om = signals.dominant_frequency(traj.t, traj.W, t_min=t_min, omega_max=omega_max)
+    om, why = dominant_frequency_report(traj.t, traj.W, t_min=t_min, omega_max=omega_max)
+    if om is not None:
         out.update(dominant_omega=om, dominant_hz=float(rom.params.to_hz(om)))
-    except ValueError as exc:
-        out["dominant_reason"] = str(exc)
+    else:
+        out["dominant_reason"] = why
     if period is not None:
         try:
             tk, yk, vk = signals.poincare_stroboscopic(traj.t, traj.W, traj.Wdot, period, t_min=t_min)
@@ -148,7 +151,7 @@ def _simulate(args) -> int:
         traj = rom.simulate(args.t_end, W0=args.W0, Wdot0=args.Wdot0, model=args.model, method=args.method,
                             rtol=args.rtol, atol=args.atol, t_eval=n_points,
                             contact_gap=args.contact_gap, keep_constant=args.keep_constant,
-                            keep_vac2=args.keep_vac2, progress=prog)
+                            keep_vac2=args.keep_vac2, progress=prog, max_steps=args.max_steps)
     period = _forcing_period(rom)
     if traj.status == -1:  # no analysis of a failed run: its samples end where the solver gave up
         ana = {"t_min": args.t_min, "dominant_omega": None, "dominant_hz": None, "poincare": None,
@@ -176,6 +179,14 @@ def _simulate(args) -> int:
 
         use_period = period if ana["poincare"] is not None else None
         save_figure(response_figure(traj, period=use_period, t_min=args.t_min), args.plot)
+    if traj.status == -1 and traj.info.get("budget_used_up"):
+        rate = args.max_steps / traj.t[-1] if traj.t[-1] > 0 else float("inf")
+        print(f"deafm: solver failure: rom simulate stopped at t = {traj.t[-1]:.6g} of --t-end {fmt(args.t_end)}: "
+              f"the step budget --max-steps {args.max_steps} was used up (the whole run takes about "
+              f"{rate * args.t_end:.3g} steps at this rate); give a larger --max-steps or a shorter --t-end. "
+              "The output holds the samples computed; no frequency is reported for an unfinished run.",
+              file=sys.stderr)
+        return 1
     if traj.status == -1:
         print(_failure_paragraph(traj, args.t_end), file=sys.stderr)
         return 1
@@ -250,6 +261,7 @@ def _backbone(args) -> int:
     c = rom.coefficients
     if not (np.isfinite(args.a_max) and args.a_max > 0):
         raise ValueError(f"--a-max must be a finite amplitude > 0, got {fmt(args.a_max)}")
+    rom._check_amplitude("--a-max", args.a_max)  # inside the range of Eq. 39, named as the option
     if args.n < 2:
         raise ValueError(f"--n must be >= 2 (points on the backbone), got {args.n}")
     a = np.linspace(0.0, args.a_max, args.n)
@@ -437,6 +449,9 @@ def register(subparsers) -> None:
                    help="cubic model: keep the V_AC^2 term Eq. 43 drops (erratum 8)")
     p.add_argument("--t-min", type=float, default=None,
                    help="drop t < T_MIN (transient) from the spectrum and the Poincare section")
+    p.add_argument("--max-steps", type=int_at_least(1), default=MAX_STEPS,
+                   help=f"budget of solver steps: the run stops there, exit 1 (default {MAX_STEPS}; the paper's "
+                        "run takes about 1650 per unit of time)")
     p.set_defaults(func=_simulate)
 
     p = sub.add_parser("static", help="equilibrium, frequencies and the Delta(Z) curve")

@@ -117,23 +117,28 @@ def test_params_from_a_fifo_is_refused_without_blocking(tmp_path, capsys):
 
 
 def test_params_from_dev_zero_is_refused_before_reading(tmp_path):
-    """Through a symlink named .json (the suffix check passes): refused as not a regular file.
-    In a subprocess with 2 GB of address space and a timeout, so a regression ends in a
-    MemoryError there, not here."""
+    """Through a symlink named .json (the suffix check passes): refused as not a regular file, at
+    parse time (a stat, nothing opened) and by the reader itself -- the latter in a subprocess
+    with 2 GB of address space and a timeout, so a regression ends in a MemoryError there."""
+    import argparse
+
+    from deafm.cli_common import input_file
+
     link = tmp_path / "zero.json"
     link.symlink_to("/dev/zero")
+    with pytest.raises(argparse.ArgumentTypeError, match="character device"):
+        input_file("parameter file")(str(link))
     code = ("import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30)); "
-            "from deafm.cli import main; sys.exit(main(sys.argv[1:]))")
-    proc = subprocess.Popen([sys.executable, "-c", code, "rom", "coefficients", "--params", str(link)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            "from deafm.cli_common import read_params_file; read_params_file(sys.argv[1])")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(link)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
     try:
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    msg = _error_line(err)
-    assert proc.returncode == 2 and "--params" in msg and "character device" in msg, err
+    assert proc.returncode == 1 and "ValueError: --params" in err and "character device" in err, err
     assert "MemoryError" not in err
 
 
@@ -286,7 +291,7 @@ def test_dominant_frequency_of_a_run_stopped_by_contact_at_once_is_undetermined(
 
 
 def test_dominant_frequency_of_a_resolved_run_is_kept(capsys):
-    rc, js = _simulate_json(capsys, ["rom", "simulate", "--t-end", "2"])
+    rc, js = _simulate_json(capsys, ["rom", "simulate", "--t-end", "1", "--rtol", "1e-8"])  # 6.6 periods
     om = js["analysis"]["dominant_omega"]
     assert rc == 0 and om is not None and abs(om / 41.4 - 1) < 0.02, js["analysis"]  # omega0 = 41.39 (Section 5)
 
@@ -296,7 +301,7 @@ def test_dominant_frequency_helper_rules():
 
     t = np.linspace(0.0, 10.0, 4001)
     om, why = dominant_frequency_report(t, np.cos(3.0 * t), omega_max=50.0)
-    assert abs(om - 3.0) < 1e-6 and why is None  # 4.8 periods
+    assert abs(om - 3.0) < 5e-5 and why is None  # 4.8 periods; measured 1.3e-5 (the Hann window's image line)
     om, why = dominant_frequency_report(t, np.cos(1.2 * t), omega_max=50.0)
     assert om is None and "periods" in why  # 1.9 periods in the record
     om, why = dominant_frequency_report(t, np.cos(80.0 * t), omega_max=50.0)
@@ -321,7 +326,11 @@ def test_rom_simulate_stops_at_its_step_budget_with_a_message_naming_it():
     assert time.perf_counter() - t0 < 5.0
     assert tr.status == -1 and "max_steps" in tr.message and "300" in tr.message, tr.message
     assert 0 < tr.t[-1] < 1.0 and np.all(np.isfinite(tr.W))
-    assert tr.info["max_steps"] == 300
+    assert tr.info["max_steps"] == 300 and tr.info["n_steps"] == 301  # the start and 300 steps
+    assert tr.info["budget_used_up"]
+    full = ROM(PAPER).simulate(0.05, W0=1e-4)  # a run of exactly its budget reaches t_end: no stop
+    again = ROM(PAPER).simulate(0.05, W0=1e-4, max_steps=full.info["n_steps"] - 1)
+    assert again.status == 0 and np.array_equal(again.W, full.W) and not again.info["budget_used_up"]
 
 
 def test_rom_simulate_budget_under_dmt_and_a_t_eval_grid():
@@ -370,7 +379,8 @@ def test_fe_simulate_refuses_a_run_over_its_step_budget_before_it_starts():
 def test_fe_method_of_lines_stops_at_its_budget():
     from deafm_fe import BeamFE
 
-    tr = BeamFE(PAPER, 3).simulate(1e4, scheme="Radau", max_steps=20, energy=False)
+    tr = BeamFE(PAPER, 3).simulate(1e4, W0=1e-4, scheme="Radau", max_steps=20, energy=False)
+    assert tr.info["budget_used_up"] and 0 < tr.t[-1] < 1e4 and tr.info["n_steps"] == 20
     assert tr.status == -1 and "max_steps" in tr.message
 
 
@@ -452,3 +462,68 @@ def test_a_held_lock_is_refused_at_once_naming_its_holder(tmp_path):
         os.close(fd)  # the holder ends: its lock goes with it
     with OutputFolder(out) as folder:
         assert folder.staging.is_dir()
+
+
+@pytest.mark.parametrize("kw,name", [
+    (dict(max_steps="x"), "max_steps"), (dict(max_steps=None), "max_steps"), (dict(max_steps=math.inf), "max_steps"),
+    (dict(max_steps=True), "max_steps"), (dict(ds="a"), "ds"), (dict(lam_bounds=5), "lam_bounds"),
+    (dict(tol=None), "tol"), (dict(direction=True), "direction"),
+])
+def test_continuation_arguments_are_named_value_errors(kw, name):
+    """Before: TypeError or int()'s 'invalid literal' for strings and None, True taken as a direction."""
+    from deafm.continuation import trace_branch
+
+    kw.setdefault("lam_bounds", (-1.0, 1.0))
+    with pytest.raises(ValueError, match=name):
+        trace_branch(lambda u, lam: u - lam, lambda u, lam: np.eye(1), lambda u, lam: -np.ones(1), [0.0], 0.0, **kw)
+
+
+def test_require_regular_target_refuses_devices_and_fifos(tmp_path):
+    from deafm.io import require_regular_target
+
+    link, fifo = tmp_path / "null.nc", tmp_path / "f.nc"
+    link.symlink_to("/dev/null")
+    os.mkfifo(fifo)
+    for path, kind in ((link, "character device"), (fifo, "FIFO")):
+        with pytest.raises(ValueError, match=rf"--out .*{kind}"):
+            require_regular_target(path, "--out")
+    (tmp_path / "ok.nc").write_text("x")
+    assert require_regular_target(tmp_path / "ok.nc") == tmp_path / "ok.nc"
+    assert require_regular_target(tmp_path / "new.nc") == tmp_path / "new.nc"
+
+
+def test_a_full_disk_is_reported_as_such_not_as_permission(tmp_path, capsys, monkeypatch):
+    """The parse-time probe of an output folder reports the system's reason (it said "not
+    writable" for any failure, so a full disk read as a permission problem)."""
+    import errno
+    import tempfile
+
+    real = tempfile.TemporaryFile
+
+    def full(*a, **k):  # the probe only: numba's cache uses temporary files too
+        if k.get("prefix") == ".deafm-probe-":
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(*a, **k)
+
+    monkeypatch.setattr(tempfile, "TemporaryFile", full)
+    assert main(["rom", "coefficients", "--csv", str(tmp_path / "x.csv")]) == 2
+    msg = _error_line(capsys.readouterr().err)
+    assert "--csv" in msg and os.strerror(errno.ENOSPC) in msg, msg
+
+
+def test_out_of_memory_says_how_much_was_asked_for():
+    from deafm.cli import solver_paragraph
+
+    try:
+        np.empty(2**62, dtype=np.uint8)
+    except MemoryError as exc:
+        text = solver_paragraph(exc)
+    assert "out of memory: Unable to allocate" in text and "--n-modes" not in text, text
+
+
+def test_dev_stdout_is_never_a_rename_target():
+    """/dev/stdout redirected to a regular file resolves to that file: it is written through the
+    descriptor, never renamed over (as root that would replace the /dev/stdout link itself)."""
+    from deafm.io import output_kind
+
+    assert output_kind("/dev/stdout") == "direct" and output_kind("/dev/null") == "direct"
