@@ -55,7 +55,9 @@ def independent_coefficients(p, formulation="paper"):
     nd = p.nondim
     eta, b1, b2 = nd.eta, nd.beta1, nd.beta2
     ph = _mode1()
-    I = lambda f: quad(f, 0.0, 1.0, epsabs=0.0, epsrel=1e-11, limit=200)[0]
+    # 1e-12: the tightest request quad meets without a round-off warning on these integrands (at
+    # 1e-13 it warns); the values agree with 1e-11 to 3e-16
+    I = lambda f: quad(f, 0.0, 1.0, epsabs=0.0, epsrel=1e-12, limit=200)[0]
     Y = {
         "Y1": I(lambda x: _g(x) * ph(x)),
         "Y2": I(lambda x: eta * ph(x) * ph(x, 4)),
@@ -104,14 +106,19 @@ def run(ctx):
                    "-1.3485852e8 (3.9e-6 off) would round to ...859, so the paper truncated or used constants "
                    "rounded differently; 1e-5 allows about one unit of the 6th digit"),
     )
-    note_q = "fixed Gauss-Legendre vs adaptive quadrature at 1e-11: both resolve these smooth integrands far below 1e-9"
+    # Measured (quick = full: no variant dependence): Y1..Y11 2.8e-16..5.3e-15 (Y5), the groups
+    # 0 (omega0) .. 7.6e-15 (alpha_q variational). 1e-13, 13x the worst measured, is kept as a
+    # round-off floor (two quadratures of 15-digit integrands, combined in Eq. 31-37: a BLAS or
+    # scipy version may move the last digits); was 1e-9, 1.3e5 times the measured error
+    note_q = ("fixed Gauss-Legendre vs adaptive quadrature (epsrel 1e-12) of an independent mode shape: measured "
+              "<= 5.3e-15 (Y), <= 7.6e-15 (groups); 1e-13 is a round-off floor of the sums (was 1e-9)")
     for name in [f"Y{i}" for i in range(1, 12)]:
-        res.add(close(f"{name} (paper)", c.Y[name], Y[name], rtol=1e-9, basis="independent",
+        res.add(close(f"{name} (paper)", c.Y[name], Y[name], rtol=1e-13, basis="independent",
                       source="Eq. 28 by adaptive quadrature with an independent mode-shape code", note=note_q))
     for name in ("omega0", "alpha_q", "alpha_c"):
-        res.add(close(f"{name} (paper)", getattr(c, name), grp[name], rtol=1e-9, basis="independent",
+        res.add(close(f"{name} (paper)", getattr(c, name), grp[name], rtol=1e-13, basis="independent",
                       source="Eq. 31, 33, 37 from the independent Y", note=note_q))
-        res.add(close(f"{name} (variational)", getattr(cv, name), grpv[name], rtol=1e-9, basis="independent",
+        res.add(close(f"{name} (variational)", getattr(cv, name), grpv[name], rtol=1e-13, basis="independent",
                       source="Hamilton weak form integrals by adaptive quadrature", note=note_q))
     res.tables.append({
         "title": "Single-mode groups (paper formulation | variational formulation | printed)",
