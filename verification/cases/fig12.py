@@ -68,13 +68,20 @@ def fe_checks(ctx, res, p, Zr, Zs, Ds, exactZ):
     far = np.abs(sc.delta / Ds - 1) > 1e-6
     wrong = int(np.sum(sc.stable[far] != (sc.delta[far] > Ds)))
     res.add(
-        close(CHECKS[3], zf, Zs, rtol=1e-9, units="m", basis="independent", source="closed form Z* = 1.5 Delta*",
-              note="Hermite cubics are exact for a tip point load; the fold is located to solver precision"),
-        close(CHECKS[4], df, Ds, rtol=1e-6, units="m", basis="independent",
+        # the fold is found by Brent on the tangent's lam-component, each evaluation a corrector
+        # converged to tol = 1e-12 (deafm.continuation: lam to ~1e-12 relative); measured Z* 3.2e-15
+        # (quick) / 2.6e-15 (full), Delta* 9.7e-16 / 6.5e-14, the curve 7.5e-14 / 2.8e-13
+        close(CHECKS[3], zf, Zs, rtol=1e-12, units="m", basis="independent", source="closed form Z* = 1.5 Delta*",
+              note="Hermite cubics are exact for a tip point load; the fold is located to the corrector "
+                   "tolerance 1e-12 (measured 3.2e-15 quick, 2.6e-15 full): 1e-12 is that floor (was 1e-9)"),
+        close(CHECKS[4], df, Ds, rtol=1e-12, units="m", basis="independent",
               source="closed form (2 eta3/(3 eta))^(1/3)",
-              note="Delta is flat-topped in Z at the fold (dZ/dDelta = 0): an error e in Z* allows sqrt(e) in Delta*"),
-        at_most(CHECKS[5], dev, 1e-9, basis="independent", source="closed form Z(Delta)",
-                note="exact discretisation; Newton tolerance 1e-12"),
+              note="located by root finding on the tangent (not as the extremum of sampled Z, which would allow "
+                   "sqrt of the Z* error): measured 9.7e-16 quick, 6.5e-14 full; 1e-12 is the corrector "
+                   "tolerance (was 1e-6)"),
+        at_most(CHECKS[5], dev, 2e-12, basis="independent", source="closed form Z(Delta)",
+                note="exact discretisation, Newton tolerance 1e-12: measured 7.5e-14 (quick, 4 el.), 2.8e-13 "
+                     "(full, 8 el.); 2e-12 is 7x the larger (was 1e-9)"),
         close(CHECKS[6], wrong, 0, atol=0, basis="independent",
               source="closed form: stable iff Delta > Delta*", note="qualitative, must be exact"),
     )
