@@ -98,7 +98,10 @@ def run(ctx):
     ctx.record_params("paper", p)
     nd = p.nondim
     meshes = [4, 8, 16] if ctx.quick else [4, 8, 16, 32]
-    windows = {"L2": (3.7, 4.3), "H1": (2.7, 3.3), "H2": (1.7, 2.3)}
+    # theory +- 0.04: measured 3.9935 / 2.9947 / 1.9946 (quick, 8-16 el.) and 3.9984 / 2.9987 / 1.9987
+    # (full, 16-32 el.), both formulations; the pre-asymptotic deficit 6.5e-3 (quick) is the larger,
+    # the window 6x it (was +-0.3)
+    windows = {"L2": (3.96, 4.04), "H1": (2.96, 3.04), "H2": (1.96, 2.04)}
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 3, figsize=(11, 3.4))
@@ -115,11 +118,14 @@ def run(ctx):
         for j, name in enumerate(("L2", "H1", "H2")):
             res.add(within(f"static {name} order ({form})", slope(h, errs[:, j]), *windows[name], basis="independent",
                            source=f"cubic Hermite interpolation theory: order {4 - j} in {name}",
-                           note="slope between the two finest meshes; +-0.3 covers pre-asymptotic curvature"))
+                           note="slope between the two finest meshes; measured within 6.5e-3 (quick) and 1.6e-3 "
+                                "(full) of the theory: +-0.04 (was +-0.3)"))
         tip_order = slope(h, errs[:, 3])
-        res.add(at_least(f"static tip-value order ({form})", tip_order, 3.7, basis="independent",
+        res.add(at_least(f"static tip-value order ({form})", tip_order, 3.95, basis="independent",
                          source="Hermite cubics: nodal values converge at least at order 4",
-                         note="Newton to 1e-15 so that the tip error (1e-13 at 32 elements) stays above round-off"))
+                         note="Newton to 1e-15 so that the tip error (1e-13 at 32 elements) stays above round-off; "
+                              "measured 3.9998 / 3.9946 (quick, paper / variational), 4.0003 / 4.0016 (full): "
+                              "3.95 allows 9x the largest deficit, 5.4e-3 (was 3.7)"))
         res.tables.append({"title": f"Static MMS errors ({form})", "columns": ["n_elements", "L2", "H1", "H2", "tip"],
                            "rows": [[n, *e] for n, e in zip(meshes, errs)]})
         for j, name in enumerate(("L2", "H1", "H2", "tip")):
@@ -152,9 +158,11 @@ def run(ctx):
             tip_exact = float(w_m(1.0)) * np.cos(NU * tr.t) * pt.L
             et.append(float(np.max(np.abs(tr.tip - tip_exact))))
         order = float(np.polyfit(np.log(dts), np.log(et), 1)[0])  # fit over every dt, 0.01 included
-        res.add(within(f"transient tip order in dt ({form})", order, 1.8, 2.2, basis="independent",
+        res.add(within(f"transient tip order in dt ({form})", order, 1.9, 2.1, basis="independent",
                        source="generalized-alpha (Chung & Hulbert 1993): second order",
-                       note="16 elements keep the spatial error (~1e-13 m at the tip) far below the temporal one"))
+                       note="16 elements keep the spatial error (~1e-13 m at the tip) far below the temporal one; "
+                            "fit over every dt: measured 2.019 / 2.027 (quick, paper / variational), 1.998 / 2.036 "
+                            "(full): +-0.1 is 2.8x the largest deviation (was +-0.2)"))
         res.tables.append({"title": f"Transient MMS: max tip error over 0 <= t <= {t_end} ({form}), metres",
                            "columns": ["dt", "error"], "rows": [[d, e] for d, e in zip(dts, et)]})
         line, = axes[2].loglog(dts, et, "o-", label=form)
