@@ -98,8 +98,9 @@ def critical(ctx, res, p0, k):
             ("variational", phi_e, "divergence", 1e-3,
              "the FE follows the deflected equilibrium (van der Waals preload amplified near the "
              "critical load, with stretching); the reference linearises about w = 0; measured 2e-4"),
-            ("paper", phi_b, "flutter", 1e-4,
-             "FE bisection to 1e-6 plus O(h^4) discretisation; measured 5e-7 (32 el.), 5e-6 (16 el.)")):
+            ("paper", phi_b, "flutter", 2e-5,
+             "FE bisection to 1e-6 plus O(h^4) discretisation; measured 4.9e-7 (full, 32 el.), 5.3e-6 (quick, "
+             "16 el.): 2e-5 is 4x the larger (was 1e-4)")):
         with ctx.timer("FE critical voltage"):
             cv = ctx.fe_class()(p0, n_elements=_n_el(ctx.quick), formulation=form).critical_voltage()
         res.add(close(f"FE critical voltage ({form})", cv.phi_dc, phi_ref, rtol=tol, units="V", basis="independent",
