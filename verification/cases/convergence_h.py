@@ -50,9 +50,12 @@ def run(ctx):
     rows = []
     for name, vals, e, ref in (("first frequency", om, e_om, om_ex), ("static tip (m)", tip, e_tip, tip_ex)):
         order = gci.slope(h[-2:], e[-2:])
-        res.add(within(f"{name}: observed order against the exact value", order, 3.7, 4.3, basis="independent",
+        # measured 3.9937 (frequency), 3.9945 (static tip) in both variants (same two finest meshes):
+        # +-0.04 is 6-7x the deficit (was +-0.3)
+        res.add(within(f"{name}: observed order against the exact value", order, 3.96, 4.04, basis="independent",
                        source="exact reference (references); theory: order 4 for cubic Hermite",
-                       note="slope between the two finest meshes; +-0.3 for pre-asymptotic curvature"))
+                       note="slope between the two finest meshes (8, 16); measured 3.9937 (frequency), 3.9945 "
+                            "(static tip), both variants: +-0.04 (was +-0.3)"))
         p3 = gci.observed_order(vals[-1], vals[-2], vals[-3])
         g = gci.gci_fine(vals[-1], vals[-2], p3)
         res.add(at_most(f"{name}: exact error / GCI of the finest grid", abs(vals[-1] / ref - 1) / g, 1.0,
@@ -62,10 +65,11 @@ def run(ctx):
         rows.append([name, *vals, ref, order, p3, g])
     p3 = gci.observed_order(ttip[-1], ttip[-2], ttip[-3])
     g = gci.gci_fine(ttip[-1], ttip[-2], p3)
-    res.add(within(f"transient tip at t = {t_fix}: three-grid observed order", p3, 3.5, 4.5, basis="consistency",
+    res.add(within(f"transient tip at t = {t_fix}: three-grid observed order", p3, 3.9, 4.1, basis="consistency",
                    source="theory: order 4 in space at fixed dt = 1e-4 (the time error is common to all meshes); "
                           "no exact value: the FE's own three grids",
-                   note="three-grid order is noisier than an error slope: +-0.5"),
+                   note="three-grid order (4, 8, 16 el.) measured 4.024 in both variants: +-0.1 is 4x its "
+                        "deviation (was +-0.5)"),
             at_most(f"transient tip at t = {t_fix}: GCI of the finest grid", g, 1e-5, basis="consistency",
                     source="Roache's GCI (Fs = 1.25) of the FE's own three grids",
                     note="measured ~1.6e-6 at 16 elements: the first-mode motion is well resolved"))
