@@ -31,6 +31,10 @@ CONTACT = CONTACT_GAP
 W0 = 0.0004980
 _MESHES = {True: [2, 4, 8, 16], False: [2, 4, 8, 16, 32]}
 _MODES = {True: [1, 2, 3, 4, 5], False: [1, 2, 3, 4, 5, 6]}
+# FE three-grid orders: 4 +- 5x the larger measured deviation (omega1 3.969 quick / 3.981 full:
+# 0.031; static tip 3.982 / 4.005: 0.018); was 3.5-4.5 for both
+_ORDER_WINDOW = {"omega1 (nondim.)": (3.85, 4.15, "3.969 (quick), 3.981 (full)"),
+                 "static tip (m)": (3.9, 4.1, "3.982 (quick), 4.005 (full)")}
 
 
 def CHECKS(quick):  # noqa: N802 -- the registry's name for the declared checks
@@ -82,16 +86,19 @@ def run(ctx):
     for name, v in (("omega1 (nondim.)", om_fe), ("static tip (m)", tip_fe)):
         p3 = _order3(v)
         # the model refined against itself (the 4 is the theory's, but no exact value is used)
+        lo, hi, measured = _ORDER_WINDOW[name]
         res.add(within(f"FE {name}: three-grid observed order (n = {meshes[-3]}, {meshes[-2]}, {meshes[-1]})",
-                       np.nan if p3 is None else p3, 3.5, 4.5,
+                       np.nan if p3 is None else p3, lo, hi,
                        basis="consistency", source="theory: cubic Hermite elements converge at order 4 in these quantities",
-                       note="three-grid order: +-0.5 for the pre-asymptotic curvature (measured 3.97, 3.98)"))
+                       note=f"three-grid order: measured {measured}; 4 +- {hi - 4:.2g}, about 5x the larger "
+                            "deviation from 4 (was +-0.5)"))
         rows.append([f"FE {name}", *v.tolist(), p3])
     # FE contact time, three finest meshes at the common dt
     spread = float(np.max(np.abs(ct_fe[-3:] / ct_fe[-1] - 1)))
     res.add(at_most("FE Fig. 11 contact time: spread of the three finest meshes (relative)", spread, 1e-4,
                     basis="consistency", source="h-convergence at fixed dt = 1e-4: the time error is common to all meshes",
-                    note="measured 1.1e-5 (8 vs 16 elements); the order itself is not asymptotic, see the text"))
+                    note="measured 4.1e-5 (quick, 4-16 el.), 1.5e-5 (full, 8-32 el.); the order itself is not "
+                         "asymptotic, see the text"))
     rows.append(["FE contact time (Fig. 11)", *[None] * (len(meshes) - 3), *ct_fe.tolist(), _order3(ct_fe)])
     # ROM: error against the finest FE value, log-log slope in n_modes
     e_om = np.abs(om_rom / om_fe[-1] - 1)
@@ -104,13 +111,14 @@ def run(ctx):
                         f"(full): a window of +-0.25 about them (was 2.5-5)"))
     res.add(close(f"ROM omega1 at n_modes = {modes[-1]} vs FE at n = {meshes[-1]}", om_rom[-1], om_fe[-1],
                   rtol=1e-5, basis="cross-model", source="the FE of the same PDE (Eq. 19-20), h-converged to ~1e-7",
-                  note="measured 1.5e-6 at 5 modes"),
+                  note="measured 1.5e-6 (quick, 5 modes vs 16 el.), 7.5e-7 (full, 6 modes vs 32 el.)"),
                     close(f"ROM static tip at n_modes = {modes[-1]} vs FE at n = {meshes[-1]}", tip_rom[-1], tip_fe[-1],
                   rtol=1e-4, units="m", basis="cross-model", source="the FE of the same PDE, h-converged to ~1e-8",
                   note="measured 3.2e-5 at 5 modes; the ROM tip series is not monotone in n_modes"),
                     close(f"ROM Fig. 11 contact time at n_modes = {modes[-1]} vs FE at n = {meshes[-1]}", ct_rom[-1],
-                  ct_fe[-1], rtol=2e-3, basis="cross-model", source="the FE run at dt = 1e-4",
-                  note="measured 9.6e-4 at 4-5 modes: the FE's dt = 1e-4 time error and the modal truncation"))
+                  ct_fe[-1], rtol=1e-3, basis="cross-model", source="the FE run at dt = 1e-4",
+                  note="the FE's dt = 1e-4 time error and the modal truncation: measured 8.2e-5 (quick, 5 modes vs "
+                       "16 el.), 1.7e-4 (full, 6 modes vs 32 el.); 1e-3 is 6x the larger (was 2e-3)"))
     rows.append(["ROM omega1 error vs FE", *e_om.tolist(), s_om])
     rows.append(["ROM static tip error vs FE", *e_tip.tolist(), None])
     rows.append(["ROM contact time", *[None] * (len(modes) - len(ct_rom)), *ct_rom.tolist(), None])
