@@ -48,13 +48,15 @@ def file_kind(mode: int) -> str:
 def output_kind(path) -> str:
     """How :func:`atomic_write_bytes` treats ``path`` (module docstring): "atomic" (new or a regular
     file), "direct" (a character device or a FIFO: written in place); ValueError for anything else."""
+    system = _system_folder(path)
     try:
         st = os.stat(path)  # follows symlinks: a link to /dev/null is a character device
-    except FileNotFoundError:
-        return "atomic"
-    except OSError:
-        return "atomic"  # e.g. a dangling link or a missing folder: the rename path reports it
-    if stat.S_ISREG(st.st_mode) and _system_folder(path):
+    except OSError as exc:
+        if system:  # e.g. /dev/stdout of a process whose stdout is closed: nothing is created there
+            raise ValueError(f"{str(path)!r} names nothing that can be written ({exc.strerror}); a path in /dev "
+                             "or /proc is written in place, never created") from None
+        return "atomic"  # new, or a dangling link or a missing folder: the rename path reports it
+    if stat.S_ISREG(st.st_mode) and system:
         return "direct"  # /dev/stdout redirected to a file: never rename a file over /dev/stdout
     if stat.S_ISREG(st.st_mode):
         return "atomic"

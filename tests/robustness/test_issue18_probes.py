@@ -526,4 +526,12 @@ def test_dev_stdout_is_never_a_rename_target():
     descriptor, never renamed over (as root that would replace the /dev/stdout link itself)."""
     from deafm.io import output_kind
 
-    assert output_kind("/dev/stdout") == "direct" and output_kind("/dev/null") == "direct"
+    assert output_kind("/dev/null") == "direct"
+    try:  # what /dev/stdout is depends on the runner (a file, a pipe, a tty, closed under xdist)
+        assert output_kind("/dev/stdout") == "direct"
+    except ValueError as exc:
+        assert "/dev/stdout" in str(exc)
+    r, w = os.pipe()
+    os.close(r), os.close(w)
+    with pytest.raises(ValueError, match="names nothing that can be written"):
+        output_kind(f"/proc/self/fd/{w}")  # a closed descriptor: never a temporary file in /proc
