@@ -1,8 +1,9 @@
 """Issue 18, reliability probes of the command line, its files and the model APIs: each probe of the
-issue as a test, written before its fix (47 of the first 50 failed on 8f278ab, the other 3 -- a
-10^8-point chart, dt = 1e-12 -- would have run for days and were not run there; the
-continuation, full-disk and out-of-memory probes were added later and failed before their fixes
-too; require_regular_target and output_kind of /dev paths test helpers the fixes added).
+issue as a test, written before its fix. Of the first 57, 47 failed on 8f278ab; 7 passed there
+(max_steps refused only as an unknown option, a resolved frequency kept, harmonics = -1 refused
+already) and 3 were not run there (a 10^8-point chart and dt = 1e-12 would have run for days).
+The continuation, full-disk and out-of-memory probes came later and failed before their fixes
+too; require_regular_target and output_kind of /dev paths test helpers the fixes added.
 
 Fast and deterministic: explicit cases, no random examples; a probe that could hang or eat memory
 when the fix regresses (a FIFO, /dev/zero) runs under a watchdog or in a subprocess with a
