@@ -1,5 +1,9 @@
 """Issue 18, reliability probes of the command line, its files and the model APIs: each probe of the
-issue as a test (written before its fix; each failed on 8f278ab, see the commit messages).
+issue as a test, written before its fix. Of the first 57, 47 failed on 8f278ab; 7 passed there
+(max_steps refused only as an unknown option, a resolved frequency kept, harmonics = -1 refused
+already) and 3 were not run there (a 10^8-point chart and dt = 1e-12 would have run for days).
+The continuation, full-disk and out-of-memory probes came later and failed before their fixes
+too; require_regular_target and output_kind of /dev paths test helpers the fixes added.
 
 Fast and deterministic: explicit cases, no random examples; a probe that could hang or eat memory
 when the fix regresses (a FIFO, /dev/zero) runs under a watchdog or in a subprocess with a
@@ -526,4 +530,12 @@ def test_dev_stdout_is_never_a_rename_target():
     descriptor, never renamed over (as root that would replace the /dev/stdout link itself)."""
     from deafm.io import output_kind
 
-    assert output_kind("/dev/stdout") == "direct" and output_kind("/dev/null") == "direct"
+    assert output_kind("/dev/null") == "direct"
+    try:  # what /dev/stdout is depends on the runner (a file, a pipe, a tty, closed under xdist)
+        assert output_kind("/dev/stdout") == "direct"
+    except ValueError as exc:
+        assert "/dev/stdout" in str(exc)
+    r, w = os.pipe()
+    os.close(r), os.close(w)
+    with pytest.raises(ValueError, match="names nothing that can be written"):
+        output_kind(f"/proc/self/fd/{w}")  # a closed descriptor: never a temporary file in /proc
