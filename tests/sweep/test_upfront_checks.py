@@ -58,7 +58,8 @@ def test_a_t_end_the_command_line_refuses_is_refused_by_the_sweep(tmp_path, caps
     assert code == 2 and "option t_end 1000000" in err and "more than 2000000" in err, err
     assert _no_point_ran(out)
     code, cli_err = _cli(capsys, *cli, "--t-end", "1e6")
-    assert code == 2 and "--t-end 1000000" in cli_err and "more than 2000000" in cli_err, cli_err
+    # the CLI names its own budget option (--max-steps, default 2000000 on both)
+    assert code == 2 and "--t-end 1000000" in cli_err and "2000000" in cli_err and "more than" in cli_err, cli_err
 
 
 def test_dt_on_the_rom_is_refused(tmp_path, capsys):
