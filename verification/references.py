@@ -689,3 +689,17 @@ def primary_resonance_fixed_point_phase(a, sigma, omega0, alpha_q, alpha_c, C_ba
     mu, G = 0.5 * C_bar, F1 / (2.0 * omega0)
     kap = (9.0 * alpha_c * omega0**2 - 10.0 * alpha_q**2) / (24.0 * omega0**3)
     return math.atan2(mu * a / G, (kap * a**3 - sigma * a) / G)
+
+
+def one_mode_base_response(params, Omega: float) -> tuple[complex, complex]:
+    """(W, w(1)) complex amplitudes (nondimensional, per e^{i Omega t}) of the single-mode linear
+    beam (no tip force, stretching or voltage) driven at the holder, y_b = Y cos(Omega t): the
+    projection of w_tt + c w_t + eta w'''' = -y_b'' on the first mode phi_1 (orthonormal) is
+    W'' + c W' + eta b_1^4 W = Omega^2 Y Y0 cos(Omega t), Y0 = int_0^1 phi_1 dx, so
+    W = Omega^2 Y Y0 / (eta b_1^4 - Omega^2 + i c Omega) and w(1) = phi_1(1) W."""
+    eta = nondim_groups(params)["eta"]
+    b = _cantilever_root(1)
+    t, w = np.polynomial.legendre.leggauss(80)
+    Y0 = float(np.sum(0.5 * w * cantilever_mode(1, 0.5 * (t + 1.0))))
+    W = Omega**2 * (params.y_base / params.L) * Y0 / (eta * b**4 - Omega**2 + 1j * params.c * Omega)
+    return complex(W), complex(float(cantilever_mode(1, 1.0)) * W)

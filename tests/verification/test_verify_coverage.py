@@ -228,3 +228,22 @@ def test_slow_flow_fixed_points_are_eq46_and_their_determinant():
                          for d in (np.array([h, 0.0]), np.array([0.0, h]))])
     assert np.linalg.det(J) == pytest.approx(mu**2 + (sig - kap * a * a) * (sig - 3 * kap * a * a), rel=1e-6)
     assert np.trace(J) == pytest.approx(-2 * mu, rel=1e-6)
+
+
+def test_one_mode_base_response_limits():
+    """Relative tip motion vanishes as Omega^2 for a slow holder; at Omega = sqrt(eta) b1^2 the modal
+    response is Omega^2 Y |Y0| / (c Omega) in quadrature (lag 90 deg); Y0 = int phi_1 = -0.7830
+    (2 sigma_1 / b_1 for the classical cantilever mode, here with phi_1(1) = -2)."""
+    eta = ref.nondim_groups(presets.paper())["eta"]
+    b = ref._cantilever_root(1)
+    w1 = math.sqrt(eta) * b * b
+    p = presets.paper(H=0.0, stretching=False, phi_dc=0.0, c=0.4, y_base=1e-10)
+    W1, _ = ref.one_mode_base_response(p, 1e-3 * w1)
+    W2, _ = ref.one_mode_base_response(p, 2e-3 * w1)
+    assert abs(W2) / abs(W1) == pytest.approx(4.0, rel=1e-5)
+    W, tip = ref.one_mode_base_response(p, w1)
+    sigma = (math.cosh(b) + math.cos(b)) / (math.sinh(b) + math.sin(b))
+    Y0 = -2.0 * sigma / b
+    assert Y0 == pytest.approx(-0.7830, abs=1e-4)
+    assert abs(W) == pytest.approx(w1 * (p.y_base / p.L) * abs(Y0) / p.c, rel=1e-12)
+    assert math.degrees(-np.angle(tip)) % 360 == pytest.approx(90.0, abs=1e-9)

@@ -18,7 +18,11 @@ it are compared with closed forms written in :mod:`verification.references` from
   hysteretic one (pi a d), both > 0 for dissipation;
 * E_damp from a prescribed damping power c w_t^2: pi c a^2 Omega per cycle;
 * DMT through contact (the tapping preset's law): the peak attraction H R / (6 a0^2) at D = a0 and
-  the peak repulsion (4/3) E* sqrt(R) delta^(3/2) - H R / (6 a0^2) at the deepest indentation delta.
+  the peak repulsion (4/3) E* sqrt(R) delta^(3/2) - H R / (6 a0^2) at the deepest indentation delta;
+* one computed orbit through :meth:`PeriodicOrbit.observables` (the HB states and the system's
+  damping matrix): the one-mode linear beam driven at the holder, whose amplitude, phase lag and
+  damping energy per cycle follow from the modal closed form
+  :func:`verification.references.one_mode_base_response`.
 """
 
 from __future__ import annotations
@@ -35,7 +39,7 @@ from ..checks import at_most, close
 ID = "observables-loops"
 TITLE = "Observables on prescribed loops: phase lag, virial, peak forces, E_ts (with its sign), E_damp"
 ORDER = 123
-COST = 0.1
+COST = 0.3
 K = 3
 N_PER = 512
 PHI = 2.0 * math.pi * 57 / N_PER  # 40.08 deg, on the sample grid: a sample sits at th = 0 (the extremes)
@@ -43,7 +47,8 @@ CHECKS = ("first-harmonic amplitude", "mean deflection", "phase lag", "virial (v
           "peak attractive force (vdW)", "peak repulsive force (vdW)", "E_ts, conservative loop (vdW)",
           "E_ts, phase-shifted loop (vdW)", "loop work, viscous force", "loop work, hysteretic force",
           "E_damp, prescribed damping power", "peak attractive force (DMT)", "peak repulsive force (DMT)",
-          "E_ts, conservative loop through contact (DMT)")
+          "E_ts, conservative loop through contact (DMT)", "orbit observables: amplitude (linear ROM, base drive)",
+          "orbit observables: phase lag (linear ROM, base drive)", "orbit observables: E_damp (linear ROM, base drive)")
 
 
 def run(ctx):
@@ -136,6 +141,24 @@ def run(ctx):
                     note="|E_ts| / (pi a F_rep) on an asymmetric loop; the kink of F' at a0 leaves an "
                          "algebraic quadrature remainder: measured 5.4e-5 at 512 samples per period "
                          "(1.3e-4, 1.7e-5, 3.3e-6 at 256, 1024, 2048)"))
+    # a computed orbit through PeriodicOrbit.observables (orbit_observables: HB states, the system's C):
+    # the one-mode linear beam driven at the holder, against the modal closed form
+    lin = presets.paper(H=0.0, stretching=False, phi_dc=0.0, c=0.4, Omega=38.0, y_base=1e-10)
+    ctx.record_params("linear ROM, base drive", lin)
+    orb = ctx.rom_class()(lin, n_modes=1).periodic_orbit(lin.Omega, harmonics=3)
+    obo = orb.observables()
+    Wc, tipc = ref.one_mode_base_response(lin, lin.Omega)
+    res.add(close("orbit observables: amplitude (linear ROM, base drive)", obo.amplitude, abs(tipc), rtol=1e-10,
+                  basis="independent", source="|phi_1(1) Omega^2 Y Y0 / (eta b1^4 - Omega^2 + i c Omega)| (references)",
+                  note="HB of a linear system is exact at H >= 1; measured 2e-15"))
+    res.add(close("orbit observables: phase lag (linear ROM, base drive)", obo.phase_deg,
+                  math.degrees(-np.angle(tipc)) % 360.0, atol=1e-8, units="deg", basis="independent",
+                  source="-arg(phi_1(1) W): below omega1 the relative tip follows the holder y_b = Y cos(Omega t) "
+                         "with a small lag, 4.14 deg at Omega = 38 (phi_1(1) Y0 > 0)",
+                  note="measured 2e-14 deg; a reversed sign gives 355.9"))
+    res.add(close("orbit observables: E_damp (linear ROM, base drive)", obo.E_damp, math.pi * lin.c * lin.Omega * abs(Wc) ** 2,
+                  rtol=1e-10, basis="independent", source="int_0^T c W'^2 dt = pi c Omega |W|^2 per cycle",
+                  note="from the orbit's HB states and the system's C = dR/dW'; measured 4e-15"))
     res.tables.append({"title": "Prescribed-loop observables", "columns": ["quantity", "value", "closed form"],
                        "rows": [["phase (deg)", ob.phase_deg, math.degrees(PHI)], ["virial (J)", ob1.virial_J, vir],
                                 ["E_ts phase-shifted (J)", ob2.E_ts_J,
