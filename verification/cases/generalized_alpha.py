@@ -48,28 +48,37 @@ CHECKS = tuple(f"{what} (rho_inf = {r}, {d})" for r in RHOS for d in ("undamped"
     f"MMS tip order in dt (rho_inf = {r})" for r in MMS_RHOS)
 
 
-def fe_amplification(fe, rho_inf, Omega_h, compiled=None):
-    """(A, w, dt): the FE integrator's 3 x 3 amplification matrix on the first mode at w dt = Omega_h,
-    in the state (x, v, a) of the modal coordinate x = phi^T M u; ``compiled`` False selects the
-    numpy step, None the default (the compiled one where numba is present)."""
-    from deafm_fe.alpha import GeneralizedAlpha
-
+def first_mode(fe):
+    """(phi, w, M): the first mode of the FE's linear system K phi = w^2 M phi, phi^T M phi = 1."""
     s = fe.system
     M = s.M.toarray()
     K = s.layout.to_dense(s.linear_band(0.0))
     w2, Phi = sl.eigh(K, M)
-    phi, w = Phi[:, 0], math.sqrt(w2[0])
-    dt = Omega_h / w
+    return Phi[:, 0], math.sqrt(w2[0]), M
+
+
+def fe_amplification(fe, rho_inf, omega_h, compiled=None):
+    """{Omega h: (A, w, dt)}: the FE integrator's 3 x 3 amplification matrix on the first mode at
+    each w dt = Omega h in ``omega_h``, in the state (x, v, a) of the modal coordinate
+    x = phi^T M u; ``compiled`` False selects the numpy step, None the default (the compiled one
+    where numba is present). One integrator object serves every step size."""
+    from deafm_fe.alpha import GeneralizedAlpha
+
+    s = fe.system
+    phi, w, M = first_mode(fe)
     ga = GeneralizedAlpha(s, rho_inf, newton_tol=1e-13)
     if compiled is not None:
         ga.compiled = ga.compiled and compiled
-    A = np.empty((3, 3))
     z = np.zeros(s.n)
-    for j in range(3):
-        state = [phi if k == j else z for k in range(3)]
-        out = ga.step(0.0, *state, dt)[:3]
-        A[:, j] = [phi @ (M @ x) for x in out]
-    return A, w, dt
+    out = {}
+    for Oh in omega_h:
+        dt = Oh / w
+        A = np.empty((3, 3))
+        for j in range(3):
+            state = [phi if k == j else z for k in range(3)]
+            A[:, j] = [phi @ (M @ x) for x in ga.step(0.0, *state, dt)[:3]]
+        out[Oh] = (A, w, dt)
+    return out
 
 
 def run(ctx):
@@ -84,7 +93,7 @@ def run(ctx):
         p0 = presets.paper(H=0.0, stretching=False, phi_dc=0.0, c=0.0)
         fe0 = BeamFE(p0, n_elements=4)
         if damped:  # c = 2 xi w on the first mode
-            w1 = fe_amplification(fe0, 1.0, 1.0)[1]
+            w1 = first_mode(fe0)[1]
             p = presets.paper(H=0.0, stretching=False, phi_dc=0.0, c=2.0 * XI * w1)
             fe = BeamFE(p, n_elements=4)
         else:
@@ -92,21 +101,22 @@ def run(ctx):
         ctx.record_params(f"linear beam ({label})", p)
         for r in RHOS:
             rad_err, inv_err = 0.0, 0.0
-            for Oh, path in [(Oh, path) for Oh in OMEGA_H for path in (None, False)]:
+            for path in (None, False):
                 with ctx.timer("amplification matrices"):
-                    A, w, dt = fe_amplification(fe, r, Oh, compiled=path)
-                xi = p.nondim.c / (2.0 * w)
-                # the FE matrix in the scaled state (x, dt v, dt^2 a) of the closed form
-                S = np.diag([1.0, dt, dt * dt])
-                A_fe = S @ A @ np.linalg.inv(S)
-                A_ref = ref.generalized_alpha_amplification(r, Oh, xi)
-                rho_fe = float(max(abs(np.linalg.eigvals(A_fe))))
-                rho_ref = float(max(abs(np.linalg.eigvals(A_ref))))
-                rad_err = max(rad_err, abs(rho_fe - rho_ref) / rho_ref)
-                inv_err = max(inv_err, float(np.max(np.abs(ref.amplification_invariants(A_fe)
-                                                           - ref.amplification_invariants(A_ref)))))
-                if path is None:
-                    rows.append([r, label, Oh, rho_fe, rho_ref])
+                    mats = fe_amplification(fe, r, OMEGA_H, compiled=path)
+                for Oh, (A, w, dt) in mats.items():
+                    xi = p.nondim.c / (2.0 * w)
+                    # the FE matrix in the scaled state (x, dt v, dt^2 a) of the closed form
+                    S = np.diag([1.0, dt, dt * dt])
+                    A_fe = S @ A @ np.linalg.inv(S)
+                    A_ref = ref.generalized_alpha_amplification(r, Oh, xi)
+                    rho_fe = float(max(abs(np.linalg.eigvals(A_fe))))
+                    rho_ref = float(max(abs(np.linalg.eigvals(A_ref))))
+                    rad_err = max(rad_err, abs(rho_fe - rho_ref) / rho_ref)
+                    inv_err = max(inv_err, float(np.max(np.abs(ref.amplification_invariants(A_fe)
+                                                               - ref.amplification_invariants(A_ref)))))
+                    if path is None:
+                        rows.append([r, label, Oh, rho_fe, rho_ref])
             res.add(at_most(f"spectral radius (rho_inf = {r}, {label})", rad_err, 5e-9, basis="independent",
                             source="Chung & Hulbert (1993): eigenvalues of the amplification matrix "
                                    "(references.generalized_alpha_amplification)",
