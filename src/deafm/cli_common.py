@@ -25,17 +25,20 @@ import json
 import math
 import os
 import re
+import stat
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from . import presets
-from .io import atomic_write_text, dump_json, to_jsonable
+from .io import atomic_write_text, dump_json, file_kind, output_kind, to_jsonable
 from .params import Params
 
 __all__ = ["Parser", "add_params_args", "add_run_args", "params_from_args", "parse_set", "read_params_file",
-           "emit", "highest_frequency", "output_points", "output_file", "output_dir", "input_file", "fmt", "positive_int", "PLOT_SUFFIXES"]
+           "read_regular_file", "MAX_PARAMS_BYTES", "emit", "highest_frequency", "dominant_frequency_report",
+           "output_points", "check_step_output", "output_file", "output_dir", "input_file", "fmt", "positive_int",
+           "int_at_least", "PLOT_SUFFIXES"]
 
 #: Figure formats of :func:`deafm.plots.save_figure`.
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
@@ -83,20 +86,23 @@ def _writable_target(path: Path, what: str) -> None:
     if parent.exists() and not parent.is_dir():
         raise argparse.ArgumentTypeError(f"{str(path)!r}: {str(parent)!r} is a file, not a folder; "
                                          f"give a path inside a folder for the {what}")
-    if not _can_create_in(parent):
-        raise argparse.ArgumentTypeError(f"{str(path)!r}: the folder {str(parent)!r} is not writable")
+    why = _cannot_create_in(parent)
+    if why:
+        raise argparse.ArgumentTypeError(f"{str(path)!r}: the folder {str(parent)!r} is not writable: no file "
+                                         f"can be created there ({why})")
 
 
-def _can_create_in(folder: Path) -> bool:
-    """A file can be created in ``folder`` (tried: permission bits do not tell for /proc, read-only
-    mounts or root)."""
+def _cannot_create_in(folder: Path) -> str | None:
+    """Why no file can be created in ``folder`` (the system's reason: permission, read-only file
+    system, no space left ...), or None when one can (tried: permission bits do not tell for /proc,
+    read-only mounts or root)."""
     import tempfile
 
     try:
         with tempfile.TemporaryFile(dir=folder, prefix=".deafm-probe-"):
-            return True
-    except OSError:
-        return False
+            return None
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
 
 
 def output_file(what: str = "output", suffixes=None):
@@ -110,9 +116,14 @@ def output_file(what: str = "output", suffixes=None):
             raise argparse.ArgumentTypeError(f"{value!r} is a folder; give a file name for the {what}")
         if suffixes is not None and path.suffix.lower() not in suffixes:
             raise argparse.ArgumentTypeError(f"{value!r}: the {what} must end in {', '.join(suffixes)}")
+        try:
+            kind = output_kind(path)  # a device or FIFO is written in place, a socket refused (deafm.io)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{exc} for the {what}") from None
         if path.exists() and not os.access(path, os.W_OK):
             raise argparse.ArgumentTypeError(f"{value!r} exists and is not writable")
-        _writable_target(path, what)
+        if kind == "atomic":
+            _writable_target(path, what)
         return path
 
     return check
@@ -126,8 +137,10 @@ def output_dir(what: str = "output folder"):
         if path.exists():
             if not path.is_dir():
                 raise argparse.ArgumentTypeError(f"{value!r} is a file; the {what} must be a folder")
-            if not _can_create_in(path):
-                raise argparse.ArgumentTypeError(f"{value!r}: the {what} is not writable")
+            why = _cannot_create_in(path)
+            if why:
+                raise argparse.ArgumentTypeError(f"{value!r}: the {what} is not writable: no file can be created "
+                                                 f"there ({why})")
             return path
         _writable_target(path, what)
         return path
@@ -144,6 +157,9 @@ def input_file(what: str = "input file"):
             raise argparse.ArgumentTypeError(f"{value!r}: no such file (the {what})")
         if path.is_dir():
             raise argparse.ArgumentTypeError(f"{value!r} is a folder; the {what} must be a file")
+        kind = file_kind(path.stat().st_mode)  # follows symlinks; never opens (a FIFO would block)
+        if kind != "regular file":
+            raise argparse.ArgumentTypeError(f"{value!r} is a {kind}, not a regular file (the {what})")
         if not os.access(path, os.R_OK):
             raise argparse.ArgumentTypeError(f"{value!r}: the {what} is not readable")
         return path
@@ -151,15 +167,63 @@ def input_file(what: str = "input file"):
     return check
 
 
+#: Largest parameter file read (bytes): a Params table is well under a kilobyte, the --json output
+#: of a long run (which is accepted, it replays the run) a few megabytes at most.
+MAX_PARAMS_BYTES = 64 << 20
+
+
+def read_regular_file(path, source: str, limit: int | None = None) -> bytes:
+    """The bytes of the regular file ``path`` (at most ``limit``); ValueError starting with
+    ``source`` for a FIFO, a device, a folder (refused before reading: opened without blocking,
+    then checked) or a larger file (default :data:`MAX_PARAMS_BYTES`)."""
+    limit = MAX_PARAMS_BYTES if limit is None else int(limit)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_NOCTTY)
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot be read ({exc.strerror})") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError(f"{source}: is a {file_kind(st.st_mode)}, not a regular file")
+        if st.st_size > limit:
+            raise ValueError(f"{source}: the file is larger than {limit} bytes ({st.st_size})")
+        os.set_blocking(fd, True)
+        chunks, total = [], 0
+        while True:
+            b = os.read(fd, 1 << 20)
+            if not b:
+                break
+            total += len(b)
+            if total > limit:  # grew while read
+                raise ValueError(f"{source}: the file is larger than {limit} bytes")
+            chunks.append(b)
+        return b"".join(chunks)
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot be read ({exc.strerror})") from None
+    finally:
+        os.close(fd)
+
+
 def positive_int(value: str) -> int:
     """``type=`` for a count >= 1."""
-    try:
-        n = int(value)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value!r}")
-    return n
+    return int_at_least(1)(value)
+
+
+def int_at_least(least: int, what: str = ""):
+    """``type=`` for an integer >= ``least`` (argparse names the option in its error)."""
+    extra = f" ({what})" if what else ""
+
+    def check(value: str) -> int:
+        try:
+            n = int(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {least}{extra}, got {value!r}") from None
+        if n < least:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {least}{extra}, got {value!r}")
+        return n
+
+    check.__name__ = "integer"
+    return check
 
 
 # -- options --------------------------------------------------------------------------------------
@@ -240,19 +304,19 @@ def read_params_file(path) -> dict:
     path = Path(path)
     source = f"--params {str(path)!r}"
     suffix = path.suffix.lower()
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise ValueError(f"{source}: cannot be read ({exc.strerror})") from None
+    if suffix not in (".toml", ".json"):  # before opening anything
+        raise ValueError(f"{source}: the parameter file must end in .toml or .json")
+    raw = read_regular_file(path, source)
     try:
         if suffix == ".toml":
             import tomllib
 
             data = tomllib.loads(raw.decode("utf-8"))
-        elif suffix == ".json":
-            data = json.loads(raw.decode("utf-8"))
         else:
-            raise ValueError(f"{source}: the parameter file must end in .toml or .json")
+            data = json.loads(raw.decode("utf-8"))
+    except RecursionError:
+        raise ValueError(f"{source}: not a parameter table: its values are nested too deeply to be read "
+                         f"(deeper than Python's recursion limit, {sys.getrecursionlimit()})") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{source}: not valid {suffix[1:].upper()}: {exc}") from None
     except Exception as exc:  # tomllib.TOMLDecodeError
@@ -336,13 +400,18 @@ def emit(args, payload: dict, text: str, table: dict | None = None, params: Para
         if table is None:
             table = {k: [v] for k, v in payload.items()
                      if isinstance(v, (int, float, bool, str, np.number, np.bool_)) or v is None}
-        atomic_write_text(path, _csv_text(table, params))
+        try:
+            atomic_write_text(path, _csv_text(table, params))
+        except ValueError as exc:  # a FIFO nobody reads (deafm.io): name the option
+            raise ValueError(f"--csv: {exc}") from None
 
 
 # -- sampling of simulated signals (docs: signals.check_sampling) ---------------------------------
 
 #: Output points chosen automatically at most (beyond it, --n-points must be given explicitly).
 MAX_AUTO_POINTS = 2_000_000
+#: Output points given explicitly at most (deafm_rom.integrate.MAX_OUTPUT_POINTS, the same limit).
+MAX_OUTPUT_POINTS = 10_000_000
 #: Output points chosen automatically at least (the resolution of short runs).
 MIN_AUTO_POINTS = 2001
 
@@ -366,25 +435,100 @@ def highest_frequency(model, k: int) -> float:
     return w
 
 
-def output_points(t_end: float, omega_max: float, n_points=None) -> int:
+def check_step_output(t_end: float, dt, omega_max: float, t_name: str = "--t-end", dt_name: str = "--dt",
+                      max_steps=None, max_name: str = "--max-steps") -> None:
+    """The checks of a fixed-step run whose output is its step grid (the FE's generalized-alpha):
+    ``dt`` (None: T1/100, T1 = 2 pi / ``omega_max``) must resolve ``omega_max`` (Nyquist limit
+    pi/dt) and ``t_end / dt`` steps may not exceed ``max_steps`` (None: :data:`MAX_AUTO_POINTS`,
+    the FE's default budget ``deafm_fe.transient.MAX_STEPS``). Shared by ``fe simulate`` and the
+    sweep task ``simulate`` (``t_name``, ``dt_name``, ``max_name``: the names in the message)."""
+    from . import signals
+
+    if dt is not None:
+        nyquist = math.pi / dt if dt > 0 else 0.0
+        if not nyquist > omega_max:
+            raise ValueError(f"{dt_name} {fmt(dt)}: the output spacing resolves frequencies up to the Nyquist "
+                             f"limit pi/dt = {nyquist:.6g}, but the motion holds omega = {omega_max:.6g}; use "
+                             f"{dt_name} below {math.pi / omega_max / signals.SAMPLES_PER_PERIOD * 2:.3g} "
+                             f"({signals.SAMPLES_PER_PERIOD} samples per period)")
+    if math.isfinite(t_end) and t_end > 0:
+        step = dt if dt is not None else 2.0 * math.pi / omega_max / 100.0
+        steps = t_end / step if step > 0 else math.inf
+        if max_steps is None and steps > MAX_AUTO_POINTS:
+            raise ValueError(f"{t_name} {fmt(t_end)} takes {steps:.3g} steps of dt = {step:.3g} (each one an output "
+                             f"sample), more than {MAX_AUTO_POINTS}; give a shorter {t_name} or a larger {dt_name}")
+        if max_steps is not None and steps > max_steps:
+            raise ValueError(f"{t_name} {fmt(t_end)} takes {steps:.3g} steps of {dt_name} {step:.3g} (each one an output "
+                             f"sample), more than {max_name} {max_steps}; give a shorter {t_name}, a larger "
+                             f"{dt_name} or a larger {max_name}")
+
+
+def output_points(t_end: float, omega_max: float, n_points=None, t_name: str = "--t-end") -> int:
     """Uniform output points on [0, t_end] that resolve ``omega_max``: chosen
     (:func:`deafm.signals.samples_for`, at least :data:`MIN_AUTO_POINTS`) when ``n_points`` is None,
     else ``n_points`` checked against the Nyquist limit (ValueError naming --n-points)."""
     from . import signals
 
     if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and t_end > 0):
-        raise ValueError(f"--t-end must be a finite time > 0, got {fmt(t_end)}")
+        raise ValueError(f"{t_name} must be a finite time > 0, got {fmt(t_end)}")
     if n_points is None:
         n = max(MIN_AUTO_POINTS, signals.samples_for(t_end, omega_max))
         if n > MAX_AUTO_POINTS:
-            raise ValueError(f"--t-end {fmt(t_end)} needs {n} output points to resolve omega = {fmt(omega_max)} "
+            raise ValueError(f"{t_name} {fmt(t_end)} needs {n} output points to resolve omega = {fmt(omega_max)} "
                              f"({signals.SAMPLES_PER_PERIOD} per period), more than {MAX_AUTO_POINTS} chosen "
-                             "automatically; give --n-points explicitly or a shorter --t-end")
+                             f"automatically; give --n-points explicitly or a shorter {t_name}")
         return n
     if n_points < 2:
         raise ValueError(f"--n-points must be an integer >= 2, got {n_points}")
+    if n_points > MAX_OUTPUT_POINTS:  # before the grid below is allocated
+        raise ValueError(f"--n-points {n_points}: more than {MAX_OUTPUT_POINTS} output points (each a row of "
+                         "every output array); give fewer")
     try:
         signals.check_sampling(np.linspace(0.0, t_end, n_points), omega_max)
     except ValueError as exc:
         raise ValueError(f"--n-points {n_points}: {exc}") from None
     return n_points
+
+
+#: Periods of the dominant line that must fit in the analysed record for its frequency to be
+#: reported: with fewer the "line" is the window's response to a decay or a fragment (an overdamped
+#: run gives about 0.8 periods, omega ~ 5.2 / t_end, whatever the motion).
+MIN_PERIODS = 3.0
+#: A dominant line above this multiple of omega_max (the highest linearised frequency, 2 Omega
+#: under AC) is not reported: the sampling was chosen for omega_max, and the nonlinear shift of a
+#: bounded motion stays well below such a factor (Eq. 39: |kappa a^2| < omega0 by the backbone's limit).
+OMEGA_MAX_FACTOR = 1.5
+
+
+def dominant_frequency_report(t, y, *, t_min=None, omega_max=None, min_periods: float = MIN_PERIODS):
+    """``(omega, None)``: the dominant circular frequency of y (:func:`deafm.signals.dominant_frequency`)
+    when it means something, else ``(None, reason)``: the sampling cannot resolve ``omega_max``;
+    the signal has no line; fewer than ``min_periods`` periods of the line fit in the record (a
+    short run, a run ended early by an event, an overdamped decay); the line lies at or above the
+    Nyquist limit pi / max(dt) of the samples, or above :data:`OMEGA_MAX_FACTOR` omega_max."""
+    from . import signals
+
+    try:
+        om = signals.dominant_frequency(t, y, t_min=t_min, omega_max=omega_max)
+    except ValueError as exc:
+        return None, str(exc)
+    t = np.asarray(t, dtype=float)
+    if t_min is not None:
+        t = t[t >= t_min]
+    span = float(t[-1] - t[0])
+    periods = om * span / (2.0 * math.pi)
+    if not periods >= min_periods:
+        return None, (f"undetermined: the strongest spectral line (omega = {om:.4g}) completes {periods:.2g} periods "
+                      f"in the record of length {span:.4g}, fewer than {min_periods:g}: the run is too short, ended "
+                      "early, or the motion does not oscillate (e.g. overdamped); no frequency is reported")
+    nyquist = math.pi / float(np.max(np.diff(t)))
+    if not om < nyquist:
+        return None, (f"undetermined: the strongest spectral line (omega = {om:.4g}) is not below the Nyquist limit "
+                      f"pi / max(dt) = {nyquist:.4g} of the samples: it may be an alias")
+    if omega_max is not None and om > OMEGA_MAX_FACTOR * omega_max:
+        return None, (f"undetermined: the strongest spectral line (omega = {om:.4g}) lies above "
+                      f"{OMEGA_MAX_FACTOR:g} omega_max = {OMEGA_MAX_FACTOR * omega_max:.4g}, beyond the highest "
+                      "frequency this run can hold (its linearised frequencies and 2 Omega) that the sampling "
+                      "was chosen for")
+    return om, None
+

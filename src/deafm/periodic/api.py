@@ -22,13 +22,14 @@ from .floquet import half_peak_to_peak, is_stable, tip_harmonics
 from .fourier import real_basis
 from .gauss import monodromy_from_stages, stage_times
 from .hb import check_subharmonic, embed_static, hb_residual, solve_hb
-from .hill import hill_multipliers
+from .hill import hill_multipliers, liouville_log_det
 from .protocol import base_at, check_system, gaps_at, length_scale, singular_law, tangents_at, tip_vector
 from .results import PeriodicOrbit
 from .shooting import solve_shooting
 
 __all__ = ["periodic_orbit", "frequency_response", "continuation", "orbit_from_hb", "orbit_from_shooting",
-           "hb_multipliers", "METHODS", "coefficients_from_orbit", "check_omega"]
+           "hb_multipliers", "METHODS", "coefficients_from_orbit", "check_omega", "hb_basis", "check_max_points",
+           "check_start", "MAX_HB_UNKNOWNS"]
 
 METHODS = ("hb", "shooting")
 STABILITY = ("auto", "hill", "monodromy", "none")
@@ -42,9 +43,67 @@ def check_omega(Omega):
     return float(Omega)
 
 
+#: Largest HB system solved, (2H + 1) n unknowns: its dense Jacobian is 8 ((2H + 1) n)^2 bytes
+#: (512 MiB here); the largest of the verification suite is 31 x 66 = 2046.
+MAX_HB_UNKNOWNS = 8192
+#: Most AFT phases per period (the default is max(16, 4H + 4); more resolve a tip near contact).
+MAX_AFT_SAMPLES = 1 << 16
+
+
+def hb_basis(system, harmonics, n_samples=None):
+    """The HB basis of ``harmonics`` H >= 1 (a periodic orbit needs its first harmonic) and
+    ``n_samples`` AFT phases, checked before anything is allocated: ValueError naming harmonics
+    when H is not an integer >= 1 or (2H + 1) n exceeds :data:`MAX_HB_UNKNOWNS`."""
+    if isinstance(harmonics, (bool, np.bool_)) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1:
+        raise ValueError(f"harmonics must be an integer >= 1 (the number H of harmonics of the balance; a "
+                         f"periodic orbit needs at least its first), got {harmonics!r}")
+    n = int(system.n)
+    if (2 * int(harmonics) + 1) * n > MAX_HB_UNKNOWNS:
+        raise ValueError(f"harmonics = {harmonics!r} gives (2 H + 1) n = {(2 * int(harmonics) + 1) * n} HB unknowns "
+                         f"for this system of n = {n} coordinates, more than {MAX_HB_UNKNOWNS} (a dense Jacobian "
+                         f"of {8 * MAX_HB_UNKNOWNS ** 2 / 2 ** 20:.0f} MiB); use at most H = "
+                         f"{(MAX_HB_UNKNOWNS // n - 1) // 2}")
+    if n_samples is not None and not isinstance(n_samples, (bool, np.bool_)) and \
+            isinstance(n_samples, (int, np.integer)) and n_samples > MAX_AFT_SAMPLES:
+        raise ValueError(f"n_samples must be an integer in (2 H = {2 * int(harmonics)}, {MAX_AFT_SAMPLES}] (AFT "
+                         f"phases per period), got {n_samples!r}")
+    return real_basis(int(harmonics), n_samples)
+
+
+def check_max_points(max_points, least=2):
+    """``max_points`` (points on a continued branch, the start included) as an int >= ``least``."""
+    if isinstance(max_points, (bool, np.bool_)) or not isinstance(max_points, (int, np.integer)) \
+            or max_points < least:
+        raise ValueError(f"max_points must be an integer >= {least} (points on the branch, its start "
+                         f"included), got {max_points!r}")
+    return int(max_points)
+
+
+def check_start(start):
+    if start is not None and not isinstance(start, PeriodicOrbit):
+        raise ValueError(f"start must be None or a PeriodicOrbit, got {type(start).__name__} {start!r}")
+    return start
+
+
 def _check_method(method):
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+
+
+#: |sum log|mu| - log det Phi| above which "auto" does not trust Hill's multipliers: measured
+#: 6e-16 (Duffing, H = 15) and 7e-16 (2-mode ROM in the principal tongue, H = 7) for Hill, 1e-13 for
+#: the 256-step monodromy; a wrong selection misses it by O(1) (6.5 on the period-doubled branch
+#: near contact). 1e-6 leaves Hill's truncation error room on orbits with slowly decaying spectra.
+LIOUVILLE_TOL = 1e-6
+
+
+def liouville_defect(system, basis, nu, x, mu) -> float:
+    """|sum log |mu| - log det Phi(T)|: how far the product of the multipliers ``mu`` is from
+    Liouville's formula (:func:`deafm.periodic.hill.liouville_log_det`)."""
+    mu = np.asarray(mu)
+    if mu.size != 2 * system.n or not np.all(np.isfinite(mu)) or np.any(mu == 0):
+        return float("inf")
+    return abs(float(np.sum(np.log(np.abs(mu)))) - liouville_log_det(system, basis, nu, x))
 
 
 def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
@@ -61,7 +120,15 @@ def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
         # Hill's truncated spectrum is unreliable for very few harmonics (with H = 1 the mean and
         # the first harmonic decouple for odd nonlinearities and a spurious exponent is the most
         # centred); large n (2H + 1) makes its eigenproblem slow
-        stability = "hill" if basis.H >= 3 and n * (2 * basis.H + 1) <= _HILL_MAX else "monodromy"
+        if basis.H >= 3 and n * (2 * basis.H + 1) <= _HILL_MAX:
+            mu = hill_multipliers(system, basis, nu, x)
+            # Hill's selection can pick the wrong exponents (period-doubled orbits within ~0.4 nm
+            # of the sample: |mu| 0.04 flagged stable against 46-70 true, the product 1.4e-3
+            # against Liouville's exp(-cT) = 0.983): its product must be Liouville's, or the
+            # monodromy decides
+            if liouville_defect(system, basis, nu, x, mu) <= LIOUVILLE_TOL:
+                return mu, "hill"
+        stability = "monodromy"
     if stability == "hill":
         return hill_multipliers(system, basis, nu, x), "hill"
     w = float(system.Omega) / nu
@@ -194,7 +261,7 @@ def periodic_orbit(system, Omega, *, harmonics=7, subharmonic=1, method="hb", gu
     nu = check_subharmonic(subharmonic)
     sysO = system.at(Omega=Omega)
     n = system.n
-    basis = real_basis(harmonics, n_samples)
+    basis = hb_basis(system, harmonics, n_samples)
     if guess is None:
         x0 = embed_static(sysO.static_state(), basis)
     elif isinstance(guess, PeriodicOrbit):
@@ -259,7 +326,9 @@ def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, metho
     lo, hi = _check_range("Omega_range", Omega_range)
     check_omega(lo)
     nu = check_subharmonic(subharmonic)
-    basis = real_basis(harmonics, n_samples)
+    basis = hb_basis(system, harmonics, n_samples)
+    check_max_points(max_points)
+    check_start(start)
     Om0 = lo if start is None else float(start.Omega)
     if not lo <= Om0 <= hi:
         raise ValueError(f"start.Omega = {Om0!r} must lie in Omega_range {Omega_range!r}")
@@ -317,6 +386,8 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
     lo, hi = _check_range("value_range", value_range)
+    check_max_points(max_points)
+    check_start(start)
     if parameter == "Omega":
         return frequency_response(system, (lo, hi), harmonics=harmonics, subharmonic=subharmonic,
                                   start=start, n_samples=n_samples, stability=stability,
@@ -330,7 +401,7 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
     else:
         Om = check_omega(system.Omega)
     nu = check_subharmonic(subharmonic)
-    basis = real_basis(harmonics, n_samples)
+    basis = hb_basis(system, harmonics, n_samples)
     lam0 = float(getattr(system.params, parameter))
     if not lo <= lam0 <= hi:
         raise ValueError(f"the system's {parameter} = {lam0!r} must lie in value_range {value_range!r}")
