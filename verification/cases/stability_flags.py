@@ -12,7 +12,7 @@ where its index says:
   extreme of the curve there.
 * ROM harmonic-balance branch (1 mode, base drive through the softening fold near the sample):
   Liouville's formula (X = W + Y1 f makes the model X'' + c X' + R = 0, so det(monodromy) =
-  exp(-c T) whatever the force) against the product of Hill's multipliers on the stable part;
+  exp(-c T) whatever the force) against the product of the branch's multipliers on the stable part;
   the flags against the multipliers of the variational monodromy (64 Gauss steps of order 4 along
   the HB orbit) instead of Hill's method; each fold's index i must satisfy: Omega turns at the
   points i, i + 1 (an extreme of Omega there), the located fold Omega lies beyond both, and the
@@ -130,17 +130,21 @@ def _hb(ctx, res):
                     source="Liouville's formula for X'' + c X' + R(X, t) = 0, X = W + Y1 f (1 mode: det = exp(-c T))",
                     note=f"{int(st.sum())} orbits flagged stable; measured 8.6e-11 (largest next to the fold, 4e-14 "
                          "far from it). On the unstable part, which comes "
-                         f"within {min(o.min_gap for o in br.orbits) * 1e9:.2f} nm of the sample, Hill's multipliers "
-                         f"at H = 5 miss it by up to {float(np.max(liou[~st])) if (~st).any() else 0.0:.3g}: see the text"))
+                         f"within {min(o.min_gap for o in br.orbits) * 1e9:.2f} nm of the sample, the branch's "
+                         f"multipliers miss it by up to {float(np.max(liou[~st])) if (~st).any() else 0.0:.3g}: "
+                         "see the text"))
     if (~st).any():
         gaps = np.array([o.min_gap for o in br.orbits])
         bad = (~st) & (liou > 1e-6)
+        # a real system's multipliers come in conjugate pairs
+        unpaired = sum(not np.allclose(np.sort_complex(o.multipliers), np.sort_complex(np.conj(o.multipliers)),
+                                       rtol=1e-6, atol=1e-12) for o in br.orbits)
         res.text.append(f"HB branch: on {int(bad.sum())} of the {int((~st).sum())} unstable orbits (minimum gap "
-                        f"{gaps[bad].min() * 1e9:.2f} .. {gaps[bad].max() * 1e9:.2f} nm) the product of Hill's multipliers "
-                        f"(H = 5) departs from Liouville's exp(-c T) by 1e-6 .. {float(liou[bad].max()):.3g} (relative), "
-                        "and some come out complex without their conjugate: the truncation does not resolve orbits "
-                        "that close to the sample. The flags there still agree with the variational monodromy "
-                        "(both unstable)." if bad.any() else "HB branch: Liouville holds on the unstable part too.")
+                        f"{gaps[bad].min() * 1e9:.2f} .. {gaps[bad].max() * 1e9:.2f} nm) the product of the branch's "
+                        f"multipliers (H = 5) departs from Liouville's exp(-c T) by 1e-6 .. {float(liou[bad].max()):.3g} "
+                        f"(relative); {unpaired} orbit(s) have a complex multiplier without its conjugate. The "
+                        "flags there still agree with the variational monodromy (both unstable)."
+                        if bad.any() else "HB branch: Liouville holds to 1e-6 on the unstable part too.")
     res.add(at_most("HB branch: flags wrong (variational monodromy)", wrong, 0, basis="cross-model",
                     source="multipliers of the variational monodromy (64 Gauss steps, order 4) along each orbit",
                     note=f"{len(br)} orbits, {ambiguous} within 1e-6 of |mu| = 1 left out"))
