@@ -29,8 +29,7 @@ from deafm.progress import run_progress
 
 from .beam import BeamFE
 from .stability import classify
-from .system import FORMULATIONS
-from .transient import MAX_STEPS
+from .system import FORMULATIONS, MAX_STEPS  # not from .transient: the CLI must load without the integrators
 
 __all__ = ["register", "UNRESOLVED_DEFECT", "EXPECTED_DEFECT_NOTE"]
 

@@ -45,6 +45,14 @@ __all__ = ["BeamSystem", "FORMULATIONS"]
 
 FORMULATIONS = ("paper", "variational")
 
+#: Time steps of one transient run (deafm_fe.transient) at most, the ``max_steps`` option. Generalized-alpha knows its count up
+#: front, ceil(t_end / dt), and refuses a larger one before it starts (dt = 1e-12 over t_end = 1 is
+#: 10^12 steps); the method of lines stops at the budget with status -1 and a message naming it.
+#: Each generalized-alpha step is an output sample: the default is the command line's limit of
+#: automatic output points (deafm.cli_common.MAX_AUTO_POINTS), 2 x 10^6 steps -- tens of seconds
+#: in compiled blocks at 32 elements, ~200 MB of output.
+MAX_STEPS = 2_000_000
+
 
 def _check_callable(name, value):
     if value is not None and not callable(value):

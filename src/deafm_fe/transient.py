@@ -292,13 +292,7 @@ def _default_dt(fe, u0):
     return 2.0 * math.pi / om1 / 100.0
 
 
-#: Time steps of one run at most (the ``max_steps`` option). Generalized-alpha knows its count up
-#: front, ceil(t_end / dt), and refuses a larger one before it starts (dt = 1e-12 over t_end = 1 is
-#: 10^12 steps); the method of lines stops at the budget with status -1 and a message naming it.
-#: Each generalized-alpha step is an output sample: the default is the command line's limit of
-#: automatic output points (deafm.cli_common.MAX_AUTO_POINTS), 2 x 10^6 steps -- tens of seconds
-#: in compiled blocks at 32 elements, ~200 MB of output.
-MAX_STEPS = 2_000_000
+from .system import MAX_STEPS  # noqa: E402 -- the budget, defined where the CLI can read it without importing the integrators
 
 #: Options of :func:`simulate` beyond the shared W0, Wdot0, contact_gap, with their defaults.
 OPTIONS = {"dt": None, "w0": None, "w0dot": None, "state0": None, "scheme": "generalized-alpha",
