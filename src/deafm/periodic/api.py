@@ -120,7 +120,10 @@ def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
         # Hill's truncated spectrum is unreliable for very few harmonics (with H = 1 the mean and
         # the first harmonic decouple for odd nonlinearities and a spurious exponent is the most
         # centred); large n (2H + 1) makes its eigenproblem slow
-        if basis.H >= 3 and n * (2 * basis.H + 1) <= _HILL_MAX:
+        small = n * (2 * basis.H + 1) <= _HILL_MAX
+        if not small:
+            return _monodromy_multipliers(system, basis, nu, x, None)
+        if basis.H >= 3:
             mu = hill_multipliers(system, basis, nu, x)
             # Hill's selection can pick the wrong exponents (period-doubled orbits within ~0.4 nm
             # of the sample: |mu| 0.04 flagged stable against 46-70 true, the product 1.4e-3
@@ -128,9 +131,23 @@ def hb_multipliers(system, basis, nu, x, stability="auto", n_steps=None):
             # monodromy decides
             if liouville_defect(system, basis, nu, x, mu) <= LIOUVILLE_TOL:
                 return mu, "hill"
-        stability = "monodromy"
+        # the monodromy, refined until it meets Liouville too (64 steps of the 2-stage method missed
+        # it by 2.7e-2 on unstable orbits within 0.4-5.8 nm of the sample): 3 stages, 128..1024
+        # steps per period; the finest is returned whatever its defect (orbit info records it).
+        # Small systems only: a large one (the FE) has stiff modes no step count resolves cheaply
+        for steps in (None, 128, 256, 512, 1024):
+            mu, how = _monodromy_multipliers(system, basis, nu, x, None if steps is None else steps * nu)
+            if liouville_defect(system, basis, nu, x, mu) <= LIOUVILLE_TOL:
+                break
+        return mu, how
     if stability == "hill":
         return hill_multipliers(system, basis, nu, x), "hill"
+    return _monodromy_multipliers(system, basis, nu, x, n_steps)
+
+
+def _monodromy_multipliers(system, basis, nu, x, n_steps):
+    """The monodromy of the variational equation along the HB orbit (see :func:`hb_multipliers`)."""
+    n = system.n
     w = float(system.Omega) / nu
     c = np.reshape(x, (2 * basis.H + 1, n))
     k = np.arange(1, basis.H + 1)
@@ -183,6 +200,8 @@ def orbit_from_hb(system, basis, nu, x, *, stability="auto", info=None, n_out=No
     R = hb_residual(system, basis, nu, x, jacobian=False)[0]
     mu, how = hb_multipliers(system, basis, nu, x, stability, n_steps)
     inf = dict(info or {})
+    if mu.size:  # how far the multipliers' product is from Liouville's (0 for exact ones)
+        inf["liouville_defect"] = liouville_defect(system, basis, nu, x, mu)
     inf.update(method="hb", harmonics=H, subharmonic=nu, n_samples=basis.N, stability_method=how,
                x=np.array(x), state0=_state0_hb(c, w))
     return PeriodicOrbit(Omega=Om, period=T, t=th / w, tip=tip, gap=gap,
