@@ -309,3 +309,17 @@ def test_a_file_system_without_locks_runs_the_sweep_with_a_warning(tmp_path, mon
     with pytest.warns(UserWarning, match="does not lock files"):
         ds = _run(tmp_path / "n.nc")
     assert (ds.status == "ok").all()
+
+
+def test_a_journal_of_the_previous_format_is_refused_as_another_sweep(tmp_path, capsys):
+    # format 3 had no digests: its manifest differs in "format", which the message names
+    from deafm.sweeps.journal import identity_hash
+
+    out = tmp_path / "o.nc"
+    _run(out)
+    manifest = journal_dir(out) / "manifest.json"
+    old = json.loads(manifest.read_text())["identity"]
+    old["format"] = 3
+    manifest.write_text(json.dumps({"key": identity_hash(old), "identity": old}))
+    code, err = _cli(out, capsys)
+    assert code == 2 and "different sweep" in err and "format" in err, err

@@ -33,7 +33,8 @@ from .tasks import check_options, get_task
 
 __all__ = ["sweep", "run_sweep", "sweep_identity", "SweepStats"]
 
-FORMAT = 3  # journal and Dataset layout version (2: one .npy record per point; 3: static_curve pull-off)
+FORMAT = 4  # journal and Dataset layout version (2: one .npy record per point; 3: static_curve pull-off;
+#            4: a digest in every record, binding it to the manifest and its point)
 
 
 @dataclass
