@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import errno
 import os
+import tracemalloc
 import socket
 import threading
 import time
@@ -30,6 +31,16 @@ def _sweep(capsys, tmp_path, task, *extra, model="rom", name="s.nc"):
     out = tmp_path / name
     code, err = _cli(capsys, "sweep", task, "--model", model, "--out", str(out), *extra)
     return code, err, out
+
+
+def _peak_mib(fun):
+    """fun() and the peak of the memory Python and numpy allocated meanwhile, in MiB (tracemalloc)."""
+    tracemalloc.start()
+    try:
+        res = fun()
+        return res, tracemalloc.get_traced_memory()[1] / 2**20
+    finally:
+        tracemalloc.stop()
 
 
 def _no_point_ran(out):
@@ -75,13 +86,13 @@ def test_dt_on_the_rom_is_refused(tmp_path, capsys):
     ("static_curve", ["--option", "Z_min=1e-6"], ["Z_min < Z_max", "the point's Z"]),
 ])
 def test_a_bad_option_is_refused_before_any_point_even_quiet(tmp_path, capsys, task, extra, words):
-    t0 = time.process_time()
-    code, err, out = _sweep(capsys, tmp_path, task, "--quiet", "--grid", "phi_dc=0:100:11", *extra)
+    (code, err, out), peak = _peak_mib(lambda: _sweep(capsys, tmp_path, task, "--quiet", "--grid", "phi_dc=0:100:11",
+                                                      *extra))
     assert code == 2, err
     for w in words:
         assert w in err, err
     assert _no_point_ran(out)
-    assert time.process_time() - t0 < 30  # k = 1e9 allocates nothing (a generous bound: "not 22 GB")
+    assert peak < 64  # k = 1e9 allocates nothing sized by k (8 GB per output array), only the checks
 
 
 def test_a_failure_at_some_models_only_is_left_to_those_points(tmp_path):
@@ -102,12 +113,11 @@ def test_a_key_both_set_and_swept_is_refused(tmp_path, capsys):
     (["phi_dc=0:100:1000000000000"], "1,000,000,000,000"),
 ])
 def test_an_enormous_grid_is_refused_at_once_with_its_size(tmp_path, capsys, axes, count):
-    t0 = time.process_time()
     grid = [a for ax in axes for a in ("--grid", ax)]
-    code, err, out = _sweep(capsys, tmp_path, "frequencies", *grid)
+    (code, err, out), peak = _peak_mib(lambda: _sweep(capsys, tmp_path, "frequencies", *grid))
     assert code == 2 and count in err and "max_points = 100,000" in err and "--max-points" in err, err
     assert _no_point_ran(out) and not journal_dir(out).exists()
-    assert time.process_time() - t0 < 20  # no linspace of 10^12 values, no per-value check (generous bound)
+    assert peak < 64  # counted from the specs: no axis of 10^6 values (8 MB each) or 10^12 built
 
 
 def test_max_points_is_the_users_to_raise(tmp_path, capsys):
