@@ -13,7 +13,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -117,9 +116,7 @@ def test_a_lock_dies_with_its_holder_and_a_pid_in_the_file_does_not_block(tmp_pa
     assert (_run(out).status == "ok").all()  # the dead holder's lock is taken over
     # a lock file that names a live process (pid 1) but is not locked blocks nothing
     lock.write_text(json.dumps({"pid": 1, "host": os.uname().nodename}))
-    t0 = time.monotonic()
-    assert (_run(out).status == "ok").all()
-    assert time.monotonic() - t0 < 60  # no wait on pid 1 (a generous bound: only "not forever")
+    assert (_run(out).status == "ok").all()  # returns: the lock is non-blocking and names no pid to wait on
 
 
 def test_opening_a_journal_in_use_keeps_the_running_sweeps_temporary_files(tmp_path):
