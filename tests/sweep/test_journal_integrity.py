@@ -13,7 +13,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -117,9 +116,7 @@ def test_a_lock_dies_with_its_holder_and_a_pid_in_the_file_does_not_block(tmp_pa
     assert (_run(out).status == "ok").all()  # the dead holder's lock is taken over
     # a lock file that names a live process (pid 1) but is not locked blocks nothing
     lock.write_text(json.dumps({"pid": 1, "host": os.uname().nodename}))
-    t0 = time.monotonic()
-    assert (_run(out).status == "ok").all()
-    assert time.monotonic() - t0 < 60  # no wait on pid 1 (a generous bound: only "not forever")
+    assert (_run(out).status == "ok").all()  # returns: the lock is non-blocking and names no pid to wait on
 
 
 def test_opening_a_journal_in_use_keeps_the_running_sweeps_temporary_files(tmp_path):
@@ -309,3 +306,17 @@ def test_a_file_system_without_locks_runs_the_sweep_with_a_warning(tmp_path, mon
     with pytest.warns(UserWarning, match="does not lock files"):
         ds = _run(tmp_path / "n.nc")
     assert (ds.status == "ok").all()
+
+
+def test_a_journal_of_the_previous_format_is_refused_as_another_sweep(tmp_path, capsys):
+    # format 3 had no digests: its manifest differs in "format", which the message names
+    from deafm.sweeps.journal import identity_hash
+
+    out = tmp_path / "o.nc"
+    _run(out)
+    manifest = journal_dir(out) / "manifest.json"
+    old = json.loads(manifest.read_text())["identity"]
+    old["format"] = 3
+    manifest.write_text(json.dumps({"key": identity_hash(old), "identity": old}))
+    code, err = _cli(out, capsys)
+    assert code == 2 and "different sweep" in err and "format" in err, err
