@@ -70,18 +70,20 @@ def fe_checks(ctx, res, p, Zr, Zs, Ds, exactZ):
     res.add(
         # the fold is found by Brent on the tangent's lam-component, each evaluation a corrector
         # converged to tol = 1e-12 (deafm.continuation: lam to ~1e-12 relative); measured Z* 3.2e-15
-        # (quick) / 2.6e-15 (full), Delta* 9.7e-16 / 6.5e-14, the curve 7.5e-14 / 2.8e-13
+        # (quick) / 2.0e-14 (full), Delta* 1.2e-15 / 1.6e-13, the curve 5.6e-14 / 4.7e-13 (the
+        # stored run of the previous main had 2.6e-15, 6.5e-14, 2.8e-13 in the full variant: the
+        # last digits move with the code's operation order)
         close(CHECKS[3], zf, Zs, rtol=1e-12, units="m", basis="independent", source="closed form Z* = 1.5 Delta*",
               note="Hermite cubics are exact for a tip point load; the fold is located to the corrector "
-                   "tolerance 1e-12 (measured 3.2e-15 quick, 2.6e-15 full): 1e-12 is that floor (was 1e-9)"),
+                   "tolerance 1e-12 (measured 3.2e-15 quick, 2.0e-14 full): 1e-12 is that floor (was 1e-9)"),
         close(CHECKS[4], df, Ds, rtol=1e-12, units="m", basis="independent",
               source="closed form (2 eta3/(3 eta))^(1/3)",
               note="located by root finding on the tangent (not as the extremum of sampled Z, which would allow "
-                   "sqrt of the Z* error): measured 9.7e-16 quick, 6.5e-14 full; 1e-12 is the corrector "
-                   "tolerance (was 1e-6)"),
-        at_most(CHECKS[5], dev, 2e-12, basis="independent", source="closed form Z(Delta)",
-                note="exact discretisation, Newton tolerance 1e-12: measured 7.5e-14 (quick, 4 el.), 2.8e-13 "
-                     "(full, 8 el.); 2e-12 is 7x the larger (was 1e-9)"),
+                   "sqrt of the Z* error): measured 1.2e-15 quick, 1.6e-13 full; 1e-12 is the corrector "
+                   "tolerance, 6x the larger (was 1e-6)"),
+        at_most(CHECKS[5], dev, 3e-12, basis="independent", source="closed form Z(Delta)",
+                note="exact discretisation, Newton tolerance 1e-12: measured 5.6e-14 (quick, 4 el.), 4.7e-13 "
+                     "(full, 8 el.); 3e-12 is 6x the larger (was 1e-9)"),
         close(CHECKS[6], wrong, 0, atol=0, basis="independent",
               source="closed form: stable iff Delta > Delta*", note="qualitative, must be exact"),
     )

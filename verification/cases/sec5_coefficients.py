@@ -106,12 +106,12 @@ def run(ctx):
                    "-1.3485852e8 (3.9e-6 off) would round to ...859, so the paper truncated or used constants "
                    "rounded differently; 1e-5 allows about one unit of the 6th digit"),
     )
-    # Measured (quick = full: no variant dependence): Y1..Y11 2.8e-16..5.3e-15 (Y5), the groups
+    # Measured (quick = full: no variant dependence): Y1..Y11 2.8e-16..5.8e-15 (Y5), the groups
     # 0 (omega0) .. 7.6e-15 (alpha_q variational). 1e-13, 13x the worst measured, is kept as a
     # round-off floor (two quadratures of 15-digit integrands, combined in Eq. 31-37: a BLAS or
     # scipy version may move the last digits); was 1e-9, 1.3e5 times the measured error
     note_q = ("fixed Gauss-Legendre vs adaptive quadrature (epsrel 1e-12) of an independent mode shape: measured "
-              "<= 5.3e-15 (Y), <= 7.6e-15 (groups); 1e-13 is a round-off floor of the sums (was 1e-9)")
+              "<= 5.8e-15 (Y), <= 7.6e-15 (groups); 1e-13 is a round-off floor of the sums (was 1e-9)")
     for name in [f"Y{i}" for i in range(1, 12)]:
         res.add(close(f"{name} (paper)", c.Y[name], Y[name], rtol=1e-13, basis="independent",
                       source="Eq. 28 by adaptive quadrature with an independent mode-shape code", note=note_q))
