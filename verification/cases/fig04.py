@@ -39,7 +39,7 @@ def run(ctx):
         close("envelope decay rate of the ROM run vs -c/2", rate, -C / 2, rtol=1e-3, basis="independent",
               source="closed form exp(-c t/2) of the linear damped oscillator",
               note="the quadratic term's mean offset (~a0^2 alpha_q / omega0^2 = 3e-12) and the frequency's "
-                   "amplitude dependence perturb the fitted slope at the 1e-4 level (measured 1.9e-4); "
+                   "amplitude dependence perturb the fitted slope at the 1e-4 level (measured 2.9e-4 quick, 1.9e-4 full); "
                    "integration error 1e-6"),
     )
     BeamFE = ctx.fe_class()
@@ -50,7 +50,7 @@ def run(ctx):
                   source="closed form exp(-c t/2): uniform viscous damping decays every mode at c/2",
                   note="generalized-alpha numerical damping at rho_inf = 1 is zero (references."
                        "trapezoidal_frequency: unit-modulus step); left is the fit over 26-65 maxima with the "
-                       "higher-mode content of w0 = phi W0 + f g, measured 7.9e-4"))
+                       "higher-mode content of w0 = phi W0 + f g, measured 7.6e-4 quick, 7.9e-4 full"))
     phase_figure(ctx, "history-phase", runs,
                  "Fig. 4: ROM free vibration (BDF, Eq. 35), Phi_dc = 100 V, W(0) = 1e-4, damped c = 0.1"
                  + (" and undamped c = 0" if not ctx.quick else ""))

@@ -69,8 +69,9 @@ def add_checks(res, d):
                     "(was a bound of 6 %, loose enough to hide a 3 % change of the ROM's static tip)"),
         close(f"FE static tip at 100 V ({form})", d["tip_fe"], d["tip_ref"], rtol=1e-7, units="m",
               basis="independent", source="exact linear static solution (references)",
-              note="O(h^4) discretisation of the axially loaded beam (measured 2e-9 at 16 el.) and the "
-                   "(w1/Z)^2 ~ 1e-10 tip-force linearisation"),
+              note="O(h^4) discretisation of the axially loaded beam (measured 3.4e-8 / 4.0e-8 at 8 el., quick; "
+                   "2.1e-9 / 2.5e-9 at 16 el., full; paper / variational) and the (w1/Z)^2 ~ 1e-10 tip-force "
+                   "linearisation"),
         close(f"ROM omega0 vs FE first frequency ({form})", d["omega0"], d["om_fe"], rtol=1e-3, basis="cross-model",
               source="the other model (FE linearised about its equilibrium)",
               note="single-mode truncation: 1.5e-4 (paper), 5.6e-4 (variational)"),
