@@ -89,15 +89,20 @@ def solvers(ctx, res, rom, orbit_guess):
                   source="spectral convergence of HB for an analytic orbit",
                   note="changes " + ", ".join(f"{x:.2e}" for x in d / amps[-1]) + " (relative)"))
     res.add(close(f"ROM HB (H = {Hs[-1]}) vs shooting: tip amplitude", orbits[-1].amplitude, sh.amplitude,
-                  rtol=1e-8, basis="cross-model", units="m",
+                  rtol=1e-10, basis="cross-model", units="m",
                   source="shooting (3-stage Gauss, 256 steps per 2T, Newton on the period map)",
-                  note="issue 8 bar 1e-8; HB truncation at H=13 and Gauss error O(h^6) are ~1e-13"))
+                  note="measured 1.6e-11 (quick, H = 13: HB truncation) and 2.7e-12 (full, H = 15); 1e-10 is "
+                       "6x the larger (was the issue 8 bar 1e-8)"))
     mh = np.sort_complex(orbits[-1].multipliers)
     ms = np.sort_complex(sh.multipliers)
+    # measured 2.7e-14..3.0e-14 (quick), 1.7e-14..4.1e-14 (full, run to run) on multipliers of modulus 0.92: 1e-12 is
+    # kept as the round-off floor of two eigenvalue problems (a LAPACK build may move the last
+    # digits of the Hill exponents, which exp(lambda 2T) passes on); was 1e-6
     res.add(close("ROM Hill (HB orbit) vs shooting monodromy: multipliers", float(np.max(np.abs(mh - ms))), 0.0,
-                  atol=1e-6, basis="cross-model",
+                  atol=1e-12, basis="cross-model",
                   source="eigenvalues of the shooting monodromy matrix",
-                  note=f"Hill |mu| = {np.abs(mh).round(8).tolist()}; stable orbit (|mu| < 1)"))
+                  note=f"Hill |mu| = {np.abs(mh).round(8).tolist()}; stable orbit (|mu| < 1); measured 3e-14 "
+                       "(quick), 4.1e-14 (full): 1e-12 is a round-off floor (was 1e-6)"))
     res.tables.append({"title": f"ROM orbit at Omega = {Om:.6g} (subharmonic 2): HB in H vs shooting",
                        "columns": ["solver", "tip amplitude (m)", "|mu|max"],
                        "rows": [[f"HB H = {H}", a, float(np.max(np.abs(o.multipliers)))]
@@ -111,10 +116,11 @@ def fe_solvers(ctx, res, fe, fe_orbit):
     with ctx.timer("FE HB and shooting"):
         sh = fe.periodic_orbit(fe_orbit.Omega, subharmonic=fe_orbit.info["subharmonic"], method="shooting",
                                guess=fe_orbit, n_steps=128)
-    res.add(close(f"FE HB vs shooting: tip amplitude ({n} elements)", fe_orbit.amplitude, sh.amplitude, rtol=1e-6,
+    res.add(close(f"FE HB vs shooting: tip amplitude ({n} elements)", fe_orbit.amplitude, sh.amplitude, rtol=5e-7,
                   basis="cross-model", units="m", source="FE shooting (3-stage Gauss, 128 steps per period)",
-                  note=f"issue 8 bar 1e-6; HB with H = {fe_orbit.info['harmonics']}, orbit at Omega = "
-                       f"{fe_orbit.Omega:.6g}, amplitude {fe_orbit.amplitude:.4g} m"))
+                  note=f"HB with H = {fe_orbit.info['harmonics']}, orbit at Omega = {fe_orbit.Omega:.6g}, amplitude "
+                       f"{fe_orbit.amplitude:.4g} m; measured 1.2e-10 (quick: trivial orbit, H = 5) and 1.0e-7 (full: "
+                       "period-doubled orbit, H = 7 truncation); 5e-7 is 5x the larger (was the issue 8 bar 1e-6)"))
     p = paper(ctx, "periodic-solvers Floquet", c=0.1, phi_ac=20.0)
     BeamFE = ctx.fe_class()
     # paper BC here: in the variational one a Hill exponent of an unresolved high mode also falls
@@ -127,10 +133,12 @@ def fe_solvers(ctx, res, fe, fe_orbit):
     mh = np.sort_complex(hill.multipliers[np.argsort(np.abs(hill.multipliers + 1))[:2]])
     mm = np.sort_complex(mono.multipliers[np.argsort(np.abs(mono.multipliers + 1))[:2]])
     res.add(close("FE Hill vs monodromy: first-mode multipliers near -1", float(np.max(np.abs(mh - mm))), 0.0,
-                  atol=1e-6, basis="cross-model",
+                  atol=3e-9, basis="cross-model",
                   source="monodromy of the variational equation (Gauss, 256 steps) along the same HB orbit",
                   note=f"paper BC, trivial orbit at Omega = 2 omega1 = {Om:.6g} inside the tongue (c = 0.1, 20 V): "
-                       f"mu = {np.round(mh, 6).tolist()}; the mesh's unresolved high modes are left out"))
+                       f"mu = {np.round(mh, 6).tolist()}; the mesh's unresolved high modes are left out; measured "
+                       "2.8e-11..4.2e-11 (quick, 8 el.), 2.9e-10..3.6e-10 (full, 16 el.; it varies from run to run at "
+                       "round-off): 3e-9 is 8x the largest (was 1e-6)"))
 
 
 def sweep(ctx, res, label, station, hb_at, fold, pd_hi, stations, first_state, next_state, static_state):
@@ -150,7 +158,7 @@ def sweep(ctx, res, label, station, hb_at, fold, pd_hi, stations, first_state, n
         last_orbit = orb
         rows[-1].append(orb.amplitude)
         res.add(close(f"{label} time-domain sweep, Omega = {Om:g}: steady amplitude vs stable HB orbit",
-                      r["amplitude"], orb.amplitude, rtol=5e-3 if label == "ROM" else 1e-2, basis="cross-model",
+                      r["amplitude"], orb.amplitude, rtol=_STATION_RTOL[label], basis="cross-model",
                       units="m", source=f"HB orbit (subharmonic 2) at this Omega, stable = {orb.stable}",
                       note=_note(label, r)))
         last_on = Om
@@ -169,7 +177,7 @@ def sweep(ctx, res, label, station, hb_at, fold, pd_hi, stations, first_state, n
         orb = hb_at(Om, r) if not r["contact"] else None
         rows.append(["down", Om, r["amplitude"], r["periods"], r["contact"], orb.amplitude if orb else None])
         res.add(close(f"{label} time-domain sweep, Omega = {Om:g}: steady amplitude vs stable HB orbit",
-                      r["amplitude"], orb.amplitude if orb else float("nan"), rtol=5e-3 if label == "ROM" else 1e-2,
+                      r["amplitude"], orb.amplitude if orb else float("nan"), rtol=_STATION_RTOL[label],
                       basis="cross-model", units="m", source="HB orbit (subharmonic 2) at this Omega",
                       note=_note(label, r)))
         if r["contact"]:
@@ -186,13 +194,14 @@ def sweep(ctx, res, label, station, hb_at, fold, pd_hi, stations, first_state, n
         rows.append(["from above", Om0, r0["amplitude"], r0["periods"], r0["contact"], triv.amplitude])
         if r1 is not None:
             rows.append(["from above", Om1, r1["amplitude"], r1["periods"], r1["contact"], None])
-        ok = (not r0["contact"] and abs(r0["amplitude"] / triv.amplitude - 1) < 0.05 and r1 is not None
+        ok = (not r0["contact"] and abs(r0["amplitude"] / triv.amplitude - 1) < _FROM_ABOVE_RTOL and r1 is not None
               and r1["contact"] and Om1 < pd_hi < Om0)
         res.add(holds(f"{label} sweep from above: trivial, then the jump at the tongue's upper edge", ok,
                       basis="cross-model", source="trivial HB orbit (period T) and the period-doubling point "
                                                   "of the continued trivial branch",
                       note=f"Omega = {Om0:g}: amplitude {r0['amplitude']:.4g} m vs trivial HB {triv.amplitude:.4g} m "
-                           f"(5%: the transient from rest decays at c/2 over the station's periods); Omega = {Om1:g}: "
+                           f"(rel. {abs(r0['amplitude'] / triv.amplitude - 1):.1e}, within {_FROM_ABOVE_RTOL:g}: the "
+                           f"transient from rest decays at c/2 over the station's periods); Omega = {Om1:g}: "
                            f"contact = {r1['contact'] if r1 else None}; upper edge at {pd_hi:.6g}"))
     res.tables.append({"title": f"{label} stepped sweeps (time integration to steady state)",
                        "columns": ["sweep", "Omega", "steady amplitude (m)", "periods", "contact",
@@ -200,12 +209,23 @@ def sweep(ctx, res, label, station, hb_at, fold, pd_hi, stations, first_state, n
     return fold
 
 
+# steady amplitude vs HB: measured (full) ROM 1.9e-5..1.6e-3 (the largest at 74.7, down sweep, where
+# the slow flow decays slowest), quick 8.5e-5; FE 5.2e-4..1.3e-3 (74.5): 5e-3 is 3x the ROM's and 4x the
+# FE's worst (the FE's was 1e-2, 7.8x; its predicted step error alone is up to 2.5e-3)
+_STATION_RTOL = {"ROM": 5e-3, "FE": 5e-3}
+# the trivial response above the tongue, reached from rest: measured 2.1e-5 from the trivial HB orbit
+# after 275 periods at Omega = 78 (2.2e-6 in the stored run of the previous main), where the c/2
+# decay leaves exp(-0.5 * 275 * 2 pi / 78) = 1.6e-5 of the starting transient; 1e-4 is 5x the
+# measured (was 5 %)
+_FROM_ABOVE_RTOL = 1e-4
+
+
 def _note(label, r):
     base = ("LSODA rtol 1e-10, chunks of 25 periods until the amplitude changes < 2e-4; slow-flow decay "
-            "at c/2 is oscillatory, so the last chunk is within ~1e-3") if label == "ROM" else (
+            "at c/2 is oscillatory, so the last chunk is within ~1e-3 (measured 1.9e-5..1.6e-3)") if label == "ROM" else (
         "generalized-alpha at T/200: period error (omega h)^2 / 12 = 2e-5 shifts the response by "
-        "dA/dOmega * 0.0015, up to 2.5e-3 of the amplitude near the tongue's edge (measured 7.5e-3..1e-2 at T/100); "
-        "chunks as for the ROM")
+        "dA/dOmega * 0.0015, up to 2.5e-3 of the amplitude near the tongue's edge (measured 5.2e-4..1.3e-3; "
+        "7.5e-3..1e-2 at T/100); chunks as for the ROM; rtol 5e-3 (was 1e-2)")
     return f"{base}; {r['periods']} periods"
 
 
