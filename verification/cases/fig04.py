@@ -39,7 +39,8 @@ def run(ctx):
         close("envelope decay rate of the ROM run vs -c/2", rate, -C / 2, rtol=1e-3, basis="independent",
               source="closed form exp(-c t/2) of the linear damped oscillator",
               note="the quadratic term's mean offset (~a0^2 alpha_q / omega0^2 = 3e-12) and the frequency's "
-                   "amplitude dependence perturb the fitted slope at the 1e-4 level (measured 2.9e-4 quick, 1.9e-4 full); "
+                   "amplitude dependence perturb the fitted slope at the 1e-4 level (measured 2.9e-4 quick, "
+                   "1.9e-4 full); "
                    "integration error 1e-6"),
     )
     BeamFE = ctx.fe_class()

@@ -116,11 +116,15 @@ def fe_solvers(ctx, res, fe, fe_orbit):
     with ctx.timer("FE HB and shooting"):
         sh = fe.periodic_orbit(fe_orbit.Omega, subharmonic=fe_orbit.info["subharmonic"], method="shooting",
                                guess=fe_orbit, n_steps=128)
-    res.add(close(f"FE HB vs shooting: tip amplitude ({n} elements)", fe_orbit.amplitude, sh.amplitude, rtol=5e-7,
+    # two different checks (the name carries the mesh): quick, the trivial orbit at H = 5 (measured
+    # 1.2e-10); full, the period-doubled orbit at H = 7 (1.0e-7, its HB truncation): ~8x and 5x
+    res.add(close(f"FE HB vs shooting: tip amplitude ({n} elements)", fe_orbit.amplitude, sh.amplitude,
+                  rtol=1e-9 if ctx.quick else 5e-7,
                   basis="cross-model", units="m", source="FE shooting (3-stage Gauss, 128 steps per period)",
                   note=f"HB with H = {fe_orbit.info['harmonics']}, orbit at Omega = {fe_orbit.Omega:.6g}, amplitude "
                        f"{fe_orbit.amplitude:.4g} m; measured 1.2e-10 (quick: trivial orbit, H = 5) and 1.0e-7 (full: "
-                       "period-doubled orbit, H = 7 truncation); 5e-7 is 5x the larger (was the issue 8 bar 1e-6)"))
+                       "period-doubled orbit, H = 7 truncation); rtol 1e-9 (quick) and 5e-7 (full), 8x and 5x "
+                       "(was the issue 8 bar 1e-6 in both)"))
     p = paper(ctx, "periodic-solvers Floquet", c=0.1, phi_ac=20.0)
     BeamFE = ctx.fe_class()
     # paper BC here: in the variational one a Hill exponent of an unresolved high mode also falls
@@ -221,12 +225,12 @@ _FROM_ABOVE_RTOL = 1e-4
 
 
 def _note(label, r):
-    base = ("LSODA rtol 1e-10, chunks of 25 periods until the amplitude changes < 2e-4; slow-flow decay "
-            "at c/2 is oscillatory, so the last chunk is within ~1e-3 (measured 1.9e-5..1.6e-3)") if label == "ROM" else (
-        "generalized-alpha at T/200: period error (omega h)^2 / 12 = 2e-5 shifts the response by "
-        "dA/dOmega * 0.0015, up to 2.5e-3 of the amplitude near the tongue's edge (measured 5.2e-4..1.3e-3; "
-        "7.5e-3..1e-2 at T/100); chunks as for the ROM; rtol 5e-3 (was 1e-2)")
-    return f"{base}; {r['periods']} periods"
+    rom = ("LSODA rtol 1e-10, chunks of 25 periods until the amplitude changes < 2e-4; slow-flow decay "
+           "at c/2 is oscillatory, so the last chunk is within ~1e-3 (measured 1.9e-5..1.6e-3)")
+    fe = ("generalized-alpha at T/200: period error (omega h)^2 / 12 = 2e-5 shifts the response by "
+          "dA/dOmega * 0.0015, up to 2.5e-3 of the amplitude near the tongue's edge (measured 5.2e-4..1.3e-3; "
+          "7.5e-3..1e-2 at T/100); chunks as for the ROM; rtol 5e-3 (was 1e-2)")
+    return f"{rom if label == 'ROM' else fe}; {r['periods']} periods"
 
 
 def run(ctx):
