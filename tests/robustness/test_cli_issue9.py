@@ -129,7 +129,7 @@ def _bad_paths(tmp_path):
     ]
     if os.path.isdir("/proc"):
         cases += [(["verify", "--out", "/proc"], "--out", "not writable"),
-                  (["rom", "simulate", "--plot", "/proc/x.png"], "--plot", "not writable")]
+                  (["rom", "simulate", "--plot", "/proc/x.png"], "--plot", "names nothing that can be written")]
     return cases
 
 
