@@ -66,6 +66,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from deafm.budget import StepBudget
 from deafm.model import lift_f
 from deafm.constants import BETA_1, CONTACT_GAP
 from deafm.results import Event, Trajectory
@@ -434,29 +435,6 @@ def _check_step_count(t_end, dt, max_steps):
                          "larger dt or a shorter t_end")
 
 
-class _StepBudget:
-    """Terminal event of the method of lines that fires at the end of step ``max_steps`` when it is
-    not the last (t < t_end): solve_ivp evaluates it at the start and once per step at increasing
-    t; on the dense output of the step where it changes sign it is +1 before the firing time and -1
-    from it. The same device as the ROM's (deafm_rom.integrate); the model packages do not import
-    each other."""
-
-    terminal = True
-    direction = -1
-
-    def __init__(self, max_steps, t_end):
-        self.max_steps, self.t_end, self.steps, self.t_last, self.t_fire = int(max_steps), float(t_end), -1, \
-            -math.inf, None
-
-    def __call__(self, t, y):
-        if self.t_fire is None and t > self.t_last:
-            self.t_last = t
-            self.steps += 1
-            if self.steps >= self.max_steps and t < self.t_end:
-                self.t_fire = t
-        return 1.0 if self.t_fire is None or t < self.t_fire else -1.0
-
-
 def _ramped(system, Z_ramp, t_end, gc):
     """A copy of ``system`` whose separation follows Z_ramp = (Z_start, Z_end) (metres) over [0, t_end]."""
     L = system.params.L
@@ -733,7 +711,7 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progr
     divergence.terminal = True
     divergence.direction = -1
     options = {} if method in ("RK45", "DOP853", "RK23") else {"jac": jac}
-    budget = _StepBudget(max_steps, t_end)
+    budget = StepBudget(max_steps, t_end)
     with np.errstate(under="ignore"):  # scipy's step-size logic takes nextafter(0): harmless underflow
         sol = solve_ivp(fun, (0.0, t_end), np.concatenate((u0, v0)), method=method, rtol=rtol, atol=atol,
                         events=[contact, divergence, kink, budget], first_step=dt, max_step=max_step, **options)
@@ -752,9 +730,7 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progr
     elif sol.status == 1 and len(sol.t_events[3]):  # the step budget: not an event of the motion
         status = -1
         te = float(budget.t_fire)
-        message = (f"the step budget max_steps = {max_steps} was used up at t = {te:.6g} of t_end = {t_end:.6g}; "
-                   f"at that rate the whole run takes about {max_steps * t_end / te:.3g} steps; pass a larger "
-                   "max_steps (CLI: --max-steps) to go on, or a shorter t_end")
+        message = budget.message(te, t_end)
     info = {"n_steps": len(sol.t) - 1, "nfev": sol.nfev, "njev": sol.njev, "nlu": sol.nlu, "scheme": method,
             "rtol": rtol, "atol": atol, "n_dof": int(n), "formulation": s.formulation,
             "budget_used_up": status == -1 and sol.status == 1}

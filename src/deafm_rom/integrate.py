@@ -66,6 +66,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from deafm.budget import StepBudget
 from deafm.constants import CONTACT_GAP
 from .rom import lift_scalar
 from deafm.results import Event, Trajectory
@@ -341,44 +342,13 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=
     drive = _Drive(rom, None if ramp is None else (ramp[0] / rom.params.L, ramp[1] / rom.params.L), t_end)
     y0 = _initial_state(rom, W0, Wdot0, contact_gap, opt, drive, ramp)
     fun, jac, events, counter = _setup(rom, opt, contact_gap, drive)
-    budget = _StepBudget(opt["max_steps"], t_end)
+    budget = StepBudget(opt["max_steps"], t_end)
     events.append(budget)  # always the last event (see _integrate)
     if opt["progress"] is not None:
         fun = _reporting(fun, opt["progress"], t_end)
     sol = _integrate(rom, fun, jac, events, y0, t_end, opt, drive)
     opt["Z_ramp"] = ramp
     return _result(rom, sol, opt, contact_gap, counter, drive)
-
-
-class _StepBudget:
-    """Terminal event that fires at the end of step ``max_steps`` when it is not the last one (t <
-    t_end): solve_ivp evaluates an event once at the start and once after every step, at increasing
-    t (and, when its sign changes, on the step's dense output, where it is +1 before the firing
-    time and -1 from it, so the root is that step's end). Several solve_ivp segments (the DMT kink
-    restarts) share the count."""
-
-    terminal = True
-    direction = -1
-
-    def __init__(self, max_steps, t_end):
-        self.max_steps, self.t_end = int(max_steps), float(t_end)
-        self.steps = -1  # the first evaluation is the start point
-        self.t_last = -math.inf
-        self.t_fire = None
-
-    def __call__(self, t, y):
-        if self.t_fire is None and t > self.t_last:
-            self.t_last = t
-            self.steps += 1
-            if self.steps >= self.max_steps and t < self.t_end:
-                self.t_fire = t
-        return 1.0 if self.t_fire is None or t < self.t_fire else -1.0
-
-    def message(self, t, t_end):
-        rate = self.max_steps / t if t > 0 else math.inf
-        return (f"the step budget max_steps = {self.max_steps} was used up at t = {t:.6g} of t_end = {t_end:.6g}; at "
-                f"that rate the whole run takes about {rate * t_end:.3g} steps; pass a larger max_steps (CLI: "
-                "--max-steps) to go on, or a shorter t_end")
 
 
 def _strip_budget(sol, budget, t_end) -> bool:
