@@ -410,19 +410,11 @@ def merge(opts, mutants, by_id) -> int:
 
 
 def _write_json_atomic(path: Path, obj) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, indent=1)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    """``obj`` as indented JSON, written atomically by deafm's own writer (deafm is installed
+    wherever the runner runs: it refuses otherwise)."""
+    from deafm.io import atomic_write_text
+
+    atomic_write_text(Path(path), json.dumps(obj, indent=1) + "\n")
 
 
 def parse(argv=None):
