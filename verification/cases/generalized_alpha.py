@@ -45,7 +45,8 @@ OMEGA_H = (0.1, 1.0, 3.0, 30.0, 1e4)
 XI = 0.05
 CHECKS = tuple(f"{what} (rho_inf = {r}, {d})" for r in RHOS for d in ("undamped", f"xi = {XI}")
                for what in ("spectral radius", "amplification invariants")) + tuple(
-    f"MMS tip order in dt (rho_inf = {r})" for r in MMS_RHOS)
+    f"MMS tip order in dt (rho_inf = {r})" for r in MMS_RHOS) + (
+    "compiled vs numpy step under the AC voltage, 200 steps (rho_inf = 0.8)",)
 
 
 def first_mode(fe):
@@ -79,6 +80,31 @@ def fe_amplification(fe, rho_inf, omega_h, compiled=None):
             A[:, j] = [phi @ (M @ x) for x in ga.step(0.0, *state, dt)[:3]]
         out[Oh] = (A, w, dt)
     return out
+
+
+def compiled_vs_numpy(fe, rho_inf=0.8, n_steps=200, dt=2e-3):
+    """(compiled used, max |du| / max |u|, max |dv| / max |v|) after ``n_steps`` steps of the FE's
+    generalized-alpha from the same deflected state (0.1 mm of the first mode's shape) by the
+    compiled step and by the numpy step. The MMS above checks the numpy step's order with load
+    hooks, which the compiled step does not take; this holds the compiled step to it on the
+    full nonlinear system under the AC voltage (the stretching, the vdW tip, V(t))."""
+    from deafm_fe.alpha import GeneralizedAlpha
+
+    s = fe.system
+    phi, _, _ = first_mode(fe)
+    phi = phi / np.max(np.abs(phi))
+    out = []
+    for compiled in (True, False):
+        ga = GeneralizedAlpha(s, rho_inf, newton_tol=1e-13)
+        ga.compiled = ga.compiled and compiled
+        used = ga.compiled
+        u, v, a = 1e-4 * phi, np.zeros(s.n), np.zeros(s.n)
+        for k in range(n_steps):
+            u, v, a = ga.step(k * dt, u, v, a, dt)[:3]
+        out.append((used, u, v))
+    (used, u1, v1), (_, u0, v0) = out
+    return used, float(np.max(np.abs(u1 - u0)) / np.max(np.abs(u0))), \
+        float(np.max(np.abs(v1 - v0)) / np.max(np.abs(v0)))
 
 
 def run(ctx):
@@ -181,6 +207,19 @@ def run(ctx):
     axes[1].set_ylabel("max tip error (m)")
     axes[1].set_title("transient MMS", fontsize=9)
     axes[1].legend(fontsize=7)
+    # (c) the compiled step against the numpy step under the AC voltage (near resonance)
+    pc = presets.paper(c=0.1, phi_ac=20.0, Omega=41.0)
+    ctx.record_params("compiled vs numpy", pc)
+    with ctx.timer("compiled vs numpy"):
+        used, du, dv = compiled_vs_numpy(BeamFE(pc, n_elements=8))
+    res.add(at_most("compiled vs numpy step under the AC voltage, 200 steps (rho_inf = 0.8)", max(du, dv), 3e-11,
+                    basis="cross-model",
+                    source="the numpy step of deafm_fe.alpha (second order by the MMS above): one algorithm, "
+                           "two implementations",
+                    note=f"largest relative state difference after 200 steps of dt = 2e-3 at 20 V AC, Omega = 41; "
+                         f"measured 1.2e-12 (u), 5.4e-12 (v): Newton's 1e-13 tolerance carried over 200 steps "
+                         f"(the AC voltage read at the step's start instead of t_(n+1-alpha_f) gives 1.4e-4); "
+                         f"compiled step {'used' if used else 'not available (numba absent): numpy against itself'}"))
     fig.tight_layout()
     ctx.save_figure(fig, "amplification")
     res.text.append("The amplification matrix is measured on the FE's own first mode, so the comparison "

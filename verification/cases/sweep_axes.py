@@ -31,7 +31,11 @@ PHI = [50.0, 100.0]
 ZS = [30e-9, 60e-9, 90e-9]
 CHECKS = ("frequencies sweep (phi_dc x Z): .sel() vs direct omega1",
           "equilibrium sweep (Z x phi_dc): .sel() vs direct tip", "equilibrium sweep (Z x phi_dc): .sel() vs direct gap",
-          "equilibrium sweep (Z x phi_dc): .sel() vs direct stable", "every point ok, dims in the grid's order")
+          "equilibrium sweep (Z x phi_dc): .sel() vs direct stable", "every point ok, dims in the grid's order",
+          "range axis 'lo:hi:n': coordinates vs lo + k (hi - lo) / (n - 1)")
+#: the range syntax of the sweep grid (deafm sweep --grid phi_dc=0:140:8): n values from lo to hi,
+#: both ends included (README, "Sweeps")
+RANGE = ("phi_dc", 20.0, 140.0, 7)
 
 
 def run(ctx):
@@ -44,6 +48,8 @@ def run(ctx):
     with ctx.timer("sweeps"):
         ds1 = deafm.sweep("frequencies", {"phi_dc": PHI, "Z": ZS}, model="rom", options={"k": 1}, progress=None)
         ds2 = deafm.sweep("equilibrium", {"Z": ZS, "phi_dc": PHI}, model="rom", progress=None)
+        key, lo, hi, n = RANGE
+        ds3 = deafm.sweep("equilibrium", {key: f"{lo:g}:{hi:g}:{n}"}, model="rom", progress=None)
     e_om = e_tip = e_gap = 0.0
     same_stable = True
     rows = []
@@ -74,6 +80,20 @@ def run(ctx):
           and np.array_equal(ds1["Z"].values, ZS) and np.array_equal(ds2["phi_dc"].values, PHI))
     res.add(holds("every point ok, dims in the grid's order", ok, basis="consistency",
                   source="the grids given", note="status 'ok' everywhere; dims and coordinates as given"))
+    # the range axis against its closed form (computed here, not by numpy.linspace); its tips against
+    # direct calls too, so a coordinate and its value cannot drift apart unseen
+    want = [lo + k * (hi - lo) / (n - 1) for k in range(n)]
+    got = ds3[key].values
+    e_axis = float(np.max(np.abs(got - np.array(want)))) / hi if got.shape == (n,) else float("inf")
+    if got.shape == (n,):
+        for phi in got[[0, -1]]:
+            eq = ROM(base.replace(phi_dc=float(phi)), n_modes=1).equilibrium()
+            e_axis = max(e_axis, abs(float(ds3["tip"].sel({key: phi})) - eq.tip) / abs(eq.tip))
+    res.add(at_most("range axis 'lo:hi:n': coordinates vs lo + k (hi - lo) / (n - 1)", e_axis, 1e-14,
+                    basis="independent", source=f"the grid syntax ({key}={lo:g}:{hi:g}:{n}: n values, both ends "
+                                                "included), written out here",
+                    note="largest coordinate difference / hi, and the end points' tips against direct calls; "
+                         "measured 0 (a dropped end point moves them by (hi - lo)/n)"))
     res.tables.append({"title": "Sweep cells against direct calls",
                        "columns": ["phi_dc (V)", "Z (m)", "omega1 sweep", "omega1 direct", "tip sweep (m)",
                                    "tip direct (m)"], "rows": rows})
