@@ -74,8 +74,6 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq, fsolve
 
-from deafm.shapes import cantilever_beta
-
 __all__ = [
     "FORMULATIONS", "tip_spring", "characteristic_determinant", "beam_frequencies", "euler_critical_load",
     "beck_flutter_load", "BECK_PRINTED", "ref42_Z", "ref42_fold", "cubic_oscillator_frequency",
@@ -213,7 +211,10 @@ def beck_flutter_load(eta: float, k: float = 0.0) -> tuple[float, float]:
     root of D (D = dD/dlam = 0, solved by Newton from a bisection estimate on the number of real
     eigenvalues, complex-step derivative). With k = 0, P_f / eta ~= 20.05 (Beck 1952). Module docstring, 1.
     """
-    lam_top = 1.5 * eta * cantilever_beta(2)[1] ** 4  # above the second bare-beam eigenvalue eta b_2^4
+    # above the second bare-beam eigenvalue eta b_2^4 (b_2 = 4.6941: the second root of
+    # cos b cosh b + 1 = 0, found here, not taken from deafm.shapes)
+    b2 = brentq(lambda b: math.cos(b) * math.cosh(b) + 1.0, 4.0, 5.0, xtol=1e-15, rtol=1e-15)
+    lam_top = 1.5 * eta * b2 ** 4
 
     def n_low(P):  # number of real eigenvalues of the first pair (coarse grid)
         r = _lam_roots(P, eta, k, "paper", lam_top, n_grid=80, positive_only=True)
