@@ -217,7 +217,17 @@ def multiple_scales_branch(rom, Omega_range, *, printed=False, n=400):
         raise ValueError(f"Omega_range {Omega_range!r} misses the Eq. 46 curve "
                          f"(omega0 = {c.omega0!r}, peak at a = {fr.a.max()!r})")
     scale = abs(float(rom.p[0])) * rom.params.L
-    bifs = [Bifurcation("fold", float(Oj), float(aj) * scale, float(Oj), 1.0 + 0j, 0)
+    Ok, ak = Om[keep], a[keep]
+
+    def bracket(Oj, aj):
+        """The point i of the kept curve with the jump between i and i + 1: the curve is a
+        function of a on each half, so a brackets aj there; of those, the one nearest in Omega."""
+        i = np.flatnonzero((np.minimum(ak[:-1], ak[1:]) <= aj) & (aj <= np.maximum(ak[:-1], ak[1:])))
+        if i.size == 0:
+            return int(np.argmin(np.abs(ak - aj)))
+        return int(i[np.argmin(np.abs(0.5 * (Ok[i] + Ok[i + 1]) - Oj))])
+
+    bifs = [Bifurcation("fold", float(Oj), float(aj) * scale, float(Oj), 1.0 + 0j, bracket(Oj, aj))
             for Oj, aj in fr.jumps if lo <= Oj <= hi]
     return Branch(parameter="Omega", values=Om[keep], Omega=Om[keep], amplitude=a[keep] * scale,
                   stable=st[keep], bifurcations=bifs, end_reason="range done", orbits=[],

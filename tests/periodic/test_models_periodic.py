@@ -116,3 +116,19 @@ def test_rom_continuation_in_other_parameters(parameter, rng):
     v = float(br.values[j])
     fresh = ROM(P.replace(Omega=41.0, **{parameter: v}), n_modes=1).periodic_orbit(41.0, harmonics=3)
     assert abs(br.amplitude[j] / fresh.amplitude - 1) < 1e-8
+
+
+def test_rom_multiple_scales_branch_jump_indices_bracket_the_jumps():
+    """Each Eq. 46 jump is a fold between branch points index and index + 1 (they were all stored
+    with index 0): its amplitude lies between theirs, and it sits where the stability flag flips."""
+    rom = ROM(P.replace(c=1e-4, phi_ac=50.0, Z=5e-9), n_modes=1)
+    om0 = rom.coefficients.omega0
+    ms = rom.frequency_response((om0 - 2.0, om0 + 1.0), method="multiple-scales")
+    assert len(ms.bifurcations) == 2
+    for b in ms.bifurcations:
+        i = b.index
+        assert 0 < i < ms.amplitude.size - 1
+        lo, hi = sorted(ms.amplitude[i:i + 2])
+        assert lo <= b.amplitude <= hi, (i, b.amplitude, lo, hi)
+        # the flag flips within one point of the jump (a vertical tangent of the slow flow)
+        assert ms.stable[i - 1] != ms.stable[i + 2]
