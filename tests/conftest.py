@@ -10,13 +10,13 @@ matplotlib.use("Agg")
 # hypothesis profiles. "default" (25 examples, no deadline: the CLI and model examples take up to
 # a second each, and the default run must stay fast) is DERANDOMIZED and keeps no example
 # database: the default run is a gate, and a gate that finds new failures by chance is flaky (a
-# random run once found `rom backbone --a-max 1e308` named `a`). "thorough" (500 examples, random,
+# random run once found `rom backbone --a-max 1e308` named `a`). "thorough" (200 examples, random,
 # with the local database) is the search for new failures: CI's slow stage runs it
-# (--hypothesis-profile=thorough). Tests that fix max_examples themselves keep it.
+# (--hypothesis-profile=thorough; 500 examples took over 20 minutes of ROM and FE runs there). Tests that fix max_examples themselves keep it.
 _SLOW_OK = [HealthCheck.too_slow, HealthCheck.function_scoped_fixture, HealthCheck.data_too_large]
 settings.register_profile("default", max_examples=25, deadline=None, suppress_health_check=_SLOW_OK,
                           derandomize=True, database=None, print_blob=True)
-settings.register_profile("thorough", max_examples=500, deadline=None, suppress_health_check=_SLOW_OK,
+settings.register_profile("thorough", max_examples=200, deadline=None, suppress_health_check=_SLOW_OK,
                           print_blob=True)
 settings.load_profile("default")
 
