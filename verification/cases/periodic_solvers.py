@@ -117,14 +117,19 @@ def fe_solvers(ctx, res, fe, fe_orbit):
         sh = fe.periodic_orbit(fe_orbit.Omega, subharmonic=fe_orbit.info["subharmonic"], method="shooting",
                                guess=fe_orbit, n_steps=128)
     # two different checks (the name carries the mesh): quick, the trivial orbit at H = 5 (measured
-    # 1.2e-10); full, the period-doubled orbit at H = 7 (1.0e-7, its HB truncation): ~8x and 5x
+    # 1.2e-10); full, the period-doubled orbit at H = 7 (1.0e-7, its HB truncation). The quick
+    # orbit's amplitude (4.4e-12 m) rides on a static deflection ~300x larger, to which both Newton
+    # solvers converge (1e-11 of |x|): its last ~3e-9 are solver precision, and the value itself
+    # moved by 4.8e-9 between numpy 2.0.2 / scipy 1.13.1 and numpy 2.4.6 / scipy 1.17.1. rtol 2e-8
+    # (quick: 4x that floor) and 5e-7 (full: 5x its truncation)
     res.add(close(f"FE HB vs shooting: tip amplitude ({n} elements)", fe_orbit.amplitude, sh.amplitude,
-                  rtol=1e-9 if ctx.quick else 5e-7,
+                  rtol=2e-8 if ctx.quick else 5e-7,
                   basis="cross-model", units="m", source="FE shooting (3-stage Gauss, 128 steps per period)",
                   note=f"HB with H = {fe_orbit.info['harmonics']}, orbit at Omega = {fe_orbit.Omega:.6g}, amplitude "
                        f"{fe_orbit.amplitude:.4g} m; measured 1.2e-10 (quick: trivial orbit, H = 5) and 1.0e-7 (full: "
-                       "period-doubled orbit, H = 7 truncation); rtol 1e-9 (quick) and 5e-7 (full), 8x and 5x "
-                       "(was the issue 8 bar 1e-6 in both)"))
+                       "period-doubled orbit, H = 7 truncation); rtol 2e-8 (quick: 4x the Newton floor of an amplitude "
+                       "300x below the static deflection; the value moves 4.8e-9 across numpy/scipy versions) and "
+                       "5e-7 (full), was the issue 8 bar 1e-6 in both"))
     p = paper(ctx, "periodic-solvers Floquet", c=0.1, phi_ac=20.0)
     BeamFE = ctx.fe_class()
     # paper BC here: in the variational one a Hill exponent of an unresolved high mode also falls
