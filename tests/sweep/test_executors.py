@@ -85,6 +85,26 @@ def test_start_brings_up_every_worker(pool2):
     assert p1 != p2 and max(a1, a2) < min(b1, b2), (a1, b1, a2, b2)
 
 
+def _state(pid):
+    """The kernel's state letter of process ``pid`` (``None`` when it no longer exists)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return None
+    except OSError:  # no /proc: ask with signal 0
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return None
+        return "?"
+
+
+def _running(pid):
+    """Alive and not a zombie (a killed worker not yet reaped is dead: state Z or X)."""
+    return _state(pid) not in (None, "Z", "X")
+
+
 def test_an_error_or_leaving_early_stops_the_workers_and_the_executor_recovers(pool2):
     with pytest.raises(ZeroDivisionError):
         list(pool2.imap(operator.truediv, [(1.0, 1.0), (1.0, 2.0), (1.0, 0.0), (1.0, 4.0)]))
@@ -93,12 +113,13 @@ def test_an_error_or_leaving_early_stops_the_workers_and_the_executor_recovers(p
     # a new pool on the next use; leaving its iteration early kills the running tasks at once
     it = pool2.imap(time.sleep, [(0.0,), (60.0,), (60.0,)])
     assert next(it) == (0, None)
-    workers = list(pool2._pool._processes.values())
-    assert workers
+    pids = [w.pid for w in pool2._pool._processes.values()]
+    assert pids
     it.close()  # what an exception or Ctrl-C in the caller does to the iteration
-    # the workers running the 60 s tasks are killed, not waited for: dead when close() returns
-    # (a structural check; no wall-clock bound in the default run)
-    assert not any(w.is_alive() for w in workers), [w.pid for w in workers]
+    # the workers running the 60 s tasks are killed, not waited for: dead when close() returns (a
+    # structural check, no wall-clock bound). Asked of the kernel: Process.is_alive() says True for
+    # a worker the pool's own thread has already reaped (its waitpid fails), which flaked once
+    assert not any(_running(pid) for pid in pids), [(pid, _state(pid)) for pid in pids]
     assert sorted(r for _, r in pool2.imap(operator.truediv, [(1.0, 2.0), (3.0, 4.0)])) == [0.5, 0.75]
 
 
