@@ -21,10 +21,12 @@ phi_ac AC voltage amplitude                                 V
 Omega  nondimensional excitation frequency (Eq. 41)         --
 y_base base (holder) displacement amplitude: y_b = y_base    m
        cos(Omega t) (not in the paper; docs/reference.md#base-excitation)
-force_law  tip-sample law: "vdw" (Eq. 9, the paper's) or     --
-       "dmt" (vdW outside a0, DMT contact inside)
-a0     intermolecular distance of the DMT law               m
-E_star reduced tip-sample modulus of the DMT law             Pa
+force_law  tip-sample law, a name registered in deafm.laws   --
+       ("vdw", Eq. 9, the paper's; "dmt"; ... ; docs/reference.md#tip-sample-laws)
+a0     intermolecular distance (contact onset) of a contact law   m
+E_star reduced tip-sample modulus of a contact law            Pa
+gamma  work of adhesion of an adhesive contact law (JKR)     J/m^2
+eta_v  tip-sample viscosity of a viscoelastic contact law    Pa s
 ====== ==================================================== ==========
 
 ``stretching`` switches the von Karman stretching term (the 51 mu A / 2 w'^4 energy of
@@ -42,12 +44,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import laws as _laws
+
 __all__ = ["Params", "Nondim", "FORCE_LAWS"]
 
 # Allowed ranges: (lower bound, inclusive?) per field; None means any finite real.
 _POSITIVE = ("L", "b", "d", "mu", "R", "Z", "rho", "a0")
-_NONNEG = ("ell", "eps", "H", "c", "Omega", "y_base", "E_star")
-FORCE_LAWS = ("vdw", "dmt")
+_NONNEG = ("ell", "eps", "H", "c", "Omega", "y_base", "E_star", "gamma", "eta_v")
+#: the registered tip-sample law names when this module was imported (:func:`deafm.laws.law_names`)
+FORCE_LAWS = _laws.law_names()
 #: a0 of the DMT law by default: 0.165 nm, the usual intermolecular distance of AFM simulators
 A0_DEFAULT = 0.165e-9
 _REAL = ("phi_dc", "phi_ac")
@@ -75,12 +80,12 @@ class Nondim:
     V_AC: float
     #: base amplitude y_base / L; the base moves as y_b(t) = Y cos(Omega t)
     Y: float = 0.0
-    #: "vdw" or "dmt" (see :mod:`deafm.model`)
+    #: the law's registered name (:mod:`deafm.laws`)
     force_law: str = "vdw"
-    #: a0 / L, the DMT contact onset gap (set by Params.nondim)
+    #: a0 / L, the contact onset gap of a contact law (set by Params.nondim)
     a0: float = 0.0
-    #: DMT stiffness group (4/3) E* sqrt(R) L^(7/2) / (mu I): repulsion kappa (a0 - gap)^(3/2)
-    kappa: float = 0.0
+    #: the tip-sample law object with its nondimensional groups (:mod:`deafm.laws`)
+    law: _laws.TipLaw = field(default_factory=_laws.VanDerWaals)
     # (eps/mu)/d^2 * phi^2 split into its DC and AC voltages, for V(t)
     _v_scale: float = field(repr=False, default=0.0)
     _phi_dc: float = field(repr=False, default=0.0)
@@ -150,6 +155,8 @@ class Params:
     force_law: str = "vdw"
     a0: float = A0_DEFAULT
     E_star: float = 0.0
+    gamma: float = 0.0
+    eta_v: float = 0.0
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -159,8 +166,7 @@ class Params:
                     raise ValueError(f"stretching must be True or False, got {value!r}")
                 continue
             if name == "force_law":
-                if value not in FORCE_LAWS:
-                    raise ValueError(f"force_law must be one of {FORCE_LAWS}, got {value!r}")
+                _laws.law_class(value)  # ValueError naming the registered laws
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
                 raise ValueError(f"{name} must be a real number, got {value!r}")
@@ -172,12 +178,7 @@ class Params:
             if name in _NONNEG and not v >= 0:
                 raise ValueError(f"{name} must be >= 0, got {value!r}")
             object.__setattr__(self, name, v)
-        if self.force_law == "dmt" and not self.E_star > 0:
-            raise ValueError(f"E_star must be > 0 with force_law='dmt' (the DMT repulsion needs a "
-                             f"reduced modulus, Pa), got {self.E_star!r}")
-        if self.force_law == "dmt" and not self.a0 < self.Z:
-            raise ValueError(f"a0 must be < Z = {self.Z!r} m with force_law='dmt' (the tip starts out "
-                             f"of contact), got {self.a0!r}")
+        _laws.law_class(self.force_law).check(self)
         self._check_groups()
 
     def _check_groups(self) -> None:
@@ -202,9 +203,11 @@ class Params:
             ("time scale sqrt(rho A L^4 / (mu I)) (Eq. 18)", ("rho", "L", "mu", "d"), lambda: self.time_scale, True),
             ("y_base / L", ("y_base", "L"), lambda: self.y_base / self.L, False),
             ("a0 / L", ("a0", "L"), lambda: self.a0 / self.L, True),
-            ("DMT group kappa = (4/3) E* sqrt(R) L^(7/2) / (mu I)", ("E_star", "R", "L", "mu", "b", "d"),
-             lambda: self._kappa, False),
         )
+        law_fields = _laws.law_class(self.force_law).fields + ("L", "mu", "b", "d")
+        groups += tuple((f"{self.force_law!r} law group {k}", law_fields,
+                         (lambda k=k: getattr(self._law, k)), False)
+                        for k in _laws.law_class(self.force_law).__dataclass_fields__)
         for label, fields, compute, positive in groups:
             try:
                 value = float(compute())
@@ -217,11 +220,9 @@ class Params:
                                  "choose values whose derived groups are finite and nonzero")
 
     @property
-    def _kappa(self) -> float:
-        """(4/3) E* sqrt(R) L^(7/2) / (mu I): the nondimensional DMT stiffness (0 with "vdw")."""
-        if self.force_law != "dmt":
-            return 0.0
-        return (4.0 / 3.0) * self.E_star * math.sqrt(self.R) * self.L**3.5 / (self.mu * self.I)
+    def _law(self) -> _laws.TipLaw:
+        """The tip-sample law object of ``force_law`` (validated by __post_init__)."""
+        return _laws.law_class(self.force_law).from_params(self)
 
     # -- construction -------------------------------------------------------------------------
     def replace(self, **changes) -> "Params":
@@ -277,7 +278,7 @@ class Params:
             Y=self.y_base / L,
             force_law=self.force_law,
             a0=self.a0 / L,
-            kappa=self._kappa,
+            law=self._law,
             _v_scale=v_scale,
             _phi_dc=self.phi_dc,
             _phi_ac=self.phi_ac,

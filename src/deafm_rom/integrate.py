@@ -68,7 +68,6 @@ from scipy.integrate import solve_ivp
 
 from deafm.budget import StepBudget
 from deafm.constants import CONTACT_GAP
-from .rom import lift_scalar
 from deafm.results import Event, Trajectory
 
 __all__ = ["simulate", "METHODS", "MODELS", "OPTIONS"]
@@ -617,6 +616,13 @@ MIN_CROSSING_TIME = 1e-12
 S_IN = 1e-8
 
 
+def _lift_of(nd, g, inside):
+    """f of Eq. 22 and its first three w1-derivatives from the law's piece ``inside`` at gap g."""
+    ie = 1.0 / nd.eta
+    F, F1, F2, F3 = nd.law.scalar(g, inside)
+    return -F * ie, F1 * ie, -F2 * ie, F3 * ie
+
+
 class _SidedLift:
     """The DMT lift of one side of the kink g = a0, for a BDF segment (module docstring): ``side``
     "out" evaluates the van der Waals branch (smooth for every g > 0), "in" the DMT branch (at
@@ -634,8 +640,8 @@ class _SidedLift:
         if self.side == "out":
             if not g > 0:
                 raise ValueError(f"tip-sample gap must be > 0 on the van der Waals side, got {g!r}")
-            return lift_scalar(self.nd, g, False)
-        return lift_scalar(self.nd, min(g, self.g_in), True)
+            return _lift_of(self.nd, g, False)
+        return _lift_of(self.nd, min(g, self.g_in), True)
 
 
 def _setup(rom, opt, contact_gap, drive):

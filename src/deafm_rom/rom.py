@@ -56,23 +56,6 @@ def _physical_memory():
         return None
 
 
-def lift_scalar(nd, g: float, inside: bool):
-    """f of Eq. 22 and its first three w1-derivatives at the scalar gap g: d^k f / dw1^k =
-    -(-1)^k F^(k)(g) / eta, F the law of :func:`deafm.model.law_force` written out in scalar
-    arithmetic (the integrator calls it at every right-hand side; the tests check it against
-    :func:`deafm.model.lift_f`). ``inside``: the DMT branch (g < a0), else van der Waals."""
-    ie = 1.0 / nd.eta
-    if inside:
-        s = nd.a0 - g
-        kap, rs = nd.kappa, math.sqrt(s)
-        return (-(nd.eta3 / nd.a0**2 - kap * s * rs) * ie, 1.5 * kap * rs * ie,
-                0.75 * kap / rs * ie, -0.375 * kap / (s * rs) * ie)
-    k = -nd.eta3 * ie
-    iz = 1.0 / g
-    iz2 = iz * iz
-    return k * iz2, 2.0 * k * iz2 * iz, 6.0 * k * iz2 * iz2, 24.0 * k * iz2 * iz2 * iz
-
-
 class ROM:
     """Extended-Galerkin reduced-order model of the DE-AFM cantilever (Sections 2.7-6).
 
@@ -165,25 +148,26 @@ class ROM:
         """f(w1) of Eq. 22 and its first three w1-derivatives, as floats.
 
         f = -F(g) / eta with g = Z - w1 and F the tip force of ``params.force_law``
-        (:func:`deafm.model.law_force`, docs/reference.md#tip-sample-laws): -eta3 / (eta g^2) under
-        "vdw". ``Z`` (nondimensional) defaults to the parameter's; with a moving base pass
+        (:mod:`deafm.laws`, docs/reference.md#tip-sample-laws): -eta3 / (eta g^2) under "vdw". ``Z`` (nondimensional) defaults to the parameter's; with a moving base pass
         Z - y_b(t) (the lift then depends on the absolute tip w1 + y_b, docs/reference.md#base-excitation).
-        With ``floor`` (only under "vdw") the gap is clipped at ``floor`` (derivatives then 0): used
-        inside the time integrator only, where the contact event stops the run first. Without it
-        a gap <= 0 raises ValueError under "vdw"; "dmt" is defined at every gap.
+        With ``floor`` (singular laws only) the gap is clipped at ``floor`` (derivatives then 0):
+        used inside the time integrator only, where the contact event stops the run first. Without
+        it a gap <= 0 raises ValueError under a singular law; the others are defined at every gap.
         """
         Z = self.nd.Z if Z is None else Z
         z = Z - float(w1)
-        nd = self.nd
-        if nd.force_law == "vdw":
+        law = self.nd.law
+        if law.singular:
             if floor is not None and z < floor:
-                return -nd.eta3 / (nd.eta * floor**2), 0.0, 0.0, 0.0
+                return -law.scalar(floor)[0] / self.nd.eta, 0.0, 0.0, 0.0
             if not z > 0:
                 raise ValueError(f"tip-sample gap must be > 0, got Z - w(1) = {z!r} (nondimensional); "
-                                 "the van der Waals law (Eq. 9) is singular at contact")
+                                 f"the {law.name!r} law is singular at contact")
         if not math.isfinite(z):
             raise ValueError(f"tip-sample gap must be finite, got Z - w(1) = {z!r} (nondimensional)")
-        return lift_scalar(nd, z, nd.force_law == "dmt" and z < nd.a0)
+        ie = 1.0 / self.nd.eta
+        F, F1, F2, F3 = law.scalar(z)  # d^k f / dw1^k = -(-1)^k F^(k)(g) / eta (Eq. 22)
+        return -F * ie, F1 * ie, -F2 * ie, F3 * ie
 
     @property
     def base_load(self) -> np.ndarray:
