@@ -87,8 +87,8 @@ def test_runner_refuses_a_missing_or_repeated_anchor(tmp_path, anchor, count):
 
 def test_runner_refuses_a_repeated_id(tmp_path):
     for name in ("a", "b"):
-        _write(tmp_path, name, id="same", target="src/deafm/model.py", anchor="def law_force(",
-               replacement="def law_forc(", effect="a duplicate id, refused", **{"class": "law"})
+        _write(tmp_path, name, id="same", target="src/deafm/model.py", anchor="def lift_f(",
+               replacement="def lift_g(", effect="a duplicate id, refused", **{"class": "law"})
     r = _run("--mutants", str(tmp_path), "--list")
     assert r.returncode == 2 and "mutant id 'same' is used by" in r.stderr
 

@@ -81,6 +81,13 @@ def _vdw(eta3, g, k):
     return (1.0, -2.0, 6.0, -24.0)[k] * eta3 / g ** (k + 2)
 
 
+def _vdw_scalar(eta3, g):
+    """eta3 / g^2 and its first three g-derivatives at the float g."""
+    e = eta3 / (g * g)
+    ig = 1.0 / g
+    return e, -2.0 * e * ig, 6.0 * e * ig * ig, -24.0 * e * ig * ig * ig
+
+
 def _require_positive(p, name: str, law: str, why: str) -> None:
     value = getattr(p, name)
     if not value > 0:
@@ -120,6 +127,19 @@ class TipLaw:
     def kinks(self) -> tuple[float, ...]:
         """Gaps where dF/dg jumps (empty for a smooth law)."""
         return ()
+
+    def kink_function(self, g: float) -> tuple[float, float]:
+        """(prod_i (g - k_i), its g-derivative) over :attr:`kinks`: a root function that changes
+        sign at every kink, for path followers that must land on them (only if kinks exist)."""
+        value, slope = 1.0, 0.0
+        for k in self.kinks:
+            value, slope = value * (g - k), slope * (g - k) + value
+        return value, slope
+
+    @property
+    def critical_gaps(self) -> tuple[float, ...]:
+        """Gaps where F may take an interior extremum: the kinks and the roots of F' = 0."""
+        return self.kinks
 
     @property
     def onset(self) -> float | None:
@@ -197,9 +217,7 @@ class VanDerWaals(TipLaw):
         return self.eta3 != 0.0
 
     def scalar(self, g, inside=None):
-        e = self.eta3 / (g * g)
-        ig = 1.0 / g
-        return e, -2.0 * e * ig, 6.0 * e * ig * ig, -24.0 * e * ig * ig * ig
+        return _vdw_scalar(self.eta3, g)
 
     def _force(self, g, k):
         return _vdw(self.eta3, g, k)
@@ -245,9 +263,7 @@ class DMT(TipLaw):
 
     def scalar(self, g, inside=None):
         if not (g < self.a0 if inside is None else inside):
-            e = self.eta3 / (g * g)
-            ig = 1.0 / g
-            return e, -2.0 * e * ig, 6.0 * e * ig * ig, -24.0 * e * ig * ig * ig
+            return _vdw_scalar(self.eta3, g)
         s = self.a0 - g
         kap, rs = self.kappa, math.sqrt(s)
         return (self.eta3 / self.a0**2 - kap * s * rs, 1.5 * kap * rs, -0.75 * kap / rs,

@@ -127,15 +127,13 @@ def loop_work(F, x, span):
 
 
 def peak_forces(nd, g_min, g_max):
-    """(peak attractive F >= 0, peak repulsive -F >= 0) of :func:`deafm.model.law_force` over the
-    gap range [g_min, g_max] (nondimensional; F unimodal in g, module docstring)."""
-    from deafm.model import law_force
-
-    a0 = nd.a0 if nd.force_law == "dmt" else g_min
-    g_att = min(max(a0, g_min), g_max)
-    att = max(0.0, float(law_force(nd, g_att)), float(law_force(nd, g_min)))
-    rep = max(0.0, -min(float(law_force(nd, g_min)), float(law_force(nd, g_max))))
-    return att, rep
+    """(peak attractive F >= 0, peak repulsive -F >= 0) of the tip law ``nd.law`` over the gap
+    range [g_min, g_max] (nondimensional; F unimodal in g, module docstring): the candidates are
+    the ends and the law's critical gaps inside (kinks, roots of F' = 0)."""
+    law = nd.law
+    gs = [g_min, g_max] + [k for k in law.critical_gaps if g_min < k < g_max]
+    F = [float(law.force(g)) for g in gs]
+    return max(0.0, *F), max(0.0, -min(F))
 
 
 def _check_window(t, Omega):
@@ -179,9 +177,7 @@ def observables_from_samples(params, Omega, t, tip, gap, tip_abs=None, damping_p
         arrays[name] = a
     w1, g = arrays["tip"] / L, arrays["gap"] / L
     xa = arrays["tip_abs"] / L if tip_abs is not None else w1 + np.asarray(nd.base(t), dtype=float)
-    from deafm.model import law_force
-
-    F = np.asarray(law_force(nd, g), dtype=float)  # ValueError at g <= 0 under "vdw"
+    F = np.asarray(nd.law.force(g), dtype=float)  # ValueError at g <= 0 under a singular law
     mean, amp, lag = first_harmonic(t, w1, float(Omega))
     att, rep = peak_forces(nd, float(np.min(g)), float(np.max(g)))
     E_ts = loop_work(F, xa, span) / K

@@ -207,7 +207,7 @@ class Params:
         law_fields = _laws.law_class(self.force_law).fields + ("L", "mu", "b", "d")
         groups += tuple((f"{self.force_law!r} law group {k}", law_fields,
                          (lambda k=k: getattr(self._law, k)), False)
-                        for k in _laws.law_class(self.force_law).__dataclass_fields__)
+                        for k in (f.name for f in dataclasses.fields(_laws.law_class(self.force_law))))
         for label, fields, compute, positive in groups:
             try:
                 value = float(compute())

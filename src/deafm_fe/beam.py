@@ -207,17 +207,17 @@ class BeamFE:
             r[tip] = s.tip_terms(u, 0.0, z)[2]  # d/dZ of -F(Z - y_b - w1) = dF/dw1
             return r
 
-        dmt = self.params.force_law == "dmt"
-        a0 = self.params.nondim.a0
+        law, a0 = s.law, self.params.nondim.a0
 
-        def stop(u, z):
-            return z <= a0 if dmt else z - u[tip] <= g_c
+        def stop(u, z):  # at the contact distance under a contact-event law, else at Z = a0
+            return z - u[tip] <= g_c if law.contact_event else z <= a0
 
         e_tip = np.zeros(s.n)
         e_tip[tip] = -1.0
 
-        def kink(u, z):  # g - a0, g = Z - w(1)
-            return z - u[tip] - a0, e_tip, 1.0
+        def kink(u, z):  # prod (g - k_i) over the law's kinks, g = Z - w(1)
+            v, dv = law.kink_function(z - u[tip])
+            return v, dv * e_tip, dv
 
         def stability(u, z, J):
             return classify(s.with_params(self.params.replace(Z=z * L)), u)[0] == "stable"
@@ -225,7 +225,7 @@ class BeamFE:
         u0, _ = solve_static(s.with_params(self.params.replace(Z=hi * L)))
         br = trace_branch(residual, jac_u, jac_lam, u0, hi, lam_bounds=(lo, hi), ds=ds, ds_max=ds_max,
                           direction=-1, max_steps=max_steps, tol=tol, stop=stop, stability=stability,
-                          kink=kink if dmt else None)
+                          kink=kink if law.kinks else None)
         Zb = br.lam * L
         delta = (br.lam - br.u[:, tip]) * L
         folds = [(f.lam * L, (f.lam - f.u[tip]) * L) for f in br.folds]

@@ -37,6 +37,8 @@ import threading
 
 import numpy as np
 
+from deafm.laws import VanDerWaals
+
 __all__ = ["AVAILABLE", "supports", "ga_step", "ga_run", "tables", "STATUS"]
 
 try:  # optional: without numba the numpy fast path runs
@@ -102,8 +104,7 @@ def supports(system) -> bool:
     eta3 = 0: no tip force; a "dmt" law acts in contact even then), no separation ramp (Z_ramp) and no base displacement at all (Y = 0: even a constant y_b = Y at Omega = 0 moves
     the gap, docs/reference.md#base-excitation, and ga_step's gap is Z - w(1))."""
     nd = system.nd
-    law = getattr(nd, "force_law", "vdw")
-    return (AVAILABLE and law == "vdw" and getattr(nd, "Y", 0.0) == 0.0
+    return (AVAILABLE and isinstance(nd.law, VanDerWaals) and getattr(nd, "Y", 0.0) == 0.0
             and getattr(system, "Z_ramp", None) is None)  # a ramp moves Z(t): the numpy path has it
 
 

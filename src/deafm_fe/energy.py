@@ -5,7 +5,7 @@
     stretching U_s   = beta1/12 int w'^4
     electric   U_e   = -beta2 V(t)/2 int w'^2
     tip        U_tip = U(g), g = Z(t) - y_b(t) - w(1)  (Eq. 11 under "vdw": -eta3 / g;
-                                                    deafm.model.law_potential for either law)
+                                                    nd.law.potential of deafm.laws)
 
 H = T + U_b + U_s + U_e + U_tip is the Hamiltonian of the *variational* formulation, so along its
 solutions
@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from deafm.model import law_force, law_potential
 
 __all__ = ["energy_terms", "energy_block", "ENERGY_KEYS", "balance", "power_load"]
 
@@ -75,10 +74,10 @@ def energy_block(system, t, U: np.ndarray, V: np.ndarray) -> dict:
     if s.has_tip:
         Zt = s.Z if s.Z_ramp is None else s.Z_ramp[0] + (s.Z_ramp[1] - s.Z_ramp[0]) * (t / s.Z_ramp[2])
         g = Zt - yb - U[:, s.tip]
-        out["tip"] = np.asarray(law_potential(nd, g), dtype=float) * np.ones(m)
+        out["tip"] = np.asarray(nd.law.potential(g), dtype=float) * np.ones(m)
         rate = s.separation_rate() - (-s.Omega * s.Y * np.sin(s.Omega * t) if s.Y != 0.0 else 0.0)
         if np.any(rate != 0.0):
-            pf += np.asarray(law_force(nd, g, 0), dtype=float) * rate
+            pf += np.asarray(nd.law.force(g, 0), dtype=float) * rate
     else:
         out["tip"] = np.zeros(m)
     out["power_load"] = pf

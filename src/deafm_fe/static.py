@@ -81,16 +81,16 @@ def _check(system, u0, tol, max_iter):
     if u.shape != (n,):
         raise ValueError(f"u0 must have shape ({n},), got {u.shape}")
     if system.has_tip:
-        system.gap(u)  # raises for a start at or past contact (only under the singular "vdw" law)
+        system.gap(u)  # raises for a start at or past contact (only under a singular law)
     return u
 
 
 def _newton(system, u, t, tol, max_iter, F, energy):
     """Line-search Newton from u; returns (u, info) or raises :class:`_Stall`."""
     norms, rel = [], []
-    contact = system.singular and system.eta3 != 0.0
+    contact = system.singular and system.has_tip
 
-    def ok_gap(v):  # the line search keeps a vdw tip off the sample; DMT needs no such limit
+    def ok_gap(v):  # the line search keeps the tip of a singular law off the sample
         return not contact or system.tip_gap(v, t) > 0
 
     def resid(v):
@@ -163,7 +163,7 @@ def _load_path(system, t, tol, F):
     p = system.params
     # the same beam, unloaded: no voltage, no tip force, no base
     s0 = system.with_params(p.replace(H=0.0, phi_dc=0.0, phi_ac=0.0, y_base=0.0, force_law="vdw"))
-    tip, contact = system.tip, system.singular and system.eta3 != 0.0
+    tip, contact = system.tip, system.singular and system.has_tip
     Fv = np.zeros(system.n) if F is None else F
 
     def parts(u):
@@ -186,26 +186,29 @@ def _load_path(system, t, tol, F):
     def stop(u, lam):
         return contact and not system.tip_gap(u, t) > 0
 
-    # under "dmt" the path goes on past the jump-in fold, back along the unstable branch to the
-    # contact onset g = a0 (a kink: the tip stiffness jumps) and on along the contact branch
-    dmt = p.force_law == "dmt" and system.eta3 != 0.0
+    # without a contact event (a repulsive law) the path may go on past the jump-in fold, back
+    # along the unstable branch, through the law's kinks (the tip stiffness jumps at a contact
+    # onset) and on along the contact branch to the full load
+    law = system.law
+    through = system.has_tip and not law.contact_event
     e_tip = np.zeros(system.n)
     e_tip[tip] = -1.0
 
     def kink(u, lam):
-        return system.tip_gap(u, t) - p.nondim.a0, e_tip, 0.0
+        v, dv = law.kink_function(system.tip_gap(u, t))
+        return v, dv * e_tip, 0.0
 
     try:
         br = trace_branch(residual, jac_u, jac_lam, np.zeros(system.n), 0.0, lam_bounds=(-1.0, 1.0),
                           ds=0.05, ds_max=0.25, direction=1, max_steps=400, tol=1e-10, stop=stop,
-                          stability=lambda u, lam, J: True, kink=kink if dmt else None)
+                          stability=lambda u, lam, J: True, kink=kink if law.kinks and system.has_tip else None)
     except ContinuationError as exc:
         raise StaticSolveError(f"no equilibrium found: the load continuation could not start ({exc})",
                                cause="stall") from exc
     folds = [f for f in br.folds if 0.0 < f.lam < 1.0]
     info = {"load_continuation": {"steps": br.info["n_steps"], "reason": br.info["reason"],
                                   "lam_reached": float(br.lam[-1]), "kinks": len(br.info["kinks"])}}
-    if dmt and br.lam[-1] == 1.0:  # reached in contact, past the folds
+    if through and br.lam[-1] == 1.0:  # reached (in contact), past the folds
         info["load_continuation"]["folds"] = [float(f.lam) for f in folds]
         return br.u[-1], info
     if folds:

@@ -8,7 +8,7 @@ For free Hermite coefficients u (see :mod:`deafm_fe.operators`), the residual is
     F(t)    = int s(x, t) v dx + P(t) e_tip,   b = int v dx,
 
 F_tip the tip-sample law of ``force_law`` (eta3 / g^2 under "vdw", Eq. 20; DMT inside a0:
-:func:`deafm.model.law_force`, docs/reference.md#tip-sample-laws), evaluated only by
+:mod:`deafm.laws`, docs/reference.md#tip-sample-laws), evaluated only by
 :meth:`BeamSystem.tip_terms`; y_b(t) = Y cos(Omega t) the holder motion and Omega^2 Y cos(Omega t) b
 its inertial load (docs/reference.md#base-excitation; u is the deflection relative to the holder,
 so c M u_t damps the relative velocity); Z(t) = Z, or a linear ramp (``Z_ramp``, set by
@@ -35,7 +35,6 @@ import math
 
 import numpy as np
 
-from deafm.model import law_force, law_potential
 from deafm.params import Params
 
 from .banded import KL, KU
@@ -109,10 +108,11 @@ class BeamSystem:
         self._steady_V = float(nd.voltage(0.0)) if nd.steady_voltage else None
         self._lin_cache = None
         self.Y, self.Omega = float(nd.Y), float(nd.Omega)
-        self.singular = nd.force_law == "vdw"
+        self.law = nd.law
+        self.singular = self.law.singular
         self.a0 = float(nd.a0)
-        #: a tip force acts: van der Waals with eta3 != 0, or DMT (its repulsion needs no H)
-        self.has_tip = self.eta3 != 0.0 or not self.singular
+        #: a tip force acts (:attr:`deafm.laws.TipLaw.active`)
+        self.has_tip = self.law.active
         #: the base load Omega^2 Y cos(Omega t) is not identically zero
         self.has_base = self.Y != 0.0 and self.Omega != 0.0
 
@@ -165,9 +165,9 @@ class BeamSystem:
 
     def tip_terms(self, u: np.ndarray, t: float = 0.0, Z: float | None = None):
         """(g, F, dF/dw1) of the tip-sample law at the state u and time t (Eq. 9, 20; ``force_law``):
-        g = Z - y_b(t) - w(1), F = F(g) towards the sample (:func:`deafm.model.law_force`), and
+        g = Z - y_b(t) - w(1), F = F(g) towards the sample (``nd.law``, :mod:`deafm.laws`), and
         dF/dw1 = -F'(g) (2 eta3 / g^3 under "vdw"). The only place the FE evaluates the tip force.
-        ValueError at g <= 0 under the singular "vdw" law; (g, 0, 0) without a tip force.
+        ValueError at g <= 0 under a singular law; (g, 0, 0) without a tip force.
         """
         g = self.tip_gap(u, t, Z)
         if self.singular:
@@ -175,19 +175,20 @@ class BeamSystem:
                 raise ValueError(
                     f"tip-sample gap must be > 0 (tip deflection w(1) = {float(u[self.tip])!r}, holder "
                     f"y_b = {self.base(t)!r}, Z = {(self.separation(t) if Z is None else Z)!r}: gap {g!r}); "
-                    "the van der Waals law (Eq. 9) is singular at contact")
-            if self.eta3 == 0.0:
-                return g, 0.0, 0.0
-            ig2 = self.eta3 / (g * g)  # the scalar vdw branch of law_force, inlined for the step loop
-            return g, ig2, 2.0 * ig2 / g
-        return g, float(law_force(self.nd, g, 0)), -float(law_force(self.nd, g, 1))
+                    f"the {self.law.name!r} law is singular at contact")
+        elif not math.isfinite(g):
+            raise ValueError(f"tip-sample gap must be finite, got {g!r}")
+        if not self.has_tip:
+            return g, 0.0, 0.0
+        F, F1 = self.law.scalar(g)[:2]
+        return g, F, -F1
 
     def tip_energy(self, u: np.ndarray, t: float = 0.0) -> float:
-        """U(g) of the tip-sample law at the gap of :meth:`tip_terms` (:func:`deafm.model.law_potential`)."""
+        """U(g) of the tip-sample law at the gap of :meth:`tip_terms` (``nd.law.potential``)."""
         if not self.has_tip:
             return 0.0
         g = self.tip_terms(u, t)[0]
-        return float(law_potential(self.nd, g))
+        return float(self.law.potential(g))
 
     def gap(self, u: np.ndarray, t: float = 0.0, Z: float | None = None) -> float:
         """Nondimensional gap Z - y_b(t) - w(1) (``Z`` overrides Z(t)); ValueError at or past contact
@@ -374,10 +375,10 @@ class BeamSystem:
             if self.singular and not np.all(g > 0):
                 j = int(np.argmin(g))
                 raise ValueError(f"tip-sample gap must be > 0 (at sample {j}: tip deflection w(1) = "
-                                 f"{float(U[j, self.tip])!r}, gap {float(g[j])!r}); the van der Waals law "
-                                 "(Eq. 9) is singular at contact")
-            F = np.asarray(law_force(self.nd, g, 0), dtype=float) * np.ones(N)
-            dF = -np.asarray(law_force(self.nd, g, 1), dtype=float) * np.ones(N)
+                                 f"{float(U[j, self.tip])!r}, gap {float(g[j])!r}); the {self.law.name!r} law "
+                                 "is singular at contact")
+            F = np.asarray(self.law.force(g, 0), dtype=float) * np.ones(N)
+            dF = -np.asarray(self.law.force(g, 1), dtype=float) * np.ones(N)
         return fe, Ke, V, (g, F, dF)
 
     def residual_batch(self, U, Ut, Utt, t) -> np.ndarray:

@@ -274,15 +274,9 @@ def frequency_shift(rom, Z, amplitude, **options):
 
 def _lift_batch(nd, w1, Z=None):
     """f and its w1-derivatives at N samples, gap Z - w1 (Z default nd.Z; an array Z - y_b(t))."""
-    from deafm.model import law_force
-
-    z = (nd.Z if Z is None else Z) - w1
-    if nd.force_law == "vdw" and not np.all(z > 0):
-        raise ValueError(f"tip-sample gap must be > 0, got min Z - w(1) = {float(np.min(z))!r} "
-                         "(nondimensional); the van der Waals law (Eq. 9) is singular at contact")
-    ie = 1.0 / nd.eta
-    return (-ie * np.asarray(law_force(nd, z, 0)), ie * np.asarray(law_force(nd, z, 1)),
-            -ie * np.asarray(law_force(nd, z, 2)), ie * np.asarray(law_force(nd, z, 3)))
+    z = nd.law.check_gap((nd.Z if Z is None else Z) - w1, "min Z - w(1) over the samples: ")
+    ie, F = 1.0 / nd.eta, nd.law._force
+    return -ie * F(z, 0), ie * F(z, 1), -ie * F(z, 2), ie * F(z, 3)
 
 
 def _base_batch(sys_, t):

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from deafm import presets
-from deafm.model import law_force
 from deafm_fe import BeamFE
 from deafm_rom import ROM
 
@@ -81,7 +80,7 @@ def test_dmt_static_indentation_closed_form(formulation, delta):
     p = dmt_linear()
     nd = p.nondim
     g = nd.a0 - delta / p.L
-    F = law_force(nd, g, 0)
+    F = nd.law.force(g, 0)
     Z = g + F / (3.0 * nd.eta)
     fe = BeamFE(p.replace(Z=Z * p.L), 8, formulation)
     s = fe.system
@@ -115,7 +114,7 @@ def test_dmt_static_curve_goes_through_contact_on_the_closed_form(formulation):
     nd = p.nondim
     curve = BeamFE(p, 4, formulation).static_curve(np.array([0.5e-9, 60e-9]))
     D = curve.delta / p.L
-    Z_closed = (D + np.asarray(law_force(nd, D)) / (3.0 * nd.eta)) * p.L
+    Z_closed = (D + np.asarray(nd.law.force(D)) / (3.0 * nd.eta)) * p.L
     assert np.max(np.abs(curve.Z - Z_closed) / curve.Z) < 1e-11  # corrector tol 1e-12 (scaled), round-off
     assert curve.info["reason"] == "lam_bounds" and curve.Z[-1] == pytest.approx(0.5e-9, rel=1e-12)
     assert np.sum(D < nd.a0) >= 10 and D.min() < 0  # well into contact: the tip indents past g = 0
@@ -123,7 +122,7 @@ def test_dmt_static_curve_goes_through_contact_on_the_closed_form(formulation):
     assert D[i_kink] == pytest.approx(nd.a0, rel=1e-12)
     (jump, pull) = curve.folds
     assert pull == (curve.Z[i_kink], curve.delta[i_kink])
-    assert pull[0] == pytest.approx((nd.a0 + law_force(nd, nd.a0) / (3.0 * nd.eta)) * p.L, rel=1e-12)
+    assert pull[0] == pytest.approx((nd.a0 + nd.law.force(nd.a0) / (3.0 * nd.eta)) * p.L, rel=1e-12)
     d_jump = curve.delta > jump[1] * (1 + 1e-6)
     between = (curve.delta < jump[1] * (1 - 1e-6)) & (np.arange(D.size) < i_kink)
     assert np.all(curve.stable[d_jump & (np.arange(D.size) < i_kink)]) and not np.any(curve.stable[between])
@@ -226,7 +225,9 @@ def test_tangent_matches_central_differences_in_contact_and_with_a_base():
     # the base enters the gap: y_b(t) shifts the force like Z
     g, F, dF = s.tip_terms(u, t)
     assert g == pytest.approx(p.Z / p.L - p.y_base / p.L * math.cos(om1 * t) - u[s.tip], rel=1e-14)
-    assert F == law_force(p.nondim, g, 0) and dF == -law_force(p.nondim, g, 1)
+    # the step loop's scalar fast path against the law's array form: s sqrt(s) against s**1.5, an ulp
+    assert F == pytest.approx(p.nondim.law.force(g, 0), rel=1e-14)
+    assert dF == pytest.approx(-p.nondim.law.force(g, 1), rel=1e-14)
 
 
 def test_base_load_vector_and_static_offset():

@@ -99,15 +99,14 @@ def test_vdw_closed_form_against_quadrature(g0, A):
 def test_dmt_quadrature_through_the_kink():
     """Under "dmt" with the orbit into contact, the kinked integrand: adaptive quadrature with the
     break at a0 against a dense midpoint rule (an independent, slowly converging method)."""
-    from deafm.model import law_force
 
     p = presets.tapping(Z=8e-9)
     nd = p.nondim
     g0, A = 5e-9 / p.L, 5.1e-9 / p.L  # closest gap -0.1 nm: inside a0
-    q = first_order_relative(lambda g: law_force(nd, g), g0, A, 400.0, kink=nd.a0)
+    q = first_order_relative(lambda g: nd.law.force(g), g0, A, 400.0, kink=nd.a0)
     n = 400_000
     th = (np.arange(n) + 0.5) * np.pi / n
-    ref = -2 * np.sum(law_force(nd, g0 - A * np.cos(th)) * np.cos(th)) * (np.pi / n) / (2 * np.pi * 400.0 * A)
+    ref = -2 * np.sum(nd.law.force(g0 - A * np.cos(th)) * np.cos(th)) * (np.pi / n) / (2 * np.pi * 400.0 * A)
     assert q == pytest.approx(ref, rel=1e-6)
 
 

@@ -6,7 +6,6 @@ import pytest
 from scipy.optimize import brentq
 
 from deafm import presets
-from deafm.model import law_force
 from deafm_rom import ROM
 from deafm_rom.periodic import ROMSystem, residual_batch, residual_Omega_batch, tangents_batch
 
@@ -91,7 +90,7 @@ def test_dmt_static_indentation_against_closed_form(n):
     k = nd.eta / (ROM(prm, n).p @ np.linalg.solve(c.Y2, c.Y3))  # the ROM's static tip stiffness
     for delta in np.array([0.1, 1.0, 5.0, 10.0]) * nd.a0:
         g = nd.a0 - delta
-        w1 = law_force(nd, g) / k
+        w1 = nd.law.force(g) / k
         Z = g + w1  # Z(delta) = a0 - delta + F(a0 - delta) / k
         rom = ROM(prm.replace(Z=Z * prm.L), n)
         guess = np.zeros(n)
@@ -268,11 +267,11 @@ def test_dmt_static_curve_goes_through_the_contact_onset_on_the_linear_law():
     jumps = np.hypot(np.diff(curve.Z), np.diff(curve.delta))
     assert np.max(jumps) < 0.1 * 60e-9  # no leap to another branch (ds_max = 0.1 in scaled arclength)
     D = curve.delta / prm.L
-    err = np.abs(curve.Z - (D + np.asarray(law_force(nd, D)) / k) * prm.L)
+    err = np.abs(curve.Z - (D + np.asarray(nd.law.force(D)) / k) * prm.L)
     assert np.max(err) <= 1e-9 * 60e-9  # the corrector's tolerance (1e-12, scaled) and round-off
     assert np.sum(D < nd.a0) >= 10
     (i_kink,) = [kk["index"] for kk in curve.info["kinks"]]
     assert D[i_kink] == pytest.approx(nd.a0, rel=1e-12)
     assert len(curve.folds) == 2 and curve.folds[1] == (curve.Z[i_kink], curve.delta[i_kink])
-    assert curve.folds[1][0] == pytest.approx((nd.a0 + law_force(nd, nd.a0) / k) * prm.L, rel=1e-9)
+    assert curve.folds[1][0] == pytest.approx((nd.a0 + nd.law.force(nd.a0) / k) * prm.L, rel=1e-9)
     assert np.all(curve.stable[i_kink + 1:])

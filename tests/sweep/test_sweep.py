@@ -272,11 +272,10 @@ def test_static_curve_pulloff_against_the_closed_form():
     # under "dmt" the branch turns at the contact onset g = a0: for the linear beam with a tip load
     # only (no stretching, no voltage; 4 Hermite elements are exact for it) the pull-off separation
     # is Z* = a0 + F(a0) / (3 eta), F the DMT force at a0 (the last free point)
-    from deafm.model import law_force
 
     p = presets.paper(stretching=False, phi_dc=0.0, phi_ac=0.0, force_law="dmt", E_star=1e9)
     nd = p.nondim
-    z_pull = (nd.a0 + law_force(nd, nd.a0) / (3 * nd.eta)) * p.L
+    z_pull = (nd.a0 + nd.law.force(nd.a0) / (3 * nd.eta)) * p.L
     ds = sweep("static_curve", {"Z": [60e-9, 70e-9]}, model="fe", base=p, model_options={"n_elements": 4},
                options={"Z_min": 0.5e-9}, progress=None)
     assert ds.has_pulloff.values.all() and (ds.n_folds == 2).all()

@@ -2,7 +2,7 @@
 potentials against the integral of the force, and the energy balance of a run through contact.
 
 * :func:`deafm.model.law_force` (k = 0..3) and :func:`deafm.model.law_potential`, and the ROM's
-  scalar lift :func:`deafm_rom.rom.lift_scalar` (f = -F / eta and its w1-derivatives, Eq. 22), are
+  lift :meth:`deafm_rom.rom.ROM.lift` (f = -F / eta and its w1-derivatives, Eq. 22), are
   converted to SI and compared with :func:`verification.references.tip_force_SI`,
   :func:`~verification.references.tip_force_derivative_SI` and
   :func:`~verification.references.tip_potential_SI` -- van der Waals H R / (6 D^2) and DMT with
@@ -44,14 +44,14 @@ def _eta(p):
 
 
 def run(ctx):
-    from deafm.model import law_force, law_potential
-    from deafm_rom.rom import lift_scalar
+    from deafm_rom.rom import ROM
 
     res = ctx.result
     xg, wg = np.polynomial.legendre.leggauss(40)
     for law, p in (("vdW", presets.paper()), ("DMT", presets.tapping())):
         ctx.record_params(law, p)
         nd = p.nondim
+        rom = ROM(p, 1)
         L = p.L
         a0 = p.a0
         D = np.concatenate([a0 * np.array([0.3, 0.6, 0.9, 0.999]), a0 * np.geomspace(1.0, 200.0, 9)])
@@ -59,14 +59,14 @@ def run(ctx):
             D = D[D >= a0 * 0.6]
         F_unit = float(ref.force_to_nondim(p, 1.0))  # nondimensional force per newton
         g = D / L
-        errF = float(np.max(np.abs(law_force(nd, g, 0) / F_unit - ref.tip_force_SI(p, D))
+        errF = float(np.max(np.abs(nd.law.force(g, 0) / F_unit - ref.tip_force_SI(p, D))
                             / np.abs(ref.tip_force_SI(p, D))))
         res.add(at_most(f"force vs closed form ({law})", errF, 3e-15, basis="independent",
                         source="H R / (6 D^2); DMT: H R / (6 a0^2) - (4/3) E* sqrt(R) (a0 - D)^(3/2)",
                         note="max relative error over 0.3 a0 .. 200 a0, converted to N; measured 5.5e-16"))
         errd = 0.0
         for k in (1, 2, 3):
-            num = np.asarray(law_force(nd, g, k)) / F_unit / L**k
+            num = np.asarray(nd.law.force(g, k)) / F_unit / L**k
             exact = ref.tip_force_derivative_SI(p, D, k)
             errd = max(errd, float(np.max(np.abs(num - exact) / np.abs(exact))))
         res.add(at_most(f"force derivatives k = 1..3 vs closed form ({law})", errd, 3e-15 if law == "vdW" else 6e-13,
@@ -74,7 +74,7 @@ def run(ctx):
                         source="d^k F / dD^k by hand (references.tip_force_derivative_SI)",
                         note="measured 4e-16 (vdW); 1.1e-13 (DMT) at D = 0.999 a0, where a0 - D loses 3 digits "
                              "(formed in metres here, in units of L in the code)"))
-        U = np.asarray(law_potential(nd, g)) * ref.joules_per_unit_energy(p)
+        U = np.asarray(nd.law.potential(g)) * ref.joules_per_unit_energy(p)
         Uex = ref.tip_potential_SI(p, D)
         errU = float(np.max(np.abs(U - Uex) / np.abs(Uex)))
         res.add(at_most(f"potential vs closed form ({law})", errU, 3e-15, basis="independent",
@@ -83,7 +83,7 @@ def run(ctx):
         eta = _eta(p)
         errl = 0.0
         for Dj in D:
-            f = lift_scalar(nd, Dj / L, law == "DMT" and Dj < a0)
+            f = rom.lift(nd.Z - Dj / L)
             for k in range(4):
                 exact = -(-1) ** k * float(ref.tip_force_derivative_SI(p, Dj, k)) * F_unit * L**k / eta
                 errl = max(errl, abs(f[k] - exact) / abs(exact))
@@ -101,11 +101,11 @@ def run(ctx):
                 a0n = a0 / L
                 ulo, uhi = math.sqrt(a0n - ghi), math.sqrt(a0n - glo)
                 uu = 0.5 * (uhi + ulo) + 0.5 * (uhi - ulo) * xg
-                quad = 0.5 * (uhi - ulo) * float(np.sum(wg * 2.0 * uu * np.asarray(law_force(nd, a0n - uu * uu, 0))))
+                quad = 0.5 * (uhi - ulo) * float(np.sum(wg * 2.0 * uu * np.asarray(nd.law.force(a0n - uu * uu, 0))))
             else:
                 gg = 0.5 * (ghi + glo) + 0.5 * (ghi - glo) * xg
-                quad = 0.5 * (ghi - glo) * float(np.sum(wg * np.asarray(law_force(nd, gg, 0))))
-            dU = float(law_potential(nd, ghi)) - float(law_potential(nd, glo))
+                quad = 0.5 * (ghi - glo) * float(np.sum(wg * np.asarray(nd.law.force(gg, 0))))
+            dU = float(nd.law.potential(ghi)) - float(nd.law.potential(glo))
             errq = max(errq, abs(dU - quad) / abs(quad))
         res.add(at_most(f"potential difference vs quadrature of the force ({law})", errq, 1.5e-14,
                         basis="cross-model", source="40-point Gauss-Legendre of law_force on pieces split at a0 "

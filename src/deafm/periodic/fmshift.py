@@ -79,7 +79,7 @@ import scipy.linalg as sla
 from scipy.integrate import IntegrationWarning, quad
 
 from deafm.errors import SolverError
-from deafm.model import law_force
+from deafm.laws import VanDerWaals
 from deafm.params import Params
 from deafm.threads import single_threaded_call
 
@@ -191,7 +191,7 @@ def frequency_shift(build, params: Params, Z, amplitude, *, harmonics=5, n_sampl
     Z) or "stop": keep the Z values already done (computed from far to near) and record why in
     ``info["stopped"]`` -- the free orbit ceases to exist near the sample (snap-in, or contact
     under "vdw"). ``force(g, k)`` overrides the law used by the formula (default
-    :func:`deafm.model.law_force` of the parameters; the k = 1 derivative gives gradient_ratio).
+    the law ``nd.law.force`` of the parameters; the k = 1 derivative gives gradient_ratio).
     """
     if not isinstance(params, Params):
         raise ValueError(f"params must be a deafm.params.Params, got {type(params).__name__}")
@@ -214,15 +214,15 @@ def frequency_shift(build, params: Params, Z, amplitude, *, harmonics=5, n_sampl
     for z in np.sort(Zs)[::-1]:
         p = fm_params(params, z)
         nd = p.nondim
-        law = force if force is not None else (lambda g, k=0, nd=nd: law_force(nd, g, k))
+        law = force if force is not None else nd.law.force
         try:
             s = build(p)
             q0 = s.tip_value(s.static_state())
             om, orbits = backbone_orbits(s, As / L, harmonics=harmonics, n_samples=n_samples)
-            if force is None and nd.force_law == "vdw":
+            if force is None and isinstance(nd.law, VanDerWaals):  # its closed form
                 fo = vdw_first_order_relative(nd.eta3, nd.Z - q0, As / L, k1)
             else:
-                kink = nd.a0 if (force is None and nd.force_law == "dmt") else None
+                kink = nd.law.kinks[0] if (force is None and nd.law.kinks) else None
                 fo = np.array([first_order_relative(lambda g: law(g, 0), nd.Z - q0, a, k1, kink) for a in As / L])
         except (SolverError, ValueError, np.linalg.LinAlgError) as exc:
             msg = f"no free orbit (or static state) at Z = {float(z)!r} m, amplitudes {As.tolist()!r} m: {exc}"

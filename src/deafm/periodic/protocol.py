@@ -160,6 +160,4 @@ def singular_law(system) -> bool:
     p = getattr(system, "params", None)
     if p is None:
         return True
-    from deafm.model import is_singular
-
-    return is_singular(p.nondim)
+    return p.nondim.law.singular
