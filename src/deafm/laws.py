@@ -285,3 +285,56 @@ class DMT(TipLaw):
         s = np.maximum(a0 - g, 0.0)
         inside = -self.eta3 / a0 + self.eta3 * (g - a0) / a0**2 + 0.4 * self.kappa * s**2.5
         return np.where(g >= a0, -self.eta3 / np.maximum(g, a0), inside)
+
+
+@register
+@dataclass(frozen=True)
+class Hertz(TipLaw):
+    """Hertz contact of a sphere on a flat, no adhesion and no long-range force: with the
+    indentation s = a0 - g > 0 (contact below the onset gap a0),
+
+        F(g) = -kappa s^(3/2),   kappa = (4/3) E* sqrt(R) L^(7/2) / (mu I),
+
+    the dimensional (4/3) E* sqrt(R) delta^(3/2) as a repulsion (Hertz 1882; Johnson, Contact
+    Mechanics, 1985, Sec. 4.2), and F = 0 outside. F and F' are continuous at a0, F'' ~ s^(-1/2) is
+    unbounded inside it: a0 counts as a kink (static paths and integrator segments split there).
+    U = (2/5) kappa s^(5/2) inside, 0 outside. Defined at every real g."""
+
+    name: ClassVar[str] = "hertz"
+    fields: ClassVar[tuple[str, ...]] = ("R", "a0", "E_star")
+    a0: float = 0.0
+    kappa: float = 0.0
+
+    @classmethod
+    def check(cls, params) -> None:
+        _require_positive(params, "E_star", cls.name, "the Hertz repulsion needs a reduced modulus, Pa")
+        _require_onset_below_Z(params, cls.name)
+
+    @classmethod
+    def from_params(cls, params) -> "Hertz":
+        return cls(a0=params.a0 / params.L, kappa=_kappa(params))
+
+    @property
+    def kinks(self):
+        return (self.a0,)
+
+    @property
+    def onset(self):
+        return self.a0
+
+    def scalar(self, g, inside=None):
+        if not (g < self.a0 if inside is None else inside):
+            return 0.0, 0.0, 0.0, 0.0
+        s = self.a0 - g
+        kap, rs = self.kappa, math.sqrt(s)
+        return -kap * s * rs, 1.5 * kap * rs, -0.75 * kap / rs, -0.375 * kap / (s * rs)
+
+    def _force(self, g, k):
+        inside = g < self.a0
+        s = np.where(inside, self.a0 - g, 1.0)  # no 0 ** negative power outside
+        kap = self.kappa
+        val = (-kap * s**1.5, 1.5 * kap * np.sqrt(s), -0.75 * kap / np.sqrt(s), -0.375 * kap / s**1.5)[k]
+        return np.where(inside, val, 0.0)
+
+    def _potential(self, g):
+        return 0.4 * self.kappa * np.maximum(self.a0 - g, 0.0) ** 2.5
