@@ -24,6 +24,7 @@ SAMPLES = {
     "vdw": dict(),
     "dmt": dict(E_star=3.0e9),
     "hertz": dict(E_star=3.0e9),
+    "lj": dict(),
 }
 
 
@@ -160,3 +161,20 @@ def test_hertz_is_the_hertz_sphere_without_adhesion():
         exact = -(4.0 / 3.0) * p.E_star * math.sqrt(p.R) * delta**1.5  # Johnson (1985) Eq. 4.23
         assert _si(p, law.force(D / p.L)) == pytest.approx(exact, rel=1e-12)
     assert law.force(np.array([p.a0, 2 * p.a0, 50 * p.a0]) / p.L).tolist() == [0.0, 0.0, 0.0]
+
+
+def test_lennard_jones_is_the_integrated_6_12_sphere_plane_force():
+    p = _params("lj")
+    law = p.nondim.law
+    sigma = 30.0 ** (1.0 / 6.0) * p.a0  # F = 0 at D^6 = sigma^6 / 30
+    for D in (0.12e-9, p.a0, 0.4e-9, 3e-9):
+        exact = p.H * p.R / (6.0 * D**2) - p.H * p.R * sigma**6 / (180.0 * D**8)  # Israelachvili Ch. 13
+        # abs: at D = a0 the two terms cancel; sigma^6 / 30 = a0^6 only to rounding
+        assert _si(p, law.force(D / p.L)) == pytest.approx(exact, rel=1e-12, abs=1e-13 * p.H * p.R / (6 * D**2))
+    # the attraction peaks where F' = 0: D^6 = 4 a0^6
+    assert law.critical_gaps[0] == pytest.approx(4.0 ** (1 / 6) * p.a0 / p.L, rel=1e-15)
+    assert law.force(law.critical_gaps[0], 1) == pytest.approx(0.0, abs=1e-12 * law.force(2 * law.a0, 1))
+    with pytest.raises(ValueError, match="gap"):
+        law.force(0.0)
+    with pytest.raises(ValueError, match="H must be > 0 with force_law='lj'"):
+        presets.paper(force_law="lj", H=0.0)

@@ -338,3 +338,55 @@ class Hertz(TipLaw):
 
     def _potential(self, g):
         return 0.4 * self.kappa * np.maximum(self.a0 - g, 0.0) ** 2.5
+
+
+@register
+@dataclass(frozen=True)
+class LennardJones(TipLaw):
+    """Lennard-Jones sphere-plane force: the Hamaker attraction with a smooth D^-8 repulsion,
+
+        F(g) = eta3 / g^2 - eta3 a0^6 / g^8 = (eta3 / g^2) (1 - (a0 / g)^6),
+
+    the dimensional H R / (6 D^2) - H R sigma^6 / (180 D^8) of the 6-12 pair potential summed over
+    a sphere and a half-space (Israelachvili, Intermolecular and Surface Forces, 3rd ed., 2011,
+    Ch. 13), written with its zero a0 = sigma / 30^(1/6), the equilibrium separation. Smooth for
+    g > 0, no kink and no contact event: the repulsion keeps a trajectory off g = 0, below which
+    the law is undefined (singular). The attraction peaks at g = 4^(1/6) a0.
+    U = -eta3 / g + eta3 a0^6 / (7 g^7)."""
+
+    name: ClassVar[str] = "lj"
+    singular: ClassVar[bool] = True
+    fields: ClassVar[tuple[str, ...]] = ("H", "R", "a0")
+    eta3: float = 0.0
+    a0: float = 0.0
+
+    @classmethod
+    def check(cls, params) -> None:
+        _require_positive(params, "H", cls.name, "the Lennard-Jones force scales with the Hamaker constant")
+        _require_onset_below_Z(params, cls.name)
+
+    @classmethod
+    def from_params(cls, params) -> "LennardJones":
+        return cls(eta3=_eta3(params), a0=params.a0 / params.L)
+
+    @property
+    def onset(self):
+        return self.a0
+
+    @property
+    def critical_gaps(self):
+        return (4.0 ** (1.0 / 6.0) * self.a0,)
+
+    def scalar(self, g, inside=None):
+        e, ig = self.eta3 / (g * g), 1.0 / g
+        r = e * (self.a0 * ig) ** 6
+        return (e - r, (-2.0 * e + 8.0 * r) * ig, (6.0 * e - 72.0 * r) * ig * ig,
+                (-24.0 * e + 720.0 * r) * ig * ig * ig)
+
+    def _force(self, g, k):
+        # d^k/dg^k of eta3 (g^-2 - a0^6 g^-8) = eta3 g^-(k+2) (c0 + c1 (a0/g)^6)
+        c0, c1 = ((1.0, -1.0), (-2.0, 8.0), (6.0, -72.0), (-24.0, 720.0))[k]
+        return self.eta3 / g ** (k + 2) * (c0 + c1 * (self.a0 / g) ** 6)
+
+    def _potential(self, g):
+        return -self.eta3 / g + self.eta3 * self.a0**6 / (7.0 * g**7)
