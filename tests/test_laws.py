@@ -170,10 +170,10 @@ def test_lennard_jones_is_the_integrated_6_12_sphere_plane_force():
     for D in (0.12e-9, p.a0, 0.4e-9, 3e-9):
         exact = p.H * p.R / (6.0 * D**2) - p.H * p.R * sigma**6 / (180.0 * D**8)  # Israelachvili Ch. 13
         # abs: at D = a0 the two terms cancel; sigma^6 / 30 = a0^6 only to rounding
-        assert _si(p, law.force(D / p.L)) == pytest.approx(exact, rel=1e-12, abs=1e-13 * p.H * p.R / (6 * D**2))
+        assert _si(p, law.force(D / p.L)) == pytest.approx(exact, rel=1e-12, abs=1e-13 * p.H * p.R / (6.0 * D * D))
     # the attraction peaks where F' = 0: D^6 = 4 a0^6
     assert law.critical_gaps[0] == pytest.approx(4.0 ** (1 / 6) * p.a0 / p.L, rel=1e-15)
-    assert law.force(law.critical_gaps[0], 1) == pytest.approx(0.0, abs=1e-12 * law.force(2 * law.a0, 1))
+    assert law.force(law.critical_gaps[0], 1) == pytest.approx(0.0, abs=1e-12 * abs(law.force(2 * law.a0, 1)))
     with pytest.raises(ValueError, match="gap"):
         law.force(0.0)
     with pytest.raises(ValueError, match="H must be > 0 with force_law='lj'"):

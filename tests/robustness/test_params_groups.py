@@ -16,9 +16,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from deafm import Params, presets
+from deafm.laws import LAWS
 
 FIELDS = ("L", "b", "d", "mu", "ell", "eps", "H", "R", "Z", "rho", "phi_dc", "phi_ac", "y_base", "a0",
-          "E_star")
+          "E_star", "gamma", "eta_v")
 
 
 @pytest.mark.parametrize("field, value", [("L", 1e308), ("d", 1e-300), ("Z", 1e-300), ("mu", 1e-300),
@@ -30,18 +31,19 @@ def test_issue_cases_are_named_value_errors(field, value):
 
 def _groups_finite(p: Params) -> bool:
     nd = p.nondim
-    vals = [getattr(nd, f.name) for f in dataclasses.fields(nd) if f.name != "force_law"]
+    vals = [getattr(nd, f.name) for f in dataclasses.fields(nd) if f.name not in ("force_law", "law")]
+    vals += [getattr(nd.law, f.name) for f in dataclasses.fields(nd.law)]  # the law's own groups
     vals += [p.time_scale, p.EI, nd.eta3 / nd.Z**2]
     return all(math.isfinite(v) for v in vals) and nd.Z > 0 and p.time_scale > 0
 
 
 @settings(max_examples=200, deadline=None)
 @given(field=st.sampled_from(FIELDS), exponent=st.floats(-320, 308), sign=st.sampled_from([1.0, -1.0]),
-       law=st.sampled_from(["vdw", "dmt"]))
+       law=st.sampled_from(list(LAWS)))
 def test_accepted_params_have_finite_groups(field, exponent, sign, law):
     value = sign * 10.0**exponent
     try:
-        p = presets.paper(force_law=law, E_star=3e9).replace(**{field: value})
+        p = presets.paper(force_law=law, E_star=3e9, gamma=0.05, eta_v=1.0).replace(**{field: value})
     except ValueError as exc:
         assert field in str(exc)  # the message names the offending field
         return
