@@ -178,3 +178,22 @@ def test_lennard_jones_is_the_integrated_6_12_sphere_plane_force():
         law.force(0.0)
     with pytest.raises(ValueError, match="H must be > 0 with force_law='lj'"):
         presets.paper(force_law="lj", H=0.0)
+
+
+@pytest.mark.parametrize("name", list(SAMPLES))
+def test_rate_part_scalar_array_and_derivatives(name):
+    nd = _params(name).nondim
+    law = nd.law
+    for g in _gaps(law, nd.a0):
+        for gd in (-0.3, 0.0, 0.7):
+            s, a = law.rate_scalar(float(g), gd), law.rate_force(g, gd)
+            assert s == pytest.approx(tuple(float(x) for x in a), rel=1e-14, abs=1e-300)
+            h, hd = 1e-6 * nd.a0, 1e-6
+            dg = (law.rate_scalar(g + h, gd)[0] - law.rate_scalar(g - h, gd)[0]) / (2 * h)
+            dd = (law.rate_scalar(g, gd + hd)[0] - law.rate_scalar(g, gd - hd)[0]) / (2 * hd)
+            scale = abs(s[0]) / nd.a0 + abs(s[1]) + 1e-300
+            assert dg == pytest.approx(s[1], rel=1e-5, abs=1e-9 * scale)
+            assert dd == pytest.approx(s[2], rel=1e-8, abs=1e-300)
+    if not law.dissipative:
+        assert law.rate_scalar(0.5 * nd.a0 if not law.singular else 2 * nd.a0, 1.0) == (0.0, 0.0, 0.0)
+

@@ -92,6 +92,6 @@ def test_params_refuse_dmt_without_modulus_and_a0_beyond_Z():
     with pytest.raises(ValueError, match="a0"):
         presets.paper(force_law="dmt", E_star=1e9, a0=70e-9)
     with pytest.raises(ValueError, match="force_law"):
-        presets.paper(force_law="lj")
+        presets.paper(force_law="hooke")
     with pytest.raises(ValueError, match="y_base"):
         presets.paper(y_base=-1e-9)

@@ -17,7 +17,10 @@ solver asks of it, so that no solver tests the law's name:
   static paths and periodic quadrature split;
 * :meth:`TipLaw.in_contact` and :attr:`TipLaw.onset` -- the contact region g < onset;
 * :attr:`TipLaw.active` -- whether any force acts at all (eta3 = 0 under "vdw" means none);
-* :meth:`TipLaw.check` -- the law's own validation of the SI parameters it reads.
+* :meth:`TipLaw.check` -- the law's own validation of the SI parameters it reads;
+* :attr:`TipLaw.dissipative` and :meth:`TipLaw.rate_scalar` / :meth:`TipLaw.rate_force` -- a part
+  Fv(g, dg/dt) of the force that depends on the gap rate (zero for a conservative law), with its
+  derivatives in g and in dg/dt: solvers add it to F and its rate derivative to the damping.
 
 The gap is g = Z - y_b(t) - w(1) (Eq. 10 with a moving holder), nondimensional (g = D / L).
 Laws are registered by name in :data:`LAWS`; :func:`law_for` builds one from ``Params``. Their
@@ -88,6 +91,17 @@ def _vdw_scalar(eta3, g):
     return e, -2.0 * e * ig, 6.0 * e * ig * ig, -24.0 * e * ig * ig * ig
 
 
+def _hertz(kap, s, k):
+    """d^k/dg^k of the Hertz repulsion -kap s^(3/2), s = a0 - g > 0 (an array)."""
+    return (-kap * s**1.5, 1.5 * kap * np.sqrt(s), -0.75 * kap / np.sqrt(s), -0.375 * kap / s**1.5)[k]
+
+
+def _hertz_scalar(kap, s):
+    """-kap s^(3/2) and its first three g-derivatives at the float s = a0 - g > 0."""
+    rs = math.sqrt(s)
+    return -kap * s * rs, 1.5 * kap * rs, -0.75 * kap / rs, -0.375 * kap / (s * rs)
+
+
 def _require_positive(p, name: str, law: str, why: str) -> None:
     value = getattr(p, name)
     if not value > 0:
@@ -113,6 +127,8 @@ class TipLaw:
     contact_event: ClassVar[bool] = False
     #: SI Params fields the law reads (beyond the geometry), for docs and sweeps
     fields: ClassVar[tuple[str, ...]] = ()
+    #: a part of the force depends on the gap rate (:meth:`rate_scalar`)
+    dissipative: ClassVar[bool] = False
 
     @classmethod
     def check(cls, params) -> None:
@@ -160,6 +176,16 @@ class TipLaw:
     def _force(self, g: np.ndarray, k: int) -> np.ndarray:  # pragma: no cover
         """d^k F / dg^k on a checked float array."""
         raise NotImplementedError
+
+    def rate_scalar(self, g: float, gdot: float) -> tuple[float, float, float]:
+        """(Fv, dFv/dg, dFv/dgdot): the gap-rate dependent part of the force at one state
+        (towards the sample, added to F); zeros for a conservative law."""
+        return 0.0, 0.0, 0.0
+
+    def rate_force(self, g, gdot):
+        """(Fv, dFv/dg, dFv/dgdot) as arrays of the broadcast shape of g and gdot."""
+        z = np.zeros(np.broadcast(np.asarray(g, dtype=float), np.asarray(gdot, dtype=float)).shape)
+        return z, z, z
 
     def _potential(self, g: np.ndarray) -> np.ndarray:  # pragma: no cover
         raise NotImplementedError
@@ -264,19 +290,16 @@ class DMT(TipLaw):
     def scalar(self, g, inside=None):
         if not (g < self.a0 if inside is None else inside):
             return _vdw_scalar(self.eta3, g)
-        s = self.a0 - g
-        kap, rs = self.kappa, math.sqrt(s)
-        return (self.eta3 / self.a0**2 - kap * s * rs, 1.5 * kap * rs, -0.75 * kap / rs,
-                -0.375 * kap / (s * rs))
+        F, F1, F2, F3 = _hertz_scalar(self.kappa, self.a0 - g)
+        return self.eta3 / self.a0**2 + F, F1, F2, F3
 
     def _force(self, g, k):
-        a0, kap = self.a0, self.kappa
+        a0 = self.a0
         inside = g < a0
         out = np.where(inside, 0.0, _vdw(self.eta3, np.maximum(g, a0), k))
         if np.any(inside):
             s = np.where(inside, a0 - g, 1.0)  # no 0 ** negative power outside
-            val = (self.eta3 / a0**2 - kap * s**1.5, 1.5 * kap * np.sqrt(s), -0.75 * kap / np.sqrt(s),
-                   -0.375 * kap / s**1.5)[k]
+            val = _hertz(self.kappa, s, k) + (self.eta3 / a0**2 if k == 0 else 0.0)
             out = np.where(inside, val, out)
         return out
 
@@ -325,16 +348,12 @@ class Hertz(TipLaw):
     def scalar(self, g, inside=None):
         if not (g < self.a0 if inside is None else inside):
             return 0.0, 0.0, 0.0, 0.0
-        s = self.a0 - g
-        kap, rs = self.kappa, math.sqrt(s)
-        return -kap * s * rs, 1.5 * kap * rs, -0.75 * kap / rs, -0.375 * kap / (s * rs)
+        return _hertz_scalar(self.kappa, self.a0 - g)
 
     def _force(self, g, k):
         inside = g < self.a0
         s = np.where(inside, self.a0 - g, 1.0)  # no 0 ** negative power outside
-        kap = self.kappa
-        val = (-kap * s**1.5, 1.5 * kap * np.sqrt(s), -0.75 * kap / np.sqrt(s), -0.375 * kap / s**1.5)[k]
-        return np.where(inside, val, 0.0)
+        return np.where(inside, _hertz(self.kappa, s, k), 0.0)
 
     def _potential(self, g):
         return 0.4 * self.kappa * np.maximum(self.a0 - g, 0.0) ** 2.5
@@ -390,3 +409,4 @@ class LennardJones(TipLaw):
 
     def _potential(self, g):
         return -self.eta3 / g + self.eta3 * self.a0**6 / (7.0 * g**7)
+

@@ -15,18 +15,19 @@ nondimensional values of Eq. 18:
   (90 at resonance), so [0, 360) does not wrap there;
 * ``mean`` the mean deflection, ``min_gap`` the minimum gap Z - y_b - w(L) over the samples;
 * ``f_peak_att`` / ``f_peak_rep`` -- the peak attractive (towards the sample, F > 0) and repulsive
-  (F < 0) tip forces of :func:`deafm.model.law_force` over the gap range [min gap, max gap] of the
+  (F < 0) tip forces of the law ``nd.law`` over the gap range [min gap, max gap] of the
   samples: F(g) is unimodal in g (rising inside a0, falling outside: docs/reference.md#tip-sample-laws),
   so the attractive peak is at g = a0 when the range contains it ("dmt") and otherwise at the
   minimum gap, the repulsive peak at an end of the range (0 when F > 0 throughout);
 * ``E_ts`` -- the energy the tip-sample force dissipates per drive cycle,
   E_ts = -(1/K) oint F_ts d(tip_abs), tip_abs = y_b + w(L): the trapezoid rule over the periodic
-  window with the spectral time derivative of tip_abs (:func:`loop_work`). Both laws are
-  conservative (F = dU/dg), so E_ts is 0 up to quadrature (the DMT kink at a0 leaves an
+  window with the spectral time derivative of tip_abs (:func:`loop_work`). F_ts includes a
+  dissipative law's gap-rate part Fv(g, dg/dt) (dg/dt the spectral derivative of the gap); for a
+  conservative law (F = dU/dg) E_ts is 0 up to quadrature (a kink at a0 leaves an
   O(N^-2)-type remainder);
 * ``E_damp`` -- the energy the structural damping dissipates per drive cycle,
-  (1/K) int u_t^T C u_t dt with C = dR/du_t of the periodic protocol (None when the caller has no
-  C, e.g. a Trajectory); the work of the drives is not computed (in steady state it balances
+  (1/K) int u_t^T C u_t dt with C = dR/du_t of the periodic protocol less the tip law's own rate
+  tangent (its work is in E_ts), None when the caller has no C, e.g. a Trajectory; the work of the drives is not computed (in steady state it balances
   E_damp + E_ts);
 * ``virial`` -- (1 / (K T)) int F_ts(t) w(L, t) dt.
 
@@ -178,6 +179,8 @@ def observables_from_samples(params, Omega, t, tip, gap, tip_abs=None, damping_p
     w1, g = arrays["tip"] / L, arrays["gap"] / L
     xa = arrays["tip_abs"] / L if tip_abs is not None else w1 + np.asarray(nd.base(t), dtype=float)
     F = np.asarray(nd.law.force(g), dtype=float)  # ValueError at g <= 0 under a singular law
+    if nd.law.dissipative:  # the gap-rate part, with dg/dt the spectral derivative of the samples
+        F = F + nd.law.rate_force(g, _spectral_derivative(g, span))[0]
     mean, amp, lag = first_harmonic(t, w1, float(Omega))
     att, rep = peak_forces(nd, float(np.min(g)), float(np.max(g)))
     E_ts = loop_work(F, xa, span) / K
@@ -239,6 +242,14 @@ def orbit_observables(orbit, params=None) -> Observables:
             U, Ut, Utt = st
             _, C, _ = tangents_at(orbit.system, U, Ut, Utt, np.asarray(orbit.t, dtype=float))
             power = np.einsum("na,nab,nb->n", Ut, C, Ut)
+            law = p.nondim.law
+            if law.dissipative:
+                # C holds the law's rate tangent dFv/d(dg/dt) at the tip (p p^T for the ROM,
+                # e_tip e_tip^T for the FE): its work is E_ts's, not the structure's damping
+                L_ = 1.0 if orbit.params is None else float(p.L)
+                g, w1 = orbit.gap / L_, orbit.tip / L_
+                dgd = law.rate_force(g, _spectral_derivative(g, orbit.period))[2]
+                power = power - dgd * _spectral_derivative(w1, orbit.period) ** 2
     return observables_from_samples(p, orbit.Omega, orbit.t, orbit.tip * scale, orbit.gap * scale,
                                     orbit.tip_abs * scale, power)
 

@@ -296,7 +296,24 @@ class GeneralizedAlpha:
             bvec -= F
         if not math.isfinite(blas.dasum(bvec)):  # idamax below skips NaN: test the inputs here
             raise NonFiniteForce(f"non-finite state or load at t = {t!r} (load hooks at t = {tm!r})")
+        self._start = (float(u[s.tip]), float(v[s.tip]), float(a[s.tip]), dt, c1, c2)
         return bvec, F, c1, c2
+
+    def _vmid_tip(self, u1_tip):
+        """v_mid(1) = (1 - af) v_{n+1}(1) + af v_n(1) of the iterate (Newmark, module docstring)."""
+        u0, v0, a0, dt, c1, c2 = self._start
+        a1 = c1 * (u1_tip - u0 - dt * v0) - c2 * a0
+        return (1.0 - self.af) * (v0 + dt * ((1.0 - self.gamma) * a0 + self.gamma * a1)) + self.af * v0
+
+    def _with_rate(self, gap, vmid_tip):
+        """The tip terms (g, F, dF/dw1) with a dissipative law's rate part folded in: F + Fv and
+        dF/dw1 + dFv/dw1 + (dv_mid/du_mid) dFv/dv1, where v_mid(1) moves by gamma / (beta dt) per
+        unit of u_mid(1) (both carry the factor 1 - af of the iterate)."""
+        s = self.s
+        gdot = s.separation_rate() - s.base_rate(self._tm) - vmid_tip
+        Fv, dg, dgd = s.law.rate_scalar(gap[0], gdot)
+        gain = self.gamma / (self.beta * self._start[3])
+        return gap[0], gap[1] + Fv, gap[2] - dg - gain * dgd
 
     def _predictor(self, u, v, dt):
         """(w, u1, u_mid): w = u + dt v (the Newmark update in _finish needs it as it is); the
@@ -331,6 +348,8 @@ class GeneralizedAlpha:
             gap = s.tip_terms(umid, self._tm)
         except ValueError as exc:  # vdw: unreachable with the guard in _increment; kept against NaN
             raise NewtonFailure(f"Newton iterate at the sample ({exc})") from None
+        if s.dissipative:
+            gap = self._with_rate(gap, self._vmid_tip(float(u1[s.tip])))
         r[s.tip] -= gap[1]
         return r, gap
 
@@ -399,6 +418,7 @@ class GeneralizedAlpha:
         vbase = v + dt * (1.0 - g) * a  # v_{n+1} = vbase + dt g a_{n+1}
         mconst = am * a + (s.c * af) * v
         tip = s.tip
+        self._start = (float(u[tip]), float(v[tip]), float(a[tip]), dt, c1, c2)
         d = dt * v  # predictor (_PREDICTOR_NOTE)
         if s.singular and s.eta3 != 0.0 and s.tip_gap(u, tm) > 0:
             d = keep_gap(d, (1.0 - af) * d[tip], s.tip_gap(u, tm))
@@ -412,7 +432,7 @@ class GeneralizedAlpha:
             a1 = c1 * u1 + base
             umid = (1.0 - af) * u1 + af * u
             r, ue, mloc, gap, size = self._reference_residual(umid, mc * a1 + mconst2, V, F, cache,
-                                                               phys is None)
+                                                               phys is None, float(u1[tip]))
             if phys is None:
                 phys = size  # physical size of the balance (fixed at the predictor)
             rn = abs(r).max()
@@ -439,7 +459,7 @@ class GeneralizedAlpha:
         raise NewtonFailure(f"Newton did not converge in {self.max_newton} iterations "
                              f"(||R||_inf = {rn:.3e}, tolerance {self.newton_tol * phys:.3e})")
 
-    def _reference_residual(self, umid, m, V, F, cache, sized):
+    def _reference_residual(self, umid, m, V, F, cache, sized, u1_tip=0.0):
         """(R, local u_mid, local m, mid-step gap, physical size) of the reference step: element
         forces at u_mid plus the mass term M m (m = the combination of accelerations and velocities
         of the balance), the tip force and -F; the size (largest summand) only if ``sized``."""
@@ -458,6 +478,8 @@ class GeneralizedAlpha:
                 gap = s.tip_terms(umid, self._tm)
             except ValueError as exc:  # vdw: unreachable with the guard in the increment; kept against NaN
                 raise NewtonFailure(f"Newton iterate at the sample ({exc})") from None
+            if s.dissipative:
+                gap = self._with_rate(gap, self._vmid_tip(u1_tip))
             r[tip] -= gap[1]
             if sized:
                 size = max(size, abs(gap[1]))

@@ -11,7 +11,8 @@ H = T + U_b + U_s + U_e + U_tip is the Hamiltonian of the *variational* formulat
 solutions
 
     H(t) - H(0) + D(t) - W_V(t) - W_F(t) = 0,
-    D   = int c v^T M v dt                 (work of viscous damping, Eq. 14),
+    D   = int c v^T M v dt                 (work of viscous damping, Eq. 14, plus a dissipative
+                                            tip law's int Fv dg/dt dt >= 0),
     W_V = int dV/dt (dU_e/dV) dt = int -(beta2/2) dV/dt int w'^2 dt   (work of the time-varying voltage),
     W_F = int [F(t) . v + Omega^2 Y cos(Omega t) (int v dx) . v + F(g) (dZ/dt - dy_b/dt)] dt
                                            (work of the MMS loads s and P, of the inertial base
@@ -78,6 +79,11 @@ def energy_block(system, t, U: np.ndarray, V: np.ndarray) -> dict:
         rate = s.separation_rate() - (-s.Omega * s.Y * np.sin(s.Omega * t) if s.Y != 0.0 else 0.0)
         if np.any(rate != 0.0):
             pf += np.asarray(nd.law.force(g, 0), dtype=float) * rate
+        if s.dissipative:  # Fv dissipates Fv dg/dt >= 0; the moving holder works Fv (Z' - y_b')
+            gdot = rate - V[:, s.tip]
+            Fv = nd.law.rate_force(g, gdot)[0]
+            out["power_damping"] = out["power_damping"] + Fv * gdot
+            pf += Fv * rate
     else:
         out["tip"] = np.zeros(m)
     out["power_load"] = pf

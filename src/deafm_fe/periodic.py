@@ -48,7 +48,13 @@ class FESystem:
 
     def tangents(self, u, u_t=None, u_tt=None, t: float = 0.0):
         s = self.system
-        return s.stiffness_tangent(u, t, fmt="dense"), s.c * self._M, self._M
+        K, C = s.stiffness_tangent(u, t, fmt="dense"), s.c * self._M
+        if s.dissipative:  # the tip entries of a gap-rate dependent law
+            _, dw, dv = s.tip_rate_terms(u, u_t, t)
+            K[s.tip, s.tip] -= dw
+            C = C.copy()
+            C[s.tip, s.tip] -= dv
+        return K, C, self._M
 
     def residual_batch(self, U, Ut, Utt, t):
         """R at N samples at once (:meth:`BeamSystem.residual_batch`)."""
@@ -57,10 +63,17 @@ class FESystem:
     def tangents_batch(self, U, Ut, Utt, t):
         """(K, C, M), each (N, n, n), at N samples: the dense tangents of :meth:`tangents` at once."""
         N = len(t)
-        K = self.system.stiffness_tangent_batch(U, t)
+        s = self.system
+        K = s.stiffness_tangent_batch(U, t)
         M = self._M
         shape = (N,) + M.shape
-        return K, np.broadcast_to(self.system.c * M, shape), np.broadcast_to(M, shape)
+        C = np.broadcast_to(s.c * M, shape)
+        if s.dissipative:  # the tip entries of a gap-rate dependent law
+            _, dw, dv = s.tip_rate_batch(U, Ut, t)
+            K[:, s.tip, s.tip] -= dw
+            C = C.copy()
+            C[:, s.tip, s.tip] -= dv
+        return K, C, np.broadcast_to(M, shape)
 
     @property
     def _M(self):

@@ -34,6 +34,7 @@ import copy
 import math
 
 import numpy as np
+import scipy.sparse as sp
 
 from deafm.params import Params
 
@@ -113,6 +114,8 @@ class BeamSystem:
         self.a0 = float(nd.a0)
         #: a tip force acts (:attr:`deafm.laws.TipLaw.active`)
         self.has_tip = self.law.active
+        #: part of the tip force depends on the gap rate (:attr:`deafm.laws.TipLaw.dissipative`)
+        self.dissipative = self.has_tip and self.law.dissipative
         #: the base load Omega^2 Y cos(Omega t) is not identically zero
         self.has_base = self.Y != 0.0 and self.Omega != 0.0
 
@@ -182,6 +185,18 @@ class BeamSystem:
             return g, 0.0, 0.0
         F, F1 = self.law.scalar(g)[:2]
         return g, F, -F1
+
+    def tip_rate_terms(self, u: np.ndarray, v: np.ndarray, t: float = 0.0):
+        """(Fv, dFv/dw1, dFv/dv1) of a dissipative law: the gap-rate part of the tip force at the
+        state (u, v = u_t) and time t, with g = Z(t) - y_b(t) - w(1) and dg/dt = Z' - y_b' - v(1);
+        dFv/dw1 = -dFv/dg, dFv/dv1 = -dFv/d(dg/dt) (:meth:`deafm.laws.TipLaw.rate_scalar`).
+        (0, 0, 0) for a conservative law."""
+        if not self.dissipative:
+            return 0.0, 0.0, 0.0
+        g = self.tip_gap(u, t)
+        gdot = self.separation_rate() - self.base_rate(t) - float(v[self.tip])
+        Fv, dg, dgd = self.law.rate_scalar(g, gdot)
+        return Fv, -dg, -dgd
 
     def tip_energy(self, u: np.ndarray, t: float = 0.0) -> float:
         """U(g) of the tip-sample law at the gap of :meth:`tip_terms` (``nd.law.potential``)."""
@@ -330,11 +345,20 @@ class BeamSystem:
     def residual(self, u, u_t, u_tt, t: float = 0.0) -> np.ndarray:
         """R(u, u_t, u_tt, t) = M u_tt + c M u_t + f(u, t) - F(t)."""
         r = self.M @ (np.asarray(u_tt, dtype=float) + self.c * np.asarray(u_t, dtype=float))
-        return r + self.static_residual(u, t)
+        r += self.static_residual(u, t)
+        if self.dissipative:
+            r[self.tip] -= self.tip_rate_terms(u, u_t, t)[0]
+        return r
 
     def tangents(self, u, u_t=None, u_tt=None, t: float = 0.0):
-        """Exact (dR/du, dR/du_t, dR/du_tt) = (df/du, c M, M) as scipy.sparse matrices."""
-        return self.stiffness_tangent(u, t), (self.c * self.M).tocsc(), self.M.tocsc()
+        """Exact (dR/du, dR/du_t, dR/du_tt) = (df/du, c M, M) as scipy.sparse matrices (plus the
+        tip entries -dFv/dw1, -dFv/dv1 of a dissipative law)."""
+        K, C = self.stiffness_tangent(u, t), (self.c * self.M).tocsc()
+        if self.dissipative:
+            _, dw, dv = self.tip_rate_terms(u, u_t, t)
+            e = sp.csc_matrix(([1.0], ([self.tip], [self.tip])), shape=K.shape)
+            K, C = K - dw * e, C - dv * e
+        return K, C, self.M.tocsc()
 
     # -- the same at N states at once (the periodic engine's samples) -----------------------------
     def _batch_terms(self, U, t, tangent: bool):
@@ -395,11 +419,24 @@ class BeamSystem:
         R += (self.M @ (Utt + self.c * Ut).T).T
         if self.has_tip:
             R[:, self.tip] -= F
+        if self.dissipative:
+            R[:, self.tip] -= self.tip_rate_batch(U, Ut, t)[0]
         if self.has_loads:
             R -= np.array([self.external_force(tj) for tj in t])
         if self.has_base:
             R -= (self.Omega * self.Omega * self.Y * np.cos(self.Omega * t))[:, None] * self.base_vector
         return R
+
+    def tip_rate_batch(self, U, Ut, t):
+        """(Fv, dFv/dw1, dFv/dv1), each (N,), of :meth:`tip_rate_terms` at N states at once."""
+        t = np.asarray(t, dtype=float)
+        yb = self.Y * np.cos(self.Omega * t) if self.Y != 0.0 else 0.0
+        ybd = -self.Omega * self.Y * np.sin(self.Omega * t) if self.Y != 0.0 else 0.0
+        Zt = self.Z if self.Z_ramp is None else self.Z_ramp[0] + self.separation_rate() * t
+        g = Zt - yb - np.asarray(U, dtype=float)[:, self.tip]
+        gdot = self.separation_rate() - ybd - np.asarray(Ut, dtype=float)[:, self.tip]
+        Fv, dg, dgd = self.law.rate_force(g, gdot)
+        return Fv, -dg, -dgd
 
     def stiffness_tangent_batch(self, U, t) -> np.ndarray:
         """Dense df/du (:meth:`stiffness_tangent`) at N states at once: (N, n, n)."""
