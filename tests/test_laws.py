@@ -25,6 +25,7 @@ SAMPLES = {
     "dmt": dict(E_star=3.0e9),
     "hertz": dict(E_star=3.0e9),
     "lj": dict(),
+    "dmt_kv": dict(E_star=3.0e9, eta_v=100.0),
 }
 
 
@@ -197,3 +198,16 @@ def test_rate_part_scalar_array_and_derivatives(name):
     if not law.dissipative:
         assert law.rate_scalar(0.5 * nd.a0 if not law.singular else 2 * nd.a0, 1.0) == (0.0, 0.0, 0.0)
 
+
+def test_kelvin_voigt_is_minus_eta_sqrt_R_delta_times_the_indentation_rate():
+    p = _params("dmt_kv")
+    law = p.nondim.law
+    T = p.time_scale
+    for delta, ddelta in ((0.1e-9, 1e-3), (1e-9, -2e-2)):  # m, m/s
+        D = p.a0 - delta
+        exact = -p.eta_v * math.sqrt(p.R * delta) * ddelta  # towards the sample (Garcia et al. 2006)
+        gdot = -ddelta * T / p.L  # nondimensional dg/dt
+        assert _si(p, law.rate_scalar(D / p.L, gdot)[0]) == pytest.approx(exact, rel=1e-12)
+    assert law.rate_scalar(2 * law.a0, 1.0) == (0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="eta_v must be > 0 with force_law='dmt_kv'"):
+        presets.paper(force_law="dmt_kv", E_star=1e9)

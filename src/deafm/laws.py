@@ -410,3 +410,48 @@ class LennardJones(TipLaw):
     def _potential(self, g):
         return -self.eta3 / g + self.eta3 * self.a0**6 / (7.0 * g**7)
 
+
+@register
+@dataclass(frozen=True)
+class DMTKelvinVoigt(DMT):
+    """DMT with a Kelvin-Voigt viscous term inside contact: the conservative DMT force plus, with
+    the indentation s = a0 - g > 0,
+
+        Fv(g, dg/dt) = nu sqrt(s) dg/dt,   nu = eta_v sqrt(R) L^(7/2) / (mu I T),
+
+    T the time scale of Eq. 18: the dimensional -eta_v sqrt(R delta) d(delta)/dt, a force opposing
+    the indentation rate (R. Garcia et al., Phys. Rev. Lett. 97, 016103, 2006; the viscoelastic
+    model of dynamic-AFM simulators). Fv = 0 outside contact. dFv/dg = -nu dg/dt / (2 sqrt(s)),
+    dFv/d(dg/dt) = nu sqrt(s) >= 0 (a positive damping). The potential is DMT's (Fv does work
+    only as dissipation: E_ts > 0 per tapping cycle)."""
+
+    name: ClassVar[str] = "dmt_kv"
+    fields: ClassVar[tuple[str, ...]] = ("H", "R", "a0", "E_star", "eta_v", "rho")
+    dissipative: ClassVar[bool] = True
+    nu: float = 0.0
+
+    @classmethod
+    def check(cls, params) -> None:
+        super().check(params)
+        _require_positive(params, "eta_v", cls.name, "the Kelvin-Voigt term needs a viscosity, Pa s")
+
+    @classmethod
+    def from_params(cls, params) -> "DMTKelvinVoigt":
+        base = DMT.from_params(params)
+        T = math.sqrt(12.0 * params.rho / params.mu) * params.L**2 / params.d  # Eq. 18
+        nu = params.eta_v * math.sqrt(params.R) * params.L**3.5 / (params.mu * (params.b * params.d**3 / 12.0) * T)
+        return cls(eta3=base.eta3, a0=base.a0, kappa=base.kappa, nu=nu)
+
+    def rate_scalar(self, g, gdot):
+        if not g < self.a0:
+            return 0.0, 0.0, 0.0
+        rs = math.sqrt(self.a0 - g)
+        return self.nu * rs * gdot, -0.5 * self.nu * gdot / rs, self.nu * rs
+
+    def rate_force(self, g, gdot):
+        g, gdot = np.broadcast_arrays(np.asarray(g, dtype=float), np.asarray(gdot, dtype=float))
+        inside = g < self.a0
+        rs = np.sqrt(np.where(inside, self.a0 - g, 1.0))
+        z = np.zeros(g.shape)
+        return (np.where(inside, self.nu * rs * gdot, z), np.where(inside, -0.5 * self.nu * gdot / rs, z),
+                np.where(inside, self.nu * rs, z))
