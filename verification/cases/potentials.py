@@ -83,7 +83,7 @@ def run(ctx):
         eta = _eta(p)
         errl = 0.0
         for Dj in D:
-            f = rom.lift(nd.Z - Dj / L)
+            f = rom.lift(0.0, Z=Dj / L)  # the gap Dj / L itself, no cancellation against Z
             for k in range(4):
                 exact = -(-1) ** k * float(ref.tip_force_derivative_SI(p, Dj, k)) * F_unit * L**k / eta
                 errl = max(errl, abs(f[k] - exact) / abs(exact))
