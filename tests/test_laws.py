@@ -118,11 +118,14 @@ def test_unknown_law_is_refused_with_the_registered_names():
 
 
 @pytest.mark.parametrize("name", [n for n in SAMPLES if "E_star" in laws.LAWS[n].fields])
-def test_contact_laws_need_a_modulus_and_a_start_out_of_contact(name):
+def test_contact_laws_need_a_modulus_and_some_a_start_out_of_contact(name):
     with pytest.raises(ValueError, match=f"E_star must be > 0 with force_law='{name}'"):
         presets.paper(force_law=name)
-    with pytest.raises(ValueError, match=f"a0 must be < Z .* with force_law='{name}'"):
-        presets.paper(force_law=name, E_star=1e9, a0=1e-6)
+    if laws.LAWS[name].Z_above_onset:
+        with pytest.raises(ValueError, match=f"a0 must be < Z .* with force_law='{name}'"):
+            presets.paper(force_law=name, E_star=1e9, a0=1e-6, eta_v=1.0)
+    else:  # pressed into the sample at rest: a static indentation
+        assert presets.paper(force_law=name, E_star=1e9, a0=1e-6).Z < 1e-6
 
 
 def test_registering_a_name_twice_is_refused():

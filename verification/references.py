@@ -842,6 +842,14 @@ def _second_moment(params) -> float:
     return params.b * params.d**3 / 12.0
 
 
+def _vdw_or_dmt(params):
+    """True for "vdw"; False for the DMT laws ("dmt", and "dmt_kv" whose conservative part is
+    DMT's); ValueError for a law these references do not write (derivation 9 has the others)."""
+    if params.force_law not in ("vdw", "dmt", "dmt_kv"):
+        raise ValueError(f"these references write the vdw and DMT laws only, got force_law={params.force_law!r}")
+    return params.force_law == "vdw"
+
+
 def tip_force_SI(params, D):
     """Tip-sample force (N, positive towards the sample) at the gap D (m), from the fields H, R,
     force_law, a0 and E_star. Van der Waals sphere-plane (Eq. 9; Israelachvili, Intermolecular and
@@ -852,7 +860,7 @@ def tip_force_SI(params, D):
     F = H R / (6 a0^2) - (4/3) E* sqrt(R) (a0 - D)^(3/2)."""
     D = np.asarray(D, dtype=float)
     H, R = params.H, params.R
-    if params.force_law == "vdw":
+    if _vdw_or_dmt(params):
         if not np.all(D > 0):
             raise ValueError(f"the van der Waals gap D must be > 0, got min {float(np.min(D))!r} m")
         return H * R / (6.0 * D * D)
@@ -870,7 +878,7 @@ def tip_potential_SI(params, D):
     -(2/5)(a0 - s)^(5/2)), continuous with its derivative at a0."""
     D = np.asarray(D, dtype=float)
     H, R = params.H, params.R
-    if params.force_law == "vdw":
+    if _vdw_or_dmt(params):
         if not np.all(D > 0):
             raise ValueError(f"the van der Waals gap D must be > 0, got min {float(np.min(D))!r} m")
         return -H * R / (6.0 * D)
@@ -944,7 +952,7 @@ def tip_force_derivative_SI(params, D, k: int):
     D = np.asarray(D, dtype=float)
     hr6 = params.H * params.R / 6.0
     vdw = lambda x: hr6 * (-1) ** k * math.factorial(k + 1) / x ** (k + 2)  # noqa: E731
-    if params.force_law == "vdw":
+    if _vdw_or_dmt(params):
         if not np.all(D > 0):
             raise ValueError(f"the van der Waals gap D must be > 0, got min {float(np.min(D))!r} m")
         return vdw(D)
@@ -1117,3 +1125,77 @@ def one_mode_base_response(params, Omega: float) -> tuple[complex, complex]:
     Y0 = float(np.sum(0.5 * w * cantilever_mode(1, 0.5 * (t + 1.0))))
     W = Omega**2 * (params.y_base / params.L) * Y0 / (eta * b**4 - Omega**2 + 1j * params.c * Omega)
     return complex(W), complex(float(cantilever_mode(1, 1.0)) * W)
+
+
+# -- derivation 9: the other tip-sample laws on the exact beam (case tip-laws) --------------------
+# Each law in SI from its source, written from the Params fields (docs/reference.md#tip-sample-laws):
+# Hertz (Johnson, Contact Mechanics, 1985, Eq. 4.23), the Lennard-Jones sphere-plane force
+# (Israelachvili, Intermolecular and Surface Forces, 3rd ed., 2011, Ch. 13) and the Kelvin-Voigt
+# dissipation -eta_v sqrt(R delta) d(delta)/dt (Garcia et al., Phys. Rev. Lett. 97, 016103, 2006).
+# The exact beam (derivation 4: no stretching, no voltage) carries F with the tip stiffness
+# k = 3 EI / L^3, so an equilibrium at the gap D has Z = D + F(D) / k, stable iff 1 + F'(D) / k > 0.
+
+def hertz_indentation(P: float, p) -> float:
+    """Indentation delta (m) of a sphere of radius R pressed on a flat with the load P > 0 (N),
+    Hertz: P = (4/3) E* sqrt(R) delta^(3/2), so delta = (3 P / (4 E* sqrt(R)))^(2/3)."""
+    if not P > 0:
+        raise ValueError(f"P must be a compressive load > 0, got {P!r}")
+    return (3.0 * P / (4.0 * p.E_star * math.sqrt(p.R))) ** (2.0 / 3.0)
+
+
+def lj_force_si(D, p, deriv: int = 0):
+    """Lennard-Jones sphere-plane force (N, towards the sample) at the gap D (m), or dF/dD:
+    F = H R / (6 D^2) - H R sigma^6 / (180 D^8) with sigma^6 = 30 a0^6 (the zero at D = a0)."""
+    D = np.asarray(D, dtype=float)
+    if not np.all(D > 0):
+        raise ValueError(f"the Lennard-Jones gap D must be > 0, got min {float(np.min(D))!r} m")
+    hr, s6 = p.H * p.R, 30.0 * p.a0**6
+    if deriv == 0:
+        return hr / (6.0 * D**2) - hr * s6 / (180.0 * D**8)
+    if deriv == 1:
+        return -hr / (3.0 * D**3) + 8.0 * hr * s6 / (180.0 * D**9)
+    raise ValueError(f"deriv must be 0 or 1, got {deriv!r}")
+
+
+def exact_beam_equilibria(Z: float, p, force, dforce, D_lo: float, n_grid: int = 4000):
+    """All gaps D in [D_lo, Z + 1 um) of equilibria of the exact beam at the separation Z (m) under
+    the law ``force(D)`` (N) with derivative ``dforce``: the roots of D + F(D) / k - Z, bracketed
+    on a geometric grid and refined by Brent's method; with their stability (1 + F'(D) / k > 0)."""
+    _check_exact_beam(p)
+    k = exact_beam_stiffness_si(p)
+    h = lambda d: d + float(force(d)) / k - Z  # noqa: E731
+    off = np.geomspace(1e-15, 1e-6, n_grid)
+    grid = np.concatenate([D_lo + (Z - D_lo) * (1 - off[::-1] / 1e-6), Z + off]) if Z > D_lo else Z + off
+    vals = np.array([h(d) for d in grid])
+    roots = [brentq(h, a, b, xtol=1e-22, rtol=1e-15)
+             for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]) if fa * fb < 0]
+    return [(r, 1.0 + float(dforce(r)) / k > 0) for r in roots]
+
+
+def kv_dmt_force_si(D, Ddot, p):
+    """DMT with a Kelvin-Voigt term (N, towards the sample) at the gap D (m) and its rate Ddot
+    (m/s): the DMT force (derivation 4) plus, inside contact (delta = a0 - D > 0),
+    -eta_v sqrt(R delta) d(delta)/dt = eta_v sqrt(R delta) Ddot."""
+    D, Ddot = np.broadcast_arrays(np.asarray(D, dtype=float), np.asarray(Ddot, dtype=float))
+    delta = np.maximum(p.a0 - D, 0.0)
+    return dmt_force_si(D, p) + p.eta_v * np.sqrt(p.R * delta) * Ddot
+
+
+def periodic_loop_work(F, x):
+    """-oint F dx (same units as F x) over one period sampled uniformly (endpoint excluded), with
+    dx/dth from the discrete Fourier series of x: -(2 pi / N) sum_j F_j x'(th_j)."""
+    F, x = np.asarray(F, dtype=float), np.asarray(x, dtype=float)
+    N = x.size
+    k = np.fft.rfftfreq(N, 1.0 / N)
+    X = np.fft.rfft(x) * 1j * k
+    if N % 2 == 0:
+        X[-1] = 0.0  # the Nyquist term has no odd derivative
+    dx = np.fft.irfft(X, N)
+    return -2.0 * math.pi / N * float(np.sum(F * dx))
+
+
+def exact_beam_Z_law(D, p, force):
+    """Z = D + F(D) / k (m) of the exact beam under the SI law ``force(D)`` (N) (derivation 9)."""
+    _check_exact_beam(p)
+    D = np.asarray(D, dtype=float)
+    return D + np.asarray(force(D), dtype=float) / exact_beam_stiffness_si(p)

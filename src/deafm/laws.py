@@ -129,6 +129,8 @@ class TipLaw:
     fields: ClassVar[tuple[str, ...]] = ()
     #: a part of the force depends on the gap rate (:meth:`rate_scalar`)
     dissipative: ClassVar[bool] = False
+    #: Params must have Z > a0 (:meth:`check`): static paths in Z stop at the onset
+    Z_above_onset: ClassVar[bool] = False
 
     @classmethod
     def check(cls, params) -> None:
@@ -266,6 +268,7 @@ class DMT(TipLaw):
 
     name: ClassVar[str] = "dmt"
     fields: ClassVar[tuple[str, ...]] = ("H", "R", "a0", "E_star")
+    Z_above_onset: ClassVar[bool] = True
     eta3: float = 0.0
     a0: float = 0.0
     kappa: float = 0.0
@@ -331,7 +334,6 @@ class Hertz(TipLaw):
     @classmethod
     def check(cls, params) -> None:
         _require_positive(params, "E_star", cls.name, "the Hertz repulsion needs a reduced modulus, Pa")
-        _require_onset_below_Z(params, cls.name)
 
     @classmethod
     def from_params(cls, params) -> "Hertz":
@@ -382,7 +384,6 @@ class LennardJones(TipLaw):
     @classmethod
     def check(cls, params) -> None:
         _require_positive(params, "H", cls.name, "the Lennard-Jones force scales with the Hamaker constant")
-        _require_onset_below_Z(params, cls.name)
 
     @classmethod
     def from_params(cls, params) -> "LennardJones":

@@ -209,8 +209,8 @@ class BeamFE:
 
         law, a0 = s.law, self.params.nondim.a0
 
-        def stop(u, z):  # at the contact distance under a contact-event law, else at Z = a0
-            return z - u[tip] <= g_c if law.contact_event else z <= a0
+        def stop(u, z):  # at the contact distance of a contact-event law; at Z = a0 if Params need Z > a0
+            return z - u[tip] <= g_c if law.contact_event else (law.Z_above_onset and z <= a0)
 
         e_tip = np.zeros(s.n)
         e_tip[tip] = -1.0
