@@ -96,5 +96,12 @@ def test_tapping_orbit_dissipates_through_the_tip_and_the_conservative_law_does_
     o = BeamFE(P, 16).periodic_orbit(P.Omega, harmonics=7)
     ob = o.observables()
     assert ob.E_ts > 0.05 * ob.E_damp  # measured 1.24e-12 against 1.21e-11 (10 %)
+    # E_damp is the structure's c int u_t^T M u_t only: the tip's viscous work is E_ts's
+    from deafm.observables import _orbit_states
+
+    _, Ut, _ = _orbit_states(o)
+    s = o.system.system
+    struct = s.c * np.mean(np.einsum("ij,ij->i", Ut, (s.M @ Ut.T).T)) * o.period
+    assert ob.E_damp == pytest.approx(struct, rel=1e-9)
     ob0 = BeamFE(P.replace(force_law="dmt"), 16).periodic_orbit(P.Omega, harmonics=7).observables()
     assert abs(ob0.E_ts) < 1e-10 * ob0.E_damp
