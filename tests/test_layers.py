@@ -1,4 +1,4 @@
-"""The import graph has floors: deafm (core) -> deafm_rom, deafm_fe -> verification.
+"""The import graph has floors: deafm (core) -> deafm_rom, deafm_fe -> deafm_verify (the folder verification/).
 
 Every import statement in every module (top level or inside a function) is read with ``ast``; a
 module may import its own package and the floors below it, never a floor above or its sibling.
@@ -13,9 +13,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = {"deafm": ROOT / "src" / "deafm", "deafm_rom": ROOT / "src" / "deafm_rom",
-            "deafm_fe": ROOT / "src" / "deafm_fe", "verification": ROOT / "verification"}
+            "deafm_fe": ROOT / "src" / "deafm_fe", "deafm_verify": ROOT / "verification"}
 ALLOWED = {"deafm": {"deafm"}, "deafm_rom": {"deafm", "deafm_rom"}, "deafm_fe": {"deafm", "deafm_fe"},
-           "verification": {"deafm", "deafm_rom", "deafm_fe", "verification"}}
+           "deafm_verify": {"deafm", "deafm_rom", "deafm_fe", "deafm_verify"}}
 
 
 def imported_packages(path: Path, package: str) -> set[tuple[str, int]]:
@@ -32,8 +32,8 @@ def imported_packages(path: Path, package: str) -> set[tuple[str, int]]:
 
 def test_scanner_sees_lazy_and_relative_imports(tmp_path):
     src = tmp_path / "m.py"
-    src.write_text("from . import x\ndef f():\n    import deafm_fe.beam\n    from verification.checks import Check\n")
-    assert imported_packages(src, "deafm_rom") == {("deafm_rom", 1), ("deafm_fe", 3), ("verification", 4)}
+    src.write_text("from . import x\ndef f():\n    import deafm_fe.beam\n    from deafm_verify.checks import Check\n")
+    assert imported_packages(src, "deafm_rom") == {("deafm_rom", 1), ("deafm_fe", 3), ("deafm_verify", 4)}
 
 
 @pytest.mark.parametrize("package", sorted(PACKAGES))

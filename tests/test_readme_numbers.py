@@ -35,7 +35,7 @@ def test_readme_is_the_rendering_of_the_stored_numbers(numbers):
 
 
 def test_stored_summaries_are_consistent(numbers):
-    from verification.checks import Check
+    from deafm_verify.checks import Check
 
     for variant in ("full", "quick"):
         run = numbers[variant]

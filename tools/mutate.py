@@ -11,8 +11,9 @@ mutant this runner
    temporary folder, mtimes kept (numba's on-disk cache of :mod:`deafm_fe.compiled` stays valid);
 2. applies the patch there, refusing with a clear message when the anchor is missing or not unique;
 3. runs ``python -m deafm.cli verify --quick --out TMP/report`` in a child with
-   ``PYTHONPATH=COPY/src:COPY`` (ahead of any installed deafm; the child prints the files of
-   ``deafm``, ``deafm_rom``, ``deafm_fe`` and ``verification`` it imported, and the runner refuses
+   ``PYTHONPATH=COPY/src:COPY/.packages`` (ahead of any installed deafm; ``COPY/.packages/deafm_verify``
+   is a link to ``COPY/verification``, the name the folder installs under; the child prints the files
+   of ``deafm``, ``deafm_rom``, ``deafm_fe`` and ``deafm_verify`` it imported, and the runner refuses
    to go on when one is not the copy's), in its own process group, killed at ``--timeout``;
 4. reads the copy's ``results.json`` and classifies the mutant by the strongest basis among the
    checks that failed: ``independent``, else ``cross-model``, else ``consistency``; else ``crash``
@@ -60,7 +61,9 @@ CLASSES = ("model-term", "law", "integrator", "periodic", "continuation", "obser
 COPY = ("src", "verification", "tests", "tools", "docs", "pyproject.toml", "README.md")
 _IGNORE = shutil.ignore_patterns("*.egg-info", ".pytest_cache", ".hypothesis", ".benchmarks")
 #: the packages whose files must come from the copy
-PACKAGES = ("deafm", "deafm_rom", "deafm_fe", "verification")
+PACKAGES = ("deafm", "deafm_rom", "deafm_fe", "deafm_verify")
+#: in the copy: the folder of the links that give packages their installed names (pyproject.toml's package-dir)
+LINKS = ".packages"
 #: classification, strongest first
 VERDICTS = ("independent", "cross-model", "consistency", "crash", "timeout", "missed")
 _PROBE = ("import sys, importlib\n"
@@ -151,12 +154,14 @@ def make_copy(dest: Path) -> Path:
             shutil.copytree(s, dest / name, symlinks=True, ignore=_IGNORE)
         elif s.exists():
             shutil.copy2(s, dest / name)
+    (dest / LINKS).mkdir()
+    (dest / LINKS / "deafm_verify").symlink_to(Path("..") / "verification", target_is_directory=True)
     return dest
 
 
 def child_env(copy: Path) -> dict:
     env = dict(os.environ)
-    env["PYTHONPATH"] = f"{copy / 'src'}{os.pathsep}{copy}"
+    env["PYTHONPATH"] = f"{copy / 'src'}{os.pathsep}{copy / LINKS}"
     env.setdefault("MPLBACKEND", "Agg")
     env["PYTHONHASHSEED"] = "0"
     return env

@@ -52,7 +52,7 @@ def register(subparsers) -> None:
     p.set_defaults(func=main)
 
 
-_PROBE = ("import json, sys; from verification.registry import import_failures; "
+_PROBE = (f"import json, sys; from {__package__}.registry import import_failures; "
           "json.dump(import_failures(), sys.stdout)")
 
 

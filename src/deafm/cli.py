@@ -4,7 +4,8 @@ Subcommands are discovered through the entry-point group ``deafm.commands``: eac
 ``register(subparsers)`` function, which adds its parser and sets ``func(args) -> int`` as the
 default. The packages of this distribution declare theirs in ``pyproject.toml``
 (``rom = deafm_rom.cli_rom:register``, ``fe = deafm_fe.cli:register``,
-``verify = verification.cli:register``); another distribution can add its own the same way.
+``verify = deafm_verify.cli:register``: the folder verification/); another distribution can add its
+own the same way.
 
 An entry point whose module fails to import is an error, not a silently missing subcommand.
 

@@ -105,7 +105,7 @@ def no_compute(monkeypatch):
 
     for cls in (ROM, BeamFE):
         monkeypatch.setattr(cls, "__init__", boom)
-    import verification.registry as reg
+    import deafm_verify.registry as reg
 
     monkeypatch.setattr(reg, "run_cases", boom)
 

@@ -189,7 +189,7 @@ def _baseline(tmp_path, value, name="b.json", case="sec5-coefficients", raw=Fals
     ("nan", False, "no check with a finite value"),  # our own encoding of NaN: nothing to compare
 ])
 def test_a_baseline_full_of_nan_or_strings_is_refused(tmp_path, value, raw, expect):
-    from verification.baseline import load_baseline
+    from deafm_verify.baseline import load_baseline
 
     with pytest.raises(ValueError, match=expect):
         load_baseline(_baseline(tmp_path, value, raw=raw))
@@ -206,7 +206,7 @@ def test_a_baseline_that_compares_no_check_of_the_run_is_refused_before_it(tmp_p
 
 
 def test_a_nan_drift_is_flagged():
-    from verification.baseline import compare
+    from deafm_verify.baseline import compare
 
     def doc(v):
         return {"cases": [{"id": "c", "status": "ok", "checks": [
@@ -439,7 +439,7 @@ def test_progress_line_ends_as_stopped_on_an_error():
 
 
 def test_a_lock_file_naming_a_live_pid_without_a_lock_is_taken_over(tmp_path):
-    from verification.outdir import OutputFolder
+    from deafm_verify.outdir import OutputFolder
 
     out = tmp_path / "rep"
     (tmp_path / ".rep.lock").write_text("1\n")  # pid 1 is alive, and holds no lock: copied, stale
@@ -449,7 +449,7 @@ def test_a_lock_file_naming_a_live_pid_without_a_lock_is_taken_over(tmp_path):
 
 
 def test_a_held_lock_is_refused_at_once_naming_its_holder(tmp_path):
-    from verification.outdir import OutputFolder
+    from deafm_verify.outdir import OutputFolder
 
     out = tmp_path / "rep"
     lock = tmp_path / ".rep.lock"

@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from verification.cases._frc import cubic_rhs, shoot
+from deafm_verify.cases._frc import cubic_rhs, shoot
 
 
 def _co(**kw):

@@ -9,9 +9,9 @@ import types
 
 import pytest
 
-from verification import registry
-from verification.checks import BASES, CaseResult, Check, close, holds
-from verification.report import build_results, failed, headline, render_html
+from deafm_verify import registry
+from deafm_verify.checks import BASES, CaseResult, Check, close, holds
+from deafm_verify.report import build_results, failed, headline, render_html
 
 SHIM = textwrap.dedent('''
     """Test shim: make one module of deafm_fe fail to import, as a broken module would."""
@@ -68,7 +68,7 @@ def test_broken_fe_beam_import_fails_verify(tmp_path, run_in_session):
     # deafm_fe.beam is imported by deafm_fe itself: the dispatcher refuses to start (non-zero), and
     # the verify command reached directly reports the import failure and the case error
     env = _env_with_broken(tmp_path, "deafm_fe.beam")
-    direct = ("import argparse, sys\nfrom verification import cli\np = argparse.ArgumentParser()\n"
+    direct = ("import argparse, sys\nfrom deafm_verify import cli\np = argparse.ArgumentParser()\n"
               "cli.register(p.add_subparsers())\nsys.exit(cli.main(p.parse_args(sys.argv[1:])))")
     out = tmp_path / "out"
     proc = run_in_session([sys.executable, "-c", direct, "verify", "--quick", "--only", "fig12", "--jobs", "1",

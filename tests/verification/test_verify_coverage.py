@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from deafm import presets
-from verification import references as ref
+from deafm_verify import references as ref
 
 
 def _trap(f, n=4096):

@@ -51,8 +51,8 @@ def _report(folder: Path):
 
 def _serial(out: Path):
     """The same cases in this process, one after the other (no worker anywhere)."""
-    from verification.registry import run_cases
-    from verification.report import build_results, write_report
+    from deafm_verify.registry import run_cases
+    from deafm_verify.report import build_results, write_report
 
     out.mkdir()
     cases = run_cases(CASES, out, quick=True, isolate=False, progress=lambda *a: None)
@@ -98,7 +98,7 @@ def test_longest_cases_are_started_first_on_the_executor():
     """run_cases hands the executor the cases by descending COST; the results come back in the
     order asked for, whatever the order they finished in."""
     from deafm.sweeps.executors import SerialExecutor
-    from verification import registry
+    from deafm_verify import registry
 
     class Recording(SerialExecutor):
         def imap(self, fn, jobs):

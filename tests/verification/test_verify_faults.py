@@ -43,7 +43,7 @@ def test_baseline_with_the_wrong_structure_is_refused_before_the_run(tmp_path, c
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(data))
     out = tmp_path / "out"
-    from verification import registry
+    from deafm_verify import registry
 
     ran = []
     mp = pytest.MonkeyPatch()

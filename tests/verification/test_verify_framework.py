@@ -6,8 +6,8 @@ import math
 import pytest
 
 from deafm.cli import main
-from verification import baseline
-from verification.checks import Check, at_least, at_most, close, holds, within
+from deafm_verify import baseline
+from deafm_verify.checks import Check, at_least, at_most, close, holds, within
 
 
 def test_check_kinds_compute_passed():
@@ -60,8 +60,8 @@ def test_baseline_drift_flagged(tmp_path):
 
 
 def test_failures_reach_the_verdict_and_the_page():
-    from verification.checks import CaseResult
-    from verification.report import build_results, failed, render_html
+    from deafm_verify.checks import CaseResult
+    from deafm_verify.report import build_results, failed, render_html
 
     good = CaseResult(id="a", title="ok case", checks=[close("x", 1.0, 1.0, rtol=1e-9, source="s", note="n", basis="independent")])
     bad = CaseResult(id="b", title="bad case", checks=[close("y", 2.0, 1.0, rtol=1e-9, source="s", note="n", basis="independent")])
@@ -111,7 +111,7 @@ def test_baseline_range_checks_flag_a_flip_only():
 
 
 def test_baseline_missing_check_fails_the_run():
-    from verification.report import failed
+    from deafm_verify.report import failed
 
     base = _results(close("x", 1.0, 1.0, rtol=1e-6, basis="independent"), close("y", 1.0, 1.0, rtol=1e-6, basis="independent"))
     now = _results(close("x", 1.0, 1.0, rtol=1e-6, basis="independent"), close("y renamed", 1.0, 1.0, rtol=1e-6, basis="independent"))
@@ -127,7 +127,7 @@ def test_baseline_missing_check_fails_the_run():
 
 def test_worst_keeps_a_nan():
     # the builtin max(0.0, nan) is 0.0: a failed computation would pass an upper-bound check
-    from verification.cases._common import worst
+    from deafm_verify.cases._common import worst
 
     assert worst(0.0, 3.0, 2.0) == 3.0
     assert math.isnan(worst(0.0, math.nan, 2.0))
@@ -159,7 +159,7 @@ def test_baseline_of_schema_1_without_basis_is_read(tmp_path):
 
 def test_long_cases_start_first():
     """run_cases submits by descending COST (list scheduling); the result order stays the given one."""
-    from verification.registry import case_cost
+    from deafm_verify.registry import case_cost
 
     assert case_cost("periodic-solvers", True) > case_cost("sec5-coefficients", True) == 1.0
     assert case_cost("periodic-solvers", False) > case_cost("periodic-solvers", True)

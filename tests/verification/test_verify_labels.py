@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from deafm import presets
-from verification import references_labels as RL
-from verification.references import ref42_fold
+from deafm_verify import references_labels as RL
+from deafm_verify.references import ref42_fold
 
 
 def test_tip_stiffness_is_3EI_over_L3_for_ref42():
@@ -177,7 +177,7 @@ def _fake_branch(values, mx, labels):
 
 
 def test_label_check_sees_a_shifted_index_and_a_missing_label():
-    from verification.cases.stability_labels import _flag_check, _label_check
+    from deafm_verify.cases.stability_labels import _flag_check, _label_check
 
     v = np.linspace(1.8, 2.2, 9)
     mx = np.array([0.9, 0.95, 0.99, 1.05, 1.1, 1.05, 0.99, 0.95, 0.9])  # crossings in (2, 3) and (5, 6)
@@ -195,7 +195,7 @@ def test_label_check_sees_a_shifted_index_and_a_missing_label():
 def test_static_fold_bracket_sees_a_flipped_flag():
     from types import SimpleNamespace
 
-    from verification.cases.stability_labels import _fold_bracket, _fold_indices
+    from deafm_verify.cases.stability_labels import _fold_bracket, _fold_indices
 
     p = presets.ref42()
     Ds = RL.exact_fold_gap(p)

@@ -5,8 +5,8 @@ import json
 import pytest
 
 from deafm.cli import main
-from verification.checks import BASES, KINDS
-from verification.registry import case_ids
+from deafm_verify.checks import BASES, KINDS
+from deafm_verify.registry import case_ids
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +41,7 @@ def test_results_schema(quick_run):
 
     from deafm import Params
     from deafm.presets import PRESETS
-    from verification.checks import Check
+    from deafm_verify.checks import Check
 
     _, out, data = quick_run
     assert data["schema"] == "deafm-verify/2"
@@ -102,8 +102,8 @@ def test_results_schema(quick_run):
 def test_every_check_declared_and_classified(quick_run):
     """What each case produced is what it declares (its CHECKS), each with a valid basis; the page
     and the verdict line state the counts per basis."""
-    from verification.registry import expected_checks, load_case
-    from verification.report import headline
+    from deafm_verify.registry import expected_checks, load_case
+    from deafm_verify.report import headline
 
     _, out, data = quick_run
     for c in data["cases"]:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.special import ellipk
 
-from verification import references as R
+from deafm_verify import references as R
 
 # cos b cosh b = -1, classical roots (Blevins, Formulas for Natural Frequency and Mode Shape, Table 8-1)
 BETA = np.array([1.87510407, 4.69409113, 7.85475744, 10.99554073])

@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 from scipy.special import mathieu_a, mathieu_b
 
 from deafm import presets
-from verification import references as R
+from deafm_verify import references as R
 
 BETA = np.array([1.87510407, 4.69409113, 7.85475744, 10.99554073])  # cos b cosh b = -1 (Blevins, Table 8-1)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from verification.baseline import compare
+from deafm_verify.baseline import compare
 
 NUMBERS = Path(__file__).resolve().parents[2] / "docs" / "numbers"
 HINT = "stale docs/numbers: run `python tools/readme_numbers.py refresh`"
