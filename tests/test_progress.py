@@ -70,7 +70,7 @@ def test_models_report_fractions_up_to_one(make):
 
 def test_cli_prints_progress_only_when_asked(capsys, monkeypatch):
     monkeypatch.setattr(pg, "DELAY", 0.0)
-    argv = ["fe", "simulate", "--n-elements", "4", "--t-end", "0.2"]
+    argv = ["fe", "simulate", "--set", "n_elements=4", "--t-end", "0.2"]
     assert main([*argv, "--progress"]) == 0
     err = capsys.readouterr().err
     assert "fe simulate:" in err and "done" in err

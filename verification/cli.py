@@ -1,8 +1,9 @@
 """``deafm verify [--quick] [--only ID ...] [--out DIR] [--jobs N | --dask local [--jobs N] |
---scheduler ADDRESS] [--baseline FILE]``.
+--scheduler ADDRESS] [--baseline FILE] [--quiet | --progress] [--traceback]``.
 
 Runs the verification cases, writes ``DIR/index.html``, ``DIR/results.json`` and the figures, prints
-progress on stderr and returns a non-zero exit code when a check fails, a case raises, a case does
+on stderr an opening line (not with ``--quiet``), a line per case (on a terminal or with
+``--progress``, never with ``--quiet``) and the verdict, and returns a non-zero exit code when a check fails, a case raises, a case does
 not produce a check it declares, a module of deafm / deafm_rom / deafm_fe fails to import, or (with
 ``--baseline``) a value drifted beyond its tolerance from the earlier results.json. The verdict
 line counts the checks by basis (independent, cross-model, consistency). The cases run on the
@@ -26,7 +27,7 @@ import threading
 import time
 from pathlib import Path
 
-from deafm.cli_common import input_file, output_dir
+from deafm.cli_common import add_run_args, input_file, output_dir, progress_wanted
 
 __all__ = ["register", "main"]
 
@@ -49,6 +50,7 @@ def register(subparsers) -> None:
     p.add_argument("--baseline", metavar="FILE", default=None, type=input_file("baseline results.json"),
                    help="earlier results.json: flag checks whose value drifted beyond tolerance")
     p.add_argument("--list", action="store_true", help="list the case ids and exit")
+    add_run_args(p, suppress=True)  # --quiet, --progress, --traceback: here or before the subcommand
     p.set_defaults(func=main)
 
 
@@ -107,14 +109,17 @@ def main(args) -> int:
             executor = case_executor(args.jobs, len(ids), dask, scheduler)
             where = f"{executor.n_workers} job(s)" if executor.name == "processes" else \
                 f"{executor.n_workers} Dask worker(s)"
-            print(f"deafm verify: {len(ids)} cases, {'quick' if args.quick else 'full'} variant, "
-                  f"{where}, output in {out}", file=sys.stderr, flush=True)
+            if not getattr(args, "quiet", False):
+                print(f"deafm verify: {len(ids)} cases, {'quick' if args.quick else 'full'} variant, "
+                      f"{where}, output in {out}", file=sys.stderr, flush=True)
             t0 = time.perf_counter()
             # a module of deafm_* that fails to import fails the run; checked meanwhile in a child
             # process of its own (not a thread: imports racing the main thread's under Ctrl-C
             # deadlocked on an import lock), killed with the run
             probe = _start_import_probe()
-            cases = run_cases(ids, folder.staging, quick=args.quick, executor=executor)
+            # a line per case on a terminal or with --progress (None: run_cases's own line)
+            cases = run_cases(ids, folder.staging, quick=args.quick, executor=executor,
+                              progress=None if progress_wanted(args) else lambda i, n, r: None)
             broken = _import_probe_result(probe)
             wall = time.perf_counter() - t0
             results = build_results(cases, quick=args.quick, wall_time=wall, jobs=args.jobs,

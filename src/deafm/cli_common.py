@@ -2,11 +2,14 @@
 
 * :class:`Parser` -- an ``argparse.ArgumentParser`` that reads ``-6e-4``, ``-1E3`` and ``-inf`` as
   values, not as options, and reports every usage error as ``deafm: error: ...`` (exit 2).
-* :func:`add_params_args` -- ``--preset``, ``--params FILE``, ``--set KEY=VALUE``, ``--json``,
-  ``--csv FILE``, ``--plot FILE`` and the run options ``--quiet`` / ``--progress`` /
-  ``--traceback`` (also accepted before the subcommand).
+* :func:`add_input_args` -- ``--preset``, ``--params FILE``, ``--set KEY=VALUE`` (Params fields
+  and the command's model keys: ``--set n_modes=2``, the spelling of a sweep's ``--grid``) and the
+  run options ``--quiet`` / ``--progress`` / ``--traceback`` (also accepted before the subcommand);
+  :func:`add_params_args` adds ``--json``, ``--csv FILE``, ``--plot FILE``.
 * :func:`params_from_args` -- the resolved :class:`~deafm.params.Params`: preset, then the file,
-  then ``--set`` (each overrides the one before).
+  then ``--set`` (each overrides the one before); :func:`model_options` -- the model keys.
+* :func:`progress_wanted` -- whether progress lines go to stderr (a terminal, or ``--progress``;
+  never with ``--quiet``).
 * :func:`emit` -- the JSON (with the resolved parameters) on stdout, and the CSV file.
 * :func:`output_file`, :func:`output_dir`, :func:`input_file` -- ``type=`` checkers that refuse a
   path that cannot be written or read at parse time, before anything is computed.
@@ -35,7 +38,8 @@ from . import presets
 from .io import atomic_write_text, dump_json, file_kind, output_kind, to_jsonable
 from .params import Params
 
-__all__ = ["Parser", "add_params_args", "add_run_args", "params_from_args", "parse_set", "read_params_file",
+__all__ = ["Parser", "add_input_args", "add_params_args", "add_run_args", "params_from_args", "parse_set",
+           "model_options", "progress_wanted", "read_params_file",
            "read_regular_file", "MAX_PARAMS_BYTES", "emit", "highest_frequency", "dominant_frequency_report",
            "output_points", "check_step_output", "output_file", "output_dir", "input_file", "fmt", "positive_int",
            "int_at_least", "PLOT_SUFFIXES"]
@@ -239,16 +243,38 @@ def add_run_args(parser: argparse.ArgumentParser, suppress: bool = False) -> Non
                         help="on an error, print the full Python stack as well", **kw)
 
 
-def add_params_args(parser: argparse.ArgumentParser, plot: bool = True) -> None:
+def progress_wanted(args, stream=None) -> bool:
+    """Whether a command writes its progress lines to ``stream`` (stderr): the rule of
+    :func:`deafm.progress.for_run` -- on a terminal or with ``--progress``, never with ``--quiet``."""
+    from .progress import for_run
+
+    return for_run(args, "", stream) is not None
+
+
+def add_input_args(parser: argparse.ArgumentParser, model_keys=None) -> None:
+    """``--preset``, ``--params FILE``, ``--set KEY=VALUE`` and the run options (:func:`add_run_args`).
+    ``--set`` takes the Params fields and the command's ``model_keys`` ({key: default}; a default
+    of None: the value is passed on as text), the one spelling of a model key on every command, as
+    in a sweep's ``--grid``: ``--set n_modes=2``, ``--set n_elements=16``, ``--set formulation=variational``."""
+    keys = dict(model_keys or {})
     parser.add_argument("--preset", default="paper", choices=sorted(presets.PRESETS),
                         help="built-in parameter set (default: paper)")
     parser.add_argument("--params", metavar="FILE", default=None, type=input_file("parameter file"),
                         help="parameter file, .toml or .json: Params fields in SI units (top level or a "
                              "[params] table; the --json output of any run is accepted, which replays it); "
                              "overrides the preset")
+    model = f", or a model key ({', '.join(f'{k}={v}' if v is not None else k for k, v in keys.items())})" \
+        if keys else ""
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="override a Params field, SI units (repeatable), e.g. --set phi_dc=50; "
+                        help=f"a Params field in SI units{model}; repeatable, e.g. --set phi_dc=50; "
                              "overrides --preset and --params")
+    parser.set_defaults(model_key_defaults=keys)
+    add_run_args(parser, suppress=True)
+
+
+def add_params_args(parser: argparse.ArgumentParser, plot: bool = True, model_keys=None) -> None:
+    """:func:`add_input_args`, then the outputs ``--json``, ``--csv FILE`` and (``plot``) ``--plot FILE``."""
+    add_input_args(parser, model_keys)
     parser.add_argument("--json", action="store_true",
                         help="print machine-readable JSON (SI, the unit in the key; with the resolved parameters)")
     parser.add_argument("--csv", metavar="FILE", default=None, type=output_file("CSV file", (".csv",)),
@@ -257,25 +283,46 @@ def add_params_args(parser: argparse.ArgumentParser, plot: bool = True) -> None:
         parser.add_argument("--plot", metavar="FILE", default=None,
                             type=output_file("figure", PLOT_SUFFIXES),
                             help="write a figure (.png, .pdf or .svg)")
-    add_run_args(parser, suppress=True)
 
 
-def parse_set(items) -> dict:
-    """['phi_dc=50', 'stretching=false'] -> {'phi_dc': 50.0, 'stretching': False}."""
-    out = {}
+def _set_items(items):
+    """(key, value text) of each ``--set KEY=VALUE``."""
     for item in items:
         if "=" not in item:
             raise ValueError(f"--set expects KEY=VALUE, got {item!r}")
-        key, value = (s.strip() for s in item.split("=", 1))
-        out[key] = _field_value("--set", key, value)
+        yield tuple(s.strip() for s in item.split("=", 1))
+
+
+def parse_set(items, model_keys=()) -> dict:
+    """['phi_dc=50', 'stretching=false'] -> {'phi_dc': 50.0, 'stretching': False}: the Params
+    fields; the keys in ``model_keys`` are left to :func:`model_options`."""
+    return {key: _field_value("--set", key, value, model_keys)
+            for key, value in _set_items(items) if key not in model_keys}
+
+
+def model_options(args) -> dict:
+    """The command's model keys (:func:`add_input_args`): the defaults, then ``--set``, typed like
+    the default (an integer for an integer default, else the text)."""
+    defaults = getattr(args, "model_key_defaults", {})
+    out = {k: v for k, v in defaults.items() if v is not None}
+    for key, value in _set_items(args.set):
+        if key not in defaults:
+            continue
+        if isinstance(defaults[key], int):
+            try:
+                value = int(value)
+            except ValueError:
+                raise ValueError(f"--set {key}={value}: {key} must be an integer, got {value!r}") from None
+        out[key] = value
     return out
 
 
-def _field_value(source: str, key: str, value):
+def _field_value(source: str, key: str, value, model_keys=()):
     """One Params field from text or a file value; ValueError naming ``source`` and ``key``."""
     fields = {f.name for f in dataclasses.fields(Params)}
     if key not in fields:
-        raise ValueError(f"{source}: unknown parameter {key!r}; allowed: {', '.join(sorted(fields))}")
+        model = f"; or a model key of this command: {', '.join(model_keys)}" if model_keys else ""
+        raise ValueError(f"{source}: unknown parameter {key!r}; allowed: {', '.join(sorted(fields))}{model}")
     if key == "stretching":
         if isinstance(value, bool):
             return value
@@ -340,12 +387,13 @@ def params_from_args(args) -> Params:
         except ValueError as exc:
             msg = str(exc)
             raise ValueError(msg if msg.startswith("--params") else f"--params {str(path)!r}: {msg}") from None
-    changes = parse_set(args.set)
+    changes = parse_set(args.set, getattr(args, "model_key_defaults", ()))
     if changes:
         try:
             p = p.replace(**changes)
         except ValueError as exc:
-            raise ValueError(f"--set {' --set '.join(args.set)}: {exc}") from None
+            given = [f"{k}={v}" for k, v in _set_items(args.set) if k in changes]
+            raise ValueError(f"--set {' --set '.join(given)}: {exc}") from None
     return p
 
 

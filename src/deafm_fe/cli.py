@@ -23,7 +23,7 @@ import sys
 import numpy as np
 
 from deafm.cli_common import (add_params_args, check_step_output, dominant_frequency_report, emit, fmt,
-                              highest_frequency, params_from_args, positive_int)
+                              highest_frequency, model_options, params_from_args, positive_int)
 from deafm.constants import CONTACT_GAP
 from deafm.progress import run_progress
 
@@ -44,17 +44,21 @@ EXPECTED_DEFECT_NOTE = ("expected for the paper formulation: its follower voltag
                         "(docs/reference.md#natural-boundary-condition)")
 
 
+#: the model keys (``--set KEY=VALUE``) and their defaults: the Hermite elements, and the tip
+#: condition as printed (Eq. 20, "paper") or from Hamilton's principle ("variational",
+#: docs/reference.md#weak-forms)
+MODEL_KEYS = {"n_elements": 32, "formulation": FORMULATIONS[0]}
+
+
 def _common(p, n_elements: bool = True):
-    add_params_args(p)
-    p.add_argument("--formulation", default="paper", choices=FORMULATIONS,
-                   help="tip condition: as printed (Eq. 20) or from Hamilton's principle (docs/reference.md#weak-forms)")
-    if n_elements:
-        p.add_argument("--n-elements", type=positive_int, default=32,
-                       help="number of Hermite elements (default 32)")
+    add_params_args(p, model_keys=MODEL_KEYS if n_elements else {"formulation": MODEL_KEYS["formulation"]})
 
 
 def _fe(args, n=None):
-    return BeamFE(params_from_args(args), args.n_elements if n is None else n, args.formulation)
+    kw = model_options(args)
+    if n is not None:
+        kw["n_elements"] = n
+    return BeamFE(params_from_args(args), **kw)
 
 
 def _header(fe) -> dict:
@@ -244,7 +248,7 @@ def _convergence(args) -> int:
         table = h_study(quantity, ns)
     name = "omega1" if args.quantity == "omega1" else "tip_m"
     d = table.as_dict()
-    payload = dict(d, quantity=name, formulation=args.formulation)
+    payload = dict(d, quantity=name, formulation=model_options(args)["formulation"])
     emit(args, payload, f"{name}\n{table.to_text()}",
          table={"n_elements": ns, name: [float(v) for v in table.value]}, params=params_from_args(args))
     return 0

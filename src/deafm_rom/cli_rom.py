@@ -1,6 +1,7 @@
 """``deafm rom ...``: the reduced-order model from the command line.
 
-Subcommands (all take --preset, --set KEY=VALUE, --json, --plot FILE, --n-modes, --formulation):
+Subcommands (all take --preset, --params FILE, --set KEY=VALUE, --json, --csv FILE, --plot FILE; the
+model keys are set like the Params fields: ``--set n_modes=2``, ``--set formulation=variational``):
 
 * ``coefficients`` -- Y1..Y11 (Eq. 28) and the groups of Eq. 31-45 (omega0, alpha_q, alpha_c, F1..F3).
 * ``simulate``     -- time integration (Eq. 27/35/42, or the cubic Eq. 37/45); contact event.
@@ -35,7 +36,7 @@ import numpy as np
 
 from deafm import signals
 from deafm.cli_common import (add_params_args, dominant_frequency_report, emit, fmt, highest_frequency, int_at_least,
-                              output_points, params_from_args)
+                              model_options, output_points, params_from_args)
 from deafm.progress import run_progress
 from deafm.constants import CONTACT_GAP
 from deafm.shapes import g
@@ -47,7 +48,7 @@ __all__ = ["register"]
 
 
 def _rom(args) -> ROM:
-    return ROM(params_from_args(args), n_modes=args.n_modes, formulation=args.formulation)
+    return ROM(params_from_args(args), **model_options(args))
 
 
 def _header(rom: ROM) -> dict:
@@ -297,7 +298,7 @@ def _frc(args) -> int:
         p = p.replace(phi_ac=FRC_DEFAULT_PHI_AC)
         note = (f"the parameters have no AC voltage (phi_ac = 0): using phi_ac = {FRC_DEFAULT_PHI_AC:g} V of "
                 "Fig. 7-8; give --set phi_ac=... to choose")
-    rom = ROM(p, n_modes=args.n_modes, formulation=args.formulation)
+    rom = ROM(p, **model_options(args))
     if args.method == "shooting":
         return _frc_shooting(args, rom)
     if args.method == "hb":  # continued periodic orbits (deafm.periodic)
@@ -401,18 +402,20 @@ def _phi_ac_given(args) -> bool:
     """phi_ac set by --set or by the --params file (then 0 is meant)."""
     from deafm.cli_common import parse_set, read_params_file
 
-    if "phi_ac" in parse_set(args.set):
+    if "phi_ac" in parse_set(args.set, MODEL_KEYS):
         return True
     return args.params is not None and "phi_ac" in read_params_file(args.params)
 
 
 # -- registration -----------------------------------------------------------------------------
 
+#: the model keys (``--set KEY=VALUE``) and their defaults: the modes of Eq. 21, and the Galerkin
+#: projection of Eq. 19-20 as printed ("paper") or of Hamilton's weak form ("variational")
+MODEL_KEYS = {"n_modes": 1, "formulation": "paper"}
+
+
 def _common(p):
-    add_params_args(p)
-    p.add_argument("--n-modes", type=int, default=1, help="number of cantilever modes in Eq. 21 (default 1)")
-    p.add_argument("--formulation", default="paper", choices=("paper", "variational"),
-                   help="Galerkin on Eq. 19-20 as printed, or on Hamilton's weak form")
+    add_params_args(p, model_keys=MODEL_KEYS)
 
 
 def register(subparsers) -> None:

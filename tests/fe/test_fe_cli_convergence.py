@@ -10,16 +10,16 @@ from deafm.cli import main
 
 
 def test_cli_commands_run_and_report(capsys, tmp_path):
-    assert main(["fe", "modes", "--n-elements", "8", "--k", "2", "--json"]) == 0
+    assert main(["fe", "modes", "--set", "n_elements=8", "--k", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["omega"]) == 2 and 41.0 < out["omega"][0] < 41.3  # omega0 ~ 41.12 (Section 5)
-    assert main(["fe", "static", "--preset", "ref42", "--n-elements", "2", "--curve", "0.5e-9", "20e-9",
+    assert main(["fe", "static", "--preset", "ref42", "--set", "n_elements=2", "--curve", "0.5e-9", "20e-9",
                  "--plot", str(tmp_path / "c.png")]) == 0
     assert "fold: Z* = 1.27717713e-09 m" in capsys.readouterr().out and (tmp_path / "c.png").exists()
-    assert main(["fe", "simulate", "--n-elements", "4", "--t-end", "0.05", "--json"]) == 0
+    assert main(["fe", "simulate", "--set", "n_elements=4", "--t-end", "0.05", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == 0 and out["W"][0] == pytest.approx(1e-4, rel=1e-3)  # 4 elements: h^4 ~ 7e-5
-    assert main(["fe", "critical-voltage", "--n-elements", "4", "--formulation", "variational"]) == 0
+    assert main(["fe", "critical-voltage", "--set", "n_elements=4", "--set", "formulation=variational"]) == 0
     assert "divergence" in capsys.readouterr().out
     assert main(["fe", "convergence", "--n-list", "2", "4", "8"]) == 0
     assert "GCI" in capsys.readouterr().out

@@ -37,13 +37,13 @@ def test_stability_charts_and_fe_commands(capsys, tmp_path):
                         "--phi-max", "30", "--csv", str(f), "--quiet"])
     assert "period-doubling" in out.out
     assert len(list(csv.reader(f.read_text().splitlines()[1:]))) == 1 + 8 * 3  # after the params line
-    out = _run(capsys, ["fe", "stability-chart", "--n-elements", "4", "--set", "c=0.1", "--n-omega", "6",
+    out = _run(capsys, ["fe", "stability-chart", "--set", "n_elements=4", "--set", "c=0.1", "--n-omega", "6",
                         "--n-phi", "2", "--omega-min", "81.5", "--omega-max", "83.5", "--quiet", "--json"])
     assert json.loads(out.out)["n_elements"] == 4
-    out = _run(capsys, ["fe", "backbone", "--n-elements", "4", "--n", "2", "--json"])
+    out = _run(capsys, ["fe", "backbone", "--set", "n_elements=4", "--n", "2", "--json"])
     d = json.loads(out.out)
     assert d["omega"][1] < d["omega"][0]  # paper BC: softening
-    out = _run(capsys, ["fe", "frc", "--n-elements", "4", "--set", "c=0.1", "--set", "phi_ac=20",
+    out = _run(capsys, ["fe", "frc", "--set", "n_elements=4", "--set", "c=0.1", "--set", "phi_ac=20",
                         "--harmonics", "2", "--max-points", "5", "--quiet"])
     assert "branch 0" in out.out
 
@@ -74,7 +74,7 @@ def test_frequency_shift_commands(capsys, tmp_path):
     assert all(v < 0 for row in d["delta_f_hz"] for v in row)
     rows = list(csv.DictReader(f.read_text().splitlines()[1:]))
     assert len(rows) == 6 and float(rows[0]["Z_m"]) == d["Z"][0] and png.stat().st_size > 0
-    out = _run(capsys, ["fe", "frequency-shift", "--n-elements", "4", "--n-z", "2", "--amplitude", "5e-9",
+    out = _run(capsys, ["fe", "frequency-shift", "--set", "n_elements=4", "--n-z", "2", "--amplitude", "5e-9",
                         "--z-min", "8e-9", "--z-max", "30e-9"])
     assert "first-order formula error" in out.out and "Z =        8 nm" in out.out
     assert main(["rom", "frequency-shift", "--z-min", "3e-8", "--z-max", "2e-8"]) != 0

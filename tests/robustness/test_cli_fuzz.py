@@ -77,25 +77,25 @@ def set_item():
     return key.flatmap(lambda k: (value(k) if k in FIELDS else st.just("1")).map(lambda v: f"{k}={v}"))
 
 
-# command -> (fixed argv, {option: strategy of its value(s)})
+# command -> (fixed argv, {option: strategy of its value(s)}); a model key "key=" is given as --set key=VALUE
 COMMANDS = {
-    ("rom", "coefficients"): ([], {"--n-modes": count(1, 3), "--formulation": st.sampled_from(["paper", "variational", "x"])}),
+    ("rom", "coefficients"): ([], {"n_modes=": count(1, 3), "formulation=": st.sampled_from(["paper", "variational", "x"])}),
     ("rom", "simulate"): (["--t-end", "0.3"], {
         "--t-end": number(-2, 0), "--W0": number(-6, -3.5, sign=True), "--Wdot0": number(-5, -2, sign=True),
         "--model": st.sampled_from(["full", "cubic", "x"]), "--method": st.sampled_from(["BDF", "LSODA", "RK45"]),
         "--rtol": number(-10, -4), "--atol": number(-15, -10), "--n-points": count(2, 400),
         "--t-min": number(-3, -1), "--contact-gap": number(-11, -8)}),
-    ("rom", "static"): ([], {"--z-min": number(-10, -8.5), "--z-max": number(-8.5, -7), "--n-modes": count(1, 2)}),
+    ("rom", "static"): ([], {"--z-min": number(-10, -8.5), "--z-max": number(-8.5, -7), "n_modes=": count(1, 2)}),
     ("rom", "backbone"): ([], {"--a-max": number(-6, -3, sign=True), "--n": count(2, 60)}),
     ("rom", "frc"): (["--n", "40"], {"--n": count(2, 60), "--printed": None}),
-    ("fe", "modes"): (["--n-elements", "4"], {"--n-elements": count(2, 8, N_ELEMENTS_BAD), "--k": count(1, 6)}),
-    ("fe", "static"): (["--n-elements", "4"], {"--n-elements": count(2, 8, N_ELEMENTS_BAD), "--curve": None}),
-    ("fe", "simulate"): (["--n-elements", "3", "--t-end", "0.05"], {
-        "--n-elements": count(2, 4, N_ELEMENTS_BAD), "--W0": number(-6, -3.5, sign=True), "--dt": number(-4, -2),
+    ("fe", "modes"): (["--set", "n_elements=4"], {"n_elements=": count(2, 8, N_ELEMENTS_BAD), "--k": count(1, 6)}),
+    ("fe", "static"): (["--set", "n_elements=4"], {"n_elements=": count(2, 8, N_ELEMENTS_BAD), "--curve": None}),
+    ("fe", "simulate"): (["--set", "n_elements=3", "--t-end", "0.05"], {
+        "n_elements=": count(2, 4, N_ELEMENTS_BAD), "--W0": number(-6, -3.5, sign=True), "--dt": number(-4, -2),
         "--rho-inf": st.sampled_from(["0", "0.5", "1", "2", "-1", "nan"]),
         "--scheme": st.sampled_from(["generalized-alpha", "generalized-alpha", "Radau", "x"]),
         "--contact-gap": number(-11, -8)}),
-    ("fe", "critical-voltage"): (["--n-elements", "3"], {"--rtol": number(-6, -2)}),
+    ("fe", "critical-voltage"): (["--set", "n_elements=3"], {"--rtol": number(-6, -2)}),
     ("fe", "convergence"): (["--n-list", "2", "4"], {"--quantity": st.sampled_from(["omega1", "tip", "x"])}),
 }
 
@@ -110,6 +110,8 @@ def command_line(draw, paths):
             argv.append(opt)
         elif opt == "--curve":
             argv += [opt, draw(number(-10, -9)), draw(number(-8.5, -7.5))]
+        elif opt.endswith("="):
+            argv += ["--set", opt + draw(options[opt])]
         else:
             argv += [opt, draw(options[opt])]
     for _ in range(draw(st.integers(0, 2))):
@@ -217,7 +219,7 @@ def test_cli_fuzz(capsys, paths):
 
 @settings(max_examples=N_EXAMPLES)
 @given(argv=st.lists(st.sampled_from(["rom", "fe", "verify", "simulate", "modes", "--json", "--set", "x=1",
-                                      "--W0", "-6e-4", "--plot", "--t-end", "nan", "--n-elements", "-3",
+                                      "--W0", "-6e-4", "--plot", "--t-end", "nan", "--set", "n_elements=-3",
                                       "--params", "--csv", "-h", "--quiet", "--help-me", "static", "1e-9"]),
                     max_size=6))
 def test_cli_fuzz_token_soup(capsys, argv):

@@ -166,23 +166,23 @@ def test_divergence_is_reported_as_such(capsys):
 # -- item 5: misleading diagnoses ---------------------------------------------------------------
 
 def test_fe_modes_prints_the_flutter_verdict(capsys):
-    out = _json(capsys, ["fe", "modes", "--set", "phi_dc=1000", "--n-elements", "16", "--json"])
+    out = _json(capsys, ["fe", "modes", "--set", "phi_dc=1000", "--set", "n_elements=16", "--json"])
     om = [complex(o["re"], o["im"]) for o in out["omega"]]
     assert out["verdict"] == "flutter" and any(abs(o.imag) > 1e-3 * abs(o) for o in om)  # a complex pair
-    out = _json(capsys, ["fe", "modes", "--n-elements", "16", "--json"])
+    out = _json(capsys, ["fe", "modes", "--set", "n_elements=16", "--json"])
     assert out["verdict"] == "stable" and all(isinstance(o, float) and o > 0 for o in out["omega"])
 
 
 def test_fe_energy_balance_is_explained_and_an_unresolved_run_fails(capsys):
-    rc, out, _ = _run(capsys, ["fe", "simulate", "--n-elements", "8", "--t-end", "0.5"])
+    rc, out, _ = _run(capsys, ["fe", "simulate", "--set", "n_elements=8", "--t-end", "0.5"])
     assert rc == 0 and "expected for the paper formulation" in out and "follower" in out
-    rc, out, _ = _run(capsys, ["fe", "simulate", "--n-elements", "8", "--t-end", "0.5", "--formulation",
-                               "variational"])
+    rc, out, _ = _run(capsys, ["fe", "simulate", "--set", "n_elements=8", "--t-end", "0.5", "--set",
+                               "formulation=variational"])
     assert rc == 0 and "closes to the integrator's accuracy" in out
     # the issue's --W0 1 (a tip two beam lengths away) is now refused up front, naming W0
-    rc, _, err = _run(capsys, ["fe", "simulate", "--n-elements", "8", "--W0", "1"])
+    rc, _, err = _run(capsys, ["fe", "simulate", "--set", "n_elements=8", "--W0", "1"])
     assert rc == 2 and "W0 = 1.0" in err and "beam lengths" in err
-    rc, out, err = _run(capsys, ["fe", "simulate", "--n-elements", "8", "--W0", "0.01"])
+    rc, out, err = _run(capsys, ["fe", "simulate", "--set", "n_elements=8", "--W0", "0.01"])
     assert rc == 1 and "UNRESOLVED" in out and "not resolved" in err
 
 
@@ -208,8 +208,8 @@ def test_parameter_files_and_their_precedence(capsys, tmp_path):
 
 @pytest.mark.parametrize("cmd", [
     ["rom", "simulate", "--t-end", "0.3", "--W0", "2e-4", "--rtol", "1e-8"],
-    ["fe", "simulate", "--n-elements", "4", "--t-end", "0.05"],
-    ["fe", "modes", "--n-elements", "6", "--k", "2"],
+    ["fe", "simulate", "--set", "n_elements=4", "--t-end", "0.05"],
+    ["fe", "modes", "--set", "n_elements=6", "--k", "2"],
 ])
 def test_json_output_replays_the_run(capsys, tmp_path, cmd):
     first = _json(capsys, [*cmd, "--set", "phi_dc=80", "--set", "Z=45e-9", "--set", "c=0.01", "--json"])
@@ -223,7 +223,7 @@ def test_json_output_replays_the_run(capsys, tmp_path, cmd):
 
 def test_csv_matches_the_json(capsys, tmp_path):
     for cmd in (["rom", "simulate", "--t-end", "0.3", "--n-points", "31"],
-                ["fe", "simulate", "--n-elements", "4", "--t-end", "0.05"]):
+                ["fe", "simulate", "--set", "n_elements=4", "--t-end", "0.05"]):
         path = tmp_path / f"{cmd[0]}.csv"
         out = _json(capsys, [*cmd, "--json", "--csv", str(path)])
         lines = path.read_text().splitlines()
@@ -233,8 +233,8 @@ def test_csv_matches_the_json(capsys, tmp_path):
         for key in rows[0]:
             np.testing.assert_array_equal([float(r[key]) for r in rows], out[key])  # repr round-trips
     for cmd in (["rom", "coefficients"], ["rom", "static"], ["rom", "backbone", "--n", "5"], ["rom", "frc", "--n", "20"],
-                ["fe", "modes", "--n-elements", "4"], ["fe", "static", "--n-elements", "4"],
-                ["fe", "critical-voltage", "--n-elements", "4", "--formulation", "variational"],
+                ["fe", "modes", "--set", "n_elements=4"], ["fe", "static", "--set", "n_elements=4"],
+                ["fe", "critical-voltage", "--set", "n_elements=4", "--set", "formulation=variational"],
                 ["fe", "convergence", "--n-list", "2", "4"]):
         path = tmp_path / "t.csv"
         rc, _, err = _run(capsys, [*cmd, "--csv", str(path)])
@@ -244,7 +244,7 @@ def test_csv_matches_the_json(capsys, tmp_path):
 
 def test_rom_and_fe_share_keys_and_units(capsys):
     rom = _json(capsys, ["rom", "simulate", "--t-end", "0.2", "--json"])
-    fe = _json(capsys, ["fe", "simulate", "--n-elements", "4", "--t-end", "0.2", "--json"])
+    fe = _json(capsys, ["fe", "simulate", "--set", "n_elements=4", "--t-end", "0.2", "--json"])
     shared = {"params", "formulation", "time_scale_s", "t", "t_s", "W", "Wdot", "tip_m", "gap_m", "status",
               "analysis"}
     assert shared <= set(rom) and shared <= set(fe)
@@ -252,12 +252,12 @@ def test_rom_and_fe_share_keys_and_units(capsys):
     # the same physical quantities: tip_m is W times the tip value of the paper's phi_1 (lengths in m)
     assert fe["tip_m"][0] == pytest.approx(rom["tip_m"][0], rel=1e-3)
     assert fe["t_s"][-1] == pytest.approx(0.2 * fe["time_scale_s"], rel=1e-12)
-    st = _json(capsys, ["fe", "static", "--n-elements", "8", "--json"])
+    st = _json(capsys, ["fe", "static", "--set", "n_elements=8", "--json"])
     assert {"tip_m", "gap_m"} <= set(st["equilibrium"]) and "tip" not in st
 
 
 def test_all_lengths_are_metres(capsys):
-    fe = _json(capsys, ["fe", "static", "--preset", "ref42", "--n-elements", "4", "--curve", "0.5e-9", "20e-9",
+    fe = _json(capsys, ["fe", "static", "--preset", "ref42", "--set", "n_elements=4", "--curve", "0.5e-9", "20e-9",
                         "--json"])
     rom = _json(capsys, ["rom", "static", "--preset", "ref42", "--z-min", "0.5e-9", "--z-max", "20e-9", "--json"])
     (zf, _), = fe["curve"]["folds_m"]
@@ -271,7 +271,7 @@ def test_all_lengths_are_metres(capsys):
     ["rom", "simulate", "--W0", "-1e-4", "--t-end", "0.1"],
     ["rom", "simulate", "--W0", "-1E-4", "--Wdot0", "-2e-3", "--t-end", "0.1"],
     ["rom", "coefficients", "--set", "phi_dc=-50"],
-    ["fe", "simulate", "--n-elements", "4", "--W0", "-.5e-4", "--t-end", "0.05"],
+    ["fe", "simulate", "--set", "n_elements=4", "--W0", "-.5e-4", "--t-end", "0.05"],
 ])
 def test_negative_numbers_are_values(capsys, argv):
     rc, out, err = _run(capsys, [*argv, "--json"])
@@ -310,8 +310,8 @@ def test_every_option_has_help():
 
 
 def test_options_that_did_nothing_are_gone_or_work(capsys):
-    rc, _, err = _run(capsys, ["fe", "convergence", "--n-elements", "8"])
-    assert rc == 2 and "unrecognized arguments: --n-elements" in err
+    rc, _, err = _run(capsys, ["fe", "convergence", "--set", "n_elements=8"])  # --n-list sets the meshes
+    assert rc == 2 and "unknown parameter 'n_elements'" in err and "model key of this command: formulation" in err
     rc, _, err = _run(capsys, ["fe", "static", "--plot", "x.png"])
     assert rc == 2 and "--curve" in err
 

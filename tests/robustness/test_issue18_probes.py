@@ -226,7 +226,7 @@ def test_a_nan_drift_is_flagged():
     (["rom", "stability-chart", "--n-steps", "2"], "--n-steps"),
     (["rom", "approach", "--harmonics", "-1"], "--harmonics"),
     (["rom", "frequency-shift", "--harmonics", "0"], "--harmonics"),
-    (["fe", "frc", "--n-elements", "2", "--harmonics", "0"], "--harmonics"),
+    (["fe", "frc", "--set", "n_elements=2", "--harmonics", "0"], "--harmonics"),
 ])
 def test_cli_errors_name_the_option(capsys, argv, option):
     assert main(argv) == 2
@@ -315,7 +315,7 @@ def test_dominant_frequency_helper_rules():
 
 
 def test_fe_dominant_frequency_of_an_overdamped_run_is_undetermined(capsys):
-    rc, js = _simulate_json(capsys, ["fe", "simulate", "--n-elements", "4", "--t-end", "0.3", "--set", "c=2000",
+    rc, js = _simulate_json(capsys, ["fe", "simulate", "--set", "n_elements=4", "--t-end", "0.3", "--set", "c=2000",
                                      "--no-energy"])
     assert js["analysis"]["dominant_omega"] is None and "periods" in js["analysis"]["dominant_reason"]
 
@@ -389,7 +389,7 @@ def test_fe_method_of_lines_stops_at_its_budget():
 
 
 def test_fe_cli_budget_names_the_option(capsys):
-    assert main(["fe", "simulate", "--n-elements", "3", "--dt", "1e-9"]) == 2
+    assert main(["fe", "simulate", "--set", "n_elements=3", "--dt", "1e-9"]) == 2
     msg = _error_line(capsys.readouterr().err)
     assert "--max-steps" in msg and "--dt" in msg, msg
 

@@ -28,7 +28,7 @@ def test_coefficients_json_matches_api(capsys):
 
 
 def test_coefficients_text_and_variational(capsys):
-    assert main(["rom", "coefficients", "--formulation", "variational", "--n-modes", "2"]) == 0
+    assert main(["rom", "coefficients", "--set", "formulation=variational", "--set", "n_modes=2"]) == 0
     text = capsys.readouterr().out
     assert "variational, 2 mode(s)" in text and "Y9   shape (2, 2, 2, 2)" in text
 
@@ -63,7 +63,7 @@ def test_static_ref42(capsys, tmp_path):
 def test_backbone_and_frc(capsys):
     out = _json(capsys, ["rom", "backbone", "--json", "--n", "5"])
     assert out["kind"] == "softening" and len(out["omega"]) == 5
-    out = _json(capsys, ["rom", "backbone", "--formulation", "variational", "--json"])
+    out = _json(capsys, ["rom", "backbone", "--set", "formulation=variational", "--json"])
     assert out["kind"] == "hardening"
     out = _json(capsys, ["rom", "frc", "--set", "phi_ac=20", "--set", "c=0.1", "--json", "--n", "50"])
     assert len(out["sigma"]) == 2 and len(out["a"]) == 50 and out["jumps"] == []
@@ -74,7 +74,7 @@ def test_backbone_and_frc(capsys):
 def test_cli_errors_are_reported(capsys):
     assert main(["rom", "frc", "--set", "phi_ac=0"]) == 2  # an explicit phi_ac = 0: no forcing
     assert "F1" in capsys.readouterr().err
-    assert main(["rom", "coefficients", "--n-modes", "0"]) == 2
+    assert main(["rom", "coefficients", "--set", "n_modes=0"]) == 2
     assert "n_modes" in capsys.readouterr().err
     assert main(["rom", "simulate", "--set", "Z=-1"]) == 2
     assert "Z" in capsys.readouterr().err

@@ -20,7 +20,7 @@ def _json(capsys, argv):
 
 
 @pytest.mark.parametrize("argv", [
-    ["coefficients", "--n-modes", "3"],
+    ["coefficients", "--set", "n_modes=3"],
     ["simulate", "--t-end", "0.5", "--n-points", "201", "--method", "LSODA", "--rtol", "1e-8"],
     ["simulate", "--t-end", "1.5", "--n-points", "301", "--method", "LSODA", "--rtol", "1e-8",
      "--set", "phi_ac=20", "--set", "Omega=5", "--model", "cubic"],
@@ -96,14 +96,14 @@ def test_json_carries_si_and_nondimensional_values(capsys):
 
 
 def test_coefficients_cli_with_unstable_linearisation(capsys):
-    argv = ["rom", "coefficients", "--set", "phi_dc=400", "--formulation", "variational"]
+    argv = ["rom", "coefficients", "--set", "phi_dc=400", "--set", "formulation=variational"]
     out = _json(capsys, [*argv, "--json"])
     assert out["groups"]["omega0"] is None and out["omega0_hz"] is None
     assert out["groups"]["omega0_squared"] < 0 and "divergence voltage" in out["note"]
     assert main(argv) == 0
     text = capsys.readouterr().out
     assert "omega0 = undefined" in text and "divergence voltage" in text
-    assert main(["rom", "backbone", "--set", "phi_dc=400", "--formulation", "variational"]) == 2
+    assert main(["rom", "backbone", "--set", "phi_dc=400", "--set", "formulation=variational"]) == 2
     assert "divergence voltage" in capsys.readouterr().err
 
 

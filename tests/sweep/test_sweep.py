@@ -212,9 +212,9 @@ def test_command_line_sweep_gives_the_issue_dims(tmp_path, capsys):
 
     out = tmp_path / "chart.nc"
     code = main(["sweep", "frequencies", "--model", "fe", "--set", "n_elements=2", "--grid", "phi_dc=0:200:3",
-                 "--grid", "Z=40e-9:80e-9:2", "--option", "k=2", "--out", str(out)])
+                 "--grid", "Z=40e-9:80e-9:2", "--option", "k=2", "--out", str(out), "--progress"])
     assert code == 0
-    err = capsys.readouterr().err
+    err = capsys.readouterr().err  # captured, not a terminal: the ETA lines by --progress
     assert "6 points: 6 computed, 0 reused from an earlier run, 0 failed" in err and "ETA" in err
     ds = load(out)
     assert ds.omega_re.dims == ("phi_dc", "Z", "mode") and ds.omega_re.shape == (3, 2, 2)

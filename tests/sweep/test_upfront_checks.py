@@ -53,7 +53,7 @@ def test_fe_dt_refused_by_the_sweep_as_by_fe_simulate(tmp_path, capsys):
                             "--option", "dt=0.5", "--option", "t_end=0.05", model="fe")
     assert code == 2 and "option dt 0.5" in err and "Nyquist limit pi/dt = 6.28319" in err, err
     assert _no_point_ran(out)
-    code, cli_err = _cli(capsys, "fe", "simulate", "--n-elements", "2", "--set", "phi_dc=0", "--dt", "0.5",
+    code, cli_err = _cli(capsys, "fe", "simulate", "--set", "n_elements=2", "--set", "phi_dc=0", "--dt", "0.5",
                          "--t-end", "0.05")
     assert code == 2 and "--dt 0.5" in cli_err and "Nyquist limit pi/dt = 6.28319" in cli_err, cli_err
     # the same omega in both messages: one check, not two copies
@@ -61,7 +61,7 @@ def test_fe_dt_refused_by_the_sweep_as_by_fe_simulate(tmp_path, capsys):
     assert f"the motion holds omega = {om};" in err
 
 
-@pytest.mark.parametrize("model, cli", [("rom", ["rom", "simulate"]), ("fe", ["fe", "simulate", "--n-elements", "2"])])
+@pytest.mark.parametrize("model, cli", [("rom", ["rom", "simulate"]), ("fe", ["fe", "simulate", "--set", "n_elements=2"])])
 def test_a_t_end_the_command_line_refuses_is_refused_by_the_sweep(tmp_path, capsys, model, cli):
     extra = ["--set", "n_elements=2"] if model == "fe" else []
     code, err, out = _sweep(capsys, tmp_path, "simulate", *extra, "--grid", "phi_dc=0,10", "--option", "t_end=1e6",

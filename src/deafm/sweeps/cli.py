@@ -1,13 +1,16 @@
 """``deafm sweep``: a parameter sweep from the command line (entry point ``deafm.commands``).
 
-    deafm sweep TASK --model rom|fe [--preset P] [--set key=value ...]
+    deafm sweep TASK --model rom|fe [--preset P] [--params FILE] [--set key=value ...]
                 (--grid key=lo:hi:n | --grid key=v1,v2,... [...] | --points FILE.json)
                 [--option key=value ...] --out FILE.nc
                 [--jobs N | --dask local [--jobs N] | --scheduler ADDRESS] [--retry-failed]
-                [--max-points N] [--quiet]
+                [--max-points N] [--quiet | --progress] [--traceback]
 
-``--set`` takes Params fields and the model keys n_elements, n_modes, formulation. ``--points``
-reads a JSON list of {key: value} objects. Rerunning the same command resumes from the journal
+``--preset``, ``--params`` and ``--set`` are those of the model commands (:mod:`deafm.cli_common`):
+``--set`` takes Params fields and the model keys n_elements, n_modes, formulation, spelled as in
+``deafm rom|fe`` and in ``--grid``. ``--points`` reads a JSON list of {key: value} objects. The
+points done and the ETA are shown on a terminal or with ``--progress``; the closing summary unless
+``--quiet``. Rerunning the same command resumes from the journal
 ``FILE.nc.points/``. Everything is checked before the first point (:mod:`.engine`); SIGTERM
 ends the sweep with exit 143 after its workers (the points done stay in the journal).
 """
@@ -22,10 +25,9 @@ __all__ = ["register", "main"]
 
 
 def register(subparsers) -> None:
-    from .. import presets
-    from ..cli_common import add_run_args
+    from ..cli_common import add_input_args
     from .executors import MAX_JOBS_PER_CPU
-    from .grid import MAX_POINTS
+    from .grid import MAX_POINTS, MODEL_KEYS
     from .tasks import TASKS, UNAVAILABLE
 
     p = subparsers.add_parser(
@@ -36,9 +38,7 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("task", metavar="TASK", help="one of: " + ", ".join(TASKS))
     p.add_argument("--model", required=True, help="model name (entry points deafm.models: rom, fe)")
-    p.add_argument("--preset", default="paper", choices=sorted(presets.PRESETS), help="base parameters")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="fixed Params field or model key (n_elements, n_modes, formulation)")
+    add_input_args(p, model_keys=dict.fromkeys(MODEL_KEYS))  # --preset, --params, --set; --quiet, --progress, --traceback
     p.add_argument("--grid", action="append", default=[], metavar="KEY=LO:HI:N|KEY=V1,V2",
                    help="a swept axis (repeatable; the Dataset has one dimension per axis)")
     p.add_argument("--points", metavar="FILE.json", help="a JSON list of points {key: value} instead of --grid")
@@ -53,25 +53,7 @@ def register(subparsers) -> None:
     p.add_argument("--max-points", type=int, default=MAX_POINTS, metavar="N",
                    help=f"refuse a grid of more than N points (default {MAX_POINTS})")
     p.add_argument("--retry-failed", action="store_true", help="recompute points that failed before")
-    add_run_args(p, suppress=True)  # --quiet, --progress, --traceback: here or before the subcommand
     p.set_defaults(func=main)
-
-
-def _split_set(items):
-    from ..cli_common import parse_set
-    from .grid import MODEL_KEYS, axis_values
-
-    model_kw, rest = {}, []
-    for item in items:
-        key = item.split("=", 1)[0].strip()
-        if key in MODEL_KEYS:
-            if "=" not in item:
-                raise ValueError(f"--set expects KEY=VALUE, got {item!r}")
-            model_kw[key] = axis_values(key, [item.split("=", 1)[1].strip()] if key == "formulation"
-                                        else item.split("=", 1)[1], "--set").tolist()[0]
-        else:
-            rest.append(item)
-    return model_kw, parse_set(rest)
 
 
 def _options(items):
@@ -104,12 +86,19 @@ def _sigterm_handler():
 
 
 def main(args) -> int:
-    from .. import presets
+    from ..cli_common import model_options, params_from_args, parse_set, progress_wanted
     from .engine import run_sweep
     from .executors import make_executor
+    from .grid import axis_values
 
-    model_kw, pset = _split_set(args.set)
-    base = presets.get(args.preset, **pset)
+    model_kw = {}
+    for k, v in model_options(args).items():  # typed and checked as a grid axis is (integers >= 1, a formulation)
+        values = axis_values(k, [v] if k == "formulation" else v, "--set").tolist()
+        if len(values) != 1:
+            raise ValueError(f"--set {k}={v}: a fixed key takes one value, got {len(values)}; sweep it with --grid")
+        model_kw[k] = values[0]
+    pset = parse_set(args.set, args.model_key_defaults)
+    base = params_from_args(args)
     if args.points and args.grid:
         raise ValueError("give either --grid axes or --points FILE, not both")
     if args.points:
@@ -131,13 +120,14 @@ def main(args) -> int:
 
     check_executor_args(args.jobs, args.dask, args.scheduler)
     previous = _sigterm_handler()
+    quiet = getattr(args, "quiet", False)
     try:
         # the executor (a Dask cluster, a process pool) is made once every check has passed
         _, stats = run_sweep(args.task, grid, base=base, model=args.model,
                              executor=_ExecutorFactory(lambda: make_executor(args.jobs, args.dask, args.scheduler)),
                              options=_options(args.option), model_options=model_kw, out=args.out,
                              retry_failed=args.retry_failed,
-                             progress=None if getattr(args, "quiet", False) else sys.stderr,
+                             progress=sys.stderr if progress_wanted(args) else None,
                              max_points=args.max_points, set_keys=tuple(pset))
     except Terminated:
         print("deafm: terminated (SIGTERM); the points done are in the journal, rerun to resume", file=sys.stderr)
@@ -145,4 +135,8 @@ def main(args) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+    if not quiet and not progress_wanted(args):  # the engine printed it with the progress otherwise
+        wrote = f"; wrote {stats.out}" if stats.out is not None else ""
+        print(f"deafm sweep: {stats.n_points} points: {stats.computed} computed, {stats.reused} reused from an "
+              f"earlier run, {stats.failed} failed{wrote}", file=sys.stderr)
     return 0 if stats.failed == 0 else 1
