@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from . import presets
+from . import validate
 from .io import atomic_write_text, dump_json, file_kind, output_kind, to_jsonable
 from .params import Params
 
@@ -526,8 +527,7 @@ def output_points(t_end: float, omega_max: float, n_points=None, t_name: str = "
                              f"({signals.SAMPLES_PER_PERIOD} per period), more than {MAX_AUTO_POINTS} chosen "
                              f"automatically; give --n-points explicitly or a shorter {t_name}")
         return n
-    if n_points < 2:
-        raise ValueError(f"--n-points must be an integer >= 2, got {n_points}")
+    validate.integer_at_least("--n-points", n_points, 2)
     if n_points > MAX_OUTPUT_POINTS:  # before the grid below is allocated
         raise ValueError(f"--n-points {n_points}: more than {MAX_OUTPUT_POINTS} output points (each a row of "
                          "every output array); give fewer")

@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from . import validate
 from .params import Params
 from .shapes import Modes, gauss_legendre
 
@@ -75,12 +76,10 @@ POLYSTYRENE_E, POLYSTYRENE_NU = 3.0e9, 0.33
 def reduced_modulus(E_t: float, nu_t: float, E_s: float, nu_s: float) -> float:
     """Reduced tip-sample modulus E* = [(1 - nu_t^2) / E_t + (1 - nu_s^2) / E_s]^-1 (Pa) of the
     Hertz/DMT contact (docs/reference.md#tip-sample-laws)."""
-    for name, v, lo in (("E_t", E_t, 0.0), ("E_s", E_s, 0.0)):
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > lo):
-            raise ValueError(f"{name} must be a finite modulus > 0 (Pa), got {v!r}")
+    for name, v in (("E_t", E_t), ("E_s", E_s)):
+        validate.positive(name, v, "a finite modulus > 0 (Pa)")
     for name, v in (("nu_t", nu_t), ("nu_s", nu_s)):
-        if not (isinstance(v, (int, float)) and -1.0 < v < 0.5):
-            raise ValueError(f"{name} must be a Poisson ratio in (-1, 0.5), got {v!r}")
+        validate.number(name, v, "a Poisson ratio in (-1, 0.5)", lo=-1.0, hi=0.5, lo_open=True, hi_open=True)
     return 1.0 / ((1.0 - nu_t**2) / E_t + (1.0 - nu_s**2) / E_s)
 
 

@@ -18,6 +18,8 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline, CubicSpline
 from scipy.optimize import minimize_scalar
 
+from . import validate
+
 __all__ = [
     "phase_portrait", "poincare_stroboscopic", "poincare_crossing", "spectrum", "dominant_frequency",
     "spectral_peaks", "fit_sinusoids", "zero_crossing_frequency", "closed_curve_residual", "integer_combination",
@@ -85,10 +87,8 @@ SAMPLES_PER_PERIOD = 20
 def samples_for(t_span: float, omega_max: float, per_period: int = SAMPLES_PER_PERIOD) -> int:
     """Number of uniform samples over ``t_span`` giving ``per_period`` samples per period of
     ``omega_max`` (plus one for the end point)."""
-    if not (np.isfinite(t_span) and t_span > 0):
-        raise ValueError(f"t_span must be a finite time > 0, got {t_span!r}")
-    if not (np.isfinite(omega_max) and omega_max > 0):
-        raise ValueError(f"omega_max must be a finite circular frequency > 0, got {omega_max!r}")
+    validate.positive("t_span", t_span, "a finite time > 0")
+    validate.positive("omega_max", omega_max, "a finite circular frequency > 0")
     return int(np.ceil(per_period * omega_max * t_span / (2 * np.pi))) + 1
 
 
@@ -100,8 +100,7 @@ def check_sampling(t, omega_max: float, t_min=None) -> float:
         t = t[t >= t_min]
     if t.size < 2:
         raise ValueError("check_sampling: fewer than 2 samples")
-    if not (np.isfinite(omega_max) and omega_max > 0):
-        raise ValueError(f"omega_max must be a finite circular frequency > 0, got {omega_max!r}")
+    validate.positive("omega_max", omega_max, "a finite circular frequency > 0")
     dt = (t[-1] - t[0]) / (t.size - 1)
     nyquist = float(np.pi / dt)
     if not nyquist > omega_max:
@@ -145,10 +144,8 @@ def poincare_stroboscopic(t, y, ydot, period, t_min=None, phase: float = 0.0):
     Returns ``(t_k, y_k, ydot_k)``.
     """
     t, y, yd = _series(t, y, ydot)
-    if not (np.isfinite(period) and period > 0):
-        raise ValueError(f"period must be positive and finite, got {period!r}")
-    if not np.isfinite(phase):
-        raise ValueError(f"phase must be finite, got {phase!r}")
+    validate.positive("period", period, "positive and finite")
+    validate.finite("phase", phase, "finite")
     start = t[0] if t_min is None else max(t[0], float(t_min))
     k0 = np.ceil((start - phase) / period - 1e-12)
     k1 = np.floor((t[-1] - phase) / period + 1e-12)
@@ -172,8 +169,7 @@ def poincare_crossing(t, y, ydot, level: float = 0.0, direction: int = +1):
     t, y, yd = _series(t, y, ydot)
     if direction not in (-1, 1):
         raise ValueError(f"direction must be +1 or -1, got {direction!r}")
-    if not np.isfinite(level):
-        raise ValueError(f"level must be finite, got {level!r}")
+    validate.finite("level", level, "finite")
     z = y - level
     s = np.sign(z)
     # sign changes between samples (a sample exactly on the level counts with the next interval)
@@ -259,8 +255,7 @@ def spectral_peaks(t, y, n: int = 5, t_min=None, min_rel_amplitude: float = 1e-4
     """
     if int(n) != n or n < 1:
         raise ValueError(f"n must be a positive integer, got {n!r}")
-    if not (np.isfinite(min_rel_amplitude) and 0 <= min_rel_amplitude < 1):
-        raise ValueError(f"min_rel_amplitude must be in [0, 1), got {min_rel_amplitude!r}")
+    validate.number("min_rel_amplitude", min_rel_amplitude, "in [0, 1)", lo=0.0, hi=1.0, hi_open=True)
     t, y = _series(t, y)
     t, y = _cut(t_min, t, y)
     tu, yu, dt = uniform_samples(t, y)
@@ -408,8 +403,7 @@ def integer_combination(omega, omega1, omega2, max_order: int = 6):
     broken towards the smallest |m1| + |m2|.
     """
     for name, val in (("omega", omega), ("omega1", omega1), ("omega2", omega2)):
-        if not np.isfinite(val):
-            raise ValueError(f"{name} must be finite, got {val!r}")
+        validate.finite(name, val, "finite")
     if isinstance(max_order, bool) or int(max_order) != max_order or max_order < 1:
         raise ValueError(f"max_order must be a positive integer, got {max_order!r}")
     m = np.arange(-int(max_order), int(max_order) + 1)

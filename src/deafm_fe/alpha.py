@@ -44,6 +44,7 @@ from scipy.linalg import blas, lapack
 
 from deafm.threads import single_threaded_call
 from deafm.errors import SolverError
+from deafm import validate
 
 from . import compiled
 from .banded import KL, KU, BandMatVec
@@ -90,10 +91,8 @@ class GeneralizedAlpha:
     docstring). ``step(t, u, v, a, dt)`` returns (u, v, a, newton_iterations)."""
 
     def __init__(self, system, rho_inf: float = 1.0, newton_tol: float = 1e-10, max_newton: int = 25):
-        if not (0.0 <= rho_inf <= 1.0):
-            raise ValueError(f"rho_inf must be in [0, 1], got {rho_inf!r}")
-        if not newton_tol > 0:
-            raise ValueError(f"newton_tol must be > 0, got {newton_tol!r}")
+        validate.number("rho_inf", rho_inf, "in [0, 1]", lo=0.0, hi=1.0)
+        validate.positive("newton_tol", newton_tol, "> 0")
         if int(max_newton) != max_newton or max_newton < 0:
             raise ValueError(f"max_newton must be an integer >= 0, got {max_newton!r}")
         self.s = s = system

@@ -18,6 +18,8 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
+from deafm import validate
+
 __all__ = ["eigen", "omega_from_lambda", "DENSE_LIMIT"]
 
 DENSE_LIMIT = 800
@@ -47,8 +49,7 @@ def eigen(system, u_eq: np.ndarray, k: int | None = None, t: float = 0.0, vector
     n = system.n
     if k is None:
         k = n  # internal use: the whole spectrum
-    if isinstance(k, (bool, np.bool_)) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
-        raise ValueError(f"k must be an integer in [1, {n}] (number of DOFs), got {k!r}")
+    validate.integer_at_least("k", k, 1, f"an integer in [1, {n}] (number of DOFs)", most=n)
     k = int(k)
     symmetric = system.formulation == "variational"
     if n <= DENSE_LIMIT or k > n // 2:

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from deafm import validate
+
 from .modal import eigen, omega_from_lambda
 from .static import StaticSolveError, solve_static
 
@@ -78,8 +80,7 @@ def critical_voltage(system, phi_max: float | None = None, n_scan: int = 40, rto
     p = system.params
     if p.eps == 0.0:
         raise ValueError("eps = 0: the voltage has no effect, there is no critical voltage")
-    if not 0 < rtol < 1e-2:
-        raise ValueError(f"rtol must be in (0, 1e-2), got {rtol!r}")
+    validate.number("rtol", rtol, "in (0, 1e-2)", lo=0.0, hi=1e-2, lo_open=True, hi_open=True)
     if isinstance(n_scan, bool) or int(n_scan) != n_scan or n_scan < 2:
         raise ValueError(f"n_scan must be an integer >= 2, got {n_scan!r}")
     phi_max = 4.0 * euler_voltage(p) if phi_max is None else float(phi_max)

@@ -30,6 +30,7 @@ from deafm.api import ROUND_OFF_FACTOR
 from deafm.continuation import ContinuationError, trace_branch
 from deafm.errors import StaticSolveError
 from deafm.threads import single_threaded_call
+from deafm import validate
 
 from .banded import banded_solve
 from .energy import energy_terms
@@ -72,10 +73,9 @@ class _Stall(Exception):
 
 
 def _check(system, u0, tol, max_iter):
-    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)) or not 0 < tol < 1:
-        raise ValueError(f"tol must be a number in (0, 1) (relative force residual), got {tol!r}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
-        raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+    validate.number("tol", tol, "a number in (0, 1) (relative force residual)", lo=0.0, hi=1.0, lo_open=True,
+                    hi_open=True)
+    validate.integer_at_least("max_iter", max_iter, 1)
     n = system.n
     u = np.zeros(n) if u0 is None else np.array(u0, dtype=float, copy=True)
     if u.shape != (n,):

@@ -66,6 +66,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from deafm import validate
 from deafm.budget import StepBudget
 from deafm.model import lift_f
 from deafm.constants import BETA_1, CONTACT_GAP
@@ -318,15 +319,6 @@ def _options(options):
     return dict(OPTIONS, **options)
 
 
-def _number(name, value, allowed, hi=math.inf, lo=0.0):
-    """A float in (lo, hi) (lo included when > 0), or ValueError naming ``name``, its value and ``allowed``."""
-    ok = (not isinstance(value, (bool, np.bool_)) and isinstance(value, (int, float, np.integer, np.floating))
-          and math.isfinite(value) and (value >= lo if lo > 0 else value > lo) and value < hi)
-    if not ok:
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
-    return float(value)
-
-
 @single_threaded_call  # the whole run with one-thread BLAS: banded kernels lose to threads
 def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **options):
     """Integrate from t = 0 to ``t_end`` (nondimensional); returns a Trajectory (module docstring).
@@ -353,37 +345,28 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
     rho_inf, rtol, atol, energy, snapshots = o["rho_inf"], o["rtol"], o["atol"], o["energy"], o["snapshots"]
     store_states, newton_tol, max_newton, max_step = (o["store_states"], o["newton_tol"], o["max_newton"],
                                                       o["max_step"])
-    t_end = _number("t_end", t_end, "a finite number > 0")
-    max_steps = o["max_steps"]
-    if isinstance(max_steps, (bool, np.bool_)) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
-        raise ValueError(f"max_steps must be an integer >= 1 (the budget of time steps), got {max_steps!r}")
-    max_steps = int(max_steps)
+    t_end = validate.positive("t_end", t_end)
+    max_steps = validate.integer_at_least("max_steps", o["max_steps"], 1, "an integer >= 1 (the budget of time steps)")
     if dt is not None:
-        dt = _number("dt", dt, "a finite number > 0 or None (T1/100)")
+        dt = validate.positive("dt", dt, "a finite number > 0 or None (T1/100)")
         if scheme == "generalized-alpha":  # the step count is known: refused before anything runs
             _check_step_count(t_end, dt, max_steps)
     singular = fe.system.singular
     if not singular and contact_gap != CONTACT_GAP:
         raise ValueError(f"contact_gap = {contact_gap!r} has no meaning with force_law='dmt' (runs go through "
                          f"contact, no contact event): leave it at the default {CONTACT_GAP!r} m")
-    contact_gap = _number("contact_gap", contact_gap, "a finite number > 0 (metres)")
-    if snapshots is not None and (isinstance(snapshots, bool) or not isinstance(snapshots, (int, np.integer))
-                                  or snapshots < 1):
-        raise ValueError(f"snapshots must be a positive integer or None, got {snapshots!r}")
-    rtol = _number("rtol", rtol, "a number in [100 eps, 1)", hi=1.0, lo=100 * np.finfo(float).eps)
-    atol = _number("atol", atol, "a finite number > 0")
-    newton_tol = _number("newton_tol", newton_tol, "a number in (0, 1) (relative)", hi=1.0)
-    if not (isinstance(max_step, (int, float, np.integer, np.floating)) and not isinstance(max_step, bool)
-            and max_step > 0):
-        raise ValueError(f"max_step must be a number > 0 (inf: unbounded), got {max_step!r}")
-    if isinstance(max_newton, bool) or not isinstance(max_newton, (int, np.integer)) or max_newton < 1:
-        raise ValueError(f"max_newton must be an integer >= 1 (Newton iterations per step), got {max_newton!r}")
-    if isinstance(rho_inf, bool) or not isinstance(rho_inf, (int, float, np.integer, np.floating)) \
-            or not 0.0 <= rho_inf <= 1.0:
-        raise ValueError(f"rho_inf must be a number in [0, 1], got {rho_inf!r}")
-    for name, flag in (("energy", energy), ("store_states", store_states)):
-        if not isinstance(flag, (bool, np.bool_)):
-            raise ValueError(f"{name} must be True or False, got {flag!r}")
+    contact_gap = validate.positive("contact_gap", contact_gap, "a finite number > 0 (metres)")
+    if snapshots is not None:
+        validate.integer_at_least("snapshots", snapshots, 1, "a positive integer or None")
+    rtol = validate.number("rtol", rtol, "a number in [100 eps, 1)", lo=100 * np.finfo(float).eps, hi=1.0, hi_open=True)
+    atol = validate.positive("atol", atol)
+    newton_tol = validate.number("newton_tol", newton_tol, "a number in (0, 1) (relative)", lo=0.0, hi=1.0,
+                                 lo_open=True, hi_open=True)
+    validate.number("max_step", max_step, "a number > 0 (inf: unbounded)", lo=0.0, lo_open=True, finite=False)
+    validate.integer_at_least("max_newton", max_newton, 1, "an integer >= 1 (Newton iterations per step)")
+    validate.number("rho_inf", rho_inf, "a number in [0, 1]", lo=0.0, hi=1.0)
+    validate.flag("energy", energy)
+    validate.flag("store_states", store_states)
     if not isinstance(scheme, str):
         raise ValueError(f"scheme must be 'generalized-alpha' or one of {sorted(_MOL_METHODS)}, got {scheme!r}")
     s = fe.system
@@ -405,9 +388,7 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
                          "deflections)")
     if scheme not in _MOL_METHODS and scheme != "generalized-alpha":
         raise ValueError(f"scheme must be 'generalized-alpha' or one of {sorted(_MOL_METHODS)}, got {scheme!r}")
-    progress = o["progress"]
-    if progress is not None and not callable(progress):
-        raise ValueError(f"progress must be None or a callable progress(fraction), got {progress!r}")
+    progress = validate.callable_or_none("progress", o["progress"], "None or a callable progress(fraction)")
     rec = _Recorder(fe, energy, snapshots, store_states)
     rec.s = s  # the system of this run (with the Z ramp, if any)
     if scheme == "generalized-alpha":

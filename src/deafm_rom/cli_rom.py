@@ -35,6 +35,7 @@ import sys
 import numpy as np
 
 from deafm import signals
+from deafm import validate
 from deafm.cli_common import (add_params_args, dominant_frequency_report, emit, fmt, highest_frequency, int_at_least,
                               model_options, output_points, params_from_args)
 from deafm.progress import run_progress
@@ -214,8 +215,7 @@ def _static(args) -> int:
     p = rom.params
     z_max = args.z_max if args.z_max is not None else p.Z
     for name, z in (("--z-min", args.z_min), ("--z-max", z_max)):
-        if not (np.isfinite(z) and z > 0):
-            raise ValueError(f"{name} must be a finite separation > 0 in metres, got {fmt(z)}")
+        validate.positive(name, z, "a finite separation > 0 in metres")
     if not args.z_min < z_max:
         raise ValueError(f"--z-min must be below --z-max (or the preset's Z), got {fmt(args.z_min)} >= {fmt(z_max)}")
     try:
@@ -260,11 +260,9 @@ def _static(args) -> int:
 def _backbone(args) -> int:
     rom = _rom(args)
     c = rom.coefficients
-    if not (np.isfinite(args.a_max) and args.a_max > 0):
-        raise ValueError(f"--a-max must be a finite amplitude > 0, got {fmt(args.a_max)}")
+    validate.positive("--a-max", args.a_max, "a finite amplitude > 0")
     rom._check_amplitude("--a-max", args.a_max)  # inside the range of Eq. 39, named as the option
-    if args.n < 2:
-        raise ValueError(f"--n must be >= 2 (points on the backbone), got {args.n}")
+    validate.integer_at_least("--n", args.n, 2, ">= 2 (points on the backbone)")
     a = np.linspace(0.0, args.a_max, args.n)
     om = rom.backbone(a)
     payload = _header(rom)

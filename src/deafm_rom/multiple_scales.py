@@ -32,20 +32,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from deafm import validate
+
 __all__ = ["kappa", "free_vibration", "backbone", "slow_flow", "slow_flow_jacobian",
            "FrequencyResponse", "frequency_response", "jump_points"]
 
 
 def _check_omega0(omega0):
-    if not (isinstance(omega0, (int, float, np.floating)) and math.isfinite(omega0) and omega0 > 0):
-        raise ValueError(f"omega0 must be a finite number > 0 (a stable linearisation), got {omega0!r}")
+    validate.positive("omega0", omega0, "a finite number > 0 (a stable linearisation)")
 
 
 def kappa(omega0, alpha_q, alpha_c, printed=False):
     """Backbone coefficient kappa of Eq. 39/46; ``printed`` uses alpha_q for alpha_c (Eq. 46 as printed)."""
     _check_omega0(omega0)
-    _check_real("alpha_q", alpha_q)
-    _check_real("alpha_c", alpha_c)
+    validate.finite("alpha_q", alpha_q)
+    validate.finite("alpha_c", alpha_c)
     ac = alpha_q if printed else alpha_c
     return (9.0 * ac * omega0**2 - 10.0 * alpha_q**2) / (24.0 * omega0**3)
 
@@ -53,9 +54,9 @@ def kappa(omega0, alpha_q, alpha_c, printed=False):
 def free_vibration(t, a0, beta0, omega0, alpha_q, alpha_c):
     """Eq. 38 with the frequency of Eq. 39 (nondimensional time t)."""
     _check_omega0(omega0)
-    _check_real("a0", a0)
-    _check_real("beta0", beta0)
-    t = _finite_array("t", t)
+    validate.finite("a0", a0)
+    validate.finite("beta0", beta0)
+    t = validate.finite_array("t", t)
     om = backbone(a0, omega0, alpha_q, alpha_c)
     th = om * t + beta0
     return a0 * np.cos(th) + a0**2 * alpha_q / (6.0 * omega0**2) * (np.cos(2.0 * th) - 3.0)
@@ -63,7 +64,7 @@ def free_vibration(t, a0, beta0, omega0, alpha_q, alpha_c):
 
 def backbone(a, omega0, alpha_q, alpha_c):
     """Eq. 39: omega = omega0 [1 + (9 omega0^2 alpha_c - 10 alpha_q^2)/(24 omega0^4) a^2]."""
-    return omega0 + kappa(omega0, alpha_q, alpha_c) * _finite_array("a", a) ** 2
+    return omega0 + kappa(omega0, alpha_q, alpha_c) * validate.finite_array("a", a) ** 2
 
 
 def slow_flow(a, gamma, sigma, kap, mu, G):
@@ -97,19 +98,8 @@ class FrequencyResponse:
     info: dict = field(default_factory=dict)
 
 
-def _check_real(name, v):
-    if isinstance(v, bool) or not (isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v)):
-        raise ValueError(f"{name} must be a finite real number, got {v!r}")
-
-
-def _finite_array(name, v):
-    try:
-        arr = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a finite real number or array, got {v!r}") from None
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {v!r}")
-    return arr
+#: the names rom.py imports (until it calls deafm.validate itself)
+_check_real, _finite_array = validate.finite, validate.finite_array  # the names rom.py imports
 
 
 def jump_points(kap, mu, G):
@@ -149,14 +139,11 @@ def frequency_response(omega0, alpha_q, alpha_c, C, F1, a=None, n=400, printed=F
     printed. ``info['a_max']`` is None when C = 0 (the undamped curve has no peak).
     """
     _check_omega0(omega0)
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
-        raise ValueError(f"n must be an integer >= 2 (points on the curve), got {n!r}")
-    if not isinstance(printed, (bool, np.bool_)):
-        raise ValueError(f"printed must be True or False, got {printed!r}")
-    for name, v in (("alpha_q", alpha_q), ("alpha_c", alpha_c), ("C", C), ("F1", F1)):
-        _check_real(name, v)
-    if C < 0:
-        raise ValueError(f"C must be >= 0, got {C!r}")
+    validate.integer_at_least("n", n, 2, "an integer >= 2 (points on the curve)")
+    validate.flag("printed", printed)
+    for name, v in (("alpha_q", alpha_q), ("alpha_c", alpha_c), ("F1", F1)):
+        validate.finite(name, v)
+    validate.nonneg("C", C, "a finite number >= 0")
     if F1 == 0:
         raise ValueError("F1 must be non-zero (no primary-resonance forcing: phi_ac = 0 or phi_dc = 0?)")
     kap = kappa(omega0, alpha_q, alpha_c, printed)
@@ -170,7 +157,7 @@ def frequency_response(omega0, alpha_q, alpha_c, C, F1, a=None, n=400, printed=F
         else:
             top = 4.0 * (jumps[-1][1] if jumps else G / max(abs(omega0), 1.0))
             a = np.linspace(top / n, top, int(n))
-    a = _finite_array("a", a)
+    a = validate.finite_array("a", a)
     if a.ndim != 1 or a.size == 0 or np.any(a <= 0):
         raise ValueError(f"a must be a non-empty 1-d array of finite amplitudes > 0, got {a!r}")
     if np.any(a > a_max * (1 + 1e-12)):

@@ -37,6 +37,8 @@ import os
 import time
 from contextlib import contextmanager
 
+from .. import validate
+
 __all__ = ["SerialExecutor", "ProcessExecutor", "DaskExecutor", "make_executor", "check_executor_args",
            "THREAD_VARS", "MAX_JOBS_PER_CPU"]
 
@@ -212,8 +214,7 @@ class ProcessExecutor(_Base):
     name = "processes"
 
     def __init__(self, jobs: int, preload=(MODELS,), pin_blas: bool = True):
-        if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-            raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+        validate.integer_at_least("jobs", jobs, 1)
         if isinstance(preload, str) or not all(isinstance(p, str) for p in preload):
             raise ValueError(f"preload must be a sequence of module names, got {preload!r}")
         self.n_workers = jobs
@@ -352,8 +353,7 @@ class DaskExecutor(_Base):
                                  "`dask scheduler` (tcp://host:8786)") from None
         else:
             n = n_workers or os.cpu_count() or 1
-            if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-                raise ValueError(f"n_workers must be an integer >= 1, got {n_workers!r}")
+            validate.integer_at_least("n_workers", n, 1)
             self._cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                                      dashboard_address=None, env={k: "1" for k in THREAD_VARS})
             self.client = distributed.Client(self._cluster, set_as_default=False)
@@ -420,8 +420,8 @@ def check_executor_args(jobs: int | None = None, dask: str | None = None, schedu
     the option."""
     if scheduler is not None and dask is not None:
         raise ValueError("give either --scheduler ADDRESS or --dask local, not both")
-    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
-        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    if jobs is not None:
+        validate.integer_at_least("jobs", jobs, 1)
     if jobs is not None and jobs > max_jobs():
         raise ValueError(f"--jobs {jobs}: at most {max_jobs()} local workers ({MAX_JOBS_PER_CPU} per CPU, "
                          f"{os.cpu_count() or 1} CPUs); each is a process with numpy, scipy and the models loaded, "

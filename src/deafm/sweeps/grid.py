@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import Params
+from .. import validate
 
 __all__ = ["MODEL_KEYS", "MAX_POINTS", "Grid", "parse_axis", "parse_value", "make_grid", "check_key"]
 
@@ -29,9 +30,7 @@ MAX_POINTS = 100_000
 
 
 def check_max_points(max_points) -> int:
-    if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) or max_points < 1:
-        raise ValueError(f"max_points (--max-points) must be an integer >= 1, got {max_points!r}")
-    return int(max_points)
+    return validate.integer_at_least("max_points (--max-points)", max_points, 1)
 
 
 def _too_many(n, what, max_points):
