@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import signals
+from . import signals, validate
 from .io import atomic_write_bytes
 
 __all__ = ["new_figure", "render", "save_figure", "response_figure", "plot_time_history", "plot_phase", "plot_poincare", "plot_fft",
@@ -29,6 +29,7 @@ _QUANTITIES = {  # Trajectory attribute, axis label, factor
     "tip": ("tip", "tip deflection w(L) (nm)", NM),
     "gap": ("gap", "gap Z - w(L) (nm)", NM),
 }
+_ONE_OF_QUANTITIES = f"one of {sorted(_QUANTITIES)}"
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, figsize=(6.0, 4.0), **subplot_kw):
@@ -83,9 +84,7 @@ def plot_time_history(ax, traj, y=None, *, quantity: str = "W", seconds: bool = 
     """y(t) (Fig. 2-4, 9-11 a). ``traj``: a Trajectory -- then ``quantity`` picks 'W', 'Wdot', 'tip'
     (nm) or 'gap' (nm) and ``seconds`` the time axis in s -- or the time array t with ``y``."""
     if _is_traj(traj):
-        if quantity not in _QUANTITIES:
-            raise ValueError(f"quantity must be one of {sorted(_QUANTITIES)}, got {quantity!r}")
-        attr, lab, fac = _QUANTITIES[quantity]
+        attr, lab, fac = _QUANTITIES[validate.one_of("quantity", quantity, _QUANTITIES, _ONE_OF_QUANTITIES)]
         t = traj.t_seconds if seconds else traj.t
         yv = np.asarray(getattr(traj, attr)) * fac
         ylabel = ylabel or lab
@@ -142,9 +141,7 @@ def plot_fft(ax, traj, y=None, *, t_min=None, quantity: str = "W", log: bool = T
     """Amplitude spectrum (Fig. 9-11 d) via :func:`deafm.signals.spectrum` (Hann window,
     amplitudes normalised to a sinusoid's), against circular frequency in nondimensional units."""
     if _is_traj(traj):
-        if quantity not in _QUANTITIES:
-            raise ValueError(f"quantity must be one of {sorted(_QUANTITIES)}, got {quantity!r}")
-        attr, lab, fac = _QUANTITIES[quantity]
+        attr, lab, fac = _QUANTITIES[validate.one_of("quantity", quantity, _QUANTITIES, _ONE_OF_QUANTITIES)]
         t, yv = traj.t, np.asarray(getattr(traj, attr)) * fac
         ylabel = ylabel or f"amplitude of {lab}"
     else:

@@ -2,8 +2,8 @@
 :class:`ValueError` with the house message ``{name} must be {allowed}, got {value!r}`` -- the
 parameter's name, its value and what is allowed.
 
-A number is a Python or numpy int or float (or a 0-d numpy array of one), never a bool. ``allowed`` words what is accepted when
-the default wording says too little (``"a finite number > 0 (metres)"``).
+A number is a Python or numpy int or float (or a 0-d numpy array of one), never a bool.
+``allowed`` words what is accepted when the default wording says too little (``"a finite number > 0 (metres)"``).
 """
 
 from __future__ import annotations

@@ -39,6 +39,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from deafm import validate
 from deafm.model import lift_f
 from deafm.params import Params
 from deafm.shapes import Modes, g, gauss_legendre
@@ -242,16 +243,9 @@ def build_coefficients(params: Params, n_modes: int = 1, formulation: str = "pap
 
     Arguments are validated by :class:`deafm_rom.rom.ROM`; this function also checks them.
     """
-    if formulation not in FORMULATIONS:
-        raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
-    if isinstance(n_modes, bool) or int(n_modes) != n_modes or n_modes < 1:
-        raise ValueError(f"n_modes must be an integer >= 1, got {n_modes!r}")
-    n_modes = int(n_modes)
-    if n_quad is None:
-        n_quad = default_n_quad(n_modes)
-    if isinstance(n_quad, bool) or int(n_quad) != n_quad or n_quad < 16:
-        raise ValueError(f"n_quad must be an integer >= 16, got {n_quad!r}")
-    n_quad = int(n_quad)
+    validate.one_of("formulation", formulation, FORMULATIONS)
+    n_modes = validate.integer_at_least("n_modes", n_modes, 1)
+    n_quad = validate.integer_at_least("n_quad", default_n_quad(n_modes) if n_quad is None else n_quad, 16)
 
     nd = params.nondim
     modes = modes if modes is not None else cached_modes(n_modes)

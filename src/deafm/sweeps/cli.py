@@ -38,7 +38,7 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("task", metavar="TASK", help="one of: " + ", ".join(TASKS))
     p.add_argument("--model", required=True, help="model name (entry points deafm.models: rom, fe)")
-    add_input_args(p, model_keys=dict.fromkeys(MODEL_KEYS))  # --preset, --params, --set; --quiet, --progress, --traceback
+    add_input_args(p, model_keys=dict.fromkeys(MODEL_KEYS))  # --preset --params --set, the run options
     p.add_argument("--grid", action="append", default=[], metavar="KEY=LO:HI:N|KEY=V1,V2",
                    help="a swept axis (repeatable; the Dataset has one dimension per axis)")
     p.add_argument("--points", metavar="FILE.json", help="a JSON list of points {key: value} instead of --grid")
