@@ -34,6 +34,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from deafm import validate
+
 from .banded import BandLayout
 
 __all__ = ["Operators", "make_nodes", "hermite_reference"]
@@ -45,9 +47,7 @@ def make_nodes(n_elements=32, mesh=None) -> np.ndarray:
     A given mesh must start at 0, end at 1 and be strictly increasing (graded meshes allowed).
     """
     if mesh is None:
-        if isinstance(n_elements, bool) or int(n_elements) != n_elements or n_elements < 1:
-            raise ValueError(f"n_elements must be an integer >= 1, got {n_elements!r}")
-        return np.linspace(0.0, 1.0, int(n_elements) + 1)
+        return np.linspace(0.0, 1.0, validate.integer_at_least("n_elements", n_elements, 1) + 1)
     x = np.asarray(mesh, dtype=float).ravel()
     if x.size < 2 or not np.all(np.isfinite(x)):
         raise ValueError(f"mesh must hold >= 2 finite node coordinates, got {mesh!r}")

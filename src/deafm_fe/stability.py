@@ -81,11 +81,8 @@ def critical_voltage(system, phi_max: float | None = None, n_scan: int = 40, rto
     if p.eps == 0.0:
         raise ValueError("eps = 0: the voltage has no effect, there is no critical voltage")
     validate.number("rtol", rtol, "in (0, 1e-2)", lo=0.0, hi=1e-2, lo_open=True, hi_open=True)
-    if isinstance(n_scan, bool) or int(n_scan) != n_scan or n_scan < 2:
-        raise ValueError(f"n_scan must be an integer >= 2, got {n_scan!r}")
-    phi_max = 4.0 * euler_voltage(p) if phi_max is None else float(phi_max)
-    if not phi_max > 0:
-        raise ValueError(f"phi_max must be > 0, got {phi_max!r}")
+    validate.integer_at_least("n_scan", n_scan, 2)
+    phi_max = 4.0 * euler_voltage(p) if phi_max is None else validate.positive("phi_max", phi_max, "> 0 (finite)")
     n_eval = 0
 
     def state(phi, u_start):
