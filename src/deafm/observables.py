@@ -42,6 +42,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from deafm import validate
 from deafm.errors import check_finite
 
 __all__ = ["Observables", "observables_from_samples", "orbit_observables", "trajectory_observables",
@@ -142,8 +143,7 @@ def _check_window(t, Omega):
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 8:
         raise ValueError(f"t must be a 1-d array of >= 8 uniform samples, got shape {t.shape}")
-    if not (np.isfinite(Omega) and Omega > 0):
-        raise ValueError(f"Omega must be a finite drive frequency > 0, got {Omega!r}")
+    validate.positive("Omega", Omega, "a finite drive frequency > 0")
     dt = np.diff(t)
     h = (t[-1] - t[0]) / (t.size - 1)
     if not h > 0 or np.max(np.abs(dt - h)) > 1e-9 * h:
@@ -255,11 +255,8 @@ def trajectory_observables(traj, periods=1, samples_per_period=256) -> Observabl
     E_damp is None (a Trajectory carries no damping matrix)."""
     from scipy.interpolate import CubicSpline
 
-    if isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 1:
-        raise ValueError(f"periods must be an integer >= 1, got {periods!r}")
-    if isinstance(samples_per_period, bool) or not isinstance(samples_per_period, (int, np.integer)) \
-            or samples_per_period < 16:
-        raise ValueError(f"samples_per_period must be an integer >= 16, got {samples_per_period!r}")
+    validate.integer_at_least("periods", periods, 1)
+    validate.integer_at_least("samples_per_period", samples_per_period, 16)
     p = traj.params
     Om = float(p.nondim.Omega)
     if not Om > 0:
