@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from deafm import validate
+
 from .modal import eigen, omega_from_lambda
 from .static import StaticSolveError, solve_static
 
@@ -78,13 +80,9 @@ def critical_voltage(system, phi_max: float | None = None, n_scan: int = 40, rto
     p = system.params
     if p.eps == 0.0:
         raise ValueError("eps = 0: the voltage has no effect, there is no critical voltage")
-    if not 0 < rtol < 1e-2:
-        raise ValueError(f"rtol must be in (0, 1e-2), got {rtol!r}")
-    if isinstance(n_scan, bool) or int(n_scan) != n_scan or n_scan < 2:
-        raise ValueError(f"n_scan must be an integer >= 2, got {n_scan!r}")
-    phi_max = 4.0 * euler_voltage(p) if phi_max is None else float(phi_max)
-    if not phi_max > 0:
-        raise ValueError(f"phi_max must be > 0, got {phi_max!r}")
+    validate.number("rtol", rtol, "in (0, 1e-2)", lo=0.0, hi=1e-2, lo_open=True, hi_open=True)
+    validate.integer_at_least("n_scan", n_scan, 2)
+    phi_max = 4.0 * euler_voltage(p) if phi_max is None else validate.positive("phi_max", phi_max, "> 0 (finite)")
     n_eval = 0
 
     def state(phi, u_start):

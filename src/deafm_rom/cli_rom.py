@@ -1,6 +1,7 @@
 """``deafm rom ...``: the reduced-order model from the command line.
 
-Subcommands (all take --preset, --set KEY=VALUE, --json, --plot FILE, --n-modes, --formulation):
+Subcommands (all take --preset, --params FILE, --set KEY=VALUE, --json, --csv FILE, --plot FILE; the
+model keys are set like the Params fields: ``--set n_modes=2``, ``--set formulation=variational``):
 
 * ``coefficients`` -- Y1..Y11 (Eq. 28) and the groups of Eq. 31-45 (omega0, alpha_q, alpha_c, F1..F3).
 * ``simulate``     -- time integration (Eq. 27/35/42, or the cubic Eq. 37/45); contact event.
@@ -34,8 +35,9 @@ import sys
 import numpy as np
 
 from deafm import signals
+from deafm import validate
 from deafm.cli_common import (add_params_args, dominant_frequency_report, emit, fmt, highest_frequency, int_at_least,
-                              output_points, params_from_args)
+                              model_options, output_points, params_from_args)
 from deafm.progress import run_progress
 from deafm.constants import CONTACT_GAP
 from deafm.shapes import g
@@ -47,7 +49,7 @@ __all__ = ["register"]
 
 
 def _rom(args) -> ROM:
-    return ROM(params_from_args(args), n_modes=args.n_modes, formulation=args.formulation)
+    return ROM(params_from_args(args), **model_options(args))
 
 
 def _header(rom: ROM) -> dict:
@@ -213,8 +215,7 @@ def _static(args) -> int:
     p = rom.params
     z_max = args.z_max if args.z_max is not None else p.Z
     for name, z in (("--z-min", args.z_min), ("--z-max", z_max)):
-        if not (np.isfinite(z) and z > 0):
-            raise ValueError(f"{name} must be a finite separation > 0 in metres, got {fmt(z)}")
+        validate.positive(name, z, "a finite separation > 0 in metres")
     if not args.z_min < z_max:
         raise ValueError(f"--z-min must be below --z-max (or the preset's Z), got {fmt(args.z_min)} >= {fmt(z_max)}")
     try:
@@ -259,11 +260,9 @@ def _static(args) -> int:
 def _backbone(args) -> int:
     rom = _rom(args)
     c = rom.coefficients
-    if not (np.isfinite(args.a_max) and args.a_max > 0):
-        raise ValueError(f"--a-max must be a finite amplitude > 0, got {fmt(args.a_max)}")
+    validate.positive("--a-max", args.a_max, "a finite amplitude > 0")
     rom._check_amplitude("--a-max", args.a_max)  # inside the range of Eq. 39, named as the option
-    if args.n < 2:
-        raise ValueError(f"--n must be >= 2 (points on the backbone), got {args.n}")
+    validate.integer_at_least("--n", args.n, 2, ">= 2 (points on the backbone)")
     a = np.linspace(0.0, args.a_max, args.n)
     om = rom.backbone(a)
     payload = _header(rom)
@@ -297,7 +296,7 @@ def _frc(args) -> int:
         p = p.replace(phi_ac=FRC_DEFAULT_PHI_AC)
         note = (f"the parameters have no AC voltage (phi_ac = 0): using phi_ac = {FRC_DEFAULT_PHI_AC:g} V of "
                 "Fig. 7-8; give --set phi_ac=... to choose")
-    rom = ROM(p, n_modes=args.n_modes, formulation=args.formulation)
+    rom = ROM(p, **model_options(args))
     if args.method == "shooting":
         return _frc_shooting(args, rom)
     if args.method == "hb":  # continued periodic orbits (deafm.periodic)
@@ -401,18 +400,20 @@ def _phi_ac_given(args) -> bool:
     """phi_ac set by --set or by the --params file (then 0 is meant)."""
     from deafm.cli_common import parse_set, read_params_file
 
-    if "phi_ac" in parse_set(args.set):
+    if "phi_ac" in parse_set(args.set, MODEL_KEYS):
         return True
     return args.params is not None and "phi_ac" in read_params_file(args.params)
 
 
 # -- registration -----------------------------------------------------------------------------
 
+#: the model keys (``--set KEY=VALUE``) and their defaults: the modes of Eq. 21, and the Galerkin
+#: projection of Eq. 19-20 as printed ("paper") or of Hamilton's weak form ("variational")
+MODEL_KEYS = {"n_modes": 1, "formulation": "paper"}
+
+
 def _common(p):
-    add_params_args(p)
-    p.add_argument("--n-modes", type=int, default=1, help="number of cantilever modes in Eq. 21 (default 1)")
-    p.add_argument("--formulation", default="paper", choices=("paper", "variational"),
-                   help="Galerkin on Eq. 19-20 as printed, or on Hamilton's weak form")
+    add_params_args(p, model_keys=MODEL_KEYS)
 
 
 def register(subparsers) -> None:

@@ -189,7 +189,7 @@ def _baseline(tmp_path, value, name="b.json", case="sec5-coefficients", raw=Fals
     ("nan", False, "no check with a finite value"),  # our own encoding of NaN: nothing to compare
 ])
 def test_a_baseline_full_of_nan_or_strings_is_refused(tmp_path, value, raw, expect):
-    from verification.baseline import load_baseline
+    from deafm_verify.baseline import load_baseline
 
     with pytest.raises(ValueError, match=expect):
         load_baseline(_baseline(tmp_path, value, raw=raw))
@@ -206,7 +206,7 @@ def test_a_baseline_that_compares_no_check_of_the_run_is_refused_before_it(tmp_p
 
 
 def test_a_nan_drift_is_flagged():
-    from verification.baseline import compare
+    from deafm_verify.baseline import compare
 
     def doc(v):
         return {"cases": [{"id": "c", "status": "ok", "checks": [
@@ -226,7 +226,7 @@ def test_a_nan_drift_is_flagged():
     (["rom", "stability-chart", "--n-steps", "2"], "--n-steps"),
     (["rom", "approach", "--harmonics", "-1"], "--harmonics"),
     (["rom", "frequency-shift", "--harmonics", "0"], "--harmonics"),
-    (["fe", "frc", "--n-elements", "2", "--harmonics", "0"], "--harmonics"),
+    (["fe", "frc", "--set", "n_elements=2", "--harmonics", "0"], "--harmonics"),
 ])
 def test_cli_errors_name_the_option(capsys, argv, option):
     assert main(argv) == 2
@@ -315,7 +315,7 @@ def test_dominant_frequency_helper_rules():
 
 
 def test_fe_dominant_frequency_of_an_overdamped_run_is_undetermined(capsys):
-    rc, js = _simulate_json(capsys, ["fe", "simulate", "--n-elements", "4", "--t-end", "0.3", "--set", "c=2000",
+    rc, js = _simulate_json(capsys, ["fe", "simulate", "--set", "n_elements=4", "--t-end", "0.3", "--set", "c=2000",
                                      "--no-energy"])
     assert js["analysis"]["dominant_omega"] is None and "periods" in js["analysis"]["dominant_reason"]
 
@@ -389,7 +389,7 @@ def test_fe_method_of_lines_stops_at_its_budget():
 
 
 def test_fe_cli_budget_names_the_option(capsys):
-    assert main(["fe", "simulate", "--n-elements", "3", "--dt", "1e-9"]) == 2
+    assert main(["fe", "simulate", "--set", "n_elements=3", "--dt", "1e-9"]) == 2
     msg = _error_line(capsys.readouterr().err)
     assert "--max-steps" in msg and "--dt" in msg, msg
 
@@ -439,7 +439,7 @@ def test_progress_line_ends_as_stopped_on_an_error():
 
 
 def test_a_lock_file_naming_a_live_pid_without_a_lock_is_taken_over(tmp_path):
-    from verification.outdir import OutputFolder
+    from deafm_verify.outdir import OutputFolder
 
     out = tmp_path / "rep"
     (tmp_path / ".rep.lock").write_text("1\n")  # pid 1 is alive, and holds no lock: copied, stale
@@ -449,7 +449,7 @@ def test_a_lock_file_naming_a_live_pid_without_a_lock_is_taken_over(tmp_path):
 
 
 def test_a_held_lock_is_refused_at_once_naming_its_holder(tmp_path):
-    from verification.outdir import OutputFolder
+    from deafm_verify.outdir import OutputFolder
 
     out = tmp_path / "rep"
     lock = tmp_path / ".rep.lock"
