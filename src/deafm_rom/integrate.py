@@ -61,6 +61,7 @@ no step straddles the kink. ``info["kinks"]`` counts the restarts.
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -69,6 +70,8 @@ from scipy.integrate import solve_ivp
 from deafm.budget import StepBudget
 from deafm.constants import CONTACT_GAP
 from deafm.results import Event, Trajectory
+
+from .equations import CubicModel, FullModel
 
 __all__ = ["simulate", "METHODS", "MODELS", "OPTIONS"]
 
@@ -105,169 +108,24 @@ def _state(name, value, n):
     return arr
 
 
-def _voltage_function(rom):
-    """V(t) of Eq. 40 as a scalar function of nondimensional time (constant when steady)."""
-    nd = rom.nd
-    if nd.steady_voltage:
-        V_const = float(nd.voltage(0.0))
-        return lambda t: V_const
-    v_scale = (rom.params.eps / rom.params.mu) / rom.params.d**2
-    phi_dc, phi_ac, Om = rom.params.phi_dc, rom.params.phi_ac, rom.params.Omega
-
-    def voltage(t):  # scalar form of Nondim.voltage
-        phi = phi_dc + phi_ac * math.cos(Om * t)
-        return v_scale * phi * phi
-
-    return voltage
-
-
-def _full_system_1(rom, z_floor, counter, lift=None):
-    """One-mode full model in scalar arithmetic (same equations as :func:`_full_system`)."""
-    c, nd = rom.coefficients, rom.nd
-    y = c.Y
-    p = float(rom.p[0])
-    Y1, Y2, Y3, Y4, Y10, Y11 = y["Y1"], y["Y2"], y["Y3"], y["Y4"], y["Y10"], y["Y11"]
-    Y56, Y78, Y9 = float(c.Y56[0, 0]), float(c.Y78s[0, 0, 0]), float(c.Y9s[0, 0, 0, 0])
-    damp, Z = nd.c, nd.Z
-    lift = (lambda w1, floor=None: rom.lift(w1, floor=floor)) if lift is None else \
-        (lambda w1, floor=None, _l=lift: _l(w1, Z, floor=floor))
-    voltage = _voltage_function(rom)
-
-    def parts(t, yv):
-        W, Wd = float(yv[0]), float(yv[1])
-        w1 = p * W
-        if z_floor is not None and Z - w1 < z_floor:
-            counter[0] += 1
-        f, f1, f2, f3 = lift(w1, floor=z_floor)
-        V = voltage(t)
-        s = p * Wd
-        m = 1.0 + f1 * Y1 * p
-        R = (Y2 * W + (Y3 + V * Y11) * f + Y4 * f**3 + f * f * Y56 * W + f * Y78 * W * W
-             + Y9 * W**3 + V * Y10 * W)
-        a = (Y1 * f2 * s * s + R) / m
-        return W, Wd, f, f1, f2, f3, V, s, m, a
-
-    def fun(t, yv):
-        W, Wd, *_, a = parts(t, yv)
-        return np.array([Wd, -damp * Wd - a])
-
-    def jac(t, yv):
-        W, Wd, f, f1, f2, f3, V, s, m, a = parts(t, yv)
-        dRdW = Y2 + f * f * Y56 + 2.0 * f * Y78 * W + 3.0 * Y9 * W * W + V * Y10
-        dRdf = Y3 + V * Y11 + 3.0 * Y4 * f * f + 2.0 * f * Y56 * W + Y78 * W * W
-        dr_dW = f3 * s * s * Y1 * p + dRdW + dRdf * f1 * p - f2 * p * a * Y1 * p
-        return np.array([[0.0, 1.0], [-dr_dW / m, -damp - 2.0 * f2 * s * Y1 * p / m]])
-
-    return fun, jac
-
-
-class _Drive:
-    """The kinematic drives of the module docstring at nondimensional time t: the holder-frame
-    separation Z_e = Z(t) - y_b(t), v_e = y_b' - Z', a_e = y_b'' and the load s = -y_b''."""
-
-    def __init__(self, rom, Z_ramp_nd=None, t_end=1.0):
-        nd = rom.nd
-        self.Y, self.Om = float(nd.Y), float(nd.Omega)
-        self.moving_base = not nd.steady_base
-        if Z_ramp_nd is None:
-            self.Z0, self.rate = float(nd.Z), 0.0
-        else:
-            self.Z0 = float(Z_ramp_nd[0])
-            self.rate = (float(Z_ramp_nd[1]) - self.Z0) / t_end
-        self.steady = not self.moving_base and self.rate == 0.0
-
-    def Z(self, t):
-        return self.Z0 + self.rate * t
-
-    def base(self, t):
-        return self.Y * np.cos(self.Om * t) if self.moving_base else 0.0 * np.asarray(t, dtype=float)
-
-    def __call__(self, t):
-        """(Z_e, v_e, a_e, s) at scalar t."""
-        if not self.moving_base:
-            return self.Z0 + self.rate * t, -self.rate, 0.0, 0.0
-        cs, sn = math.cos(self.Om * t), math.sin(self.Om * t)
-        yb, ybd, ybdd = self.Y * cs, -self.Y * self.Om * sn, -self.Y * self.Om**2 * cs
-        return self.Z0 + self.rate * t - yb, ybd - self.rate, ybdd, -ybdd
-
-
-def _full_system(rom, z_floor, counter, drive=None, lift=None):
-    """Right-hand side and exact Jacobian of the full model (module docstring), with the base
-    drive, the Z ramp (``drive``, a :class:`_Drive`) and either force law."""
-    c, nd, p, n = rom.coefficients, rom.nd, rom.p, rom.n_modes
-    Y1, damp = c.Y1, nd.c
-    Y0 = rom.base_load
-    voltage = _voltage_function(rom)
+def _ode(eq):
+    """(fun, jac) of y = (W, W') for solve_ivp from an equations object of :mod:`.equations`:
+    W'' = ``eq.acceleration`` and the exact Jacobian [[0, I], [-M^-1 K, -M^-1 C]], (K, C, M) the
+    residual's tangents at that W''."""
+    n = eq.n
     eye = np.eye(n)
-    drive = _Drive(rom) if drive is None else drive
-    lift = rom.lift if lift is None else lift
-
-    def parts(t, y):
-        W, Wd = y[:n], y[n:]
-        w1 = p @ W
-        Ze, ve, ae, sb = drive(t)
-        if z_floor is not None and Ze - w1 < z_floor:
-            counter[0] += 1
-        f, f1, f2, f3 = lift(w1, Ze, floor=z_floor)
-        V = voltage(t)
-        s = p @ Wd + ve
-        u = f1 * Y1
-        denom = 1.0 + p @ u
-        r = Y1 * (f1 * (ae + damp * ve) + f2 * s * s) + rom.force(W, V, f) - sb * Y0
-        a = r - u * ((p @ r) / denom)  # M^{-1} r (Sherman-Morrison)
-        return W, Wd, f, f1, f2, f3, V, s, u, denom, a, ae + damp * ve
 
     def fun(t, y):
-        W, Wd, *_, a, _ = parts(t, y)
-        return np.concatenate([Wd, -damp * Wd - a])
+        return np.concatenate([y[n:], eq.acceleration(y[:n, None], y[n:, None], t)[:, 0]])
 
     def jac(t, y):
-        W, Wd, f, f1, f2, f3, V, s, u, denom, a, ace = parts(t, y)
-        dRdW, dRdf = rom.force_jacobian(W, V, f, f1)
-        Y1p = np.outer(Y1, p)
-        dr_dW = (f3 * s * s + f2 * ace) * Y1p + dRdW + np.outer(dRdf, f1 * p) - (f2 * (p @ a)) * Y1p
-        dr_dWd = (2.0 * f2 * s) * Y1p
-
-        def minv(X):
-            return X - np.outer(u, p @ X) / denom
-
+        W, Wd = y[:n, None], y[n:, None]
+        q = eq.sample(W, Wd, t)
+        K, C, _ = eq.tangents(W, Wd, eq.acceleration(W, Wd, t, q), t, q)
         J = np.zeros((2 * n, 2 * n))
         J[:n, n:] = eye
-        J[n:, :n] = -minv(dr_dW)
-        J[n:, n:] = -damp * eye - minv(dr_dWd)
+        J[n:] = -eq.mass_inverse(np.concatenate([K, C], axis=2), q)[0]
         return J
-
-    return fun, jac
-
-
-def _cubic_system(rom, keep_constant, keep_vac2):
-    """Eq. 45 (module docstring); one mode."""
-    c, nd, prm = rom.coefficients, rom.nd, rom.params
-    y = c.Y
-    G = y["Y10"] + c.B * y["Y11"]
-    v_scale = (prm.eps / prm.mu) / prm.d**2
-    phi_dc, phi_ac, Om = prm.phi_dc, prm.phi_ac, prm.Omega
-    V_DC = v_scale * phi_dc**2
-    const0 = (c.K0_vdw + c.K1) if keep_constant else 0.0
-    M = c.M
-
-    def dV(t):  # V(t) - V_DC, linearised in V_AC (Eq. 43-44) or exact (Eq. 40)
-        cs = math.cos(Om * t)
-        lin = 2.0 * v_scale * phi_dc * phi_ac * cs
-        return lin + v_scale * (phi_ac * cs) ** 2 if keep_vac2 else lin
-
-    def fun(t, yv):
-        W, Wd = yv
-        dv = dV(t)
-        force = ((c.K + c.Gamma + dv * G) * W + c.Knq * W * W + c.Knc * W**3
-                 + const0 + c.A * y["Y11"] * dv)
-        return np.array([Wd, -(c.C * Wd + force) / M])
-
-    def jac(t, yv):
-        W = yv[0]
-        dv = dV(t)
-        k = c.K + c.Gamma + dv * G + 2.0 * c.Knq * W + 3.0 * c.Knc * W * W
-        return np.array([[0.0, 1.0], [-k / M, -c.C / M]])
 
     return fun, jac
 
@@ -338,16 +196,23 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=
     """
     t_end, contact_gap, opt = _check_options(rom, t_end, contact_gap, options)
     ramp = _check_ramp(rom, Z_ramp, contact_gap, opt)
-    drive = _Drive(rom, None if ramp is None else (ramp[0] / rom.params.L, ramp[1] / rom.params.L), t_end)
-    y0 = _initial_state(rom, W0, Wdot0, contact_gap, opt, drive, ramp)
-    fun, jac, events, counter = _setup(rom, opt, contact_gap, drive)
+    L = rom.params.L
+    full = FullModel(rom, ramp=None if ramp is None else (ramp[0] / L, (ramp[1] / L - ramp[0] / L) / t_end))
+    y0 = _initial_state(rom, W0, Wdot0, contact_gap, opt, full, ramp)
+    lift = _Lift(rom.nd, 0.5 * contact_gap / L if rom.nd.law.singular else None)
+    if opt["model"] == "full":
+        full.lift = lift
+        eq = full
+    else:
+        eq = CubicModel(rom.coefficients, rom.nd, opt["keep_constant"], opt["keep_vac2"])
+    fun, jac = _ode(eq)
+    events, kinds = _events(rom, opt, contact_gap, full)
     budget = StepBudget(opt["max_steps"], t_end)
-    events.append(budget)  # always the last event (see _integrate)
     if opt["progress"] is not None:
         fun = _reporting(fun, opt["progress"], t_end)
-    sol = _integrate(rom, fun, jac, events, y0, t_end, opt, drive)
+    sol = _integrate(fun, jac, events, budget, y0, t_end, opt, full, lift)
     opt["Z_ramp"] = ramp
-    return _result(rom, sol, opt, contact_gap, counter, drive)
+    return _result(rom, sol, kinds, opt, contact_gap, lift, full)
 
 
 def _strip_budget(sol, budget, t_end) -> bool:
@@ -362,15 +227,16 @@ def _strip_budget(sol, budget, t_end) -> bool:
 
 
 class _Solution:
-    """solve_ivp's solution of one or several segments joined (restarts at the DMT kink)."""
+    """solve_ivp's solution of one or several segments joined (restarts at the law's kinks);
+    ``t_events``/``y_events`` those of the terminal events of :func:`_events`, in their order."""
 
-    def __init__(self, ny):
+    def __init__(self, ny, n_events):
         self.ny = ny
         self.t, self.y = np.empty(0), None
         self.nfev = self.njev = self.nlu = 0
         self.status, self.message, self.kinks = 0, "", 0
-        self.t_events = [np.empty(0), np.empty(0), np.empty(0)]
-        self.y_events = [np.empty((0,)), np.empty((0,)), np.empty((0,))]
+        self.t_events = [np.empty(0)] * n_events
+        self.y_events = [np.empty((0,))] * n_events
 
     def add(self, sol, first):
         # a segment between two kinks may hold no t_eval point: scipy then gives empty lists
@@ -385,53 +251,59 @@ class _Solution:
         self.nlu += sol.nlu
 
 
-def _integrate(rom, fun, jac, events, y0, t_end, opt, drive):
-    """solve_ivp to t_end; under "dmt" segment by segment, each ended by the kink event g = a0."""
+def _integrate(fun, jac, events, budget, y0, t_end, opt, full, lift):
+    """solve_ivp to t_end; under a law with kinks segment by segment, each segment inside one
+    interval between kinks (``lift.interval``) and ended by the event g = k of a kink bounding it."""
     kw = dict(method=opt["method"], jac=jac, rtol=opt["rtol"], atol=opt["atol"], max_step=opt["max_step"])
     t_eval = opt["t_eval"]
-    budget = events[-1]  # simulate appends the step budget last
-    if rom.nd.force_law != "dmt":
+    kinks = lift.kinks
+    if not kinks or opt["model"] != "full":
         # scipy's own step-size arithmetic may underflow harmlessly (nextafter at t = 0)
         with np.errstate(under="ignore"):
-            sol = solve_ivp(fun, (0.0, t_end), y0, t_eval=t_eval, events=events, **kw)
+            sol = solve_ivp(fun, (0.0, t_end), y0, t_eval=t_eval, events=[*events, budget], **kw)
         _strip_budget(sol, budget, t_end)
         return sol
-    n, p, a0 = rom.n_modes, rom.p, rom.nd.a0
+    n, p = full.n, full.p
 
-    def kink(t, y):
-        return drive(t)[0] - p @ y[:n] - a0
+    def crossing(k, direction):
+        def event(t, y):
+            return full.drive(t)[0] - p @ y[:n] - k
 
-    kink.terminal = True
+        event.terminal, event.direction = True, direction
+        return event
+
     t0, y = 0.0, np.asarray(y0, dtype=float)
-    out = _Solution(y.size)
-    direction = -1 if kink(t0, y) >= 0 else 1
-    sided = events[1].sided
+    out = _Solution(y.size, len(events))
+    lift.interval = bisect.bisect_right(kinks, float(full.drive(t0)[0] - p @ y[:n]))
     first = True
     while True:
-        kink.direction = direction
-        sided.side = "out" if direction == -1 else "in"
+        j = lift.interval  # between kinks[j - 1] and kinks[j]: leaves up through kinks[j], down through kinks[j - 1]
+        bounds = [(+1, crossing(kinks[j], +1))] if j < len(kinks) else []
+        bounds += [(-1, crossing(kinks[j - 1], -1))] if j > 0 else []
         te_ = None if t_eval is None else (t_eval[t_eval >= t0] if first else t_eval[t_eval > t0])
         with np.errstate(under="ignore"):
-            sol = solve_ivp(fun, (t0, t_end), y, t_eval=te_, events=[kink, *events[1:]], **kw)
+            sol = solve_ivp(fun, (t0, t_end), y, t_eval=te_, events=[*(e for _, e in bounds), *events, budget], **kw)
         out.add(sol, first)
         first = False
         if _strip_budget(sol, budget, t_end):
             out.status, out.message, out.budget_used_up = sol.status, sol.message, True
             return out
-        if sol.status == 1 and sol.t_events[0].size and float(sol.t_events[0][0]) < t_end:
-            if not float(sol.t_events[0][0]) > t0:  # a graze located at the restart point itself
-                out.status, out.message = -1, (f"the DMT kink event (g = a0) stalled at t = {t0!r}: the "
-                                               "tip grazes the contact onset; the run was stopped")
+        hit = [(float(sol.t_events[i][0]), i) for i in range(len(bounds)) if sol.t_events[i].size]
+        if sol.status == 1 and hit and min(hit)[0] < t_end:
+            te, i = min(hit)
+            if not te > t0:  # a graze located at the restart point itself
+                out.status, out.message = -1, (f"the kink event (g = {kinks[j - (bounds[i][0] < 0)]!r}, nondimensional) "
+                                               f"stalled at t = {t0!r}: the tip grazes the kink; the run was stopped")
                 return out
             out.kinks += 1
-            t0, y = float(sol.t_events[0][0]), np.asarray(sol.y_events[0][0], dtype=float)
-            direction = -direction
+            t0, y = te, np.asarray(sol.y_events[i][0], dtype=float)
+            lift.interval += bounds[i][0]
             continue
         out.status, out.message = sol.status, sol.message
-        if sol.status == 1 and sol.t_events[1].size:  # divergence: reported as event kind 1
-            out.t_events[1], out.y_events[1] = sol.t_events[1], sol.y_events[1]
-        elif sol.status == 1 and len(sol.t_events) > 2 and sol.t_events[2].size:  # singular mass: kind 2
-            out.t_events[2], out.y_events[2] = sol.t_events[2], sol.y_events[2]
+        fired = [k for k in range(len(events)) if sol.t_events[len(bounds) + k].size]
+        if sol.status == 1 and fired:  # divergence or singular mass
+            out.t_events[fired[0]] = sol.t_events[len(bounds) + fired[0]]
+            out.y_events[fired[0]] = sol.y_events[len(bounds) + fired[0]]
         elif sol.status == 1:
             out.status = 0
         return out
@@ -483,17 +355,16 @@ def _check_options(rom, t_end, contact_gap, options):
     if model == "cubic" and not rom.nd.steady_base:
         raise ValueError(f"model='cubic' (Eq. 45) has no base excitation: y_base = {prm.y_base!r} m with "
                          f"Omega = {prm.Omega!r}; use model='full'")
-    if model == "cubic" and rom.nd.force_law != "vdw":
-        raise ValueError(f"model='cubic' (Eq. 45, a Taylor expansion of the van der Waals lift about W = 0) "
-                         f"cannot represent contact: force_law = {rom.nd.force_law!r}; use model='full'")
-    if rom.nd.force_law == "dmt":
-        if contact_gap != CONTACT_GAP:
-            raise ValueError(f"contact_gap = {contact_gap!r} m has no meaning with force_law='dmt' (the run "
-                             "goes through contact, without a contact event); leave it at its default")
-        contact_gap = _positive("contact_gap", contact_gap)
-    else:
-        contact_gap = _positive("contact_gap", contact_gap)
-    if rom.nd.force_law == "vdw" and contact_gap >= prm.Z:
+    law = rom.nd.law
+    if model == "cubic" and law.kinks:
+        raise ValueError(f"model='cubic' (Eq. 45, a Taylor expansion of the lift about W = 0, Eq. 30) "
+                         f"cannot represent contact: force_law = {rom.nd.force_law!r} has kinks at "
+                         f"{law.kinks}; use model='full'")
+    if not law.contact_event and contact_gap != CONTACT_GAP:
+        raise ValueError(f"contact_gap = {contact_gap!r} m has no meaning with force_law={rom.nd.force_law!r} "
+                         "(the run has no contact event); leave it at its default")
+    contact_gap = _positive("contact_gap", contact_gap)
+    if law.contact_event and contact_gap >= prm.Z:
         raise ValueError(f"contact_gap must be < Z = {prm.Z!r} m, got {contact_gap!r}")
     ms = opt["max_steps"]
     if isinstance(ms, (bool, np.bool_)) or not isinstance(ms, (int, np.integer)) or ms < 1:
@@ -528,23 +399,6 @@ def _output_times(t_eval, t_end):
     return t_eval
 
 
-def _cubic_equilibrium(rom, keep_constant):
-    """Rest state of Eq. 45 under V_DC: W = 0 without the constant load (Eq. 37 is written about
-    it); with it, the root of (K + Gamma) W + Knq W^2 + Knc W^3 + K0_vdw + K1 near the full
-    model's equilibrium (Newton)."""
-    if not keep_constant:
-        return np.zeros(1)
-    c = rom.coefficients
-    W = float(rom.equilibrium().u[0])
-    for _ in range(50):
-        r = (c.K + c.Gamma) * W + c.Knq * W * W + c.Knc * W**3 + c.K0_vdw + c.K1
-        dW = -r / (c.K + c.Gamma + 2.0 * c.Knq * W + 3.0 * c.Knc * W * W)
-        W += dW
-        if abs(dW) <= 4 * np.finfo(float).eps * abs(W):
-            return np.array([W])
-    raise RuntimeError(f"cubic model: no rest state found near W = {W!r} (Newton did not converge)")
-
-
 def _check_ramp(rom, Z_ramp, contact_gap, opt):
     """(Z_start, Z_end) in metres, checked, or None."""
     if Z_ramp is None:
@@ -558,13 +412,13 @@ def _check_ramp(rom, Z_ramp, contact_gap, opt):
                          f"got {Z_ramp!r}")
     if opt["model"] == "cubic":
         raise ValueError("Z_ramp needs model='full' (Eq. 45 is expanded about a fixed Z)")
-    if rom.nd.force_law == "vdw" and not zs[0] - rom.params.y_base > contact_gap:
+    if rom.nd.law.contact_event and not zs[0] - rom.params.y_base > contact_gap:
         raise ValueError(f"Z_ramp starts at or inside contact: Z_start - y_base = {zs[0] - rom.params.y_base!r} m "
-                         f"must be > contact_gap = {contact_gap!r} m under force_law='vdw'")
+                         f"must be > contact_gap = {contact_gap!r} m under force_law={rom.nd.force_law!r}")
     return zs
 
 
-def _initial_state(rom, W0, Wdot0, contact_gap, opt, drive=None, ramp=None):
+def _initial_state(rom, W0, Wdot0, contact_gap, opt, full, ramp=None):
     """y0 = (W0, Wdot0); W0 = None is the static equilibrium (of the model integrated) at rest,
     with y_b = 0 (at the DC state) and, with a ramp, at Z_start."""
     n = rom.n_modes
@@ -573,21 +427,23 @@ def _initial_state(rom, W0, Wdot0, contact_gap, opt, drive=None, ramp=None):
         if np.any(Wd0 != 0):
             raise ValueError(f"W0=None starts at rest at the static equilibrium: Wdot0 must be 0, "
                              f"got {Wdot0!r} (give W0 to start with a velocity)")
-        if ramp is not None and ramp[0] != rom.params.Z:
-            from .rom import ROM
-
-            start = ROM(rom.params.replace(Z=ramp[0]), n, rom.formulation, rom.coefficients.n_quad)
+        if ramp is not None and ramp[0] != rom.params.Z:  # a ROM of the same class at Z_start
+            start = type(rom)(rom.params.replace(Z=ramp[0]), n, rom.formulation, rom.coefficients.n_quad)
             W0 = start.equilibrium().u
+        elif opt["model"] == "full":
+            W0 = rom.equilibrium().u
         else:
-            W0 = (rom.equilibrium().u if opt["model"] == "full"
-                  else _cubic_equilibrium(rom, opt["keep_constant"]))
+            cubic = CubicModel(rom.coefficients, rom.nd, keep_constant=opt["keep_constant"])
+            W0 = np.array([cubic.rest_state(rom.equilibrium().u[0] if opt["keep_constant"] else 0.0)])
     else:
         W0 = _state("W0", W0, n)
         Wd0 = _state("Wdot0", Wdot0, n)
-    Ze0 = rom.nd.Z if drive is None else drive(0.0)[0]
-    gap0 = float((Ze0 - rom.p @ W0) * rom.params.L)
-    vdw = rom.nd.force_law == "vdw"
-    if vdw and not gap0 > contact_gap:
+    gap0 = float((full.drive(0.0)[0] - rom.p @ W0) * rom.params.L)
+    event = rom.nd.law.contact_event
+    if rom.nd.law.singular and not gap0 > 0:
+        raise ValueError(f"W0 puts the tip at or beyond the sample: the initial gap must be > 0 under "
+                         f"force_law={rom.nd.force_law!r} (singular at contact), got {gap0!r} m")
+    if event and not gap0 > contact_gap:
         raise ValueError(f"W0 puts the tip within the contact distance: the initial gap must be > "
                          f"contact_gap = {contact_gap!r} m, got {gap0!r} m")
     if not abs(float(rom.p @ W0)) < DIVERGENCE_TIP:
@@ -595,7 +451,7 @@ def _initial_state(rom, W0, Wdot0, contact_gap, opt, drive=None, ramp=None):
                          f"(|w(1)| must be < {DIVERGENCE_TIP:g}, the divergence limit; the model is one of "
                          "small deflections)")
     v_tip = abs(float(rom.p @ Wd0)) * rom.params.L  # m per unit nondimensional time
-    if vdw and v_tip > 0 and not (gap0 - contact_gap) / v_tip > MIN_CROSSING_TIME:
+    if event and v_tip > 0 and not (gap0 - contact_gap) / v_tip > MIN_CROSSING_TIME:
         raise ValueError(f"Wdot0 = {Wd0.tolist()!r} would carry the tip across the initial gap "
                          f"({gap0:.6g} m) in {(gap0 - contact_gap) / v_tip:.3g} time units, below "
                          f"{MIN_CROSSING_TIME:g}: the contact event cannot be located on that scale (scipy "
@@ -609,129 +465,110 @@ def _initial_state(rom, W0, Wdot0, contact_gap, opt, drive=None, ramp=None):
 MIN_CROSSING_TIME = 1e-12
 
 
-#: Inside contact the DMT law is evaluated at a0 - g >= S_IN a0: the lift's f'' ~ (a0 - g)^(-1/2)
-#: multiplies the tip velocity squared (the Y1 f'' (p.W')^2 term), an acceleration unbounded at the
-#: kink that BDF cannot start a segment on. The floor changes the force by at most
-#: kappa (S_IN a0)^(3/2) (about 1e-19 of eta3 / a0^2 at the defaults), far below the tolerances.
+#: Below a kink k of the law (the DMT onset a0) the law is evaluated at g <= k (1 - S_IN): there the
+#: lift's f'' ~ (a0 - g)^(-1/2) multiplies the tip velocity squared (the Y1 f'' (p.W')^2 term), an
+#: acceleration unbounded at the kink that BDF cannot start a segment on. The floor changes the
+#: force by at most kappa (S_IN a0)^(3/2) (about 1e-19 of eta3 / a0^2 at the defaults), far below
+#: the tolerances.
 S_IN = 1e-8
 
 
-def _lift_of(nd, g, inside):
-    """f of Eq. 22 and its first three w1-derivatives from the law's piece ``inside`` at gap g."""
-    ie = 1.0 / nd.eta
-    F, F1, F2, F3 = nd.law.scalar(g, inside)
-    return -F * ie, F1 * ie, -F2 * ie, F3 * ie
+class _Lift:
+    """The lift f of Eq. 22 with its first three w1-derivatives as the right-hand side evaluates
+    it, at one float gap g = Z_e - w1 (module docstring):
+
+    * under a singular law the gap is floored at ``z_floor`` (derivatives 0 there; ``clipped``
+      counts such evaluations): only trial steps get there, the contact event comes first;
+    * under a law with kinks k_1 < ... < k_m it is the law's piece of the present interval
+      (``interval`` j: between k_j and k_j+1, set by :func:`_integrate`) whatever g is, floored at
+      k (1 - S_IN) below a kink k: a restart state that rounding puts a hair on the wrong side of
+      a kink is evaluated with the piece of the side it moves into, and the kink event ends the
+      segment where the pieces switch.
+    """
+
+    def __init__(self, nd, z_floor):
+        self.law, self.ie, self.floor, self.clipped = nd.law, 1.0 / nd.eta, z_floor, 0
+        self.kinks = tuple(sorted(nd.law.kinks))
+        onset = nd.law.onset
+        self.tops = tuple(k * (1.0 - S_IN) if k > 0 else k - S_IN * nd.Z for k in self.kinks)
+        self.inside = tuple(onset is not None and k <= onset for k in self.kinks) + (False,)
+        self.interval = len(self.kinks)
+
+    def __call__(self, w1, Ze):
+        g = float(Ze - (w1[0] if np.ndim(w1) else w1))
+        if self.floor is not None and g < self.floor:
+            self.clipped += 1
+            return -self.law.scalar(self.floor)[0] * self.ie, 0.0, 0.0, 0.0
+        inside = None
+        if self.kinks:
+            j = self.interval
+            g, inside = (min(g, self.tops[j]) if j < len(self.tops) else g), self.inside[j]
+        ie = self.ie
+        F, F1, F2, F3 = self.law.scalar(g, inside)  # d^k f / dw1^k = -(-1)^k F^(k)(g) / eta (Eq. 22)
+        return -F * ie, F1 * ie, -F2 * ie, F3 * ie
 
 
-class _SidedLift:
-    """The DMT lift of one side of the kink g = a0, for a BDF segment (module docstring): ``side``
-    "out" evaluates the van der Waals branch (smooth for every g > 0), "in" the DMT branch (at
-    a0 - g floored at S_IN a0). A restart state that rounding puts a hair on the
-    wrong side of a0 is then evaluated with the law of the side it is moving into, not the other
-    one; the event ends the segment where the laws switch."""
-
-    def __init__(self, rom):
-        self.nd = rom.nd
-        self.side = "out"
-        self.g_in = float(rom.nd.a0 * (1.0 - S_IN))
-
-    def __call__(self, w1, Z, floor=None):
-        g = Z - float(w1)
-        if self.side == "out":
-            if not g > 0:
-                raise ValueError(f"tip-sample gap must be > 0 on the van der Waals side, got {g!r}")
-            return _lift_of(self.nd, g, False)
-        return _lift_of(self.nd, min(g, self.g_in), True)
-
-
-def _setup(rom, opt, contact_gap, drive):
-    """(fun, jac, [contact event, divergence event], clipped-evaluation counter) for solve_ivp."""
-    n, L = rom.n_modes, rom.params.L
-    counter = [0]
-    vdw = rom.nd.force_law == "vdw"
-    z_floor = 0.5 * contact_gap / L if vdw else None
-    sided = None if vdw else _SidedLift(rom)
-    if opt["model"] == "full":
-        if n == 1 and drive.steady:
-            fun, jac = _full_system_1(rom, z_floor, counter, sided)
-        else:
-            fun, jac = _full_system(rom, z_floor, counter, drive, sided)
-    else:
-        fun, jac = _cubic_system(rom, opt["keep_constant"], opt["keep_vac2"])
-    p = rom.p
+def _events(rom, opt, contact_gap, full):
+    """The terminal events of a run and their kinds: contact (a law with a contact event),
+    divergence, and for the full model the singular mass det M(W) = 1 + f' p.Y1 = MASS_FLOOR."""
+    n, L, p = rom.n_modes, rom.params.L, rom.p
+    events, kinds = [], []
 
     def contact(t, y):
-        return (drive(t)[0] - p @ y[:n]) * L - contact_gap
-
-    contact.terminal = True
-    contact.direction = -1
+        return (full.drive(t)[0] - p @ y[:n]) * L - contact_gap
 
     def divergence(t, y):
         return DIVERGENCE_TIP - abs(p @ y[:n])
 
-    divergence.terminal = True
-    divergence.direction = -1
-    divergence.sided = sided
-    events = [contact, divergence]
-    lift = sided if sided is not None else rom.lift
-    pY1 = float(p @ np.atleast_1d(np.asarray(rom.coefficients.Y["Y1"], dtype=float)))
-    # the cubic model's mass is constant (checked on build). Under "vdw" f' = -2 eta3 / (eta g^3),
-    # so det M = 1 + f' p.Y1 reaches MASS_FLOOR only if p.Y1 > 0, at g^3 = 2 eta3 p.Y1 / (eta (1 -
-    # MASS_FLOOR)); below the contact distance the contact event always comes first: no event then
-    g_mass = math.inf
-    if vdw:
-        g_mass = math.cbrt(2.0 * rom.nd.eta3 * pY1 / (rom.nd.eta * (1.0 - MASS_FLOOR))) if pY1 > 0 else 0.0
-    if opt["model"] == "full" and g_mass * L > contact_gap:
+    def mass(t, y):  # det M(W) - MASS_FLOOR
+        return 1.0 + full.lift(p @ y[:n], full.drive(t)[0])[1] * full.pY1 - MASS_FLOOR
 
-        def mass(t, y):  # det M(W) - MASS_FLOOR
-            return 1.0 + lift(p @ y[:n], drive(t)[0], floor=z_floor)[1] * pY1 - MASS_FLOOR
-
-        mass.terminal = True
-        mass.direction = -1
-        events.append(mass)
-    return fun, jac, events, counter
+    for kind, event, on in (("contact", contact, rom.nd.law.contact_event), ("divergence", divergence, True),
+                            ("singular-mass", mass, opt["model"] == "full")):
+        if on:
+            event.terminal, event.direction = True, -1
+            events.append(event)
+            kinds.append(kind)
+    return events, kinds
 
 
-def _result(rom, sol, opt, contact_gap, counter, drive):
+def _result(rom, sol, kinds, opt, contact_gap, lift, full):
     """The Trajectory of a solve_ivp solution (the event state appended on a t_eval grid)."""
     n, prm, p = rom.n_modes, rom.params, rom.p
     L = prm.L
     t, Y = sol.t, sol.y
     event = None
     status = {0: 0, 1: 1}.get(sol.status, -1)
-    # the terminal events of _setup, in its order: contact, divergence, singular mass (when added)
-    fired = [k for k in range(len(sol.t_events)) if sol.t_events[k].size] if sol.status == 1 else []
+    fired = [k for k in range(len(kinds)) if sol.t_events[k].size] if sol.status == 1 else []
     if fired:
         k = fired[0]
         te, ye = float(sol.t_events[k][0]), sol.y_events[k][0]
         if t.size == 0 or t[-1] < te:  # t_eval grid: append the event state
             t = np.append(t, te)
             Y = np.column_stack([Y, ye]) if Y.size else ye[:, None]
-        gap_e = float((drive(te)[0] - p @ ye[:n]) * L)
+        gap_e = float((full.drive(te)[0] - p @ ye[:n]) * L)
         when = f"t = {te:.9g} (nondimensional; {prm.to_seconds(te):.6g} s)"
-        kind, text = [
-            ("contact", f"tip reached the contact distance {contact_gap:.6g} m at {when}, gap {gap_e:.6g} m"),
-            ("divergence", f"diverged: the tip deflection |w(L)| grew to the beam length L = {L:.6g} m at "
-                           f"{when}: the motion is unbounded from this initial state, far outside the "
-                           "small-deflection model (Eq. 19); the run was stopped there"),
-            ("singular-mass", f"the ROM's mass matrix I + f'(w1) Y1 p^T became singular (det = 1 + f' p.Y1 "
-                              f"fell to {MASS_FLOOR:g}) at {when}, gap {gap_e:.6g} m: the extended-Galerkin "
-                              f"lift (Eq. 21-26) with {n} mode(s) cannot be continued this close to the "
-                              "sample; the run was stopped there (more modes move the singular gap towards "
-                              "the sample; the FE has no such limit)")][k]
-        event = Event(kind, te, gap_e, text)
+        text = {
+            "contact": f"tip reached the contact distance {contact_gap:.6g} m at {when}, gap {gap_e:.6g} m",
+            "divergence": f"diverged: the tip deflection |w(L)| grew to the beam length L = {L:.6g} m at "
+                          f"{when}: the motion is unbounded from this initial state, far outside the "
+                          "small-deflection model (Eq. 19); the run was stopped there",
+            "singular-mass": f"the ROM's mass matrix I + f'(w1) Y1 p^T became singular (det = 1 + f' p.Y1 "
+                             f"fell to {MASS_FLOOR:g}) at {when}, gap {gap_e:.6g} m: the extended-Galerkin "
+                             f"lift (Eq. 21-26) with {n} mode(s) cannot be continued this close to the "
+                             "sample; the run was stopped there (more modes move the singular gap towards "
+                             "the sample; the FE has no such limit)"}[kinds[k]]
+        event = Event(kinds[k], te, gap_e, text)
     Q, Qd = Y[:n], Y[n:]
     w1 = p @ Q
-    yb = drive.base(t)
+    yb = full.base(t)[0]
     info = dict(nfev=sol.nfev, njev=sol.njev, nlu=sol.nlu, n_steps=int(sol.t.size), method=opt["method"],
                 model=opt["model"], formulation=rom.formulation, n_modes=n, rtol=opt["rtol"],
-                atol=opt["atol"], contact_gap=contact_gap, n_clipped_rhs=counter[0],
-                keep_constant=opt["keep_constant"], keep_vac2=opt["keep_vac2"],
+                atol=opt["atol"], contact_gap=contact_gap if rom.nd.law.contact_event else None,
+                n_clipped_rhs=lift.clipped, keep_constant=opt["keep_constant"], keep_vac2=opt["keep_vac2"],
                 force_law=rom.nd.force_law, Z_ramp=opt.get("Z_ramp"), kinks=int(getattr(sol, "kinks", 0)),
                 max_steps=opt["max_steps"], budget_used_up=bool(getattr(sol, "budget_used_up", False)))
-    if rom.nd.force_law == "dmt":
-        info["contact_gap"] = None  # no contact event under DMT
-    return Trajectory(t=t, W=Q[0].copy(), Wdot=Qd[0].copy(), tip=w1 * L, gap=(drive.Z(t) - yb - w1) * L,
+    return Trajectory(t=t, W=Q[0].copy(), Wdot=Qd[0].copy(), tip=w1 * L, gap=(full.Z0 + full.rate * t - yb - w1) * L,
                       tip_abs=(w1 + yb) * L,
                       event=event, params=prm, status=status,
                       message=sol.message if event is None else event.message, info=info,

@@ -28,6 +28,9 @@ import math
 import numpy as np
 
 from .coefficients import FORMULATIONS, Coefficients, build_coefficients, cached_modes
+from .equations import FullModel
+from .integrate import simulate
+from .static import _modal_vector, equilibrium, frequencies, static_curve
 from deafm.constants import CONTACT_GAP
 from deafm.params import Params
 from deafm.shapes import Modes, g
@@ -130,8 +133,6 @@ class ROM:
     def deflection(self, x, *, u=None, k=0):
         """k-th x-derivative (k = 0, 1, 2) of w(x) = sum phi_n(x) W_n + f(w(1)) g(x) (Eq. 21, 26),
         nondimensional; x in [0, 1], ``u`` the modal amplitudes W (default the static equilibrium)."""
-        from .static import _modal_vector
-
         if isinstance(k, bool) or k not in (0, 1, 2):
             raise ValueError(f"k (derivative order) must be 0, 1 or 2, got {k!r}")
         W = self.equilibrium().u if u is None else _modal_vector("u", u, self.n_modes)
@@ -181,38 +182,22 @@ class ROM:
             self._Y0 = self.modes(xq, 0) @ wq
         return self._Y0
 
-    # -- generalised forces -------------------------------------------------------------------
-    def force(self, W, V, f):
-        """R(W, V) of the module docstring for a given f (Eq. 27 without inertia and damping)."""
-        c = self.coefficients
-        W = np.asarray(W, dtype=float)
-        Y78W = c.Y78s @ W
-        Y9WW = (c.Y9s @ W) @ W
-        return (c.Y2 @ W + (c.Y3 + V * c.Y11) * f + c.Y4 * f**3 + f * f * (c.Y56 @ W)
-                + f * (Y78W @ W) + Y9WW @ W + V * (c.Y10 @ W))
-
-    def force_jacobian(self, W, V, f, f1):
-        """(dR/dW at fixed f, dR/df) of R (Eq. 27): the total derivative is dR/dW + outer(dR/df, f1 p)."""
-        c = self.coefficients
-        W = np.asarray(W, dtype=float)
-        Y78W = c.Y78s @ W
-        Y9WW = (c.Y9s @ W) @ W
-        dRdW = c.Y2 + f * f * c.Y56 + 2.0 * f * Y78W + 3.0 * Y9WW + V * c.Y10
-        dRdf = c.Y3 + V * c.Y11 + 3.0 * c.Y4 * f * f + 2.0 * f * (c.Y56 @ W) + Y78W @ W
-        return dRdW, dRdf
+    # -- the equations of motion (deafm_rom.equations) -----------------------------------------
+    @property
+    def equations(self) -> FullModel:
+        """The full model (Eq. 27/35/42) at this ROM's parameters: R, the residual form and their
+        exact tangents on batches of states (:class:`deafm_rom.equations.FullModel`)."""
+        if getattr(self, "_equations", None) is None:
+            self._equations = FullModel(self)
+        return self._equations
 
     def static_residual(self, W, V=None, Z=None):
-        """Static residual R(W, V) with f = f(p.W) (Eq. 27 at rest) and its exact Jacobian."""
+        """Static residual R(W, V) with f = f(p.W) (Eq. 27 at rest) and its exact Jacobian K_t."""
         V = self.nd.V_DC if V is None else V
         W = np.asarray(W, dtype=float)
         f, f1, _, _ = self.lift(self.tip(W), Z)
-        dRdW, dRdf = self.force_jacobian(W, V, f, f1)
-        return self.force(W, V, f), dRdW + np.outer(dRdf, f1 * self.p)
-
-    def mass(self, W, floor=None):
-        """M(W) = I + f'(w1) Y1 p^T (the Y1 f'' term of Eq. 27)."""
-        f1 = self.lift(self.tip(W), floor=floor)[1]
-        return np.eye(self.n_modes) + f1 * np.outer(self.coefficients.Y1, self.p)
+        eq, Wc = self.equations, W[:, None]
+        return eq.restoring(Wc, V, f)[:, 0], eq.static_tangent(Wc, V, f, f1)[0]
 
     # -- verbs (the contract of deafm.api.CantileverModel) ------------------------------------
     def simulate(self, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=None, **options):
@@ -220,29 +205,21 @@ class ROM:
         (``W0=None``: at rest at the static equilibrium); see :func:`deafm_rom.integrate.simulate`
         for ``options`` (model, method, rtol, atol, t_eval, max_step, keep_constant, keep_vac2) and
         ``Z_ramp`` (approach/retract); base drive (``y_base``) and ``force_law`` come from the params."""
-        from .integrate import simulate
-
         return simulate(self, t_end, W0=W0, Wdot0=Wdot0, contact_gap=contact_gap, Z_ramp=Z_ramp, **options)
 
     def equilibrium(self, guess=None, *, tol=1e-12, max_iter=50):
         """Static equilibrium of Eq. 27 under the DC voltage (Newton, relative residual ``tol``);
         see :func:`deafm_rom.static.equilibrium`."""
-        from .static import equilibrium
-
         return equilibrium(self, guess, tol=tol, max_iter=max_iter)
 
     def frequencies(self, k=1, *, about=None):
         """The k lowest linearised circular frequencies of Eq. 27 about ``about`` (default the static
         equilibrium; omega0 of Eq. 37 for one mode at W = 0); see :func:`deafm_rom.static.frequencies`."""
-        from .static import frequencies
-
         return frequencies(self, k, about=about)
 
     def static_curve(self, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e-12, max_steps=2000):
         """Delta(Z) of Section 7 (Fig. 12) by continuation through the fold; see
         :func:`deafm_rom.static.static_curve`."""
-        from .static import static_curve
-
         return static_curve(self, Z, contact_gap=contact_gap, ds=ds, ds_max=ds_max, tol=tol,
                             max_steps=max_steps)
 

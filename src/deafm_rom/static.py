@@ -12,9 +12,10 @@ voltage load, docs/reference.md#weak-forms), so a general eigensolver is used: c
 negative ones (divergence) are reported, not hidden. An equilibrium is called stable when every
 eigenvalue is real and positive.
 
-Either force law (``params.force_law``, docs/reference.md#tip-sample-laws): f = -F(Z - w1) / eta
-through :func:`deafm.model.law_force`. Under "dmt" the equilibria may be in contact (gap < a0, an
-indentation, or a negative gap): nothing stops at the sample. The base drive does not act at rest
+Any law of :mod:`deafm.laws` (``params.force_law``, docs/reference.md#tip-sample-laws): f =
+-F(Z - w1) / eta, R and K_t from :class:`deafm_rom.equations.FullModel`. A law that is not
+singular (a contact law, e.g. "dmt") has equilibria in contact (gap below its onset, or negative):
+nothing stops at the sample. The base drive does not act at rest
 (y_b = 0 at Omega = 0; equilibria are at the DC state with y_b = 0).
 
 The Section 7 curve (Fig. 12) is traced in the separation Z by pseudo-arclength continuation
@@ -45,7 +46,7 @@ def linear_eigenvalues(rom, W, Z=None):
     sorted by real part. ``Z`` nondimensional (default the parameter's)."""
     W = np.asarray(W, dtype=float)
     _, K = rom.static_residual(W, Z=Z)
-    M = np.eye(rom.n_modes) + rom.lift(rom.tip(W), Z)[1] * np.outer(rom.coefficients.Y1, rom.p)
+    M = np.eye(rom.n_modes) + rom.lift(rom.tip(W), Z)[1] * rom.equations.Y1p
     lam = np.linalg.eigvals(np.linalg.solve(M, K))
     return lam[np.argsort(lam.real)]
 
@@ -69,14 +70,10 @@ def _modal_vector(name, value, n):
 def force_scale(rom, W, V=None, Z=None):
     """Size F (inf-norm) of the largest of the terms summed in R(W, V) (Eq. 27 at rest): the
     force scale of the equilibrium criterion of :mod:`deafm.api` (``tol``)."""
-    c = rom.coefficients
     V = rom.nd.V_DC if V is None else V
     W = np.asarray(W, dtype=float)
     f = rom.lift(rom.tip(W), Z)[0]
-    Y78W = c.Y78s @ W
-    terms = (c.Y2 @ W, c.Y3 * f, V * c.Y11 * f, c.Y4 * f**3, f * f * (c.Y56 @ W), f * (Y78W @ W),
-             ((c.Y9s @ W) @ W) @ W, V * (c.Y10 @ W))
-    return max(float(np.max(np.abs(t))) for t in terms)
+    return max(float(np.max(np.abs(t))) for t in rom.equations.restoring_terms(W[:, None], V, f))
 
 
 def equilibrium(rom, guess=None, *, tol=1e-12, max_iter=50) -> Equilibrium:
@@ -100,7 +97,7 @@ def equilibrium(rom, guess=None, *, tol=1e-12, max_iter=50) -> Equilibrium:
         raise ValueError(f"tol must be a number in (0, 1), got {tol!r}")
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
         raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
-    if rom.nd.force_law == "vdw" and not rom.nd.Z - rom.tip(W) > 0:
+    if rom.nd.law.singular and not rom.nd.Z - rom.tip(W) > 0:
         raise ValueError(f"guess puts the tip at or beyond the sample (w(1) = {rom.tip(W)!r} >= Z)")
     try:
         W, it, res, rel, steps = _newton(rom, W, tol, max_iter)
@@ -149,7 +146,7 @@ def _newton(rom, W, tol, max_iter):
         except np.linalg.LinAlgError as exc:
             raise _Stall(f"singular Jacobian at iteration {it}", "stall", res, W) from exc
         step = 1.0
-        while rom.nd.force_law == "vdw" and not Z - rom.tip(W + step * dW) > 0:
+        while rom.nd.law.singular and not Z - rom.tip(W + step * dW) > 0:
             step *= 0.5
             if step < 1e-12:
                 raise _Stall("Newton step keeps crossing the sample", "contact", res, W)
@@ -163,24 +160,23 @@ def _load_path(rom):
     (W, info); raises StaticSolveError naming a located fold (the evidence of no equilibrium) or
     why the path ended."""
     V, p, Z, L = rom.nd.V_DC, rom.p, rom.nd.Z, rom.params.L
-    c = rom.coefficients
+    c, eq, singular = rom.coefficients, rom.equations, rom.nd.law.singular
 
     def residual(W, lam):
         f = rom.lift(p @ W)[0]
-        return rom.force(W, lam * V, lam * f)
+        return eq.restoring(W[:, None], lam * V, lam * f)[:, 0]
 
     def jac_u(W, lam):
         f, f1, _, _ = rom.lift(p @ W)
-        dRdW, dRdf = rom.force_jacobian(W, lam * V, lam * f, lam * f1)
-        return dRdW + np.outer(dRdf, lam * f1 * p)
+        return eq.static_tangent(W[:, None], lam * V, lam * f, lam * f1)[0]
 
     def jac_lam(W, lam):
-        f, f1, _, _ = rom.lift(p @ W)
-        _, dRdf = rom.force_jacobian(W, lam * V, lam * f, lam * f1)
+        f = rom.lift(p @ W)[0]
+        dRdf = eq.restoring_tangents(W[:, None], lam * V, lam * f)[1][:, 0]
         return V * (c.Y10 @ W + c.Y11 * (lam * f)) + dRdf * f
 
     def stop(W, lam):
-        return rom.nd.force_law == "vdw" and not Z - p @ W > 0
+        return singular and not Z - p @ W > 0
 
     try:
         br = trace_branch(residual, jac_u, jac_lam, np.zeros(rom.n_modes), 0.0, lam_bounds=(-1.0, 1.0),
@@ -219,7 +215,7 @@ def frequencies(rom, k=1, *, about=None):
     if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
         raise ValueError(f"k must be an integer in [1, n_modes={n}], got {k!r}")
     W = equilibrium(rom).u if about is None else _modal_vector("about", about, n)
-    if rom.nd.force_law == "vdw" and not rom.nd.Z - rom.tip(W) > 0:
+    if rom.nd.law.singular and not rom.nd.Z - rom.tip(W) > 0:
         raise ValueError(f"about puts the tip at or beyond the sample (gap {(rom.nd.Z - rom.tip(W)) * rom.params.L!r} m)")
     lam = linear_eigenvalues(rom, W)
     if _is_stable(lam):
@@ -234,8 +230,9 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
 
     ``Z``: separations in metres; the branch is traced from max(Z) towards smaller Z, through the
     fold (jump to contact) and back along the unstable branch until Z leaves [min(Z), max(Z)] or the
-    gap reaches ``contact_gap``. Under "dmt" there is no contact stop: the branch crosses the contact
-    onset g = a0, where the tip stiffness jumps (a kink of :func:`deafm.continuation.trace_branch`,
+    gap reaches ``contact_gap``. Without a contact event (a contact law such as "dmt") there is no
+    contact stop: the branch crosses each kink of the law (the contact onset g = a0 of "dmt"),
+    where the tip stiffness jumps (a kink of :func:`deafm.continuation.trace_branch`,
     a point put on it, listed in ``info['kinks']``), and goes on along the contact branch; where Z
     turns there, the onset is the pull-off fold (kind "kink"). Returns a :class:`StaticCurve` in
     continuation order (metres), ``folds`` as (Z, Delta) pairs located to solver precision;
@@ -258,7 +255,7 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
     lo, hi = float(Zm.min()) / L, float(Zm.max()) / L
     if not lo < hi:
         raise ValueError(f"Z must span an interval (min < max), got min = max = {Zm.min()!r}")
-    p, n = rom.p, rom.n_modes
+    p, n, law, eq = rom.p, rom.n_modes, rom.nd.law, rom.equations
 
     def residual(u, lam):
         return rom.static_residual(u, Z=lam)[0]
@@ -268,16 +265,15 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
 
     def jac_lam(u, lam):  # df/dZ = -f'(w1)
         f, f1, _, _ = rom.lift(p @ u, lam)
-        _, dRdf = rom.force_jacobian(u, rom.nd.V_DC, f, f1)
-        return -dRdf * f1
+        return -eq.restoring_tangents(u[:, None], rom.nd.V_DC, f)[1][:, 0] * f1
 
-    dmt = rom.nd.force_law == "dmt"
+    def stop(u, lam):  # without a contact event (e.g. a contact law) the branch goes on into contact
+        g = lam - p @ u
+        return (law.contact_event and g * L <= contact_gap) or (law.singular and not g > 0)
 
-    def stop(u, lam):  # under "dmt" no stop: the branch goes on into contact
-        return not dmt and (lam - p @ u) * L <= contact_gap
-
-    def kink(u, lam):  # g - a0, g = Z - w(1) = lam - p . u (Eq. 10)
-        return lam - p @ u - rom.nd.a0, -p, 1.0
+    def kink(u, lam):  # prod_j (g - k_j) over the law's kinks, g = Z - w(1) = lam - p . u (Eq. 10)
+        k, dk = law.kink_function(lam - p @ u)
+        return k, -dk * p, dk
 
     def stability(u, lam, J):
         return _is_stable(linear_eigenvalues(rom, u, lam))
@@ -285,7 +281,7 @@ def static_curve(rom, Z, *, contact_gap=CONTACT_GAP, ds=0.02, ds_max=0.1, tol=1e
     try:
         branch = trace_branch(residual, jac_u, jac_lam, np.zeros(n), hi, lam_bounds=(lo, hi), ds=ds,
                               ds_max=ds_max, direction=-1, max_steps=max_steps, tol=tol, stop=stop,
-                              stability=stability, kink=kink if dmt else None)
+                              stability=stability, kink=kink if law.kinks else None)
     except StartError as exc:
         raise ValueError(f"Z: no equilibrium reachable from the undeflected beam at max(Z) = "
                          f"{hi * L!r} m (below the jump-to-contact separation?); the branch must start "
