@@ -33,21 +33,18 @@ import math
 
 import numpy as np
 
-__all__ = ["FullModel", "CubicModel"]
-
-
-def _b3(x):
-    """A per-sample value (float or (N,)) as (N, 1, 1), to scale (N, n, n) tangents."""
-    return np.reshape(x, (-1, 1, 1))
+__all__ = ["FullModel", "OneModeFullModel", "CubicModel"]
 
 
 class _Sample:
-    """The per-sample quantities of the full model at (W, W', t) (module docstring)."""
+    """The per-sample quantities of the full model at (W, W', t) (module docstring) and the
+    contractions Y78 W, Y9 W W of W, shared by the residual and its tangents."""
 
-    __slots__ = ("f", "f1", "f2", "f3", "V", "s", "ace", "ae")
+    __slots__ = ("f", "f1", "f2", "f3", "V", "s", "ace", "ae", "Y78W", "Y9WW")
 
-    def __init__(self, f, f1, f2, f3, V, s, ace, ae):
+    def __init__(self, f, f1, f2, f3, V, s, ace, ae, Y78W, Y9WW):
         self.f, self.f1, self.f2, self.f3, self.V, self.s, self.ace, self.ae = f, f1, f2, f3, V, s, ace, ae
+        self.Y78W, self.Y9WW = Y78W, Y9WW
 
 
 class FullModel:
@@ -55,17 +52,22 @@ class FullModel:
     ``n_modes``, ``base_load``) at the nondimensional groups ``nd`` (default ``rom.nd``).
 
     ``ramp`` = (Z0, dZ/dt) moves the sample linearly (nondimensional); default Z0 = nd.Z at rest.
-    ``lift(w1, Ze)`` -> (f, f', f'', f''') may be replaced (the time integrator floors the gap of a
-    singular law and picks one piece of a law with kinks); the default evaluates the law's checked
-    arrays (ValueError at g <= 0 under a singular law).
+    ``lift(w1, Ze)`` returns f, f', f'', f''' and may be replaced (the time integrator floors the
+    gap of a singular law and picks one piece of a law with kinks); the default evaluates the law's
+    checked arrays (ValueError at g <= 0 under a singular law).
+
+    The formulas are written once on the modal algebra (``_tip``, ``_col``, ``_per_sample``,
+    ``_outer_p``, ``mass_inverse`` and the Galerkin contractions); :class:`OneModeFullModel`
+    specialises only that algebra to floats, for the one-mode integrator.
     """
 
     def __init__(self, rom, nd=None, ramp=None):
         self.coefficients = c = rom.coefficients
         self.nd = nd = rom.nd if nd is None else nd
-        self.n, self.p, self.Y1, self.Y0 = rom.n_modes, rom.p, c.Y1, rom.base_load
-        self.Y1p = np.outer(c.Y1, rom.p)
-        self.pY1 = float(rom.p @ c.Y1)
+        n = self.n = rom.n_modes
+        self.p = rom.p
+        self.Y1, self.Y0 = self._col(c.Y1), self._col(rom.base_load)
+        self.Y1p, self.pY1, self.eye = np.outer(c.Y1, rom.p), float(rom.p @ c.Y1), np.eye(n)
         self.damp, self.law, self._ie = nd.c, nd.law, 1.0 / nd.eta
         self.Z0, self.rate = (float(nd.Z), 0.0) if ramp is None else (float(ramp[0]), float(ramp[1]))
         self.Y, self.Om = float(nd.Y), float(nd.Omega)
@@ -73,21 +75,77 @@ class FullModel:
         #: no explicit time dependence of the kinematics (no base drive, no ramp)
         self.steady = not self.moving_base and self.rate == 0.0
         self._vs, self._dc, self._ac = nd._v_scale, nd._phi_dc, nd._phi_ac
-        self._V_const = None if not nd.steady_voltage else float(nd.voltage(0.0))
+        self._V_const = float(nd.voltage(0.0)) if nd.steady_voltage else None
+        self._Y78 = c.Y78s.reshape(n * n, n)  # for Y78 W and Y9 W W as matrix products
+        self._Y9 = c.Y9s.reshape(n * n, n * n)
+        self._Y3, self._Y4, self._Y11 = self._col(c.Y3), self._col(c.Y4), self._col(c.Y11)
+
+    # -- the modal algebra: states are the columns of (n, N) arrays -----------------------------
+    @staticmethod
+    def _col(v):
+        return np.asarray(v, dtype=float)[:, None]
+
+    def _tip(self, W):
+        """p . W per sample, (N,)."""
+        return self.p @ W
+
+    @staticmethod
+    def _per_sample(x):
+        """A per-sample factor (float or (N,)) shaped to scale (N, n, n) tangents."""
+        return x[:, None, None] if isinstance(x, np.ndarray) and x.ndim else x
+
+    def _outer_p(self, v, f1):
+        """(N, n, n): the outer product of the columns v (n, N) with f1 p, per sample."""
+        return v.T[:, :, None] * (self._per_sample(f1) * self.p)
+
+    def mass_inverse(self, X, q):
+        """M(W)^-1 X for (N, n, m) X at the samples q (Sherman-Morrison)."""
+        f1 = self._per_sample(q.f1)
+        return X - f1 * self.Y1 * (self.p @ X)[:, None, :] / (1.0 + f1 * self.pY1)
+
+    def contractions(self, W):
+        """(Y78 W, Y9 W W) at the columns W, (n, n, N) each: (Y78 W)_abN = Y78s_abc W_cN."""
+        n, N = W.shape
+        WW = (W[:, None, :] * W[None, :, :]).reshape(n * n, N)
+        return (self._Y78 @ W).reshape(n, n, N), (self._Y9 @ WW).reshape(n, n, N)
+
+    def restoring_terms(self, W, V, f, Y78W=None, Y9WW=None):
+        """The eight terms summed in R(W, V) (module docstring), each (n, N)."""
+        c = self.coefficients
+        if Y78W is None:
+            Y78W, Y9WW = self.contractions(W)
+        return (c.Y2 @ W, self._Y3 * f, self._Y11 * (V * f), self._Y4 * f**3, f * f * (c.Y56 @ W),
+                f * (Y78W * W).sum(1), (Y9WW * W).sum(1), V * (c.Y10 @ W))
+
+    def restoring(self, W, V, f, Y78W=None, Y9WW=None):
+        """R(W, V) at the columns W (n, N) for given V and f (floats or (N,))."""
+        return sum(self.restoring_terms(W, V, f, Y78W, Y9WW))
+
+    def restoring_tangents(self, W, V, f, Y78W=None, Y9WW=None):
+        """(dR/dW at fixed f (N, n, n), dR/df (n, N)); the total derivative adds (dR/df) f' p^T."""
+        c = self.coefficients
+        if Y78W is None:
+            Y78W, Y9WW = self.contractions(W)
+        b = self._per_sample
+        dRdW = (c.Y2 + b(f * f) * c.Y56 + 2.0 * b(f) * Y78W.transpose(2, 0, 1)
+                + 3.0 * Y9WW.transpose(2, 0, 1) + b(V) * c.Y10)
+        dRdf = (self._Y3 + self._Y11 * V + 3.0 * self._Y4 * (f * f) + 2.0 * f * (c.Y56 @ W)
+                + (Y78W * W).sum(1))
+        return dRdW, dRdf
 
     # -- time dependence -------------------------------------------------------------------------
     def voltage(self, t):
         """V(t) of Eq. 40 (nondimensional time; a float or an array like t)."""
         if self._V_const is not None:
             return self._V_const
-        phi = self._dc + self._ac * (math.cos(self.Om * t) if np.ndim(t) == 0 else np.cos(self.Om * t))
+        phi = self._dc + self._ac * (math.cos(self.Om * t) if isinstance(t, float) else np.cos(self.Om * t))
         return self._vs * phi * phi
 
     def base(self, t):
         """(y_b, y_b', y_b'') at t (zeros with a steady base)."""
         if not self.moving_base:
             return 0.0, 0.0, 0.0
-        cos, sin = (math.cos, math.sin) if np.ndim(t) == 0 else (np.cos, np.sin)
+        cos, sin = (math.cos, math.sin) if isinstance(t, float) else (np.cos, np.sin)
         Y, Om = self.Y, self.Om
         cs, sn = cos(Om * t), sin(Om * t)
         return Y * cs, -Y * Om * sn, -Y * Om * Om * cs
@@ -103,79 +161,53 @@ class FullModel:
         ie, F = self._ie, self.law._force
         return -ie * F(g, 0), ie * F(g, 1), -ie * F(g, 2), ie * F(g, 3)
 
+    # -- the residual form and its tangents, written once ----------------------------------------
     def sample(self, W, Wd, t) -> _Sample:
         """The per-sample quantities at the columns W, W' (n, N) and times t (float or (N,))."""
         Ze, ve, ae = self.drive(t)
-        f, f1, f2, f3 = self.lift(self.p @ W, Ze)
-        return _Sample(f, f1, f2, f3, self.voltage(t), self.p @ Wd + ve, ae + self.damp * ve, ae)
+        f, f1, f2, f3 = self.lift(self._tip(W), Ze)
+        return _Sample(f, f1, f2, f3, self.voltage(t), self._tip(Wd) + ve, ae + self.damp * ve, ae,
+                       *self.contractions(W))
 
-    # -- the restoring force R(W, V) for a given f (Eq. 27 without inertia and damping) ----------
-    def restoring_terms(self, W, V, f):
-        """The eight terms summed in R(W, V) (module docstring), each (n, N)."""
-        c = self.coefficients
-        return (c.Y2 @ W, c.Y3[:, None] * f, c.Y11[:, None] * (V * f), c.Y4[:, None] * f**3,
-                f * f * (c.Y56 @ W), f * np.einsum("abc,bN,cN->aN", c.Y78s, W, W),
-                np.einsum("abcd,bN,cN,dN->aN", c.Y9s, W, W, W), V * (c.Y10 @ W))
-
-    def restoring(self, W, V, f):
-        """R(W, V) at the columns W (n, N) for given V and f (floats or (N,))."""
-        return sum(self.restoring_terms(W, V, f))
-
-    def restoring_tangents(self, W, V, f):
-        """(dR/dW at fixed f (N, n, n), dR/df (n, N)); the total derivative adds (dR/df) f' p^T."""
-        c = self.coefficients
-        Y78W = np.einsum("abc,cN->Nab", c.Y78s, W)
-        dRdW = (c.Y2 + _b3(f * f) * c.Y56 + 2.0 * _b3(f) * Y78W
-                + 3.0 * np.einsum("abcd,cN,dN->Nab", c.Y9s, W, W) + _b3(V) * c.Y10)
-        dRdf = (c.Y3[:, None] + c.Y11[:, None] * V + 3.0 * c.Y4[:, None] * (f * f)
-                + 2.0 * f * (c.Y56 @ W) + np.einsum("Nab,bN->aN", Y78W, W))
-        return dRdW, dRdf
-
-    def static_tangent(self, W, V, f, f1):
-        """K_t = dR/dW + (dR/df) f' p^T (N, n, n): the Jacobian of R(W, V) with f = f(p . W)."""
-        dRdW, dRdf = self.restoring_tangents(W, V, f)
-        return dRdW + dRdf.T[:, :, None] * (np.reshape(f1, (-1, 1)) * self.p)[:, None, :]
-
-    # -- the residual form and its tangents ------------------------------------------------------
-    def _inertial(self, q, acc):
-        """Y1 [f' (p . acc + a_e + c v_e) + f'' s^2] + a_e Y0: the lift's inertia and the base load."""
-        return (self.Y1[:, None] * (q.f1 * (self.p @ acc + q.ace) + q.f2 * q.s * q.s)
-                + self.Y0[:, None] * q.ae)
+    def _rest(self, W, q, p_acc):
+        """r - (W'' + c W') with p . (W'' + c W') = p_acc: the lift's inertia Y1 [f' (p_acc + a_e +
+        c v_e) + f'' s^2], the base load a_e Y0 and R(W, V)."""
+        return (self.Y1 * (q.f1 * (p_acc + q.ace) + q.f2 * q.s * q.s) + self.Y0 * q.ae
+                + self.restoring(W, q.V, q.f, q.Y78W, q.Y9WW))
 
     def residual(self, W, Wd, Wdd, t, q=None):
         """r of the module docstring at the columns W, W', W'' (n, N) and times t; (n, N)."""
         q = self.sample(W, Wd, t) if q is None else q
         acc = Wdd + self.damp * Wd
-        return acc + self._inertial(q, acc) + self.restoring(W, q.V, q.f)
+        return acc + self._rest(W, q, self._tip(acc))
 
     def acceleration(self, W, Wd, t, q=None):
-        """W'' solving r = 0 (Sherman-Morrison for M(W)^-1), (n, N)."""
+        """W'' solving r = 0: W'' + c W' = -M(W)^-1 h, h = r at W'' + c W' = 0 (Sherman-Morrison)."""
         q = self.sample(W, Wd, t) if q is None else q
-        h = self._inertial(q, 0.0 * W) + self.restoring(W, q.V, q.f)  # r at W'' + c W' = 0
-        a = h - self.Y1[:, None] * (q.f1 * (self.p @ h) / (1.0 + q.f1 * self.pY1))  # M^-1 h
-        return -self.damp * Wd - a
+        h = self._rest(W, q, 0.0)
+        return -self.damp * Wd - (h - self.Y1 * (q.f1 * self._tip(h) / (1.0 + q.f1 * self.pY1)))
 
     def tangents(self, W, Wd, Wdd, t, q=None):
         """(K, C, M) = dr/d(W, W', W''), each (N, n, n)."""
         q = self.sample(W, Wd, t) if q is None else q
-        acc = Wdd + self.damp * Wd
-        dRdW, dRdf = self.restoring_tangents(W, q.V, q.f)
-        Mm = np.eye(self.n) + _b3(q.f1) * self.Y1p
-        K = (_b3(q.f2 * (self.p @ acc + q.ace) + q.f3 * q.s * q.s) * self.Y1p + dRdW
-             + dRdf.T[:, :, None] * (np.reshape(q.f1, (-1, 1)) * self.p)[:, None, :])
-        return K, self.damp * Mm + _b3(2.0 * q.f2 * q.s) * self.Y1p, Mm
+        b = self._per_sample
+        dRdW, dRdf = self.restoring_tangents(W, q.V, q.f, q.Y78W, q.Y9WW)
+        Mm = self.eye + b(q.f1) * self.Y1p
+        K = (b(q.f2 * (self._tip(Wdd + self.damp * Wd) + q.ace) + q.f3 * q.s * q.s) * self.Y1p + dRdW
+             + self._outer_p(dRdf, q.f1))
+        return K, self.damp * Mm + b(2.0 * q.f2 * q.s) * self.Y1p, Mm
 
-    def mass_inverse(self, X, q):
-        """M(W)^-1 X for (N, n, m) X at the samples q (Sherman-Morrison)."""
-        f1 = np.reshape(q.f1, (-1, 1, 1))
-        return X - f1 * self.Y1[:, None] * (self.p @ X)[:, None, :] / (1.0 + f1 * self.pY1)
+    def static_tangent(self, W, V, f, f1):
+        """K_t = dR/dW + (dR/df) f' p^T (N, n, n): the Jacobian of R(W, V) with f = f(p . W)."""
+        dRdW, dRdf = self.restoring_tangents(W, V, f)
+        return dRdW + self._outer_p(dRdf, f1)
 
     def residual_dZ(self, W, Wd, Wdd, t):
         """dr/dZ (Z nondimensional) at fixed (W, W', W''), (n, N) (module docstring)."""
         q = self.sample(W, Wd, t)
-        acc = Wdd + self.damp * Wd
-        _, dRdf = self.restoring_tangents(W, q.V, q.f)
-        return -self.Y1[:, None] * (q.f2 * (self.p @ acc + q.ace) + q.f3 * q.s * q.s) - q.f1 * dRdf
+        _, dRdf = self.restoring_tangents(W, q.V, q.f, q.Y78W, q.Y9WW)
+        return (-self.Y1 * (q.f2 * (self._tip(Wdd + self.damp * Wd) + q.ace) + q.f3 * q.s * q.s)
+                - q.f1 * dRdf)
 
     def residual_Omega(self, W, Wd, Wdd, t):
         """dr/dOmega at fixed (W, W', W'') and phase Omega t, (n, N): the base terms y_b' and y_b''
@@ -185,8 +217,55 @@ class FullModel:
         q = self.sample(W, Wd, t)
         _, ybd, ybdd = self.base(t)
         d_ybd, d_ybdd = ybd / self.Om, 2.0 * ybdd / self.Om
-        return (self.Y1[:, None] * (q.f1 * (d_ybdd + self.damp * d_ybd) + 2.0 * q.f2 * q.s * d_ybd)
-                + self.Y0[:, None] * d_ybdd)
+        return self.Y1 * (q.f1 * (d_ybdd + self.damp * d_ybd) + 2.0 * q.f2 * q.s * d_ybd) + self.Y0 * d_ybdd
+
+
+class OneModeFullModel(FullModel):
+    """:class:`FullModel` for one mode on float states, the integrator's fast path (numpy's cost
+    per call dominates 1 x 1 arrays): the same formulas, with the modal algebra and the Galerkin
+    contractions as products of floats; W, W' floats, K, C, M floats."""
+
+    def __init__(self, rom, nd=None, ramp=None):
+        if rom.n_modes != 1:
+            raise ValueError(f"OneModeFullModel needs n_modes = 1, got {rom.n_modes}")
+        super().__init__(rom, nd, ramp)
+        c = self.coefficients
+        self._y = tuple(float(np.ravel(getattr(c, k))[0]) for k in ("Y2", "Y3", "Y4", "Y10", "Y11", "Y56"))
+        self._y78, self._y9 = float(c.Y78s[0, 0, 0]), float(c.Y9s[0, 0, 0, 0])
+        self.p, self.Y1, self.Y0 = float(self.p[0]), float(self.Y1[0, 0]), float(self.Y0[0, 0])
+        self.Y1p, self.eye = self.Y1 * self.p, 1.0
+
+    def _tip(self, W):
+        return self.p * W
+
+    def lift(self, w1, Ze):
+        g = float(self.law.check_gap(Ze - w1, "Z - y_b - w(1): "))
+        ie = self._ie
+        F, F1, F2, F3 = self.law.scalar(g)
+        return -F * ie, F1 * ie, -F2 * ie, F3 * ie
+
+    @staticmethod
+    def _per_sample(x):
+        return x
+
+    def _outer_p(self, v, f1):
+        return v * f1 * self.p
+
+    def mass_inverse(self, X, q):
+        return X / (1.0 + q.f1 * self.pY1)
+
+    def contractions(self, W):
+        return None, None
+
+    def restoring(self, W, V, f, Y78W=None, Y9WW=None):
+        Y2, Y3, Y4, Y10, Y11, Y56 = self._y
+        return (Y2 * W + (Y3 + V * Y11) * f + Y4 * f**3 + f * f * Y56 * W + f * self._y78 * W * W
+                + self._y9 * W**3 + V * Y10 * W)
+
+    def restoring_tangents(self, W, V, f, Y78W=None, Y9WW=None):
+        Y2, Y3, Y4, Y10, Y11, Y56 = self._y
+        return (Y2 + f * f * Y56 + 2.0 * f * self._y78 * W + 3.0 * self._y9 * W * W + V * Y10,
+                Y3 + V * Y11 + 3.0 * Y4 * f * f + 2.0 * f * Y56 * W + self._y78 * W * W)
 
 
 class CubicModel:
@@ -234,7 +313,7 @@ class CubicModel:
         return -(self.C * Wd + self.force(W, t)) / self.M
 
     def tangents(self, W, Wd, Wdd, t, q=None):
-        K = _b3(self.stiffness(W, t) / self.M)
+        K = np.reshape(self.stiffness(W, t) / self.M, (-1, 1, 1))
         return K, np.full(K.shape, self.C / self.M), np.ones(K.shape)
 
     def mass_inverse(self, X, q=None):  # the residual is divided by M: its mass is 1

@@ -71,7 +71,7 @@ from deafm.budget import StepBudget
 from deafm.constants import CONTACT_GAP
 from deafm.results import Event, Trajectory
 
-from .equations import CubicModel, FullModel
+from .equations import CubicModel, FullModel, OneModeFullModel
 
 __all__ = ["simulate", "METHODS", "MODELS", "OPTIONS"]
 
@@ -111,7 +111,20 @@ def _state(name, value, n):
 def _ode(eq):
     """(fun, jac) of y = (W, W') for solve_ivp from an equations object of :mod:`.equations`:
     W'' = ``eq.acceleration`` and the exact Jacobian [[0, I], [-M^-1 K, -M^-1 C]], (K, C, M) the
-    residual's tangents at that W''."""
+    residual's tangents at that W''. A model on float states (one mode) gets floats."""
+    if isinstance(eq, OneModeFullModel):
+
+        def fun(t, y):
+            W, Wd = float(y[0]), float(y[1])
+            return np.array([Wd, eq.acceleration(W, Wd, t)])
+
+        def jac(t, y):
+            W, Wd = float(y[0]), float(y[1])
+            q = eq.sample(W, Wd, t)
+            K, C, _ = eq.tangents(W, Wd, eq.acceleration(W, Wd, t, q), t, q)
+            return np.array([[0.0, 1.0], [-eq.mass_inverse(K, q), -eq.mass_inverse(C, q)]])
+
+        return fun, jac
     n = eq.n
     eye = np.eye(n)
 
@@ -201,8 +214,8 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=
     y0 = _initial_state(rom, W0, Wdot0, contact_gap, opt, full, ramp)
     lift = _Lift(rom.nd, 0.5 * contact_gap / L if rom.nd.law.singular else None)
     if opt["model"] == "full":
-        full.lift = lift
-        eq = full
+        eq = OneModeFullModel(rom, ramp=(full.Z0, full.rate)) if rom.n_modes == 1 else full
+        full.lift = eq.lift = lift
     else:
         eq = CubicModel(rom.coefficients, rom.nd, opt["keep_constant"], opt["keep_vac2"])
     fun, jac = _ode(eq)
@@ -495,7 +508,7 @@ class _Lift:
         self.interval = len(self.kinks)
 
     def __call__(self, w1, Ze):
-        g = float(Ze - (w1[0] if np.ndim(w1) else w1))
+        g = float(Ze - (w1 if isinstance(w1, float) else w1[0]))
         if self.floor is not None and g < self.floor:
             self.clipped += 1
             return -self.law.scalar(self.floor)[0] * self.ie, 0.0, 0.0, 0.0

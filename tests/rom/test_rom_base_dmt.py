@@ -7,7 +7,7 @@ from scipy.optimize import brentq
 
 from deafm import presets
 from deafm_rom import ROM
-from deafm_rom.periodic import ROMSystem, residual_batch, residual_Omega_batch, tangents_batch
+from deafm_rom.periodic import ROMSystem
 
 Y_BASE = 1e-10
 
@@ -139,15 +139,8 @@ def _fd_check(sys_, W, Wt, Wtt, t):
             args_m[arg][j] -= h
             fd[:, j] = (sys_.residual(*args_p, t) - sys_.residual(*args_m, t)) / (2 * h)
         assert np.allclose(X, fd, rtol=1e-6, atol=1e-7 * np.max(np.abs(X))), (arg, X, fd)
-    Kb, Cb, Mb = tangents_batch(sys_, W[None], Wt[None], Wtt[None], np.array([t]))
-    assert np.allclose(Kb[0], K, rtol=1e-13, atol=0) and np.allclose(Cb[0], C, rtol=1e-13, atol=0)
-    rb = residual_batch(sys_, W[None], Wt[None], Wtt[None], np.array([t]))[0]
-    assert np.allclose(rb, sys_.residual(W, Wt, Wtt, t), rtol=1e-13, atol=1e-16)
-    # dR/dOmega: the batch against the per-sample form, and the per-sample form against a central
-    # difference in Omega at a fixed phase (t scaled with 1 / Omega)
-    ob = residual_Omega_batch(sys_, W[None], Wt[None], Wtt[None], np.array([t]))[0]
+    # dR/dOmega against a central difference in Omega at a fixed phase (t scaled with 1 / Omega)
     o1 = sys_.residual_Omega(W, Wt, Wtt, t)
-    assert np.allclose(ob, o1, rtol=1e-13, atol=1e-16 * max(1.0, float(np.max(np.abs(o1)))))
     Om = sys_.Omega
     dO = 1e-6 * Om
     fd = (sys_.at(Omega=Om + dO).residual(W, Wt, Wtt, t * Om / (Om + dO))

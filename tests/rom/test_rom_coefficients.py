@@ -78,7 +78,7 @@ def test_eq33_groups_are_the_taylor_coefficients_of_the_force():
     rom = ROM(presets.paper())
     c = rom.coefficients
     W = np.linspace(-2e-4, 2e-4, 9)
-    R = np.array([rom.force(np.array([w]), rom.nd.V_DC, c.A + c.B * w)[0] for w in W])
+    R = np.array([rom.equations.restoring(np.array([[w]]), rom.nd.V_DC, c.A + c.B * w)[0, 0] for w in W])
     fit = np.polynomial.polynomial.polyfit(W / 2e-4, R, 3)
     scale = 2e-4 ** np.arange(4)
     k0, k1, k2, k3 = fit / scale

@@ -13,7 +13,8 @@ import pytest
 from deafm import presets
 
 from deafm_rom import ROM
-from deafm_rom.integrate import _cubic_system, _full_system, _full_system_1
+from deafm_rom.equations import CubicModel, FullModel, OneModeFullModel
+from deafm_rom.integrate import _ode
 
 
 def _newton_errors(fun, jac, t, y_n, h, n_iter=8):
@@ -57,8 +58,7 @@ def _state(rom, frac_gap=0.3, velocity=5e-3):
 @pytest.mark.parametrize("n_modes", [1, 3])
 def test_backward_euler_newton_is_quadratic_full_model(form, n_modes):
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0, c=0.1), n_modes=n_modes, formulation=form)
-    system = _full_system_1 if n_modes == 1 else _full_system
-    fun, jac = system(rom, 1e-12, [0])
+    fun, jac = _ode(OneModeFullModel(rom) if n_modes == 1 else FullModel(rom))
     # measured (one mode, paper): updates 1.4, 7.6e-3, 1.2e-7, 2e-16 -- e_{k+1}/e_k^2 = 2e-3
     e = _newton_errors(fun, jac, 0.37, _state(rom), 0.02)
     assert e[0] > 1e-3  # the step is nonlinear enough for the rate to be visible
@@ -68,7 +68,7 @@ def test_backward_euler_newton_is_quadratic_full_model(form, n_modes):
 def test_backward_euler_newton_is_quadratic_cubic_model():
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0, c=0.1))
     for keep in (False, True):
-        fun, jac = _cubic_system(rom, keep, keep)
+        fun, jac = _ode(CubicModel(rom.coefficients, rom.nd, keep, keep))
         # the cubic model's nonlinearity is weak at W ~ Z: a large amplitude (alpha_c W^2 / omega0^2
         # ~ 0.08) makes it show; measured updates 3.0, 3.0e-2, 3.3e-5, 4.0e-11 (ratios 0.04)
         y_n = np.array([1e-3, 0.05])
@@ -80,7 +80,7 @@ def test_backward_euler_newton_is_quadratic_cubic_model():
 def test_a_perturbed_jacobian_fails_the_check():
     # the check above can be false: scale one Jacobian entry by 1 + 1e-3 and the rate turns linear
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0, c=0.1))
-    fun, jac = _full_system_1(rom, 1e-12, [0])
+    fun, jac = _ode(OneModeFullModel(rom))
 
     def bad_jac(t, y):
         J = jac(t, y)
@@ -129,7 +129,7 @@ def test_static_dR_dZ_matches_finite_differences():
     W = np.array([-2e-6, 1e-7, -3e-8]) * 1e-3
     Z = 4e-9 / rom.params.L
     f, f1, _, _ = rom.lift(rom.tip(W), Z)
-    exact = -rom.force_jacobian(W, rom.nd.V_DC, f, f1)[1] * f1
+    exact = -rom.equations.restoring_tangents(W[:, None], rom.nd.V_DC, f)[1][:, 0] * f1
     h = 1e-6 * Z
     fd = (rom.static_residual(W, Z=Z + h)[0] - rom.static_residual(W, Z=Z - h)[0]) / (2 * h)
     # central difference: relative error ~ (h / gap)^2 ~ 1e-12 plus rounding ~1e-10 of |R|/h

@@ -6,7 +6,8 @@ import pytest
 from deafm import presets
 
 from deafm_rom import ROM
-from deafm_rom.integrate import _full_system, _full_system_1
+from deafm_rom.equations import FullModel, OneModeFullModel
+from deafm_rom.integrate import _ode
 
 
 def _upward_crossing_times(t, y):
@@ -58,7 +59,7 @@ def test_fig2_frequency_vs_eq39(fig2):
 def test_full_jacobian_is_exact(n_modes, form):
     rng = np.random.default_rng(1)
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0, c=0.1), n_modes=n_modes, formulation=form)
-    fun, jac = (_full_system_1 if n_modes == 1 else _full_system)(rom, 1e-12, [0])
+    fun, jac = _ode(OneModeFullModel(rom) if n_modes == 1 else FullModel(rom))
     y = np.concatenate([rng.normal(0, 1e-4, n_modes), rng.normal(0, 3e-3, n_modes)])
     t = 0.37
     J = jac(t, y)
@@ -71,7 +72,7 @@ def test_full_jacobian_is_exact(n_modes, form):
 
 def test_scalar_and_tensor_paths_agree():
     rom = ROM(presets.paper(phi_ac=20.0, Omega=5.0, c=0.1))
-    a, b = _full_system(rom, 1e-12, [0]), _full_system_1(rom, 1e-12, [0])
+    a, b = _ode(FullModel(rom)), _ode(OneModeFullModel(rom))
     y = np.array([2e-4, -3e-3])
     # same formulas in a different order of operations: round-off only
     np.testing.assert_allclose(a[0](0.3, y), b[0](0.3, y), rtol=1e-13, atol=0)
