@@ -40,10 +40,10 @@ class _Sample:
     """The per-sample quantities of the full model at (W, W', t) (module docstring) and the
     contractions Y78 W, Y9 W W of W, shared by the residual and its tangents."""
 
-    __slots__ = ("f", "f1", "f2", "f3", "V", "s", "ace", "ae", "Y78W", "Y9WW")
+    __slots__ = ("f", "f1", "f2", "f3", "V", "s", "ve", "ae", "Y78W", "Y9WW")
 
-    def __init__(self, f, f1, f2, f3, V, s, ace, ae, Y78W, Y9WW):
-        self.f, self.f1, self.f2, self.f3, self.V, self.s, self.ace, self.ae = f, f1, f2, f3, V, s, ace, ae
+    def __init__(self, f, f1, f2, f3, V, s, ve, ae, Y78W, Y9WW):
+        self.f, self.f1, self.f2, self.f3, self.V, self.s, self.ve, self.ae = f, f1, f2, f3, V, s, ve, ae
         self.Y78W, self.Y9WW = Y78W, Y9WW
 
 
@@ -94,14 +94,19 @@ class FullModel:
         """A per-sample factor (float or (N,)) shaped to scale (N, n, n) tangents."""
         return x[:, None, None] if isinstance(x, np.ndarray) and x.ndim else x
 
+    @staticmethod
+    def _one(X):
+        """The tangent of the only sample of (1, n, n) tangents."""
+        return X[0]
+
     def _outer_p(self, v, f1):
         """(N, n, n): the outer product of the columns v (n, N) with f1 p, per sample."""
         return v.T[:, :, None] * (self._per_sample(f1) * self.p)
 
     def mass_inverse(self, X, q):
-        """M(W)^-1 X for (N, n, m) X at the samples q (Sherman-Morrison)."""
-        f1 = self._per_sample(q.f1)
-        return X - f1 * self.Y1 * (self.p @ X)[:, None, :] / (1.0 + f1 * self.pY1)
+        """M(W)^-1 X (Sherman-Morrison) for X (n, m): column j at sample j of q, or every column at
+        q's one sample."""
+        return X - self.Y1 * (q.f1 * self._tip(X) / (1.0 + q.f1 * self.pY1))
 
     def contractions(self, W):
         """(Y78 W, Y9 W W) at the columns W, (n, n, N) each: (Y78 W)_abN = Y78s_abc W_cN."""
@@ -109,17 +114,19 @@ class FullModel:
         WW = (W[:, None, :] * W[None, :, :]).reshape(n * n, N)
         return (self._Y78 @ W).reshape(n, n, N), (self._Y9 @ WW).reshape(n, n, N)
 
-    def restoring_terms(self, W, V, f, Y78W=None, Y9WW=None):
-        """The eight terms summed in R(W, V) (module docstring), each (n, N)."""
+    def restoring_terms(self, W, V, f, Y78W=None, Y9WW=None, split=True):
+        """The terms summed in R(W, V) (module docstring), each (n, N): eight, or with ``split``
+        False seven, (Y3 + V Y11) f as one (their cancellation is exact in the coefficient)."""
         c = self.coefficients
         if Y78W is None:
             Y78W, Y9WW = self.contractions(W)
-        return (c.Y2 @ W, self._Y3 * f, self._Y11 * (V * f), self._Y4 * f**3, f * f * (c.Y56 @ W),
-                f * (Y78W * W).sum(1), (Y9WW * W).sum(1), V * (c.Y10 @ W))
+        tip = (self._Y3 * f, self._Y11 * (V * f)) if split else ((self._Y3 + V * self._Y11) * f,)
+        return (c.Y2 @ W, *tip, self._Y4 * f**3, f * f * (c.Y56 @ W), f * (Y78W * W).sum(1),
+                (Y9WW * W).sum(1), V * (c.Y10 @ W))
 
     def restoring(self, W, V, f, Y78W=None, Y9WW=None):
         """R(W, V) at the columns W (n, N) for given V and f (floats or (N,))."""
-        return sum(self.restoring_terms(W, V, f, Y78W, Y9WW))
+        return sum(self.restoring_terms(W, V, f, Y78W, Y9WW, split=False))
 
     def restoring_tangents(self, W, V, f, Y78W=None, Y9WW=None):
         """(dR/dW at fixed f (N, n, n), dR/df (n, N)); the total derivative adds (dR/df) f' p^T."""
@@ -166,36 +173,46 @@ class FullModel:
         """The per-sample quantities at the columns W, W' (n, N) and times t (float or (N,))."""
         Ze, ve, ae = self.drive(t)
         f, f1, f2, f3 = self.lift(self._tip(W), Ze)
-        return _Sample(f, f1, f2, f3, self.voltage(t), self._tip(Wd) + ve, ae + self.damp * ve, ae,
-                       *self.contractions(W))
+        return _Sample(f, f1, f2, f3, self.voltage(t), self._tip(Wd) + ve, ve, ae, *self.contractions(W))
 
-    def _rest(self, W, q, p_acc):
-        """r - (W'' + c W') with p . (W'' + c W') = p_acc: the lift's inertia Y1 [f' (p_acc + a_e +
-        c v_e) + f'' s^2], the base load a_e Y0 and R(W, V)."""
-        return (self.Y1 * (q.f1 * (p_acc + q.ace) + q.f2 * q.s * q.s) + self.Y0 * q.ae
-                + self.restoring(W, q.V, q.f, q.Y78W, q.Y9WW))
+    def _ace(self, q, p_acc):
+        """p . (W'' + c W') + a_e + c v_e (p_acc the first term)."""
+        return p_acc + q.ae + self.damp * q.ve
+
+    def _r(self, W, q, acc, p_acc):
+        """r with W'' + c W' = acc, p_acc = p . acc: acc + the lift's inertia Y1 [f' (p_acc + a_e +
+        c v_e) + f'' s^2] + R(W, V) + the base load a_e Y0 (acc = p_acc = 0: r - M (W'' + c W'))."""
+        return (acc + self.Y1 * (q.f1 * self._ace(q, p_acc) + q.f2 * q.s * q.s)
+                + self.restoring(W, q.V, q.f, q.Y78W, q.Y9WW) + self.Y0 * q.ae)
 
     def residual(self, W, Wd, Wdd, t, q=None):
         """r of the module docstring at the columns W, W', W'' (n, N) and times t; (n, N)."""
         q = self.sample(W, Wd, t) if q is None else q
         acc = Wdd + self.damp * Wd
-        return acc + self._rest(W, q, self._tip(acc))
+        return self._r(W, q, acc, self._tip(acc))
 
     def acceleration(self, W, Wd, t, q=None):
         """W'' solving r = 0: W'' + c W' = -M(W)^-1 h, h = r at W'' + c W' = 0 (Sherman-Morrison)."""
         q = self.sample(W, Wd, t) if q is None else q
-        h = self._rest(W, q, 0.0)
-        return -self.damp * Wd - (h - self.Y1 * (q.f1 * self._tip(h) / (1.0 + q.f1 * self.pY1)))
+        return -self.damp * Wd - self.mass_inverse(self._r(W, q, 0.0, 0.0), q)
 
-    def tangents(self, W, Wd, Wdd, t, q=None):
-        """(K, C, M) = dr/d(W, W', W''), each (N, n, n)."""
+    def tangents(self, W, Wd, Wdd, t, q=None, p_acc=None):
+        """(K, C, M) = dr/d(W, W', W''), each (N, n, n); ``p_acc`` = p . (W'' + c W') if known."""
         q = self.sample(W, Wd, t) if q is None else q
+        p_acc = self._tip(Wdd + self.damp * Wd) if p_acc is None else p_acc
         b = self._per_sample
         dRdW, dRdf = self.restoring_tangents(W, q.V, q.f, q.Y78W, q.Y9WW)
         Mm = self.eye + b(q.f1) * self.Y1p
-        K = (b(q.f2 * (self._tip(Wdd + self.damp * Wd) + q.ace) + q.f3 * q.s * q.s) * self.Y1p + dRdW
-             + self._outer_p(dRdf, q.f1))
+        K = b(q.f2 * self._ace(q, p_acc) + q.f3 * q.s * q.s) * self.Y1p + dRdW + self._outer_p(dRdf, q.f1)
         return K, self.damp * Mm + b(2.0 * q.f2 * q.s) * self.Y1p, Mm
+
+    def first_order(self, W, Wd, t):
+        """(W'', -M^-1 K, -M^-1 C) at one state where r = 0: the acceleration and the lower
+        blocks of the Jacobian of (W, W')' for the time integrator (K, C of :meth:`tangents`)."""
+        q = self.sample(W, Wd, t)
+        a = self.mass_inverse(self._r(W, q, 0.0, 0.0), q)  # W'' + c W' = -a
+        K, C, _ = self.tangents(W, Wd, None, t, q, p_acc=-self._tip(a))
+        return -self.damp * Wd - a, -self.mass_inverse(self._one(K), q), -self.mass_inverse(self._one(C), q)
 
     def static_tangent(self, W, V, f, f1):
         """K_t = dR/dW + (dR/df) f' p^T (N, n, n): the Jacobian of R(W, V) with f = f(p . W)."""
@@ -206,7 +223,7 @@ class FullModel:
         """dr/dZ (Z nondimensional) at fixed (W, W', W''), (n, N) (module docstring)."""
         q = self.sample(W, Wd, t)
         _, dRdf = self.restoring_tangents(W, q.V, q.f, q.Y78W, q.Y9WW)
-        return (-self.Y1 * (q.f2 * (self._tip(Wdd + self.damp * Wd) + q.ace) + q.f3 * q.s * q.s)
+        return (-self.Y1 * (q.f2 * self._ace(q, self._tip(Wdd + self.damp * Wd)) + q.f3 * q.s * q.s)
                 - q.f1 * dRdf)
 
     def residual_Omega(self, W, Wd, Wdd, t):
@@ -247,6 +264,10 @@ class OneModeFullModel(FullModel):
     @staticmethod
     def _per_sample(x):
         return x
+
+    @staticmethod
+    def _one(X):
+        return X
 
     def _outer_p(self, v, f1):
         return v * f1 * self.p
@@ -303,21 +324,19 @@ class CubicModel:
         """d(force)/dW."""
         return self.k0 + self.dV(t) * self.G + 2.0 * self.kq * W + 3.0 * self.kc * W * W
 
-    def sample(self, W, Wd, t):  # the interface of FullModel: nothing to share between calls
-        return None
-
-    def residual(self, W, Wd, Wdd, t, q=None):
+    def residual(self, W, Wd, Wdd, t):
         return Wdd + (self.C * Wd + self.force(W, t)) / self.M
 
-    def acceleration(self, W, Wd, t, q=None):
+    def acceleration(self, W, Wd, t):
         return -(self.C * Wd + self.force(W, t)) / self.M
 
-    def tangents(self, W, Wd, Wdd, t, q=None):
+    def tangents(self, W, Wd, Wdd, t):
         K = np.reshape(self.stiffness(W, t) / self.M, (-1, 1, 1))
         return K, np.full(K.shape, self.C / self.M), np.ones(K.shape)
 
-    def mass_inverse(self, X, q=None):  # the residual is divided by M: its mass is 1
-        return X
+    def first_order(self, W, Wd, t):  # the residual is divided by M: its mass is 1
+        K, C, _ = self.tangents(W, Wd, None, t)
+        return self.acceleration(W, Wd, t), -K[0], -C[0]
 
     def rest_state(self, guess):
         """The root of force(W) = 0 at dV = 0 near ``guess`` (Newton; W = 0 without the constant

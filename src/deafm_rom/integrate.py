@@ -111,33 +111,29 @@ def _state(name, value, n):
 def _ode(eq):
     """(fun, jac) of y = (W, W') for solve_ivp from an equations object of :mod:`.equations`:
     W'' = ``eq.acceleration`` and the exact Jacobian [[0, I], [-M^-1 K, -M^-1 C]], (K, C, M) the
-    residual's tangents at that W''. A model on float states (one mode) gets floats."""
+    residual's tangents at that W'' (``eq.first_order``). A one-mode model gets float states."""
+    n = eq.n
     if isinstance(eq, OneModeFullModel):
 
         def fun(t, y):
-            W, Wd = float(y[0]), float(y[1])
-            return np.array([Wd, eq.acceleration(W, Wd, t)])
+            Wd = float(y[1])
+            return np.array([Wd, eq.acceleration(float(y[0]), Wd, t)])
 
         def jac(t, y):
-            W, Wd = float(y[0]), float(y[1])
-            q = eq.sample(W, Wd, t)
-            K, C, _ = eq.tangents(W, Wd, eq.acceleration(W, Wd, t, q), t, q)
-            return np.array([[0.0, 1.0], [-eq.mass_inverse(K, q), -eq.mass_inverse(C, q)]])
+            _, K, C = eq.first_order(float(y[0]), float(y[1]), t)
+            return np.array([[0.0, 1.0], [K, C]])
 
         return fun, jac
-    n = eq.n
     eye = np.eye(n)
 
     def fun(t, y):
         return np.concatenate([y[n:], eq.acceleration(y[:n, None], y[n:, None], t)[:, 0]])
 
     def jac(t, y):
-        W, Wd = y[:n, None], y[n:, None]
-        q = eq.sample(W, Wd, t)
-        K, C, _ = eq.tangents(W, Wd, eq.acceleration(W, Wd, t, q), t, q)
+        _, K, C = eq.first_order(y[:n, None], y[n:, None], t)
         J = np.zeros((2 * n, 2 * n))
         J[:n, n:] = eye
-        J[n:] = -eq.mass_inverse(np.concatenate([K, C], axis=2), q)[0]
+        J[n:, :n], J[n:, n:] = K, C
         return J
 
     return fun, jac

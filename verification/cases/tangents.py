@@ -7,17 +7,18 @@ differentiates, column by column, at states chosen so that every term is active 
 with velocity, voltage, stretching, damping and the base drive on):
 
 * ROM (2 modes): the right-hand side of the full model and its Jacobian as BDF gets them
-  (:func:`deafm_rom.integrate._full_system`, van der Waals with a base drive; DMT in contact),
-  the one-mode scalar system and the cubic Eq. 45 system, the static residual's Jacobian, and the
-  periodic adapter's (K, C, M) = dR/d(W, W', W'') (:class:`deafm_rom.periodic.ROMSystem`), per
-  sample and batched;
+  (:func:`deafm_rom.integrate._ode` of :class:`deafm_rom.equations.FullModel`, van der Waals with a
+  base drive; DMT in contact), the one-mode float specialisation and the cubic Eq. 45 system, the
+  static residual's Jacobian, and the periodic adapter's (K, C, M) = dR/d(W, W', W'')
+  (:class:`deafm_rom.periodic.ROMSystem`), per sample and batched;
 * FE (4 elements, both formulations): the stiffness tangent df/du of
   :class:`deafm_fe.system.BeamSystem` (stretching, 100 V, van der Waals; DMT in contact) and the
   batched one of the periodic engine;
 * HB (H = 3): dRhat/dx and dRhat/dOmega of :func:`deafm.periodic.hb.hb_residual` on both
   models with the base drive;
-* the per-sample residuals (time integration, shooting; for the FE also M a + c M v + f - F(t)
-  with the integrator's applied load) against the batched ones of the frequency-domain engine.
+* the FE's per-sample residuals (time integration, shooting; also M a + c M v + f - F(t) with the
+  integrator's applied load) against the batched ones of the frequency-domain engine, and the ROM
+  residual r(W, W', W'') at the acceleration W'' the integrator solves for (Sherman-Morrison).
 
 Step and tolerance. The central difference errs by h^2 |f'''| / 6 (truncation) plus
 eps |f| / h (round-off); h = eps^(1/3) s balances the two at about eps^(2/3) ~ 4e-11, s the size
@@ -71,8 +72,8 @@ BOUNDS = {
     "HB dRhat/dOmega (ROM, base drive)": (5e-11, 5.0e-12),
     "HB Jacobian dRhat/dx (FE)": (1.5e-9, 3.2e-10),
     "HB dRhat/dOmega (FE, base drive)": (5e-11, 7.9e-12),
-    "ROM residual: per sample vs batched (vdw, base drive)": (1e-13, 0.0),
-    "ROM residual: per sample vs batched (DMT in contact)": (1e-13, 1.8e-14),
+    "ROM residual at the integrator's acceleration (vdw, base drive)": (1e-13, 0.0),
+    "ROM residual at the integrator's acceleration (DMT in contact)": (1e-13, 0.0),
     "FE residual and applied load: per sample vs batched (base drive)": (1e-13, 0.0),
 }
 CHECKS = tuple(BOUNDS)
@@ -127,7 +128,8 @@ def run(ctx):
     from deafm.periodic.fourier import real_basis
     from deafm.periodic.hb import hb_residual
     from deafm_fe.periodic import FESystem
-    from deafm_rom import integrate
+    from deafm_rom.equations import CubicModel, FullModel, OneModeFullModel
+    from deafm_rom.integrate import _ode
     from deafm_rom.periodic import ROMSystem
 
     measured = {}
@@ -140,7 +142,7 @@ def run(ctx):
     with ctx.timer("ROM"):
         rom = ROM(p_vdw, n_modes=2)
         W, Wd = _rom_states(rom, 0.5)
-        fun, jac = integrate._full_system(rom, None, [0])
+        fun, jac = _ode(FullModel(rom))
         y = np.concatenate([W, Wd])
         measured["ROM full-system Jacobian (vdw, base drive)"] = rel_err(
             fd_jacobian(lambda z: fun(t0, z), y), jac(t0, y))
@@ -149,17 +151,17 @@ def run(ctx):
         Wc = np.array([1.0, 0.3])
         Wc *= (Zd + 0.5 * a0 + 2.0 * a0) / (rom_d.p @ Wc)  # indentation 2 a0 at t0 (|y_b| < a0/2)
         Wcd = np.array([-0.8, 0.5]) * 40.0 * Zd / abs(rom_d.p[0])
-        fun_d, jac_d = integrate._full_system(rom_d, None, [0])
+        fun_d, jac_d = _ode(FullModel(rom_d))
         yc = np.concatenate([Wc, Wcd])
         # the Hertz term varies over the indentation (2 a0), not over |W|: modal steps of that size
         sz_c = np.concatenate([2.0 * a0 / np.abs(rom_d.p), np.abs(Wcd)])
         measured["ROM full-system Jacobian (DMT in contact)"] = rel_err(
             fd_jacobian(lambda z: fun_d(t0, z), yc, sz_c), jac_d(t0, yc))
         rom1 = ROM(p_vdw.replace(y_base=0.0), n_modes=1)
-        f1, j1 = integrate._full_system_1(rom1, None, [0])
+        f1, j1 = _ode(OneModeFullModel(rom1))
         y1 = np.array([0.5 * rom1.nd.Z / rom1.p[0], 40.0 * 0.5 * rom1.nd.Z])
         measured["ROM one-mode system Jacobian (vdw)"] = rel_err(fd_jacobian(lambda z: f1(t0, z), y1), j1(t0, y1))
-        fc, jc = integrate._cubic_system(rom1, False, False)
+        fc, jc = _ode(CubicModel(rom1.coefficients, rom1.nd))
         measured["ROM cubic Eq. 45 Jacobian"] = rel_err(fd_jacobian(lambda z: fc(t0, z), y1), jc(t0, y1))
         measured["ROM static Jacobian (vdw)"] = rel_err(
             fd_jacobian(lambda z: rom.static_residual(z)[0], W), rom.static_residual(W)[1])
@@ -183,13 +185,15 @@ def run(ctx):
                 e = max(e, *_batch_errors(sys_, X, Xd, Wdd, tb[j:j + 1], sz, Kb[j], Cb[j], Mb[j]))
             measured[f"ROM batched periodic tangents ({label})"] = e
 
-        # the per-sample residual (time integration, shooting) against the batched one (HB, Hill):
-        # two implementations of the same equations, at two samples
-        for label, sys_, (X, Xd) in (("vdw, base drive", ROMSystem(rom), (W, Wd)),
-                                     ("DMT in contact", ROMSystem(rom_d), (Wc, Wcd))):
-            Rb = sys_.residual_batch(np.array([X, X]), np.array([Xd, -Xd]), np.array([Wdd, Wdd]), tb)
-            Rs = np.array([sys_.residual(X, Xd, Wdd, tb[0]), sys_.residual(X, -Xd, Wdd, tb[1])])
-            measured[f"ROM residual: per sample vs batched ({label})"] = rel_err(Rs, Rb)
+        # the residual form at the acceleration the integrator solves for (M^-1 by Sherman-Morrison),
+        # relative to its largest term, the inertia M W'', at two samples
+        for label, r_, (X, Xd) in (("vdw, base drive", rom, (W, Wd)), ("DMT in contact", rom_d, (Wc, Wcd))):
+            eq = FullModel(r_)
+            Xs, Xds = np.array([X, X]).T, np.array([Xd, -Xd]).T
+            a = eq.acceleration(Xs, Xds, tb)
+            r = eq.residual(Xs, Xds, a, tb)
+            measured[f"ROM residual at the integrator's acceleration ({label})"] = float(
+                np.max(np.abs(r)) / np.max(np.abs(np.einsum("Nab,bN->aN", eq.tangents(Xs, Xds, a, tb)[2], a))))
     # -- FE ------------------------------------------------------------------------------------
     with ctx.timer("FE"):
         for form in ("paper", "variational"):
@@ -265,6 +269,13 @@ def run(ctx):
                             note=f"max |R_sample - R_batch| / max |R|; measured {typical:.2g} (the same equations "
                                  "summed in another order; a sign or term differing between the time-domain "
                                  "and the frequency-domain paths is O(1))"))
+            continue
+        if "integrator's acceleration" in name:
+            res.add(at_most(name, measured[name], bound, basis="consistency",
+                            source="the residual form r(W, W', W'') of deafm_rom.equations at the W'' its "
+                                   "Sherman-Morrison solve returns",
+                            note=f"max |r| / max |M W''|; measured {typical:.2g} (round-off; a wrong term in "
+                                 "the solve for W'' that the residual form does not share is O(1))"))
             continue
         res.add(at_most(name, measured[name], bound, basis="cross-model",
                         source="central finite differences of the residual the Jacobian differentiates",
