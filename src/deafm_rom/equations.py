@@ -163,7 +163,10 @@ class FullModel:
         return self.Z0 + self.rate * t - yb, ybd - self.rate, ybdd
 
     def lift(self, w1, Ze):
-        """f of Eq. 22 and its first three w1-derivatives at the gap Ze - w1 (checked arrays)."""
+        """f of Eq. 22 and its first three w1-derivatives at the gap Ze - w1 (checked arrays; floats
+        from the law's fast path for one sample at a float time)."""
+        if isinstance(Ze, float) and w1.shape == (1,):
+            return OneModeFullModel.lift(self, float(w1[0]), Ze)
         g = self.law.check_gap(Ze - w1, "min Z - y_b - w(1) over the samples: ")
         ie, F = self._ie, self.law._force
         return -ie * F(g, 0), ie * F(g, 1), -ie * F(g, 2), ie * F(g, 3)
@@ -203,6 +206,7 @@ class FullModel:
         b = self._per_sample
         dRdW, dRdf = self.restoring_tangents(W, q.V, q.f, q.Y78W, q.Y9WW)
         Mm = self.eye + b(q.f1) * self.Y1p
+        Mm = Mm[None] if np.ndim(Mm) == 2 else Mm  # one sample with float f' (the integrator)
         K = b(q.f2 * self._ace(q, p_acc) + q.f3 * q.s * q.s) * self.Y1p + dRdW + self._outer_p(dRdf, q.f1)
         return K, self.damp * Mm + b(2.0 * q.f2 * q.s) * self.Y1p, Mm
 
@@ -256,7 +260,9 @@ class OneModeFullModel(FullModel):
         return self.p * W
 
     def lift(self, w1, Ze):
-        g = float(self.law.check_gap(Ze - w1, "Z - y_b - w(1): "))
+        g = float(Ze - w1)
+        if not (g > 0 or not self.law.singular and math.isfinite(g)):
+            self.law.check_gap(g, "Z - y_b - w(1): ")  # raises the law's ValueError
         ie = self._ie
         F, F1, F2, F3 = self.law.scalar(g)
         return -F * ie, F1 * ie, -F2 * ie, F3 * ie

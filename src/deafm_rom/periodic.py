@@ -28,7 +28,7 @@ import numpy as np
 
 from deafm.params import Params
 
-from .equations import CubicModel, FullModel
+from .equations import CubicModel, FullModel, OneModeFullModel
 
 __all__ = ["ROMSystem", "MODELS"]
 
@@ -67,6 +67,8 @@ class ROMSystem:
         self._rom = _rom if _rom is not None else (rom if chk == rom.params else None)
         self.equations = (FullModel(rom, nd) if model == "full"
                           else CubicModel(self.rom.coefficients, nd))
+        # one sample of one mode (shooting's steps): the float specialisation of the same formulas
+        self._one = OneModeFullModel(rom, nd) if model == "full" and self.n == 1 else None
 
     @property
     def rom(self):
@@ -119,20 +121,26 @@ class ROMSystem:
         return self.equations.residual_dZ(U.T, Ut.T, Utt.T, np.asarray(t, dtype=float)).T
 
     def residual(self, W, W_t, W_tt, t: float = 0.0):
-        return self.residual_batch(*_row(W, W_t, W_tt), [t])[0]
+        if self._one is not None:
+            return np.array([self._one.residual(float(W[0]), float(W_t[0]), float(W_tt[0]), float(t))])
+        return self.equations.residual(*_col(W, W_t, W_tt), float(t))[:, 0]
 
     def tangents(self, W, W_t, W_tt, t: float = 0.0):
-        return tuple(X[0] for X in self.tangents_batch(*_row(W, W_t, W_tt), [t]))
+        if self._one is not None:
+            return tuple(np.array([[X]]) for X in self._one.tangents(float(W[0]), float(W_t[0]),
+                                                                      float(W_tt[0]), float(t)))
+        return tuple(X[0] for X in self.equations.tangents(*_col(W, W_t, W_tt), float(t)))
 
     def residual_Omega(self, W, W_t, W_tt, t: float = 0.0):
-        return self.residual_Omega_batch(*_row(W, W_t, W_tt), [t])[0]
+        return self.residual_Omega_batch(*(c.T for c in _col(W, W_t, W_tt)), float(t))[0]
 
     def residual_dZ(self, W, W_t, W_tt, t: float = 0.0):
-        return self.residual_dZ_batch(*_row(W, W_t, W_tt), [t])[0]
+        return self.residual_dZ_batch(*(c.T for c in _col(W, W_t, W_tt)), float(t))[0]
 
 
-def _row(*arrays):
-    return tuple(np.atleast_2d(np.asarray(a, dtype=float)) for a in arrays)
+def _col(*arrays):
+    """One state (n,) as a column (n, 1)."""
+    return tuple(np.asarray(a, dtype=float).reshape(-1, 1) for a in arrays)
 
 
 # -- the verbs of ROM (rom.py delegates here) ---------------------------------------------------
