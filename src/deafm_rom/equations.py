@@ -72,8 +72,6 @@ class FullModel:
         self.Z0, self.rate = (float(nd.Z), 0.0) if ramp is None else (float(ramp[0]), float(ramp[1]))
         self.Y, self.Om = float(nd.Y), float(nd.Omega)
         self.moving_base = not nd.steady_base
-        #: no explicit time dependence of the kinematics (no base drive, no ramp)
-        self.steady = not self.moving_base and self.rate == 0.0
         self._vs, self._dc, self._ac = nd._v_scale, nd._phi_dc, nd._phi_ac
         self._V_const = float(nd.voltage(0.0)) if nd.steady_voltage else None
         self._Y78 = c.Y78s.reshape(n * n, n)  # for Y78 W and Y9 W W as matrix products

@@ -4,7 +4,7 @@
 
     W'' = -c W' - M(W)^{-1} [ Y1 f''(w1) (p . W')^2 + R(W, V(t)) ]
 
-(see :mod:`deafm_rom.rom`), with f of Eq. 22 exact and V(t) of Eq. 40 exact (V_AC^2 kept,
+(:mod:`deafm_rom.equations`), with f of Eq. 22 exact and V(t) of Eq. 40 exact (V_AC^2 kept,
 docs/reference.md#e8). M(W) = I + f' Y1 p^T is inverted by the Sherman-Morrison formula, and the
 Jacobian handed to BDF/Radau/LSODA is the exact derivative of this right-hand side.
 
@@ -52,11 +52,12 @@ holds for "paper" and "variational" alike; the voltage V(t) of Eq. 40 acts at th
 Jacobian gains f'' (a_e + c v_e) Y1 p^T in dr/dW, and (p.W' + v_e) replaces p.W' in the
 velocity-squared terms. Without base drive and ramp (v_e = a_e = s = 0) this is Eq. 27 as before.
 
-Under ``force_law="dmt"`` there is no contact event (``contact_gap`` must stay the default) and
-no clipping: the law is defined at every gap. Its slope has a kink at g = a0 and its second
-derivative is unbounded just inside, so a terminal event on g - a0 ends each BDF segment at the
-kink and the integration restarts there from the event state (the event direction alternating);
-no step straddles the kink. ``info["kinks"]`` counts the restarts.
+The law is the object ``nd.law`` (:mod:`deafm.laws`): a law without a contact event (e.g. "dmt")
+has no contact stop (``contact_gap`` must stay the default), a law that is not singular no clipping.
+At each kink of the law (:attr:`deafm.laws.TipLaw.kinks`; "dmt": g = a0, where the slope jumps and
+the second derivative is unbounded just inside) a terminal event ends the BDF segment and the
+integration restarts there from the event state in the next interval between kinks; no step
+straddles a kink. ``info["kinks"]`` counts the restarts. The equations are :mod:`.equations`.
 """
 
 from __future__ import annotations
@@ -139,6 +140,10 @@ def _ode(eq):
     return fun, jac
 
 
+#: The ROM's dynamics of a law with a gap-rate force (TipLaw.dissipative): not written yet.
+_DISSIPATIVE = ("force_law={!r} has a gap-rate (dissipative) force, which the ROM's lift f of Eq. 22 "
+                "does not carry (its statics are those of the conservative part); use the FE for its dynamics")
+
 #: Solver steps of one run at most (the ``max_steps`` option): the paper's run takes about 1650
 #: steps per unit of nondimensional time at rtol = 1e-10 (BDF, 0.1-0.4 ms each), so the default ends
 #: a run that would take more than minutes -- t_end = 1e6 would take ~10^9 steps, days -- with status
@@ -167,7 +172,7 @@ def simulate(rom, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=
         ``W0=None``: at rest (Wdot0 must be 0) at the static equilibrium (:meth:`ROM.equilibrium`).
     contact_gap : float
         Contact distance in metres at which the run stops (terminal event); must be in (0, Z).
-        Under ``force_law="dmt"`` there is no contact event: only the default is accepted.
+        Under a law without a contact event (e.g. "dmt") only the default is accepted.
     Z_ramp : None or (Z_start, Z_end)
         Separations in metres: Z(t) moves linearly from Z_start at t = 0 to Z_end at t_end (an
         approach or retract ramp); the gap and the lift use Z(t) (``info["Z_ramp"]``). With
@@ -365,6 +370,8 @@ def _check_options(rom, t_end, contact_gap, options):
         raise ValueError(f"model='cubic' (Eq. 45) has no base excitation: y_base = {prm.y_base!r} m with "
                          f"Omega = {prm.Omega!r}; use model='full'")
     law = rom.nd.law
+    if law.dissipative:
+        raise ValueError(_DISSIPATIVE.format(rom.nd.force_law))
     if model == "cubic" and law.kinks:
         raise ValueError(f"model='cubic' (Eq. 45, a Taylor expansion of the lift about W = 0, Eq. 30) "
                          f"cannot represent contact: force_law = {rom.nd.force_law!r} has kinks at "

@@ -1,16 +1,7 @@
 """The ROM as a second-order system for the periodic engine (:mod:`deafm.periodic.protocol`).
 
 ``model="full"`` (default, as in :func:`deafm_rom.integrate.simulate`): Eq. 27 (Eq. 35/42 for one
-mode) with f(W) of Eq. 22 exact and V(t) of Eq. 40 exact,
-
-    R = M(W) (W'' + c W') + Y1 f''(w1) (p . W')^2 + R(W, V(t)),   M(W) = I + f'(w1) Y1 p^T,
-
-whose exact tangents are
-
-    dR/dW   = f''(w1) (p . (W'' + c W')) Y1 p^T + f'''(w1) (p . W')^2 Y1 p^T + dR/dW|_f + (dR/df) f'(w1) p^T,
-    dR/dW'  = c M(W) + 2 f''(w1) (p . W') Y1 p^T,
-    dR/dW'' = M(W).
-
+mode) with f(W) of Eq. 22 exact and V(t) of Eq. 40 exact, in residual form with exact tangents.
 The equations and their tangents are :class:`deafm_rom.equations.FullModel` (base excitation
 y_b = Y cos(Omega t) and any law of :mod:`deafm.laws` included): this adapter evaluates them on the
 engine's samples. At a kink of the law (:attr:`deafm.laws.TipLaw.kinks`, e.g. the DMT onset
@@ -29,6 +20,7 @@ import numpy as np
 from deafm.params import Params
 
 from .equations import CubicModel, FullModel, OneModeFullModel
+from .integrate import _DISSIPATIVE
 
 __all__ = ["ROMSystem", "MODELS"]
 
@@ -55,6 +47,8 @@ class ROMSystem:
         if model == "cubic" and chk.nondim.law.kinks:
             raise ValueError(f"model='cubic' (Eq. 45) expands the lift about W = 0 (Eq. 30) and cannot "
                              f"represent contact: force_law = {chk.force_law!r} has kinks; use model='full'")
+        if chk.nondim.law.dissipative:
+            raise ValueError(_DISSIPATIVE.format(chk.force_law))
         self.base = rom
         self.model = model
         self.params = chk

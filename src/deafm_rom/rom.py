@@ -1,20 +1,10 @@
 """The reduced-order model: ``ROM(params, n_modes=1, formulation="paper")``.
 
-The n-mode extended-Galerkin model (Eq. 21-28, Eq. 27/35/42 for one mode) is
-
-    M(W) W'' + c M(W) W' + Y1 f''(w1) (p . W')^2 + R(W, V(t)) = 0,
-    M(W) = I + f'(w1) Y1 p^T,   w1 = p . W,   p_n = phi_n(1),
-
-with f(w1) = -F(Z - w1) / eta exact (Eq. 22; F the tip force of ``force_law``, -eta3 / (eta (Z - w1)^2)
-under "vdw", docs/reference.md#tip-sample-laws) and the generalised restoring force
-
-    R(W, V) = Y2 W + Y3 f + Y4 f^3 + f^2 Y56 W + f Y78(W, W) + Y9(W, W, W) + V (Y10 W + Y11 f).
-
-(The Y1 f'' and c Y1 f' terms of Eq. 27 become the state-dependent mass M(W) and the
-velocity-squared term, since f'' (time) = f'(w1) p.W'' + f''(w1) (p.W')^2.)
-
-With a base drive y_b(t) the lift depends on the gap Z - y_b - w1 and the modal load s(t) Y0 appears
-(derivation in :mod:`.integrate`; docs/reference.md#base-excitation).
+The n-mode extended-Galerkin model (Eq. 21-28, Eq. 27/35/42 for one mode) is written once in
+:mod:`.equations` (:attr:`ROM.equations`): M(W) W'' + c M(W) W' + Y1 f''(w1) (p . W')^2 + R(W, V(t))
+= 0 with the state-dependent mass M(W) = I + f'(w1) Y1 p^T, the lift f of Eq. 22 exact for any law
+of :mod:`deafm.laws` (docs/reference.md#tip-sample-laws), and with a base drive y_b(t) the gap
+Z - y_b - w1 and the modal load s(t) Y0 (derivation in :mod:`.integrate`).
 
 The verbs delegate to one module each: :mod:`.integrate` (``simulate``), :mod:`.static`
 (``equilibrium``, ``frequencies``, ``static_curve``), :mod:`.multiple_scales` (``free_vibration``,
