@@ -25,6 +25,12 @@ F the tip force of the law object ``nd.law`` (:mod:`deafm.laws`), V(t) of Eq. 40
 and, at fixed (W, W', W''), dr/dZ = -[f'' (p . (W'' + c W') + a_e + c v_e) + f''' s^2] Y1 - f' dR/df
 (each Z-derivative of f^(k) is -f^(k+1)) and dr/dOmega beyond the phase Omega t (the base terms
 y_b' and y_b'' carry Omega and Omega^2). M(W)^-1 is the Sherman-Morrison formula.
+
+A law with a gap-rate force Fv(g, dg/dt) (:attr:`deafm.laws.TipLaw.dissipative`, e.g. Kelvin-Voigt
+inside contact) adds it as a point load at the tip, the projection -p Fv of a force at x = 1 on
+the modes (the lift f carries the conservative F only: Fv in f would bring the third time
+derivative of W into f_tt), with dg/dt = -s; then K gains dFv/dg p p^T, C gains
+dFv/d(dg/dt) p p^T and dr/dZ gains -p dFv/dg.
 """
 
 from __future__ import annotations
@@ -40,11 +46,11 @@ class _Sample:
     """The per-sample quantities of the full model at (W, W', t) (module docstring) and the
     contractions Y78 W, Y9 W W of W, shared by the residual and its tangents."""
 
-    __slots__ = ("f", "f1", "f2", "f3", "V", "s", "ve", "ae", "Y78W", "Y9WW")
+    __slots__ = ("f", "f1", "f2", "f3", "V", "s", "ve", "ae", "Y78W", "Y9WW", "rate")
 
-    def __init__(self, f, f1, f2, f3, V, s, ve, ae, Y78W, Y9WW):
+    def __init__(self, f, f1, f2, f3, V, s, ve, ae, Y78W, Y9WW, rate):
         self.f, self.f1, self.f2, self.f3, self.V, self.s, self.ve, self.ae = f, f1, f2, f3, V, s, ve, ae
-        self.Y78W, self.Y9WW = Y78W, Y9WW
+        self.Y78W, self.Y9WW, self.rate = Y78W, Y9WW, rate
 
 
 class FullModel:
@@ -68,6 +74,7 @@ class FullModel:
         self.p = rom.p
         self.Y1, self.Y0 = self._col(c.Y1), self._col(rom.base_load)
         self.Y1p, self.pY1, self.eye = np.outer(c.Y1, rom.p), float(rom.p @ c.Y1), np.eye(n)
+        self._pc, self.ppT = self._col(rom.p), np.outer(rom.p, rom.p)
         self.damp, self.law, self._ie = nd.c, nd.law, 1.0 / nd.eta
         self.Z0, self.rate = (float(nd.Z), 0.0) if ramp is None else (float(ramp[0]), float(ramp[1]))
         self.Y, self.Om = float(nd.Y), float(nd.Omega)
@@ -173,8 +180,13 @@ class FullModel:
     def sample(self, W, Wd, t) -> _Sample:
         """The per-sample quantities at the columns W, W' (n, N) and times t (float or (N,))."""
         Ze, ve, ae = self.drive(t)
-        f, f1, f2, f3 = self.lift(self._tip(W), Ze)
-        return _Sample(f, f1, f2, f3, self.voltage(t), self._tip(Wd) + ve, ve, ae, *self.contractions(W))
+        w1, s = self._tip(W), self._tip(Wd) + ve
+        f, f1, f2, f3 = self.lift(w1, Ze)
+        rate = None
+        if self.law.dissipative:  # (Fv, dFv/dg, dFv/dgdot) at the gap and its rate -s
+            g = Ze - w1
+            rate = self.law.rate_scalar(g, -s) if isinstance(g, float) else self.law.rate_force(g, -s)
+        return _Sample(f, f1, f2, f3, self.voltage(t), s, ve, ae, *self.contractions(W), rate)
 
     def _ace(self, q, p_acc):
         """p . (W'' + c W') + a_e + c v_e (p_acc the first term)."""
@@ -183,8 +195,9 @@ class FullModel:
     def _r(self, W, q, acc, p_acc):
         """r with W'' + c W' = acc, p_acc = p . acc: acc + the lift's inertia Y1 [f' (p_acc + a_e +
         c v_e) + f'' s^2] + R(W, V) + the base load a_e Y0 (acc = p_acc = 0: r - M (W'' + c W'))."""
-        return (acc + self.Y1 * (q.f1 * self._ace(q, p_acc) + q.f2 * q.s * q.s)
-                + self.restoring(W, q.V, q.f, q.Y78W, q.Y9WW) + self.Y0 * q.ae)
+        r = (acc + self.Y1 * (q.f1 * self._ace(q, p_acc) + q.f2 * q.s * q.s)
+             + self.restoring(W, q.V, q.f, q.Y78W, q.Y9WW) + self.Y0 * q.ae)
+        return r if q.rate is None else r - self._pc * q.rate[0]
 
     def residual(self, W, Wd, Wdd, t, q=None):
         """r of the module docstring at the columns W, W', W'' (n, N) and times t; (n, N)."""
@@ -206,7 +219,10 @@ class FullModel:
         Mm = self.eye + b(q.f1) * self.Y1p
         Mm = Mm[None] if np.ndim(Mm) == 2 else Mm  # one sample with float f' (the integrator)
         K = b(q.f2 * self._ace(q, p_acc) + q.f3 * q.s * q.s) * self.Y1p + dRdW + self._outer_p(dRdf, q.f1)
-        return K, self.damp * Mm + b(2.0 * q.f2 * q.s) * self.Y1p, Mm
+        C = self.damp * Mm + b(2.0 * q.f2 * q.s) * self.Y1p
+        if q.rate is not None:  # -p Fv(g, gdot), g = Z_e - p.W, gdot = -s
+            K, C = K + b(q.rate[1]) * self.ppT, C + b(q.rate[2]) * self.ppT
+        return K, C, Mm
 
     def first_order(self, W, Wd, t):
         """(W'', -M^-1 K, -M^-1 C) at one state where r = 0: the acceleration and the lower
@@ -225,8 +241,9 @@ class FullModel:
         """dr/dZ (Z nondimensional) at fixed (W, W', W''), (n, N) (module docstring)."""
         q = self.sample(W, Wd, t)
         _, dRdf = self.restoring_tangents(W, q.V, q.f, q.Y78W, q.Y9WW)
-        return (-self.Y1 * (q.f2 * self._ace(q, self._tip(Wdd + self.damp * Wd)) + q.f3 * q.s * q.s)
-                - q.f1 * dRdf)
+        r = (-self.Y1 * (q.f2 * self._ace(q, self._tip(Wdd + self.damp * Wd)) + q.f3 * q.s * q.s)
+             - q.f1 * dRdf)
+        return r if q.rate is None else r - self._pc * q.rate[1]
 
     def residual_Omega(self, W, Wd, Wdd, t):
         """dr/dOmega at fixed (W, W', W'') and phase Omega t, (n, N): the base terms y_b' and y_b''
@@ -236,7 +253,8 @@ class FullModel:
         q = self.sample(W, Wd, t)
         _, ybd, ybdd = self.base(t)
         d_ybd, d_ybdd = ybd / self.Om, 2.0 * ybdd / self.Om
-        return self.Y1 * (q.f1 * (d_ybdd + self.damp * d_ybd) + 2.0 * q.f2 * q.s * d_ybd) + self.Y0 * d_ybdd
+        r = self.Y1 * (q.f1 * (d_ybdd + self.damp * d_ybd) + 2.0 * q.f2 * q.s * d_ybd) + self.Y0 * d_ybdd
+        return r if q.rate is None else r + self._pc * (q.rate[2] * d_ybd)
 
 
 class OneModeFullModel(FullModel):
@@ -252,7 +270,7 @@ class OneModeFullModel(FullModel):
         self._y = tuple(float(np.ravel(getattr(c, k))[0]) for k in ("Y2", "Y3", "Y4", "Y10", "Y11", "Y56"))
         self._y78, self._y9 = float(c.Y78s[0, 0, 0]), float(c.Y9s[0, 0, 0, 0])
         self.p, self.Y1, self.Y0 = float(self.p[0]), float(self.Y1[0, 0]), float(self.Y0[0, 0])
-        self.Y1p, self.eye = self.Y1 * self.p, 1.0
+        self.Y1p, self.eye, self._pc, self.ppT = self.Y1 * self.p, 1.0, self.p, self.p * self.p
 
     def _tip(self, W):
         return self.p * W

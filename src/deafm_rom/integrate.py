@@ -140,10 +140,6 @@ def _ode(eq):
     return fun, jac
 
 
-#: The ROM's dynamics of a law with a gap-rate force (TipLaw.dissipative): not written yet.
-_DISSIPATIVE = ("force_law={!r} has a gap-rate (dissipative) force, which the ROM's lift f of Eq. 22 "
-                "does not carry (its statics are those of the conservative part); use the FE for its dynamics")
-
 #: Solver steps of one run at most (the ``max_steps`` option): the paper's run takes about 1650
 #: steps per unit of nondimensional time at rtol = 1e-10 (BDF, 0.1-0.4 ms each), so the default ends
 #: a run that would take more than minutes -- t_end = 1e6 would take ~10^9 steps, days -- with status
@@ -370,8 +366,6 @@ def _check_options(rom, t_end, contact_gap, options):
         raise ValueError(f"model='cubic' (Eq. 45) has no base excitation: y_base = {prm.y_base!r} m with "
                          f"Omega = {prm.Omega!r}; use model='full'")
     law = rom.nd.law
-    if law.dissipative:
-        raise ValueError(_DISSIPATIVE.format(rom.nd.force_law))
     if model == "cubic" and law.kinks:
         raise ValueError(f"model='cubic' (Eq. 45, a Taylor expansion of the lift about W = 0, Eq. 30) "
                          f"cannot represent contact: force_law = {rom.nd.force_law!r} has kinks at "

@@ -20,7 +20,6 @@ import numpy as np
 from deafm.params import Params
 
 from .equations import CubicModel, FullModel, OneModeFullModel
-from .integrate import _DISSIPATIVE
 
 __all__ = ["ROMSystem", "MODELS"]
 
@@ -47,8 +46,6 @@ class ROMSystem:
         if model == "cubic" and chk.nondim.law.kinks:
             raise ValueError(f"model='cubic' (Eq. 45) expands the lift about W = 0 (Eq. 30) and cannot "
                              f"represent contact: force_law = {chk.force_law!r} has kinks; use model='full'")
-        if chk.nondim.law.dissipative:
-            raise ValueError(_DISSIPATIVE.format(chk.force_law))
         self.base = rom
         self.model = model
         self.params = chk

@@ -21,8 +21,8 @@ def _model(law):
     if law == "vdw":
         rom = ROM(presets.paper(c=0.2, phi_ac=20.0, Omega=40.0, y_base=2e-11), n_modes=2)
         frac = 0.6
-    else:
-        rom = ROM(presets.tapping(phi_ac=20.0), n_modes=2)
+    else:  # "dmt", or "dmt_kv" with the Kelvin-Voigt rate force inside contact (a point load at the tip)
+        rom = ROM(presets.tapping(phi_ac=20.0, force_law=law, eta_v=5.0 if law == "dmt_kv" else 0.0), n_modes=2)
         frac = (rom.nd.Z + 2.5 * rom.nd.a0) / rom.nd.Z  # 2 a0 inside the onset (|y_b| < a0 / 2)
     W = np.array([1.0, 0.3])
     W = W * frac * rom.nd.Z / (rom.p @ W)
@@ -49,7 +49,7 @@ def _rel(A, B):
     return float(np.max(np.abs(A - B)) / np.max(np.abs(B)))
 
 
-@pytest.mark.parametrize("law", ["vdw", "dmt"])
+@pytest.mark.parametrize("law", ["vdw", "dmt", "dmt_kv"])
 def test_tangents_against_central_differences(law):
     rom, eq, X, Xd, Xdd, size = _model(law)
     K, C, M = eq.tangents(X, Xd, Xdd, T)
@@ -58,12 +58,13 @@ def test_tangents_against_central_differences(law):
             # r is quadratic in W' and linear in W'': central differences are exact but for round-off
             _rel(_fd(lambda z: eq.residual(X, z, Xdd, T), Xd, 1e-2 * np.abs(Xd)), C),
             _rel(_fd(lambda z: eq.residual(X, Xd, z, T), Xdd, 1e-2 * np.abs(Xdd)), M))
-    # measured (vdw / dmt): K 6.4e-12 / 2.6e-9, C 2.1e-11 / 7e-15, M 1.1e-13 / 2.2e-13 (truncation and
+    # measured (vdw / dmt / dmt_kv): K 6.4e-12 / 2.6e-9 / 2.6e-9, C 2.1e-11 / 7e-15 / 7.7e-15, M 1.1e-13 /
+    # 2.2e-13 / 2.2e-13 (truncation and
     # round-off); a factor 2 or a sign wrong in any term of K, C or M is O(1e-3) of the block at least
     assert max(errs) < (1e-10 if law == "vdw" else 1e-8), errs
 
 
-@pytest.mark.parametrize("law", ["vdw", "dmt"])
+@pytest.mark.parametrize("law", ["vdw", "dmt", "dmt_kv"])
 def test_dr_dZ_and_dr_dOmega_against_central_differences(law):
     rom, eq, X, Xd, Xdd, _ = _model(law)
     prm = rom.params
@@ -75,7 +76,7 @@ def test_dr_dZ_and_dr_dOmega_against_central_differences(law):
 
     # steps of 1e-3 of the scale the law varies over (the gap, or a0 in contact): the residual is
     # 10^3..10^6 times its Z-derivative, so small steps drown in round-off
-    dZ = 1e-3 * (rom.nd.a0 if law == "dmt" else rom.nd.Z) * prm.L
+    dZ = 1e-3 * (rom.nd.a0 if law != "vdw" else rom.nd.Z) * prm.L
     fdZ = richardson(lambda z: FullModel(rom, prm.replace(Z=z).nondim).residual(X, Xd, Xdd, T), prm.Z, dZ)
     e_Z = _rel(fdZ * prm.L, eq.residual_dZ(X, Xd, Xdd, T))
     Om = prm.Omega  # at a fixed phase Omega t
