@@ -36,21 +36,16 @@ dFv/d(dg/dt) p p^T and dr/dZ gains -p dFv/dg.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 
 __all__ = ["FullModel", "OneModeFullModel", "CubicModel"]
 
 
-class _Sample:
-    """The per-sample quantities of the full model at (W, W', t) (module docstring) and the
-    contractions Y78 W, Y9 W W of W, shared by the residual and its tangents."""
-
-    __slots__ = ("f", "f1", "f2", "f3", "V", "s", "ve", "ae", "Y78W", "Y9WW", "rate")
-
-    def __init__(self, f, f1, f2, f3, V, s, ve, ae, Y78W, Y9WW, rate):
-        self.f, self.f1, self.f2, self.f3, self.V, self.s, self.ve, self.ae = f, f1, f2, f3, V, s, ve, ae
-        self.Y78W, self.Y9WW, self.rate = Y78W, Y9WW, rate
+#: the per-sample quantities of the full model at (W, W', t) (module docstring), the contractions
+#: Y78 W, Y9 W W and the rate force (Fv, dFv/dg, dFv/dgdot) or None, shared by r and its tangents
+_Sample = namedtuple("_Sample", "f f1 f2 f3 V s ve ae Y78W Y9WW rate")
 
 
 class FullModel:
@@ -90,8 +85,11 @@ class FullModel:
     def _col(v):
         return np.asarray(v, dtype=float)[:, None]
 
-    def _tip(self, W):
-        """p . W per sample, (N,)."""
+    def split(self, y):
+        """(W, W') of the first-order state y = (W, W') (2n,), as columns."""
+        return y[:self.n, None], y[self.n:, None]
+
+    def _tip(self, W):  # p . W per sample, (N,)
         return self.p @ W
 
     @staticmethod
@@ -100,8 +98,7 @@ class FullModel:
         return x[:, None, None] if isinstance(x, np.ndarray) and x.ndim else x
 
     @staticmethod
-    def _one(X):
-        """The tangent of the only sample of (1, n, n) tangents."""
+    def _one(X):  # the only sample of (1, n, n) tangents
         return X[0]
 
     def _outer_p(self, v, f1):
@@ -109,8 +106,7 @@ class FullModel:
         return v.T[:, :, None] * (self._per_sample(f1) * self.p)
 
     def mass_inverse(self, X, q):
-        """M(W)^-1 X (Sherman-Morrison) for X (n, m): column j at sample j of q, or every column at
-        q's one sample."""
+        """M(W)^-1 X (Sherman-Morrison), X (n, m): column j at sample j of q, or all at its one."""
         return X - self.Y1 * (q.f1 * self._tip(X) / (1.0 + q.f1 * self.pY1))
 
     def contractions(self, W):
@@ -275,6 +271,10 @@ class OneModeFullModel(FullModel):
     def _tip(self, W):
         return self.p * W
 
+    @staticmethod
+    def split(y):
+        return float(y[0]), float(y[1])
+
     def lift(self, w1, Ze):
         g = float(Ze - w1)
         if not (g > 0 or not self.law.singular and math.isfinite(g)):
@@ -321,6 +321,7 @@ class CubicModel:
     shape (the (1, N) columns of :class:`FullModel`) are evaluated elementwise."""
 
     n = 1
+    split = staticmethod(OneModeFullModel.split)
 
     def __init__(self, coefficients, nd, keep_constant=False, keep_vac2=False):
         c = coefficients

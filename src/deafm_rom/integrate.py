@@ -112,26 +112,15 @@ def _state(name, value, n):
 def _ode(eq):
     """(fun, jac) of y = (W, W') for solve_ivp from an equations object of :mod:`.equations`:
     W'' = ``eq.acceleration`` and the exact Jacobian [[0, I], [-M^-1 K, -M^-1 C]], (K, C, M) the
-    residual's tangents at that W'' (``eq.first_order``). A one-mode model gets float states."""
+    residual's tangents at that W'' (``eq.first_order``), on the model's states (``eq.split``)."""
     n = eq.n
-    if isinstance(eq, OneModeFullModel):
-
-        def fun(t, y):
-            Wd = float(y[1])
-            return np.array([Wd, eq.acceleration(float(y[0]), Wd, t)])
-
-        def jac(t, y):
-            _, K, C = eq.first_order(float(y[0]), float(y[1]), t)
-            return np.array([[0.0, 1.0], [K, C]])
-
-        return fun, jac
     eye = np.eye(n)
 
     def fun(t, y):
-        return np.concatenate([y[n:], eq.acceleration(y[:n, None], y[n:, None], t)[:, 0]])
+        return np.concatenate([y[n:], np.ravel(eq.acceleration(*eq.split(y), t))])
 
     def jac(t, y):
-        _, K, C = eq.first_order(y[:n, None], y[n:, None], t)
+        _, K, C = eq.first_order(*eq.split(y), t)
         J = np.zeros((2 * n, 2 * n))
         J[:n, n:] = eye
         J[n:, :n], J[n:, n:] = K, C
@@ -484,17 +473,12 @@ S_IN = 1e-8
 
 
 class _Lift:
-    """The lift f of Eq. 22 with its first three w1-derivatives as the right-hand side evaluates
-    it, at one float gap g = Z_e - w1 (module docstring):
-
-    * under a singular law the gap is floored at ``z_floor`` (derivatives 0 there; ``clipped``
-      counts such evaluations): only trial steps get there, the contact event comes first;
-    * under a law with kinks k_1 < ... < k_m it is the law's piece of the present interval
-      (``interval`` j: between k_j and k_j+1, set by :func:`_integrate`) whatever g is, floored at
-      k (1 - S_IN) below a kink k: a restart state that rounding puts a hair on the wrong side of
-      a kink is evaluated with the piece of the side it moves into, and the kink event ends the
-      segment where the pieces switch.
-    """
+    """f of Eq. 22 and its first three w1-derivatives as the right-hand side evaluates them at one
+    float gap g = Z_e - w1: under a singular law g floored at ``z_floor`` (derivatives 0; counted
+    in ``clipped``; only trial steps get there, the contact event comes first); under a law with
+    kinks k_1 < ... the law's piece of the present interval (``interval`` j, between k_j and
+    k_j+1, set by :func:`_integrate`) whatever g is, floored at k (1 - S_IN) below a kink k: a
+    restart state a hair on the wrong side of a kink gets the piece it moves into."""
 
     def __init__(self, nd, z_floor):
         self.law, self.ie, self.floor, self.clipped = nd.law, 1.0 / nd.eta, z_floor, 0

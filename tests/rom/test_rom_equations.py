@@ -58,9 +58,9 @@ def test_tangents_against_central_differences(law):
             # r is quadratic in W' and linear in W'': central differences are exact but for round-off
             _rel(_fd(lambda z: eq.residual(X, z, Xdd, T), Xd, 1e-2 * np.abs(Xd)), C),
             _rel(_fd(lambda z: eq.residual(X, Xd, z, T), Xdd, 1e-2 * np.abs(Xdd)), M))
-    # measured (vdw / dmt / dmt_kv): K 6.4e-12 / 2.6e-9 / 2.6e-9, C 2.1e-11 / 7e-15 / 7.7e-15, M 1.1e-13 /
-    # 2.2e-13 / 2.2e-13 (truncation and
-    # round-off); a factor 2 or a sign wrong in any term of K, C or M is O(1e-3) of the block at least
+    # measured (vdw / dmt / dmt_kv): K 6.4e-12 / 2.6e-9 / 2.6e-9, C 2.1e-11 / 7e-15 / 7.7e-15, M 1.1e-13
+    # / 2.2e-13 / 2.2e-13 (truncation and round-off); a factor 2 or a sign wrong in any term of K, C or
+    # M is O(1e-3) of the block at least
     assert max(errs) < (1e-10 if law == "vdw" else 1e-8), errs
 
 
