@@ -76,8 +76,6 @@ class FullModel:
         self.moving_base = not nd.steady_base
         self._vs, self._dc, self._ac = nd._v_scale, nd._phi_dc, nd._phi_ac
         self._V_const = float(nd.voltage(0.0)) if nd.steady_voltage else None
-        self._Y78 = c.Y78s.reshape(n * n, n)  # for Y78 W and Y9 W W as matrix products
-        self._Y9 = c.Y9s.reshape(n * n, n * n)
         self._Y3, self._Y4, self._Y11 = self._col(c.Y3), self._col(c.Y4), self._col(c.Y11)
 
     # -- the modal algebra: states are the columns of (n, N) arrays -----------------------------
@@ -111,9 +109,8 @@ class FullModel:
 
     def contractions(self, W):
         """(Y78 W, Y9 W W) at the columns W, (n, n, N) each: (Y78 W)_abN = Y78s_abc W_cN."""
-        n, N = W.shape
-        WW = (W[:, None, :] * W[None, :, :]).reshape(n * n, N)
-        return (self._Y78 @ W).reshape(n, n, N), (self._Y9 @ WW).reshape(n, n, N)
+        c = self.coefficients
+        return c.Y78s @ W, ((c.Y9s @ W) * W).sum(2)
 
     def restoring_terms(self, W, V, f, Y78W=None, Y9WW=None, split=True):
         """The terms summed in R(W, V) (module docstring), each (n, N): eight, or with ``split``
@@ -228,9 +225,9 @@ class FullModel:
         K, C, _ = self.tangents(W, Wd, None, t, q, p_acc=-self._tip(a))
         return -self.damp * Wd - a, -self.mass_inverse(self._one(K), q), -self.mass_inverse(self._one(C), q)
 
-    def static_tangent(self, W, V, f, f1):
+    def static_tangent(self, W, V, f, f1, Y78W=None, Y9WW=None):
         """K_t = dR/dW + (dR/df) f' p^T (N, n, n): the Jacobian of R(W, V) with f = f(p . W)."""
-        dRdW, dRdf = self.restoring_tangents(W, V, f)
+        dRdW, dRdf = self.restoring_tangents(W, V, f, Y78W, Y9WW)
         return dRdW + self._outer_p(dRdf, f1)
 
     def residual_dZ(self, W, Wd, Wdd, t):

@@ -117,7 +117,8 @@ def _ode(eq):
     eye = np.eye(n)
 
     def fun(t, y):
-        return np.concatenate([y[n:], np.ravel(eq.acceleration(*eq.split(y), t))])
+        a = eq.acceleration(*eq.split(y), t)
+        return np.array([y[1], a]) if isinstance(a, float) else np.concatenate([y[n:], a[:, 0]])
 
     def jac(t, y):
         _, K, C = eq.first_order(*eq.split(y), t)

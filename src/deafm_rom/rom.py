@@ -187,7 +187,8 @@ class ROM:
         W = np.asarray(W, dtype=float)
         f, f1, _, _ = self.lift(self.tip(W), Z)
         eq, Wc = self.equations, W[:, None]
-        return eq.restoring(Wc, V, f)[:, 0], eq.static_tangent(Wc, V, f, f1)[0]
+        T = eq.contractions(Wc)
+        return eq.restoring(Wc, V, f, *T)[:, 0], eq.static_tangent(Wc, V, f, f1, *T)[0]
 
     # -- verbs (the contract of deafm.api.CantileverModel) ------------------------------------
     def simulate(self, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, Z_ramp=None, **options):
