@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from deafm import model, presets
-from deafm.shapes import Modes, cantilever_beta, g, gauss_legendre
+from deafm.shapes import Modes, cantilever_beta, gauss_legendre, lifting_function
 
 # Clamped-free eigenvalues, Blevins "Formulas for natural frequency and mode shape", Table 8-1
 TABULATED = [1.87510407, 4.69409113, 7.85475744, 10.99554073, 14.13716839]
@@ -52,11 +52,11 @@ def test_derivatives_are_consistent_and_satisfy_the_beam_equation():
 
 
 def test_lifting_function_eq24():
-    assert g(0.0) == 0 and g(0.0, 1) == 0
-    assert abs(g(1.0)) < 1e-15 and abs(g(1.0, 1)) < 1e-15 and abs(g(1.0, 2)) < 1e-15
-    assert g(1.0, 3) == pytest.approx(1.0, abs=1e-14)
+    assert lifting_function(0.0) == 0 and lifting_function(0.0, 1) == 0
+    assert all(abs(lifting_function(1.0, k)) < 1e-15 for k in (0, 1, 2))
+    assert lifting_function(1.0, 3) == pytest.approx(1.0, abs=1e-14)
     with pytest.raises(ValueError, match="derivative order"):
-        g(0.5, -1)
+        lifting_function(0.5, -1)
 
 
 def test_force_laws_and_contact_guard():

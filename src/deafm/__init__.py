@@ -20,7 +20,7 @@ from .api import CantileverModel
 from .constants import BETA_1, CONTACT_GAP
 from .params import Nondim, Params
 from .results import Equilibrium, Event, StaticCurve, Trajectory
-from .shapes import Modes, cantilever_beta, g
+from .shapes import Modes, cantilever_beta, lifting_function
 
 
 
@@ -33,6 +33,6 @@ def sweep(task, grid, **kwargs):
 
 
 __all__ = [
-    "sweep", "Params", "Nondim", "presets", "Modes", "cantilever_beta", "g", "CONTACT_GAP", "BETA_1",
+    "sweep", "Params", "Nondim", "presets", "Modes", "cantilever_beta", "lifting_function", "CONTACT_GAP", "BETA_1",
     "Event", "Trajectory", "StaticCurve", "Equilibrium", "CantileverModel", "__version__",
 ]

@@ -94,8 +94,8 @@ class Modes:
 G_POLY = Polynomial([0.0, 0.0, -1.0 / 6.0, 0.5, -0.5, 1.0 / 6.0])
 
 
-def g(x, k: int = 0) -> np.ndarray:
-    """k-th derivative of the lifting function g of Eq. 23."""
+def lifting_function(x, k: int = 0) -> np.ndarray:
+    """k-th derivative of the lifting function g(x) of Eq. 23 (not named g: g is also the gap)."""
     if int(k) != k or k < 0:
         raise ValueError(f"derivative order k must be a non-negative integer, got {k!r}")
     return G_POLY.deriv(int(k))(np.asarray(x, dtype=float)) if k else G_POLY(np.asarray(x, dtype=float))

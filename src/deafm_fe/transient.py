@@ -70,7 +70,7 @@ from deafm.budget import StepBudget
 from deafm.model import lift_f
 from deafm.constants import BETA_1, CONTACT_GAP
 from deafm.results import Event, Trajectory
-from deafm.shapes import Modes, g as g_lift
+from deafm.shapes import Modes, lifting_function as g_lift
 from deafm.threads import single_threaded_call
 
 from .alpha import GeneralizedAlpha, NewtonFailure, NonFiniteForce

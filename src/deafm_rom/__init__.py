@@ -8,11 +8,11 @@ the core's parameters, presets and result types are re-exported here so that
 """
 
 from deafm import Equilibrium, Event, Modes, Nondim, Params, StaticCurve, Trajectory, __version__
-from deafm import cantilever_beta, g, presets
+from deafm import cantilever_beta, lifting_function, presets
 
 from .rom import ROM
 
 __all__ = [
-    "ROM", "Params", "Nondim", "presets", "Modes", "cantilever_beta", "g",
+    "ROM", "Params", "Nondim", "presets", "Modes", "cantilever_beta", "lifting_function",
     "Event", "Trajectory", "StaticCurve", "Equilibrium", "__version__",
 ]

@@ -38,7 +38,7 @@ from deafm.cli_common import (add_params_args, dominant_frequency_report, emit, 
                               output_points, params_from_args)
 from deafm.progress import run_progress
 from deafm.constants import CONTACT_GAP
-from deafm.shapes import g
+from deafm.shapes import lifting_function
 
 from .integrate import MAX_STEPS
 from .rom import ROM
@@ -105,7 +105,8 @@ def _coefficients(args) -> int:
         x = np.linspace(0.0, 1.0, 201)
         for n, phi in enumerate(rom.modes(x), start=1):
             ax.plot(x, phi, label=f"phi_{n}")
-        ax.plot(x, g(x) / np.max(np.abs(g(x))), "k--", label="g / max|g| (Eq. 23)")
+        gx = lifting_function(x)
+        ax.plot(x, gx / np.max(np.abs(gx)), "k--", label="g / max|g| (Eq. 23)")
         ax.set_xlabel("x / L (-)")
         ax.set_ylabel("mode shape (-)")
         ax.legend(fontsize=8)

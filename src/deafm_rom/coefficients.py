@@ -41,7 +41,7 @@ import numpy as np
 
 from deafm.model import lift_f
 from deafm.params import Params
-from deafm.shapes import Modes, g, gauss_legendre
+from deafm.shapes import Modes, gauss_legendre, lifting_function
 
 __all__ = ["Coefficients", "build_coefficients", "default_n_quad", "FORMULATIONS"]
 
@@ -257,7 +257,7 @@ def build_coefficients(params: Params, n_modes: int = 1, formulation: str = "pap
     modes = modes if modes is not None else cached_modes(n_modes)
     x, wq = _rule(n_quad)
     P = np.stack([modes(x, k) for k in range(5)])  # (5, n, q)
-    G = [g(x, k) for k in range(5)]
+    G = [lifting_function(x, k) for k in range(5)]
     phi_tip, dphi_tip = modes.tip(0), modes.tip(1)
 
     Y1 = (P[0] * wq) @ G[0]

@@ -30,7 +30,7 @@ import numpy as np
 from .coefficients import FORMULATIONS, Coefficients, build_coefficients, cached_modes
 from deafm.constants import CONTACT_GAP
 from deafm.params import Params
-from deafm.shapes import Modes, g
+from deafm.shapes import Modes, lifting_function
 
 __all__ = ["ROM", "MAX_MODES", "coefficient_memory"]
 
@@ -159,7 +159,7 @@ class ROM:
         if xa is None or not np.all(np.isfinite(xa)) or np.any(xa < 0) or np.any(xa > 1):
             raise ValueError(f"x must be finite positions in [0, 1] (x/L), got {x!r}")
         f = self.lift(self.tip(W))[0]
-        return W @ self.modes(xa, k) + f * g(np.atleast_1d(xa), k)
+        return W @ self.modes(xa, k) + f * lifting_function(np.atleast_1d(xa), k)
 
     def lift(self, w1, Z=None, floor=None):
         """f(w1) of Eq. 22 and its first three w1-derivatives, as floats.
