@@ -16,6 +16,7 @@ import numpy as np
 from deafm.continuation import trace_branch
 from deafm.constants import CONTACT_GAP
 from deafm.params import Params
+from deafm.periodic.verbs import PeriodicVerbs
 from deafm.results import Equilibrium, StaticCurve
 
 from .modal import eigen, omega_from_lambda
@@ -48,7 +49,7 @@ class ModalResult:
     shapes: np.ndarray
 
 
-class BeamFE:
+class BeamFE(PeriodicVerbs):
     """FE model of the DE-AFM cantilever (Eq. 19-20) on ``n_elements`` cubic Hermite elements.
 
     Parameters
@@ -287,50 +288,16 @@ class BeamFE:
 
         return simulate(self, t_end, W0=W0, Wdot0=Wdot0, contact_gap=contact_gap, **options)
 
-    # -- periodic responses: deafm.periodic, adapter and verbs in deafm_fe.periodic -------------
-    def periodic_orbit(self, Omega, **options):
-        """Periodic response at Omega (HB or shooting); see :func:`deafm.periodic.api.periodic_orbit`."""
-        from .periodic import periodic_orbit
+    # -- periodic responses: the verbs of deafm.periodic.verbs.PeriodicVerbs on this system ------
+    def periodic_system(self, params=None):
+        """The beam as a system of :mod:`deafm.periodic.protocol` (:class:`deafm_fe.periodic.FESystem`)
+        at ``params`` (default the beam's; re-parametrised without reassembly)."""
+        from .periodic import FESystem
 
-        return periodic_orbit(self, Omega, **options)
+        return FESystem(self.system if params is None else self.system.with_params(params))
 
-    def frequency_response(self, Omega_range, **options):
-        """Branch of periodic responses over (lo, hi); see :func:`deafm.periodic.api.frequency_response`."""
-        from .periodic import frequency_response
+    @property
+    def periodic_label(self) -> str:
+        return f"FE ({self.n_elements} elements, {self.formulation})"
 
-        return frequency_response(self, Omega_range, **options)
-
-    def continuation(self, parameter, value_range, **options):
-        """Branch in Omega, phi_ac, phi_dc, Z or c; see :func:`deafm.periodic.api.continuation`."""
-        from .periodic import continuation
-
-        return continuation(self, parameter, value_range, **options)
-
-    def approach_curve(self, Z, **options):
-        """Amplitude-modulation approach curve over Z = (Z_far, Z_near) or an array of separations
-        (m); an :class:`deafm.periodic.approach_result.ApproachCurve`. See
-        :func:`deafm.periodic.approach.approach_curve`."""
-        from .periodic import approach_curve
-
-        return approach_curve(self, Z, **options)
-
-    def stability_chart(self, *, Omega, phi_ac, **options):
-        """Floquet stability chart of the static equilibrium; see :func:`deafm.periodic.chart.stability_chart`."""
-        from .periodic import stability_chart
-
-        return stability_chart(self, Omega=Omega, phi_ac=phi_ac, **options)
-
-    def backbone(self, amplitudes, **options):
-        """Nonlinear normal mode: frequency (nondimensional) against tip amplitude (m) of the free,
-        undamped FE beam; see :func:`deafm_fe.periodic.backbone`."""
-        from .periodic import backbone
-
-        return backbone(self, amplitudes, **options)
-
-    def frequency_shift(self, Z, amplitude, **options):
-        """FM-AFM frequency shift Delta omega(Z, amplitude) of the undamped, unforced orbit against
-        the orbit without the tip force, with the first-order formula; see
-        :func:`deafm_fe.periodic.frequency_shift`."""
-        from .periodic import frequency_shift
-
-        return frequency_shift(self, Z, amplitude, **options)
+    backbone = PeriodicVerbs.nnm_backbone

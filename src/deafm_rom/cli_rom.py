@@ -305,7 +305,7 @@ def _frc(args) -> int:
         from deafm.periodic.cli import run_frc
 
         return run_frc(args, rom, rom.coefficients.omega0, _header(rom), model=args.model)
-    fr = rom.frequency_response(printed=args.printed, n=args.n)
+    fr = rom.multiple_scales_response(printed=args.printed, n=args.n)
     payload = _header(rom)
     payload.update(a=fr.a, sigma=fr.sigma, Omega=fr.Omega, Omega_hz=rom.params.to_hz(fr.Omega),
                    stable=fr.stable, jumps=fr.jumps,

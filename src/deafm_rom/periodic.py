@@ -174,28 +174,7 @@ class ROMSystem:
         return K, c * Mm + (2.0 * f2 * s) * Y1p, Mm
 
 
-# -- the verbs of ROM (rom.py delegates here) ---------------------------------------------------
-
-def _system(rom, model):
-    return ROMSystem(rom, model)
-
-
-def periodic_orbit(rom, Omega, *, model="full", **options):
-    """:func:`deafm.periodic.api.periodic_orbit` on this ROM (``model`` "full" Eq. 27 or "cubic" Eq. 45)."""
-    from deafm.periodic.api import periodic_orbit as run
-
-    return run(_system(rom, model), Omega, **options)
-
-
-def frequency_response(rom, Omega_range, *, method="hb", model="full", **options):
-    """Branch over ``Omega_range``: harmonic balance (``method="hb"``) or Eq. 46 of the method of
-    multiple scales (``method="multiple-scales"``, one mode; stability from the slow flow)."""
-    if method == "multiple-scales":
-        return multiple_scales_branch(rom, Omega_range, **options)
-    from deafm.periodic.api import frequency_response as run
-
-    return run(_system(rom, model), Omega_range, method=method, **options)
-
+# -- Eq. 46 as a branch (ROM.multiple_scales_branch) ---------------------------------------------
 
 def multiple_scales_branch(rom, Omega_range, *, printed=False, n=400):
     """Eq. 46 as a :class:`deafm.periodic.Branch`: the lower and upper solutions sigma(a) joined at
@@ -232,42 +211,6 @@ def multiple_scales_branch(rom, Omega_range, *, printed=False, n=400):
     return Branch(parameter="Omega", values=Om[keep], Omega=Om[keep], amplitude=a[keep] * scale,
                   stable=st[keep], bifurcations=bifs, end_reason="range done", orbits=[],
                   info={"method": "multiple-scales", "printed": printed, "omega0": c.omega0})
-
-
-def continuation(rom, parameter, value_range, *, model="full", **options):
-    from deafm.periodic.api import continuation as run
-
-    return run(_system(rom, model), parameter, value_range, **options)
-
-
-def approach_curve(rom, Z, *, model="full", **options):
-    """:func:`deafm.periodic.approach.approach_curve` on this ROM: the AM approach curve over
-    ``Z`` = (Z_far, Z_near) or an array of separations (m) at the ROM's drive and Omega."""
-    from deafm.periodic.approach import approach_curve as run
-
-    return run(_system(rom, model), Z, **options)
-
-
-def stability_chart(rom, *, Omega, phi_ac, model="full", **options):
-    from deafm.periodic.chart import stability_chart as run
-
-    return run(_system(rom, model), Omega, phi_ac, parameter="phi_ac", **options)
-
-
-def frequency_shift(rom, Z, amplitude, **options):
-    """FM-AFM frequency shift of this ROM's first mode at separations ``Z`` and tip amplitudes
-    ``amplitude`` (m); see :func:`deafm.periodic.fmshift.frequency_shift` (``options``: harmonics,
-    n_samples, on_failure). The full model (Eq. 27) with a ROM of the same modes and formulation
-    at each Z (the lift f of Eq. 22 depends on Z)."""
-    from deafm.periodic.fmshift import frequency_shift as run
-
-    from .rom import ROM
-
-    def build(p):
-        return ROMSystem(ROM(p, rom.n_modes, rom.formulation, rom.coefficients.n_quad))
-
-    return run(build, rom.params, Z, amplitude, model=f"ROM ({rom.n_modes} mode(s), {rom.formulation})",
-               **options)
 
 
 # -- batched evaluation over time samples (used by the HB engine when present) --------------------

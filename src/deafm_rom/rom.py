@@ -30,6 +30,7 @@ import numpy as np
 from .coefficients import FORMULATIONS, Coefficients, build_coefficients, cached_modes
 from deafm.constants import CONTACT_GAP
 from deafm.params import Params
+from deafm.periodic.verbs import PeriodicVerbs
 from deafm.shapes import Modes, lifting_function
 
 __all__ = ["ROM", "MAX_MODES", "coefficient_memory"]
@@ -73,7 +74,7 @@ def lift_scalar(nd, g: float, inside: bool):
     return k * iz2, 2.0 * k * iz2 * iz, 6.0 * k * iz2 * iz2, 24.0 * k * iz2 * iz2 * iz
 
 
-class ROM:
+class ROM(PeriodicVerbs):
     """Extended-Galerkin reduced-order model of the DE-AFM cantilever (Sections 2.7-6).
 
     Parameters
@@ -295,64 +296,35 @@ class ROM:
                              f"kappa a^2 of the backbone Eq. 39 reaches omega0 itself (a frequency <= 0 or "
                              f"doubled), far outside the small-amplitude expansion; got {a!r}")
 
-    def frequency_response(self, a=None, printed=False, **options):
-        """Eq. 46 (corrected, or as printed); see :func:`deafm_rom.multiple_scales.frequency_response`.
-
-        Called with an Omega range tuple ``(lo, hi)`` or a ``method`` keyword it is the periodic verb
-        (``method="hb"`` default, or ``"multiple-scales"``), returning a Branch; see
-        :func:`deafm_rom.periodic.frequency_response`.
-        """
-        if isinstance(a, tuple) or "method" in options:
-            from .periodic import frequency_response as periodic_frc
-
-            return periodic_frc(self, a, **options) if not printed else \
-                periodic_frc(self, a, printed=True, **options)
-        extra = sorted(set(options) - {"n"})
-        if extra:  # e.g. frequency_response(41.0, harmonics=3): the periodic verb was meant
-            raise ValueError(f"frequency_response: {', '.join(extra)} {'is an option' if len(extra) == 1 else 'are options'} "
-                             f"of the periodic verb, which takes an Omega_range tuple (lo, hi) first (got "
-                             f"{a!r}); Eq. 46 takes amplitudes a, printed and n only")
+    def multiple_scales_response(self, a=None, printed=False, **options):
+        """Eq. 46 (corrected, or as printed) of the method of multiple scales, over amplitudes ``a``
+        (``options``: n); see :func:`deafm_rom.multiple_scales.frequency_response`. The continued
+        periodic orbits are :meth:`frequency_response`."""
         from .multiple_scales import frequency_response
 
         c = self.coefficients
         return frequency_response(c.omega0, c.alpha_q, c.alpha_c, c.C_bar, c.F1, a=a,
                                   printed=printed, **options)
 
-    # -- periodic responses: deafm.periodic, adapter and verbs in deafm_rom.periodic -------------
-    def periodic_orbit(self, Omega, **options):
-        """Periodic response at Omega (HB or shooting, ``model="full"|"cubic"``); see
-        :func:`deafm_rom.periodic.periodic_orbit`."""
-        from .periodic import periodic_orbit
+    def multiple_scales_branch(self, Omega_range, *, printed=False, n=400):
+        """Eq. 46 as a :class:`deafm.periodic.results.Branch` over ``Omega_range``; see
+        :func:`deafm_rom.periodic.multiple_scales_branch`."""
+        from .periodic import multiple_scales_branch
 
-        return periodic_orbit(self, Omega, **options)
+        return multiple_scales_branch(self, Omega_range, printed=printed, n=n)
 
-    def continuation(self, parameter, value_range, **options):
-        """Branch of periodic responses in Omega, phi_ac, phi_dc, Z or c; see
-        :func:`deafm_rom.periodic.continuation`."""
-        from .periodic import continuation
+    # -- periodic responses: the verbs of deafm.periodic.verbs.PeriodicVerbs on this system ------
+    periodic_options = ("model",)
 
-        return continuation(self, parameter, value_range, **options)
+    def periodic_system(self, params=None, *, model="full"):
+        """The ROM as a system of :mod:`deafm.periodic.protocol` (``model`` "full" Eq. 27 or "cubic"
+        Eq. 45) at ``params`` (default the ROM's; else a ROM of the same modes and formulation)."""
+        from .periodic import ROMSystem
 
-    def approach_curve(self, Z, **options):
-        """Amplitude-modulation approach curve (the periodic orbit continued in Z, with folds,
-        stability and the approach/retract paths) over Z = (Z_far, Z_near) or an array of
-        separations (m); an :class:`deafm.periodic.approach_result.ApproachCurve`. See
-        :func:`deafm_rom.periodic.approach_curve`."""
-        from .periodic import approach_curve
+        rom = self if params is None or params == self.params else \
+            ROM(params, self.n_modes, self.formulation, self.coefficients.n_quad)
+        return ROMSystem(rom, model)
 
-        return approach_curve(self, Z, **options)
-
-    def stability_chart(self, *, Omega, phi_ac, **options):
-        """Floquet stability chart of the static equilibrium over (Omega, phi_ac); see
-        :func:`deafm_rom.periodic.stability_chart`."""
-        from .periodic import stability_chart
-
-        return stability_chart(self, Omega=Omega, phi_ac=phi_ac, **options)
-
-    def frequency_shift(self, Z, amplitude, **options):
-        """FM-AFM frequency shift Delta omega(Z, amplitude) of the undamped, unforced orbit against
-        the orbit without the tip force, with the first-order formula; see
-        :func:`deafm_rom.periodic.frequency_shift`."""
-        from .periodic import frequency_shift
-
-        return frequency_shift(self, Z, amplitude, **options)
+    @property
+    def periodic_label(self) -> str:
+        return f"ROM ({self.n_modes} mode(s), {self.formulation})"

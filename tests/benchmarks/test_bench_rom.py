@@ -46,7 +46,7 @@ def test_bench_simulate_fig2_lsoda(benchmark):
 
 def test_bench_frequency_response(benchmark):
     rom = ROM(presets.paper(phi_ac=20.0, c=0.1))
-    fr = benchmark(rom.frequency_response, n=1000)
+    fr = benchmark(rom.multiple_scales_response, n=1000)
     assert np.all(np.isfinite(fr.sigma))
 
 

@@ -50,13 +50,13 @@ def test_rom_multiple_scales_branch(rom1):
     static state is forced also by the parametric term acting on the static deflection, which
     Eq. 45 drops with the constant load: its peak at 20 V is 17 times larger.)"""
     rom = ROM(P.replace(phi_ac=2.0), n_modes=1)
-    ms = rom.frequency_response((40.0, 42.5), method="multiple-scales")
+    ms = rom.multiple_scales_branch((40.0, 42.5))
     hb = rom.frequency_response((40.0, 42.5), harmonics=3, max_points=120, model="cubic")
     assert ms.end_reason == "range done" and ms.stable.all()
     assert abs(ms.amplitude.max() / hb.amplitude.max() - 1) < 2e-3
     assert abs(ms.Omega[np.argmax(ms.amplitude)] - hb.Omega[np.argmax(hb.amplitude)]) < 0.01
     # the existing Eq. 46 verb is unchanged
-    fr = rom1.frequency_response()
+    fr = rom1.multiple_scales_response()
     assert fr.a.size > 0 and not isinstance(fr, Branch)
 
 
@@ -123,7 +123,7 @@ def test_rom_multiple_scales_branch_jump_indices_bracket_the_jumps():
     with index 0): its amplitude lies between theirs, and it sits where the stability flag flips."""
     rom = ROM(P.replace(c=1e-4, phi_ac=50.0, Z=5e-9), n_modes=1)
     om0 = rom.coefficients.omega0
-    ms = rom.frequency_response((om0 - 2.0, om0 + 1.0), method="multiple-scales")
+    ms = rom.multiple_scales_branch((om0 - 2.0, om0 + 1.0))
     assert len(ms.bifurcations) == 2
     for b in ms.bifurcations:
         i = b.index

@@ -124,7 +124,7 @@ def test_rom_multiple_scales(a, a0, printed):
     fv = outcome(lambda: rom.free_vibration(np.linspace(0.0, 1.0, 5), a0))
     if fv is not None:
         assert np.all(np.isfinite(fv))
-    fr = outcome(lambda: rom.frequency_response(printed=printed))
+    fr = outcome(lambda: rom.multiple_scales_response(printed=printed))
     if fr is not None:
         assert all(np.all(np.isfinite(np.asarray(v, dtype=float))) for k, v in vars(fr).items()
                    if isinstance(v, np.ndarray) and v.dtype.kind == "f")

@@ -241,8 +241,8 @@ def rom_ac():
     return ROM(presets.paper(phi_ac=20.0))
 
 
-def test_frequency_response_with_a_scalar_and_periodic_options_is_a_named_error(rom_ac):
-    with pytest.raises(ValueError, match=r"harmonics.*Omega_range"):
+def test_frequency_response_with_a_scalar_is_a_named_error(rom_ac):
+    with pytest.raises(ValueError, match=r"Omega_range must be a pair \(lo, hi\).*41\.0"):
         rom_ac.frequency_response(41.0, harmonics=3)
 
 

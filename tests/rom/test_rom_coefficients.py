@@ -189,7 +189,7 @@ def test_unstable_linearisation_is_reported_not_hidden():
     note = c.info["note"]
     assert f"{phi_cr:.6g} V" in note and "divergence voltage" in note and "400 V" in note
     for call in (lambda: c.omega0, lambda: rom.backbone(1e-4), lambda: rom.free_vibration([0.0], 1e-4),
-                 lambda: ROM(p.replace(phi_ac=1.0), formulation="variational").frequency_response()):
+                 lambda: ROM(p.replace(phi_ac=1.0), formulation="variational").multiple_scales_response()):
         with pytest.raises(ValueError, match=r"omega0\^2 = \(K \+ Gamma\)/M = -"):
             call()
     s = c.summary()

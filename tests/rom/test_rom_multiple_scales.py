@@ -124,10 +124,10 @@ def test_slow_flow_against_numerical_steady_states():
 
 def test_paper_forced_response_runs():
     rom = ROM(presets.paper(phi_ac=20.0, c=0.1))
-    fr = rom.frequency_response()
+    fr = rom.multiple_scales_response()
     assert fr.kappa < 0 and not fr.jumps  # softening; damping removes the jump (Fig. 6b)
     rom0 = ROM(presets.paper(phi_ac=20.0, c=0.0))
-    fr0 = rom0.frequency_response()
+    fr0 = rom0.multiple_scales_response()
     assert len(fr0.jumps) == 1 and fr0.jumps[0][0] < rom0.coefficients.omega0  # Fig. 6a
 
 

@@ -66,11 +66,11 @@ def test_simulate_scalar_initial_state_sets_mode_one(rom3):
 def test_frequency_response_rejects_bad_ranges(kw, name):
     rom = ROM(presets.paper(phi_ac=20.0, c=0.1))
     with pytest.raises(ValueError, match=name):
-        rom.frequency_response(**kw)
+        rom.multiple_scales_response(**kw)
 
 
 def test_undamped_frequency_response_has_no_infinite_peak():
-    fr = ROM(presets.paper(phi_ac=20.0, c=0.0)).frequency_response(n=20)
+    fr = ROM(presets.paper(phi_ac=20.0, c=0.0)).multiple_scales_response(n=20)
     assert fr.info["a_max"] is None and np.all(np.isfinite(fr.sigma)) and np.all(np.isfinite(fr.a))
 
 

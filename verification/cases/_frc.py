@@ -1,7 +1,7 @@
 """Shared machinery of the frequency-response cases fig06-fig09 (not a case itself).
 
 The curves are Eq. 46 (corrected: alpha_c in kappa, (C/2)^2; and as printed: alpha_q in kappa,
-C^2) from the ROM's :meth:`~deafm_rom.rom.ROM.frequency_response`. They are checked against
+C^2) from the ROM's :meth:`~deafm_rom.rom.ROM.multiple_scales_response`. They are checked against
 steady states computed here from time integration, by shooting: the periodic orbit of period
 2 pi / Omega of the single-mode Taylor model is found by Newton on the stroboscopic map (each
 evaluation is a DOP853 integration over one forcing period, with the variational equations for
@@ -38,7 +38,7 @@ N_HARM = 64  # samples per period for the first-harmonic amplitude
 
 def package_amplitude(rom, sigma, printed=False):
     """The first-harmonic amplitude a at detuning ``sigma`` on the curve of
-    :meth:`deafm_rom.rom.ROM.frequency_response` (the package's Eq. 46, corrected or as printed).
+    :meth:`deafm_rom.rom.ROM.multiple_scales_response` (the package's Eq. 46, corrected or as printed).
 
     The package gives sigma(a) on two branches; this inverts it: the curve is sampled on a
     geometric grid of a about the linear-resonance amplitude G / sqrt(mu^2 + sigma^2), the first
@@ -48,26 +48,26 @@ def package_amplitude(rom, sigma, printed=False):
     returns a_max."""
     from scipy.optimize import brentq
 
-    probe = rom.frequency_response(printed=printed, n=2)
+    probe = rom.multiple_scales_response(printed=printed, n=2)
     G, mu, a_max = probe.G, probe.mu, probe.info["a_max"]
     a_lin = G / math.hypot(mu, sigma)
     hi = a_max if a_max is not None else 100.0 * a_lin
     grid = np.geomspace(1e-3 * min(a_lin, hi), hi, 400)
     grid[-1] = hi
-    fr = rom.frequency_response(a=grid, printed=printed)
+    fr = rom.multiple_scales_response(a=grid, printed=printed)
     roots = []
     for b in (0, 1):
         d = fr.sigma[b] - sigma
         idx = np.nonzero(d[:-1] * d[1:] <= 0)[0]
         if idx.size:
             i = int(idx[0])
-            f = lambda a, b=b: float(rom.frequency_response(a=np.array([a]), printed=printed).sigma[b, 0] - sigma)
+            f = lambda a, b=b: float(rom.multiple_scales_response(a=np.array([a]), printed=printed).sigma[b, 0] - sigma)
             roots.append(grid[i] if d[i] == 0 else brentq(f, grid[i], grid[i + 1], xtol=1e-15 * a_lin, rtol=1e-14))
     if roots:
         return float(min(roots))
     if a_max is not None and fr.sigma[0, -1] <= sigma <= fr.sigma[1, -1]:
         return float(a_max)
-    raise RuntimeError(f"ROM.frequency_response has no amplitude at sigma = {sigma!r} (printed={printed})")
+    raise RuntimeError(f"ROM.multiple_scales_response has no amplitude at sigma = {sigma!r} (printed={printed})")
 
 
 def cubic_rhs(co, Omega, vac2=None, parametric=True):
@@ -167,7 +167,7 @@ def _sigmas(ctx, c_val):
 
 def _plot_grid(rom, printed):
     """Amplitudes 1e-12..1e-8 (the figure's range); with damping up to the peak a_max, dense near it."""
-    a_max = rom.frequency_response(printed=printed, n=2).info["a_max"]
+    a_max = rom.multiple_scales_response(printed=printed, n=2).info["a_max"]
     g = np.geomspace(1e-12, 1e-8, 600)
     if a_max is None:
         return g
@@ -190,8 +190,8 @@ def compute(ctx, variants):
             rom = ROM(p0.replace(c=c_val))
             co = own_coefficients(p0.replace(c=c_val))  # the shooting's right-hand sides (not rom.coefficients)
             with ctx.timer("Eq. 46 curves (ROM.frequency_response)"):
-                fr = rom.frequency_response(a=_plot_grid(rom, False))
-                frp = rom.frequency_response(a=_plot_grid(rom, True), printed=True)
+                fr = rom.multiple_scales_response(a=_plot_grid(rom, False))
+                frp = rom.multiple_scales_response(a=_plot_grid(rom, True), printed=True)
             curves.append((label, c_val, fr, frp))
             tr = trend.setdefault(label, {})
             tr.update({"kappa": fr.kappa, "kappa printed": frp.kappa, "omega0": co.omega0,

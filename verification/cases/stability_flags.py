@@ -170,7 +170,7 @@ def _eq46(ctx, res):
     ctx.record_params("Eq. 46 branch", p)
     rom = ctx.rom_class()(p, n_modes=1)
     c = rom.coefficients
-    br = rom.frequency_response((c.omega0 - 0.5, c.omega0 + 0.5), method="multiple-scales")
+    br = rom.multiple_scales_branch((c.omega0 - 0.5, c.omega0 + 0.5))
     scale = abs(float(ref.cantilever_mode(1, 1.0))) * rom.params.L  # tip amplitude per modal a
     args = (c.omega0, c.alpha_q, c.alpha_c, c.C_bar, c.F1)
     mine, wrong, ambiguous = [], 0, 0

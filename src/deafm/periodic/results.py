@@ -91,7 +91,7 @@ class Bifurcation:
 
 @dataclass
 class Branch:
-    """A continued branch of periodic orbits (or the Eq. 46 curve for ``method="multiple-scales"``).
+    """A continued branch of periodic orbits (or the Eq. 46 curve of ``ROM.multiple_scales_branch``).
 
     ``parameter`` names the continuation parameter, ``values`` its values (equal to ``Omega`` for a
     frequency response); ``Omega``, ``amplitude`` (m) and ``stable`` per point in continuation
