@@ -306,39 +306,10 @@ def register(subparsers) -> None:
                    help="increasing element counts of the study (default 4 8 16 32)")
     p.set_defaults(func=_convergence)
 
-    from deafm.periodic.cli import add_branch_args, add_chart_args
+    from deafm.periodic.cli import add_periodic_commands
 
-    p = sub.add_parser("frc", help="periodic frequency response (harmonic balance, Floquet stability)")
-    _common(p)
-    add_branch_args(p)
-    p.set_defaults(func=_frc)
-
-    p = sub.add_parser("stability-chart", help="Floquet chart of the static equilibrium in (Omega, phi_ac)")
-    _common(p)
-    add_chart_args(p)
-    p.set_defaults(func=_chart)
-
-    from deafm.periodic.cli import add_approach_args
-
-    p = sub.add_parser("approach", help="AM approach curve: amplitude and phase against Z (continuation, folds)")
-    _common(p)
-    add_approach_args(p)
-    p.set_defaults(func=_approach)
-
-    p = sub.add_parser("backbone", help="free undamped orbits continued in amplitude (nonlinear normal mode)")
-    _common(p)
-    p.add_argument("--a-max", type=float, default=20e-9, help="largest tip amplitude, m (default 20 nm)")
-    p.add_argument("--n", type=positive_int, default=10, help="amplitudes from a-max/n to a-max (default 10)")
-    p.add_argument("--harmonics", type=positive_int, default=5, help="harmonics H of the balance (default 5)")
-    p.set_defaults(func=_backbone)
-
-    from deafm.periodic.cli import add_fmshift_args
-
-    p = sub.add_parser("frequency-shift", help="FM-AFM frequency shift against Z at fixed tip amplitudes, "
-                                               "with the first-order formula")
-    _common(p)
-    add_fmshift_args(p)
-    p.set_defaults(func=_fmshift)
+    add_periodic_commands(sub, _common, _fe, header=_fe_header, omega1=_omega1,
+                          rebuild=lambda fe, prm: BeamFE(prm, fe.n_elements, fe.formulation))
 
 
 def _fe_header(fe):
@@ -348,39 +319,3 @@ def _fe_header(fe):
 def _omega1(fe):
     dc = BeamFE(fe.params.replace(phi_ac=0.0), fe.n_elements, fe.formulation)
     return float(np.real(dc.frequencies(1)[0]))
-
-
-def _frc(args) -> int:
-    from deafm.periodic.cli import run_frc
-
-    fe = _fe(args)
-    return run_frc(args, fe, _omega1(fe), _fe_header(fe))
-
-
-def _chart(args) -> int:
-    from deafm.periodic.cli import run_chart
-
-    fe = _fe(args)
-    return run_chart(args, fe, _omega1(fe), _fe_header(fe))
-
-
-def _approach(args) -> int:
-    from deafm.periodic.cli import run_approach
-
-    fe = _fe(args)
-    return run_approach(args, fe, lambda prm: BeamFE(prm, fe.n_elements, fe.formulation),
-                        lambda m: float(np.real(m.frequencies(1)[0])), _fe_header(fe))
-
-
-def _backbone(args) -> int:
-    from deafm.periodic.cli import run_backbone
-
-    fe = _fe(args)
-    return run_backbone(args, fe, _fe_header(fe))
-
-
-def _fmshift(args) -> int:
-    from deafm.periodic.cli import run_fmshift
-
-    fe = _fe(args)
-    return run_fmshift(args, fe, _fe_header(fe))

@@ -376,28 +376,6 @@ def _frc_shooting(args, rom) -> int:
     return 0
 
 
-def _chart(args) -> int:
-    from deafm.periodic.cli import run_chart
-
-    rom = _rom(args)
-    return run_chart(args, rom, rom.coefficients.omega0, _header(rom))
-
-
-def _fmshift(args) -> int:
-    from deafm.periodic.cli import run_fmshift
-
-    rom = _rom(args)
-    return run_fmshift(args, rom, _header(rom))
-
-
-def _approach(args) -> int:
-    from deafm.periodic.cli import run_approach
-
-    rom = _rom(args)
-    return run_approach(args, rom, lambda prm: ROM(prm, n_modes=rom.n_modes, formulation=rom.formulation),
-                        lambda m: float(np.real(m.frequencies(1)[0])), _header(rom))
-
-
 def _phi_ac_given(args) -> bool:
     """phi_ac set by --set or by the --params file (then 0 is meant)."""
     from deafm.cli_common import parse_set, read_params_file
@@ -479,27 +457,14 @@ def register(subparsers) -> None:
                    help="Eq. 46 (default), harmonic-balance continuation, or a stepped sweep of shooting "
                         "orbits over --n values (both with Floquet stability)")
     p.add_argument("--model", default="full", choices=("full", "cubic"), help="--method hb: Eq. 27 or Eq. 45")
-    from deafm.periodic.cli import add_branch_args, add_chart_args
+    from deafm.periodic.cli import add_branch_args
 
     add_branch_args(p)
     p.set_defaults(func=_frc)
 
-    p = sub.add_parser("stability-chart", help="Floquet chart of the static equilibrium in (Omega, phi_ac)")
-    _common(p)
-    add_chart_args(p)
-    p.set_defaults(func=_chart)
+    from deafm.periodic.cli import add_periodic_commands
 
-    from deafm.periodic.cli import add_fmshift_args
-
-    p = sub.add_parser("frequency-shift", help="FM-AFM frequency shift against Z at fixed tip amplitudes, "
-                                               "with the first-order formula")
-    _common(p)
-    add_fmshift_args(p)
-    p.set_defaults(func=_fmshift)
-
-    from deafm.periodic.cli import add_approach_args
-
-    p = sub.add_parser("approach", help="AM approach curve: amplitude and phase against Z (continuation, folds)")
-    _common(p)
-    add_approach_args(p)
-    p.set_defaults(func=_approach)
+    # frc (Eq. 46 by default, --method hb|shooting) and backbone (Eq. 39) are the ROM's own, above
+    add_periodic_commands(sub, _common, _rom, header=_header, omega1=lambda r: r.coefficients.omega0,
+                          rebuild=lambda r, prm: ROM(prm, n_modes=r.n_modes, formulation=r.formulation),
+                          skip=("frc", "backbone"))

@@ -16,8 +16,53 @@ from deafm.cli_common import emit, int_at_least
 from .chart import MAX_POINTS as CHART_MAX_POINTS
 from deafm.progress import run_progress
 
-__all__ = ["add_branch_args", "add_chart_args", "add_fmshift_args", "add_approach_args", "run_frc", "run_chart",
-           "run_backbone", "run_fmshift", "run_approach"]
+__all__ = ["add_periodic_commands", "add_branch_args", "add_chart_args", "add_fmshift_args", "add_approach_args",
+           "run_frc", "run_chart", "run_backbone", "run_fmshift", "run_approach"]
+
+#: the periodic subcommands of every model (``add_periodic_commands``), in the order of ``--help``
+COMMANDS = ("frc", "stability-chart", "approach", "backbone", "frequency-shift")
+
+
+def add_periodic_commands(sub, common, load, *, header, omega1, rebuild, skip=()):
+    """Register the periodic subcommands (:data:`COMMANDS` but ``skip``) of one model, once for all
+    models. ``common(p)`` adds the model's construction arguments, ``load(args)`` builds the model (a
+    :class:`deafm.periodic.verbs.PeriodicModel`), ``header(model)`` is the payload header,
+    ``omega1(model)`` the linear frequency that centres the default ranges, ``rebuild(model, params)``
+    the same model at other parameters (the approach curve's Z_far and Omega)."""
+    unknown = sorted(set(skip) - set(COMMANDS))
+    if unknown:
+        raise ValueError(f"skip must name periodic subcommands {COMMANDS}, got {unknown}")
+
+    def run(fn, *extra):
+        def func(args):
+            m = load(args)
+            return fn(args, m, *(e(m) for e in extra))
+        return func
+
+    def approach(args, m):
+        return run_approach(args, m, lambda prm: rebuild(m, prm),
+                            lambda mm: float(np.real(mm.frequencies(1)[0])), header(m))
+
+    specs = {
+        "frc": ("periodic frequency response (harmonic balance, Floquet stability)", add_branch_args,
+                run(run_frc, omega1, header)),
+        "stability-chart": ("Floquet chart of the static equilibrium in (Omega, phi_ac)", add_chart_args,
+                            run(run_chart, omega1, header)),
+        "approach": ("AM approach curve: amplitude and phase against Z (continuation, folds)",
+                     add_approach_args, run(approach)),
+        "backbone": ("free undamped orbits continued in amplitude (nonlinear normal mode)", add_backbone_args,
+                     run(run_backbone, header)),
+        "frequency-shift": ("FM-AFM frequency shift against Z at fixed tip amplitudes, with the first-order "
+                            "formula", add_fmshift_args, run(run_fmshift, header)),
+    }
+    for name in COMMANDS:
+        if name in skip:
+            continue
+        text, add_args, func = specs[name]
+        p = sub.add_parser(name, help=text)
+        common(p)
+        add_args(p)
+        p.set_defaults(func=func)
 
 
 def add_branch_args(p):
@@ -122,13 +167,19 @@ def run_chart(args, model, omega1, header) -> int:
     return 0
 
 
-def run_backbone(args, fe, header) -> int:
+def add_backbone_args(p):
+    p.add_argument("--a-max", type=float, default=20e-9, help="largest tip amplitude, m (default 20 nm)")
+    p.add_argument("--n", type=int_at_least(1), default=10, help="amplitudes from a-max/n to a-max (default 10)")
+    p.add_argument("--harmonics", type=int_at_least(1), default=5, help="harmonics H of the balance (default 5)")
+
+
+def run_backbone(args, model, header) -> int:
     a = np.linspace(args.a_max / args.n, args.a_max, args.n)
-    om = fe.backbone(a, harmonics=args.harmonics)
+    om = model.nnm_backbone(a, harmonics=args.harmonics)
     payload = dict(header, amplitude_m=a, omega=om)
-    lines = [f"FE backbone (free undamped orbits, H = {args.harmonics}):"]
+    lines = [f"{model.periodic_label} backbone (free undamped orbits, H = {args.harmonics}):"]
     lines += [f"  tip amplitude {ai:.4g} m: omega = {oi:.10g}" for ai, oi in zip(a, om)]
-    emit(args, payload, "\n".join(lines), table={"amplitude_m": a, "omega": om}, params=fe.params)
+    emit(args, payload, "\n".join(lines), table={"amplitude_m": a, "omega": om}, params=model.params)
     if args.plot:
         from deafm.plots import new_figure, plot_backbone, save_figure
 
