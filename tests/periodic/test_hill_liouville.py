@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from deafm import presets
-from deafm.periodic import api
-from deafm.periodic.api import LIOUVILLE_TOL, liouville_defect, periodic_orbit
+from deafm.periodic import orbits
+from deafm.periodic.api import periodic_orbit
+from deafm.periodic.orbits import LIOUVILLE_TOL, liouville_defect
 from deafm.periodic.examples import Oscillator
 from deafm.periodic.fourier import real_basis
 from deafm.periodic.hill import liouville_log_det
@@ -53,14 +54,14 @@ def test_hill_meets_liouville_on_a_rom_orbit_and_auto_keeps_it(rom_sys):
 
 def test_auto_falls_back_to_the_monodromy_when_hill_breaks_liouville(rom_sys, monkeypatch):
     good = periodic_orbit(rom_sys, 82.24, harmonics=7, stability="monodromy")
-    real_hill = api.hill_multipliers
+    real_hill = orbits.hill_multipliers
 
     def wrong_selection(system, basis, nu, x):  # one exponent of a wrong copy: product off by e
         mu = real_hill(system, basis, nu, x).copy()
         mu[0] *= math.e
         return mu
 
-    monkeypatch.setattr(api, "hill_multipliers", wrong_selection)
+    monkeypatch.setattr(orbits, "hill_multipliers", wrong_selection)
     orb = periodic_orbit(rom_sys, 82.24, harmonics=7)
     assert orb.info["stability_method"] == "monodromy"
     np.testing.assert_allclose(np.sort_complex(orb.multipliers), np.sort_complex(good.multipliers), atol=1e-12)

@@ -98,7 +98,7 @@ def _static(ctx, res):
 
 
 def _hb(ctx, res):
-    from deafm.periodic.api import hb_multipliers
+    from deafm.periodic.orbits import hb_multipliers
     from deafm.periodic.fourier import real_basis
 
     ROM = ctx.rom_class()

@@ -15,7 +15,9 @@ The engine works on the protocol of :mod:`.protocol` (``n``, ``residual``, ``tan
 * :mod:`.approach`  -- AM approach curves: the orbit continued in Z, approach/retract paths;
 * :mod:`.approach_result` -- ``ApproachCurve``, ``ApproachPath``, ``Jump``;
 * :mod:`.ramp`      -- first harmonic per drive period of a Z-ramp history, and its jumps;
-* :mod:`.api`       -- the verbs the models delegate to;
+* :mod:`.orbits`    -- orbits from solved coefficients (HB, shooting), their multipliers, input checks;
+* :mod:`.api`       -- the verbs on a system;
+* :mod:`.verbs`     -- `PeriodicModel` and the verbs of a model (`periodic_system()`), written once;
 * :mod:`.results`   -- ``PeriodicOrbit``, ``Branch``, ``Bifurcation``, ``StabilityChart``;
 * :mod:`.examples`  -- Duffing and Mathieu oscillators and a tip oscillator satisfying the protocol
   (test cases).

@@ -30,7 +30,9 @@ from deafm.errors import SolverError
 from deafm.observables import first_harmonic
 from deafm.threads import single_threaded_call
 
-from .api import _start, check_omega, hb_multipliers, orbit_from_hb
+from .api import _start
+from .branches import trace_orbits
+from .orbits import check_max_points, check_omega, check_start, hb_basis, hb_multipliers, orbit_from_hb
 from .approach_result import ApproachCurve, ApproachPath, Jump
 from .floquet import is_stable
 from .hb import solve_hb
@@ -96,16 +98,12 @@ def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stabi
     jump into contact of a soft cantilever), the orbit nearest the static state at Z_near (the
     contact state) is traced back up to Z_far as branch 1, and both sweeps use both branches.
     """
-    from .branches import trace_orbits
-
     check_system(system)
     if method != "hb":
         raise ValueError(f"method must be 'hb' for an approach curve (a continued branch; shooting "
                          f"gives single orbits), got {method!r}")
     Z_far, Z_near, cap = z_range(Z)
     Om = check_omega(system.Omega)
-    from .api import check_max_points, check_start, hb_basis
-
     check_max_points(max_points, 3)
     check_start(start)
     law = _force_law(system)

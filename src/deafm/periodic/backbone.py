@@ -85,7 +85,7 @@ def backbone_orbits(system, amplitudes, *, harmonics=5, n_samples=None):
     if np.any(base_at(system.at(Omega=1.0), np.linspace(0.0, 2.0 * np.pi, 8)) != 0.0):
         raise ValueError("backbone_orbits needs an unforced system: the holder moves (y_base > 0); "
                          "set y_base = 0 (docs/reference.md#base-excitation)")
-    from .api import hb_basis
+    from .orbits import hb_basis
 
     basis = hb_basis(system, harmonics, n_samples)
     n = system.n

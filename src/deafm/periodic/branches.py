@@ -36,6 +36,7 @@ from deafm.errors import SolverError
 from .floquet import crossing_kind, is_stable
 from .fourier import real_basis
 from .hb import hb_residual, samples, solve_hb
+from .orbits import check_max_points, hb_multipliers, orbit_from_hb
 from .protocol import gaps_at, length_scale, singular_law
 from .results import Bifurcation, Branch
 
@@ -148,15 +149,11 @@ def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, Omega=None, 
     The arclength is measured with the parameter scaled by the range width hi - lo (so ``ds_max``
     = 0.02 gives at least 50 points over the range) and the unknowns by their size.
     """
-    from .api import hb_multipliers, orbit_from_hb
-
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
     lo, hi = (float(b) for b in bounds)
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise ValueError(f"bounds must be finite (lo, hi) with lo < hi, got {bounds!r}")
-    from .api import check_max_points
-
     max_points = check_max_points(max_points)  # the continuation's max_steps is max_points - 1
     Om_fixed = float(system.Omega if Omega is None else Omega)
     prob = _HBProblem(system, parameter, basis, nu, Om_fixed)
@@ -238,8 +235,6 @@ def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, Omega=None, 
 
 def _locate(prob, basis, nu, stability, kind, mc, xa, la, xb, lb, index):
     """Brent on g(lam) = |mu_c(lam)| - 1, mu_c the multiplier nearest the crossing one."""
-    from .api import hb_multipliers
-
     ref = [mc]
     cache = {}
 
