@@ -34,7 +34,8 @@ corrector tolerance (lam to ~1e-12 relative: lam is quadratic in s at a fold).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import dataclasses
+from dataclasses import dataclass, field, fields
 from typing import Callable
 
 import numpy as np
@@ -46,8 +47,8 @@ from .progress import current as current_progress
 from .errors import SolverError
 from .threads import dense_threads
 
-__all__ = ["trace_branch", "Branch", "FoldPoint", "default_stability", "solve_at", "ContinuationError",
-           "StartError"]
+__all__ = ["trace_branch", "Tracer", "TraceOptions", "Branch", "FoldPoint", "default_stability", "solve_at",
+           "ContinuationError", "StartError"]
 
 _EPS = np.finfo(float).eps
 
@@ -206,8 +207,9 @@ class _Problem:
         return Ju, Jl
 
 
-def _corrector(prob, u, lam, su, sl, row_u, row_l, target, tol, max_iter, anchor, wu=1.0):
-    """Newton on R = 0 plus the linear constraint row · (x̃ - anchor~) = target.
+def _corrector(prob, u, lam, *, su, sl, row, target, anchor, tol, max_iter, wu=1.0):
+    """Newton on R = 0 plus the linear constraint ``row`` · (x̃ - anchor~) = target, ``row`` = (row_u,
+    row_l) in scaled coordinates and ``anchor`` = (u_a, lam_a).
 
     Returns (u, lam, n_iter, residual_norms), n_iter the number of linear solves. Raises
     ContinuationError on failure. Converged when the scaled Newton update ||dx̃||_inf <= tol. In
@@ -216,12 +218,14 @@ def _corrector(prob, u, lam, su, sl, row_u, row_l, target, tol, max_iter, anchor
     (A residual test such as |R| <= eps |J||u| is not used: with the cancellation in K u it
     accepts iterates far less accurate than Newton can reach.)
     """
+    row_u, row_l = row
     ua, la = anchor
 
     def border(u, lam):
         return row_u @ ((u - ua) / su) + row_l * (lam - la) / sl - target, row_u, row_l
 
-    return _bordered_newton(prob, u, lam, su, sl, border, tol, max_iter, wu, "corrector")
+    return _bordered_newton(prob, u, lam, border, su=su, sl=sl, tol=tol, max_iter=max_iter, wu=wu,
+                            what="corrector")
 
 
 def rounding_floor(step, prev, it, tol) -> bool:
@@ -231,7 +235,7 @@ def rounding_floor(step, prev, it, tol) -> bool:
     return it > 2 and step > 0.5 * prev and step <= np.sqrt(tol)
 
 
-def _bordered_newton(prob, u, lam, su, sl, border, tol, max_iter, wu, what):
+def _bordered_newton(prob, u, lam, border, *, su, sl, tol, max_iter, wu, what):
     """Newton on {R(u, lam) = 0, b(u, lam) = 0}, ``border(u, lam)`` -> (b, db/du~, db/dlam~) in
     scaled coordinates; converged when the scaled update <= tol or at the rounding floor
     (:func:`rounding_floor`). Returns (u, lam, n_iter, residual_norms)."""
@@ -254,10 +258,10 @@ def _bordered_newton(prob, u, lam, su, sl, border, tol, max_iter, wu, what):
                             f"(last scaled update {step:.3e}, tol {tol:.1e})")
 
 
-def _tangent(prob, u, lam, su, sl, ref_u, ref_l):
-    """Unit tangent in scaled coordinates, oriented so that ref · τ > 0."""
+def _tangent(prob, u, lam, su, sl, ref):
+    """Unit tangent in scaled coordinates, oriented so that ref · τ > 0 (``ref`` = (ref_u, ref_l))."""
     Ju, Jl = prob.J(u, lam)
-    tu, tl = _bordered_solve(Ju, Jl, ref_u, ref_l, np.zeros(prob.n), 1.0, su, sl)
+    tu, tl = _bordered_solve(Ju, Jl, ref[0], ref[1], np.zeros(prob.n), 1.0, su, sl)
     nrm = np.sqrt(tu @ tu + tl * tl)
     return tu / nrm, tl / nrm, Ju
 
@@ -274,8 +278,8 @@ def solve_at(residual, jac_u, u0, lam, *, tol=1e-12, max_iter=30, scale_u=None):
     su = _default_scale_u(u0, scale_u)
     prob = _Problem(residual, jac_u, lambda u, lam: np.zeros(n), n)
     # the constraint row fixes lam: [0 ... 0, 1] (dλ̃ = 0)
-    u, lam_out, it, hist = _corrector(prob, u0.copy(), float(lam), su, 1.0, np.zeros(n), 1.0, 0.0,
-                                      tol, max_iter, (u0, float(lam)))
+    u, lam_out, it, hist = _corrector(prob, u0.copy(), float(lam), su=su, sl=1.0, row=(np.zeros(n), 1.0),
+                                      target=0.0, anchor=(u0, float(lam)), tol=tol, max_iter=max_iter)
     return u, {"iterations": it, "residual_norms": hist, "nfev": prob.nfev, "njev": prob.njev}
 
 
@@ -291,136 +295,7 @@ def _default_scale_u(u0, scale_u):
 
 
 # --------------------------------------------------------------------------------------------
-
-def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam0: float, *,
-                 lam_bounds=(-np.inf, np.inf), ds: float = 0.02, ds_min: float = 1e-9,
-                 ds_max: float = 0.2, direction: int = -1, max_steps: int = 2000,
-                 tol: float = 1e-12, stop: Callable | None = None, stability: Callable | None = None,
-                 scale_u=None, scale_lam: float | None = None, max_newton: int = 12,
-                 newton_target: int = 4, locate_folds: bool = True, kink: Callable | None = None) -> Branch:
-    """Trace the equilibrium branch R(u, lam) = 0 from (u0, lam0) by pseudo-arclength continuation.
-
-    Parameters
-    ----------
-    residual, jac_u, jac_lam : callables ``(u, lam)`` returning R (n,), dR/du ((n, n) ndarray or
-        scipy.sparse) and dR/dlam (n,). Exact Jacobians: the corrector relies on them. A callback
-        that raises ``ValueError`` (e.g. gap <= 0 in :mod:`deafm.model`) counts as a failed step.
-    u0, lam0 : starting guess; u0 is first corrected at fixed lam0.
-    lam_bounds : the trace ends when lam leaves (lo, hi); the last point is put exactly on the bound.
-    ds, ds_min, ds_max : initial, smallest and largest step in scaled arclength.
-    direction : +1 or -1, the initial sign of d lam.
-    stop : ``stop(u, lam) -> bool``; True ends the trace (that point is not kept).
-    stability : ``stability(u, lam, J) -> bool``; default :func:`default_stability`.
-    scale_u : scalar or (n,) array; default adaptive: max(|u|_inf, |u_start|_inf) at each point
-        (or, when the start is u = 0, the size of the initial tangent du/dlam times scale_lam).
-        The u-part of the arclength is the RMS of u / scale_u, so ds does not depend on n.
-    scale_lam : default |lam0| (1 when lam0 = 0).
-    kink : ``kink(u, lam) -> (k, dk/du (n,), dk/dlam)``, a smooth function whose zero set is where
-        R's Jacobian jumps (module docstring); the trace crosses it at a point it puts on it.
-
-    Raises :class:`StartError` (a :class:`ContinuationError`) when u0 cannot be corrected at lam0.
-
-    Returns
-    -------
-    Branch. ``info['reason']`` says why it ended: 'lam_bounds', 'stop', 'max_steps' or
-    'ds_min: ...' (the corrector failed at the smallest step; the message gives the cause).
-    """
-    u0, lam0, lo, hi, sl = _check_trace_arguments(u0, lam0, lam_bounds, direction, ds, ds_min, ds_max, tol,
-                                                  max_steps, scale_lam)
-    stability = default_stability if stability is None else stability
-    prob = _Problem(residual, jac_u, jac_lam, u0.size)
-    adaptive = scale_u is None
-
-    u, lam = _start_point(prob, u0, lam0, sl, scale_u, tol, max_newton)
-    Ju, _ = prob.J(u, lam)
-    tu, tl, su, floor_u, rn = _initial_tangent(prob, u, lam, sl, scale_u, direction)
-
-    U, LAM, STAB = [u.copy()], [lam], [bool(stability(u, lam, Ju))]
-    folds: list[FoldPoint] = []
-    unrefined: list[dict] = []
-    hist_all, n_newton, n_rejected = [], 0, 0
-    reason = "max_steps"
-    h = float(ds)
-    report = current_progress()  # the caller's deafm.progress callback, if any (a count: the length is unknown)
-
-    side = 0.0  # the sign of kink(u, lam) on the present piece (0: no kink, or not yet known)
-    kinks: list[dict] = []
-    if kink is not None:
-        k0, ku, kl = _kink_eval(prob, kink, u, lam)
-        rate = float(ku @ (tu * su) + kl * tl * sl)
-        side = float(np.sign(k0))
-        if rate != 0.0 and abs(k0 / rate) <= 1e-9 * h:
-            side = float(np.sign(rate))  # a start on the surface (to round-off): the piece the tangent enters
-
-    for _ in range(int(max_steps)):
-        if report is not None:
-            report(None, f"{len(U)} points, lam = {lam:.6g}")
-        crossed = None
-        if side and _kink_side(prob, kink, u + h * tu * su, lam + h * tl * sl) == -side:
-            crossed = "predictor"  # this step would cross the kink: go to it instead
-        else:
-            step, h, rejected = _predict_correct(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, rn, ds_min)
-            n_rejected += rejected
-            if isinstance(step, str):
-                if not side:
-                    reason = step
-                    break
-                crossed = step  # the step failed: is the kink just ahead?
-            elif side and _kink_side(prob, kink, step[0], step[1]) == -side:
-                crossed = "step"
-        if crossed is not None:
-            # the kink ahead within the step tried, or within ds_max when the step failed
-            reach = h if crossed in ("predictor", "step") else ds_max
-            out = _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, reach)
-            if isinstance(out, str):
-                reason = f"kink: {out}" if crossed in ("predictor", "step") else f"{crossed} (kink: {out})"
-                break
-            un, ln, it, hist, tl_end, tun, tln, Jn = out
-            step_len = _scaled_distance(u, lam, un, ln, su, sl)
-        else:
-            un, ln, it, hist, tun, tln, Jn = step
-            step_len, tl_end = h, tln  # tl_end: d lam/ds at the end of the smooth piece
-        n_newton += it
-
-        # fold between (u, lam) and (un, ln)? (kept if inside lam_bounds, even when the step ends the trace)
-        if locate_folds and tl * tl_end < 0:
-            _record_fold(prob, u, lam, tu, tl, step_len, su, sl, tol, max_newton, len(U) - 1, rn, ln, (lo, hi),
-                         folds, unrefined)
-
-        if not lo <= ln <= hi:  # land exactly on the bound and end
-            n_newton += _land_on_bound(prob, u, lam, un, ln, lo if ln < lo else hi, su, sl, tol, max_newton,
-                                       rn, stop, stability, U, LAM, STAB)
-            reason = "lam_bounds"
-            break
-        if stop is not None and stop(un, ln):
-            reason = "stop"
-            break
-
-        u, lam, tu, tl = un, ln, tun, tln
-        U.append(u.copy())
-        LAM.append(lam)
-        STAB.append(bool(stability(u, lam, Jn)))
-        hist_all.append(hist)
-
-        if crossed is not None:  # a point on the kink: the far side from here, with the first step
-            kinks.append({"index": len(U) - 1, "lam": float(lam)})
-            if locate_folds and tl_end * tl < 0:
-                folds.append(FoldPoint(u=u.copy(), lam=float(lam), index=len(U) - 1, kind="kink"))
-            side = -side
-            h = float(np.clip(ds, ds_min, ds_max))
-            continue
-
-        # step control on Newton iterations
-        h = float(np.clip(h * np.clip(newton_target / max(it, 1), 0.5, 2.0), ds_min, ds_max))
-        if adaptive:  # rescale, keeping the physical direction of the tangent
-            tu, tl, su = _rescale_tangent(tu, tl, su, rn * max(floor_u, float(np.max(np.abs(u)))))
-
-    info = {"n_steps": len(U) - 1, "n_rejected": n_rejected, "newton_iterations": n_newton,
-            "reason": reason, "residual_history": hist_all, "scale_u": su / rn, "scale_lam": sl,
-            "ds_final": h, "nfev": prob.nfev, "njev": prob.njev, "unrefined_folds": unrefined, "kinks": kinks}
-    return Branch(u=np.array(U), lam=np.array(LAM), stable=np.array(STAB, dtype=bool), folds=folds,
-                  info=info)
-
+# the options and the tracer
 
 def _real(name, value) -> float:
     """A real number (not a bool, a string or None), or ValueError naming ``name``."""
@@ -429,8 +304,79 @@ def _real(name, value) -> float:
     return float(value)
 
 
-def _check_trace_arguments(u0, lam0, lam_bounds, direction, ds, ds_min, ds_max, tol, max_steps, scale_lam):
-    """Validated (u0, lam0, lo, hi, scale_lam) of :func:`trace_branch`; ValueError naming the bad one."""
+def _count(name, value, what) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer, float, np.floating)) \
+            or not np.isfinite(value) or int(value) != value or value < 1:
+        raise ValueError(f"{name} must be a positive integer ({what}), got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True, eq=False)
+class TraceOptions:
+    """How a branch is traced: one validated object passed from the verbs down to :class:`Tracer`
+    (the static curves, the periodic branches of :mod:`deafm.periodic.branches`). Each default is
+    documented here only; a layer with other defaults keeps one instance of its own
+    (e.g. :data:`deafm.periodic.branches.HB_TRACE`) and changes it with :meth:`replace`.
+    """
+
+    #: initial step in scaled arclength (the u-part the RMS of u / scale_u, the lam-part lam / scale_lam)
+    ds: float = 0.02
+    #: smallest step: a corrector that fails below it ends the trace ("ds_min: ...")
+    ds_min: float = 1e-9
+    #: largest step
+    ds_max: float = 0.2
+    #: +1 or -1, the initial sign of d lam
+    direction: int = -1
+    #: continuation steps at most (the branch has at most max_steps + 1 points)
+    max_steps: int = 2000
+    #: the corrector has converged when the scaled Newton update ||dx~||_inf <= tol
+    tol: float = 1e-12
+    #: corrector iterations per step at most (4 x for the start point)
+    max_newton: int = 12
+    #: the step grows or shrinks (by at most 2) towards this many corrector iterations
+    newton_target: int = 4
+    #: refine each fold (a sign change of d lam/ds) by Brent's method
+    locate_folds: bool = True
+    #: scalar or (n,) array; None: adaptive, max(|u|_inf, |u_start|_inf) at each point (or, when the
+    #: start is u = 0, the size of the initial tangent du/dlam times scale_lam)
+    scale_u: object = None
+    #: None: |lam0| (1 when lam0 = 0)
+    scale_lam: float | None = None
+
+    def __post_init__(self):
+        put = object.__setattr__
+        if isinstance(self.direction, (bool, np.bool_)) or self.direction not in (-1, 1):
+            raise ValueError(f"direction must be +1 or -1, got {self.direction!r}")
+        ds, ds_min, ds_max = _real("ds", self.ds), _real("ds_min", self.ds_min), _real("ds_max", self.ds_max)
+        if not (0 < ds_min <= ds <= ds_max) or not np.isfinite(ds_max):
+            raise ValueError(f"need 0 < ds_min <= ds <= ds_max < inf, got ds_min={ds_min!r}, ds={ds!r}, "
+                             f"ds_max={ds_max!r}")
+        put(self, "ds", ds), put(self, "ds_min", ds_min), put(self, "ds_max", ds_max)
+        if not (0 < _real("tol", self.tol) < 1e-2):
+            raise ValueError(f"tol must be in (0, 1e-2), got {self.tol!r}")
+        put(self, "max_steps", _count("max_steps", self.max_steps, "continuation steps"))
+        put(self, "max_newton", _count("max_newton", self.max_newton, "corrector iterations per step"))
+        put(self, "newton_target", _count("newton_target", self.newton_target, "corrector iterations aimed at"))
+        if not isinstance(self.locate_folds, (bool, np.bool_)):
+            raise ValueError(f"locate_folds must be True or False, got {self.locate_folds!r}")
+        if self.scale_lam is not None and not (np.isfinite(_real("scale_lam", self.scale_lam)) and self.scale_lam > 0):
+            raise ValueError(f"scale_lam must be positive and finite, got {self.scale_lam!r}")
+
+    def replace(self, **changes) -> "TraceOptions":
+        """These options with ``changes`` (validated again); ValueError naming an unknown option."""
+        unknown = sorted(set(changes) - {f.name for f in fields(self)})
+        if unknown:
+            raise ValueError(f"unknown trace option(s) {unknown}; the options are "
+                             f"{[f.name for f in fields(self)]}")
+        return dataclasses.replace(self, **changes)
+
+    def lam_scale(self, lam0) -> float:
+        return abs(lam0) if self.scale_lam is None and lam0 != 0 else \
+            (1.0 if self.scale_lam is None else float(self.scale_lam))
+
+
+def _check_start(u0, lam0, lam_bounds):
+    """Validated (u0, lam0, lo, hi) of a trace; ValueError naming the bad one."""
     try:
         u0 = np.atleast_1d(np.asarray(u0, dtype=float)).copy()
     except (TypeError, ValueError):
@@ -444,119 +390,304 @@ def _check_trace_arguments(u0, lam0, lam_bounds, direction, ds, ds_min, ds_max, 
         raise ValueError(f"lam_bounds must be a pair (lo, hi) of numbers, got {lam_bounds!r}") from None
     if not np.isfinite(lam0) or not lo <= lam0 <= hi or not lo < hi:
         raise ValueError(f"lam0 = {lam0!r} must be finite and inside lam_bounds = {lam_bounds!r} (lo < hi)")
-    if isinstance(direction, (bool, np.bool_)) or direction not in (-1, 1):
-        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
-    ds, ds_min, ds_max = _real("ds", ds), _real("ds_min", ds_min), _real("ds_max", ds_max)
-    if not (0 < ds_min <= ds <= ds_max) or not np.isfinite(ds_max):
-        raise ValueError(f"need 0 < ds_min <= ds <= ds_max < inf, got ds_min={ds_min!r}, ds={ds!r}, "
-                         f"ds_max={ds_max!r}")
-    if not (0 < _real("tol", tol) < 1e-2):
-        raise ValueError(f"tol must be in (0, 1e-2), got {tol!r}")
-    if isinstance(max_steps, (bool, np.bool_)) or not isinstance(max_steps, (int, np.integer, float, np.floating)) \
-            or not np.isfinite(max_steps) or int(max_steps) != max_steps or max_steps < 1:
-        raise ValueError(f"max_steps must be a positive integer (continuation steps), got {max_steps!r}")
-    sl = abs(lam0) if scale_lam is None and lam0 != 0 else (1.0 if scale_lam is None else _real("scale_lam", scale_lam))
-    if not (np.isfinite(sl) and sl > 0):
-        raise ValueError(f"scale_lam must be positive and finite, got {scale_lam!r}")
-    return u0, lam0, lo, hi, sl
+    return u0, lam0, lo, hi
 
 
-def _record_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index, rn, ln, bounds, folds, unrefined):
-    """Refine the fold bracketed by the step from (u, lam) to lam = ln; append it to ``folds`` if it
-    lies inside ``bounds``, or its bracket to ``unrefined`` when the refinement fails (no rough value
-    is reported)."""
-    try:
-        fp = _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index, rn)
-        if bounds[0] <= fp.lam <= bounds[1]:
-            folds.append(fp)
-    except ContinuationError as exc:
-        unrefined.append({"lam": (lam, ln), "index": index, "message": str(exc)})
+class Tracer:
+    """Pseudo-arclength continuation of R(u, lam) = 0 (module docstring) as an object with state.
 
-
-def _start_point(prob, u0, lam0, sl, scale_u, tol, max_newton):
-    """The first point: u0 corrected at fixed lam0 (:class:`StartError` if Newton fails)."""
-    n = u0.size
-    su0 = _default_scale_u(u0, scale_u)
-    try:
-        u, lam, _, _ = _corrector(prob, u0, lam0, su0, sl, np.zeros(n), 1.0, 0.0, tol, 4 * max_newton,
-                                  (u0, lam0))
-        if scale_u is None and np.max(np.abs(u)) > 0 and not np.max(np.abs(u0)) > 0:
-            # u0 = 0 gave the unit scale: polish with the scale of the solution itself
-            u, lam, _, _ = _corrector(prob, u, lam0, float(np.max(np.abs(u))), sl, np.zeros(n), 1.0, 0.0,
-                                      tol, 4 * max_newton, (u, lam0))
-    except ContinuationError as exc:
-        raise StartError(f"could not correct the starting point at lam0 = {lam0!r}: {exc}") from exc
-    return u, lam
-
-
-def _initial_tangent(prob, u, lam, sl, scale_u, direction):
-    """Unit tangent (tu, tl) in scaled variables at the first point, with su, floor_u and sqrt(n).
-
-    du/dlam from J_u du = -J_lam, the sign of d lam from ``direction``. The u-part of the arclength
-    is the RMS (not the 2-norm) of u / scale_u, so that step sizes do not depend on the number of
-    unknowns (FE mesh): internally su = scale_u * sqrt(n). ``floor_u`` (adaptive scaling only) is the
-    smallest u-scale the trace will use.
+    Built at the corrected start point; each :meth:`step` adds one point (or ends the trace, with
+    the reason in :attr:`reason`); :meth:`branch` returns what was traced. The state: the last
+    accepted point (``u``, ``lam``), the unit tangent there in scaled coordinates (``tu``, ``tl``),
+    the scales (``su`` -- sqrt(n) times the u-scale -- and ``sl``), the next step ``h``, the side
+    of the kink surface (``side``: 0 without a kink), and the branch so far.
     """
-    n = u.size
-    tu, tl, _ = _tangent(prob, u, lam, 1.0, 1.0, np.zeros(n), 1.0)  # unscaled, tl > 0
-    dudl = tu / tl
-    rn = np.sqrt(n)
-    if scale_u is None:
-        floor_u = float(np.max(np.abs(u)))
-        if floor_u == 0.0:
-            floor_u = float(np.max(np.abs(dudl))) * sl or 1.0
-        su = rn * max(floor_u, float(np.max(np.abs(u))))
-    else:
-        floor_u = None
-        su = rn * _default_scale_u(u, scale_u)
-    tu = direction * dudl * sl / su
-    tl = float(direction)
-    nrm = np.sqrt(tu @ tu + tl * tl)
-    return tu / nrm, tl / nrm, su, floor_u, rn
 
+    def __init__(self, residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam0: float, *,
+                 lam_bounds=(-np.inf, np.inf), options: TraceOptions | None = None,
+                 stop: Callable | None = None, stability: Callable | None = None, kink: Callable | None = None):
+        opts = TraceOptions() if options is None else options
+        if not isinstance(opts, TraceOptions):
+            raise ValueError(f"options must be a deafm.continuation.TraceOptions, got {type(opts).__name__}")
+        u0, lam0, self.lo, self.hi = _check_start(u0, lam0, lam_bounds)
+        self.options, self.stop, self.kink = opts, stop, kink
+        self.stability = default_stability if stability is None else stability
+        self.sl = opts.lam_scale(lam0)
+        self.prob = _Problem(residual, jac_u, jac_lam, u0.size)
+        self.adaptive = opts.scale_u is None
 
-def _predict_correct(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, rn, ds_min):
-    """One arclength step with halving on failure: ``(step, h, n_rejected)``.
+        u, lam = self._start_point(u0, lam0)
+        Ju, _ = self.prob.J(u, lam)
+        self.tu, self.tl, self.su, self.floor_u, self.rn = self._initial_tangent(u, lam)
+        self.u, self.lam = u, lam
+        self.U, self.LAM, self.STAB = [u.copy()], [lam], [bool(self.stability(u, lam, Ju))]
+        self.folds: list[FoldPoint] = []
+        self.unrefined: list[dict] = []
+        self.kinks: list[dict] = []
+        self.residual_history: list = []
+        self.n_newton = self.n_rejected = 0
+        self.reason: str | None = None  # why the trace ended; None while it goes on
+        self.h = float(opts.ds)
+        self.side = 0.0  # the sign of kink(u, lam) on the present piece (0: no kink, or not yet known)
+        if kink is not None:
+            k0, ku, kl = _kink_eval(self.prob, kink, u, lam)
+            rate = float(ku @ (self.tu * self.su) + kl * self.tl * self.sl)
+            self.side = float(np.sign(k0))
+            if rate != 0.0 and abs(k0 / rate) <= 1e-9 * self.h:
+                self.side = float(np.sign(rate))  # a start on the surface (to round-off): the piece the tangent enters
 
-    ``step`` is ``(un, ln, iterations, residual_history, tun, tln, J_u)`` on success, or the
-    'ds_min: ...' reason string when the step fell below ``ds_min``.
-    """
-    rejected = 0
-    while True:
+    # -- the start ------------------------------------------------------------------------------
+    def _start_point(self, u0, lam0):
+        """The first point: u0 corrected at fixed lam0 (:class:`StartError` if Newton fails)."""
+        opts, n, sl = self.options, u0.size, self.sl
+        fixed = dict(sl=sl, row=(np.zeros(n), 1.0), target=0.0, tol=opts.tol, max_iter=4 * opts.max_newton)
+        su0 = _default_scale_u(u0, opts.scale_u)
         try:
-            un, ln, it, hist = _corrector(prob, u + h * tu * su, lam + h * tl * sl, su, sl, tu, tl,
-                                          h, tol, max_newton, (u, lam), rn)
-            # the corrector moves within the hyperplane normal to the tangent; a landing farther from
-            # the predictor than the step itself is another branch (seen at the DMT contact onset,
-            # where F'' is unbounded): the step was too long
-            du_s = (un - (u + h * tu * su)) / su
-            dl_s = (ln - (lam + h * tl * sl)) / sl
-            if np.sqrt(du_s @ du_s + dl_s * dl_s) > h:
-                raise ContinuationError("the corrector landed farther from the predictor than the step length")
-            tun, tln, Jn = _tangent(prob, un, ln, su, sl, tu, tl)
-            if tun @ tu + tln * tl < 0.8:  # turned by > ~37 degrees: the step was too long
-                raise ContinuationError("tangent turned too much in one step")
-            return (un, ln, it, hist, tun, tln, Jn), h, rejected
+            u, lam, _, _ = _corrector(self.prob, u0, lam0, su=su0, anchor=(u0, lam0), **fixed)
+            if opts.scale_u is None and np.max(np.abs(u)) > 0 and not np.max(np.abs(u0)) > 0:
+                # u0 = 0 gave the unit scale: polish with the scale of the solution itself
+                u, lam, _, _ = _corrector(self.prob, u, lam0, su=float(np.max(np.abs(u))), anchor=(u, lam0), **fixed)
         except ContinuationError as exc:
-            rejected += 1
-            h *= 0.5
-            if h < ds_min:
-                return f"ds_min: step fell below ds_min = {ds_min:g} at lam = {lam!r} ({exc})", h, rejected
+            raise StartError(f"could not correct the starting point at lam0 = {lam0!r}: {exc}") from exc
+        return u, lam
 
+    def _initial_tangent(self, u, lam):
+        """Unit tangent (tu, tl) in scaled variables at the first point, with su, floor_u and sqrt(n).
 
-def _land_on_bound(prob, u, lam, un, ln, bound, su, sl, tol, max_newton, rn, stop, stability, U, LAM, STAB):
-    """Correct the point at lam = bound (linear guess between the last two) and append it unless
-    ``stop`` rejects it or Newton fails there; returns the Newton iterations spent."""
-    try:
-        ub, lb, it2, _ = _corrector(prob, u + (un - u) * (bound - lam) / (ln - lam), bound, su, sl,
-                                    np.zeros(u.size), 1.0, 0.0, tol, max_newton, (u, bound), rn)
-        if stop is None or not stop(ub, lb):
-            U.append(ub)
-            LAM.append(lb)
-            STAB.append(bool(stability(ub, lb, prob.J(ub, lb)[0])))
-        return it2
-    except ContinuationError:
-        return 0
+        du/dlam from J_u du = -J_lam, the sign of d lam from ``direction``. The u-part of the arclength
+        is the RMS (not the 2-norm) of u / scale_u, so that step sizes do not depend on the number of
+        unknowns (FE mesh): internally su = scale_u * sqrt(n). ``floor_u`` (adaptive scaling only) is
+        the smallest u-scale the trace will use.
+        """
+        n, sl, scale_u, direction = u.size, self.sl, self.options.scale_u, self.options.direction
+        tu, tl, _ = _tangent(self.prob, u, lam, 1.0, 1.0, (np.zeros(n), 1.0))  # unscaled, tl > 0
+        dudl = tu / tl
+        rn = np.sqrt(n)
+        if scale_u is None:
+            floor_u = float(np.max(np.abs(u)))
+            if floor_u == 0.0:
+                floor_u = float(np.max(np.abs(dudl))) * sl or 1.0
+            su = rn * max(floor_u, float(np.max(np.abs(u))))
+        else:
+            floor_u = None
+            su = rn * _default_scale_u(u, scale_u)
+        tu = direction * dudl * sl / su
+        tl = float(direction)
+        nrm = np.sqrt(tu @ tu + tl * tl)
+        return tu / nrm, tl / nrm, su, floor_u, rn
+
+    # -- one step -------------------------------------------------------------------------------
+    def _on_arc(self, s):
+        """The point corrected on the hyperplane normal to the tangent at arclength ``s`` ahead."""
+        u, lam, tu, tl, su, sl = self.u, self.lam, self.tu, self.tl, self.su, self.sl
+        return _corrector(self.prob, u + s * tu * su, lam + s * tl * sl, su=su, sl=sl, row=(tu, tl), target=s,
+                          anchor=(u, lam), tol=self.options.tol, max_iter=self.options.max_newton, wu=self.rn)
+
+    def _predict_correct(self, h):
+        """One arclength step of length ``h`` with halving on failure: ``(step, h, n_rejected)``.
+
+        ``step`` is ``(un, ln, iterations, residual_history, tun, tln, J_u)`` on success, or the
+        'ds_min: ...' reason string when the step fell below ``ds_min``.
+        """
+        u, lam, tu, tl, su, sl = self.u, self.lam, self.tu, self.tl, self.su, self.sl
+        rejected = 0
+        while True:
+            try:
+                un, ln, it, hist = self._on_arc(h)
+                # the corrector moves within the hyperplane normal to the tangent; a landing farther from
+                # the predictor than the step itself is another branch (seen at the DMT contact onset,
+                # where F'' is unbounded): the step was too long
+                du_s = (un - (u + h * tu * su)) / su
+                dl_s = (ln - (lam + h * tl * sl)) / sl
+                if np.sqrt(du_s @ du_s + dl_s * dl_s) > h:
+                    raise ContinuationError("the corrector landed farther from the predictor than the step length")
+                tun, tln, Jn = _tangent(self.prob, un, ln, su, sl, (tu, tl))
+                if tun @ tu + tln * tl < 0.8:  # turned by > ~37 degrees: the step was too long
+                    raise ContinuationError("tangent turned too much in one step")
+                return (un, ln, it, hist, tun, tln, Jn), h, rejected
+            except ContinuationError as exc:
+                rejected += 1
+                h *= 0.5
+                if h < self.options.ds_min:
+                    return (f"ds_min: step fell below ds_min = {self.options.ds_min:g} at lam = {lam!r} ({exc})",
+                            h, rejected)
+
+    def _end(self, reason) -> bool:
+        self.reason = reason
+        return False
+
+    def step(self) -> bool:
+        """One step: predictor, corrector with step halving, a kink crossing, fold location, the
+        bounds and ``stop``. True when a point was added; False when the trace has ended
+        (:attr:`reason`: 'lam_bounds', 'stop', 'ds_min: ...' or 'kink: ...')."""
+        if self.reason is not None:
+            return False
+        opts, prob, kink = self.options, self.prob, self.kink
+        u, lam, tu, tl, su, sl, h, side = self.u, self.lam, self.tu, self.tl, self.su, self.sl, self.h, self.side
+        crossed = None
+        if side and _kink_side(prob, kink, u + h * tu * su, lam + h * tl * sl) == -side:
+            crossed = "predictor"  # this step would cross the kink: go to it instead
+        else:
+            step, h, rejected = self._predict_correct(h)
+            self.h = h
+            self.n_rejected += rejected
+            if isinstance(step, str):
+                if not side:
+                    return self._end(step)
+                crossed = step  # the step failed: is the kink just ahead?
+            elif side and _kink_side(prob, kink, step[0], step[1]) == -side:
+                crossed = "step"
+        if crossed is not None:
+            # the kink ahead within the step tried, or within ds_max when the step failed
+            reach = h if crossed in ("predictor", "step") else opts.ds_max
+            out = self._cross_kink(reach)
+            if isinstance(out, str):
+                return self._end(f"kink: {out}" if crossed in ("predictor", "step") else f"{crossed} (kink: {out})")
+            un, ln, it, hist, tl_end, tun, tln, Jn = out
+            step_len = _scaled_distance(u, lam, un, ln, su, sl)
+        else:
+            un, ln, it, hist, tun, tln, Jn = step
+            step_len, tl_end = h, tln  # tl_end: d lam/ds at the end of the smooth piece
+        self.n_newton += it
+
+        # fold between (u, lam) and (un, ln)? (kept if inside lam_bounds, even when the step ends the trace)
+        if opts.locate_folds and tl * tl_end < 0:
+            self._record_fold(step_len, ln, len(self.U) - 1)
+
+        if not self.lo <= ln <= self.hi:  # land exactly on the bound and end
+            self.n_newton += self._land_on_bound(un, ln, self.lo if ln < self.lo else self.hi)
+            return self._end("lam_bounds")
+        if self.stop is not None and self.stop(un, ln):
+            return self._end("stop")
+
+        self.u, self.lam, self.tu, self.tl = u, lam, tu, tl = un, ln, tun, tln
+        self.U.append(u.copy())
+        self.LAM.append(lam)
+        self.STAB.append(bool(self.stability(u, lam, Jn)))
+        self.residual_history.append(hist)
+
+        if crossed is not None:  # a point on the kink: the far side from here, with the first step
+            self.kinks.append({"index": len(self.U) - 1, "lam": float(lam)})
+            if opts.locate_folds and tl_end * tl < 0:
+                self.folds.append(FoldPoint(u=u.copy(), lam=float(lam), index=len(self.U) - 1, kind="kink"))
+            self.side = -side
+            self.h = float(np.clip(opts.ds, opts.ds_min, opts.ds_max))
+            return True
+
+        # step control on Newton iterations
+        self.h = float(np.clip(h * np.clip(opts.newton_target / max(it, 1), 0.5, 2.0), opts.ds_min, opts.ds_max))
+        if self.adaptive:  # rescale, keeping the physical direction of the tangent
+            self.tu, self.tl, self.su = _rescale_tangent(tu, tl, su, self.rn * max(self.floor_u, float(np.max(np.abs(u)))))
+        return True
+
+    def branch(self) -> Branch:
+        """The branch traced so far (``info`` as in :class:`Branch`)."""
+        info = {"n_steps": len(self.U) - 1, "n_rejected": self.n_rejected, "newton_iterations": self.n_newton,
+                "reason": self.reason if self.reason is not None else "max_steps",
+                "residual_history": self.residual_history, "scale_u": self.su / self.rn, "scale_lam": self.sl,
+                "ds_final": self.h, "nfev": self.prob.nfev, "njev": self.prob.njev,
+                "unrefined_folds": self.unrefined, "kinks": self.kinks}
+        return Branch(u=np.array(self.U), lam=np.array(self.LAM), stable=np.array(self.STAB, dtype=bool),
+                      folds=self.folds, info=info)
+
+    # -- the bound, the folds -------------------------------------------------------------------
+    def _land_on_bound(self, un, ln, bound):
+        """Correct the point at lam = bound (linear guess between the last two) and append it unless
+        ``stop`` rejects it or Newton fails there; returns the Newton iterations spent."""
+        u, lam = self.u, self.lam
+        try:
+            ub, lb, it2, _ = _corrector(self.prob, u + (un - u) * (bound - lam) / (ln - lam), bound, su=self.su,
+                                        sl=self.sl, row=(np.zeros(u.size), 1.0), target=0.0, anchor=(u, bound),
+                                        tol=self.options.tol, max_iter=self.options.max_newton, wu=self.rn)
+            if self.stop is None or not self.stop(ub, lb):
+                self.U.append(ub)
+                self.LAM.append(lb)
+                self.STAB.append(bool(self.stability(ub, lb, self.prob.J(ub, lb)[0])))
+            return it2
+        except ContinuationError:
+            return 0
+
+    def _record_fold(self, h, ln, index):
+        """Refine the fold bracketed by the step of length ``h`` to lam = ln; append it to ``folds``
+        if it lies inside the bounds, or its bracket to ``unrefined`` when the refinement fails (no
+        rough value is reported)."""
+        try:
+            fp = self._locate_fold(h, index)
+            if self.lo <= fp.lam <= self.hi:
+                self.folds.append(fp)
+        except ContinuationError as exc:
+            self.unrefined.append({"lam": (self.lam, ln), "index": index, "message": str(exc)})
+
+    def _locate_fold(self, h, index):
+        """Arclength s* in (0, h) along the chord of τ where the tangent's lam-component vanishes,
+        by Brent's method; each evaluation is a converged corrector."""
+        cache = {}
+
+        def point(s):
+            if s not in cache:
+                us, ls, _, _ = self._on_arc(s)
+                t_u, t_l, _ = _tangent(self.prob, us, ls, self.su, self.sl, (self.tu, self.tl))
+                cache[s] = (us, ls, t_l)
+            return cache[s]
+
+        f = lambda s: self.tl if s == 0.0 else point(s)[2]
+        if f(0.0) * f(h) > 0:
+            raise ContinuationError("fold not bracketed")
+        s_star = brentq(f, 0.0, h, xtol=1e-15 * max(h, 1e-300), rtol=4 * _EPS, maxiter=200)
+        us, ls, _ = point(s_star)
+        return FoldPoint(u=us, lam=float(ls), index=index)
+
+    # -- crossing a kink surface k(u, lam) = 0 --------------------------------------------------
+    def _on_kink(self, u, lam):
+        """Newton on {R(u, lam) = 0, k(u, lam) = 0} from (u, lam): the branch's point on the surface.
+        Near the surface the iterates may use either side's Jacobian; both are exact there up to the
+        jump, which the k-row makes harmless once the iterate is on the surface (semismooth Newton)."""
+        prob, kink, su, sl = self.prob, self.kink, self.su, self.sl
+
+        def border(u, lam):
+            k, ku, kl = _kink_eval(prob, kink, u, lam)
+            return k, ku * su, kl * sl
+
+        return _bordered_newton(prob, u, lam, border, su=su, sl=sl, tol=self.options.tol,
+                                max_iter=4 * self.options.max_newton, wu=self.rn, what="the point on the kink surface")
+
+    def _cross_kink(self, reach):
+        """From the present point on the side ``side``: the point on the kink surface ahead along the
+        tangent (within the scaled arclength ``reach``) and the far side's unit tangent there. Returns
+        (u*, lam*, iterations, residual history, the near side's d lam/ds, the far side's tangent
+        (tu, tl) and J_u) or a message saying why not."""
+        prob, kink = self.prob, self.kink
+        u, lam, tu, tl, su, sl, side = self.u, self.lam, self.tu, self.tl, self.su, self.sl, self.side
+        k, ku, kl = _kink_eval(prob, kink, u, lam)
+        rate = float(ku @ (tu * su) + kl * tl * sl)  # dk/ds along the tangent
+        if not rate * side < 0:
+            return "the tangent does not point towards the kink surface"
+        s_star = -k / rate
+        if s_star > reach:
+            return f"the kink surface is {s_star:.3g} ahead along the tangent, beyond the reach {reach:.3g}"
+        try:
+            uk, lk, it, hist = self._on_kink(u + s_star * tu * su, lam + s_star * tl * sl)
+            d = max(_scaled_distance(u, lam, uk, lk, su, sl), 1e-300)
+            if d > 2.0 * max(reach, s_star):  # Newton found another branch's crossing
+                return f"the point on the kink surface is {d:.3g} away, more than twice the reach {reach:.3g}"
+            # one-sided Jacobians at the crossing: a step of 1e-7 of the way to it, either side
+            eps = 1e-7 * d
+            tdir_u, tdir_l = (uk - u) / su / d, (lk - lam) / sl / d
+            near = (uk - eps * tdir_u * su, lk - eps * tdir_l * sl)
+            far = (uk + eps * tdir_u * su, lk + eps * tdir_l * sl)
+            _, tl_n, _ = _tangent(prob, near[0], near[1], su, sl, (tu, tl))
+            tu_f, tl_f, Jf = _tangent(prob, far[0], far[1], su, sl, (tu, tl))
+        except ContinuationError as exc:
+            return str(exc)
+        # into the far side: dk/ds of the new tangent has the sign of the approach's
+        rate_f = float(ku @ (tu_f * su) + kl * tl_f * sl)
+        if rate_f * rate < 0:
+            tu_f, tl_f = -tu_f, -tl_f
+        elif rate_f == 0.0:
+            return "the far side's tangent runs along the kink surface"
+        if _kink_side(prob, kink, uk + tu_f * su * eps, lk + tl_f * sl * eps) == side:
+            return "the far side's tangent leads back to the near side"
+        return uk, lk, it, hist, tl_n, tu_f, tl_f, Jf
 
 
 def _rescale_tangent(tu, tl, su, su_new):
@@ -565,30 +696,6 @@ def _rescale_tangent(tu, tl, su, su_new):
     nrm = np.sqrt(tu @ tu + tl * tl)
     return tu / nrm, tl / nrm, su_new
 
-
-def _locate_fold(prob, u, lam, tu, tl, h, su, sl, tol, max_newton, index, wu):
-    """Arclength s* in (0, h) from (u, lam) along the chord of τ where the tangent's lam-component
-    vanishes, by Brent's method; each evaluation is a converged corrector."""
-    cache = {}
-
-    def point(s):
-        if s not in cache:
-            us, ls, _, _ = _corrector(prob, u + s * tu * su, lam + s * tl * sl, su, sl, tu, tl, s, tol,
-                                      max_newton, (u, lam), wu)
-            t_u, t_l, _ = _tangent(prob, us, ls, su, sl, tu, tl)
-            cache[s] = (us, ls, t_l)
-        return cache[s]
-
-    f = lambda s: tl if s == 0.0 else point(s)[2]
-    if f(0.0) * f(h) > 0:
-        raise ContinuationError("fold not bracketed")
-    s_star = brentq(f, 0.0, h, xtol=1e-15 * max(h, 1e-300), rtol=4 * _EPS, maxiter=200)
-    us, ls, _ = point(s_star)
-    return FoldPoint(u=us, lam=float(ls), index=index)
-
-
-# --------------------------------------------------------------------------------------------
-# crossing a kink surface k(u, lam) = 0
 
 def _kink_eval(prob, kink, u, lam):
     k, ku, kl = prob._call(kink, u, lam)
@@ -609,50 +716,43 @@ def _scaled_distance(u, lam, u2, lam2, su, sl):
     return float(np.sqrt(du @ du + dl * dl))
 
 
-def _on_kink(prob, kink, u, lam, su, sl, tol, max_iter, wu):
-    """Newton on {R(u, lam) = 0, k(u, lam) = 0} from (u, lam): the branch's point on the surface.
-    Near the surface the iterates may use either side's Jacobian; both are exact there up to the
-    jump, which the k-row makes harmless once the iterate is on the surface (semismooth Newton)."""
-    def border(u, lam):
-        k, ku, kl = _kink_eval(prob, kink, u, lam)
-        return k, ku * su, kl * sl
+def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam0: float, *,
+                 lam_bounds=(-np.inf, np.inf), stop: Callable | None = None, stability: Callable | None = None,
+                 kink: Callable | None = None, options: TraceOptions | None = None, **option_values) -> Branch:
+    """Trace the equilibrium branch R(u, lam) = 0 from (u0, lam0) by pseudo-arclength continuation
+    (a :class:`Tracer` stepped until it ends or has made ``max_steps`` steps).
 
-    return _bordered_newton(prob, u, lam, su, sl, border, tol, max_iter, wu, "the point on the kink surface")
+    Parameters
+    ----------
+    residual, jac_u, jac_lam : callables ``(u, lam)`` returning R (n,), dR/du ((n, n) ndarray or
+        scipy.sparse) and dR/dlam (n,). Exact Jacobians: the corrector relies on them. A callback
+        that raises ``ValueError`` (e.g. gap <= 0 in :mod:`deafm.model`) counts as a failed step.
+    u0, lam0 : starting guess; u0 is first corrected at fixed lam0.
+    lam_bounds : the trace ends when lam leaves (lo, hi); the last point is put exactly on the bound.
+    stop : ``stop(u, lam) -> bool``; True ends the trace (that point is not kept).
+    stability : ``stability(u, lam, J) -> bool``; default :func:`default_stability`.
+    kink : ``kink(u, lam) -> (k, dk/du (n,), dk/dlam)``, a smooth function whose zero set is where
+        R's Jacobian jumps (module docstring); the trace crosses it at a point it puts on it.
+    options : a :class:`TraceOptions` (default ``TraceOptions()``), changed by ``option_values``
+        (ds, ds_min, ds_max, direction, max_steps, tol, max_newton, newton_target, locate_folds,
+        scale_u, scale_lam: their meaning and defaults are :class:`TraceOptions`').
 
+    Raises :class:`StartError` (a :class:`ContinuationError`) when u0 cannot be corrected at lam0.
 
-def _cross_kink(prob, kink, u, lam, tu, tl, side, su, sl, tol, max_newton, rn, reach):
-    """From (u, lam) on the side ``side``: the point on the kink surface ahead along the tangent
-    (within the scaled arclength ``reach``) and the far side's unit tangent there. Returns (u*,
-    lam*, iterations, residual history, the near side's d lam/ds, the far side's tangent (tu, tl)
-    and J_u) or a message saying why not."""
-    k, ku, kl = _kink_eval(prob, kink, u, lam)
-    rate = float(ku @ (tu * su) + kl * tl * sl)  # dk/ds along the tangent
-    if not rate * side < 0:
-        return "the tangent does not point towards the kink surface"
-    s_star = -k / rate
-    if s_star > reach:
-        return f"the kink surface is {s_star:.3g} ahead along the tangent, beyond the reach {reach:.3g}"
-    try:
-        uk, lk, it, hist = _on_kink(prob, kink, u + s_star * tu * su, lam + s_star * tl * sl, su, sl, tol,
-                              4 * max_newton, rn)
-        d = max(_scaled_distance(u, lam, uk, lk, su, sl), 1e-300)
-        if d > 2.0 * max(reach, s_star):  # Newton found another branch's crossing
-            return f"the point on the kink surface is {d:.3g} away, more than twice the reach {reach:.3g}"
-        # one-sided Jacobians at the crossing: a step of 1e-7 of the way to it, either side
-        eps = 1e-7 * d
-        tdir_u, tdir_l = (uk - u) / su / d, (lk - lam) / sl / d
-        near = (uk - eps * tdir_u * su, lk - eps * tdir_l * sl)
-        far = (uk + eps * tdir_u * su, lk + eps * tdir_l * sl)
-        _, tl_n, _ = _tangent(prob, near[0], near[1], su, sl, tu, tl)
-        tu_f, tl_f, Jf = _tangent(prob, far[0], far[1], su, sl, tu, tl)
-    except ContinuationError as exc:
-        return str(exc)
-    # into the far side: dk/ds of the new tangent has the sign of the approach's
-    rate_f = float(ku @ (tu_f * su) + kl * tl_f * sl)
-    if rate_f * rate < 0:
-        tu_f, tl_f = -tu_f, -tl_f
-    elif rate_f == 0.0:
-        return "the far side's tangent runs along the kink surface"
-    if _kink_side(prob, kink, uk + tu_f * su * eps, lk + tl_f * sl * eps) == side:
-        return "the far side's tangent leads back to the near side"
-    return uk, lk, it, hist, tl_n, tu_f, tl_f, Jf
+    Returns
+    -------
+    Branch. ``info['reason']`` says why it ended: 'lam_bounds', 'stop', 'max_steps' or
+    'ds_min: ...' (the corrector failed at the smallest step; the message gives the cause).
+    """
+    opts = TraceOptions() if options is None else options
+    if option_values:
+        opts = opts.replace(**option_values)
+    tracer = Tracer(residual, jac_u, jac_lam, u0, lam0, lam_bounds=lam_bounds, options=opts, stop=stop,
+                    stability=stability, kink=kink)
+    report = current_progress()  # the caller's deafm.progress callback, if any (a count: the length is unknown)
+    for _ in range(opts.max_steps):
+        if report is not None:
+            report(None, f"{len(tracer.U)} points, lam = {tracer.lam:.6g}")
+        if not tracer.step():
+            break
+    return tracer.branch()
