@@ -18,9 +18,9 @@ from deafm.threads import single_threaded_call
 
 from deafm.errors import SolverError
 
-from .branches import PARAMETERS, switch_branch, trace_orbits
+from .branches import PARAMETERS, branch_options, switch_branch, trace_orbits
 from .hb import check_subharmonic, embed_static, solve_hb
-from .orbits import (check_max_points, check_omega, check_start, coefficients_from_orbit, hb_basis, orbit_from_hb,
+from .orbits import (check_omega, check_start, coefficients_from_orbit, hb_basis, orbit_from_hb,
                      orbit_from_shooting, state0_hb)
 from .protocol import check_system
 from .results import PeriodicOrbit
@@ -99,9 +99,13 @@ def _start(system, start, basis, nu, Omega):
 
 @single_threaded_call  # small dense LU/eig: BLAS threads cost 5-50x here (deafm.threads)
 def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, method="hb", start=None,
-                       switch=True, n_samples=None, stability="auto", max_points=400, ds=0.01,
-                       ds_max=0.02, progress=False, **options):
+                       switch=True, n_samples=None, stability="auto", progress=False, trace=None,
+                       **trace_options):
     """Pseudo-arclength branch in Omega over ``Omega_range`` = (lo, hi) by harmonic balance.
+
+    The tracer's options: ``trace`` (a :class:`deafm.continuation.TraceOptions`, default
+    :data:`deafm.periodic.branches.HB_TRACE`) changed by ``trace_options`` (max_points, ds, ds_max,
+    tol, ...; :func:`deafm.periodic.branches.branch_options`).
 
     ``start=None``: the trivial response (the orbit nearest the static equilibrium) at lo, traced
     upward; a PeriodicOrbit: traced from its Omega towards hi (or lo if it sits at hi). With
@@ -110,6 +114,7 @@ def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, metho
     a parametric tongue lands on the bifurcating branch.
     """
     check_system(system)
+    opts = branch_options(trace, **trace_options)
     if method != "hb":
         raise ValueError(f"method must be 'hb' for a continued frequency response (shooting gives single "
                          f"orbits: periodic_orbit(method='shooting')), got {method!r}")
@@ -117,24 +122,20 @@ def frequency_response(system, Omega_range, *, harmonics=7, subharmonic=1, metho
     check_omega(lo)
     nu = check_subharmonic(subharmonic)
     basis = hb_basis(system, harmonics, n_samples)
-    check_max_points(max_points)
     check_start(start)
     Om0 = lo if start is None else float(start.Omega)
     if not lo <= Om0 <= hi:
         raise ValueError(f"start.Omega = {Om0!r} must lie in Omega_range {Omega_range!r}")
     x0 = _start(system, start, basis, nu, Om0)
     direction = 1 if Om0 < hi else -1
-    br = trace_orbits(system, "Omega", (lo, hi), x0, Om0, basis, nu, direction=direction, ds=ds,
-                      ds_max=ds_max, max_points=max_points, stability=stability, progress=progress,
-                      **options)
+    br = trace_orbits(system, "Omega", (lo, hi), x0, Om0, basis, nu, options=opts.replace(direction=direction),
+                      stability=stability, progress=progress)
     if switch:
-        _switch_children(system, br, basis, nu, (lo, hi), dict(ds=ds, ds_max=ds_max, max_points=max_points,
-                                                             stability=stability, progress=progress,
-                                                             **options))
+        _switch_children(system, br, basis, nu, (lo, hi), opts, dict(stability=stability, progress=progress))
     return br
 
 
-def _switch_children(system, br, basis, nu, bounds, trace_options):
+def _switch_children(system, br, basis, nu, bounds, opts, verb_options):
     """Switch at the first period doubling and the first branch point of ``br`` (each) and trace
     each new branch from its first corrected point onwards (on a symmetric pitchfork the other
     side is the same orbit shifted or mirrored); they go to ``br.children``."""
@@ -154,7 +155,8 @@ def _switch_children(system, br, basis, nu, bounds, trace_options):
             tangent = (br.orbits[i + 1].info["x"] - br.orbits[i].info["x"], br.values[i + 1] - br.values[i])
             x2, lam2, basis2, nu2 = switch_branch(system, b, x_b, basis, nu, tangent=tangent)
             d2 = 1 if lam2 >= b.value else -1
-            child = trace_orbits(system, "Omega", bounds, x2, lam2, basis2, nu2, direction=d2, **trace_options)
+            child = trace_orbits(system, "Omega", bounds, x2, lam2, basis2, nu2, options=opts.replace(direction=d2),
+                                 **verb_options)
             child.info["parent_bifurcation"] = b
             br.children.append(child)
         except (SolverError, ValueError, np.linalg.LinAlgError) as exc:
@@ -163,22 +165,21 @@ def _switch_children(system, br, basis, nu, bounds, trace_options):
 
 @single_threaded_call  # small dense LU/eig: BLAS threads cost 5-50x here (deafm.threads)
 def continuation(system, parameter, value_range, *, start=None, harmonics=7, subharmonic=1,
-                 n_samples=None, stability="auto", max_points=400, ds=0.01, ds_max=0.02, progress=False,
-                 **options):
+                 n_samples=None, stability="auto", progress=False, trace=None, **trace_options):
     """Pseudo-arclength branch in ``parameter`` (Omega, phi_ac, phi_dc, Z, c) over ``value_range``
     at the system's Omega, from ``start`` (a PeriodicOrbit: its H, sub-harmonic and the system's
-    parameter value; None: the trivial response at the system's parameter value)."""
+    parameter value; None: the trivial response at the system's parameter value). The tracer's
+    options as in :func:`frequency_response`."""
     check_system(system)
+    opts = branch_options(trace, **trace_options)
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
     lo, hi = _check_range("value_range", value_range)
-    check_max_points(max_points)
     check_start(start)
     if parameter == "Omega":
         return frequency_response(system, (lo, hi), harmonics=harmonics, subharmonic=subharmonic,
-                                  start=start, n_samples=n_samples, stability=stability,
-                                  max_points=max_points, ds=ds, ds_max=ds_max, progress=progress,
-                                  switch=False, **options)
+                                  start=start, n_samples=n_samples, stability=stability, progress=progress,
+                                  switch=False, trace=opts)
     if start is not None:
         harmonics = int(start.info.get("harmonics", harmonics))
         subharmonic = int(start.info.get("subharmonic", subharmonic))
@@ -193,5 +194,5 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
         raise ValueError(f"the system's {parameter} = {lam0!r} must lie in value_range {value_range!r}")
     x0 = _start(system, start, basis, nu, Om)
     return trace_orbits(system, parameter, (lo, hi), x0, lam0, basis, nu, Omega=Om,
-                        direction=1 if lam0 < hi else -1, ds=ds, ds_max=ds_max, max_points=max_points,
-                        stability=stability, progress=progress, **options)
+                        options=opts.replace(direction=1 if lam0 < hi else -1), stability=stability,
+                        progress=progress)

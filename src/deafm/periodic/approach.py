@@ -31,7 +31,7 @@ from deafm.observables import first_harmonic
 from deafm.threads import single_threaded_call
 
 from .api import _start
-from .branches import trace_orbits
+from .branches import branch_options, trace_orbits
 from .orbits import check_max_points, check_omega, check_start, hb_basis, hb_multipliers, orbit_from_hb
 from .approach_result import ApproachCurve, ApproachPath, Jump
 from .floquet import is_stable
@@ -80,8 +80,7 @@ def orbit_observables(orbit, length=1.0):
 
 @single_threaded_call  # small dense LU/eig: BLAS threads cost 5-50x here (deafm.threads)
 def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stability="auto",
-                   start=None, contact_gap=None, max_points=400, ds=0.01, ds_max=0.02,
-                   progress=False, tol=1e-10) -> ApproachCurve:
+                   start=None, contact_gap=None, progress=False, trace=None, **trace_options) -> ApproachCurve:
     """The AM approach curve of ``system`` (protocol of :mod:`.protocol`, with ``at(Z=...)``) at
     its drive and Omega, over ``Z`` = (Z_far, Z_near) or an array of separations (m, :func:`z_range`).
 
@@ -90,8 +89,8 @@ def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stabi
     a PeriodicOrbit at Z_far (default: the orbit nearest the static state there). A branch stops
     where the minimum gap falls to ``contact_gap`` (m; default the contact distance
     :data:`deafm.constants.CONTACT_GAP` for "vdw", none for "dmt", whose law is defined through
-    contact). ``max_points`` (per traced branch), ``ds``, ``ds_max`` (fractions of the Z range),
-    ``tol``: the tracer's.
+    contact). The tracer's options as in :func:`.api.frequency_response` (``max_points`` per traced
+    branch, at least 3; ``ds``, ``ds_max`` fractions of the Z range).
 
     The branch traced down from Z_far is branch 0. When the slow approach leaves it without
     reaching Z_near (a jump with no stable state of branch 0 to land on: with "dmt", typically the
@@ -99,12 +98,14 @@ def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stabi
     contact state) is traced back up to Z_far as branch 1, and both sweeps use both branches.
     """
     check_system(system)
+    if "max_points" in trace_options:
+        check_max_points(trace_options["max_points"], 3)
+    opts = branch_options(trace, **trace_options)
     if method != "hb":
         raise ValueError(f"method must be 'hb' for an approach curve (a continued branch; shooting "
                          f"gives single orbits), got {method!r}")
     Z_far, Z_near, cap = z_range(Z)
     Om = check_omega(system.Omega)
-    check_max_points(max_points, 3)
     check_start(start)
     law = _force_law(system)
     if contact_gap is None:
@@ -112,24 +113,23 @@ def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stabi
     elif not isinstance(contact_gap, (int, float, np.floating)) or math.isnan(contact_gap):
         raise ValueError(f"contact_gap must be a number (m) or None, got {contact_gap!r}")
     if cap is not None:
-        ds_max = min(ds_max, cap)
-        ds = min(ds, ds_max)
+        ds_max = min(opts.ds_max, cap)
+        opts = opts.replace(ds_max=ds_max, ds=min(opts.ds, ds_max))
     if start is not None and int(start.info.get("subharmonic", 1)) != 1:
         raise ValueError("start must be a subharmonic-1 orbit (the AM response at the drive frequency)")
     basis = hb_basis(system, harmonics, n_samples)
     L = length_scale(system)
-    opts = dict(ds=ds, ds_max=ds_max, max_points=max_points, stability=stability, contact_gap=contact_gap,
-                progress=progress, tol=tol)
 
-    def trace(z0, x0, direction):
-        return trace_orbits(system, "Z", (Z_near, Z_far), x0, z0, basis, 1, Omega=Om, direction=direction,
-                            **opts)
+    def trace_z(z0, x0, direction):
+        return trace_orbits(system, "Z", (Z_near, Z_far), x0, z0, basis, 1, Omega=Om,
+                            options=opts.replace(direction=direction), stability=stability,
+                            contact_gap=contact_gap, progress=progress)
 
-    branches = [trace(Z_far, _start(system.at(Z=Z_far, Omega=Om), start, basis, 1, Om), -1)]
+    branches = [trace_z(Z_far, _start(system.at(Z=Z_far, Omega=Om), start, basis, 1, Om), -1)]
     ctx = _PathContext(system, Om, basis, stability, branches, L, (Z_near, Z_far))
     app, last = sweep_path(ctx, "approach")
     if app.end == "no stable state" and not singular_law(system.at(Z=Z_near, Omega=Om)):
-        br1 = _near_branch(system, Om, basis, Z_near, ctx, trace)
+        br1 = _near_branch(system, Om, basis, Z_near, ctx, trace_z)
         if br1 is not None:
             branches.append(br1)
             ctx = _PathContext(system, Om, basis, stability, branches, L, (Z_near, Z_far))
@@ -146,7 +146,7 @@ def approach_curve(system, Z, *, harmonics=7, method="hb", n_samples=None, stabi
                          end_reason=branches[0].end_reason, orbits=ctx.orbits, branch=ctx.branch, info=info)
 
 
-def _near_branch(system, Om, basis, Z_near, ctx, trace):
+def _near_branch(system, Om, basis, Z_near, ctx, trace_z):
     """Branch 1: the orbit nearest the static state at Z_near traced up to Z_far, or None when it
     cannot be found or is a state of branch 0 already (the same orbit at Z_near)."""
     try:
@@ -158,7 +158,7 @@ def _near_branch(system, Om, basis, Z_near, ctx, trace):
     if any(np.max(np.abs(ctx.orbits[k].info["x"] - x1)) <= 1e-6 * scale for k in at_near):
         return None
     try:
-        return trace(Z_near, x1, 1)
+        return trace_z(Z_near, x1, 1)
     except SolverError:
         return None
 

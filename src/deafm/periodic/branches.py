@@ -30,7 +30,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from deafm.constants import CONTACT_GAP
-from deafm.continuation import ContinuationError, trace_branch
+from deafm.continuation import ContinuationError, TraceOptions, trace_branch
 from deafm.errors import SolverError
 
 from .floquet import crossing_kind, is_stable
@@ -40,10 +40,29 @@ from .orbits import check_max_points, hb_multipliers, orbit_from_hb
 from .protocol import gaps_at, length_scale, singular_law
 from .results import Bifurcation, Branch
 
-__all__ = ["PARAMETERS", "trace_orbits", "switch_branch"]
+__all__ = ["PARAMETERS", "HB_TRACE", "branch_options", "trace_orbits", "switch_branch"]
 
 PARAMETERS = ("Omega", "phi_ac", "phi_dc", "Z", "c")
 _REASONS = {"lam_bounds": "range done", "stop": "contact", "max_steps": "point limit"}
+
+#: The tracer's options for HB branches (:class:`deafm.continuation.TraceOptions`, which documents
+#: each): the parameter is scaled by the range width, so ds_max = 0.02 gives at least 50 points over
+#: the range; 400 points at most (max_steps = max_points - 1); the HB corrector's tol 1e-10.
+HB_TRACE = TraceOptions(ds=0.01, ds_max=0.02, tol=1e-10, max_steps=399, direction=1)
+
+
+def branch_options(options: TraceOptions | None = None, **values) -> TraceOptions:
+    """The options of an HB branch: ``options`` (default :data:`HB_TRACE`) changed by ``values``,
+    the :class:`~deafm.continuation.TraceOptions` fields or ``max_points`` (points on the branch,
+    its start included: max_steps + 1). ValueError naming an unknown or bad option."""
+    opts = HB_TRACE if options is None else options
+    if not isinstance(opts, TraceOptions):
+        raise ValueError(f"trace must be a deafm.continuation.TraceOptions, got {type(opts).__name__}")
+    if "max_points" in values:
+        if "max_steps" in values:
+            raise ValueError("give max_points or max_steps (= max_points - 1), not both")
+        values["max_steps"] = check_max_points(values.pop("max_points")) - 1
+    return opts.replace(**values) if values else opts
 
 
 class _HBProblem:
@@ -141,20 +160,21 @@ def _critical(mu_a, mu_b):
     return complex(out[np.argmin(np.abs(out))])
 
 
-def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, Omega=None, direction=1,
-                 ds=0.01, ds_max=0.02, max_points=400, stability="auto", contact_gap=CONTACT_GAP,
-                 locate=True, progress=False, scale_u=None, tol=1e-10) -> Branch:
-    """Continue the HB orbit x0 (at parameter value lam0) over ``bounds`` = (lo, hi).
+def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, options: TraceOptions | None = None,
+                 Omega=None, stability="auto", contact_gap=CONTACT_GAP, locate=True, progress=False,
+                 **trace_options) -> Branch:
+    """Continue the HB orbit x0 (at parameter value lam0) over ``bounds`` = (lo, hi), with the
+    tracer's ``options`` changed by ``trace_options`` (:func:`branch_options`).
 
     The arclength is measured with the parameter scaled by the range width hi - lo (so ``ds_max``
-    = 0.02 gives at least 50 points over the range) and the unknowns by their size.
+    = 0.02 gives at least 50 points over the range) and the unknowns by their size (``scale_u``).
     """
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
     lo, hi = (float(b) for b in bounds)
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise ValueError(f"bounds must be finite (lo, hi) with lo < hi, got {bounds!r}")
-    max_points = check_max_points(max_points)  # the continuation's max_steps is max_points - 1
+    opts = branch_options(options, **trace_options).replace(scale_lam=hi - lo)
     Om_fixed = float(system.Omega if Omega is None else Omega)
     prob = _HBProblem(system, parameter, basis, nu, Om_fixed)
     g_c = contact_gap / length_scale(system)
@@ -179,8 +199,7 @@ def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, Omega=None, 
 
     try:
         br = trace_branch(prob.residual, prob.jac_u, prob.jac_lam, x0, lam0, lam_bounds=(lo, hi),
-                          ds=ds, ds_max=ds_max, direction=direction, max_steps=max_points - 1,
-                          tol=tol, stop=stop, stability=stab, scale_u=scale_u, scale_lam=hi - lo)
+                          options=opts, stop=stop, stability=stab)
     except ContinuationError as exc:
         raise SolverError(f"continuation in {parameter} could not start at {lam0!r}: {exc}") from exc
     reason = br.info["reason"]
