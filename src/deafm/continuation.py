@@ -47,7 +47,7 @@ from .progress import current as current_progress
 from .errors import SolverError
 from .threads import dense_threads
 
-__all__ = ["trace_branch", "Tracer", "TraceOptions", "Branch", "FoldPoint", "default_stability", "solve_at",
+__all__ = ["trace_branch", "Tracer", "TraceOptions", "TracedBranch", "FoldPoint", "default_stability", "solve_at",
            "ContinuationError", "StartError"]
 
 _EPS = np.finfo(float).eps
@@ -75,10 +75,10 @@ class FoldPoint:
 
 
 @dataclass
-class Branch:
-    """A traced branch. ``u`` (n_pts, n), ``lam`` (n_pts,), ``stable`` (n_pts,) in continuation
-    order; ``folds`` the turning points found; ``info``: ``n_steps`` (accepted), ``n_rejected``,
-    ``newton_iterations`` (total), ``reason`` (why the trace ended), ``residual_history`` (per
+class TracedBranch:
+    """A traced branch of R(u, lam) = 0 (the periodic one is :class:`deafm.periodic.results.Branch`).
+    ``u`` (n_pts, n), ``lam`` (n_pts,), ``stable`` (n_pts,) in continuation order; ``folds`` the
+    turning points found; ``info``: ``n_steps`` (accepted), ``n_rejected``, ``newton_iterations`` (total), ``reason`` (why the trace ended), ``residual_history`` (per
     accepted step, the list of ||R||_inf over the corrector iterations), ``scale_u``, ``scale_lam``,
     ``unrefined_folds`` (sign changes of d lam/ds whose refinement failed: their lam interval),
     ``kinks`` (the crossings of the kink surface: branch index and lam)."""
@@ -580,14 +580,14 @@ class Tracer:
             self.tu, self.tl, self.su = _rescale_tangent(tu, tl, su, self.rn * max(self.floor_u, float(np.max(np.abs(u)))))
         return True
 
-    def branch(self) -> Branch:
-        """The branch traced so far (``info`` as in :class:`Branch`)."""
+    def branch(self) -> TracedBranch:
+        """The branch traced so far (``info`` as in :class:`TracedBranch`)."""
         info = {"n_steps": len(self.U) - 1, "n_rejected": self.n_rejected, "newton_iterations": self.n_newton,
                 "reason": self.reason if self.reason is not None else "max_steps",
                 "residual_history": self.residual_history, "scale_u": self.su / self.rn, "scale_lam": self.sl,
                 "ds_final": self.h, "nfev": self.prob.nfev, "njev": self.prob.njev,
                 "unrefined_folds": self.unrefined, "kinks": self.kinks}
-        return Branch(u=np.array(self.U), lam=np.array(self.LAM), stable=np.array(self.STAB, dtype=bool),
+        return TracedBranch(u=np.array(self.U), lam=np.array(self.LAM), stable=np.array(self.STAB, dtype=bool),
                       folds=self.folds, info=info)
 
     # -- the bound, the folds -------------------------------------------------------------------
@@ -718,7 +718,7 @@ def _scaled_distance(u, lam, u2, lam2, su, sl):
 
 def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam0: float, *,
                  lam_bounds=(-np.inf, np.inf), stop: Callable | None = None, stability: Callable | None = None,
-                 kink: Callable | None = None, options: TraceOptions | None = None, **option_values) -> Branch:
+                 kink: Callable | None = None, options: TraceOptions | None = None, **option_values) -> TracedBranch:
     """Trace the equilibrium branch R(u, lam) = 0 from (u0, lam0) by pseudo-arclength continuation
     (a :class:`Tracer` stepped until it ends or has made ``max_steps`` steps).
 
@@ -741,7 +741,7 @@ def trace_branch(residual: Callable, jac_u: Callable, jac_lam: Callable, u0, lam
 
     Returns
     -------
-    Branch. ``info['reason']`` says why it ended: 'lam_bounds', 'stop', 'max_steps' or
+    TracedBranch. ``info['reason']`` says why it ended: 'lam_bounds', 'stop', 'max_steps' or
     'ds_min: ...' (the corrector failed at the smallest step; the message gives the cause).
     """
     opts = TraceOptions() if options is None else options

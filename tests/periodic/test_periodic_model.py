@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from deafm import presets
-from deafm.periodic.results import Branch, PeriodicOrbit
+from deafm.periodic.results import Branch, PeriodicOrbit, StabilityChart
 from deafm.periodic.verbs import PeriodicModel, PeriodicVerbs
 from deafm_fe import BeamFE
 from deafm_rom import ROM
@@ -42,6 +42,11 @@ def test_a_verb_returns_one_type_on_either_model(models):
     brs = [m.frequency_response((40.0, 40.2), harmonics=3, max_points=5, switch=False, stability="none")
            for m in models.values()]
     assert all(type(b) is Branch for b in brs)
+    phi = np.array([0.0, 20.0])
+    charts = [m.stability_chart(Omega=np.array([40.0, 41.0]), phi_ac=phi, n_steps=16) for m in models.values()]
+    for ch in charts:
+        assert type(ch) is StabilityChart and ch.parameter == "phi_ac"
+        assert np.array_equal(ch.values, phi) and ch.max_multiplier.shape == (2, 2)
 
 
 def test_the_model_options_go_to_periodic_system_only(models):

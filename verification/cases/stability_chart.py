@@ -47,7 +47,7 @@ def _edges(ch, kind="period-doubling"):
         if k != kind:
             continue
         for Om, ph in b:
-            r = int(np.argmin(np.abs(ch.phi_ac - ph)))
+            r = int(np.argmin(np.abs(ch.values - ph)))
             out.setdefault(r, []).append(float(Om))
     return {r: sorted(v) for r, v in out.items()}
 

@@ -211,7 +211,7 @@ def stability_chart(system, Omega, values, *, parameter="phi_ac", n_steps=64, st
     dOm = float(np.max(np.diff(Omega)))
     curves = _link(points, dOm)
     boundaries = [np.array(c["pts"]) for c in curves]
-    return StabilityChart(Omega=Omega, phi_ac=values, max_multiplier=maxmu, unstable=maxmu > 1.0,
-                          boundaries=boundaries,
-                          info={"parameter": parameter, "kinds": [c["kind"] for c in curves],
+    return StabilityChart(Omega=Omega, values=values, max_multiplier=maxmu, unstable=maxmu > 1.0,
+                          boundaries=boundaries, parameter=parameter,
+                          info={"kinds": [c["kind"] for c in curves],
                                 "n_steps": n_steps, "stages": stages})

@@ -147,14 +147,14 @@ def run_chart(args, model, omega1, header) -> int:
     ph = np.linspace(args.phi_min, args.phi_max, args.n_phi)
     with run_progress(args, "stability chart"):
         ch = model.stability_chart(Omega=Om, phi_ac=ph, n_steps=args.n_steps, max_points=args.max_points)
-    payload = dict(header, Omega=ch.Omega, phi_ac=ch.phi_ac, max_multiplier=ch.max_multiplier,
+    payload = dict(header, Omega=ch.Omega, phi_ac=ch.values, max_multiplier=ch.max_multiplier,
                    boundaries=[b for b in ch.boundaries], kinds=ch.info["kinds"])
     lines = [f"stability chart of the static equilibrium: {args.n_phi} x {args.n_omega} grid, "
              f"{int(ch.unstable.sum())} unstable points, {len(ch.boundaries)} boundary curve(s)"]
     for b, k in zip(ch.boundaries, ch.info["kinds"]):
         lines.append(f"  {k}: {len(b)} points, Omega {b[:, 0].min():.8g} .. {b[:, 0].max():.8g}, "
                      f"phi_ac {b[:, 1].min():.4g} .. {b[:, 1].max():.4g} V")
-    P, O = np.meshgrid(ch.phi_ac, ch.Omega, indexing="ij")
+    P, O = np.meshgrid(ch.values, ch.Omega, indexing="ij")
     table = {"phi_ac_v": P.ravel(), "Omega": O.ravel(), "max_multiplier": ch.max_multiplier.ravel(),
              "unstable": ch.unstable.ravel().astype(int)}
     emit(args, payload, "\n".join(lines), table=table, params=model.params)

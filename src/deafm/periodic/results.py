@@ -155,23 +155,25 @@ class Branch:
 
 @dataclass
 class StabilityChart:
-    """Floquet stability of the static equilibrium in the (Omega, phi_ac) plane.
+    """Floquet stability of the static equilibrium in the plane of Omega and ``parameter``
+    (phi_ac by default: the Ince-Strutt chart), whose row values are ``values``.
 
-    ``max_multiplier`` (len(phi_ac), len(Omega)) the largest |mu|; ``unstable`` where it exceeds 1;
-    ``boundaries`` a list of curves, each an (k, 2) array of (Omega, phi_ac) points where
-    max |mu| = 1, located by bisection in Omega on each row; ``kinds`` per curve "period-doubling"
-    (mu = -1) or "fold" (mu = +1) where known.
+    ``max_multiplier`` (len(values), len(Omega)) the largest |mu|; ``unstable`` where it exceeds 1;
+    ``boundaries`` a list of curves, each an (k, 2) array of (Omega, value) points where
+    max |mu| = 1, located by bisection in Omega on each row; ``info["kinds"]`` per curve
+    "period-doubling" (mu = -1) or "fold" (mu = +1) where known.
     """
 
     Omega: np.ndarray
-    phi_ac: np.ndarray
+    values: np.ndarray
     max_multiplier: np.ndarray
     unstable: np.ndarray
     boundaries: list
+    parameter: str = "phi_ac"
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        check_finite("StabilityChart", Omega=self.Omega, phi_ac=self.phi_ac,
+        check_finite("StabilityChart", Omega=self.Omega, values=self.values,
                      max_multiplier=self.max_multiplier)
         for b in self.boundaries:
             check_finite("StabilityChart", boundary=b)
@@ -181,10 +183,10 @@ class StabilityChart:
 
         if ax is None:
             _, ax = new_figure()
-        ax.contourf(self.Omega, self.phi_ac, self.unstable.astype(float), levels=[0.5, 1.5],
+        ax.contourf(self.Omega, self.values, self.unstable.astype(float), levels=[0.5, 1.5],
                     colors=["0.85"])
         for i, b in enumerate(self.boundaries):
             ax.plot(b[:, 0], b[:, 1], "-", color=color, label=label if i == 0 else None)
         ax.set_xlabel("Omega (-)")
-        ax.set_ylabel("phi_ac (V)")
+        ax.set_ylabel(f"{self.parameter} (V)" if self.parameter.startswith("phi_") else self.parameter)
         return ax
