@@ -288,7 +288,13 @@ class BeamFE(PeriodicVerbs):
 
         return simulate(self, t_end, W0=W0, Wdot0=Wdot0, contact_gap=contact_gap, **options)
 
+    #: the keys a sweep may set on the constructor (deafm.sweeps), with their types
+    construction_keys = {"n_elements": int, "formulation": str}
+
     # -- periodic responses: the verbs of deafm.periodic.verbs.PeriodicVerbs on this system ------
+    #: the assembled matrices do not depend on these (BeamSystem.with_params does not reassemble)
+    continuation_parameters = ("Omega", "phi_ac", "phi_dc", "Z", "c")
+
     def periodic_system(self, params=None):
         """The beam as a system of :mod:`deafm.periodic.protocol` (:class:`deafm_fe.periodic.FESystem`)
         at ``params`` (default the beam's; re-parametrised without reassembly)."""

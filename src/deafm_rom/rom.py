@@ -313,8 +313,13 @@ class ROM(PeriodicVerbs):
 
         return multiple_scales_branch(self, Omega_range, printed=printed, n=n)
 
+    #: the keys a sweep may set on the constructor (deafm.sweeps), with their types
+    construction_keys = {"n_modes": int, "formulation": str}
+
     # -- periodic responses: the verbs of deafm.periodic.verbs.PeriodicVerbs on this system ------
     periodic_options = ("model",)
+    #: the Galerkin tensors do not depend on these (deafm_rom.periodic.ROMSystem reuses them)
+    continuation_parameters = ("Omega", "phi_ac", "phi_dc", "Z", "c")
 
     def periodic_system(self, params=None, *, model="full"):
         """The ROM as a system of :mod:`deafm.periodic.protocol` (``model`` "full" Eq. 27 or "cubic"

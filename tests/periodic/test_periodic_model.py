@@ -65,3 +65,25 @@ def test_periodic_system_at_other_params_is_a_model_at_those_params(models):
         assert s.params == q, name
         # at rest (u = 0, no base motion) the gap is Z itself: the system carries the new Z
         assert s.gap(np.zeros(s.n)) * q.L == pytest.approx(q.Z, rel=1e-12), name
+
+
+def test_continuation_parameters_are_params_fields_and_the_models_own(models):
+    import dataclasses
+
+    from deafm.params import Params
+    from deafm.periodic.branches import PARAMETERS
+
+    floats = {f.name for f in dataclasses.fields(Params) if f.type in ("float", float)}
+    assert set(PARAMETERS) == floats and {"Omega", "Z", "phi_ac", "L", "H"} <= floats
+    for name, m in models.items():
+        assert set(m.continuation_parameters) <= floats, name
+        # H (Hamaker) is a Params field but enters the ROM's lift and the FE's tip law as built:
+        # neither model continues in it
+        with pytest.raises(ValueError, match=r"parameter must be one of .*'H'"):
+            m.continuation("H", (1e-20, 2e-20))
+    from deafm.periodic.api import continuation
+    from deafm.periodic.examples import Oscillator
+
+    # a system that lists no continuation_parameters: any real Params field, not a string one
+    with pytest.raises(ValueError, match=r"parameter must be one of \('L', .*got 'force_law'"):
+        continuation(Oscillator(gamma=0.5), "force_law", (0.0, 1.0))

@@ -18,7 +18,7 @@ from deafm.threads import single_threaded_call
 
 from deafm.errors import SolverError
 
-from .branches import PARAMETERS, branch_options, switch_branch, trace_orbits
+from .branches import branch_options, check_parameter, switch_branch, trace_orbits
 from .hb import check_subharmonic, embed_static, solve_hb
 from .orbits import (check_omega, check_start, coefficients_from_orbit, hb_basis, orbit_from_hb,
                      orbit_from_shooting, state0_hb)
@@ -172,8 +172,7 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
     options as in :func:`frequency_response`."""
     check_system(system)
     opts = branch_options(trace, **trace_options)
-    if parameter not in PARAMETERS:
-        raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
+    check_parameter(system, parameter)
     lo, hi = _check_range("value_range", value_range)
     check_start(start)
     if parameter == "Omega":
@@ -189,6 +188,9 @@ def continuation(system, parameter, value_range, *, start=None, harmonics=7, sub
         Om = check_omega(system.Omega)
     nu = check_subharmonic(subharmonic)
     basis = hb_basis(system, harmonics, n_samples)
+    if getattr(system, "params", None) is None:
+        raise ValueError(f"parameter {parameter!r} is read from the system's params, and "
+                         f"{type(system).__name__} has none (params=None): only Omega can be continued")
     lam0 = float(getattr(system.params, parameter))
     if not lo <= lam0 <= hi:
         raise ValueError(f"the system's {parameter} = {lam0!r} must lie in value_range {value_range!r}")

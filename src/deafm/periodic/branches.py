@@ -23,6 +23,7 @@ the new branch is traced like any other.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 
@@ -32,6 +33,7 @@ from scipy.optimize import brentq
 from deafm.constants import CONTACT_GAP
 from deafm.continuation import ContinuationError, TraceOptions, trace_branch
 from deafm.errors import SolverError
+from deafm.params import Params
 
 from .floquet import crossing_kind, is_stable
 from .fourier import real_basis
@@ -40,15 +42,27 @@ from .orbits import check_max_points, hb_multipliers, orbit_from_hb
 from .protocol import gaps_at, length_scale, singular_law
 from .results import Bifurcation, Branch
 
-__all__ = ["PARAMETERS", "HB_TRACE", "branch_options", "trace_orbits", "switch_branch"]
+__all__ = ["PARAMETERS", "check_parameter", "HB_TRACE", "branch_options", "trace_orbits", "switch_branch"]
 
-PARAMETERS = ("Omega", "phi_ac", "phi_dc", "Z", "c")
+#: what a branch can be continued in: the real-valued fields of :class:`deafm.params.Params`
+#: (a system may allow fewer: its ``continuation_parameters``, see :func:`check_parameter`)
+PARAMETERS = tuple(f.name for f in dataclasses.fields(Params) if f.type in ("float", float))
 _REASONS = {"lam_bounds": "range done", "stop": "contact", "max_steps": "point limit"}
 
 #: The tracer's options for HB branches (:class:`deafm.continuation.TraceOptions`, which documents
 #: each): the parameter is scaled by the range width, so ds_max = 0.02 gives at least 50 points over
 #: the range; 400 points at most (max_steps = max_points - 1); the HB corrector's tol 1e-10.
 HB_TRACE = TraceOptions(ds=0.01, ds_max=0.02, tol=1e-10, max_steps=399, direction=1)
+
+
+def check_parameter(system, parameter) -> str:
+    """``parameter`` if ``system`` can be continued in it: one of its ``continuation_parameters``
+    (the Params fields its ``at`` changes without rebuilding what depends on the others), or of
+    :data:`PARAMETERS` when it lists none; ValueError naming the allowed ones otherwise."""
+    allowed = tuple(getattr(system, "continuation_parameters", None) or PARAMETERS)
+    if parameter not in allowed:
+        raise ValueError(f"parameter must be one of {allowed}, got {parameter!r}")
+    return parameter
 
 
 def branch_options(options: TraceOptions | None = None, **values) -> TraceOptions:
@@ -169,8 +183,7 @@ def trace_orbits(system, parameter, bounds, x0, lam0, basis, nu, *, options: Tra
     The arclength is measured with the parameter scaled by the range width hi - lo (so ``ds_max``
     = 0.02 gives at least 50 points over the range) and the unknowns by their size (``scale_u``).
     """
-    if parameter not in PARAMETERS:
-        raise ValueError(f"parameter must be one of {PARAMETERS}, got {parameter!r}")
+    check_parameter(system, parameter)
     lo, hi = (float(b) for b in bounds)
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise ValueError(f"bounds must be finite (lo, hi) with lo < hi, got {bounds!r}")

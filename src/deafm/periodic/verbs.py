@@ -6,7 +6,8 @@ A model (the ROM, the FE beam, a future beam model) supplies
 * ``periodic_system(params=None, **options)`` -- a second-order system of :mod:`.protocol` at
   ``params`` (default: the model's own), the model's own ``options`` (listed in
   ``periodic_options``; e.g. the ROM's ``model="full"|"cubic"``) choosing its equations;
-* ``periodic_label`` -- a short description for results (e.g. "FE (32 elements, paper)").
+* ``periodic_label`` -- a short description for results (e.g. "FE (32 elements, paper)");
+* ``continuation_parameters`` -- the Params fields ``continuation`` may trace in.
 
 and inherits :class:`PeriodicVerbs`, whose verbs call the engine of this package once for every
 model. :class:`PeriodicModel` is the Protocol both models satisfy (``tests/periodic``).
@@ -30,6 +31,7 @@ class PeriodicModel(Protocol):
     params: Params
     periodic_options: tuple
     periodic_label: str
+    continuation_parameters: tuple
 
     def periodic_system(self, params=None, **options): ...
 
@@ -58,6 +60,10 @@ class PeriodicVerbs:
 
     #: keyword options of ``periodic_system`` (the model's own; the rest go to the engine)
     periodic_options: tuple = ()
+    #: the Params fields (of deafm.periodic.branches.PARAMETERS) the model's periodic system changes
+    #: in place (``at``) without rebuilding what depends on the others (Galerkin tensors, assembled
+    #: matrices): what ``continuation`` takes; each model lists its own
+    continuation_parameters: tuple = ()
 
     def periodic_system(self, params=None, **options):  # pragma: no cover - supplied by the model
         raise NotImplementedError(f"{type(self).__name__} must supply periodic_system()")
@@ -84,6 +90,9 @@ class PeriodicVerbs:
         :func:`deafm.periodic.api.continuation`."""
         from .api import continuation
 
+        if parameter not in self.continuation_parameters:
+            raise ValueError(f"parameter must be one of {self.continuation_parameters} (the Params fields "
+                             f"{self.periodic_label} continues in without rebuilding), got {parameter!r}")
         return continuation(self._system(options), parameter, value_range, **options)
 
     def approach_curve(self, Z, **options):

@@ -1,8 +1,9 @@
 """What a sweep runs over: a grid (outer product of axes) or a list of parameter points.
 
 Keys are the fields of :class:`deafm.params.Params` (SI units, the paper's symbols) and the model
-construction keys ``n_elements`` (FE mesh), ``n_modes`` (ROM modes) and ``formulation``
-("paper" or "variational"). An axis is written ``key=lo:hi:n`` (``n`` equally spaced values,
+construction keys the registered models declare (``construction_keys``: ``n_elements`` of the FE
+mesh, ``n_modes`` of the ROM, ``formulation`` "paper" or "variational"); each key's type is its
+field's or the model's. An axis is written ``key=lo:hi:n`` (``n`` equally spaced values,
 ``numpy.linspace``) or ``key=v1,v2,...``. Every value is validated before anything runs: a bad
 key, value or spacing raises ``ValueError`` naming the key, the value and what is allowed.
 
@@ -13,6 +14,7 @@ is the point's identity in the journal and in the assembled Dataset.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -38,30 +40,56 @@ def _too_many(n, what, max_points):
     return ValueError(f"{what} has {n:,} points, more than max_points = {max_points:,}: refused before anything "
                       f"runs; use a coarser grid, or raise the limit (--max-points N, max_points=N) if you mean it")
 
-#: keys that configure the model rather than the physics (passed to the model's constructor)
-MODEL_KEYS = ("n_elements", "n_modes", "formulation")
-_INT_KEYS = ("n_elements", "n_modes")
-_PARAM_FIELDS = tuple(f.name for f in dataclasses.fields(Params))
-ALLOWED_KEYS = _PARAM_FIELDS + MODEL_KEYS
+_TYPES = {"float": float, "int": int, "bool": bool, "str": str}
+_PARAM_TYPES = {f.name: _TYPES.get(f.type, f.type) if isinstance(f.type, str) else f.type
+                for f in dataclasses.fields(Params)}
+_PARAM_FIELDS = tuple(_PARAM_TYPES)
+
+
+@functools.lru_cache(maxsize=None)
+def model_key_types() -> dict:
+    """The keys that configure a model rather than the physics (passed to its constructor) and their
+    types: the union of the registered models' ``construction_keys`` (:mod:`.models`)."""
+    from .models import load_model, model_names
+
+    out = {}
+    for name in model_names():
+        for key, typ in getattr(load_model(name), "construction_keys", {}).items():
+            if out.setdefault(key, typ) is not typ:
+                raise TypeError(f"models disagree on the type of construction key {key!r}")
+    return out
+
+
+def key_type(key: str):
+    """The type of a sweep key (a Params field's or a model's construction key's)."""
+    return _PARAM_TYPES[key] if key in _PARAM_TYPES else model_key_types()[key]
+
+
+def __getattr__(name):  # MODEL_KEYS is read from the models on first use (entry points)
+    if name == "MODEL_KEYS":
+        return tuple(model_key_types())
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def check_key(key: str, what: str = "grid") -> str:
-    if key not in ALLOWED_KEYS:
+    allowed = _PARAM_FIELDS + tuple(model_key_types())
+    if key not in allowed:
         raise ValueError(f"{what} key {key!r} is not a Params field nor a model key; allowed: "
-                         f"{', '.join(sorted(ALLOWED_KEYS))}")
+                         f"{', '.join(sorted(allowed))}")
     return key
 
 
 def parse_value(key: str, text: str, what: str = "grid"):
-    """One value of ``key`` from text, typed: int for n_elements/n_modes, str for formulation,
-    bool for stretching, float otherwise."""
+    """One value of ``key`` from text, typed by :func:`key_type`: a str, a bool (true/false), or a
+    number (integers checked where the axis is typed)."""
     text = text.strip()
-    if key in ("formulation", "force_law"):
+    typ = key_type(key)
+    if typ is str:
         return text
-    if key == "stretching":
+    if typ is bool:
         low = text.lower()
         if low not in ("true", "false", "1", "0"):
-            raise ValueError(f"{what} stretching must be true or false, got {text!r}")
+            raise ValueError(f"{what} {key} must be true or false, got {text!r}")
         return low in ("true", "1")
     try:
         v = float(text)
@@ -75,13 +103,13 @@ def _typed(key: str, values, what: str):
     values = list(values)
     if not values:
         raise ValueError(f"{what} {key}: no values given")
-    if key in ("formulation", "force_law"):
+    if key_type(key) is str:
         if not all(isinstance(v, str) for v in values):
             raise ValueError(f"{what} {key} values must be strings, got {values!r}")
         arr = np.array(values, dtype=str)
-    elif key == "stretching":
+    elif key_type(key) is bool:
         if not all(isinstance(v, (bool, np.bool_)) for v in values):
-            raise ValueError(f"{what} stretching values must be True or False, got {values!r}")
+            raise ValueError(f"{what} {key} values must be True or False, got {values!r}")
         arr = np.array(values, dtype=bool)
     else:
         out = []
@@ -91,7 +119,7 @@ def _typed(key: str, values, what: str):
             if not math.isfinite(float(v)):
                 raise ValueError(f"{what} {key} values must be finite, got {v!r}")
             out.append(v)
-        if key in _INT_KEYS:
+        if key_type(key) is int:
             bad = [v for v in out if float(v) != round(float(v)) or float(v) < 1]
             if bad:
                 raise ValueError(f"{what} {key} values must be integers >= 1, got {bad[0]!r}")
@@ -118,7 +146,7 @@ def axis_values(key: str, values, what: str = "grid", max_points: int = MAX_POIN
         body = values.strip()
         if ":" in body:
             parts = body.split(":")
-            if len(parts) != 3 or key in ("formulation", "stretching", "force_law"):
+            if len(parts) != 3 or key_type(key) in (str, bool):
                 raise ValueError(f"{what} {key}={body!r}: a range is lo:hi:n (numeric keys only)")
             lo, hi = parse_value(key, parts[0], what), parse_value(key, parts[1], what)
             try:
@@ -130,7 +158,7 @@ def axis_values(key: str, values, what: str = "grid", max_points: int = MAX_POIN
             if n > max_points:
                 raise _too_many(n, f"{what} axis {key}={body!r}", max_points)
             vals = np.linspace(lo, hi, n)
-            if key in _INT_KEYS:
+            if key_type(key) is int:
                 if not np.all(vals == np.round(vals)):
                     raise ValueError(f"{what} {key}={body!r}: the range does not give integers ({vals.tolist()!r})")
             vals = vals.tolist()

@@ -1,14 +1,14 @@
 """Models by name, through the entry-point group ``deafm.models`` (``rom = deafm_rom:ROM``,
 ``fe = deafm_fe:BeamFE`` in pyproject.toml), so that the core never imports a model package.
 
-A model class is constructed as ``Model(params, **model_keys)`` with the keys it accepts among
-``n_elements``, ``n_modes`` and ``formulation`` (read from its signature).
+A model class is constructed as ``Model(params, **model_keys)`` with the keys it declares in
+``construction_keys`` (name -> type; the ROM's n_modes and formulation, the FE's n_elements and
+formulation).
 """
 
 from __future__ import annotations
 
 import functools
-import inspect
 from importlib.metadata import entry_points
 
 __all__ = ["GROUP", "model_names", "load_model", "model_keys", "build_model"]
@@ -37,11 +37,8 @@ def load_model(name: str):
 
 
 def model_keys(name: str) -> tuple:
-    """The construction keys the model accepts among n_elements, n_modes, formulation."""
-    from .grid import MODEL_KEYS
-
-    params = inspect.signature(load_model(name)).parameters
-    return tuple(k for k in MODEL_KEYS if k in params)
+    """The construction keys the model declares (``construction_keys``)."""
+    return tuple(getattr(load_model(name), "construction_keys", {}))
 
 
 def check_model_keys(name: str, keys) -> None:
