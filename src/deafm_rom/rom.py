@@ -18,7 +18,8 @@ With a base drive y_b(t) the lift depends on the gap Z - y_b - w1 and the modal 
 
 The verbs delegate to one module each: :mod:`.integrate` (``simulate``), :mod:`.static`
 (``equilibrium``, ``frequencies``, ``static_curve``), :mod:`.multiple_scales` (``free_vibration``,
-``backbone``, ``frequency_response``). Coefficients (:mod:`.coefficients`) are built once here.
+``backbone``, ``multiple_scales_response``); the periodic verbs are :class:`deafm.periodic.verbs.PeriodicVerbs`
+on ``periodic_system()``. Coefficients (:mod:`.coefficients`) are built once here.
 """
 
 from __future__ import annotations

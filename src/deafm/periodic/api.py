@@ -4,10 +4,9 @@
   with Floquet multipliers from Hill's method (:mod:`.hill`) or the monodromy matrix;
 * ``frequency_response`` -- the branch over an Omega range (:mod:`.branches`), with switching at
   the first period doubling and branch point;
-* ``continuation`` -- the branch in phi_ac, phi_dc, Z or c at fixed Omega.
+* ``continuation`` -- the branch in a Params field (:func:`.branches.check_parameter`) at fixed Omega.
 
-The ROM's and the FE's verbs delegate here through their adapters (:mod:`deafm_rom.periodic`,
-:mod:`deafm_fe.periodic`).
+A model's verbs (:class:`.verbs.PeriodicVerbs`) call these on its ``periodic_system()``.
 """
 
 from __future__ import annotations
