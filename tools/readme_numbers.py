@@ -223,7 +223,7 @@ def render_results(n: dict) -> str:
         f"- Fig. 2: the full single-mode model (BDF) and Eq. 38 differ by at most "
         f"{_e(value(f, 'fig02', 'max |W_BDF - W_Eq38| / a0'), 1)} a0 over 10 time\n  units; the frequency of the run "
         f"agrees with Eq. 39 to {abs(w_39 - w_run) / abs(om0 - w_run) * 100:.2f} % of the nonlinear shift.",
-        f"- Fig. 6-9: the corrected Eq. 46 (`ROM.frequency_response`) is within {_span(_e(min(frc), 1), _e(max(frc), 1))} "
+        f"- Fig. 6-9: the corrected Eq. 46 (`ROM.multiple_scales_response`) is within {_span(_e(min(frc), 1), _e(max(frc), 1))} "
         f"of steady states of Eq. 45\n  (without the parametric term) computed by shooting, "
         f"{_span(_e(min(par), 1), _e(max(par), 1))} with it; the printed C^2 of\n  Eq. 46 halves the damped "
         f"resonant amplitude (algebra: C^2 = 4 (C/2)^2).",

@@ -421,10 +421,8 @@ class Tracer:
         self.tu, self.tl, self.su, self.floor_u, self.rn = self._initial_tangent(u, lam)
         self.u, self.lam = u, lam
         self.U, self.LAM, self.STAB = [u.copy()], [lam], [bool(self.stability(u, lam, Ju))]
-        self.folds: list[FoldPoint] = []
-        self.unrefined: list[dict] = []
-        self.kinks: list[dict] = []
-        self.residual_history: list = []
+        # the folds, the unrefined fold brackets, the kink crossings, the corrector residuals per step
+        self.folds, self.unrefined, self.kinks, self.residual_history = [], [], [], []
         self.n_newton = self.n_rejected = 0
         self.reason: str | None = None  # why the trace ended; None while it goes on
         self.h = float(opts.ds)
@@ -576,8 +574,11 @@ class Tracer:
 
         # step control on Newton iterations
         self.h = float(np.clip(h * np.clip(opts.newton_target / max(it, 1), 0.5, 2.0), opts.ds_min, opts.ds_max))
-        if self.adaptive:  # rescale, keeping the physical direction of the tangent
-            self.tu, self.tl, self.su = _rescale_tangent(tu, tl, su, self.rn * max(self.floor_u, float(np.max(np.abs(u)))))
+        if self.adaptive:  # the unit tangent in the new u-scale, keeping its physical direction
+            self.su = self.rn * max(self.floor_u, float(np.max(np.abs(u))))
+            tu = tu * su / self.su
+            nrm = np.sqrt(tu @ tu + tl * tl)
+            self.tu, self.tl = tu / nrm, tl / nrm
         return True
 
     def branch(self) -> TracedBranch:
@@ -688,13 +689,6 @@ class Tracer:
         if _kink_side(prob, kink, uk + tu_f * su * eps, lk + tl_f * sl * eps) == side:
             return "the far side's tangent leads back to the near side"
         return uk, lk, it, hist, tl_n, tu_f, tl_f, Jf
-
-
-def _rescale_tangent(tu, tl, su, su_new):
-    """The unit tangent in the new u-scale, same physical direction."""
-    tu = tu * su / su_new
-    nrm = np.sqrt(tu @ tu + tl * tl)
-    return tu / nrm, tl / nrm, su_new
 
 
 def _kink_eval(prob, kink, u, lam):

@@ -41,3 +41,23 @@ def test_models_disagreeing_on_a_keys_type_is_an_error(registry):
     registry.construction_keys = {"formulation": int}
     with pytest.raises(TypeError, match="formulation"):
         grid.check_key("Z")
+
+
+def test_a_model_that_fails_to_import_adds_no_keys_and_is_named(monkeypatch):
+    real_load = models.load_model
+
+    def load(name):
+        if name == "shell":
+            raise ImportError("shell is broken")
+        return real_load(name)
+
+    monkeypatch.setattr(models, "model_names", lambda: ["fe", "rom", "shell"])
+    monkeypatch.setattr(models, "load_model", load)
+    monkeypatch.setattr(grid, "UNLOADED", {})
+    grid.model_key_types.cache_clear()
+    try:
+        assert "n_modes" in grid.MODEL_KEYS  # the others still load
+        with pytest.raises(ValueError, match=r"n_shells.*failed to import.*shell is broken"):
+            grid.check_key("n_shells")
+    finally:
+        grid.model_key_types.cache_clear()

@@ -46,15 +46,26 @@ _PARAM_TYPES = {f.name: _TYPES.get(f.type, f.type) if isinstance(f.type, str) el
 _PARAM_FIELDS = tuple(_PARAM_TYPES)
 
 
+#: registered models that failed to import (name -> message): they add no keys; using one raises
+UNLOADED: dict = {}
+
+
 @functools.lru_cache(maxsize=None)
 def model_key_types() -> dict:
     """The keys that configure a model rather than the physics (passed to its constructor) and their
-    types: the union of the registered models' ``construction_keys`` (:mod:`.models`)."""
+    types: the union of the registered models' ``construction_keys`` (:mod:`.models`). A model
+    that fails to import adds none (:data:`UNLOADED`; building it raises its own ImportError), so
+    that one broken model does not stop the sweeps of the others."""
     from .models import load_model, model_names
 
     out = {}
     for name in model_names():
-        for key, typ in getattr(load_model(name), "construction_keys", {}).items():
+        try:
+            cls = load_model(name)
+        except ImportError as exc:
+            UNLOADED[name] = f"{type(exc).__name__}: {exc}"
+            continue
+        for key, typ in getattr(cls, "construction_keys", {}).items():
             if out.setdefault(key, typ) is not typ:
                 raise TypeError(f"models disagree on the type of construction key {key!r}")
     return out
@@ -74,8 +85,9 @@ def __getattr__(name):  # MODEL_KEYS is read from the models on first use (entry
 def check_key(key: str, what: str = "grid") -> str:
     allowed = _PARAM_FIELDS + tuple(model_key_types())
     if key not in allowed:
+        broken = f" (models that failed to import: {UNLOADED})" if UNLOADED else ""
         raise ValueError(f"{what} key {key!r} is not a Params field nor a model key; allowed: "
-                         f"{', '.join(sorted(allowed))}")
+                         f"{', '.join(sorted(allowed))}{broken}")
     return key
 
 
