@@ -370,10 +370,6 @@ class TraceOptions:
                              f"{[f.name for f in fields(self)]}")
         return dataclasses.replace(self, **changes)
 
-    def lam_scale(self, lam0) -> float:
-        return abs(lam0) if self.scale_lam is None and lam0 != 0 else \
-            (1.0 if self.scale_lam is None else float(self.scale_lam))
-
 
 def _check_start(u0, lam0, lam_bounds):
     """Validated (u0, lam0, lo, hi) of a trace; ValueError naming the bad one."""
@@ -412,7 +408,8 @@ class Tracer:
         u0, lam0, self.lo, self.hi = _check_start(u0, lam0, lam_bounds)
         self.options, self.stop, self.kink = opts, stop, kink
         self.stability = default_stability if stability is None else stability
-        self.sl = opts.lam_scale(lam0)
+        self.sl = abs(lam0) if opts.scale_lam is None and lam0 != 0 else \
+            (1.0 if opts.scale_lam is None else float(opts.scale_lam))
         self.prob = _Problem(residual, jac_u, jac_lam, u0.size)
         self.adaptive = opts.scale_u is None
 

@@ -84,14 +84,11 @@ def _check_range(name, rng):
 
 
 def _start(system, start, basis, nu, Omega):
-    """HB coefficients to start a branch: the trivial response (from the static state) or a given orbit."""
+    """HB coefficients to start a branch: the trivial response (from the static state) or a given
+    orbit (``start``, checked by :func:`.orbits.check_start`)."""
     s = system.at(Omega=Omega)
-    if start is None:
-        x0 = embed_static(s.static_state(), basis)
-    elif isinstance(start, PeriodicOrbit):
-        x0 = coefficients_from_orbit(start, system.n, basis, nu)
-    else:
-        raise ValueError(f"start must be None or a PeriodicOrbit, got {type(start).__name__}")
+    x0 = embed_static(s.static_state(), basis) if check_start(start) is None else \
+        coefficients_from_orbit(start, system.n, basis, nu)
     x, _ = solve_hb(s, basis, nu, x0)
     return x
 
