@@ -40,7 +40,7 @@ from deafm.cli_common import (add_params_args, dominant_frequency_report, emit, 
                               model_options, output_points, params_from_args)
 from deafm.progress import run_progress
 from deafm.constants import CONTACT_GAP
-from deafm.shapes import g
+from deafm.shapes import lifting_function
 
 from .integrate import MAX_STEPS
 from .rom import ROM
@@ -107,7 +107,8 @@ def _coefficients(args) -> int:
         x = np.linspace(0.0, 1.0, 201)
         for n, phi in enumerate(rom.modes(x), start=1):
             ax.plot(x, phi, label=f"phi_{n}")
-        ax.plot(x, g(x) / np.max(np.abs(g(x))), "k--", label="g / max|g| (Eq. 23)")
+        gx = lifting_function(x)
+        ax.plot(x, gx / np.max(np.abs(gx)), "k--", label="g / max|g| (Eq. 23)")
         ax.set_xlabel("x / L (-)")
         ax.set_ylabel("mode shape (-)")
         ax.legend(fontsize=8)
@@ -303,7 +304,7 @@ def _frc(args) -> int:
         from deafm.periodic.cli import run_frc
 
         return run_frc(args, rom, rom.coefficients.omega0, _header(rom), model=args.model)
-    fr = rom.frequency_response(printed=args.printed, n=args.n)
+    fr = rom.multiple_scales_response(printed=args.printed, n=args.n)
     payload = _header(rom)
     payload.update(a=fr.a, sigma=fr.sigma, Omega=fr.Omega, Omega_hz=rom.params.to_hz(fr.Omega),
                    stable=fr.stable, jumps=fr.jumps,
@@ -372,28 +373,6 @@ def _frc_shooting(args, rom) -> int:
 
         _plot(args, lambda ax: _split_plot(ax, np.array(om), np.array(amp) * 1e9, np.array(st)))
     return 0
-
-
-def _chart(args) -> int:
-    from deafm.periodic.cli import run_chart
-
-    rom = _rom(args)
-    return run_chart(args, rom, rom.coefficients.omega0, _header(rom))
-
-
-def _fmshift(args) -> int:
-    from deafm.periodic.cli import run_fmshift
-
-    rom = _rom(args)
-    return run_fmshift(args, rom, _header(rom))
-
-
-def _approach(args) -> int:
-    from deafm.periodic.cli import run_approach
-
-    rom = _rom(args)
-    return run_approach(args, rom, lambda prm: ROM(prm, n_modes=rom.n_modes, formulation=rom.formulation),
-                        lambda m: float(np.real(m.frequencies(1)[0])), _header(rom))
 
 
 def _phi_ac_given(args) -> bool:
@@ -479,27 +458,14 @@ def register(subparsers) -> None:
                    help="Eq. 46 (default), harmonic-balance continuation, or a stepped sweep of shooting "
                         "orbits over --n values (both with Floquet stability)")
     p.add_argument("--model", default="full", choices=("full", "cubic"), help="--method hb: Eq. 27 or Eq. 45")
-    from deafm.periodic.cli import add_branch_args, add_chart_args
+    from deafm.periodic.cli import add_branch_args
 
     add_branch_args(p)
     p.set_defaults(func=_frc)
 
-    p = sub.add_parser("stability-chart", help="Floquet chart of the static equilibrium in (Omega, phi_ac)")
-    _common(p)
-    add_chart_args(p)
-    p.set_defaults(func=_chart)
+    from deafm.periodic.cli import add_periodic_commands
 
-    from deafm.periodic.cli import add_fmshift_args
-
-    p = sub.add_parser("frequency-shift", help="FM-AFM frequency shift against Z at fixed tip amplitudes, "
-                                               "with the first-order formula")
-    _common(p)
-    add_fmshift_args(p)
-    p.set_defaults(func=_fmshift)
-
-    from deafm.periodic.cli import add_approach_args
-
-    p = sub.add_parser("approach", help="AM approach curve: amplitude and phase against Z (continuation, folds)")
-    _common(p)
-    add_approach_args(p)
-    p.set_defaults(func=_approach)
+    # frc (Eq. 46 by default, --method hb|shooting) and backbone (Eq. 39) are the ROM's own, above
+    add_periodic_commands(sub, _common, _rom, header=_header, omega1=lambda r: r.coefficients.omega0,
+                          rebuild=lambda r, prm: ROM(prm, n_modes=r.n_modes, formulation=r.formulation),
+                          skip=("frc", "backbone"))

@@ -1,7 +1,7 @@
 """The tip-sample laws, their derivatives and potentials against the dimensional closed forms, the
 potentials against the integral of the force, and the energy balance of a run through contact.
 
-* :func:`deafm.model.law_force` (k = 0..3) and :func:`deafm.model.law_potential`, and the ROM's
+* the law objects' ``nd.law.force`` (k = 0..3) and ``nd.law.potential`` (:mod:`deafm.laws`), and the ROM's
   lift :meth:`deafm_rom.rom.ROM.lift` (f = -F / eta and its w1-derivatives, Eq. 22), are
   converted to SI and compared with :func:`verification.references.tip_force_SI`,
   :func:`~verification.references.tip_force_derivative_SI` and
@@ -13,7 +13,7 @@ potentials against the integral of the force, and the energy balance of a run th
   other; a potential and force wrong in the same way would pass, the closed forms catch that).
 * The FE (4 elements, variational formulation, DMT of the tapping preset, no damping, no drive)
   released 6 nm inside contact runs one period in and out of contact; its energy balance
-  H(t) - H(0) (:mod:`deafm_fe.energy`, potentials from law_potential, the motion from law_force)
+  H(t) - H(0) (:mod:`deafm_fe.energy`, potentials from nd.law.potential, the motion from nd.law.force)
   stays at the integrator's error (cross-model).
 """
 
@@ -108,7 +108,7 @@ def run(ctx):
             dU = float(nd.law.potential(ghi)) - float(nd.law.potential(glo))
             errq = max(errq, abs(dU - quad) / abs(quad))
         res.add(at_most(f"potential difference vs quadrature of the force ({law})", errq, 1.5e-14,
-                        basis="cross-model", source="40-point Gauss-Legendre of law_force on pieces split at a0 "
+                        basis="cross-model", source="40-point Gauss-Legendre of nd.law.force on pieces split at a0 "
                                                     "(inside: in u with g = a0 - u^2)",
                         note="measured 2.5e-15 (both laws)"))
     # energy balance of a run through contact

@@ -24,7 +24,7 @@ with attributes and methods
 
 Optional: ``base_displacement(t)`` -- the nondimensional holder displacement y_b(t) (default
 ``params.nondim.base(t)``, or 0 without params) and ``singular`` -- whether the tip law is singular
-at zero gap (default :func:`deafm.model.is_singular` of ``params.nondim``, or True without params);
+at zero gap (default ``params.nondim.law.singular``, or True without params);
 read through :func:`base_at` and :func:`singular_law`. A ``gap`` without the ``t`` keyword (the
 older protocol) is called without it (:func:`gap_at`) and must then have a fixed base.
 
