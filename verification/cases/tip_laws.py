@@ -31,7 +31,7 @@ from ..checks import at_most, close
 ID = "tip-laws"
 TITLE = "Tip-sample laws beyond the paper: Hertz indentation, Lennard-Jones equilibria, Kelvin-Voigt dissipation (ROM, FE)"
 ORDER = 62
-COST = lambda quick: 3.0 if quick else 6.0  # rough run time (s), quick / full
+COST = 2.0  # rough run time (s), measured 1.8 s in both variants
 Z_RANGE = np.array([0.5e-9, 30e-9])
 HERTZ_A0 = 5e-9  # Hertz: the surface (contact onset) 5 nm from the undeflected tip, so that
 PRESS = (0.5e-9, 2e-9)  # the holder can be this far past contact with Z = a0 - press > 0
@@ -72,15 +72,16 @@ def _hertz(ctx, res):
             errs[label] = max(errs[label], abs((p.a0 - D) - delta) / delta)
             rows.append([label, press, p.a0 - D, delta])
     src = "Hertz (Johnson 1985, Eq. 4.23) with k = 3 EI / L^3 from the Params fields (references, derivation 9)"
-    res.add(at_most(CHECKS[0], errs["FE"], 1e-9, basis="independent", source=src,
-                    note="Hermite cubics are exact for a tip point load; Newton to 1e-10 of the load"),
-            at_most(CHECKS[1], errs["ROM"], 1e-3, basis="independent", source=src,
-                    note="the ROM's static tip compliance with 4 modes and the lift"))
+    res.add(at_most(CHECKS[0], errs["FE"], 1e-12, basis="independent", source=src,
+                    note="Hermite cubics are exact for a tip point load; measured 9.6e-15"),
+            at_most(CHECKS[1], errs["ROM"], 3e-4, basis="independent", source=src,
+                    note="the ROM's static tip compliance with 4 modes and the lift (modal truncation of "
+                         "a point load, ~n^-3); measured 1.1e-4"))
     with ctx.timer("FE Hertz static curve"):
         sc = ctx.fe_class()(p0.replace(Z=Z_RANGE[1]), n_elements=4).static_curve(Z_RANGE)
     zc = ref.exact_beam_Z_law(sc.delta, p0, lambda D: hertz_force_si(D, p0))
-    res.add(at_most(CHECKS[2], float(np.max(np.abs(sc.Z - zc) / sc.Z)), 5e-12, basis="independent", source=src,
-                    note="exact elements; corrector tolerance 1e-12 (scaled)"))
+    res.add(at_most(CHECKS[2], float(np.max(np.abs(sc.Z - zc) / sc.Z)), 1e-12, basis="independent", source=src,
+                    note="exact elements; corrector tolerance 1e-12 (scaled); measured 5.2e-14"))
     res.tables.append({"title": "Hertz: indentation of the exact beam pressed past contact (m)",
                        "columns": ["model", "Z below a0", "a0 - D", "Hertz delta"], "rows": rows})
 
@@ -105,14 +106,16 @@ def _lj(ctx, res):
             errs[label] = max(errs[label], abs(D - near) / near)
             rows.append([label, Z, D, near, len(roots)])
     src = "Lennard-Jones sphere-plane (Israelachvili Ch. 13) on the exact beam, roots by Brent (references, derivation 9)"
-    res.add(at_most(CHECKS[3], errs["FE"], 1e-9, basis="independent", source=src, note="exact elements"),
-            at_most(CHECKS[4], errs["ROM"], 1e-3, basis="independent", source=src,
-                    note="the ROM's static tip compliance with 4 modes and the lift"))
+    res.add(at_most(CHECKS[3], errs["FE"], 1e-12, basis="independent", source=src,
+                    note="exact elements; measured 1.7e-16"),
+            at_most(CHECKS[4], errs["ROM"], 1e-5, basis="independent", source=src,
+                    note="the ROM's static tip compliance with 4 modes and the lift; measured 1.6e-6"))
     with ctx.timer("FE Lennard-Jones static curve"):
         sc = ctx.fe_class()(p0, n_elements=4).static_curve(Z_RANGE)
     zc = ref.exact_beam_Z_law(sc.delta, p0, lambda D: ref.lj_force_si(D, p0))
-    res.add(at_most(CHECKS[5], float(np.max(np.abs(sc.Z - zc) / sc.Z)), 5e-12, basis="independent", source=src,
-                    note="exact elements; the curve runs through the jump-in fold and onto the repulsive wall"))
+    res.add(at_most(CHECKS[5], float(np.max(np.abs(sc.Z - zc) / sc.Z)), 1e-12, basis="independent", source=src,
+                    note="exact elements; the curve runs through the jump-in fold, back to the pull-off fold "
+                         "and onto the repulsive wall; measured 2.3e-13"))
     res.tables.append({"title": "Lennard-Jones: equilibrium gaps of the exact beam (m)",
                        "columns": ["model", "Z", "D (model)", "D (nearest stable root)", "roots"], "rows": rows})
 
@@ -139,8 +142,10 @@ def _kv(ctx, res, quick):
     p = presets.tapping(**KV)
     ctx.record_params("tapping preset with the Kelvin-Voigt law, stuck in contact at Z = 1.5 nm", p)
     out = {}
-    for label, make in (("FE", lambda: ctx.fe_class()(p, n_elements=16)),
-                        ("ROM", lambda: ctx.rom_class()(p, n_modes=4))):
+    # the variational formulation: its internal forces derive from a potential (in the paper's the
+    # voltage is a follower load and the drive work would not balance; docs/reference.md#energy)
+    for label, make in (("FE", lambda: ctx.fe_class()(p, n_elements=16, formulation="variational")),
+                        ("ROM", lambda: ctx.rom_class()(p, n_modes=4, formulation="variational"))):
         with ctx.timer(f"{label} Kelvin-Voigt orbit"):
             o = make().periodic_orbit(p.Omega, harmonics=7 if quick else 11, n_samples=256)
         ob = o.observables()
@@ -150,15 +155,16 @@ def _kv(ctx, res, quick):
     src = "DMT + Kelvin-Voigt in SI (Garcia et al. 2006; references, derivation 9), Fourier loop integral"
     o_fe, ob_fe = out["FE"]
     drive = _drive_work(o_fe) * EJ
-    res.add(at_most(CHECKS[6], e["FE"], 1e-9, basis="independent", source=src,
-                    note="the same samples, a separate law and loop integral: round-off"),
-            at_most(CHECKS[7], e["ROM"], 1e-9, basis="independent", source=src,
-                    note="the same samples, a separate law and loop integral: round-off"),
-            close(CHECKS[8], drive, ob_fe.E_damp_J + ob_fe.E_ts_J, rtol=1e-6, units="J", basis="consistency",
-                  source="the FE's own base load and tip force on the HB orbit",
-                  note="the balance holds to the HB truncation"),
-            close(CHECKS[9], out["ROM"][1].E_ts_J, ob_fe.E_ts_J, rtol=0.05, units="J", basis="cross-model",
-                  source="FE, 16 elements", note="modal truncation in contact"))
+    res.add(at_most(CHECKS[6], e["FE"], 1e-11, basis="independent", source=src,
+                    note="the same samples, a separate law and loop integral: round-off of the conservative "
+                         "part (10^10 x E_ts in F dx) cancelling; measured 2.3e-13"),
+            at_most(CHECKS[7], e["ROM"], 1e-11, basis="independent", source=src,
+                    note="as the FE; measured 8.5e-13"),
+            close(CHECKS[8], drive, ob_fe.E_damp_J + ob_fe.E_ts_J, rtol=1e-9, units="J", basis="consistency",
+                  source="the FE's own base load and tip force on the HB orbit (variational: conservative "
+                         "internal forces)", note="the balance holds to the HB truncation; measured 7.6e-11 (7 harmonics)"),
+            close(CHECKS[9], out["ROM"][1].E_ts_J, ob_fe.E_ts_J, rtol=2e-4, units="J", basis="cross-model",
+                  source="FE, 16 elements", note="modal truncation in contact; measured 1.9e-5"))
     res.tables.append({"title": "Kelvin-Voigt orbit in contact (J per cycle)",
                        "columns": ["model", "E_ts", "E_damp", "amplitude (m)"],
                        "rows": [[lab, ob.E_ts_J, ob.E_damp_J, ob.amplitude_m] for lab, (o, ob) in out.items()]})
