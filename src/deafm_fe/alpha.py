@@ -322,7 +322,7 @@ class GeneralizedAlpha:
         s, af, kern = self.s, self.af, self._kernel
         tip = s.tip
         dpred = dt
-        g0 = s.tip_gap(u, self._tm) if s.singular and s.eta3 != 0.0 else None
+        g0 = s.tip_gap(u, self._tm) if s.singular and s.has_tip else None
         if g0 is not None and g0 > 0 and (1.0 - af) * dt * v[tip] > _GAP_SHRINK * g0:
             dpred = dt * _GAP_SHRINK * g0 / ((1.0 - af) * dt * v[tip])
         w = blas.daxpy(v, u.copy(), a=dt)
@@ -419,7 +419,7 @@ class GeneralizedAlpha:
         tip = s.tip
         self._start = (float(u[tip]), float(v[tip]), float(a[tip]), dt, c1, c2)
         d = dt * v  # predictor (_PREDICTOR_NOTE)
-        if s.singular and s.eta3 != 0.0 and s.tip_gap(u, tm) > 0:
+        if s.singular and s.has_tip and s.tip_gap(u, tm) > 0:
             d = keep_gap(d, (1.0 - af) * d[tip], s.tip_gap(u, tm))
         u1 = u + d
         phys = roundoff = None

@@ -116,6 +116,14 @@ class BeamSystem:
         self.has_tip = self.law.active
         #: part of the tip force depends on the gap rate (:attr:`deafm.laws.TipLaw.dissipative`)
         self.dissipative = self.has_tip and self.law.dissipative
+        #: runs stop at a contact distance (:attr:`deafm.laws.TipLaw.contact_event`): the sample is
+        #: there even when the law exerts no force (H = 0 under "vdw")
+        self.contact_event = self.law.contact_event
+        if len(self.law.kinks) > 1:
+            raise ValueError(f"force_law={self.law.name!r} has {len(self.law.kinks)} kinks; the FE's time "
+                             "stepping splits steps at one kink only")
+        #: the kink gap the time stepping splits steps at (None for a smooth law)
+        self.kink = float(self.law.kinks[0]) if self.law.kinks else None
         #: the base load Omega^2 Y cos(Omega t) is not identically zero
         self.has_base = self.Y != 0.0 and self.Omega != 0.0
 

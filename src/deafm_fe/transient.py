@@ -351,10 +351,10 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
         dt = validate.positive("dt", dt, "a finite number > 0 or None (T1/100)")
         if scheme == "generalized-alpha":  # the step count is known: refused before anything runs
             _check_step_count(t_end, dt, max_steps)
-    singular = fe.system.singular
-    if not singular and contact_gap != CONTACT_GAP:
-        raise ValueError(f"contact_gap = {contact_gap!r} has no meaning with force_law='dmt' (runs go through "
-                         f"contact, no contact event): leave it at the default {CONTACT_GAP!r} m")
+    contact_event = fe.system.contact_event
+    if not contact_event and contact_gap != CONTACT_GAP:
+        raise ValueError(f"contact_gap = {contact_gap!r} has no meaning with force_law={fe.system.law.name!r} "
+                         f"(runs go through contact, no contact event): leave it at the default {CONTACT_GAP!r} m")
     contact_gap = validate.positive("contact_gap", contact_gap, "a finite number > 0 (metres)")
     if snapshots is not None:
         validate.integer_at_least("snapshots", snapshots, 1, "a positive integer or None")
@@ -379,7 +379,7 @@ def simulate(fe, t_end, *, W0=None, Wdot0=0.0, contact_gap=CONTACT_GAP, **option
             v_start = np.zeros(s.n) if w0dot is None else initial_state(fe, w0=np.zeros_like, w0dot=w0dot)[1]
             state0, w0dot = (solve_static(s, None, 0.0)[0], v_start), None
     u0, v0 = initial_state(fe, W0, w0, w0dot, Wdot0, state0)
-    if singular and not s.tip_gap(u0, 0.0) > gc:
+    if contact_event and not s.tip_gap(u0, 0.0) > gc:
         raise ValueError(f"the initial state puts the tip within the contact distance: the initial gap must be "
                          f"> contact_gap = {contact_gap!r} m, got {float(s.tip_gap(u0, 0.0) * L)!r} m")
     if not abs(float(u0[s.tip])) < DIVERGENCE_TIP:
@@ -426,8 +426,8 @@ def _ramped(system, Z_ramp, t_end, gc):
         raise ValueError(f"Z_ramp must be None or (Z_start, Z_end), two finite separations > 0 in metres, "
                          f"got {Z_ramp!r}")
     z0, z1 = (float(z) / L for z in Z_ramp)
-    if system.singular and not z0 - system.Y > gc:
-        raise ValueError(f"Z_ramp = {Z_ramp!r}: with force_law='vdw' the start Z_start - y_base must be > "
+    if system.contact_event and not z0 - system.Y > gc:
+        raise ValueError(f"Z_ramp = {Z_ramp!r}: with force_law={system.law.name!r} the start Z_start - y_base must be > "
                          f"contact_gap = {gc * L!r} m (out of contact), got {(z0 - system.Y) * L!r} m")
     s = copy.copy(system)
     s.Z_ramp = (z0, z1, float(t_end))
@@ -454,7 +454,7 @@ def _run_alpha(fe, rec, u0, v0, t_end, dt, rho_inf, gc, newton_tol, max_newton, 
     n_steps = _n_alpha_steps(t_end, dt)  # checked against the budget by simulate
     event, status, message = None, 0, "reached t_end"
     cuts = {"n_cuts": 0, "dt_min": dt, "kinks": 0, "at_kink": False,
-            "side": 1 if s.tip_gap(u0, 0.0) >= s.a0 else -1}
+            "side": 1 if s.kink is None or s.tip_gap(u0, 0.0) >= s.kink else -1}
     t = 0.0
     fast = ga.compiled and not s.has_loads and _CHUNK_STEPS > 0  # uncut steps in compiled calls (_run_compiled)
     chunk = max(1, min(_CHUNK_STEPS, _CHUNK_VALUES // (2 * s.n)))
@@ -535,9 +535,9 @@ def _run_compiled(ga, s, rec, u, v, a, k0, k1, dt, t_end, gc):
 
 
 def _law_info(s, info, kinks):
-    """Add the tip law, the kink count (DMT) and the Z ramp (metres) to a run's info."""
+    """Add the tip law, the kink count (a law with a kink) and the Z ramp (metres) to a run's info."""
     info["force_law"] = s.nd.force_law
-    if not s.singular:
+    if s.kink is not None:
         info["kinks"] = int(kinks)
     if s.Z_ramp is not None:
         info["Z_ramp"] = (s.Z_ramp[0] * s.params.L, s.Z_ramp[1] * s.params.L)
@@ -568,7 +568,7 @@ def _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts):
             return f"step at t = {t:.10g} failed: {exc}"
         except (NewtonFailure, np.linalg.LinAlgError) as exc:
             failure = str(exc)
-        crossed = failure is None and s.singular and not s.tip_gap(u1, t + h) > gc
+        crossed = failure is None and s.contact_event and not s.tip_gap(u1, t + h) > gc
         if failure is not None or (crossed and h > h_event):
             cuts["at_kink"] = False
             if 0.5 * h < h_min:
@@ -583,7 +583,7 @@ def _advance(ga, s, t, u, v, a, t_next, dt, gc, cuts):
             cuts["event_state"] = (ue, ve)
             return Event("contact", te, gc * L, f"tip reached the contact distance {gc * L:.4g} m "
                          f"(gap = Z - w(L)) at t = {te:.10g}")
-        if not s.singular and _kink_cut(s, t, u, v, u1, v1, h, h_event, cuts):
+        if s.kink is not None and _kink_cut(s, t, u, v, u1, v1, h, h_event, cuts):
             h *= cuts.pop("kink_fraction")  # redo the step so that it ends at the crossing of g = a0
             continue
         t, u, v, a = t + h, u1, v1, a1
@@ -617,7 +617,7 @@ def _kink_cut(s, t, u, v, u1, v1, h, h_event, cuts):
     the crossing, located like the contact event (cubic Hermite tip motion, Brent). A step that was
     cut so (``cuts['at_kink']``), or whose crossing lies within h_event of its start, is accepted
     and counted in ``cuts['kinks']``; the side of a0 the motion is on is carried in ``cuts['side']``."""
-    side1 = 1 if s.tip_gap(u1, t + h) >= s.a0 else -1
+    side1 = 1 if s.tip_gap(u1, t + h) >= s.kink else -1
     if cuts["at_kink"]:
         cuts["at_kink"] = False
         cuts["side"] = -cuts["side"]
@@ -625,7 +625,7 @@ def _kink_cut(s, t, u, v, u1, v1, h, h_event, cuts):
         return False
     if side1 == cuts["side"]:
         return False
-    gap_at = _hermite_gap(s, t, u, v, u1, v1, h, s.a0)
+    gap_at = _hermite_gap(s, t, u, v, u1, v1, h, s.kink)
     g0, g1 = gap_at(0.0), gap_at(1.0)
     if g0 * g1 < 0:
         x = brentq(gap_at, 0.0, 1.0, xtol=1e-14)
@@ -676,10 +676,10 @@ def _run_mol(fe, rec, u0, v0, t_end, dt, method, rtol, atol, gc, max_step, progr
         return J
 
     def contact(t, y):
-        return s.tip_gap(y[:n], t) - gc if s.singular else 1.0
+        return s.tip_gap(y[:n], t) - gc if s.contact_event else 1.0
 
-    def kink(t, y):  # DMT: the crossings of g = a0, counted (the error control resolves them)
-        return s.tip_gap(y[:n], t) - s.a0
+    def kink(t, y):  # the crossings of the law's kink, counted (the error control resolves them)
+        return s.tip_gap(y[:n], t) - s.kink if s.kink is not None else 1.0
 
     kink.terminal = False
 

@@ -188,6 +188,11 @@ def _load_path(rom):
     info = {"load_continuation": {"steps": br.info["n_steps"], "reason": br.info["reason"],
                                   "lam_reached": float(br.lam[-1])}}
     folds = [f for f in br.folds if 0.0 < f.lam < 1.0]
+    if folds and not rom.nd.law.contact_event and br.lam[-1] == 1.0:
+        # a law without a contact event: the path went on past the jump-in fold, back along the
+        # unstable branch and up to the full load on the contact (repulsive) branch, as in the FE
+        info["load_continuation"]["folds"] = [float(f.lam) for f in folds]
+        return br.u[-1], info
     if folds:
         f = folds[0]
         raise StaticSolveError(
