@@ -1,0 +1,402 @@
+"""The maps of the atlas: their default grids and how each one is computed from sweeps.
+
+A map is a set of sweeps of the existing tasks (:mod:`deafm.sweeps.tasks`: ``frequencies``,
+``equilibrium``, ``critical_voltage``, ``static_curve``) on both models, run by
+:class:`deafm.atlas.runner.Context` (one journal per sweep: a killed atlas resumes), and the
+assembly of their results into one labelled ``xarray.Dataset``:
+
+* the physical axes (``formulation``, ``phi_frac`` or ``phi_dc``, ``Z``, ``H``, ``ell`` ...) are the
+  map's dims, in order, then ``n_modes`` for every ROM quantity;
+* ``phi_frac`` is phi_dc / phi_cr, phi_cr the FE critical voltage of the point's formulation (its
+  loss of stability: flutter of the paper form, divergence of the variational one); the volts are
+  the 2-d coordinate ``phi_dc`` (formulation, phi_frac);
+* the FE reference is the finer of two meshes (``meshes``), its own relative error estimated by
+  Richardson extrapolation at the cubic-Hermite order 4 (measured 3.99 by ``deafm verify
+  --only convergence-h``): ``fe_err_est_q = |q_fine - q_coarse| / ((n_fine / n_coarse)^4 - 1) / |q_fine|``;
+* ``rel_err_q = rom_q / fe_q - 1`` (signed); the trust region at ``tol`` is ``|rel_err_q| <= tol``;
+  ``modes_needed_q`` is the smallest ``n_modes`` of the map that holds ``q`` to ``tol`` (0: none
+  of them does; -1: not computed, see the status); ``fe_resolved_q`` says whether the FE's estimate
+  is at most a tenth of the error it judges and of ``tol`` (floor 1e-8), i.e. whether the FE is
+  fine enough to judge the ROM there;
+* a point where a model has no equilibrium (inside the jump to contact) or fails is marked in
+  ``fe_status`` / ``rom_status`` ("ok", "no_equilibrium", "complex_frequency", "failed") with the
+  model's message in ``fe_message`` / ``rom_message``; its values are NaN, never dropped or filled.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["MapDef", "MAPS", "RICHARDSON_ORDER", "FE_FLOOR", "resolve_axes", "ATLAS_KEYS"]
+
+#: the FE's observed h-order (cubic Hermite; ``deafm verify --only convergence-h``: 3.99)
+RICHARDSON_ORDER = 4.0
+#: the smallest error an FE estimate is asked to resolve (issue 20: a floor of 1e-8)
+FE_FLOOR = 1e-8
+#: atlas-only axis keys (not Params fields): the DC voltage as a fraction of phi_cr
+ATLAS_KEYS = ("phi_frac",)
+
+_UNITS = {"phi_frac": "1", "phi_dc": "V", "Z": "m", "H": "J", "ell": "m", "L": "m", "b": "m", "d": "m",
+          "R": "m", "mu": "Pa", "eps": "F/m", "rho": "kg/m^3", "c": "1", "phi_ac": "V", "Omega": "1"}
+_LONG = {"phi_frac": "DC voltage / critical voltage of the formulation (FE)", "phi_dc": "DC voltage",
+         "Z": "tip-sample separation", "H": "Hamaker constant", "ell": "material length scale",
+         "formulation": "weak form: paper (Eq. 19-20 as printed) or variational", "n_modes": "ROM modes"}
+
+
+@dataclass(frozen=True)
+class MapDef:
+    """A map: its name, title, default and quick axes (functions of the base Params: the values
+    may depend on it), ROM modes, FE meshes and the function that computes it."""
+
+    name: str
+    title: str
+    axes: object  # callable(base, quick) -> [(key, values)], values None = computed by the map
+    build: object  # callable(ctx, spec) -> xarray.Dataset
+    quantities: tuple  # (q, long name, units) compared ROM vs FE
+    n_modes: tuple = (1, 2, 4)
+    meshes: tuple = (16, 32)
+    quick_meshes: tuple = (8, 16)
+    plot_axes: tuple = ()  # (y key, x key) of the report's maps, by preference
+    x_log: bool = True
+
+
+@dataclass
+class MapSpec:
+    """A map resolved for one run: axes (key, values or None), modes, meshes, tol, base."""
+
+    mdef: MapDef
+    axes: list
+    n_modes: tuple
+    meshes: tuple
+    tol: float
+    base: object
+    quick: bool
+    extra: dict = field(default_factory=dict)
+
+
+# -- grid resolution ---------------------------------------------------------------------------------
+
+def _parse_override(spec: str, max_points: int):
+    """``key=lo:hi:n`` or ``key=v1,v2`` (the sweep's grid syntax) -> (key, values)."""
+    from ..sweeps.grid import axis_values, check_key
+
+    if not isinstance(spec, str) or "=" not in spec:
+        raise ValueError(f"--grid expects key=lo:hi:n or key=v1,v2,... (the sweep's grid syntax), got {spec!r}")
+    key, body = (s.strip() for s in spec.split("=", 1))
+    if key == "n_elements":
+        raise ValueError("--grid n_elements: the FE meshes are the atlas's reference, not an axis; "
+                         "give them with --meshes N_COARSE,N_FINE")
+    if key not in ATLAS_KEYS:
+        check_key(key, "--grid")
+    values = axis_values(key, body, "--grid", max_points=max_points)
+    if key == "phi_frac" and not all(0.0 <= v < 1.0 for v in values.tolist()):
+        raise ValueError(f"--grid phi_frac={body!r}: the fraction of the critical voltage must be in [0, 1), "
+                         f"got {values.tolist()!r}")
+    if key == "formulation":
+        bad = [v for v in values.tolist() if v not in ("paper", "variational")]
+        if bad:
+            raise ValueError(f"--grid formulation: must be paper or variational, got {bad[0]!r}")
+    return key, values
+
+
+def resolve_axes(mdef: MapDef, base, quick: bool, overrides=(), max_points: int = 100_000):
+    """The map's axes after ``overrides`` (``--grid`` specs): an axis of the same key is replaced,
+    ``phi_dc`` replaces ``phi_frac`` (and the reverse), ``n_modes`` replaces the ROM modes, any
+    other key is added as a new axis (before the last one). Returns (axes, n_modes)."""
+    axes = list(mdef.axes(base, quick))
+    n_modes = mdef.n_modes
+    for spec in overrides:
+        key, values = _parse_override(spec, max_points)
+        if key == "n_modes":
+            n_modes = tuple(int(v) for v in values.tolist())
+            continue
+        keys = [k for k, _ in axes]
+        twin = {"phi_dc": "phi_frac", "phi_frac": "phi_dc"}.get(key)
+        if key in keys:
+            axes[keys.index(key)] = (key, values)
+        elif twin in keys:
+            axes[keys.index(twin)] = (key, values)
+        else:
+            axes.insert(max(len(axes) - 1, 1), (key, values))
+    if not any(k == "formulation" for k, _ in axes):
+        raise ValueError("a map needs a formulation axis")
+    return axes, n_modes
+
+
+# -- helpers -------------------------------------------------------------------------------------
+
+def _status_of(message: str) -> str:
+    return "no_equilibrium" if "no equilibrium" in message else "failed"
+
+
+def _richardson(coarse, fine, n_coarse, n_fine):
+    """Relative error estimate of ``fine`` (Richardson at :data:`RICHARDSON_ORDER`)."""
+    r = float(n_fine) / float(n_coarse)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.abs(fine - coarse) / (r ** RICHARDSON_ORDER - 1.0) / np.abs(fine)
+
+
+def _coord(key, values):
+    attrs = {"units": _UNITS[key]} if key in _UNITS else {}
+    if key in _LONG:
+        attrs["long_name"] = _LONG[key]
+    arr = np.asarray(values)
+    return ((key,), arr.astype(str) if arr.dtype.kind == "U" else arr, attrs)
+
+
+def critical_voltages(ctx, spec, formulations):
+    """phi_cr (V) of each formulation: the FE critical voltage on the finer mesh (task
+    critical_voltage), {formulation: phi_cr}."""
+    pts = [{"formulation": f} for f in formulations]
+    ds = ctx.sweep("critical_voltage", "critical_voltage", pts, "fe", spec.base,
+                   model_options={"n_elements": spec.meshes[-1]})
+    out = {}
+    for i, f in enumerate(formulations):
+        if str(ds.status.values[i]) != "ok":
+            raise RuntimeError(f"the FE critical voltage of the {f} formulation failed: {ds.message.values[i]}")
+        out[f] = float(ds.phi_cr.values[i])
+    return out
+
+
+def jump_in_separation(ctx, spec):
+    """Z* at phi_dc = 0 (m): the fold of the FE static curve on the finer mesh (task static_curve)."""
+    base = spec.base
+    ds = ctx.sweep("jump_in", "static_curve", [{"phi_dc": 0.0}], "fe", base,
+                   model_options={"n_elements": spec.meshes[-1], "formulation": "paper"},
+                   options={"Z_min": base.Z / 100.0, "Z_max": base.Z})
+    if str(ds.status.values[0]) != "ok" or int(ds.n_folds.values[0]) < 1:
+        raise RuntimeError(f"the FE static curve at phi_dc = 0 found no jump to contact between {base.Z / 100:.3g} "
+                           f"and {base.Z:.3g} m ({ds.message.values[0] or 'no fold'}); give --grid Z=...")
+    return float(ds.fold_Z.values[0])
+
+
+@dataclass
+class Points:
+    """The physical points of a map: C-order product of its axes, each as a sweep assignment."""
+
+    keys: tuple
+    shape: tuple
+    assignments: list  # sweep assignments (phi_frac turned into phi_dc)
+    coords: dict
+
+
+def physical_points(spec, phi_cr=None) -> Points:
+    keys = tuple(k for k, _ in spec.axes)
+    vals = [v for _, v in spec.axes]
+    coords = {k: _coord(k, v) for k, v in spec.axes}
+    assigns = []
+    for combo in itertools.product(*[np.asarray(v).tolist() for v in vals]):
+        a = dict(zip(keys, combo))
+        if "phi_frac" in a:
+            a["phi_dc"] = float(a.pop("phi_frac")) * phi_cr[a["formulation"]]
+        assigns.append(a)
+    if "phi_frac" in keys:
+        forms = np.asarray(dict(spec.axes)["formulation"]).tolist()
+        fr = np.asarray(dict(spec.axes)["phi_frac"], dtype=float)
+        volts = np.array([[phi_cr[f] * x for x in fr] for f in forms])
+        coords["phi_dc"] = (("formulation", "phi_frac"), volts, {"units": "V", "long_name": "DC voltage"})
+        coords["phi_cr"] = (("formulation",), np.array([phi_cr[f] for f in forms]),
+                            {"units": "V", "long_name": "critical DC voltage of the formulation (FE, finer mesh)"})
+    return Points(keys, tuple(len(v) for v in vals), assigns, coords)
+
+
+# -- the linear map -------------------------------------------------------------------------------
+
+def _linear_axes(base, quick):
+    nphi, nz = (3, 3) if quick else (9, 9)
+    return [("formulation", np.array(["paper", "variational"])),
+            ("phi_frac", np.linspace(0.0, 0.95, nphi)),
+            ("Z", None)]  # None: from 1.05 Z*(phi_dc = 0) to 10 Z, log-spaced (computed)
+
+
+def _default_Z(ctx, spec, n):
+    zstar = jump_in_separation(ctx, spec)
+    spec.extra["jump_in_Z_phi0"] = zstar
+    return np.geomspace(1.05 * zstar, 10.0 * spec.base.Z, n)
+
+
+def _resolve_computed(ctx, spec):
+    """Axes whose values the map computes (None) filled in; phi_cr when phi_frac is an axis."""
+    axes = []
+    for k, v in spec.axes:
+        if v is None and k == "Z":
+            v = _default_Z(ctx, spec, 3 if spec.quick else 9)
+        axes.append((k, np.asarray(v)))
+    spec.axes = axes
+    phi_cr = None
+    if "phi_frac" in dict(axes):
+        phi_cr = critical_voltages(ctx, spec, np.asarray(dict(axes)["formulation"]).tolist())
+        spec.extra["phi_cr"] = phi_cr
+    return physical_points(spec, phi_cr)
+
+
+def _model_sweeps(ctx, spec, pts, stage, task, options_of):
+    """Run ``task`` on the FE at both meshes and on the ROM at every n_modes; returns
+    ({n_el: (ds, index of each point)}, {n_modes: ...}). ``options_of(model, n)`` -> task options."""
+    fe, rom = {}, {}
+    for model, ns, key, out in (("fe", spec.meshes, "n_elements", fe), ("rom", spec.n_modes, "n_modes", rom)):
+        # one sweep per distinct option set (frequencies: k = min(2, n_modes))
+        groups = {}
+        for n in ns:
+            groups.setdefault(tuple(sorted(options_of(model, n).items())), []).append(n)
+        for opts, group in groups.items():
+            plist = [dict(a, **{key: n}) for n in group for a in pts.assignments]
+            suffix = "" if len(groups) == 1 else "_" + "_".join(f"{k}{v}" for k, v in opts)
+            ds = ctx.sweep(f"{stage}_{model}{suffix}", task, plist, model, spec.base, options=dict(opts))
+            for j, n in enumerate(group):
+                out[n] = (ds, j * len(pts.assignments))
+    return fe, rom
+
+
+def _take(ds, offset, size, name):
+    return np.asarray(ds[name].values[offset:offset + size])
+
+
+def build_linear(ctx, spec):
+    """Map ``linear``: omega1, omega2 (nondimensional, Eq. 18) and the static tip (m), ROM at
+    each n_modes against the FE (two meshes, Richardson estimate)."""
+    import xarray as xr
+
+    pts = _resolve_computed(ctx, spec)
+    npt, shape = len(pts.assignments), pts.shape
+    freq_fe, freq_rom = _model_sweeps(ctx, spec, pts, "frequencies", "frequencies",
+                                      lambda model, n: {"k": 2 if model == "fe" else min(2, n)})
+    eq_fe, eq_rom = _model_sweeps(ctx, spec, pts, "equilibrium", "equilibrium", lambda model, n: {})
+
+    def model_values(freq, eq, n):
+        """(omega (npt, 2), tip (npt,), status (npt,), message (npt,)) of one mesh / n_modes."""
+        dsf, of = freq[n]
+        dse, oe = eq[n]
+        om = np.full((npt, 2), np.nan)
+        k = dsf.omega_re.shape[1]
+        re = _take(dsf, of, npt, "omega_re")
+        im = _take(dsf, of, npt, "omega_im")
+        tip = _take(dse, oe, npt, "tip").astype(float)
+        status = np.full(npt, "ok", dtype=object)
+        message = np.full(npt, "", dtype=object)
+        for ds, off in ((dse, oe), (dsf, of)):
+            st, msg = _take(ds, off, npt, "status"), _take(ds, off, npt, "message")
+            for i in range(npt):
+                if status[i] == "ok" and str(st[i]) != "ok":
+                    status[i] = _status_of(str(msg[i])) if str(st[i]) == "failed" else str(st[i])
+                    message[i] = str(msg[i])
+        for i in range(npt):
+            if status[i] == "ok" and np.any(im[i] != 0.0):
+                status[i] = "complex_frequency"
+                message[i] = (f"linearised frequencies {(re[i] + 1j * im[i]).tolist()!r}: not a real spectrum "
+                              "(flutter or divergence)")
+        om[:, :k] = re
+        bad = status != "ok"
+        om[bad] = np.nan
+        tip[bad] = np.nan
+        return om, tip, status.astype(str), message.astype(str)
+
+    nc, nf = spec.meshes
+    c_om, c_tip, c_st, c_msg = model_values(freq_fe, eq_fe, nc)
+    f_om, f_tip, f_st, f_msg = model_values(freq_fe, eq_fe, nf)
+    fe_status = np.where(f_st != "ok", f_st, c_st)
+    fe_message = np.where(f_st != "ok", f_msg, c_msg)
+    fe_bad = fe_status != "ok"
+    f_om[fe_bad] = np.nan
+    f_tip[fe_bad] = np.nan
+    est_om = _richardson(c_om, f_om, nc, nf)
+    est_tip = _richardson(c_tip, f_tip, nc, nf)
+    to_hz = np.array([spec.base.replace(**{k: v for k, v in a.items() if k != "formulation"}).to_hz(1.0)
+                      for a in pts.assignments])
+
+    nm = len(spec.n_modes)
+    r_om = np.full((npt, nm, 2), np.nan)
+    r_tip = np.full((npt, nm), np.nan)
+    r_st = np.full((npt, nm), "ok", dtype=object)
+    r_msg = np.full((npt, nm), "", dtype=object)
+    for j, n in enumerate(spec.n_modes):
+        om, tip, st, msg = model_values(freq_rom, eq_rom, n)
+        if n < 2:
+            om[:, 1] = np.nan
+        r_om[:, j], r_tip[:, j], r_st[:, j], r_msg[:, j] = om, tip, st, msg
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel_om = r_om / f_om[:, None, :] - 1.0
+        rel_tip = r_tip / f_tip[:, None] - 1.0
+
+    dims = pts.keys
+    mdims = dims + ("n_modes",)
+    rs = lambda a: a.reshape(shape + a.shape[1:])  # noqa: E731
+    nd = {"units": "1"}
+    V = {}
+    for q, idx in (("omega1", 0), ("omega2", 1)):
+        label = f"{'first' if idx == 0 else 'second'} linearised circular frequency about the equilibrium"
+        V[f"fe_{q}"] = (dims, rs(f_om[:, idx]), dict(nd, long_name=f"FE {label} (nondimensional, Eq. 18), "
+                                                               f"{nf} elements"))
+        V[f"fe_f{idx + 1}_Hz"] = (dims, rs(f_om[:, idx] * to_hz), {"units": "Hz", "long_name": f"FE {label} / 2 pi"})
+        V[f"fe_err_est_{q}"] = (dims, rs(est_om[:, idx]), dict(nd, long_name=f"FE relative error estimate of fe_{q} "
+                                                                            f"(Richardson, {nc}/{nf} elements, order 4)"))
+        V[f"rom_{q}"] = (mdims, rs(r_om[:, :, idx]), dict(nd, long_name=f"ROM {label} (nondimensional, Eq. 18)"
+                                                          + ("; NaN at n_modes = 1 (one mode has one frequency)"
+                                                             if idx == 1 else "")))
+        V[f"rel_err_{q}"] = (mdims, rs(rel_om[:, :, idx]), dict(nd, long_name=f"rom_{q} / fe_{q} - 1"))
+    V["fe_tip_m"] = (dims, rs(f_tip), {"units": "m", "long_name": f"FE static tip deflection w(L), {nf} elements"})
+    V["fe_err_est_tip"] = (dims, rs(est_tip), dict(nd, long_name="FE relative error estimate of fe_tip_m "
+                                                                 f"(Richardson, {nc}/{nf} elements, order 4)"))
+    V["rom_tip_m"] = (mdims, rs(r_tip), {"units": "m", "long_name": "ROM static tip deflection w(L)"})
+    V["rel_err_tip"] = (mdims, rs(rel_tip), dict(nd, long_name="rom_tip_m / fe_tip_m - 1"))
+    V["fe_status"] = (dims, rs(fe_status.astype(str)), {"long_name": "FE point status: ok, no_equilibrium, "
+                                                                     "complex_frequency or failed"})
+    V["fe_message"] = (dims, rs(fe_message.astype(str)), {"long_name": "FE failure message (empty when ok)"})
+    V["rom_status"] = (mdims, rs(r_st.astype(str)), {"long_name": "ROM point status: ok, no_equilibrium, "
+                                                                  "complex_frequency or failed"})
+    V["rom_message"] = (mdims, rs(r_msg.astype(str)), {"long_name": "ROM failure message (empty when ok)"})
+    V["rom_has_omega2"] = (("n_modes",), np.array([n >= 2 for n in spec.n_modes]),
+                           {"long_name": "the ROM has a second frequency (n_modes >= 2)"})
+    coords = dict(pts.coords)
+    coords["n_modes"] = _coord("n_modes", np.array(spec.n_modes, dtype=np.int64))
+    ds = xr.Dataset(V, coords=coords)
+    for q, est_name in (("omega1", "fe_err_est_omega1"), ("omega2", "fe_err_est_omega2"), ("tip", "fe_err_est_tip")):
+        add_trust(ds, q, est_name, spec.tol)
+    return ds
+
+
+def add_trust(ds, q, est_name, tol):
+    """``modes_needed_q`` and ``fe_resolved_q`` from ``rel_err_q`` (module docstring)."""
+    rel = ds[f"rel_err_{q}"]
+    err = np.abs(rel.values)
+    modes = ds["n_modes"].values
+    ok = err <= tol  # NaN compares False
+    computed = np.isfinite(err)
+    need = np.zeros(err.shape[:-1], dtype=np.int64)
+    for j in range(len(modes) - 1, -1, -1):
+        need = np.where(ok[..., j], modes[j], need)
+    need = np.where(computed.any(axis=-1), need, -1)
+    dims = rel.dims[:-1]
+    ds[f"modes_needed_{q}"] = (dims, need, {"long_name": f"smallest n_modes with |rel_err_{q}| <= tol "
+                                                        "(0: none of the map's n_modes; -1: not computed)",
+                                            "tol": float(tol)})
+    est = ds[est_name].values[..., None]
+    with np.errstate(invalid="ignore"):
+        judge = np.maximum(FE_FLOOR, 0.1 * np.minimum(err, tol))
+        resolved = est <= judge
+    ds[f"fe_resolved_{q}"] = (rel.dims, resolved, {"long_name": f"{est_name} <= max(1e-8, 0.1 min(|rel_err_{q}|, "
+                                                                "tol)): the FE is fine enough to judge the ROM here",
+                                                   "tol": float(tol)})
+
+
+MAPS = {
+    "linear": MapDef("linear", "Linear frequencies and static tip: ROM(n_modes) against the FE",
+                     _linear_axes, build_linear,
+                     (("omega1", "first frequency", "1"), ("omega2", "second frequency", "1"),
+                      ("tip", "static tip deflection", "m")),
+                     plot_axes=("phi_frac", "Z")),
+}
+
+
+def check_map_names(only) -> list:
+    if only is None:
+        return list(MAPS)
+    names = [only] if isinstance(only, str) else list(only)
+    flat = [n.strip() for item in names for n in str(item).split(",") if n.strip()]
+    bad = [n for n in flat if n not in MAPS]
+    if bad or not flat:
+        raise ValueError(f"--only must name maps among {', '.join(MAPS)}, got {bad[0] if bad else only!r}")
+    return list(dict.fromkeys(flat))
