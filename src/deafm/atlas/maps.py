@@ -81,7 +81,7 @@ class MapSpec:
 
 def _parse_override(spec: str, max_points: int):
     """``key=lo:hi:n`` or ``key=v1,v2`` (the sweep's grid syntax) -> (key, values)."""
-    from ..sweeps.grid import axis_values, check_key
+    from ..sweeps.grid import _PARAM_FIELDS, ALLOWED_KEYS, axis_values
 
     if not isinstance(spec, str) or "=" not in spec:
         raise ValueError(f"--grid expects key=lo:hi:n or key=v1,v2,... (the sweep's grid syntax), got {spec!r}")
@@ -89,8 +89,9 @@ def _parse_override(spec: str, max_points: int):
     if key == "n_elements":
         raise ValueError("--grid n_elements: the FE meshes are the atlas's reference, not an axis; "
                          "give them with --meshes N_COARSE,N_FINE")
-    if key not in ATLAS_KEYS:
-        check_key(key, "--grid")
+    if key not in ATLAS_KEYS and key not in ALLOWED_KEYS:
+        raise ValueError(f"--grid key {key!r} is not an axis of the atlas; allowed: phi_frac (phi_dc / phi_cr), "
+                         f"n_modes, formulation and the Params fields {', '.join(sorted(_PARAM_FIELDS))}")
     values = axis_values(key, body, "--grid", max_points=max_points)
     if key == "phi_frac" and not all(0.0 <= v < 1.0 for v in values.tolist()):
         raise ValueError(f"--grid phi_frac={body!r}: the fraction of the critical voltage must be in [0, 1), "
@@ -108,8 +109,11 @@ def resolve_axes(mdef: MapDef, base, quick: bool, overrides=(), max_points: int 
     other key is added as a new axis (before the last one). Returns (axes, n_modes)."""
     axes = list(mdef.axes(base, quick))
     n_modes = mdef.n_modes
+    from ..sweeps.grid import _check_values
+
     for spec in overrides:
         key, values = _parse_override(spec, max_points)
+        _check_values(key, values, base, "--grid")  # each value of a Params field against Params' own checks
         if key == "n_modes":
             n_modes = tuple(int(v) for v in values.tolist())
             continue
