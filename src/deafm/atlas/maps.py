@@ -151,17 +151,29 @@ def _coord(key, values):
     return ((key,), arr.astype(str) if arr.dtype.kind == "U" else arr, attrs)
 
 
-def critical_voltages(ctx, spec, formulations):
-    """phi_cr (V) of each formulation: the FE critical voltage on the finer mesh (task
-    critical_voltage), {formulation: phi_cr}."""
-    pts = [{"formulation": f} for f in formulations]
+#: keys that enter only the tip-sample force: phi_cr is computed at their base values (the beam's
+#: loss of stability under the voltage, measured at the base Z and H)
+TIP_KEYS = ("phi_frac", "phi_dc", "Z", "H", "R", "a0", "E_star", "gamma", "eta_v", "force_law")
+
+
+def cv_keys(spec) -> tuple:
+    """The axes phi_cr depends on: formulation and every axis but the tip-sample ones."""
+    return tuple(k for k, _ in spec.axes if k not in TIP_KEYS)
+
+
+def critical_voltages(ctx, spec):
+    """phi_cr (V) at every combination of the :func:`cv_keys` axes: the FE critical voltage on the
+    finer mesh (task critical_voltage), {(values of cv_keys): phi_cr}."""
+    keys = cv_keys(spec)
+    combos = list(itertools.product(*[np.asarray(dict(spec.axes)[k]).tolist() for k in keys]))
+    pts = [dict(zip(keys, c)) for c in combos]
     ds = ctx.sweep("critical_voltage", "critical_voltage", pts, "fe", spec.base,
                    model_options={"n_elements": spec.meshes[-1]})
     out = {}
-    for i, f in enumerate(formulations):
+    for i, c in enumerate(combos):
         if str(ds.status.values[i]) != "ok":
-            raise RuntimeError(f"the FE critical voltage of the {f} formulation failed: {ds.message.values[i]}")
-        out[f] = float(ds.phi_cr.values[i])
+            raise RuntimeError(f"the FE critical voltage at {pts[i]} failed: {ds.message.values[i]}")
+        out[c] = float(ds.phi_cr.values[i])
     return out
 
 
@@ -191,19 +203,21 @@ def physical_points(spec, phi_cr=None) -> Points:
     keys = tuple(k for k, _ in spec.axes)
     vals = [v for _, v in spec.axes]
     coords = {k: _coord(k, v) for k, v in spec.axes}
+    ck = cv_keys(spec)
     assigns = []
     for combo in itertools.product(*[np.asarray(v).tolist() for v in vals]):
         a = dict(zip(keys, combo))
         if "phi_frac" in a:
-            a["phi_dc"] = float(a.pop("phi_frac")) * phi_cr[a["formulation"]]
+            a["phi_dc"] = float(a.pop("phi_frac")) * phi_cr[tuple(a[k] for k in ck)]
         assigns.append(a)
     if "phi_frac" in keys:
-        forms = np.asarray(dict(spec.axes)["formulation"]).tolist()
+        shape = tuple(len(dict(spec.axes)[k]) for k in ck)
+        combos = list(itertools.product(*[np.asarray(dict(spec.axes)[k]).tolist() for k in ck]))
+        cr = np.array([phi_cr[c] for c in combos]).reshape(shape)
         fr = np.asarray(dict(spec.axes)["phi_frac"], dtype=float)
-        volts = np.array([[phi_cr[f] * x for x in fr] for f in forms])
-        coords["phi_dc"] = (("formulation", "phi_frac"), volts, {"units": "V", "long_name": "DC voltage"})
-        coords["phi_cr"] = (("formulation",), np.array([phi_cr[f] for f in forms]),
-                            {"units": "V", "long_name": "critical DC voltage of the formulation (FE, finer mesh)"})
+        coords["phi_dc"] = (ck + ("phi_frac",), cr[..., None] * fr, {"units": "V", "long_name": "DC voltage"})
+        coords["phi_cr"] = (ck, cr, {"units": "V", "long_name": "critical DC voltage (FE, finer mesh, base Z "
+                                                               "and H)"})
     return Points(keys, tuple(len(v) for v in vals), assigns, coords)
 
 
@@ -232,8 +246,8 @@ def _resolve_computed(ctx, spec):
     spec.axes = axes
     phi_cr = None
     if "phi_frac" in dict(axes):
-        phi_cr = critical_voltages(ctx, spec, np.asarray(dict(axes)["formulation"]).tolist())
-        spec.extra["phi_cr"] = phi_cr
+        phi_cr = critical_voltages(ctx, spec)
+        spec.extra["phi_cr"] = {"/".join(map(str, k)): v for k, v in phi_cr.items()}
     return physical_points(spec, phi_cr)
 
 
@@ -259,6 +273,21 @@ def _take(ds, offset, size, name):
     return np.asarray(ds[name].values[offset:offset + size])
 
 
+def _merge_status(sources, npt):
+    """(status, message) object arrays over the points: the first sweep of ``sources`` [(ds,
+    offset)] that did not succeed at a point gives its status ("no_equilibrium" when the model
+    says so, else "failed") and its message."""
+    status = np.full(npt, "ok", dtype=object)
+    message = np.full(npt, "", dtype=object)
+    for ds, off in sources:
+        st, msg = _take(ds, off, npt, "status"), _take(ds, off, npt, "message")
+        for i in range(npt):
+            if status[i] == "ok" and str(st[i]) != "ok":
+                status[i] = _status_of(str(msg[i])) if str(st[i]) == "failed" else str(st[i])
+                message[i] = str(msg[i])
+    return status, message
+
+
 def build_linear(ctx, spec):
     """Map ``linear``: omega1, omega2 (nondimensional, Eq. 18) and the static tip (m), ROM at
     each n_modes against the FE (two meshes, Richardson estimate)."""
@@ -279,14 +308,7 @@ def build_linear(ctx, spec):
         re = _take(dsf, of, npt, "omega_re")
         im = _take(dsf, of, npt, "omega_im")
         tip = _take(dse, oe, npt, "tip").astype(float)
-        status = np.full(npt, "ok", dtype=object)
-        message = np.full(npt, "", dtype=object)
-        for ds, off in ((dse, oe), (dsf, of)):
-            st, msg = _take(ds, off, npt, "status"), _take(ds, off, npt, "message")
-            for i in range(npt):
-                if status[i] == "ok" and str(st[i]) != "ok":
-                    status[i] = _status_of(str(msg[i])) if str(st[i]) == "failed" else str(st[i])
-                    message[i] = str(msg[i])
+        status, message = _merge_status(((dse, oe), (dsf, of)), npt)
         for i in range(npt):
             if status[i] == "ok" and np.any(im[i] != 0.0):
                 status[i] = "complex_frequency"
@@ -386,12 +408,101 @@ def add_trust(ds, q, est_name, tol):
                                                    "tol": float(tol)})
 
 
+# -- the static map -------------------------------------------------------------------------------
+
+def _static_axes(base, quick):
+    if quick:
+        return [("formulation", np.array(["paper", "variational"])), ("phi_frac", np.array([0.0, 0.9])),
+                ("H", base.H * np.array([1.0, 4.0])), ("ell", np.array([base.ell]))]
+    return [("formulation", np.array(["paper", "variational"])), ("phi_frac", np.linspace(0.0, 0.95, 5)),
+            ("H", base.H * np.array([0.25, 0.5, 1.0, 2.0, 4.0])),
+            ("ell", np.array([0.0, base.ell, 2.5 * base.ell]))]
+
+
+#: the static curve's range, as fractions of the base Z: from Z / 300 (0.2 nm at the paper's 60 nm)
+#: up to Z / 2 (30 nm), which holds the jump to contact of every default point (Z* 2-6 nm)
+STATIC_Z_RANGE = (1.0 / 300.0, 0.5)
+
+
+def build_static(ctx, spec):
+    """Map ``static``: the static tip deflection at the base Z (m) and the jump to contact (the
+    first fold of the static curve, Section 7, Fig. 12): its separation Z* and gap Delta* (m),
+    ROM at each n_modes against the FE (two meshes, Richardson estimate)."""
+    import xarray as xr
+
+    pts = _resolve_computed(ctx, spec)
+    npt, shape = len(pts.assignments), pts.shape
+    z_min, z_max = (f * spec.base.Z for f in STATIC_Z_RANGE)
+    spec.extra.update(static_Z_min=z_min, static_Z_max=z_max)
+    eq_fe, eq_rom = _model_sweeps(ctx, spec, pts, "equilibrium", "equilibrium", lambda model, n: {})
+    sc_fe, sc_rom = _model_sweeps(ctx, spec, pts, "static_curve", "static_curve",
+                                  lambda model, n: {"Z_min": z_min, "Z_max": z_max})
+
+    def model_values(n, eq, sc):
+        dse, oe = eq[n]
+        dss, os_ = sc[n]
+        vals = np.stack([_take(dse, oe, npt, "tip"), _take(dss, os_, npt, "fold_Z"),
+                         _take(dss, os_, npt, "fold_delta")], axis=1).astype(float)
+        status, message = _merge_status(((dse, oe), (dss, os_)), npt)
+        nf = _take(dss, os_, npt, "n_folds")
+        for i in range(npt):
+            if status[i] == "ok" and nf[i] < 1:
+                status[i] = "no_fold"
+                message[i] = f"no jump to contact on the static curve between Z = {z_min:.4g} and {z_max:.4g} m"
+        vals[status != "ok"] = np.nan
+        return vals, status.astype(str), message.astype(str)
+
+    nc, nf = spec.meshes
+    c_v, c_st, c_msg = model_values(nc, eq_fe, sc_fe)
+    f_v, f_st, f_msg = model_values(nf, eq_fe, sc_fe)
+    fe_status = np.where(f_st != "ok", f_st, c_st)
+    fe_message = np.where(f_st != "ok", f_msg, c_msg)
+    f_v[fe_status != "ok"] = np.nan
+    est = _richardson(c_v, f_v, nc, nf)
+    nm = len(spec.n_modes)
+    r_v = np.full((npt, nm, 3), np.nan)
+    r_st = np.full((npt, nm), "ok", dtype=object)
+    r_msg = np.full((npt, nm), "", dtype=object)
+    for j, n in enumerate(spec.n_modes):
+        r_v[:, j], r_st[:, j], r_msg[:, j] = model_values(n, eq_rom, sc_rom)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel = r_v / f_v[:, None, :] - 1.0
+    dims = pts.keys
+    mdims = dims + ("n_modes",)
+    rs = lambda a: a.reshape(shape + a.shape[1:])  # noqa: E731
+    V = {}
+    for j, (q, label) in enumerate((("tip", f"static tip deflection w(L) at Z = {spec.base.Z:.4g} m"),
+                                    ("jump_in_Z", "separation Z* of the jump to contact (first fold)"),
+                                    ("jump_in_gap", "gap Delta* at the jump to contact (first fold)"))):
+        V[f"fe_{q}_m"] = (dims, rs(f_v[:, j]), {"units": "m", "long_name": f"FE {label}, {nf} elements"})
+        V[f"fe_err_est_{q}"] = (dims, rs(est[:, j]), {"units": "1", "long_name": f"FE relative error estimate of "
+                                                      f"fe_{q}_m (Richardson, {nc}/{nf} elements, order 4)"})
+        V[f"rom_{q}_m"] = (mdims, rs(r_v[:, :, j]), {"units": "m", "long_name": f"ROM {label}"})
+        V[f"rel_err_{q}"] = (mdims, rs(rel[:, :, j]), {"units": "1", "long_name": f"rom_{q}_m / fe_{q}_m - 1"})
+    st_doc = "ok, no_equilibrium, no_fold or failed"
+    V["fe_status"] = (dims, rs(fe_status.astype(str)), {"long_name": f"FE point status: {st_doc}"})
+    V["fe_message"] = (dims, rs(fe_message.astype(str)), {"long_name": "FE failure message (empty when ok)"})
+    V["rom_status"] = (mdims, rs(r_st.astype(str)), {"long_name": f"ROM point status: {st_doc}"})
+    V["rom_message"] = (mdims, rs(r_msg.astype(str)), {"long_name": "ROM failure message (empty when ok)"})
+    coords = dict(pts.coords)
+    coords["n_modes"] = _coord("n_modes", np.array(spec.n_modes, dtype=np.int64))
+    ds = xr.Dataset(V, coords=coords)
+    for q in ("tip", "jump_in_Z", "jump_in_gap"):
+        add_trust(ds, q, f"fe_err_est_{q}", spec.tol)
+    return ds
+
+
 MAPS = {
     "linear": MapDef("linear", "Linear frequencies and static tip: ROM(n_modes) against the FE",
                      _linear_axes, build_linear,
                      (("omega1", "first frequency", "1"), ("omega2", "second frequency", "1"),
                       ("tip", "static tip deflection", "m")),
                      plot_axes=("phi_frac", "Z")),
+    "static": MapDef("static", "Static tip and jump to contact (Fig. 12): ROM(n_modes) against the FE",
+                     _static_axes, build_static,
+                     (("tip", "static tip deflection", "m"), ("jump_in_Z", "jump-in separation Z*", "m"),
+                      ("jump_in_gap", "jump-in gap", "m")),
+                     plot_axes=("phi_frac", "H"), x_log=True),
 }
 
 

@@ -30,10 +30,23 @@ def _plot_dims(ds, mdef):
     return None, (order[0] if order else None), []
 
 
-def _axis_values(ds, dim, form):
+def _extra_selection(ds, extra) -> dict:
+    """The index of each extra dim nearest the base parameters (the paper's point), else 0."""
+    import json
+
+    base = json.loads(ds.attrs.get("params", "{}"))
+    sel = {}
+    for d in extra:
+        v = ds[d].values
+        sel[d] = int(np.argmin(np.abs(v - base[d]))) if d in base and v.dtype.kind == "f" else 0
+    return sel
+
+
+def _axis_values(ds, dim, form, sel=None):
     """Values of ``dim`` for plotting: phi_frac shown as volts of the formulation."""
     if dim == "phi_frac":
-        return ds["phi_dc"].sel(formulation=form).values, "phi_dc (V)"
+        v = ds["phi_dc"].sel(formulation=form)
+        return v.isel({d: i for d, i in (sel or {}).items() if d in v.dims}).values, "phi_dc (V)"
     s, label = _SCALE.get(dim, (1.0, dim))
     return ds[dim].values * s, label
 
@@ -51,15 +64,18 @@ def map_figure(ds, mdef, q, tol, contour_5pc=0.05):
     modes = ds["n_modes"].values.tolist()
     rel = ds[f"rel_err_{q}"]
     need = ds[f"modes_needed_{q}"]
-    sel = {d: 0 for d in extra}
+    sel = _extra_selection(ds, extra)
+    import json
+
+    base = json.loads(ds.attrs.get("params", "{}"))
     fig, axes = plt.subplots(len(forms), len(modes) + 1, figsize=(2.9 * (len(modes) + 1), 2.6 * len(forms)),
                              squeeze=False)
     fig.subplots_adjust(left=0.06, right=0.95, bottom=0.1, top=0.93, wspace=0.35, hspace=0.45)
     levels = np.arange(-8, 1.01, 0.5)
     blank = 0
     for r, form in enumerate(forms):
-        xv, xlabel = _axis_values(ds, xdim, form)
-        yv, ylabel = _axis_values(ds, ydim, form) if ydim else (None, "")
+        xv, xlabel = _axis_values(ds, xdim, form, sel)
+        yv, ylabel = _axis_values(ds, ydim, form, sel) if ydim else (None, "")
         for c, n in enumerate(modes + ["need"]):
             ax = axes[r, c]
             if n == "need":
@@ -85,6 +101,7 @@ def map_figure(ds, mdef, q, tol, contour_5pc=0.05):
                 ax.set_xlabel(xlabel, fontsize=8)
                 if mdef.x_log:
                     ax.set_xscale("log")
+                    _value_ticks(ax, xv)
                 continue
             X, Y = np.meshgrid(xv, yv)
             xlog = mdef.x_log and np.all(np.asarray(xv) > 0)
@@ -104,21 +121,32 @@ def map_figure(ds, mdef, q, tol, contour_5pc=0.05):
             else:
                 ax.pcolormesh(_edges(xv, xlog), _edges(yv, False), np.log10(np.clip(z, 1e-12, None)),
                               cmap="magma_r", shading="flat", norm=colors.Normalize(-8, 1))
-            px = ds.attrs.get("paper_" + xdim)
-            py = ds.attrs.get("paper_" + (ydim if ydim != "phi_frac" else "phi_dc"))
+            px = base.get(xdim)
+            py = base.get(ydim if ydim != "phi_frac" else "phi_dc")
             if px is not None and py is not None:
                 ax.plot(px * _SCALE.get(xdim, (1.0,))[0], py * _SCALE.get(ydim, (1.0,))[0] if ydim != "phi_frac"
                         else py, marker="*", color="c", ms=10, mec="k")
             if xlog:
                 ax.set_xscale("log")
+                _value_ticks(ax, xv)
             ax.set_xlabel(xlabel, fontsize=8)
             ax.set_ylabel(ylabel, fontsize=8)
             ax.tick_params(labelsize=7)
-    at = ", ".join(f"{d} = {ds[d].values[0]!r}" for d in extra)
+    at = ", ".join(f"{d} = {ds[d].values[i]:.4g} {ds[d].attrs.get('units', '')}" for d, i in sel.items())
     caption = (f"{mdef.name}: |rel_err_{q}| of the ROM against the FE; solid: {tol:g}, dashed: {contour_5pc:g}; "
                f"star: the paper's point; {blank} blank cells (no equilibrium or a failure: see the status)"
                + (f"; at {at}" if at else ""))
     return fig, caption
+
+
+def _value_ticks(ax, values, n_max=5):
+    """Ticks at (at most ``n_max`` of) the grid's own values on a log axis, no minor labels."""
+    from matplotlib.ticker import NullFormatter
+
+    v = np.asarray(values, dtype=float)
+    v = v[np.unique(np.linspace(0, v.size - 1, min(n_max, v.size)).round().astype(int))]
+    ax.set_xticks(v, [f"{x:.3g}" for x in v])
+    ax.xaxis.set_minor_formatter(NullFormatter())
 
 
 def _edges(v, log):
