@@ -23,7 +23,7 @@ MESHES = (4, 8)
 def tiny(tmp_path_factory):
     out = tmp_path_factory.mktemp("atlas") / "tiny"
     with np.errstate(all="raise"):
-        res = deafm.atlas(out, grid=TINY, meshes=MESHES, report=False, progress=None)
+        res = deafm.atlas(out, only="linear", grid=TINY, meshes=MESHES, report=False, progress=None)
     return out, res
 
 
@@ -118,14 +118,15 @@ class _KilledAfter(SerialExecutor):
 def test_resume_after_a_kill_recomputes_only_the_missing_points(tmp_path):
     grid = ["formulation=variational", "phi_dc=0,100", "Z=60e-9", "n_modes=1,2"]
     with pytest.raises(KeyboardInterrupt):
-        deafm.atlas(tmp_path, grid=grid, meshes=MESHES, report=False, progress=None, executor=_KilledAfter(5))
+        deafm.atlas(tmp_path, only="linear", grid=grid, meshes=MESHES, report=False, progress=None,
+                    executor=_KilledAfter(5))
     assert not (tmp_path / "linear.nc").exists()
-    res = deafm.atlas(tmp_path, grid=grid, meshes=MESHES, report=False, progress=None)
+    res = deafm.atlas(tmp_path, only="linear", grid=grid, meshes=MESHES, report=False, progress=None)
     stages = res.summary["maps"]["linear"]["sweeps"]
     total = sum(s["n_points"] for s in stages)
     assert sum(s["reused"] for s in stages) == 5
     assert sum(s["computed"] for s in stages) == total - 5
-    again = deafm.atlas(tmp_path, grid=grid, meshes=MESHES, report=False, progress=None)
+    again = deafm.atlas(tmp_path, only="linear", grid=grid, meshes=MESHES, report=False, progress=None)
     assert sum(s["computed"] for s in again.summary["maps"]["linear"]["sweeps"]) == 0
     assert again.maps["linear"].equals(res.maps["linear"])
 
@@ -158,10 +159,35 @@ def test_command_line_writes_the_report(tmp_path):
     from deafm.cli import main
 
     out = tmp_path / "cli"
-    rc = main(["atlas", "--out", str(out), "--grid", "formulation=variational", "--grid", "phi_dc=0,100",
-               "--grid", "Z=60e-9,120e-9", "--grid", "n_modes=1,2", "--meshes", "4,8", "--quiet"])
+    rc = main(["atlas", "--out", str(out), "--only", "linear", "--grid", "formulation=variational", "--grid", "phi_dc=0,100",
+               "--grid", "Z=60e-9", "--grid", "n_modes=1,2", "--meshes", "4,8", "--quiet"])
     assert rc == 0
     assert {p.name for p in out.iterdir()} >= {"linear.nc", "summary.json", "index.html", "linear_omega1.png"}
     html = (out / "index.html").read_text()
     assert "linear_omega1.png" in html and "http" not in html.replace("http-equiv", "")  # offline
     assert main(["atlas", "--out", str(out), "--tol", "1.5"]) == 2
+
+
+def test_static_jump_in_against_the_closed_form():
+    """Without stretching the beam is linear up to the tip force: the jump to contact is the
+    closed form of references.ref42_fold, Z* = 1.5 (2 eta3 / (3 eta))^(1/3) L (Section 7).
+    Measured: FE at 8 elements 1.8e-14 (Z*) and 1.2e-13 (gap) off, with an estimate of 1e-15
+    (cubic Hermite elements hold the cubic static solution exactly); the one-mode ROM -1.3077e-2
+    (the 1.3 % of Fig. 12)."""
+    from verification.references import ref42_fold
+
+    base = presets.paper(stretching=False)
+    with np.errstate(all="raise"):
+        res = deafm.atlas(None, base=base, only="static", quick=True, meshes=MESHES, report=False, progress=None,
+                          grid=["formulation=variational", "phi_dc=0", "H=2.96e-19", "n_modes=1,2"])
+    ds = res.maps["static"]
+    assert set(ds.sizes) == {"formulation", "phi_dc", "H", "ell", "n_modes"}
+    assert ds.fe_jump_in_Z_m.attrs["units"] == "m" and ds.rel_err_jump_in_Z.dims[-1] == "n_modes"
+    nd = base.nondim
+    z_star, gap_star = (v * base.L for v in ref42_fold(nd.eta, nd.eta3))
+    pt = ds.isel(formulation=0, phi_dc=0, H=0, ell=0)
+    assert abs(float(pt.fe_jump_in_Z_m) / z_star - 1.0) < 1e-12
+    assert abs(float(pt.fe_jump_in_gap_m) / gap_star - 1.0) < 1e-12
+    assert float(pt.fe_err_est_jump_in_Z) < 1e-13
+    assert -0.0132 < float(pt.rom_jump_in_Z_m.sel(n_modes=1)) / z_star - 1.0 < -0.0129
+    assert int(pt.modes_needed_jump_in_Z) == 2
