@@ -191,3 +191,15 @@ def test_static_jump_in_against_the_closed_form():
     assert float(pt.fe_err_est_jump_in_Z) < 1e-13
     assert -0.0132 < float(pt.rom_jump_in_Z_m.sel(n_modes=1)) / z_star - 1.0 < -0.0129
     assert int(pt.modes_needed_jump_in_Z) == 2
+
+
+def test_another_grid_in_the_same_folder_and_another_tol(tmp_path):
+    grid = ["formulation=variational", "phi_dc=0,100", "Z=60e-9", "n_modes=1"]
+    deafm.atlas(tmp_path, only="linear", grid=grid, meshes=MESHES, report=False, progress=None)
+    other = deafm.atlas(tmp_path, only="linear", grid=grid[:-1] + ["n_modes=2"], meshes=MESHES, report=False,
+                        progress=None)
+    assert sum(s["reused"] for s in other.summary["maps"]["linear"]["sweeps"]) == 0
+    retol = deafm.atlas(tmp_path, only="linear", grid=grid, meshes=MESHES, tol=1e-6, report=False, progress=None)
+    assert sum(s["computed"] for s in retol.summary["maps"]["linear"]["sweeps"]) == 0
+    assert retol.maps["linear"].modes_needed_omega1.attrs["tol"] == 1e-6
+    assert len(list((tmp_path / "work").iterdir())) == 2

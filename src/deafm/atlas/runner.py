@@ -7,9 +7,11 @@
 * ``summary.json`` -- per map: its dims, counts of point statuses, the trust findings at ``tol``,
   each sweep's points computed / reused / failed and the wall times (:func:`deafm.io.dump_json`);
 * ``index.html`` and ``<map>_*.png`` -- the report (:mod:`deafm.atlas.report`), unless ``report=False``;
-* ``work/<map>/<sweep>.nc`` and its journal ``<sweep>.nc.points/`` -- the sweeps the maps are
-  made of. A killed atlas rerun with the same arguments reuses every point in these journals and
-  computes only the missing ones (the sweep engine's resume, :mod:`deafm.sweeps.journal`).
+* ``work/<map>-<key>/<sweep>.nc`` and its journal ``<sweep>.nc.points/`` -- the sweeps the maps
+  are made of, ``key`` a hash of the map's grid, modes, meshes and base parameters. A killed atlas
+  rerun with the same arguments reuses every point in these journals and computes only the missing
+  ones (the sweep engine's resume, :mod:`deafm.sweeps.journal`); another grid in the same folder
+  gets journals of its own; another ``tol`` recomputes nothing.
 
 Every argument is checked before the first point runs (ValueError naming the option).
 """
@@ -162,7 +164,7 @@ def run_atlas(out=None, only=None, quick=False, tol=DEFAULT_TOL, grid=None, base
 
     for spec in specs:
         name = spec.mdef.name
-        work = None if outdir is None else outdir / "work" / name
+        work = None if outdir is None else outdir / "work" / f"{name}-{_spec_key(spec)}"
         ctx = Context(work, executor, progress, max_points or 100_000)
         tm = time.monotonic()
         ds = spec.mdef.build(ctx, spec)
@@ -186,6 +188,21 @@ def run_atlas(out=None, only=None, quick=False, tol=DEFAULT_TOL, grid=None, base
             summary["report_elapsed_s"] = time.monotonic() - t_rep
         dump_json(summary, outdir / "summary.json")
     return AtlasResult(maps, summary, outdir)
+
+
+def _spec_key(spec) -> str:
+    """12 hex digits naming a map's sweeps: its axes, modes, meshes and base parameters (not tol,
+    which only reads the results): a rerun of the same map resumes in the same journals, another
+    grid gets its own."""
+    import dataclasses
+    import hashlib
+    import json
+
+    ident = {"axes": [[k, None if v is None else [x if isinstance(x, str) else repr(x) for x in v.tolist()]]
+                      for k, v in spec.axes],
+             "n_modes": list(spec.n_modes), "meshes": list(spec.meshes), "quick": bool(spec.quick),
+             "base": {k: repr(v) for k, v in dataclasses.asdict(spec.base).items()}}
+    return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:12]
 
 
 def _attrs(spec, vers) -> dict:
