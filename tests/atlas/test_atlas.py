@@ -23,7 +23,8 @@ MESHES = (4, 8)
 def tiny(tmp_path_factory):
     out = tmp_path_factory.mktemp("atlas") / "tiny"
     with np.errstate(all="raise"):
-        res = deafm.atlas(out, only="linear", grid=TINY, meshes=MESHES, report=False, progress=None)
+        res = deafm.atlas(out, only="linear", grid=TINY, meshes=MESHES, max_elements=MESHES[1], report=False,
+                          progress=None)
     return out, res
 
 
@@ -144,7 +145,7 @@ def test_grid_override_replaces_and_adds_axes():
 
 @pytest.mark.parametrize("kwargs, name", [
     ({"tol": 0.0}, "--tol"), ({"tol": float("nan")}, "--tol"), ({"only": "nonlinear"}, "--only"),
-    ({"meshes": (8, 8)}, "--meshes"), ({"meshes": "8"}, "--meshes"),
+    ({"meshes": (8, 8)}, "--meshes"), ({"meshes": "8"}, "--meshes"), ({"max_elements": 16}, "--max-elements"),
     ({"grid": ["Zeta=1,2"]}, "--grid key 'Zeta'"), ({"grid": ["phi_frac=0,1"]}, "--grid phi_frac"),
     ({"grid": ["n_elements=4,8"]}, "--meshes"), ({"grid": ["Z=-1,2"]}, "Z"),
     ({"grid": ["Z=1e-8", "Z=2e-8"]}, "given twice"), ({"grid": ["formulation=exact"]}, "formulation"),
@@ -199,7 +200,27 @@ def test_another_grid_in_the_same_folder_and_another_tol(tmp_path):
     other = deafm.atlas(tmp_path, only="linear", grid=grid[:-1] + ["n_modes=2"], meshes=MESHES, report=False,
                         progress=None)
     assert sum(s["reused"] for s in other.summary["maps"]["linear"]["sweeps"]) == 0
-    retol = deafm.atlas(tmp_path, only="linear", grid=grid, meshes=MESHES, tol=1e-6, report=False, progress=None)
+    # no refinement (max_elements = the finer mesh): a new tol only rereads the journals
+    deafm.atlas(tmp_path, only="linear", grid=grid, meshes=MESHES, max_elements=8, report=False, progress=None)
+    retol = deafm.atlas(tmp_path, only="linear", grid=grid, meshes=MESHES, max_elements=8, tol=1e-6, report=False,
+                        progress=None)
     assert sum(s["computed"] for s in retol.summary["maps"]["linear"]["sweeps"]) == 0
     assert retol.maps["linear"].modes_needed_omega1.attrs["tol"] == 1e-6
-    assert len(list((tmp_path / "work").iterdir())) == 2
+    assert len(list((tmp_path / "work").iterdir())) == 3
+
+
+def test_fe_refinement_stops_at_the_round_off_floor():
+    """From 4/8 elements a point is refined (doubling) while its FE estimate does not resolve the
+    ROM error it judges. At 0 V the FE's omega1 error against the exact beam is 9.2e-9 at 32
+    elements and 1.5e-7 at 64 (round-off, growing as h^-4): the 32 -> 64 step does not converge and
+    the point keeps 32 elements, marked; at 100 V 32 elements resolve what they judge."""
+    grid = ["formulation=variational", "phi_dc=0,100", "Z=60e-9", "n_modes=1,2"]
+    ds = deafm.atlas(None, only="linear", grid=grid, meshes=MESHES, max_elements=128, report=False,
+                     progress=None).maps["linear"]
+    assert ds.fe_n_elements.values.ravel().tolist() == [32, 32]
+    assert ds.fe_round_off_floor.values.ravel().tolist() == [True, False]
+    fe = build_model("fe", presets.paper(phi_dc=100.0), n_elements=32, formulation="variational")
+    assert float(ds.fe_omega1.sel(phi_dc=100.0).squeeze()) == fe.frequencies(2)[0]
+    assert ds.fe_resolved_omega1.values.all()
+    # omega2 at 32 elements (estimate 3.2e-7) cannot judge the 2-mode ROM's 2.7e-8 at 0 V: marked, not hidden
+    assert not bool(ds.fe_resolved_omega2.sel(phi_dc=0.0, n_modes=2).squeeze())

@@ -1,7 +1,7 @@
 """``deafm atlas``: the ROM validity atlas from the command line (entry point ``deafm.commands``).
 
     deafm atlas [--out DIR] [--only MAP[,MAP]] [--quick] [--tol 0.01] [--grid key=lo:hi:n | key=v1,v2 ...]
-                [--meshes N_COARSE,N_FINE] [--preset P] [--jobs N | --dask local [--jobs N] | --scheduler ADDRESS]
+                [--meshes N_COARSE,N_FINE] [--max-elements N] [--preset P] [--jobs N | --dask local [--jobs N] | --scheduler ADDRESS]
                 [--no-report] [--quiet]
 
 Rerunning the same command resumes a killed atlas: the points already in the journals under
@@ -35,6 +35,9 @@ def register(subparsers) -> None:
     p.add_argument("--grid", action="append", default=[], metavar="KEY=LO:HI:N|KEY=V1,V2",
                    help="replace a map's axis (the sweep's grid syntax; a new key adds an axis)")
     p.add_argument("--meshes", default=None, metavar="N_COARSE,N_FINE", help="FE element counts (default 16,32)")
+    p.add_argument("--max-elements", type=int, default=None, metavar="N",
+                   help="refine a point's FE mesh (doubling) up to N elements while its estimate does not resolve "
+                        "the ROM error (default 32, the FE's round-off floor for omega1)")
     p.add_argument("--preset", default="paper", choices=sorted(presets.PRESETS), help="base parameters")
     ex = p.add_mutually_exclusive_group()
     ex.add_argument("--dask", metavar="local", help="run on a Dask LocalCluster (--jobs workers)")
@@ -49,7 +52,7 @@ def main(args) -> int:
     from .. import presets
     from ..sweeps.cli import Terminated, _sigterm_handler
     from ..sweeps.executors import check_executor_args, make_executor
-    from .maps import MAPS, check_map_names, resolve_axes
+    from .maps import check_map_names
     from .runner import _check_grid, _check_meshes, _check_tol, run_atlas
 
     names = check_map_names(args.only)
@@ -57,8 +60,9 @@ def main(args) -> int:
     _check_meshes(args.meshes)
     grid = _check_grid(args.grid)
     base = presets.get(args.preset)
-    for n in names:  # every --grid checked on every map before any executor starts
-        resolve_axes(MAPS[n], base, args.quick, grid)
+    from .runner import _specs
+
+    _specs(names, base, args.quick, args.tol, grid, _check_meshes(args.meshes), None, args.max_elements)
     check_executor_args(args.jobs, args.dask, args.scheduler)
     import signal
 
@@ -66,7 +70,7 @@ def main(args) -> int:
     ex = make_executor(args.jobs, args.dask, args.scheduler)
     try:
         res = run_atlas(args.out, only=names, quick=args.quick, tol=args.tol, grid=grid, base=base,
-                        meshes=args.meshes, executor=ex, report=not args.no_report,
+                        meshes=args.meshes, max_elements=args.max_elements, executor=ex, report=not args.no_report,
                         progress=None if getattr(args, "quiet", False) else sys.stderr)
     except Terminated:
         print("deafm: terminated (SIGTERM); the points done are in the journals, rerun to resume", file=sys.stderr)

@@ -25,6 +25,7 @@ assembly of their results into one labelled ``xarray.Dataset``:
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 from dataclasses import dataclass, field
 
@@ -61,6 +62,7 @@ class MapDef:
     quick_meshes: tuple = (8, 16)
     plot_axes: tuple = ()  # (y key, x key) of the report's maps, by preference
     x_log: bool = True
+    refine: bool = False  # the builder refines the FE mesh per point (MapSpec.max_elements)
 
 
 @dataclass
@@ -74,6 +76,7 @@ class MapSpec:
     tol: float
     base: object
     quick: bool
+    max_elements: int = 0  # the finest FE mesh of the refinement (0: the finer of meshes, no refinement)
     extra: dict = field(default_factory=dict)
 
 
@@ -138,7 +141,7 @@ def _status_of(message: str) -> str:
 
 def _richardson(coarse, fine, n_coarse, n_fine):
     """Relative error estimate of ``fine`` (Richardson at :data:`RICHARDSON_ORDER`)."""
-    r = float(n_fine) / float(n_coarse)
+    r = np.asarray(n_fine, dtype=float) / np.asarray(n_coarse, dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.abs(fine - coarse) / (r ** RICHARDSON_ORDER - 1.0) / np.abs(fine)
 
@@ -299,10 +302,10 @@ def build_linear(ctx, spec):
                                       lambda model, n: {"k": 2 if model == "fe" else min(2, n)})
     eq_fe, eq_rom = _model_sweeps(ctx, spec, pts, "equilibrium", "equilibrium", lambda model, n: {})
 
-    def model_values(freq, eq, n):
-        """(omega (npt, 2), tip (npt,), status (npt,), message (npt,)) of one mesh / n_modes."""
-        dsf, of = freq[n]
-        dse, oe = eq[n]
+    def model_values(freq_entry, eq_entry, npt):
+        """(omega (npt, 2), tip (npt,), status (npt,), message (npt,)) of one sweep block."""
+        dsf, of = freq_entry
+        dse, oe = eq_entry
         om = np.full((npt, 2), np.nan)
         k = dsf.omega_re.shape[1]
         re = _take(dsf, of, npt, "omega_re")
@@ -318,18 +321,16 @@ def build_linear(ctx, spec):
         bad = status != "ok"
         om[bad] = np.nan
         tip[bad] = np.nan
-        return om, tip, status.astype(str), message.astype(str)
+        return om, tip, status, message
 
     nc, nf = spec.meshes
-    c_om, c_tip, c_st, c_msg = model_values(freq_fe, eq_fe, nc)
-    f_om, f_tip, f_st, f_msg = model_values(freq_fe, eq_fe, nf)
-    fe_status = np.where(f_st != "ok", f_st, c_st)
-    fe_message = np.where(f_st != "ok", f_msg, c_msg)
+    c_om, c_tip, c_st, c_msg = model_values(freq_fe[nc], eq_fe[nc], npt)
+    f_om, f_tip, f_st, f_msg = model_values(freq_fe[nf], eq_fe[nf], npt)
+    fe_status = np.where(f_st != "ok", f_st, c_st).astype(object)
+    fe_message = np.where(f_st != "ok", f_msg, c_msg).astype(object)
     fe_bad = fe_status != "ok"
     f_om[fe_bad] = np.nan
     f_tip[fe_bad] = np.nan
-    est_om = _richardson(c_om, f_om, nc, nf)
-    est_tip = _richardson(c_tip, f_tip, nc, nf)
     to_hz = np.array([spec.base.replace(**{k: v for k, v in a.items() if k != "formulation"}).to_hz(1.0)
                       for a in pts.assignments])
 
@@ -339,13 +340,60 @@ def build_linear(ctx, spec):
     r_st = np.full((npt, nm), "ok", dtype=object)
     r_msg = np.full((npt, nm), "", dtype=object)
     for j, n in enumerate(spec.n_modes):
-        om, tip, st, msg = model_values(freq_rom, eq_rom, n)
+        om, tip, st, msg = model_values(freq_rom[n], eq_rom[n], npt)
         if n < 2:
             om[:, 1] = np.nan
         r_om[:, j], r_tip[:, j], r_st[:, j], r_msg[:, j] = om, tip, st, msg
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rel_om = r_om / f_om[:, None, :] - 1.0
-        rel_tip = r_tip / f_tip[:, None] - 1.0
+
+    # refinement: a point whose FE estimate does not resolve the ROM error it judges (and tol)
+    # gets the next mesh (twice the finer), up to max_elements; the estimate is then that of the
+    # point's two finest meshes
+    n_c, n_f = np.full(npt, nc), np.full(npt, nf)
+    floor_hit = np.zeros(npt, dtype=bool)
+    n = nf
+    while True:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel_om = r_om / f_om[:, None, :] - 1.0
+            rel_tip = r_tip / f_tip[:, None] - 1.0
+        est_om = _richardson(c_om, f_om, n_c[:, None], n_f[:, None])
+        est_tip = _richardson(c_tip, f_tip, n_c, n_f)
+        if 2 * n > spec.max_elements:
+            break
+        driving = np.column_stack([_unresolved(rel_om[..., 0], est_om[:, 0], spec.tol),
+                                   _unresolved(rel_om[..., 1], est_om[:, 1], spec.tol),
+                                   _unresolved(rel_tip, est_tip, spec.tol)])
+        need = (n_f == n) & (fe_status == "ok") & ~floor_hit & driving.any(axis=1)
+        idx = np.flatnonzero(need)
+        if idx.size == 0:
+            break
+        sub = [dict(pts.assignments[i], n_elements=2 * n) for i in idx]
+        # the points refined depend on tol: their sweeps are named by them (a rerun resumes them,
+        # another tol that refines other points has sweeps of its own)
+        tag = hashlib.sha256(idx.astype(np.int64).tobytes()).hexdigest()[:8]
+        dsf = ctx.sweep(f"frequencies_fe_n{2 * n}_{tag}", "frequencies", sub, "fe", spec.base, options={"k": 2})
+        dse = ctx.sweep(f"equilibrium_fe_n{2 * n}_{tag}", "equilibrium", sub, "fe", spec.base)
+        om, tip, st, msg = model_values((dsf, 0), (dse, 0), idx.size)
+        # past the round-off floor a finer mesh is worse (FE omega1 against the exact beam at 0 V:
+        # 9.2e-9 at 32 elements, 1.5e-7 at 64, 1.3e-6 at 128) and Richardson under-estimates its
+        # error: a point whose difference did not shrink by 2^2 at least (observed order < 2, the
+        # theory's being 4) in a quantity it was refined for keeps its meshes and is refined no further
+        with np.errstate(invalid="ignore", divide="ignore"):
+            d_old = np.abs(np.column_stack([f_om[idx] - c_om[idx], f_tip[idx] - c_tip[idx]]))
+            d_new = np.abs(np.column_stack([om - f_om[idx], tip - f_tip[idx]]))
+            # counted: the quantities refined for, and any other whose last difference was above
+            # round-off (1e-10 relative; the exact static tip at 0 V differs by ~1e-12)
+            ref = np.abs(np.column_stack([f_om[idx], f_tip[idx]]))
+            counted = driving[idx] | (d_old > 1e-10 * ref)
+            floor = np.any((d_new > 0.25 * d_old) & counted, axis=1) & (st == "ok")
+        floor_hit[idx[floor]] = True
+        keep = ~floor
+        idx, om, tip, st, msg = idx[keep], om[keep], tip[keep], st[keep], msg[keep]
+        c_om[idx], c_tip[idx] = f_om[idx], f_tip[idx]
+        f_om[idx], f_tip[idx] = om, tip
+        fe_status[idx] = np.where(st != "ok", st, fe_status[idx])
+        fe_message[idx] = np.where(st != "ok", msg, fe_message[idx])
+        n_c[idx], n_f[idx] = n, 2 * n
+        n *= 2
 
     dims = pts.keys
     mdims = dims + ("n_modes",)
@@ -355,17 +403,21 @@ def build_linear(ctx, spec):
     for q, idx in (("omega1", 0), ("omega2", 1)):
         label = f"{'first' if idx == 0 else 'second'} linearised circular frequency about the equilibrium"
         V[f"fe_{q}"] = (dims, rs(f_om[:, idx]), dict(nd, long_name=f"FE {label} (nondimensional, Eq. 18), "
-                                                               f"{nf} elements"))
+                                                               "fe_n_elements"))
         V[f"fe_f{idx + 1}_Hz"] = (dims, rs(f_om[:, idx] * to_hz), {"units": "Hz", "long_name": f"FE {label} / 2 pi"})
         V[f"fe_err_est_{q}"] = (dims, rs(est_om[:, idx]), dict(nd, long_name=f"FE relative error estimate of fe_{q} "
-                                                                            f"(Richardson, {nc}/{nf} elements, order 4)"))
+                                                                            "(Richardson, fe_n_elements and half, order 4)"))
         V[f"rom_{q}"] = (mdims, rs(r_om[:, :, idx]), dict(nd, long_name=f"ROM {label} (nondimensional, Eq. 18)"
                                                           + ("; NaN at n_modes = 1 (one mode has one frequency)"
                                                              if idx == 1 else "")))
         V[f"rel_err_{q}"] = (mdims, rs(rel_om[:, :, idx]), dict(nd, long_name=f"rom_{q} / fe_{q} - 1"))
-    V["fe_tip_m"] = (dims, rs(f_tip), {"units": "m", "long_name": f"FE static tip deflection w(L), {nf} elements"})
+    V["fe_tip_m"] = (dims, rs(f_tip), {"units": "m", "long_name": "FE static tip deflection w(L), fe_n_elements"})
+    V["fe_n_elements"] = (dims, rs(n_f.astype(np.int64)), {"long_name": "elements of the FE reference at the point "
+                                                                         "(refined until it resolves the ROM error)"})
+    V["fe_round_off_floor"] = (dims, rs(floor_hit), {"long_name": "a finer mesh did not converge at order >= 2: "
+                                                                  "the FE reached its round-off floor here"})
     V["fe_err_est_tip"] = (dims, rs(est_tip), dict(nd, long_name="FE relative error estimate of fe_tip_m "
-                                                                 f"(Richardson, {nc}/{nf} elements, order 4)"))
+                                                                 "(Richardson, fe_n_elements and half, order 4)"))
     V["rom_tip_m"] = (mdims, rs(r_tip), {"units": "m", "long_name": "ROM static tip deflection w(L)"})
     V["rel_err_tip"] = (mdims, rs(rel_tip), dict(nd, long_name="rom_tip_m / fe_tip_m - 1"))
     V["fe_status"] = (dims, rs(fe_status.astype(str)), {"long_name": "FE point status: ok, no_equilibrium, "
@@ -382,6 +434,21 @@ def build_linear(ctx, spec):
     for q, est_name in (("omega1", "fe_err_est_omega1"), ("omega2", "fe_err_est_omega2"), ("tip", "fe_err_est_tip")):
         add_trust(ds, q, est_name, spec.tol)
     return ds
+
+
+def _judge(err, tol):
+    """The largest FE estimate that judges a ROM error ``err``: a tenth of it and of tol, at least
+    :data:`FE_FLOOR` (issue 20)."""
+    with np.errstate(invalid="ignore"):
+        return np.maximum(FE_FLOOR, 0.1 * np.minimum(err, tol))
+
+
+def _unresolved(rel, est, tol):
+    """Points (rows) where the FE estimate ``est`` exceeds the judge of any finite ROM error."""
+    err = np.abs(rel)
+    with np.errstate(invalid="ignore"):
+        bad = np.isfinite(err) & (est[:, None] > _judge(err, tol))
+    return bad.any(axis=1)
 
 
 def add_trust(ds, q, est_name, tol):
@@ -401,8 +468,7 @@ def add_trust(ds, q, est_name, tol):
                                             "tol": float(tol)})
     est = ds[est_name].values[..., None]
     with np.errstate(invalid="ignore"):
-        judge = np.maximum(FE_FLOOR, 0.1 * np.minimum(err, tol))
-        resolved = est <= judge
+        resolved = est <= _judge(err, tol)
     ds[f"fe_resolved_{q}"] = (rel.dims, resolved, {"long_name": f"{est_name} <= max(1e-8, 0.1 min(|rel_err_{q}|, "
                                                                 "tol)): the FE is fine enough to judge the ROM here",
                                                    "tol": float(tol)})
@@ -497,7 +563,7 @@ MAPS = {
                      _linear_axes, build_linear,
                      (("omega1", "first frequency", "1"), ("omega2", "second frequency", "1"),
                       ("tip", "static tip deflection", "m")),
-                     plot_axes=("phi_frac", "Z")),
+                     plot_axes=("phi_frac", "Z"), refine=True),
     "static": MapDef("static", "Static tip and jump to contact (Fig. 12): ROM(n_modes) against the FE",
                      _static_axes, build_static,
                      (("tip", "static tip deflection", "m"), ("jump_in_Z", "jump-in separation Z*", "m"),

@@ -11,7 +11,8 @@
   are made of, ``key`` a hash of the map's grid, modes, meshes and base parameters. A killed atlas
   rerun with the same arguments reuses every point in these journals and computes only the missing
   ones (the sweep engine's resume, :mod:`deafm.sweeps.journal`); another grid in the same folder
-  gets journals of its own; another ``tol`` recomputes nothing.
+  gets journals of its own; another ``tol`` recomputes nothing but the FE refinement of the points
+  it changes (:func:`deafm.atlas.maps.build_linear`).
 
 Every argument is checked before the first point runs (ValueError naming the option).
 """
@@ -29,6 +30,9 @@ from .maps import MAPS, MapSpec, check_map_names, resolve_axes
 __all__ = ["run_atlas", "Context", "AtlasResult", "DEFAULT_TOL"]
 
 DEFAULT_TOL = 0.01
+#: the finest FE mesh of the refinement by default: the FE's first frequency reaches its round-off
+#: floor there (error 9.2e-9 at 32 elements, 1.5e-7 at 64 against the exact beam at 0 V)
+MAX_ELEMENTS = 32
 #: the contour always drawn beside the trust contour at tol
 CONTOUR_5PC = 0.05
 
@@ -112,7 +116,7 @@ def _check_grid(grid):
     return grid
 
 
-def _specs(names, base, quick, tol, grid, meshes, max_points):
+def _specs(names, base, quick, tol, grid, meshes, max_points, max_elements=None):
     from ..sweeps.grid import MAX_POINTS
 
     specs = []
@@ -120,19 +124,25 @@ def _specs(names, base, quick, tol, grid, meshes, max_points):
         mdef = MAPS[name]
         axes, n_modes = resolve_axes(mdef, base, quick, grid, max_points or MAX_POINTS)
         m = meshes or (mdef.quick_meshes if quick else mdef.meshes)
-        specs.append(MapSpec(mdef, axes, n_modes, m, tol, base, quick))
+        top = (max(MAX_ELEMENTS, m[1]) if max_elements is None else max_elements) if mdef.refine else m[1]
+        if top < m[1]:
+            raise ValueError(f"--max-elements (max_elements) must be >= the finer mesh {m[1]}, got {top}")
+        specs.append(MapSpec(mdef, axes, n_modes, m, tol, base, quick, top))
     return specs
 
 
 def run_atlas(out=None, only=None, quick=False, tol=DEFAULT_TOL, grid=None, base=None, meshes=None,
-              executor=None, report=True, progress=sys.stderr, max_points=None) -> AtlasResult:
+              executor=None, report=True, progress=sys.stderr, max_points=None, max_elements=None) -> AtlasResult:
     """Compute the maps ``only`` (default: all of :data:`deafm.atlas.maps.MAPS`) into the folder
     ``out`` (None: nothing written, no resume) and return an :class:`AtlasResult`.
 
     ``quick``: the coarse grids and meshes; ``tol``: the trust contour (the 5 % contour is drawn
     too); ``grid``: ``["key=lo:hi:n", "key=v1,v2", ...]`` replacing the maps' default axes
     (:func:`deafm.atlas.maps.resolve_axes`); ``base``: Params (default ``presets.paper()``);
-    ``meshes``: the FE's (coarse, fine) element counts; ``executor``: a sweep executor
+    ``meshes``: the FE's (coarse, fine) element counts; ``max_elements``: the finest mesh a point's
+    FE reference is refined to (doubling) until its estimate resolves the ROM error it judges
+    (default :data:`MAX_ELEMENTS` = 32, where the FE's first frequency reaches its round-off floor;
+    the finer mesh itself: no refinement); ``executor``: a sweep executor
     (:func:`deafm.sweeps.make_executor`; default this process), kept open for every map.
     """
     from ..params import Params
@@ -157,7 +167,9 @@ def run_atlas(out=None, only=None, quick=False, tol=DEFAULT_TOL, grid=None, base
         if outdir.exists() and not outdir.is_dir():
             raise ValueError(f"--out {str(outdir)!r} exists and is not a folder: the atlas writes a folder of files")
         output_kind(outdir / "summary.json")
-    specs = _specs(names, base, quick, tol, grid, meshes, max_points)
+    if max_elements is not None and (isinstance(max_elements, bool) or not isinstance(max_elements, int)):
+        raise ValueError(f"--max-elements (max_elements) must be an integer, got {max_elements!r}")
+    specs = _specs(names, base, quick, tol, grid, meshes, max_points, max_elements)
     t0 = time.monotonic()
     maps, per_map = {}, {}
     from ..sweeps.dataset import versions, write
@@ -198,7 +210,7 @@ def _spec_key(spec) -> str:
     import hashlib
     import json
 
-    ident = {"axes": [[k, None if v is None else [x if isinstance(x, str) else repr(x) for x in v.tolist()]]
+    ident = {"max_elements": spec.max_elements, "axes": [[k, None if v is None else [x if isinstance(x, str) else repr(x) for x in v.tolist()]]
                       for k, v in spec.axes],
              "n_modes": list(spec.n_modes), "meshes": list(spec.meshes), "quick": bool(spec.quick),
              "base": {k: repr(v) for k, v in dataclasses.asdict(spec.base).items()}}
@@ -210,7 +222,8 @@ def _attrs(spec, vers) -> dict:
     import json
 
     attrs = {"title": f"deafm atlas: {spec.mdef.title}", "map": spec.mdef.name, "tol": spec.tol,
-             "contour_5pc": CONTOUR_5PC, "fe_meshes": list(spec.meshes), "richardson_order": 4.0,
+             "contour_5pc": CONTOUR_5PC, "fe_meshes": list(spec.meshes), "fe_max_elements": spec.max_elements,
+             "richardson_order": 4.0,
              "quick": int(spec.quick), "params": json.dumps(dataclasses.asdict(spec.base), sort_keys=True),
              "paper_phi_dc": float(spec.base.phi_dc), "paper_Z": float(spec.base.Z)}
     for k, v in spec.extra.items():
@@ -226,6 +239,10 @@ def _map_summary(spec, ds, stages, elapsed) -> dict:
     out = {"file": f"{spec.mdef.name}.nc", "dims": {d: int(n) for d, n in ds.sizes.items()},
            "n_modes": list(spec.n_modes), "fe_meshes": list(spec.meshes), "elapsed_s": elapsed,
            "sweeps": [vars(s) for s in stages], "status": {}, "findings": {}}
+    for var in ("fe_n_elements", "fe_round_off_floor"):
+        if var in ds:
+            vals, counts = np.unique(ds[var].values, return_counts=True)
+            out[var] = {str(_jsonable(v)): int(c) for v, c in zip(vals, counts)}
     for var in ("fe_status", "rom_status"):
         if var in ds:
             vals, counts = np.unique(ds[var].values, return_counts=True)
