@@ -224,3 +224,18 @@ def test_fe_refinement_stops_at_the_round_off_floor():
     assert ds.fe_resolved_omega1.values.all()
     # omega2 at 32 elements (estimate 3.2e-7) cannot judge the 2-mode ROM's 2.7e-8 at 0 V: marked, not hidden
     assert not bool(ds.fe_resolved_omega2.sel(phi_dc=0.0, n_modes=2).squeeze())
+
+
+def test_a_point_inside_the_jump_to_contact_is_marked_with_its_reason():
+    """Z = 1.5 nm is inside the jump to contact at 0 V (Z* = 1.99 nm): no equilibrium on either
+    model, NaN values, the status and the model's message kept; the other point is computed."""
+    grid = ["formulation=variational", "phi_dc=0", "Z=1.5e-9,60e-9", "n_modes=1"]
+    ds = deafm.atlas(None, only="linear", grid=grid, meshes=MESHES, max_elements=8, report=False,
+                     progress=None).maps["linear"]
+    inside = ds.sel(Z=1.5e-9).squeeze()
+    assert str(inside.fe_status.values) == "no_equilibrium" and "fold" in str(inside.fe_message.values)
+    assert str(inside.rom_status.values) == "no_equilibrium"
+    assert np.isnan(float(inside.fe_omega1)) and np.isnan(float(inside.rel_err_omega1))
+    assert int(inside.modes_needed_omega1) == -1
+    outside = ds.sel(Z=60e-9).squeeze()
+    assert str(outside.fe_status.values) == "ok" and np.isfinite(float(outside.rel_err_omega1))
