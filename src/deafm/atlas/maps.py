@@ -13,13 +13,17 @@ assembly of their results into one labelled ``xarray.Dataset``:
 * the FE reference is the finer of two meshes (``meshes``), its own relative error estimated by
   Richardson extrapolation at the cubic-Hermite order 4 (measured 3.99 by ``deafm verify
   --only convergence-h``): ``fe_err_est_q = |q_fine - q_coarse| / ((n_fine / n_coarse)^4 - 1) / |q_fine|``;
+  map ``linear`` refines a point's mesh (doubling, up to ``max_elements``) while the estimate does
+  not resolve the ROM error it judges, and stops at the FE's round-off floor (``fe_n_elements``,
+  ``fe_round_off_floor``);
 * ``rel_err_q = rom_q / fe_q - 1`` (signed); the trust region at ``tol`` is ``|rel_err_q| <= tol``;
   ``modes_needed_q`` is the smallest ``n_modes`` of the map that holds ``q`` to ``tol`` (0: none
   of them does; -1: not computed, see the status); ``fe_resolved_q`` says whether the FE's estimate
   is at most a tenth of the error it judges and of ``tol`` (floor 1e-8), i.e. whether the FE is
   fine enough to judge the ROM there;
 * a point where a model has no equilibrium (inside the jump to contact) or fails is marked in
-  ``fe_status`` / ``rom_status`` ("ok", "no_equilibrium", "complex_frequency", "failed") with the
+  ``fe_status`` / ``rom_status`` ("ok", "no_equilibrium", "complex_frequency", "no_fold" (static:
+  no jump to contact in the traced range), "failed") with the
   model's message in ``fe_message`` / ``rom_message``; its values are NaN, never dropped or filled.
 """
 
