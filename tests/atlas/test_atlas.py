@@ -239,3 +239,22 @@ def test_a_point_inside_the_jump_to_contact_is_marked_with_its_reason():
     assert int(inside.modes_needed_omega1) == -1
     outside = ds.sel(Z=60e-9).squeeze()
     assert str(outside.fe_status.values) == "ok" and np.isfinite(float(outside.rel_err_omega1))
+
+
+@pytest.mark.slow
+def test_local_processes_and_dask_give_the_bitwise_same_maps():
+    """The atlas on 2 spawned processes and on a 2-worker Dask LocalCluster equals the serial one
+    bitwise (slow: the workers' start-up is 2-5 s)."""
+    from deafm.sweeps.executors import DaskExecutor, ProcessExecutor
+
+    kw = dict(only="linear", grid=["formulation=paper,variational", "phi_dc=0,300", "Z=5e-9,60e-9", "n_modes=1,2"],
+              meshes=MESHES, report=False, progress=None)
+    serial = deafm.atlas(None, **kw).maps["linear"]
+    with ProcessExecutor(2) as ex:
+        procs = deafm.atlas(None, executor=ex, **kw).maps["linear"]
+    ex = DaskExecutor(n_workers=2)
+    try:
+        dask = deafm.atlas(None, executor=ex, **kw).maps["linear"]
+    finally:
+        ex.close()
+    assert serial.identical(procs) and serial.identical(dask)
