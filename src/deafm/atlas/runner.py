@@ -71,7 +71,7 @@ class Context:
 
         out = None if self.work is None else self.work / f"{name}.nc"
         ds, st = run_sweep(task, list(points), base=base, model=model, executor=self.executor, options=options,
-                           model_options=model_options, out=out, progress=None, max_points=self.max_points)
+                           model_options=model_options, out=out, progress=self.progress, max_points=self.max_points)
         self.stages.append(StageStats(name, task, model, st.n_points, st.computed, st.reused, st.failed, st.elapsed))
         if self.progress is not None:
             self.progress.write(f"deafm atlas: {name} ({task}, {model}): {st.n_points} points, {st.computed} "
