@@ -32,10 +32,11 @@ def sweep(task, grid, **kwargs):
     return _sweep(task, grid, **kwargs)
 
 
-from . import atlas  # noqa: E402 - deafm.atlas(...) is the callable module deafm.atlas (run_atlas)
-
-
 __all__ = [
-    "sweep", "atlas", "Params", "Nondim", "presets", "Modes", "cantilever_beta", "g", "CONTACT_GAP", "BETA_1",
+    "sweep", "Params", "Nondim", "presets", "Modes", "cantilever_beta", "g", "CONTACT_GAP", "BETA_1",
     "Event", "Trajectory", "StaticCurve", "Equilibrium", "CantileverModel", "__version__",
 ]
+
+from . import atlas  # noqa: E402 - deafm.atlas(...) is the callable module deafm.atlas (run_atlas)
+
+__all__ += ["atlas"]
