@@ -86,9 +86,29 @@ class MapSpec:
 
 # -- grid resolution ---------------------------------------------------------------------------------
 
+def _fraction_axis(body: str):
+    """The values of ``phi_frac=lo:hi:n`` or ``phi_frac=v1,v2`` (the sweep's grid syntax), each in [0, 1)."""
+    try:
+        if ":" in body:
+            lo, hi, n = body.split(":")
+            if int(n) < 1 or (int(n) == 1 and float(lo) != float(hi)):
+                raise ValueError
+            values = np.linspace(float(lo), float(hi), int(n))
+        else:
+            values = np.array([float(v) for v in body.split(",") if v.strip()])
+    except ValueError:
+        raise ValueError(f"--grid phi_frac={body!r}: expected lo:hi:n or v1,v2,... (numbers; n >= 2)") from None
+    if values.size == 0 or not all(0.0 <= v < 1.0 for v in values.tolist()):
+        raise ValueError(f"--grid phi_frac={body!r}: the fraction of the critical voltage must be in [0, 1), "
+                         f"got {values.tolist()!r}")
+    if len(set(values.tolist())) != values.size:
+        raise ValueError(f"--grid phi_frac={body!r}: values repeat; each value must appear once")
+    return values
+
+
 def _parse_override(spec: str, max_points: int):
     """``key=lo:hi:n`` or ``key=v1,v2`` (the sweep's grid syntax) -> (key, values)."""
-    from ..sweeps.grid import _PARAM_FIELDS, ALLOWED_KEYS, axis_values
+    from ..sweeps.grid import axis_values, check_key
 
     if not isinstance(spec, str) or "=" not in spec:
         raise ValueError(f"--grid expects key=lo:hi:n or key=v1,v2,... (the sweep's grid syntax), got {spec!r}")
@@ -96,18 +116,31 @@ def _parse_override(spec: str, max_points: int):
     if key == "n_elements":
         raise ValueError("--grid n_elements: the FE meshes are the atlas's reference, not an axis; "
                          "give them with --meshes N_COARSE,N_FINE")
-    if key not in ATLAS_KEYS and key not in ALLOWED_KEYS:
-        raise ValueError(f"--grid key {key!r} is not an axis of the atlas; allowed: phi_frac (phi_dc / phi_cr), "
-                         f"n_modes, formulation and the Params fields {', '.join(sorted(_PARAM_FIELDS))}")
+    if key == "phi_frac":
+        return key, _fraction_axis(body)
+    try:
+        check_key(key, "--grid")
+    except ValueError as exc:
+        raise ValueError(f"{exc}; and the atlas's phi_frac (phi_dc / phi_cr)") from None
     values = axis_values(key, body, "--grid", max_points=max_points)
-    if key == "phi_frac" and not all(0.0 <= v < 1.0 for v in values.tolist()):
-        raise ValueError(f"--grid phi_frac={body!r}: the fraction of the critical voltage must be in [0, 1), "
-                         f"got {values.tolist()!r}")
     if key == "formulation":
         bad = [v for v in values.tolist() if v not in ("paper", "variational")]
         if bad:
             raise ValueError(f"--grid formulation: must be paper or variational, got {bad[0]!r}")
     return key, values
+
+
+def _check_params_values(key, values, base) -> None:
+    """Each value of a Params field through Params' own checks (ValueError naming the key)."""
+    import dataclasses
+
+    if key not in {f.name for f in dataclasses.fields(base)}:
+        return
+    for v in values.tolist():
+        try:
+            base.replace(**{key: v})
+        except ValueError as exc:
+            raise ValueError(f"--grid {key}={v!r}: {exc}") from None
 
 
 def resolve_axes(mdef: MapDef, base, quick: bool, overrides=(), max_points: int = 100_000):
@@ -116,11 +149,9 @@ def resolve_axes(mdef: MapDef, base, quick: bool, overrides=(), max_points: int 
     other key is added as a new axis (before the last one). Returns (axes, n_modes)."""
     axes = list(mdef.axes(base, quick))
     n_modes = mdef.n_modes
-    from ..sweeps.grid import _check_values
-
     for spec in overrides:
         key, values = _parse_override(spec, max_points)
-        _check_values(key, values, base, "--grid")  # each value of a Params field against Params' own checks
+        _check_params_values(key, values, base)
         if key == "n_modes":
             n_modes = tuple(int(v) for v in values.tolist())
             continue
