@@ -198,7 +198,8 @@ def write_report(outdir, maps: dict, summary: dict) -> None:
                 f"{f.get('max_abs_rel_err_first', float('nan')):.3g}", f.get("at", ""), f["modes_needed_counts"],
                 "-" if f["fe_err_est_max"] is None else f"{f['fe_err_est_max']:.2g}",
                 "-" if f["fe_resolved_fraction"] is None else f"{100 * f['fe_resolved_fraction']:.0f} %")) + "</tr>")
-        parts.append("</table>")
+        parts.append("</table><ul>" + "".join(f"<li>{html.escape(f['line'])}</li>" for f in ms["findings"].values())
+                     + "</ul>")
         for q, label, _ in mdef.quantities:
             fig, caption = map_figure(ds, mdef, q, tol, summary["contours"][1])
             png = f"{name}_{q}.png"

@@ -266,8 +266,24 @@ def _map_summary(spec, ds, stages, elapsed) -> dict:
         f["fe_err_est_max"] = float(np.nanmax(est)) if np.isfinite(est).any() else None
         f["fe_resolved_fraction"] = float(ds[f"fe_resolved_{q}"].values[np.isfinite(err)].mean()) \
             if np.isfinite(err).any() else None
+        f["line"] = _finding_line(q, f, spec.tol)
         out["findings"][q] = f
     return out
+
+
+def _finding_line(q, f, tol) -> str:
+    """One sentence of a finding: where the fewest modes hold q to tol, the worst error, the modes needed."""
+    n0 = f["n_modes_first"]
+    need = f["modes_needed_counts"]
+    words = {"-1": "not computed", "0": "none of the modes tested"}
+    rest = ", ".join(f"{words.get(k, k + ' modes')} at {v}" for k, v in sorted(need.items(), key=lambda kv: int(kv[0]))
+                     if k != str(n0))
+    line = (f"{q}: {n0} mode{'s' if n0 > 1 else ''} hold{'' if n0 > 1 else 's'} to {tol:g} at "
+            f"{f['first_holds_to_tol']} of {f['points_computed']} points")
+    if "max_abs_rel_err_first" in f:
+        at = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in f["at"].items())
+        line += f"; worst |rel_err| {f['max_abs_rel_err_first']:.3g} at {at}"
+    return line + (f"; elsewhere: {rest}" if rest else "")
 
 
 def _jsonable(v):
