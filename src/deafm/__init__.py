@@ -36,3 +36,7 @@ __all__ = [
     "sweep", "Params", "Nondim", "presets", "Modes", "cantilever_beta", "lifting_function", "CONTACT_GAP", "BETA_1",
     "Event", "Trajectory", "StaticCurve", "Equilibrium", "CantileverModel", "__version__",
 ]
+
+from . import atlas  # noqa: E402 - deafm.atlas(...) is the callable module deafm.atlas (run_atlas)
+
+__all__ += ["atlas"]
