@@ -68,8 +68,8 @@ def test_fe_error_estimate_against_the_exact_beam(tiny):
     """The exact beam-column characteristic equation (verification.references, derivation 1) with
     the linearised tip spring: at 4/8 elements the Richardson estimate is the FE's true error to
     2-11 % (measured ratios 1.020-1.024 for omega1, 1.105 for omega2 at every point)."""
-    from verification.cases._common import linear_loads
-    from verification.references import beam_frequencies
+    from deafm_verify.cases._common import linear_loads
+    from deafm_verify.references import beam_frequencies
 
     ds = tiny[1].maps["linear"]
     for form in ("paper", "variational"):
@@ -175,7 +175,7 @@ def test_static_jump_in_against_the_closed_form():
     Measured: FE at 8 elements 1.8e-14 (Z*) and 1.2e-13 (gap) off, with an estimate of 1e-15
     (cubic Hermite elements hold the cubic static solution exactly); the one-mode ROM -1.3077e-2
     (the 1.3 % of Fig. 12)."""
-    from verification.references import ref42_fold
+    from deafm_verify.references import ref42_fold
 
     base = presets.paper(stretching=False)
     with np.errstate(all="raise"):
