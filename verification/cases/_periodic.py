@@ -32,7 +32,7 @@ def _half_p2p(x):
     return 0.5 * float(np.max(x) - np.min(x))
 
 
-def rom_station(rom_at, Omega, W, Wd, *, chunk=25, max_chunks=16, change=2e-4, rtol=1e-8, method="BDF"):
+def rom_station(rom_at, Omega, W, Wd, *, chunk=25, max_chunks=16, change=2e-4, rtol=1e-8, method="BDF", atol=1e-14):
     """Integrate the ROM built at ``Omega`` (``rom_at(Omega)``) from (W, Wd) in chunks of ``chunk``
     forcing periods (``rom.simulate`` with ``method``, BDF by default) until the tip amplitude over the last two periods
     changes by less than ``change`` (relative) from one chunk to the next, or contact.
@@ -44,7 +44,7 @@ def rom_station(rom_at, Omega, W, Wd, *, chunk=25, max_chunks=16, change=2e-4, r
     for k in range(max_chunks):
         t_end = chunk * T
         t_eval = np.concatenate([[0.0], np.linspace(t_end - 2 * T, t_end, 401)])
-        tr = rom.simulate(t_end, W0=W, Wdot0=Wd, method=method, rtol=rtol, atol=1e-14, t_eval=t_eval)
+        tr = rom.simulate(t_end, W0=W, Wdot0=Wd, method=method, rtol=rtol, atol=atol, t_eval=t_eval)
         if tr.status == 1:
             return {"amplitude": float("nan"), "contact": True, "W": None, "Wd": None,
                     "periods": (k + 1) * chunk, "history": hist}

@@ -195,7 +195,11 @@ def sweep(ctx, res, label, station, hb_at, fold, pd_hi, stations, first_state, n
     if stations["from-above"] and label == "ROM":
         Om0, Om1 = stations["from-above"]
         with ctx.timer(f"{label} brute force"):
-            r0 = station(Om0, static_state)  # at rest at the static state: the trivial response
+            # at rest at the static state: the trivial response (amplitude 2e-16 in units of L), run
+            # with atol 1e-22 (the stations' 1e-14 is 50x that amplitude: it was resolved by luck,
+            # 2.1e-5 then 7.2e-4 from HB when the integrator's steps moved) until a chunk changes it
+            # by < 1e-6
+            r0 = station(Om0, static_state, change=1e-6, atol=1e-22)
             # restarted from the perturbed static state: the trivial state of the previous station
             # carries no period-2T content to grow from
             r1 = station(Om1, first_state) if not r0["contact"] else None
@@ -222,11 +226,14 @@ def sweep(ctx, res, label, station, hb_at, fold, pd_hi, stations, first_state, n
 # the slow flow decays slowest), quick 8.5e-5; FE 5.2e-4..1.3e-3 (74.5): 5e-3 is 3x the ROM's and 4x the
 # FE's worst (the FE's was 1e-2, 7.8x; its predicted step error alone is up to 2.5e-3)
 _STATION_RTOL = {"ROM": 5e-3, "FE": 5e-3}
-# the trivial response above the tongue, reached from rest: measured 2.1e-5 from the trivial HB orbit
-# after 275 periods at Omega = 78 (2.2e-6 in the stored run of the previous main), where the c/2
-# decay leaves exp(-0.5 * 275 * 2 pi / 78) = 1.6e-5 of the starting transient; 1e-4 is 5x the
-# measured (was 5 %)
-_FROM_ABOVE_RTOL = 1e-4
+# the trivial response above the tongue, reached from rest (400 periods at most, until a chunk of 25
+# changes it by < 1e-6): the station's amplitude is the half peak-to-peak of 200 samples a period,
+# which reads a peak that falls between samples low by up to (pi / 200)^2 / 2 = 1.2e-4; measured
+# 1.06e-4 below the trivial HB orbit with LSODA, BDF and Radau at rtol 1e-10..1e-12 (agreeing to
+# 1e-8 among themselves), so 2.5e-4 is twice the sampling bound (1e-4 was below it; it passed at
+# 2.1e-5 after 275 periods before the ROM's equations were rewritten, and failed at 7.2e-4 after
+# 200 periods with the stations' 2e-4 chunk criterion afterwards)
+_FROM_ABOVE_RTOL = 2.5e-4
 
 
 def _note(label, r):
@@ -272,7 +279,8 @@ def run(ctx):
     W_s = rom.equilibrium().u
     # LSODA (ODEPACK's Adams/BDF switch): the same steady states as scipy's BDF to 2e-6 (BDF at
     # rtol 1e-7 against LSODA at 1e-10, at 74.8), five times as fast per station here
-    sweep(ctx, res, "ROM", lambda Om, s: rom_station(rom_at, Om, *s, rtol=1e-10, method="LSODA"), hb_rom, fold, pds[-1],
+    sweep(ctx, res, "ROM", lambda Om, s, **kw: rom_station(rom_at, Om, *s, rtol=1e-10, method="LSODA", **kw),
+          hb_rom, fold, pds[-1],
           stations, (W_s + SEED, np.zeros(1)), lambda r: (r["W"] + 0.0, r["Wd"]), (W_s, np.zeros(1)))
     # ROM solvers on the orbit at 74.8
     g = hb_rom(74.8, True)
