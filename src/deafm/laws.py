@@ -254,9 +254,21 @@ class VanDerWaals(TipLaw):
         return -self.eta3 / g
 
 
+class _ContactAtA0:
+    """A contact law's onset and kink at the gap a0 (its field)."""
+
+    @property
+    def kinks(self):
+        return (self.a0,)
+
+    @property
+    def onset(self):
+        return self.a0
+
+
 @register
 @dataclass(frozen=True)
-class DMT(TipLaw):
+class DMT(_ContactAtA0, TipLaw):
     """Derjaguin-Muller-Toporov: van der Waals for g >= a0, and inside, with s = a0 - g > 0,
 
         F(g) = eta3 / a0^2 - kappa s^(3/2),   kappa = (4/3) E* sqrt(R) L^(7/2) / (mu I),
@@ -281,14 +293,6 @@ class DMT(TipLaw):
     @classmethod
     def from_params(cls, params) -> "DMT":
         return cls(eta3=_eta3(params), a0=params.a0 / params.L, kappa=_kappa(params))
-
-    @property
-    def kinks(self):
-        return (self.a0,)
-
-    @property
-    def onset(self):
-        return self.a0
 
     def scalar(self, g, inside=None):
         if not (g < self.a0 if inside is None else inside):
@@ -315,7 +319,7 @@ class DMT(TipLaw):
 
 @register
 @dataclass(frozen=True)
-class Hertz(TipLaw):
+class Hertz(_ContactAtA0, TipLaw):
     """Hertz contact of a sphere on a flat, no adhesion and no long-range force: with the
     indentation s = a0 - g > 0 (contact below the onset gap a0),
 
@@ -338,14 +342,6 @@ class Hertz(TipLaw):
     @classmethod
     def from_params(cls, params) -> "Hertz":
         return cls(a0=params.a0 / params.L, kappa=_kappa(params))
-
-    @property
-    def kinks(self):
-        return (self.a0,)
-
-    @property
-    def onset(self):
-        return self.a0
 
     def scalar(self, g, inside=None):
         if not (g < self.a0 if inside is None else inside):
