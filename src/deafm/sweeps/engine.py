@@ -299,7 +299,13 @@ def _run(t, opts, g, job, outputs, finite, attrs, journal, executor, out, retry_
         ex = executor.make() if todo else None
     computed = failed = 0
     warm = None
-    if out is not None and todo:  # the file writer's imports while the points run, not after them
+    from .executors import SerialExecutor
+
+    # the file writer's imports while the points run, not after them -- only when the points run
+    # in other processes: an extension module's dlopen in this thread while a point in the main
+    # thread builds threadpoolctl's controller (dl_iterate_phdr with a Python callback) deadlocks
+    # on the loader lock and the GIL (seen in CI's floors stage: an in-process sweep hung)
+    if out is not None and todo and not isinstance(ex, SerialExecutor):
         import threading
 
         warm = threading.Thread(target=_ds.warm_writer, name="deafm-sweep-warm-writer", daemon=True)
