@@ -9,7 +9,7 @@ References:
   Hertz's indentation delta = (3 P / (4 E* sqrt(R)))^(2/3) of the load P = k (D - Z) the lever
   carries when pressed past contact; the Lennard-Jones equilibria, the roots of Z = D + F(D) / k; the
   static curves against the closed form Z(D) point by point;
-* independent -- on a periodic orbit through contact under the viscoelastic law (the soft paper
+* cross-model -- on a periodic orbit through contact under the viscoelastic law (the soft paper
   lever, driven at the holder, stuck in contact), E_ts of the observables against the loop integral
   -oint F d(tip_abs) of the SI law on the orbit's own samples (Fourier derivative);
 * consistency -- the energy balance of the same orbit: the work of the drives per cycle against
@@ -181,10 +181,12 @@ def _kv(ctx, res, quick):
     src = "DMT + Kelvin-Voigt in SI (Garcia et al. 2006; references, derivation 9), Fourier loop integral"
     o_fe, ob_fe = out["FE"]
     drive = _drive_work(o_fe) * EJ
-    res.add(at_most(CHECKS[8], e["FE"], 1e-11, basis="independent", source=src,
+    # cross-model, not independent: the reference integrates the SI law over the orbit's own samples,
+    # so it would move with a wrong orbit solver (it checks the observables and the law's rate part)
+    res.add(at_most(CHECKS[8], e["FE"], 1e-11, basis="cross-model", source=src,
                     note="the same samples, a separate law and loop integral: round-off of the conservative "
                          "part (10^10 x E_ts in F dx) cancelling; measured 2.3e-13"),
-            at_most(CHECKS[9], e["ROM"], 1e-11, basis="independent", source=src,
+            at_most(CHECKS[9], e["ROM"], 1e-11, basis="cross-model", source=src,
                     note="as the FE; measured 8.5e-13"),
             close(CHECKS[10], drive, ob_fe.E_damp_J + ob_fe.E_ts_J, rtol=1e-9, units="J", basis="consistency",
                   source="the FE's own base load and tip force on the HB orbit (variational: conservative "
